@@ -1,0 +1,165 @@
+#include "client/cli/local_commands.h"
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+
+#include <spdlog/spdlog.h>
+
+#include "client/cli/exit_codes.h"
+#include "client/cli/flags.h"
+#include "client/cli/progress_printer.h"
+#include "engine/core/point_cloud.h"
+#include "engine/io/read_scan.h"
+#include "engine/pipeline/features_output.h"
+#include "engine/pipeline/features_pipeline.h"
+
+namespace symscan::cli {
+
+int ExitCodeFor(const Status& s, bool from_input) {
+  switch (s.code()) {
+    case StatusCode::kOk: return kExitOk;
+    case StatusCode::kCancelled: return kExitCancelled;
+    case StatusCode::kResourceExhausted: return kExitResources;
+    case StatusCode::kNotFound: case StatusCode::kDataLoss: case StatusCode::kUnimplemented: return kExitBadInput;
+    case StatusCode::kInvalidArgument: return from_input ? kExitBadInput : kExitUsage;
+    default: return kExitFailure;
+  }
+}
+
+namespace {
+
+Progress* g_progress = nullptr;
+extern "C" void OnSignal(int) {
+  if (g_progress != nullptr) g_progress->RequestStop();
+}
+
+int Fail(const Status& s, bool from_input) {
+  std::fprintf(stderr, "symscan: %s\n", s.ToString().c_str());
+  return ExitCodeFor(s, from_input);
+}
+
+// Engine options shared by local commands (and, later, `submit`).
+StatusOr<ReadOptions> ReadOptionsFromFlags(const Flags& f) {
+  ReadOptions ro;
+  if (auto v = f.Get("non-finite")) {
+    if (*v == "drop") ro.non_finite = NonFinitePolicy::kDrop;
+    else if (*v == "reject") ro.non_finite = NonFinitePolicy::kReject;
+    else return InvalidArgumentError("--non-finite must be 'drop' or 'reject', got '" + *v + "'");
+  }
+  SYMSCAN_ASSIGN_OR_RETURN(auto mp, f.GetInt("max-points", 1, 4'000'000'000LL));
+  if (mp) ro.max_points = static_cast<std::size_t>(*mp);
+  return ro;
+}
+
+}  // namespace
+
+int RunFeaturesCommand(const std::vector<std::string>& args) {
+  auto flags = Flags::Parse(args, {"out", "epsilon-res", "threads", "seed", "non-finite", "max-points", "normals", "mesh-lines", "log-level"},
+                            {"mls", "quiet"});
+  if (!flags.ok()) return Fail(flags.status(), false);
+  const Flags& f = *flags;
+  if (f.positional().size() != 1 || !f.Get("out")) {
+    std::fprintf(stderr, "usage: symscan features INPUT --out DIR [options]  (see symscan help)\n");
+    return kExitUsage;
+  }
+  auto ro = ReadOptionsFromFlags(f);
+  if (!ro.ok()) return Fail(ro.status(), false);
+  FeaturesOptions fo;
+  auto eps = f.GetDouble("epsilon-res");
+  if (!eps.ok()) return Fail(eps.status(), false);
+  fo.epsilon_res = *eps;
+  auto th = f.GetInt("threads", 0, 1024);
+  if (!th.ok()) return Fail(th.status(), false);
+  if (*th) fo.threads = static_cast<int>(**th);
+  auto seed = f.GetInt("seed", 0, INT64_MAX);
+  if (!seed.ok()) return Fail(seed.status(), false);
+  if (*seed) fo.seed = static_cast<std::uint64_t>(**seed);
+  fo.mls_projection = f.Has("mls");
+  if (auto v = f.Get("normals")) {
+    if (*v == "auto") fo.normals = NormalsMode::kAuto;
+    else if (*v == "estimate") fo.normals = NormalsMode::kEstimate;
+    else return Fail(InvalidArgumentError("--normals must be 'auto' or 'estimate'"), false);
+  }
+  if (auto v = f.Get("mesh-lines")) {
+    if (*v == "exact") fo.mesh_lines = MeshLinesMode::kExact;
+    else if (*v == "mls") fo.mesh_lines = MeshLinesMode::kMls;
+    else return Fail(InvalidArgumentError("--mesh-lines must be 'exact' or 'mls'"), false);
+  }
+  if (auto v = f.Get("log-level")) spdlog::set_level(spdlog::level::from_str(*v));
+  // Parameters are checked before any work (STYLE.md 3: validate, then run).
+  if (Status s = fo.Validate(); !s.ok()) return Fail(s, false);
+
+  ProgressPrinter printer;
+  Progress progress([&](const std::string& stage, int pct) {
+    if (!f.Has("quiet")) printer(stage, pct);
+  });
+  g_progress = &progress;
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+
+  const std::string input = f.positional()[0];
+  const auto t0 = std::chrono::steady_clock::now();
+  auto scan = ReadScan(input, *ro);
+  if (!scan.ok()) return Fail(scan.status(), true);
+  FeaturesOutputInfo info;
+  info.input_path = input;
+  info.format = scan->format;
+  info.input_points = scan->cloud.size();
+  info.dropped_non_finite = scan->dropped_non_finite;
+  info.read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (scan->dropped_non_finite > 0) {
+    spdlog::warn("{}: dropped {} points with NaN/Inf coordinates", input, scan->dropped_non_finite);
+  }
+  if (scan->cloud.empty() && !scan->mesh) {
+    return Fail(InvalidArgumentError(input + " contains no usable points (" + std::to_string(scan->declared_points) +
+                                     " declared, " + std::to_string(scan->dropped_non_finite) + " non-finite)"), true);
+  }
+  auto result = RunFeatures(std::move(scan).value(), fo, progress);
+  printer.Finish();
+  if (!result.ok()) return Fail(result.status(), result.status().code() == StatusCode::kFailedPrecondition);
+  if (Status s = WriteFeaturesOutput(*f.Get("out"), *result, info); !s.ok()) return Fail(s, false);
+  std::fprintf(stderr, "symscan: %zu points, epsilon_res %.6g (%s), %zu line samples, %zu clusters, %zu bases -> %s\n",
+               result->cloud.size(), result->epsilon_res.value, result->epsilon_res.derivation.c_str(),
+               result->lines.size(), result->graph.clusters.size(), result->bases.size(), f.Get("out")->c_str());
+  return kExitOk;
+}
+
+int RunInfoCommand(const std::vector<std::string>& args) {
+  auto flags = Flags::Parse(args, {"non-finite", "max-points"}, {});
+  if (!flags.ok()) return Fail(flags.status(), false);
+  if (flags->positional().size() != 1) {
+    std::fprintf(stderr, "usage: symscan info INPUT\n");
+    return kExitUsage;
+  }
+  auto ro = ReadOptionsFromFlags(*flags);
+  if (!ro.ok()) return Fail(ro.status(), false);
+  const std::string input = flags->positional()[0];
+  auto scan = ReadScan(input, *ro);
+  if (!scan.ok()) return Fail(scan.status(), true);
+  const PointCloud& c = scan->cloud;
+  const Bounds b = ComputeBounds(c.positions);
+  std::printf("file:            %s\n", input.c_str());
+  std::printf("format:          %s\n", scan->format.c_str());
+  std::printf("points:          %zu (declared %zu, dropped non-finite %zu)\n", c.size(), scan->declared_points,
+              scan->dropped_non_finite);
+  std::printf("origin:          %.6f %.6f %.6f\n", c.origin.x(), c.origin.y(), c.origin.z());
+  if (!c.empty()) {
+    std::printf("bounds (rel.):   [%.6g %.6g %.6g] - [%.6g %.6g %.6g]\n", b.min.x(), b.min.y(), b.min.z(), b.max.x(),
+                b.max.y(), b.max.z());
+    std::printf("extent:          %.6g x %.6g x %.6g\n", b.extent().x(), b.extent().y(), b.extent().z());
+  }
+  std::printf("normals:         %s\n", c.has_normals() ? "yes" : "no");
+  std::printf("intensity:       %s\n", c.has_intensity() ? "yes" : "no");
+  std::printf("colors:          %s\n", c.has_colors() ? "yes" : "no");
+  if (c.scanner_position) {
+    std::printf("scanner (rel.):  %.6f %.6f %.6f\n", c.scanner_position->x(), c.scanner_position->y(), c.scanner_position->z());
+  } else {
+    std::printf("scanner:         unknown\n");
+  }
+  if (scan->mesh) std::printf("mesh:            %zu vertices, %zu triangles\n", scan->mesh->vertices.size(), scan->mesh->faces.size());
+  return kExitOk;
+}
+
+}  // namespace symscan::cli

@@ -1,0 +1,49 @@
+// symscan: the command-line tool. Wires subcommands to their implementations.
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "client/cli/exit_codes.h"
+#include "client/cli/local_commands.h"
+
+namespace {
+
+void Usage() {
+  std::fprintf(stderr,
+               "usage: symscan COMMAND [options]\n\n"
+               "local commands:\n"
+               "  features INPUT --out DIR   extract MLS feature lines, feature graph and bases\n"
+               "  info INPUT                 print what a scan or mesh file holds\n\n"
+               "features options:\n"
+               "  --epsilon-res E     resolution (input units); default: max(spacing, noise), estimated\n"
+               "  --threads N         worker threads for TBB and OpenMP (0 = all cores)\n"
+               "  --seed S            seed for randomized sampling orders (default 1)\n"
+               "  --non-finite P      drop|reject points with NaN/Inf coordinates (default drop)\n"
+               "  --max-points N      refuse files declaring more points (default 1e9)\n"
+               "  --normals M         auto (use file normals) | estimate (default auto)\n"
+               "  --mesh-lines M      exact (crease/border/intersection lines) | mls (default exact)\n"
+               "  --mls               quadratic MLS projection before line extraction\n"
+               "  --quiet             no progress output\n"
+               "  --log-level L       trace|debug|info|warn|error (default info)\n\n"
+               "exit codes: 0 ok, 1 failure, 2 usage, 3 bad input file, 4 resources, 130 cancelled\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    Usage();
+    return symscan::cli::kExitUsage;
+  }
+  const std::string cmd = argv[1];
+  const std::vector<std::string> args(argv + 2, argv + argc);
+  if (cmd == "features") return symscan::cli::RunFeaturesCommand(args);
+  if (cmd == "info") return symscan::cli::RunInfoCommand(args);
+  if (cmd == "help" || cmd == "--help" || cmd == "-h") {
+    Usage();
+    return symscan::cli::kExitOk;
+  }
+  std::fprintf(stderr, "symscan: unknown command '%s'\n", cmd.c_str());
+  Usage();
+  return symscan::cli::kExitUsage;
+}

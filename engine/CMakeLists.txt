@@ -1,0 +1,46 @@
+# engine/: geometry algorithms. Never links gRPC or protobuf (checked by a test).
+
+add_library(symscan_core STATIC
+  core/status.cpp
+  core/point_cloud.cpp
+  core/rigid_transform.cpp
+  core/progress.cpp
+  core/threading.cpp
+)
+target_link_libraries(symscan_core PUBLIC Eigen3::Eigen TBB::tbb OpenMP::OpenMP_CXX)
+
+add_library(symscan_io STATIC
+  io/point_sink.cpp
+  io/ply_reader.cpp
+  io/pcd_reader.cpp
+  io/lzf_decompress.cpp
+  io/xyz_reader.cpp
+  io/las_reader.cpp
+  io/mesh_readers.cpp
+  io/read_scan.cpp
+  io/ply_writer.cpp
+  io/pcd_writer.cpp
+  io/json.cpp
+)
+target_link_libraries(symscan_io PUBLIC symscan_core)
+
+add_library(symscan_engine STATIC
+  spatial/kd_tree.cpp
+  preprocess/estimate_sampling.cpp
+  preprocess/poisson_disc_subsample.cpp
+  preprocess/sample_mesh.cpp
+  preprocess/estimate_normals.cpp
+  preprocess/orient_normals.cpp
+  preprocess/local_quadric.cpp
+  preprocess/mls_projection.cpp
+  preprocess/mean_curvature.cpp
+  analysis/slippage.cpp
+  analysis/mls_line_features.cpp
+  analysis/mesh_feature_lines.cpp
+  matching/feature_graph.cpp
+  matching/bases.cpp
+  pipeline/features_pipeline.cpp
+  pipeline/features_output.cpp
+  pipeline/peak_memory.cpp
+)
+target_link_libraries(symscan_engine PUBLIC symscan_io symscan_core spdlog::spdlog PRIVATE symscan_nanoflann)

@@ -1,0 +1,198 @@
+#include "engine/analysis/mls_line_features.h"
+
+#include <atomic>
+#include <cmath>
+#include <optional>
+
+#include <tbb/parallel_for.h>
+
+#include "engine/analysis/slippage.h"
+#include "engine/preprocess/local_quadric.h"
+#include "engine/preprocess/poisson_disc_subsample.h"
+
+namespace symscan {
+
+Status MlsLineOptions::Validate() const {
+  if (!(epsilon_feat > 0) || !std::isfinite(epsilon_feat)) return InvalidArgumentError("MlsLineOptions.epsilon_feat must be > 0");
+  if (!(window_radius_sigmas >= 1 && window_radius_sigmas <= 4)) return InvalidArgumentError("MlsLineOptions.window_radius_sigmas must be in [1, 4]");
+  if (!(max_slippage_ratio > 0 && max_slippage_ratio <= 1)) return InvalidArgumentError("MlsLineOptions.max_slippage_ratio must be in (0, 1]");
+  if (!(min_constraint_ratio >= 0 && min_constraint_ratio < 1)) return InvalidArgumentError("MlsLineOptions.min_constraint_ratio must be in [0, 1)");
+  if (!(max_move > 0)) return InvalidArgumentError("MlsLineOptions.max_move must be > 0");
+  if (max_iterations < 1) return InvalidArgumentError("MlsLineOptions.max_iterations must be >= 1");
+  if (line_search_steps < 2) return InvalidArgumentError("MlsLineOptions.line_search_steps must be >= 2");
+  if (!(min_curvature >= 0)) return InvalidArgumentError("MlsLineOptions.min_curvature must be >= 0");
+  if (!(merge_radius >= 0 && merge_radius <= 1)) return InvalidArgumentError("MlsLineOptions.merge_radius must be in [0, 1]");
+  return Status::Ok();
+}
+
+namespace {
+
+enum class Outcome { kAccepted, kFewNeighbors, kSlippage, kMoved, kFlat };
+
+class Projector {
+ public:
+  Projector(const PointCloud& cloud, const KdTree& tree, const MlsLineOptions& o)
+      : cloud_(cloud), tree_(tree), o_(o), sigma_(o.epsilon_feat),
+        radius_(static_cast<float>(o.epsilon_feat * o.window_radius_sigmas)) {}
+
+  Outcome Project(const Eigen::Vector3d& seed, LineSample& out) {
+    Eigen::Vector3d p = seed;
+    Eigen::Vector3d n;
+    SlippageAnalysis sa;
+    for (int it = 0; it < o_.max_iterations; ++it) {
+      tree_.Radius(p.cast<float>(), radius_, nb_);
+      if (nb_.size() < o_.min_neighbors) return Outcome::kFewNeighbors;
+      sa = AnalyzeSlippageNeighbors(cloud_.positions, cloud_.normals, nb_, p, sigma_);
+      if (!IsOneDimensional(sa)) return Outcome::kSlippage;
+      n = WeightedNormal(p);
+      const SlippableMotion m = sa.Motion(0);
+      Eigen::Vector3d s = m.VelocityAt(p);
+      Eigen::Vector3d d = s.cross(n);
+      if (d.norm() < 1e-12) return Outcome::kSlippage;
+      d.normalize();
+      // Bracketed search for max |H| along d within +-eps_feat of the current point.
+      const double step = sigma_ * o_.max_move / o_.line_search_steps;
+      double best_t = 0, best_h = -1;
+      std::vector<double> hs(2 * o_.line_search_steps + 1, 0.0);
+      for (int k = -o_.line_search_steps; k <= o_.line_search_steps; ++k) {
+        const double h = std::fabs(CurvatureAt(p + k * step * d, n));
+        hs[k + o_.line_search_steps] = h;
+        if (h > best_h) best_h = h, best_t = k * step;
+      }
+      // Parabolic refinement around the discrete maximum.
+      const int kb = static_cast<int>(std::lround(best_t / step)) + o_.line_search_steps;
+      if (kb > 0 && kb < static_cast<int>(hs.size()) - 1) {
+        const double a = hs[kb - 1], b = hs[kb], c = hs[kb + 1];
+        const double den = a - 2 * b + c;
+        if (den < 0) best_t += 0.5 * step * (a - c) / den;
+      }
+      const Eigen::Vector3d next = p + best_t * d;
+      const double moved = (next - p).norm();
+      p = next;
+      if ((p - seed).norm() > o_.max_move * sigma_) return Outcome::kMoved;
+      if (moved < 0.05 * step) break;
+    }
+    // Final point: curvature, surface height, slippage (thesis: "recompute the slippage
+    // analysis at the final feature point and store the first eigenvector").
+    tree_.Radius(p.cast<float>(), radius_, nb_);
+    if (nb_.size() < o_.min_neighbors) return Outcome::kFewNeighbors;
+    n = WeightedNormal(p);
+    const LocalQuadric q = FitLocalQuadric(cloud_.positions, nb_, p, n, sigma_);
+    if (!q.ok || std::fabs(q.mean_curvature) < o_.min_curvature / sigma_) return Outcome::kFlat;
+    if (std::fabs(q.height) < sigma_) p += q.height * n;
+    sa = AnalyzeSlippageNeighbors(cloud_.positions, cloud_.normals, nb_, p, sigma_);
+    if (!IsOneDimensional(sa)) return Outcome::kSlippage;
+    if ((p - seed).norm() > o_.max_move * sigma_) return Outcome::kMoved;
+    const SlippableMotion m = sa.Motion(0);
+    Eigen::Vector3d t = m.VelocityAt(p);
+    t -= n * n.dot(t);
+    if (t.norm() < 1e-12) return Outcome::kSlippage;
+    t.normalize();
+    out.position = p.cast<float>();
+    out.tangent = t.cast<float>();
+    out.normal = n.cast<float>();
+    out.surface_curvature = static_cast<float>(q.mean_curvature);
+    double kappa = m.CurvatureAt(p);
+    // Arcs flatter than the window can resolve are straight lines.
+    if (kappa < 0.1 / (4.0 * sigma_)) kappa = 0;
+    out.line_curvature = static_cast<float>(kappa);
+    if (kappa > 0) {
+      const double w2 = m.rotation.squaredNorm();
+      const Eigen::Vector3d v = m.VelocityAt(p);
+      out.axis = m.rotation.normalized().cast<float>();
+      // Closest point of the screw axis to p: p + (w x v) / |w|^2.
+      out.axis_point = (p + m.rotation.cross(v) / w2).cast<float>();
+    }
+    out.strength = static_cast<float>(1.0 - sa.eigenvalues(0) / std::max(sa.eigenvalues(1), 1e-300));
+    return Outcome::kAccepted;
+  }
+
+ private:
+  bool IsOneDimensional(const SlippageAnalysis& sa) const {
+    const double l1 = sa.eigenvalues(0), l2 = sa.eigenvalues(1), l6 = sa.eigenvalues(5);
+    if (!(l6 > 0)) return false;
+    if (l1 > o_.max_slippage_ratio * l2) return false;
+    return l2 >= o_.min_constraint_ratio * l6;
+  }
+  Eigen::Vector3d WeightedNormal(const Eigen::Vector3d& p) const {
+    const double inv2s2 = 1.0 / (2.0 * sigma_ * sigma_);
+    // Normals may disagree in sign across an edge; align them to the nearest point's normal.
+    std::uint32_t nearest = nb_.front().first;
+    float best = 1e30f;
+    for (const auto& [j, d] : nb_) {
+      const float dd = (cloud_.positions[j].cast<double>() - p).squaredNorm();
+      if (dd < best) best = dd, nearest = j;
+    }
+    const Eigen::Vector3f ref = cloud_.normals[nearest];
+    Eigen::Vector3d acc = Eigen::Vector3d::Zero();
+    for (const auto& [j, d] : nb_) {
+      const Eigen::Vector3f& nj = cloud_.normals[j];
+      const double w = std::exp(-(cloud_.positions[j].cast<double>() - p).squaredNorm() * inv2s2);
+      acc += (nj.dot(ref) < 0 ? -w : w) * nj.cast<double>();
+    }
+    return acc.norm() > 0 ? Eigen::Vector3d(acc.normalized()) : ref.cast<double>();
+  }
+  double CurvatureAt(const Eigen::Vector3d& q, const Eigen::Vector3d& n) {
+    tree_.Radius(q.cast<float>(), radius_, nb2_);
+    if (nb2_.size() < 6) return 0.0;
+    const LocalQuadric fit = FitLocalQuadric(cloud_.positions, nb2_, q, n, sigma_);
+    return fit.ok ? fit.mean_curvature : 0.0;
+  }
+
+  const PointCloud& cloud_;
+  const KdTree& tree_;
+  const MlsLineOptions& o_;
+  double sigma_;
+  float radius_;
+  std::vector<Neighbor> nb_, nb2_;
+};
+
+}  // namespace
+
+StatusOr<MlsLineResult> ExtractMlsLineFeatures(const PointCloud& cloud, const KdTree& tree,
+                                               const MlsLineOptions& options, Progress& progress) {
+  SYMSCAN_RETURN_IF_ERROR(options.Validate());
+  if (!cloud.has_normals()) return FailedPreconditionError("ExtractMlsLineFeatures: the cloud has no normals");
+  SYMSCAN_ASSIGN_OR_RETURN(auto seeds, PoissonDiscSubsample(cloud.positions, {.radius = options.epsilon_feat, .seed = options.seed}));
+  MlsLineResult result;
+  result.seeds = seeds.size();
+  std::vector<std::optional<LineSample>> projected(seeds.size());
+  std::vector<Outcome> outcome(seeds.size(), Outcome::kFlat);
+  std::atomic<std::size_t> done{0};
+  std::atomic<bool> stopped{false};
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, seeds.size(), 64), [&](const tbb::blocked_range<std::size_t>& r) {
+    if (stopped) return;
+    Projector proj(cloud, tree, options);
+    for (std::size_t s = r.begin(); s != r.end(); ++s) {
+      LineSample ls;
+      outcome[s] = proj.Project(cloud.positions[seeds[s]].cast<double>(), ls);
+      if (outcome[s] == Outcome::kAccepted) projected[s] = ls;
+    }
+    const std::size_t d = done.fetch_add(r.size()) + r.size();
+    if (progress.was_interrupted(static_cast<int>(100 * d / std::max<std::size_t>(1, seeds.size())))) stopped = true;
+  });
+  if (stopped) return CancelledError("ExtractMlsLineFeatures: cancelled");
+  std::vector<LineSample> raw;
+  for (std::size_t s = 0; s < seeds.size(); ++s) {
+    switch (outcome[s]) {
+      case Outcome::kAccepted: raw.push_back(*projected[s]); break;
+      case Outcome::kFewNeighbors: ++result.rejected_few_neighbors; break;
+      case Outcome::kSlippage: ++result.rejected_slippage; break;
+      case Outcome::kMoved: ++result.rejected_moved; break;
+      case Outcome::kFlat: ++result.rejected_flat; break;
+    }
+  }
+  if (options.merge_radius > 0 && raw.size() > 1) {
+    std::vector<Eigen::Vector3f> pos(raw.size());
+    for (std::size_t i = 0; i < raw.size(); ++i) pos[i] = raw[i].position;
+    SYMSCAN_ASSIGN_OR_RETURN(auto keep, PoissonDiscSubsample(pos, {.radius = options.merge_radius * options.epsilon_feat, .seed = options.seed + 7}));
+    result.merged = raw.size() - keep.size();
+    result.samples.reserve(keep.size());
+    for (auto i : keep) result.samples.push_back(raw[i]);
+  } else {
+    result.samples = std::move(raw);
+  }
+  return result;
+}
+
+}  // namespace symscan

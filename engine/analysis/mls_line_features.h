@@ -1,0 +1,54 @@
+// ExtractMlsLineFeatures: MLS line features (thesis 4.2.1).
+//
+// Poisson-disc seeds at radius eps_feat are projected, each along s x n (s = translational
+// part of the most slippable motion v_1, n = surface normal), to the local maximum of |mean
+// curvature| of a Gaussian-windowed (sigma = eps_feat) quadric fit; then the slippage is
+// recomputed at the final point, giving the tangent (velocity of v_1) and the line curvature
+// (|rotation| / |velocity| of v_1). Rejections (thesis): lambda_1/lambda_2 > 0.5 (slippable
+// in more than one direction), moved by more than eps_feat, fewer than 40 neighbours.
+// Beyond the thesis: lambda_2/lambda_6 < min_constraint_ratio also rejects (on noisy planes
+// lambda_1 and lambda_2 are both noise and their ratio is random), and near-duplicate samples
+// from seeds on both sides of an edge are merged.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "engine/analysis/line_sample.h"
+#include "engine/core/point_cloud.h"
+#include "engine/core/progress.h"
+#include "engine/core/status.h"
+#include "engine/spatial/kd_tree.h"
+
+namespace symscan {
+
+struct MlsLineOptions {
+  double epsilon_feat = 0;           // window sigma and seed radius (input units); > 0; 5 x eps_res
+  double window_radius_sigmas = 2.0; // neighbourhood truncation, in sigmas; [1, 4]
+  std::size_t min_neighbors = 40;    // thesis 4.2.1
+  double max_slippage_ratio = 0.5;   // reject if lambda_1/lambda_2 above this (thesis 4.2.1); (0, 1]
+  double min_constraint_ratio = 0.005;// reject if lambda_2/lambda_6 below this; [0, 1)
+  double max_move = 1.0;             // reject if moved more than this x eps_feat (thesis 4.2.1); > 0
+  int max_iterations = 3;            // slippage/line-search rounds per seed; >= 1
+  int line_search_steps = 6;         // curvature samples per side of the seed per round; >= 2
+  double min_curvature = 0.1;        // reject if |H| at the maximum < this / eps_feat; >= 0
+  double merge_radius = 0.3;         // samples closer than this x eps_feat are merged; [0, 1]
+  std::uint64_t seed = 1;            // seed order for the Poisson-disc sampling
+  Status Validate() const;
+};
+
+struct MlsLineResult {
+  std::vector<LineSample> samples;
+  std::size_t seeds = 0;
+  std::size_t rejected_few_neighbors = 0;
+  std::size_t rejected_slippage = 0;
+  std::size_t rejected_moved = 0;
+  std::size_t rejected_flat = 0;
+  std::size_t merged = 0;
+};
+
+// `cloud` must have (oriented) normals.
+StatusOr<MlsLineResult> ExtractMlsLineFeatures(const PointCloud& cloud, const KdTree& tree,
+                                               const MlsLineOptions& options, Progress& progress = NullProgress());
+
+}  // namespace symscan

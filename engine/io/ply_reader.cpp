@@ -1,0 +1,283 @@
+#include "engine/io/ply_reader.h"
+
+#include <array>
+#include <cstdint>
+#include <cstring>
+#include <vector>
+
+#include "engine/io/byte_cursor.h"
+#include "engine/io/point_sink.h"
+#include "engine/io/text_cursor.h"
+
+namespace symscan {
+namespace {
+
+using io_internal::ByteCursor;
+using io_internal::TextCursor;
+
+enum class PlyType { kInt8, kUint8, kInt16, kUint16, kInt32, kUint32, kFloat32, kFloat64, kInvalid };
+
+PlyType ParseType(std::string_view t) {
+  if (t == "char" || t == "int8") return PlyType::kInt8;
+  if (t == "uchar" || t == "uint8") return PlyType::kUint8;
+  if (t == "short" || t == "int16") return PlyType::kInt16;
+  if (t == "ushort" || t == "uint16") return PlyType::kUint16;
+  if (t == "int" || t == "int32") return PlyType::kInt32;
+  if (t == "uint" || t == "uint32") return PlyType::kUint32;
+  if (t == "float" || t == "float32") return PlyType::kFloat32;
+  if (t == "double" || t == "float64") return PlyType::kFloat64;
+  return PlyType::kInvalid;
+}
+
+std::size_t TypeSize(PlyType t) {
+  switch (t) {
+    case PlyType::kInt8: case PlyType::kUint8: return 1;
+    case PlyType::kInt16: case PlyType::kUint16: return 2;
+    case PlyType::kInt32: case PlyType::kUint32: case PlyType::kFloat32: return 4;
+    case PlyType::kFloat64: return 8;
+    case PlyType::kInvalid: return 0;
+  }
+  return 0;
+}
+
+struct Property {
+  std::string name;
+  PlyType type = PlyType::kInvalid;
+  bool is_list = false;
+  PlyType count_type = PlyType::kInvalid;
+};
+
+struct Element {
+  std::string name;
+  std::uint64_t count = 0;
+  std::vector<Property> properties;
+};
+
+enum class Format { kAscii, kBinaryLe, kBinaryBe };
+
+// Reads one binary scalar as double; false when the data ends.
+bool ReadBinary(ByteCursor& c, PlyType t, bool be, double& out) {
+  switch (t) {
+    case PlyType::kInt8: { std::int8_t v; if (!c.Read(v, be)) return false; out = v; return true; }
+    case PlyType::kUint8: { std::uint8_t v; if (!c.Read(v, be)) return false; out = v; return true; }
+    case PlyType::kInt16: { std::int16_t v; if (!c.Read(v, be)) return false; out = v; return true; }
+    case PlyType::kUint16: { std::uint16_t v; if (!c.Read(v, be)) return false; out = v; return true; }
+    case PlyType::kInt32: { std::int32_t v; if (!c.Read(v, be)) return false; out = v; return true; }
+    case PlyType::kUint32: { std::uint32_t v; if (!c.Read(v, be)) return false; out = v; return true; }
+    case PlyType::kFloat32: { float v; if (!c.Read(v, be)) return false; out = v; return true; }
+    case PlyType::kFloat64: { double v; if (!c.Read(v, be)) return false; out = v; return true; }
+    case PlyType::kInvalid: return false;
+  }
+  return false;
+}
+
+// Abstracts ascii vs binary value streams.
+class ValueReader {
+ public:
+  ValueReader(Format f, const char* b, const char* e) : format_(f), bin_(b, e), text_(b, e) {}
+  bool Next(PlyType t, double& out) {
+    if (format_ == Format::kAscii) return io_internal::ParseDouble(text_.Token(), out);
+    return ReadBinary(bin_, t, format_ == Format::kBinaryBe, out);
+  }
+  std::size_t remaining() const {
+    return format_ == Format::kAscii ? 0 : bin_.remaining();
+  }
+
+ private:
+  Format format_;
+  ByteCursor bin_;
+  TextCursor text_;
+};
+
+int FindProperty(const Element& e, std::initializer_list<const char*> names) {
+  for (const char* n : names)
+    for (std::size_t i = 0; i < e.properties.size(); ++i)
+      if (!e.properties[i].is_list && e.properties[i].name == n) return static_cast<int>(i);
+  return -1;
+}
+
+std::size_t MinRecordBytes(const Element& e, Format f) {
+  std::size_t bytes = 0;
+  for (const auto& p : e.properties) {
+    if (f == Format::kAscii) bytes += 2;  // a digit and a separator at the least
+    else bytes += p.is_list ? TypeSize(p.count_type) : TypeSize(p.type);
+  }
+  return bytes;
+}
+
+}  // namespace
+
+StatusOr<ScanData> ReadPly(std::string_view data, const std::string& name, const ReadOptions& options) {
+  const std::string R = "ReadPly";
+  TextCursor header(data);
+  if (header.Line() != "ply") return InvalidArgumentError(R + ": " + name + " does not start with 'ply'");
+  Format format = Format::kAscii;
+  bool have_format = false;
+  std::vector<Element> elements;
+  bool ended = false;
+  while (!header.at_end()) {
+    const std::string_view line = header.Line();
+    TextCursor lc(line);
+    const std::string_view kw = lc.Token();
+    if (kw.empty() || kw == "comment" || kw == "obj_info") continue;
+    if (kw == "format") {
+      const auto f = lc.Token();
+      if (f == "ascii") format = Format::kAscii;
+      else if (f == "binary_little_endian") format = Format::kBinaryLe;
+      else if (f == "binary_big_endian") format = Format::kBinaryBe;
+      else return InvalidArgumentError(R + ": unknown format '" + std::string(f) + "' in " + name);
+      have_format = true;
+    } else if (kw == "element") {
+      Element e;
+      e.name = std::string(lc.Token());
+      if (!io_internal::ParseInt(lc.Token(), e.count)) {
+        return InvalidArgumentError(R + ": bad count for element '" + e.name + "' in " + name);
+      }
+      elements.push_back(std::move(e));
+    } else if (kw == "property") {
+      if (elements.empty()) return InvalidArgumentError(R + ": property before any element in " + name);
+      Property p;
+      auto t = lc.Token();
+      if (t == "list") {
+        p.is_list = true;
+        p.count_type = ParseType(lc.Token());
+        p.type = ParseType(lc.Token());
+        if (p.count_type == PlyType::kInvalid || p.count_type == PlyType::kFloat32 ||
+            p.count_type == PlyType::kFloat64) {
+          return InvalidArgumentError(R + ": bad list count type in " + name);
+        }
+      } else {
+        p.type = ParseType(t);
+      }
+      if (p.type == PlyType::kInvalid) return InvalidArgumentError(R + ": unknown property type in " + name);
+      p.name = std::string(lc.Token());
+      elements.back().properties.push_back(std::move(p));
+    } else if (kw == "end_header") {
+      ended = true;
+      break;
+    } else {
+      return InvalidArgumentError(R + ": unexpected header line '" + std::string(line.substr(0, 60)) + "' in " + name);
+    }
+  }
+  if (!ended) return DataLossError(R + ": " + name + " has no end_header (truncated header)");
+  if (!have_format) return InvalidArgumentError(R + ": " + name + " has no format line");
+
+  const char* body = header.data();
+  const char* end = data.data() + data.size();
+  ValueReader values(format, body, end);
+  ScanData out;
+  out.format = std::string("ply/") + (format == Format::kAscii ? "ascii" : format == Format::kBinaryLe ? "binary_little_endian" : "binary_big_endian");
+  io_internal::PointSink sink(options, R, name);
+  std::vector<std::array<std::uint32_t, 3>> faces;
+  bool has_faces = false;
+  std::size_t vertex_records = 0;
+  const std::uint64_t body_bytes = static_cast<std::uint64_t>(end - body);
+  // Counts are checked against all the bytes left, so a lying header fails before allocating.
+  for (const Element& e : elements) {
+    const bool is_vertex = e.name == "vertex";
+    const bool is_face = e.name == "face";
+    SYMSCAN_RETURN_IF_ERROR(io_internal::CheckDeclaredCount(
+        R, name, (e.name + " records").c_str(), e.count,
+        is_face ? options.max_faces : is_vertex ? options.max_points : UINT64_MAX, body_bytes,
+        std::max<std::size_t>(1, MinRecordBytes(e, format))));
+  }
+  for (const Element& e : elements) {
+    const bool is_vertex = e.name == "vertex";
+    const bool is_face = e.name == "face";
+    int ix = -1, iy = -1, iz = -1, inx = -1, iny = -1, inz = -1, ii = -1, ir = -1, ig = -1, ib = -1, ifl = -1;
+    if (is_vertex) {
+      ix = FindProperty(e, {"x"});
+      iy = FindProperty(e, {"y"});
+      iz = FindProperty(e, {"z"});
+      if (ix < 0 || iy < 0 || iz < 0) return InvalidArgumentError(R + ": vertex element of " + name + " lacks x, y or z");
+      inx = FindProperty(e, {"nx", "normal_x"});
+      iny = FindProperty(e, {"ny", "normal_y"});
+      inz = FindProperty(e, {"nz", "normal_z"});
+      ii = FindProperty(e, {"intensity", "scalar_intensity", "scalar_Intensity"});
+      ir = FindProperty(e, {"red", "diffuse_red", "r"});
+      ig = FindProperty(e, {"green", "diffuse_green", "g"});
+      ib = FindProperty(e, {"blue", "diffuse_blue", "b"});
+      const bool has_n = inx >= 0 && iny >= 0 && inz >= 0;
+      const bool has_c = ir >= 0 && ig >= 0 && ib >= 0;
+      if (!has_n) inx = -1;
+      if (!has_c) ir = -1;
+      sink.Reserve(e.count, has_n, ii >= 0, has_c);
+      sink.TrackIndexMap();
+      out.declared_points = e.count;
+    }
+    if (is_face) {
+      for (std::size_t i = 0; i < e.properties.size(); ++i)
+        if (e.properties[i].is_list && (e.properties[i].name == "vertex_indices" || e.properties[i].name == "vertex_index"))
+          ifl = static_cast<int>(i);
+      has_faces = ifl >= 0;
+      if (has_faces) faces.reserve(e.count);
+    }
+    std::vector<double> rec(e.properties.size(), 0.0);
+    std::vector<std::uint32_t> poly;
+    for (std::uint64_t r = 0; r < e.count; ++r) {
+      for (std::size_t pi = 0; pi < e.properties.size(); ++pi) {
+        const Property& p = e.properties[pi];
+        if (!p.is_list) {
+          if (!values.Next(p.type, rec[pi])) {
+            return DataLossError(R + ": " + name + " ends inside " + e.name + " record " + std::to_string(r) +
+                                 " of " + std::to_string(e.count) + " (truncated or malformed)");
+          }
+          continue;
+        }
+        double cnt = 0;
+        if (!values.Next(p.count_type, cnt) || cnt < 0 || cnt > 1e6) {
+          return DataLossError(R + ": bad or missing list length in " + e.name + " record " + std::to_string(r) + " of " + name);
+        }
+        const auto n = static_cast<std::size_t>(cnt);
+        const bool want = static_cast<int>(pi) == ifl;
+        if (want) poly.clear();
+        for (std::size_t k = 0; k < n; ++k) {
+          double v = 0;
+          if (!values.Next(p.type, v)) {
+            return DataLossError(R + ": " + name + " ends inside list of " + e.name + " record " + std::to_string(r));
+          }
+          if (want) {
+            if (!(v >= 0 && v < 4294967295.0)) {
+              return InvalidArgumentError(R + ": negative or huge vertex index in face " + std::to_string(r) + " of " + name);
+            }
+            poly.push_back(static_cast<std::uint32_t>(v));
+          }
+        }
+        if (want) {
+          for (std::size_t k = 2; k < poly.size(); ++k) faces.push_back({poly[0], poly[k - 1], poly[k]});
+        }
+      }
+      if (is_vertex) {
+        const Eigen::Vector3d xyz(rec[ix], rec[iy], rec[iz]);
+        Eigen::Vector3d n;
+        float inten = 0;
+        std::array<std::uint8_t, 3> col{};
+        if (inx >= 0) n = Eigen::Vector3d(rec[inx], rec[iny], rec[inz]);
+        if (ii >= 0) inten = static_cast<float>(rec[ii]);
+        if (ir >= 0) {
+          auto to8 = [](double v) { return static_cast<std::uint8_t>(std::clamp(v, 0.0, 255.0)); };
+          col = {to8(rec[ir]), to8(rec[ig]), to8(rec[ib])};
+        }
+        if (!sink.Add(r, xyz, inx >= 0 ? &n : nullptr, ii >= 0 ? &inten : nullptr, ir >= 0 ? &col : nullptr)) {
+          return sink.status();
+        }
+        ++vertex_records;
+      }
+    }
+  }
+  out.dropped_non_finite = sink.dropped();
+  if (has_faces) {
+    SYMSCAN_RETURN_IF_ERROR(io_internal::RemapFaces(R, name, &sink.index_map(), vertex_records, faces));
+  }
+  out.cloud = sink.TakeCloud();
+  if (has_faces && !faces.empty()) {
+    TriangleMesh mesh;
+    mesh.origin = out.cloud.origin;
+    mesh.vertices = out.cloud.positions;
+    mesh.faces = std::move(faces);
+    out.mesh = std::move(mesh);
+  }
+  return out;
+}
+
+}  // namespace symscan

@@ -1,0 +1,31 @@
+// WriteFeaturesOutput: the on-disk contract of `symscan features INPUT --out DIR`:
+//   DIR/lines.ply  line samples, binary PLY: x y z (input coordinates minus origin), nx ny nz,
+//                  tx ty tz (tangent), line_curvature, surface_curvature, strength, cluster
+//   DIR/bases.json the bases (corner, frame, clusters, descriptor)
+//   DIR/stats.json counts, origin, spacing, noise, epsilon_res and its derivation, seconds per
+//                  stage, peak memory
+// The directory is created if missing; every file is written atomically.
+#pragma once
+
+#include <string>
+
+#include "engine/core/status.h"
+#include "engine/io/json.h"
+#include "engine/pipeline/features_pipeline.h"
+
+namespace symscan {
+
+struct FeaturesOutputInfo {
+  std::string input_path;
+  std::string format;
+  std::size_t input_points = 0;
+  std::size_t dropped_non_finite = 0;
+  double read_seconds = 0;
+};
+
+// stats.json as a Json value (also sent over the service).
+Json FeaturesStatsJson(const FeaturesResult& result, const FeaturesOutputInfo& info);
+
+Status WriteFeaturesOutput(const std::string& dir, const FeaturesResult& result, const FeaturesOutputInfo& info);
+
+}  // namespace symscan

@@ -1,0 +1,165 @@
+#include "engine/pipeline/features_pipeline.h"
+
+#include <chrono>
+#include <cmath>
+
+#include <spdlog/spdlog.h>
+
+#include "engine/core/threading.h"
+#include "engine/pipeline/peak_memory.h"
+#include "engine/preprocess/estimate_normals.h"
+#include "engine/preprocess/mean_curvature.h"
+#include "engine/preprocess/mls_projection.h"
+#include "engine/preprocess/orient_normals.h"
+#include "engine/spatial/kd_tree.h"
+
+namespace symscan {
+
+Status FeaturesOptions::Validate() const {
+  if (epsilon_res && (!(*epsilon_res > 0) || !std::isfinite(*epsilon_res)))
+    return InvalidArgumentError("epsilon_res must be a positive finite length");
+  if (!(epsilon_feat_factor >= 1 && epsilon_feat_factor <= 50)) return InvalidArgumentError("epsilon_feat_factor must be in [1, 50]");
+  if (normal_k_neighbors < 3 || normal_k_neighbors > 1000) return InvalidArgumentError("normal_k_neighbors must be in [3, 1000]");
+  if (!(normal_sigma_spacings > 0)) return InvalidArgumentError("normal_sigma_spacings must be > 0");
+  if (curvature_k_neighbors < 6 || curvature_k_neighbors > 1000) return InvalidArgumentError("curvature_k_neighbors must be in [6, 1000]");
+  if (threads < 0 || threads > 1024) return InvalidArgumentError("threads must be in [0, 1024]");
+  SYMSCAN_RETURN_IF_ERROR(sampling.Validate());
+  SYMSCAN_RETURN_IF_ERROR(mesh_sampling.Validate());
+  SYMSCAN_RETURN_IF_ERROR(bases.Validate());
+  // Fields derived at run time (eps_feat, tolerances) are validated once filled in.
+  MlsLineOptions l = lines;
+  l.epsilon_feat = 1;
+  SYMSCAN_RETURN_IF_ERROR(l.Validate());
+  FeatureGraphOptions g = graph;
+  g.distance_tolerance = g.curvature_tolerance = 1;
+  SYMSCAN_RETURN_IF_ERROR(g.Validate());
+  return Status::Ok();
+}
+
+namespace {
+
+class StageClock {
+ public:
+  StageClock(FeaturesResult& r, Progress& p) : r_(r), p_(p) {}
+  void Begin(const std::string& stage) {
+    stage_ = stage;
+    p_.start(stage);
+    t0_ = std::chrono::steady_clock::now();
+  }
+  void End() {
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+    r_.timings.push_back({stage_, s});
+    p_.end();
+    spdlog::debug("features: {} took {:.3f} s", stage_, s);
+  }
+
+ private:
+  FeaturesResult& r_;
+  Progress& p_;
+  std::string stage_;
+  std::chrono::steady_clock::time_point t0_;
+};
+
+}  // namespace
+
+StatusOr<FeaturesResult> RunFeatures(ScanData input, const FeaturesOptions& options, Progress& progress) {
+  SYMSCAN_RETURN_IF_ERROR(options.Validate());
+  ThreadLimit threads(options.threads);
+  FeaturesResult r;
+  StageClock clock(r, progress);
+  try {
+    if (input.mesh && !input.mesh->faces.empty()) {
+      clock.Begin("sample_mesh");
+      MeshSamplingOptions mo = options.mesh_sampling;
+      mo.seed = options.seed;
+      SYMSCAN_ASSIGN_OR_RETURN(auto ms, SampleMesh(*input.mesh, mo, progress));
+      r.cloud = std::move(ms.cloud);
+      r.from_mesh = true;
+      clock.End();
+    } else {
+      r.cloud = std::move(input.cloud);
+    }
+    if (r.cloud.size() < 50) {
+      return FailedPreconditionError("RunFeatures: the input has " + std::to_string(r.cloud.size()) +
+                                     " usable points; at least 50 are needed");
+    }
+    clock.Begin("kd_tree");
+    auto tree = std::make_unique<KdTree>(r.cloud.positions);
+    clock.End();
+
+    clock.Begin("estimate_sampling");
+    SamplingEstimateOptions so = options.sampling;
+    so.seed = options.seed;
+    SYMSCAN_ASSIGN_OR_RETURN(r.sampling, EstimateSampling(r.cloud, *tree, so));
+    SYMSCAN_ASSIGN_OR_RETURN(r.epsilon_res, ChooseEpsilonRes(r.sampling, options.epsilon_res));
+    r.epsilon_feat = options.epsilon_feat_factor * r.epsilon_res.value;
+    clock.End();
+    spdlog::info("features: {} points, epsilon_res = {:.6g} ({})", r.cloud.size(), r.epsilon_res.value,
+                 r.epsilon_res.derivation);
+    if (progress.was_interrupted()) return CancelledError("RunFeatures: cancelled");
+
+    if (!r.cloud.has_normals() || options.normals == NormalsMode::kEstimate) {
+      clock.Begin("normals");
+      SYMSCAN_ASSIGN_OR_RETURN(auto normals, EstimateNormals(r.cloud, *tree,
+                                                             {.k_neighbors = options.normal_k_neighbors,
+                                                              .sigma = options.normal_sigma_spacings * r.sampling.spacing},
+                                                             progress));
+      clock.End();
+      clock.Begin("orient_normals");
+      SYMSCAN_ASSIGN_OR_RETURN(r.cloud.normals, OrientNormals(r.cloud, *tree, std::move(normals),
+                                                              {.scanner_position = r.cloud.scanner_position}, progress));
+      r.normals_estimated = true;
+      clock.End();
+    }
+    if (options.mls_projection) {
+      clock.Begin("mls_projection");
+      SYMSCAN_ASSIGN_OR_RETURN(r.cloud, MlsProject(r.cloud, *tree, {.sigma = 2.0 * r.sampling.spacing}, progress));
+      tree = std::make_unique<KdTree>(r.cloud.positions);
+      clock.End();
+    }
+    clock.Begin("mean_curvature");
+    SYMSCAN_ASSIGN_OR_RETURN(r.mean_curvature, EstimateMeanCurvature(r.cloud, *tree,
+                                                                     {.k_neighbors = options.curvature_k_neighbors,
+                                                                      .sigma = options.normal_sigma_spacings * r.sampling.spacing},
+                                                                     progress));
+    clock.End();
+
+    if (r.from_mesh && options.mesh_lines == MeshLinesMode::kExact) {
+      clock.Begin("mesh_feature_lines");
+      MeshFeatureLineOptions mo = options.mesh_feature_lines;
+      mo.spacing = 0.5 * r.epsilon_feat;
+      SYMSCAN_ASSIGN_OR_RETURN(r.mesh_line_stats, ExtractMeshFeatureLines(*input.mesh, mo, progress));
+      r.lines = std::move(r.mesh_line_stats.samples);
+      r.mesh_line_stats.samples.clear();
+      clock.End();
+    } else {
+      clock.Begin("line_features");
+      MlsLineOptions lo = options.lines;
+      lo.epsilon_feat = r.epsilon_feat;
+      lo.seed = options.seed;
+      SYMSCAN_ASSIGN_OR_RETURN(r.line_stats, ExtractMlsLineFeatures(r.cloud, *tree, lo, progress));
+      r.lines = std::move(r.line_stats.samples);
+      r.line_stats.samples.clear();
+      clock.End();
+    }
+
+    clock.Begin("feature_graph");
+    FeatureGraphOptions go = options.graph;
+    go.distance_tolerance = r.epsilon_res.value;
+    go.curvature_tolerance = 0.1 / r.epsilon_feat;
+    SYMSCAN_ASSIGN_OR_RETURN(r.graph, BuildFeatureGraph(r.lines, go, progress));
+    clock.End();
+
+    clock.Begin("bases");
+    SYMSCAN_ASSIGN_OR_RETURN(r.bases, ExtractBases(r.lines, r.graph, options.bases));
+    clock.End();
+  } catch (const std::bad_alloc&) {
+    return ResourceExhaustedError("RunFeatures: out of memory");
+  } catch (const std::exception& e) {
+    return InternalError(std::string("RunFeatures: ") + e.what());
+  }
+  r.peak_memory_mb = PeakMemoryMb();
+  return r;
+}
+
+}  // namespace symscan

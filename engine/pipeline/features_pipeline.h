@@ -1,0 +1,81 @@
+// RunFeatures: the feature stage of symscan, from a read scan to line features, the feature
+// graph and bases (thesis 3.1 preprocessing, 4.2 feature extraction, 5.2.1 mesh lines).
+//
+// Stages: mesh sampling (meshes only) -> k-d tree -> spacing/noise estimate -> epsilon_res
+// -> normals (estimated unless the file has them) -> orientation -> optional MLS projection
+// -> mean curvature -> MLS line features (or exact mesh lines) -> feature graph -> bases.
+// Length parameters derive from epsilon_res as in thesis 4.7.5 (eps_feat = 5 eps_res).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "engine/analysis/mesh_feature_lines.h"
+#include "engine/analysis/mls_line_features.h"
+#include "engine/core/progress.h"
+#include "engine/core/status.h"
+#include "engine/io/scan_data.h"
+#include "engine/matching/bases.h"
+#include "engine/matching/feature_graph.h"
+#include "engine/preprocess/estimate_sampling.h"
+#include "engine/preprocess/sample_mesh.h"
+
+namespace symscan {
+
+enum class NormalsMode {
+  kAuto,      // use the file's normals when present, else estimate
+  kEstimate,  // always estimate (PCA, Gaussian weights)
+};
+
+enum class MeshLinesMode {
+  kExact,     // meshes: crease/border/intersection lines from the triangles (thesis 5.2.1)
+  kMls,       // meshes: MLS line features on the sampled points, as for scans
+};
+
+struct FeaturesOptions {
+  std::optional<double> epsilon_res;  // --epsilon-res; unset = max(spacing, noise) (estimated)
+  double epsilon_feat_factor = 5.0;   // eps_feat = factor x eps_res (thesis 4.7.5); [1, 50]
+  NormalsMode normals = NormalsMode::kAuto;
+  int normal_k_neighbors = 16;        // PCA neighbourhood (thesis 3.1 uses a Gaussian, sigma below)
+  double normal_sigma_spacings = 1.5; // Gaussian sigma in median spacings (thesis 3.1); > 0
+  int curvature_k_neighbors = 24;     // per-point mean-curvature fit neighbourhood
+  bool mls_projection = false;        // --mls: quadratic MLS smoothing before line extraction
+  MeshLinesMode mesh_lines = MeshLinesMode::kExact;
+  int threads = 0;                    // 0 = all cores; caps TBB and OpenMP
+  std::uint64_t seed = 1;             // --seed: sampling orders
+  SamplingEstimateOptions sampling;
+  MeshSamplingOptions mesh_sampling;
+  MlsLineOptions lines;               // epsilon_feat and seed are filled in from the above
+  FeatureGraphOptions graph;          // tolerances are filled in from eps_res / eps_feat
+  BaseOptions bases;
+  MeshFeatureLineOptions mesh_feature_lines;  // spacing is filled in (eps_feat / 2)
+  Status Validate() const;
+};
+
+struct StageTiming {
+  std::string stage;
+  double seconds = 0;
+};
+
+struct FeaturesResult {
+  PointCloud cloud;                   // the processed cloud (normals always present)
+  std::vector<float> mean_curvature;  // per point of `cloud`
+  bool from_mesh = false;
+  SamplingEstimate sampling;
+  EpsilonResChoice epsilon_res;
+  double epsilon_feat = 0;
+  bool normals_estimated = false;
+  std::vector<LineSample> lines;
+  MlsLineResult line_stats;           // samples moved into `lines`
+  MeshFeatureLineResult mesh_line_stats;
+  FeatureGraph graph;
+  std::vector<Base> bases;
+  std::vector<StageTiming> timings;
+  double peak_memory_mb = 0;
+};
+
+StatusOr<FeaturesResult> RunFeatures(ScanData input, const FeaturesOptions& options, Progress& progress = NullProgress());
+
+}  // namespace symscan

@@ -1,0 +1,110 @@
+#include "engine/preprocess/estimate_sampling.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <sstream>
+
+#include <Eigen/Eigenvalues>
+#include <tbb/parallel_for.h>
+
+namespace symscan {
+
+Status SamplingEstimateOptions::Validate() const {
+  if (max_samples < 1) return InvalidArgumentError("SamplingEstimateOptions.max_samples must be >= 1");
+  if (k_neighbors < 6 || k_neighbors > 1000) return InvalidArgumentError("SamplingEstimateOptions.k_neighbors must be in [6, 1000]");
+  return Status::Ok();
+}
+
+StatusOr<SamplingEstimate> EstimateSampling(const PointCloud& cloud, const KdTree& tree,
+                                            const SamplingEstimateOptions& options) {
+  SYMSCAN_RETURN_IF_ERROR(options.Validate());
+  const std::size_t n = cloud.size();
+  if (n < static_cast<std::size_t>(options.k_neighbors)) {
+    return FailedPreconditionError("EstimateSampling: the cloud has " + std::to_string(n) + " points, at least " +
+                                   std::to_string(options.k_neighbors) + " are needed");
+  }
+  std::vector<std::uint32_t> ids;
+  if (n <= options.max_samples) {
+    ids.resize(n);
+    std::iota(ids.begin(), ids.end(), 0u);
+  } else {
+    std::mt19937_64 rng(options.seed);
+    std::uniform_int_distribution<std::uint32_t> pick(0, static_cast<std::uint32_t>(n - 1));
+    ids.resize(options.max_samples);
+    for (auto& i : ids) i = pick(rng);
+  }
+  std::vector<double> spacing(ids.size(), -1.0), noise(ids.size(), -1.0);
+  const int k = options.k_neighbors;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, ids.size(), 256), [&](const tbb::blocked_range<std::size_t>& range) {
+    std::vector<Neighbor> nb;
+    for (std::size_t s = range.begin(); s != range.end(); ++s) {
+      const Eigen::Vector3f& p = cloud.positions[ids[s]];
+      tree.Knn(p, static_cast<std::size_t>(k), nb);
+      if (nb.size() < 6) continue;
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (const auto& [j, d] : nb) mean += cloud.positions[j].cast<double>();
+      mean /= static_cast<double>(nb.size());
+      Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+      for (const auto& [j, d] : nb) {
+        const Eigen::Vector3d q = cloud.positions[j].cast<double>() - mean;
+        cov += q * q.transpose();
+      }
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+      es.computeDirect(cov);
+      const Eigen::Vector3d normal = es.eigenvectors().col(0);
+      const double dof = static_cast<double>(nb.size()) - 3.0;
+      noise[s] = std::sqrt(std::max(0.0, es.eigenvalues()(0)) / dof);
+      double best = 1e300;
+      for (const auto& [j, d] : nb) {
+        if (j == ids[s]) continue;
+        Eigen::Vector3d v = (cloud.positions[j] - p).cast<double>();
+        v -= normal * normal.dot(v);
+        const double t = v.norm();
+        if (t > 0.0) best = std::min(best, t);
+      }
+      if (best < 1e300) spacing[s] = best;
+    }
+  });
+  auto median = [](std::vector<double>& v) {
+    v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return x < 0; }), v.end());
+    if (v.empty()) return -1.0;
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  SamplingEstimate out;
+  out.samples_used = ids.size();
+  out.spacing = median(spacing);
+  const double m = median(noise);
+  if (out.spacing <= 0 || m < 0) {
+    return FailedPreconditionError("EstimateSampling: all points coincide; no spacing can be measured");
+  }
+  // The median of sqrt(chi^2_nu / nu) is below 1; Wilson-Hilferty gives its value.
+  const double nu = static_cast<double>(k) - 3.0;
+  const double median_factor = std::sqrt(std::pow(1.0 - 2.0 / (9.0 * nu), 3.0));
+  out.noise = m / median_factor;
+  return out;
+}
+
+StatusOr<EpsilonResChoice> ChooseEpsilonRes(const SamplingEstimate& estimate, std::optional<double> user_value) {
+  EpsilonResChoice c;
+  std::ostringstream s;
+  s.precision(6);
+  if (user_value) {
+    if (!(*user_value > 0) || !std::isfinite(*user_value)) {
+      return InvalidArgumentError("epsilon_res must be a positive finite length, got " + std::to_string(*user_value));
+    }
+    c.value = *user_value;
+    c.estimated = false;
+    s << "user-supplied (estimates were spacing=" << estimate.spacing << ", noise=" << estimate.noise << ")";
+  } else {
+    c.value = std::max(estimate.spacing, estimate.noise);
+    s << "max(spacing=" << estimate.spacing << ", noise=" << estimate.noise << ") = "
+      << (estimate.spacing >= estimate.noise ? "spacing" : "noise");
+  }
+  c.derivation = s.str();
+  return c;
+}
+
+}  // namespace symscan

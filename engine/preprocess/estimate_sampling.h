@@ -1,0 +1,47 @@
+// EstimateSampling: sample spacing and noise level of a scan (thesis 4.7.5 asks for
+// "the sample spacing or the noise level, whatever is larger" as epsilon_res; the thesis
+// sets it by hand, symscan estimates it) and ChooseEpsilonRes.
+//
+// Spacing: median over random sample points of the nearest-neighbour distance measured in the
+// local PCA tangent plane (so normal-direction noise does not inflate it).
+// Noise: median over sample points of the RMS residual of a PCA plane fit to k neighbours,
+// corrected for the 3 fitted degrees of freedom and for the median's bias.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "engine/core/point_cloud.h"
+#include "engine/core/status.h"
+#include "engine/spatial/kd_tree.h"
+
+namespace symscan {
+
+struct SamplingEstimateOptions {
+  std::size_t max_samples = 20000;  // points examined (random subset); >= 1
+  int k_neighbors = 16;             // neighbourhood for the plane fit; >= 6
+  std::uint64_t seed = 1;           // subset selection
+  Status Validate() const;
+};
+
+struct SamplingEstimate {
+  double spacing = 0;  // median tangent-plane nearest-neighbour distance (input units)
+  double noise = 0;    // estimated std. dev. of normal-direction noise (input units)
+  std::size_t samples_used = 0;
+};
+
+StatusOr<SamplingEstimate> EstimateSampling(const PointCloud& cloud, const KdTree& tree,
+                                            const SamplingEstimateOptions& options = {});
+
+// The resolution parameter epsilon_res and how it was obtained.
+struct EpsilonResChoice {
+  double value = 0;
+  bool estimated = true;      // false when the user gave it
+  std::string derivation;     // e.g. "max(spacing=0.0102, noise=0.0031) = spacing"
+};
+
+// epsilon_res = max(spacing, noise) unless `user_value` is set (which must be > 0).
+StatusOr<EpsilonResChoice> ChooseEpsilonRes(const SamplingEstimate& estimate, std::optional<double> user_value);
+
+}  // namespace symscan

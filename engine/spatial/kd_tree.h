@@ -1,0 +1,39 @@
+// KdTree: 3D nearest-neighbour and radius queries over a fixed set of float points
+// (nanoflann inside; the header stays free of it). Queries are const and thread-safe.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace symscan {
+
+// One query result: point index and squared distance.
+using Neighbor = std::pair<std::uint32_t, float>;
+
+class KdTree {
+ public:
+  // Keeps a reference to `points`, which must outlive the tree and stay unchanged.
+  explicit KdTree(const std::vector<Eigen::Vector3f>& points);
+  ~KdTree();
+  KdTree(const KdTree&) = delete;
+  KdTree& operator=(const KdTree&) = delete;
+
+  std::size_t size() const;
+  const std::vector<Eigen::Vector3f>& points() const { return points_; }
+
+  // The k nearest points to q (including q itself if it is in the set), nearest first.
+  void Knn(const Eigen::Vector3f& q, std::size_t k, std::vector<Neighbor>& out) const;
+  // All points within `radius` of q; sorted by distance when `sorted`.
+  void Radius(const Eigen::Vector3f& q, float radius, std::vector<Neighbor>& out, bool sorted = false) const;
+
+ private:
+  const std::vector<Eigen::Vector3f>& points_;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace symscan

@@ -1,0 +1,8 @@
+add_library(symscan_testing STATIC support/synthetic_shapes.cpp)
+target_link_libraries(symscan_testing PUBLIC symscan_core)
+function(symscan_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE symscan_engine symscan_testing GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+symscan_test(analysis_test engine/analysis/slippage_test.cpp engine/analysis/mls_line_features_test.cpp)

@@ -1,0 +1,118 @@
+// MLS line features on shapes with known answers (thesis 4.2.1).
+#include "engine/analysis/mls_line_features.h"
+
+#include <gtest/gtest.h>
+
+#include "tests/support/synthetic_shapes.h"
+
+namespace symscan {
+namespace {
+
+using testing::SampleOptions;
+
+constexpr double kSpacing = 0.01;
+constexpr double kEpsFeat = 5 * kSpacing;
+
+MlsLineResult Extract(const PointCloud& c) {
+  KdTree tree(c.positions);
+  auto r = ExtractMlsLineFeatures(c, tree, {.epsilon_feat = kEpsFeat});
+  EXPECT_TRUE(r.ok()) << r.status().ToString();
+  return r.ok() ? *r : MlsLineResult{};
+}
+
+// Distance from p to the nearest of the 12 edges of the box [0,s]^3, and that edge's axis.
+double DistanceToBoxEdge(const Eigen::Vector3f& p, const Eigen::Vector3f& s, int* axis) {
+  double best = 1e9;
+  for (int ax = 0; ax < 3; ++ax) {
+    const int u = (ax + 1) % 3, v = (ax + 2) % 3;
+    for (float cu : {0.0f, s[u]})
+      for (float cv : {0.0f, s[v]}) {
+        const double d = std::hypot(p[u] - cu, p[v] - cv);
+        if (d < best) best = d, *axis = ax;
+      }
+  }
+  return best;
+}
+
+void ExpectBoxEdges(const MlsLineResult& r, const Eigen::Vector3f& size, double tol) {
+  ASSERT_GT(r.samples.size(), 12u * 5u);
+  std::array<std::array<int, 4>, 3> per_edge{};  // samples per edge (axis, corner index)
+  for (const LineSample& s : r.samples) {
+    int axis = 0;
+    const double d = DistanceToBoxEdge(s.position, size, &axis);
+    EXPECT_LT(d, tol) << "sample off every edge at " << s.position.transpose();
+    EXPECT_GT(std::fabs(s.tangent[axis]), 0.95f) << "tangent not along the edge at " << s.position.transpose();
+    EXPECT_LT(s.line_curvature, 0.5 / kEpsFeat);
+    const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+    const int k = (s.position[u] > size[u] / 2 ? 1 : 0) + (s.position[v] > size[v] / 2 ? 2 : 0);
+    per_edge[axis][k]++;
+  }
+  // Every one of the 12 edges is found, along most of its length.
+  for (int ax = 0; ax < 3; ++ax)
+    for (int k = 0; k < 4; ++k) EXPECT_GE(per_edge[ax][k], static_cast<int>(0.5 * size[ax] / kEpsFeat)) << "edge axis " << ax << " corner " << k;
+}
+
+TEST(MlsLineFeaturesTest, BoxGivesItsTwelveEdges) {
+  const Eigen::Vector3f size(0.6f, 0.5f, 0.4f);
+  const auto r = Extract(testing::SampleBox(size.cast<double>(), {.spacing = kSpacing}));
+  ExpectBoxEdges(r, size, 0.3 * kEpsFeat);
+}
+
+TEST(MlsLineFeaturesTest, NoisyBoxStillGivesItsEdges) {
+  const Eigen::Vector3f size(0.6f, 0.5f, 0.4f);
+  const auto r = Extract(testing::SampleBox(size.cast<double>(), {.spacing = kSpacing, .noise = 0.5 * kSpacing, .seed = 3}));
+  ExpectBoxEdges(r, size, 0.4 * kEpsFeat);
+}
+
+TEST(MlsLineFeaturesTest, PlaneGivesNoLines) {
+  EXPECT_EQ(Extract(testing::SamplePlane(1, 1, {.spacing = kSpacing})).samples.size(), 0u);
+}
+
+TEST(MlsLineFeaturesTest, NoisyPlaneGivesNoLines) {
+  EXPECT_EQ(Extract(testing::SamplePlane(1, 1, {.spacing = kSpacing, .noise = 0.5 * kSpacing, .seed = 5})).samples.size(), 0u);
+}
+
+void ExpectCylinderRims(const MlsLineResult& r, double radius, double height, double tol) {
+  ASSERT_GT(r.samples.size(), 20u);
+  int on_rims = 0;
+  for (const LineSample& s : r.samples) {
+    const double rad = std::hypot(s.position.x(), s.position.y());
+    const double dz = std::min<double>(std::fabs(s.position.z()), std::fabs(s.position.z() - height));
+    EXPECT_LT(std::hypot(rad - radius, dz), tol) << "sample off the rims at " << s.position.transpose();
+    EXPECT_NEAR(s.line_curvature, 1.0 / radius, 0.15 / radius) << "at " << s.position.transpose();
+    EXPECT_GT(std::fabs(s.axis.z()), 0.95f);
+    ++on_rims;
+  }
+  // Both rims, most of the circumference.
+  EXPECT_GT(on_rims, static_cast<int>(0.6 * 2 * 2 * M_PI * radius / kEpsFeat));
+}
+
+TEST(MlsLineFeaturesTest, CylinderGivesArcsOfCurvatureOneOverR) {
+  const double r = 0.25, h = 0.4;
+  ExpectCylinderRims(Extract(testing::SampleCylinder(r, h, true, {.spacing = kSpacing})), r, h, 0.3 * kEpsFeat);
+}
+
+TEST(MlsLineFeaturesTest, NoisyCylinderStillGivesArcs) {
+  const double r = 0.25, h = 0.4;
+  ExpectCylinderRims(Extract(testing::SampleCylinder(r, h, true, {.spacing = kSpacing, .noise = 0.5 * kSpacing, .seed = 9})), r, h,
+                     0.4 * kEpsFeat);
+}
+
+TEST(MlsLineFeaturesTest, RejectsBadOptionsAndMissingNormals) {
+  PointCloud c = testing::SamplePlane(0.2, 0.2, {.spacing = kSpacing});
+  KdTree tree(c.positions);
+  EXPECT_EQ(ExtractMlsLineFeatures(c, tree, {.epsilon_feat = -1}).status().code(), StatusCode::kInvalidArgument);
+  c.normals.clear();
+  EXPECT_EQ(ExtractMlsLineFeatures(c, tree, {.epsilon_feat = kEpsFeat}).status().code(), StatusCode::kFailedPrecondition);
+}
+
+TEST(MlsLineFeaturesTest, StopRequestCancels) {
+  const auto c = testing::SampleBox({0.5, 0.5, 0.5}, {.spacing = kSpacing});
+  KdTree tree(c.positions);
+  Progress p;
+  p.RequestStop();
+  EXPECT_EQ(ExtractMlsLineFeatures(c, tree, {.epsilon_feat = kEpsFeat}, p).status().code(), StatusCode::kCancelled);
+}
+
+}  // namespace
+}  // namespace symscan
