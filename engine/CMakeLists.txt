@@ -21,11 +21,14 @@ add_library(symscan_io STATIC
   io/ply_writer.cpp
   io/pcd_writer.cpp
   io/json.cpp
+  io/png_writer.cpp
 )
-target_link_libraries(symscan_io PUBLIC symscan_core)
+find_package(ZLIB REQUIRED)
+target_link_libraries(symscan_io PUBLIC symscan_core PRIVATE ZLIB::ZLIB)
 
 add_library(symscan_engine STATIC
   spatial/kd_tree.cpp
+  spatial/morton_order.cpp
   preprocess/estimate_sampling.cpp
   preprocess/poisson_disc_subsample.cpp
   preprocess/sample_mesh.cpp
@@ -34,6 +37,7 @@ add_library(symscan_engine STATIC
   preprocess/local_quadric.cpp
   preprocess/mls_projection.cpp
   preprocess/mean_curvature.cpp
+  preprocess/smooth_normals.cpp
   analysis/slippage.cpp
   analysis/mls_line_features.cpp
   analysis/mesh_feature_lines.cpp
@@ -42,5 +46,6 @@ add_library(symscan_engine STATIC
   pipeline/features_pipeline.cpp
   pipeline/features_output.cpp
   pipeline/peak_memory.cpp
+  visualize/render_points.cpp
 )
 target_link_libraries(symscan_engine PUBLIC symscan_io symscan_core spdlog::spdlog PRIVATE symscan_nanoflann)

@@ -1,8 +1,54 @@
-add_library(symscan_testing STATIC support/synthetic_shapes.cpp)
+# tests/ mirrors the source tree (STYLE.md 8).
+add_library(symscan_testing STATIC
+  support/synthetic_shapes.cpp
+  support/facade_scene.cpp
+)
 target_link_libraries(symscan_testing PUBLIC symscan_core)
+
 function(symscan_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE symscan_engine symscan_testing GTest::gtest_main)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
-symscan_test(analysis_test engine/analysis/slippage_test.cpp engine/analysis/mls_line_features_test.cpp)
+
+symscan_test(core_test
+  engine/core/rigid_transform_test.cpp
+  engine/core/status_test.cpp
+  engine/core/progress_test.cpp
+)
+symscan_test(io_test
+  engine/io/ply_test.cpp
+  engine/io/pcd_test.cpp
+  engine/io/las_test.cpp
+  engine/io/xyz_test.cpp
+  engine/io/mesh_readers_test.cpp
+  engine/io/malformed_input_test.cpp
+  engine/io/fuzz_regression_test.cpp
+)
+symscan_test(preprocess_test
+  engine/preprocess/estimate_sampling_test.cpp
+  engine/preprocess/poisson_disc_subsample_test.cpp
+  engine/preprocess/estimate_normals_test.cpp
+  engine/preprocess/mean_curvature_test.cpp
+  engine/preprocess/sample_mesh_test.cpp
+)
+symscan_test(analysis_test
+  engine/analysis/slippage_test.cpp
+  engine/analysis/mls_line_features_test.cpp
+  engine/analysis/mesh_feature_lines_test.cpp
+)
+symscan_test(matching_test
+  engine/matching/feature_graph_test.cpp
+  engine/matching/bases_test.cpp
+)
+symscan_test(pipeline_test
+  engine/pipeline/features_pipeline_test.cpp
+)
+target_compile_definitions(pipeline_test PRIVATE SYMSCAN_CLI_PATH="$<TARGET_FILE:symscan>"
+                                                 SYMSCAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_compile_definitions(io_test PRIVATE SYMSCAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(pipeline_test symscan)
+
+if(SYMSCAN_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

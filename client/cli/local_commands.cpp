@@ -11,7 +11,9 @@
 #include "client/cli/flags.h"
 #include "client/cli/progress_printer.h"
 #include "engine/core/point_cloud.h"
+#include "engine/io/png_writer.h"
 #include "engine/io/read_scan.h"
+#include "engine/visualize/render_points.h"
 #include "engine/pipeline/features_output.h"
 #include "engine/pipeline/features_pipeline.h"
 
@@ -159,6 +161,65 @@ int RunInfoCommand(const std::vector<std::string>& args) {
     std::printf("scanner:         unknown\n");
   }
   if (scan->mesh) std::printf("mesh:            %zu vertices, %zu triangles\n", scan->mesh->vertices.size(), scan->mesh->faces.size());
+  return kExitOk;
+}
+
+int RunRenderCommand(const std::vector<std::string>& args) {
+  auto flags = Flags::Parse(args, {"out", "view", "width", "color-by", "max-points"}, {});
+  if (!flags.ok()) return Fail(flags.status(), false);
+  const Flags& f = *flags;
+  if (f.positional().empty() || !f.Get("out")) {
+    std::fprintf(stderr, "usage: symscan render BASE [OVERLAY...] --out IMAGE.png [--view front|back|top|side|iso] [--width PX] [--color-by PROPERTY]\n");
+    return kExitUsage;
+  }
+  RenderOptions ro;
+  if (auto v = f.Get("view")) {
+    if (*v == "front") ro.view = RenderView::kFront;
+    else if (*v == "back") ro.view = RenderView::kBack;
+    else if (*v == "top") ro.view = RenderView::kTop;
+    else if (*v == "side") ro.view = RenderView::kSide;
+    else if (*v == "iso") ro.view = RenderView::kIso;
+    else return Fail(InvalidArgumentError("--view must be front, back, top, side or iso"), false);
+  }
+  auto w = f.GetInt("width", 16, 16384);
+  if (!w.ok()) return Fail(w.status(), false);
+  if (*w) ro.width = static_cast<int>(**w);
+  const std::string color_by = f.Get("color-by").value_or("");
+  std::vector<RenderLayer> layers;
+  Eigen::Vector3d base_origin = Eigen::Vector3d::Zero();
+  for (std::size_t li = 0; li < f.positional().size(); ++li) {
+    const std::string& path = f.positional()[li];
+    ReadOptions opts;
+    opts.keep_extra_properties = true;
+    auto scan = ReadScan(path, opts);
+    if (!scan.ok()) return Fail(scan.status(), true);
+    if (li == 0) base_origin = scan->cloud.origin;
+    RenderLayer layer;
+    const Eigen::Vector3f shift = (scan->cloud.origin - base_origin).cast<float>();
+    layer.positions = std::move(scan->cloud.positions);
+    for (auto& p : layer.positions) p += shift;
+    // Overlays are coloured by their cluster/label property; the base by --color-by or RGB.
+    const std::string prop = li == 0 ? color_by : "cluster";
+    const std::vector<float>* labels = nullptr;
+    for (const auto& [name, values] : scan->extra_properties)
+      if (name == prop || (li > 0 && (name == "symmetry" || name == "label"))) labels = &values;
+    if (labels != nullptr) {
+      layer.colors.reserve(labels->size());
+      for (float v : *labels) layer.colors.push_back(LabelColor(static_cast<long long>(std::lround(v))));
+    } else if (li == 0 && scan->cloud.has_colors()) {
+      layer.colors = scan->cloud.colors;
+    } else {
+      layer.colors = {li == 0 ? std::array<std::uint8_t, 3>{200, 200, 200} : LabelColor(static_cast<long long>(li) * 7)};
+    }
+    if (li == 0) layer.normals = std::move(scan->cloud.normals);
+    layer.splat_radius_px = li == 0 ? 1 : 2;
+    layer.on_top = li > 0;
+    layers.push_back(std::move(layer));
+  }
+  auto img = RenderPoints(layers, ro);
+  if (!img.ok()) return Fail(img.status(), false);
+  if (Status s = WritePng(*f.Get("out"), img->width, img->height, img->rgb); !s.ok()) return Fail(s, false);
+  std::fprintf(stderr, "symscan: wrote %s (%dx%d)\n", f.Get("out")->c_str(), img->width, img->height);
   return kExitOk;
 }
 

@@ -9,5 +9,6 @@ namespace symscan::cli {
 // Returns the process exit code (see exit_codes.h).
 int RunFeaturesCommand(const std::vector<std::string>& args);
 int RunInfoCommand(const std::vector<std::string>& args);
+int RunRenderCommand(const std::vector<std::string>& args);
 
 }  // namespace symscan::cli

@@ -13,7 +13,9 @@ void Usage() {
                "usage: symscan COMMAND [options]\n\n"
                "local commands:\n"
                "  features INPUT --out DIR   extract MLS feature lines, feature graph and bases\n"
-               "  info INPUT                 print what a scan or mesh file holds\n\n"
+               "  info INPUT                 print what a scan or mesh file holds\n"
+               "  render BASE [OVERLAY...] --out IMG.png [--view front|back|top|side|iso] [--width PX]\n"
+               "                             [--color-by PROPERTY]   render points/lines to a PNG\n\n"
                "features options:\n"
                "  --epsilon-res E     resolution (input units); default: max(spacing, noise), estimated\n"
                "  --threads N         worker threads for TBB and OpenMP (0 = all cores)\n"
@@ -39,6 +41,7 @@ int main(int argc, char** argv) {
   const std::vector<std::string> args(argv + 2, argv + argc);
   if (cmd == "features") return symscan::cli::RunFeaturesCommand(args);
   if (cmd == "info") return symscan::cli::RunInfoCommand(args);
+  if (cmd == "render") return symscan::cli::RunRenderCommand(args);
   if (cmd == "help" || cmd == "--help" || cmd == "-h") {
     Usage();
     return symscan::cli::kExitOk;

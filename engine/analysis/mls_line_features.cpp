@@ -21,13 +21,15 @@ Status MlsLineOptions::Validate() const {
   if (max_iterations < 1) return InvalidArgumentError("MlsLineOptions.max_iterations must be >= 1");
   if (line_search_steps < 2) return InvalidArgumentError("MlsLineOptions.line_search_steps must be >= 2");
   if (!(min_curvature >= 0)) return InvalidArgumentError("MlsLineOptions.min_curvature must be >= 0");
+  if (!(straight_curvature >= 0)) return InvalidArgumentError("MlsLineOptions.straight_curvature must be >= 0");
+  if (!(max_line_curvature > 0)) return InvalidArgumentError("MlsLineOptions.max_line_curvature must be > 0");
   if (!(merge_radius >= 0 && merge_radius <= 1)) return InvalidArgumentError("MlsLineOptions.merge_radius must be in [0, 1]");
   return Status::Ok();
 }
 
 namespace {
 
-enum class Outcome { kAccepted, kFewNeighbors, kSlippage, kMoved, kFlat };
+enum class Outcome { kAccepted, kFewNeighbors, kSlippage, kMoved, kFlat, kTightArc };
 
 class Projector {
  public:
@@ -93,8 +95,8 @@ class Projector {
     out.normal = n.cast<float>();
     out.surface_curvature = static_cast<float>(q.mean_curvature);
     double kappa = m.CurvatureAt(p);
-    // Arcs flatter than the window can resolve are straight lines.
-    if (kappa < 0.1 / (4.0 * sigma_)) kappa = 0;
+    if (kappa > o_.max_line_curvature / sigma_) return Outcome::kTightArc;
+    if (kappa < o_.straight_curvature / sigma_) kappa = 0;
     out.line_curvature = static_cast<float>(kappa);
     if (kappa > 0) {
       const double w2 = m.rotation.squaredNorm();
@@ -180,6 +182,7 @@ StatusOr<MlsLineResult> ExtractMlsLineFeatures(const PointCloud& cloud, const Kd
       case Outcome::kSlippage: ++result.rejected_slippage; break;
       case Outcome::kMoved: ++result.rejected_moved; break;
       case Outcome::kFlat: ++result.rejected_flat; break;
+      case Outcome::kTightArc: ++result.rejected_tight_arc; break;
     }
   }
   if (options.merge_radius > 0 && raw.size() > 1) {

@@ -32,6 +32,13 @@ struct MlsLineOptions {
   int max_iterations = 3;            // slippage/line-search rounds per seed; >= 1
   int line_search_steps = 6;         // curvature samples per side of the seed per round; >= 2
   double min_curvature = 0.1;        // reject if |H| at the maximum < this / eps_feat; >= 0
+  // Reject arcs tighter than the window can resolve: line curvature above this / eps_feat
+  // (on noisy planes the most slippable motion is the in-plane rotation about p, which
+  // shows up as a tiny "arc"). Beyond the thesis. > 0.
+  double max_line_curvature = 0.5;
+  // Arcs flatter than this / eps_feat (radius above eps_feat / this) are reported as straight:
+  // a window of radius 2 eps_feat cannot resolve them. Beyond the thesis. >= 0.
+  double straight_curvature = 0.2;
   double merge_radius = 0.3;         // samples closer than this x eps_feat are merged; [0, 1]
   std::uint64_t seed = 1;            // seed order for the Poisson-disc sampling
   Status Validate() const;
@@ -44,6 +51,7 @@ struct MlsLineResult {
   std::size_t rejected_slippage = 0;
   std::size_t rejected_moved = 0;
   std::size_t rejected_flat = 0;
+  std::size_t rejected_tight_arc = 0;
   std::size_t merged = 0;
 };
 

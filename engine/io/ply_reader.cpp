@@ -3,6 +3,7 @@
 #include <array>
 #include <cstdint>
 #include <cstring>
+#include <optional>
 #include <vector>
 
 #include "engine/io/byte_cursor.h"
@@ -111,14 +112,35 @@ StatusOr<ScanData> ReadPly(std::string_view data, const std::string& name, const
   const std::string R = "ReadPly";
   TextCursor header(data);
   if (header.Line() != "ply") return InvalidArgumentError(R + ": " + name + " does not start with 'ply'");
+  if (data.find("end_header") == std::string_view::npos) {
+    return DataLossError(R + ": " + name + " has no end_header (truncated header)");
+  }
   Format format = Format::kAscii;
   bool have_format = false;
   std::vector<Element> elements;
+  std::optional<Eigen::Vector3d> file_origin, file_scanner;  // absolute coordinates
   bool ended = false;
   while (!header.at_end()) {
     const std::string_view line = header.Line();
     TextCursor lc(line);
     const std::string_view kw = lc.Token();
+    TextCursor lc2(line);
+    lc2.Token();
+    if (kw == "comment" && lc2.Token() == "scanner") {
+      Eigen::Vector3d o;
+      bool ok = true;
+      for (int k = 0; k < 3; ++k) ok = ok && io_internal::ParseDouble(lc2.Token(), o[k]);
+      if (ok && o.allFinite()) file_scanner = o;
+      continue;
+    }
+    if (kw == "comment" && lc.Token() == "origin") {
+      // Files written by symscan store coordinates relative to "comment origin X Y Z".
+      Eigen::Vector3d o;
+      bool ok = true;
+      for (int k = 0; k < 3; ++k) ok = ok && io_internal::ParseDouble(lc.Token(), o[k]);
+      if (ok && o.allFinite()) file_origin = o;
+      continue;
+    }
     if (kw.empty() || kw == "comment" || kw == "obj_info") continue;
     if (kw == "format") {
       const auto f = lc.Token();
@@ -167,7 +189,10 @@ StatusOr<ScanData> ReadPly(std::string_view data, const std::string& name, const
   ValueReader values(format, body, end);
   ScanData out;
   out.format = std::string("ply/") + (format == Format::kAscii ? "ascii" : format == Format::kBinaryLe ? "binary_little_endian" : "binary_big_endian");
-  io_internal::PointSink sink(options, R, name);
+  ReadOptions sink_options = options;
+  if (file_origin && !options.origin) sink_options.origin = *file_origin;
+  io_internal::PointSink sink(sink_options, R, name);
+  const Eigen::Vector3d add_origin = file_origin.value_or(Eigen::Vector3d::Zero());
   std::vector<std::array<std::uint32_t, 3>> faces;
   bool has_faces = false;
   std::size_t vertex_records = 0;
@@ -184,6 +209,7 @@ StatusOr<ScanData> ReadPly(std::string_view data, const std::string& name, const
   for (const Element& e : elements) {
     const bool is_vertex = e.name == "vertex";
     const bool is_face = e.name == "face";
+    std::vector<std::size_t> extra_index;
     int ix = -1, iy = -1, iz = -1, inx = -1, iny = -1, inz = -1, ii = -1, ir = -1, ig = -1, ib = -1, ifl = -1;
     if (is_vertex) {
       ix = FindProperty(e, {"x"});
@@ -202,6 +228,16 @@ StatusOr<ScanData> ReadPly(std::string_view data, const std::string& name, const
       if (!has_n) inx = -1;
       if (!has_c) ir = -1;
       sink.Reserve(e.count, has_n, ii >= 0, has_c);
+      if (options.keep_extra_properties) {
+        for (std::size_t pi = 0; pi < e.properties.size(); ++pi) {
+          const int q = static_cast<int>(pi);
+          if (e.properties[pi].is_list || q == ix || q == iy || q == iz || q == inx || q == iny || q == inz || q == ii ||
+              (ir >= 0 && (q == ir || q == ig || q == ib)))
+            continue;
+          extra_index.push_back(pi);
+          out.extra_properties.emplace_back(e.properties[pi].name, std::vector<float>());
+        }
+      }
       sink.TrackIndexMap();
       out.declared_points = e.count;
     }
@@ -248,7 +284,7 @@ StatusOr<ScanData> ReadPly(std::string_view data, const std::string& name, const
         }
       }
       if (is_vertex) {
-        const Eigen::Vector3d xyz(rec[ix], rec[iy], rec[iz]);
+        const Eigen::Vector3d xyz = Eigen::Vector3d(rec[ix], rec[iy], rec[iz]) + add_origin;
         Eigen::Vector3d n;
         float inten = 0;
         std::array<std::uint8_t, 3> col{};
@@ -258,9 +294,13 @@ StatusOr<ScanData> ReadPly(std::string_view data, const std::string& name, const
           auto to8 = [](double v) { return static_cast<std::uint8_t>(std::clamp(v, 0.0, 255.0)); };
           col = {to8(rec[ir]), to8(rec[ig]), to8(rec[ib])};
         }
+        const std::size_t before = sink.dropped();
         if (!sink.Add(r, xyz, inx >= 0 ? &n : nullptr, ii >= 0 ? &inten : nullptr, ir >= 0 ? &col : nullptr)) {
           return sink.status();
         }
+        if (sink.dropped() == before)
+          for (std::size_t x = 0; x < extra_index.size(); ++x)
+            out.extra_properties[x].second.push_back(static_cast<float>(rec[extra_index[x]]));
         ++vertex_records;
       }
     }
@@ -270,6 +310,7 @@ StatusOr<ScanData> ReadPly(std::string_view data, const std::string& name, const
     SYMSCAN_RETURN_IF_ERROR(io_internal::RemapFaces(R, name, &sink.index_map(), vertex_records, faces));
   }
   out.cloud = sink.TakeCloud();
+  if (file_scanner) out.cloud.scanner_position = *file_scanner - out.cloud.origin;
   if (has_faces && !faces.empty()) {
     TriangleMesh mesh;
     mesh.origin = out.cloud.origin;

@@ -4,6 +4,8 @@
 #include <cstddef>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -31,6 +33,8 @@ struct ReadOptions {
   // coordinates has magnitude >= `auto_origin_threshold`, else (0,0,0).
   std::optional<Eigen::Vector3d> origin;
   double auto_origin_threshold = 1.0e4;
+  // PLY only: also return the other scalar vertex properties (labels, curvature, ...).
+  bool keep_extra_properties = false;
 };
 
 struct ScanData {
@@ -40,6 +44,8 @@ struct ScanData {
   std::string format;
   std::size_t declared_points = 0;
   std::size_t dropped_non_finite = 0;
+  // With ReadOptions::keep_extra_properties: name -> one value per kept point.
+  std::vector<std::pair<std::string, std::vector<float>>> extra_properties;
 };
 
 }  // namespace symscan

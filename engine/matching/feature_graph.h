@@ -22,7 +22,7 @@ namespace symscan {
 struct FeatureGraphOptions {
   int k_neighbors = 100;          // thesis 4.2.2; [2, 1000]
   double distance_tolerance = 0;  // same-arc distance tolerance (input units); > 0; eps_res
-  double angle_tolerance_deg = 15;// same-arc tangent tolerance; (0, 90)
+  double angle_tolerance_deg = 20;// same-arc tangent tolerance; (0, 90)
   double curvature_tolerance = 0; // same-arc |kappa_a - kappa_b| tolerance (1/length); > 0; 0.1/eps_feat
   Status Validate() const;
 };

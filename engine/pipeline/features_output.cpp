@@ -47,6 +47,7 @@ Json FeaturesStatsJson(const FeaturesResult& r, const FeaturesOutputInfo& info) 
     ls["rejected_slippage"] = r.line_stats.rejected_slippage;
     ls["rejected_moved"] = r.line_stats.rejected_moved;
     ls["rejected_flat"] = r.line_stats.rejected_flat;
+    ls["rejected_tight_arc"] = r.line_stats.rejected_tight_arc;
     ls["merged"] = r.line_stats.merged;
   }
   Json& t = s["timings_s"];

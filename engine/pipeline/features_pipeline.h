@@ -35,22 +35,28 @@ enum class MeshLinesMode {
 };
 
 struct FeaturesOptions {
-  std::optional<double> epsilon_res;  // --epsilon-res; unset = max(spacing, noise) (estimated)
+  std::optional<double> epsilon_res = std::nullopt;  // --epsilon-res; unset = max(spacing, noise) (estimated)
   double epsilon_feat_factor = 5.0;   // eps_feat = factor x eps_res (thesis 4.7.5); [1, 50]
   NormalsMode normals = NormalsMode::kAuto;
   int normal_k_neighbors = 16;        // PCA neighbourhood (thesis 3.1 uses a Gaussian, sigma below)
   double normal_sigma_spacings = 1.5; // Gaussian sigma in median spacings (thesis 3.1); > 0
-  int curvature_k_neighbors = 24;     // per-point mean-curvature fit neighbourhood
+  int curvature_k_neighbors = 16;     // per-point mean-curvature fit neighbourhood
+  // Gaussian sigma, in eps_res, of the normal smoothing applied before line extraction
+  // (thesis 3.1.1 band-limits normals to the analysis scale). (0, 20].
+  double normal_smoothing = 2.0;
   bool mls_projection = false;        // --mls: quadratic MLS smoothing before line extraction
   MeshLinesMode mesh_lines = MeshLinesMode::kExact;
   int threads = 0;                    // 0 = all cores; caps TBB and OpenMP
   std::uint64_t seed = 1;             // --seed: sampling orders
-  SamplingEstimateOptions sampling;
-  MeshSamplingOptions mesh_sampling;
-  MlsLineOptions lines;               // epsilon_feat and seed are filled in from the above
-  FeatureGraphOptions graph;          // tolerances are filled in from eps_res / eps_feat
-  BaseOptions bases;
-  MeshFeatureLineOptions mesh_feature_lines;  // spacing is filled in (eps_feat / 2)
+  SamplingEstimateOptions sampling = {};
+  MeshSamplingOptions mesh_sampling = {};
+  MlsLineOptions lines = {};               // epsilon_feat and seed are filled in from the above
+  FeatureGraphOptions graph = {};          // tolerances are filled in from eps_res / eps_feat
+  // Same-arc distance tolerance in eps_res (thesis 4.7.5 uses 1; 2 tolerates scanner noise
+  // in the line positions). (0, 10].
+  double graph_distance_tolerance = 2.0;
+  BaseOptions bases = {};
+  MeshFeatureLineOptions mesh_feature_lines = {};  // spacing is filled in (eps_feat / 2)
   Status Validate() const;
 };
 
@@ -60,7 +66,8 @@ struct StageTiming {
 };
 
 struct FeaturesResult {
-  PointCloud cloud;                   // the processed cloud (normals always present)
+  PointCloud cloud;                   // the processed cloud (normals always present), spatially sorted
+  std::vector<std::uint32_t> input_index;  // input_index[i] = index in the input of cloud point i
   std::vector<float> mean_curvature;  // per point of `cloud`
   bool from_mesh = false;
   SamplingEstimate sampling;

@@ -26,9 +26,10 @@ StatusOr<MeshSampling> SampleMesh(const TriangleMesh& mesh, const MeshSamplingOp
   if (!(area > 0) || !std::isfinite(area)) return FailedPreconditionError("SampleMesh: the mesh has zero surface area");
   MeshSampling out;
   out.surface_area = area;
-  // A maximal Poisson-disc set of radius r covers about 0.7 r^2 per sample on a plane.
-  out.spacing = options.spacing ? *options.spacing : std::sqrt(area / (0.7 * static_cast<double>(options.target_points)));
-  const double expected = area / (0.7 * out.spacing * out.spacing);
+  // Dart throwing over a 4x oversampled set covers about 1.6 r^2 per kept sample (random
+  // sequential packing of r/2 discs reaches ~55% coverage).
+  out.spacing = options.spacing ? *options.spacing : std::sqrt(area / (1.6 * static_cast<double>(options.target_points)));
+  const double expected = area / (1.6 * out.spacing * out.spacing);
   if (expected > static_cast<double>(options.max_points)) {
     return ResourceExhaustedError("SampleMesh: spacing " + std::to_string(out.spacing) + " would create about " +
                                   std::to_string(static_cast<long long>(expected)) + " samples, more than max_points");

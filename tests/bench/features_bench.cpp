@@ -1,0 +1,177 @@
+// Benchmark of the features stage (issue: engine foundations): our normals vs PCL's
+// NormalEstimationOMP on the same cloud and k, and seconds per stage of RunFeatures.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <functional>
+#include <string>
+#include <vector>
+#include <filesystem>
+
+#include "client/cli/flags.h"
+#include "engine/core/threading.h"
+#include "engine/io/ply_writer.h"
+#include "engine/io/read_scan.h"
+#include "engine/pipeline/features_output.h"
+#include "engine/pipeline/features_pipeline.h"
+#include "engine/pipeline/peak_memory.h"
+#include "engine/preprocess/estimate_normals.h"
+#include "engine/preprocess/estimate_sampling.h"
+#include "engine/spatial/kd_tree.h"
+#include "tests/bench/pcl_baselines.h"
+#include "tests/support/facade_scene.h"
+
+namespace symscan::bench {
+namespace {
+
+double Seconds(const std::function<void()>& f) {
+  const auto t0 = std::chrono::steady_clock::now();
+  f();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+void PrintStages(const FeaturesResult& r, double read_s) {
+  double total = read_s;
+  if (read_s > 0) std::printf("    %-22s %8.3f s\n", "read", read_s);
+  for (const auto& t : r.timings) {
+    std::printf("    %-22s %8.3f s\n", t.stage.c_str(), t.seconds);
+    total += t.seconds;
+  }
+  std::printf("    %-22s %8.3f s\n", "TOTAL", total);
+  std::printf("    points %zu, eps_res %.5g (%s), line samples %zu, clusters %zu, bases %zu, peak RSS %.0f MiB\n",
+              r.cloud.size(), r.epsilon_res.value, r.epsilon_res.derivation.c_str(), r.lines.size(),
+              r.graph.clusters.size(), r.bases.size(), PeakMemoryMb());
+}
+
+}  // namespace
+
+int RunFeaturesBench(const std::vector<std::string>& args) {
+  auto flags = cli::Flags::Parse(args, {"points", "threads", "k", "repeat", "out"}, {});
+  if (!flags.ok()) {
+    std::fprintf(stderr, "symscan-bench: %s\n", flags.status().ToString().c_str());
+    return 2;
+  }
+  const auto points = flags->GetInt("points", 1000, 100'000'000);
+  const auto threads_flag = flags->GetInt("threads", 0, 1024);
+  const auto kflag = flags->GetInt("k", 3, 200);
+  const auto repeat_flag = flags->GetInt("repeat", 1, 50);
+  if (!points.ok() || !threads_flag.ok() || !kflag.ok() || !repeat_flag.ok()) {
+    std::fprintf(stderr, "symscan-bench: bad numeric option\n");
+    return 2;
+  }
+  const std::size_t n = points->value_or(1'000'000);
+  const int threads = static_cast<int>(threads_flag->value_or(0)) == 0 ? HardwareThreads() : static_cast<int>(**threads_flag);
+  const int k = static_cast<int>(kflag->value_or(16));
+  const int repeat = static_cast<int>(repeat_flag->value_or(3));
+  ThreadLimit limit(threads);
+
+  std::printf("== symscan-bench features: facade scene, %zu points, %d threads, k = %d, median of %d runs\n", n, threads, k, repeat);
+  PointCloud facade;
+  const double gen_s = Seconds([&] { facade = testing::GenerateFacade({.points = n}); });
+  std::printf("  generated in %.2f s (peak RSS %.0f MiB)\n", gen_s, PeakMemoryMb());
+
+  // Normals: both sides include building their search structure.
+  KdTree probe_tree(facade.positions);
+  auto est = EstimateSampling(facade, probe_tree);
+  const double sigma = 1.5 * (est.ok() ? est->spacing : 0.01);
+  std::vector<double> ours, pcl;
+  std::vector<Eigen::Vector3f> ours_n, pcl_n;
+  for (int r = 0; r < repeat; ++r) {
+    ours.push_back(Seconds([&] {
+      KdTree tree(facade.positions);
+      ours_n = *EstimateNormals(facade, tree, {.k_neighbors = k, .sigma = sigma});
+    }));
+    pcl.push_back(Seconds([&] { pcl_n = PclNormals(facade.positions, k, threads); }));
+  }
+  std::size_t agree = 0;
+  for (std::size_t i = 0; i < n; ++i) agree += std::fabs(ours_n[i].dot(pcl_n[i])) > 0.966f ? 1 : 0;  // within 15 deg
+  const double mo = Median(ours), mp = Median(pcl);
+  std::printf("  normals (k=%d)           ours %.3f s   PCL NormalEstimationOMP %.3f s   ours/PCL = %.2fx   (%s; target <= 1.5x)\n",
+              k, mo, mp, mo / mp, mo <= mp ? "ours faster" : "PCL faster");
+  std::printf("  normals agreeing within 15 deg: %.1f %%\n", 100.0 * static_cast<double>(agree) / static_cast<double>(n));
+  std::printf("  peak RSS after normals: %.0f MiB\n", PeakMemoryMb());
+
+  std::vector<double> totals;
+  FeaturesResult last;
+  for (int r = 0; r < repeat; ++r) {
+    ScanData in;
+    in.cloud = facade;
+    FeaturesOptions fo;
+    fo.threads = threads;
+    double t = 0;
+    auto res = RunFeatures(std::move(in), fo);
+    if (!res.ok()) {
+      std::fprintf(stderr, "RunFeatures failed: %s\n", res.status().ToString().c_str());
+      return 1;
+    }
+    for (const auto& s : res->timings) t += s.seconds;
+    totals.push_back(t);
+    last = std::move(res).value();
+  }
+  std::printf("  features stage on the facade (last run; median total of %d runs = %.3f s; target <= 10 s):\n", repeat, Median(totals));
+  PrintStages(last, 0);
+  if (auto out = flags->Get("out")) (void)WriteFeaturesOutput(*out + "/facade", last, {.input_path = "generated:facade", .format = "synthetic", .input_points = n});
+
+  for (const std::string& file : flags->positional()) {
+    std::printf("== %s\n", file.c_str());
+    ScanData scan;
+    const double read_s = Seconds([&] {
+      auto s = ReadScan(file);
+      if (!s.ok()) {
+        std::printf("  read failed: %s\n", s.status().ToString().c_str());
+        return;
+      }
+      scan = std::move(s).value();
+    });
+    if (scan.cloud.empty() && !scan.mesh) continue;
+    FeaturesOutputInfo info{file, scan.format, scan.cloud.size(), scan.dropped_non_finite, read_s};
+    FeaturesOptions fo;
+    fo.threads = threads;
+    auto res = RunFeatures(std::move(scan), fo);
+    if (!res.ok()) {
+      std::printf("  features failed: %s\n", res.status().ToString().c_str());
+      continue;
+    }
+    PrintStages(*res, read_s);
+    if (auto out = flags->Get("out")) {
+      const std::string stem = std::filesystem::path(file).stem().string();
+      (void)WriteFeaturesOutput(*out + "/" + stem, *res, info);
+    }
+  }
+  return 0;
+}
+
+int RunGenerate(const std::vector<std::string>& args) {
+  auto flags = cli::Flags::Parse(args, {"points", "noise", "seed", "out"}, {});
+  if (!flags.ok() || flags->positional().size() != 1 || flags->positional()[0] != "facade" || !flags->Get("out")) {
+    std::fprintf(stderr, "usage: symscan-bench generate facade --out FILE.ply [--points N] [--noise M] [--seed S]\n");
+    return 2;
+  }
+  testing::FacadeOptions fo;
+  auto pts = flags->GetInt("points", 1000, 200'000'000);
+  auto noise = flags->GetDouble("noise");
+  auto seed = flags->GetInt("seed", 0, INT64_MAX);
+  if (!pts.ok() || !noise.ok() || !seed.ok()) {
+    std::fprintf(stderr, "symscan-bench: bad numeric option\n");
+    return 2;
+  }
+  if (*pts) fo.points = static_cast<std::size_t>(**pts);
+  if (*noise) fo.noise = **noise;
+  if (*seed) fo.seed = static_cast<std::uint64_t>(**seed);
+  const PointCloud c = testing::GenerateFacade(fo);
+  const Eigen::Vector3d s = *c.scanner_position;
+  char comment[160];
+  std::snprintf(comment, sizeof comment, "scanner %.6f %.6f %.6f", s.x(), s.y(), s.z());
+  if (Status st = WritePly(*flags->Get("out"), c, {}, {.comments = {comment}}); !st.ok()) {
+    std::fprintf(stderr, "symscan-bench: %s\n", st.ToString().c_str());
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace symscan::bench

@@ -1,0 +1,51 @@
+#include "engine/core/progress.h"
+
+#include <gtest/gtest.h>
+
+#include <thread>
+#include <vector>
+
+#include "engine/core/threading.h"
+
+namespace symscan {
+namespace {
+
+TEST(ProgressTest, ReportsMonotonePercentPerStage) {
+  std::vector<std::pair<std::string, int>> seen;
+  Progress p([&](const std::string& s, int pct) { seen.emplace_back(s, pct); });
+  p.start("a");
+  EXPECT_FALSE(p.was_interrupted(10));
+  EXPECT_FALSE(p.was_interrupted(5));  // lower percent is not reported again
+  EXPECT_FALSE(p.was_interrupted(50));
+  p.end();
+  ASSERT_EQ(seen.size(), 4u);
+  EXPECT_EQ(seen[0], std::make_pair(std::string("a"), 0));
+  EXPECT_EQ(seen[1].second, 10);
+  EXPECT_EQ(seen[2].second, 50);
+  EXPECT_EQ(seen[3].second, 100);
+}
+
+TEST(ProgressTest, StopIsSeenByAllThreads) {
+  Progress p;
+  p.start("work");
+  std::atomic<int> stopped{0};
+  std::vector<std::thread> ts;
+  for (int i = 0; i < 4; ++i)
+    ts.emplace_back([&] {
+      while (!p.was_interrupted(1)) std::this_thread::yield();
+      ++stopped;
+    });
+  p.RequestStop();
+  for (auto& t : ts) t.join();
+  EXPECT_EQ(stopped.load(), 4);
+}
+
+TEST(ThreadLimitTest, ZeroMeansHardware) {
+  ThreadLimit all(0);
+  EXPECT_EQ(all.threads(), HardwareThreads());
+  ThreadLimit one(1);
+  EXPECT_EQ(one.threads(), 1);
+}
+
+}  // namespace
+}  // namespace symscan

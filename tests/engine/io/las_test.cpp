@@ -1,0 +1,106 @@
+#include "engine/io/las_reader.h"
+
+#include <gtest/gtest.h>
+
+#include "tests/support/test_files.h"
+
+namespace symscan {
+namespace {
+
+using testing::Append;
+
+// Builds an uncompressed LAS file: version 1.minor, given point format and records.
+std::string MakeLas(int minor, int format, int record_length, const std::vector<Eigen::Vector3i>& xyz,
+                    const Eigen::Vector3d& scale, const Eigen::Vector3d& offset, std::uint64_t declared = UINT64_MAX) {
+  const int header_size = minor >= 4 ? 375 : 227;
+  std::string h(static_cast<std::size_t>(header_size), '\0');
+  std::memcpy(h.data(), "LASF", 4);
+  h[24] = 1;
+  h[25] = static_cast<char>(minor);
+  auto put = [&](std::size_t off, auto v) { std::memcpy(h.data() + off, &v, sizeof(v)); };
+  put(94, static_cast<std::uint16_t>(header_size));
+  put(96, static_cast<std::uint32_t>(header_size));
+  h[104] = static_cast<char>(format);
+  put(105, static_cast<std::uint16_t>(record_length));
+  const std::uint64_t n = declared == UINT64_MAX ? xyz.size() : declared;
+  put(107, static_cast<std::uint32_t>(format >= 6 ? 0 : n));
+  for (int i = 0; i < 3; ++i) put(131 + 8 * i, scale[i]), put(155 + 8 * i, offset[i]);
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+  for (const auto& p : xyz) {
+    const Eigen::Vector3d a = p.cast<double>().cwiseProduct(scale) + offset;
+    lo = lo.cwiseMin(a), hi = hi.cwiseMax(a);
+  }
+  put(179, hi.x()), put(187, lo.x()), put(195, hi.y()), put(203, lo.y()), put(211, hi.z()), put(219, lo.z());
+  if (minor >= 4) put(247, n);
+  std::string body;
+  for (std::size_t i = 0; i < xyz.size(); ++i) {
+    std::string rec(static_cast<std::size_t>(record_length), '\0');
+    std::memcpy(rec.data(), xyz[i].data(), 12);
+    const std::uint16_t inten = static_cast<std::uint16_t>(100 + i);
+    std::memcpy(rec.data() + 12, &inten, 2);
+    const int rgb = format == 3 ? 28 : format == 7 ? 30 : format == 2 ? 20 : -1;
+    if (rgb >= 0) {
+      const std::uint16_t c[3] = {65535, 32768, 256};
+      std::memcpy(rec.data() + rgb, c, 6);
+    }
+    body += rec;
+  }
+  return h + body;
+}
+
+TEST(LasTest, Format3AppliesScaleOffsetAndOrigin) {
+  const std::string las = MakeLas(2, 3, 34, {{0, 0, 0}, {1000, 2000, 3000}, {13, -7, 5}}, {0.001, 0.001, 0.001},
+                                  {500000.0, 5400000.0, 100.0});
+  auto r = ReadLas(las, "a.las");
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->format, "las/1.2/fmt3");
+  ASSERT_EQ(r->cloud.size(), 3u);
+  // Origin: bounds centre (500000.5, 5400001, 101.5) rounded.
+  const Eigen::Vector3d o = r->cloud.origin;
+  EXPECT_EQ(o, Eigen::Vector3d(500001, 5400001, 102));
+  const Eigen::Vector3d abs2 = o + r->cloud.positions[2].cast<double>();
+  EXPECT_NEAR(abs2.x(), 500000.013, 1e-6);
+  EXPECT_NEAR(abs2.y(), 5399999.993, 1e-6);
+  EXPECT_NEAR(abs2.z(), 100.005, 1e-6);
+  EXPECT_EQ(r->cloud.intensity[1], 101.0f);
+  EXPECT_EQ(r->cloud.colors[0], (std::array<std::uint8_t, 3>{255, 128, 1}));
+}
+
+TEST(LasTest, Las14Format6UsesTheSixtyFourBitCount) {
+  const std::string las = MakeLas(4, 6, 30, {{1, 2, 3}, {4, 5, 6}}, {0.01, 0.01, 0.01}, {0, 0, 0});
+  auto r = ReadLas(las, "b.las");
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->format, "las/1.4/fmt6");
+  ASSERT_EQ(r->cloud.size(), 2u);
+  EXPECT_NEAR(r->cloud.positions[1].z(), 0.06f, 1e-6);
+}
+
+TEST(LasTest, EveryFormatZeroToTenReads) {
+  const int sizes[] = {20, 28, 26, 34, 57, 63, 30, 36, 38, 59, 67};
+  for (int f = 0; f <= 10; ++f) {
+    auto r = ReadLas(MakeLas(4, f, sizes[f] + 3, {{1, 2, 3}}, {1, 1, 1}, {0, 0, 0}), "f.las");
+    ASSERT_TRUE(r.ok()) << "format " << f << ": " << r.status().ToString();
+    EXPECT_EQ(r->cloud.positions[0], Eigen::Vector3f(1, 2, 3));
+  }
+}
+
+TEST(LasTest, RefusesUnsupportedAndBrokenFiles) {
+  auto fmt11 = ReadLas(MakeLas(4, 11, 80, {{1, 2, 3}}, {1, 1, 1}, {0, 0, 0}), "x.las");
+  EXPECT_EQ(fmt11.status().code(), StatusCode::kUnimplemented);
+  EXPECT_NE(fmt11.status().message().find("point format 11"), std::string::npos);
+  auto laz = ReadLas(MakeLas(2, 3 | 0x80, 34, {{1, 2, 3}}, {1, 1, 1}, {0, 0, 0}), "x.laz");
+  EXPECT_EQ(laz.status().code(), StatusCode::kUnimplemented);
+  EXPECT_NE(laz.status().message().find("LAZ"), std::string::npos);
+  auto short_rec = ReadLas(MakeLas(2, 1, 20, {{1, 2, 3}}, {1, 1, 1}, {0, 0, 0}), "x.las");
+  EXPECT_EQ(short_rec.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(short_rec.status().message().find("point record length 20 < 28 required by format 1"), std::string::npos);
+  auto lying = ReadLas(MakeLas(2, 0, 20, {{1, 2, 3}}, {1, 1, 1}, {0, 0, 0}, 1000000), "x.las");
+  EXPECT_EQ(lying.status().code(), StatusCode::kDataLoss);
+  std::string trunc = MakeLas(2, 0, 20, {{1, 2, 3}}, {1, 1, 1}, {0, 0, 0});
+  EXPECT_EQ(ReadLas(trunc.substr(0, 100), "x.las").status().code(), StatusCode::kDataLoss);
+  auto zero_scale = ReadLas(MakeLas(2, 0, 20, {{1, 2, 3}}, {0, 1, 1}, {0, 0, 0}), "x.las");
+  EXPECT_EQ(zero_scale.status().code(), StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace symscan

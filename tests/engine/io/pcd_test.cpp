@@ -1,0 +1,92 @@
+#include "engine/io/pcd_reader.h"
+
+#include <gtest/gtest.h>
+
+#include "engine/io/lzf_decompress.h"
+#include "engine/io/pcd_writer.h"
+#include "engine/io/read_scan.h"
+#include "tests/support/synthetic_shapes.h"
+#include "tests/support/test_files.h"
+
+namespace symscan {
+namespace {
+
+using testing::Append;
+
+// LZF stream of literal runs only (valid LZF; enough to exercise binary_compressed).
+std::string LzfLiterals(const std::string& raw) {
+  std::string out;
+  for (std::size_t i = 0; i < raw.size(); i += 32) {
+    const std::size_t n = std::min<std::size_t>(32, raw.size() - i);
+    out.push_back(static_cast<char>(n - 1));
+    out.append(raw, i, n);
+  }
+  return out;
+}
+
+TEST(PcdTest, BinaryRoundTripWithViewpoint) {
+  testing::TempDir dir;
+  PointCloud c = testing::SampleCylinder(0.5, 1.0, true, {.spacing = 0.1});
+  c.intensity.assign(c.size(), 3.0f);
+  c.colors.assign(c.size(), {255, 128, 1});
+  c.scanner_position = Eigen::Vector3d(1, 2, 3);
+  ASSERT_TRUE(WritePcd(dir.File("c.pcd"), c).ok());
+  auto r = ReadScan(dir.File("c.pcd"));
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->format, "pcd/binary");
+  ASSERT_EQ(r->cloud.size(), c.size());
+  EXPECT_EQ(r->cloud.positions[7], c.positions[7]);
+  EXPECT_TRUE(r->cloud.normals[7].isApprox(c.normals[7]));
+  EXPECT_EQ(r->cloud.colors[2], (std::array<std::uint8_t, 3>{255, 128, 1}));
+  ASSERT_TRUE(r->cloud.scanner_position.has_value());
+  EXPECT_TRUE(r->cloud.scanner_position->isApprox(Eigen::Vector3d(1, 2, 3)));
+}
+
+TEST(PcdTest, AsciiWithOrganisedNaNs) {
+  const std::string pcd = "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\n"
+                          "WIDTH 2\nHEIGHT 2\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 4\nDATA ascii\n"
+                          "1 2 3 4.2108e+06\nnan nan nan 0\n4 5 6 0\n7 8 9 0\n";
+  auto r = ReadPcd(pcd, "org.pcd");
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->cloud.size(), 3u);
+  EXPECT_EQ(r->dropped_non_finite, 1u);
+  EXPECT_EQ(r->cloud.positions[1], Eigen::Vector3f(4, 5, 6));
+}
+
+TEST(PcdTest, BinaryCompressedIsColumnMajorLzf) {
+  const int n = 5;
+  std::string raw;  // column-major: all x, then all y, then all z, then intensity
+  for (int f = 0; f < 4; ++f)
+    for (int i = 0; i < n; ++i) Append(raw, static_cast<float>(10 * f + i));
+  const std::string z = LzfLiterals(raw);
+  std::string pcd = "VERSION 0.7\nFIELDS x y z intensity\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\nWIDTH 5\nHEIGHT 1\n"
+                    "POINTS 5\nDATA binary_compressed\n";
+  Append(pcd, static_cast<std::uint32_t>(z.size()));
+  Append(pcd, static_cast<std::uint32_t>(raw.size()));
+  pcd += z;
+  auto r = ReadPcd(pcd, "c.pcd");
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  ASSERT_EQ(r->cloud.size(), 5u);
+  EXPECT_EQ(r->cloud.positions[3], Eigen::Vector3f(3, 13, 23));
+  EXPECT_EQ(r->cloud.intensity[4], 34.0f);
+  // Corrupt the stream: a back reference before the output start.
+  std::string bad = pcd;
+  bad[bad.size() - z.size()] = static_cast<char>(0xE0);
+  EXPECT_EQ(ReadPcd(bad, "bad.pcd").status().code(), StatusCode::kDataLoss);
+}
+
+TEST(LzfTest, BackReferencesDecode) {
+  // "abcabcabc": literal "abc" then a back reference of length 6 at distance 3.
+  std::string in;
+  in.push_back(2);
+  in += "abc";
+  in.push_back(static_cast<char>((4 << 5) | 0));  // len field 4 -> 6 bytes, offset high 0
+  in.push_back(2);                                   // offset low: distance 3
+  auto r = LzfDecompress(in, 9);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(std::string(r->begin(), r->end()), "abcabcabc");
+  EXPECT_EQ(LzfDecompress(in, 10).status().code(), StatusCode::kDataLoss);
+}
+
+}  // namespace
+}  // namespace symscan

@@ -1,0 +1,58 @@
+#include "engine/matching/bases.h"
+
+#include <gtest/gtest.h>
+
+namespace symscan {
+namespace {
+
+// An "L": one line along +x and one along +y meeting at `corner`, plus a parallel x-line.
+std::vector<LineSample> Corner(const Eigen::Vector3f& corner) {
+  std::vector<LineSample> s;
+  for (int i = 1; i <= 8; ++i) {
+    LineSample a;
+    a.position = corner + Eigen::Vector3f(0.05f * i, 0, 0);
+    a.tangent = Eigen::Vector3f::UnitX();
+    s.push_back(a);
+  }
+  for (int i = 1; i <= 8; ++i) {
+    LineSample b;
+    b.position = corner + Eigen::Vector3f(0, 0.05f * i, 0);
+    b.tangent = -Eigen::Vector3f::UnitY();  // sign of a tangent is arbitrary
+    s.push_back(b);
+  }
+  for (int i = 1; i <= 8; ++i) {
+    LineSample c;
+    c.position = corner + Eigen::Vector3f(0.05f * i, 0.1f, 0);
+    c.tangent = Eigen::Vector3f::UnitX();
+    s.push_back(c);
+  }
+  return s;
+}
+
+TEST(BasesTest, PerpendicularLinesGiveTwoMirroredBasesParallelLinesNone) {
+  const auto s = Corner({1, 2, 3});
+  auto g = BuildFeatureGraph(s, {.k_neighbors = 100, .distance_tolerance = 0.005, .curvature_tolerance = 1});
+  ASSERT_TRUE(g.ok());
+  ASSERT_EQ(g->clusters.size(), 3u);
+  auto bases = ExtractBases(s, *g, {.min_cluster_segments = 4});
+  ASSERT_TRUE(bases.ok());
+  // (x, y), (y, x), (y, x2), (x2, y); the parallel pair (x, x2) is slippable and gives none.
+  ASSERT_EQ(bases->size(), 4u);
+  const Base& b0 = (*bases)[0];
+  EXPECT_LT((b0.corner - Eigen::Vector3f(1, 2, 3)).norm(), 1e-4f);
+  EXPECT_TRUE(b0.frame.col(0).isApprox(Eigen::Vector3f::UnitX(), 1e-5f));  // toward the cluster
+  EXPECT_TRUE(b0.frame.col(1).isApprox(Eigen::Vector3f::UnitY(), 1e-5f));
+  EXPECT_NEAR(b0.descriptor.angle, M_PI / 2, 1e-5);
+  EXPECT_TRUE(b0.descriptor.both_straight);
+  const Base& b1 = (*bases)[1];
+  EXPECT_EQ(b1.cluster_a, b0.cluster_b);
+  EXPECT_NEAR(b0.frame.determinant(), 1.0f, 1e-5f);
+  EXPECT_NEAR(b1.frame.determinant(), 1.0f, 1e-5f);
+  // The swapped base's frame is the mirror image of the first one's.
+  EXPECT_TRUE(b1.frame.col(2).isApprox(-b0.frame.col(2), 1e-5f));
+  // Clusters with too few segments give no bases.
+  EXPECT_TRUE(ExtractBases(s, *g, {.min_cluster_segments = 9})->empty());
+}
+
+}  // namespace
+}  // namespace symscan

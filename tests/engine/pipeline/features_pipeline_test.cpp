@@ -1,0 +1,154 @@
+#include "engine/pipeline/features_pipeline.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
+#include "engine/io/ply_writer.h"
+#include "engine/pipeline/features_output.h"
+#include "tests/support/synthetic_shapes.h"
+#include "tests/support/test_files.h"
+
+namespace symscan {
+namespace {
+
+ScanData BoxScan(double noise, std::uint64_t seed = 1) {
+  ScanData in;
+  in.cloud = testing::SampleBox({0.6, 0.5, 0.4}, {.spacing = 0.01, .noise = noise, .seed = seed});
+  in.cloud.normals.clear();  // the pipeline estimates them
+  return in;
+}
+
+TEST(FeaturesPipelineTest, BoxWithEstimatedNormalsGivesTwelveLinesAndBases) {
+  auto r = RunFeatures(BoxScan(0), {});
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_TRUE(r->normals_estimated);
+  EXPECT_TRUE(r->epsilon_res.estimated);
+  EXPECT_NEAR(r->epsilon_res.value, 0.009, 0.002);
+  std::size_t big = 0;
+  for (const auto& c : r->graph.clusters) big += c.members.size() >= 4 ? 1 : 0;
+  EXPECT_EQ(big, 12u);
+  EXPECT_GE(r->bases.size(), 48u);  // 24 corner pairs, both orderings, at least
+  EXPECT_EQ(r->bases.size() % 2, 0u);
+}
+
+TEST(FeaturesPipelineTest, NoisyBoxStillGivesTwelveLines) {
+  auto r = RunFeatures(BoxScan(0.5 * 0.009, 7), {});
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  std::size_t big = 0;
+  for (const auto& c : r->graph.clusters) big += c.members.size() >= 4 ? 1 : 0;
+  EXPECT_EQ(big, 12u);
+}
+
+TEST(FeaturesPipelineTest, PlaneGivesNoLines) {
+  ScanData in;
+  in.cloud = testing::SamplePlane(1, 1, {.spacing = 0.01, .noise = 0.004, .seed = 3});
+  in.cloud.normals.clear();
+  auto r = RunFeatures(std::move(in), {});
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->lines.size(), 0u);
+  EXPECT_EQ(r->bases.size(), 0u);
+}
+
+TEST(FeaturesPipelineTest, MeshInputUsesExactLines) {
+  ScanData in;
+  in.mesh = testing::BoxMesh({1, 1, 1});
+  auto r = RunFeatures(std::move(in), {});
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_TRUE(r->from_mesh);
+  EXPECT_EQ(r->mesh_line_stats.runs, 12u);
+  EXPECT_EQ(r->graph.clusters.size(), 12u);
+  EXPECT_GT(r->bases.size(), 0u);
+}
+
+TEST(FeaturesPipelineTest, BadParametersAndTinyInputsAreRefused) {
+  FeaturesOptions bad;
+  bad.epsilon_res = -1.0;
+  EXPECT_EQ(RunFeatures(BoxScan(0), bad).status().code(), StatusCode::kInvalidArgument);
+  FeaturesOptions bad_threads;
+  bad_threads.threads = -3;
+  EXPECT_EQ(bad_threads.Validate().code(), StatusCode::kInvalidArgument);
+  ScanData few;
+  few.cloud.positions.assign(10, Eigen::Vector3f::Zero());
+  EXPECT_EQ(RunFeatures(std::move(few), {}).status().code(), StatusCode::kFailedPrecondition);
+}
+
+TEST(FeaturesPipelineTest, SameSeedSameOutputForEveryThreadCount) {
+  auto a = RunFeatures(BoxScan(0.003, 5), {.threads = 1, .seed = 9});
+  auto b = RunFeatures(BoxScan(0.003, 5), {.threads = 2, .seed = 9});
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_EQ(a->lines.size(), b->lines.size());
+  for (std::size_t i = 0; i < a->lines.size(); ++i) {
+    EXPECT_EQ(a->lines[i].position, b->lines[i].position);
+    EXPECT_EQ(a->lines[i].tangent, b->lines[i].tangent);
+  }
+  EXPECT_EQ(a->bases.size(), b->bases.size());
+}
+
+// The CLI end to end: files written, stats.json contract, exit codes.
+class FeaturesCliTest : public ::testing::Test {
+ protected:
+  int Run(const std::string& args) {
+    const std::string cmd = std::string(SYMSCAN_CLI_PATH) + " " + args + " > " + dir_.File("stdout") + " 2> " + dir_.File("stderr");
+    const int rc = std::system(cmd.c_str());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  }
+  testing::TempDir dir_;
+};
+
+TEST_F(FeaturesCliTest, WritesLinesBasesAndStats) {
+  PointCloud box = testing::SampleBox({0.6, 0.5, 0.4}, {.spacing = 0.01});
+  box.normals.clear();
+  box.origin = Eigen::Vector3d(412345.0, 5678901.0, 250.0);
+  ASSERT_TRUE(WritePly(dir_.File("box.ply"), box).ok());
+  ASSERT_EQ(Run("features " + dir_.File("box.ply") + " --out " + dir_.File("out") + " --threads 2 --seed 3"), 0)
+      << testing::ReadFile(dir_.File("stderr"));
+  for (const char* f : {"lines.ply", "bases.json", "stats.json"}) EXPECT_TRUE(std::filesystem::exists(dir_.File(std::string("out/") + f))) << f;
+  const std::string stats = testing::ReadFile(dir_.File("out/stats.json"));
+  EXPECT_NE(stats.find("\"origin\": [412345, 5678901, 250]"), std::string::npos) << stats;
+  for (const char* key : {"\"spacing\"", "\"noise\"", "\"epsilon_res\"", "\"epsilon_res_derivation\"", "\"line_samples\"",
+                          "\"bases\"", "\"timings_s\"", "\"peak_memory_mb\"", "\"normals\""}) {
+    EXPECT_NE(stats.find(key), std::string::npos) << key;
+  }
+  const std::string lines = testing::ReadFile(dir_.File("out/lines.ply"));
+  for (const char* prop : {"property float tx", "property float line_curvature", "property float surface_curvature", "property int cluster"})
+    EXPECT_NE(lines.find(prop), std::string::npos) << prop;
+  EXPECT_EQ(Run("info " + dir_.File("box.ply")), 0);
+  EXPECT_NE(testing::ReadFile(dir_.File("stdout")).find("points:          14800"), std::string::npos);
+}
+
+TEST_F(FeaturesCliTest, ExitCodesForBadParametersAndBadFiles) {
+  EXPECT_EQ(Run("features"), 2);
+  EXPECT_EQ(Run("features x.ply --out " + dir_.File("o") + " --epsilon-res -1"), 2);
+  EXPECT_NE(testing::ReadFile(dir_.File("stderr")).find("epsilon_res"), std::string::npos);
+  EXPECT_EQ(Run("features x.ply --out " + dir_.File("o") + " --threads lots"), 2);
+  EXPECT_EQ(Run("features " + dir_.File("missing.ply") + " --out " + dir_.File("o")), 3);
+  testing::WriteFile(dir_.File("trunc.ply"), "ply\nformat binary_little_endian 1.0\nelement vertex 100\nproperty float x\nproperty float y\nproperty float z\nend_header\nabc");
+  EXPECT_EQ(Run("features " + dir_.File("trunc.ply") + " --out " + dir_.File("o")), 3);
+  EXPECT_NE(testing::ReadFile(dir_.File("stderr")).find("DATA_LOSS"), std::string::npos);
+  std::string nan;
+  for (int i = 0; i < 100; ++i) nan += "nan 0 0\n";
+  testing::WriteFile(dir_.File("nan.xyz"), nan);
+  EXPECT_EQ(Run("features " + dir_.File("nan.xyz") + " --out " + dir_.File("o")), 3);
+  EXPECT_NE(testing::ReadFile(dir_.File("stderr")).find("no usable points"), std::string::npos);
+  EXPECT_EQ(Run("features " + dir_.File("nan.xyz") + " --out " + dir_.File("o") + " --non-finite reject"), 3);
+  EXPECT_EQ(Run("bogus"), 2);
+}
+
+TEST(DependencyRuleTest, EngineNeverIncludesGrpcOrProtobuf) {
+  const std::regex bad(R"(#include\s*[<"](grpcpp/|grpc/|google/protobuf/)|\.pb\.h)");
+  std::size_t files = 0;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(std::filesystem::path(SYMSCAN_SOURCE_DIR) / "engine")) {
+    if (!e.is_regular_file()) continue;
+    const std::string text = testing::ReadFile(e.path().string());
+    EXPECT_FALSE(std::regex_search(text, bad)) << e.path();
+    ++files;
+  }
+  EXPECT_GT(files, 20u);
+}
+
+}  // namespace
+}  // namespace symscan
