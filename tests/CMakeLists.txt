@@ -52,3 +52,5 @@ add_dependencies(pipeline_test symscan)
 if(SYMSCAN_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+symscan_test(integration_test integration/real_data_test.cpp)

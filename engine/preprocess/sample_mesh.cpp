@@ -34,7 +34,8 @@ StatusOr<MeshSampling> SampleMesh(const TriangleMesh& mesh, const MeshSamplingOp
     return ResourceExhaustedError("SampleMesh: spacing " + std::to_string(out.spacing) + " would create about " +
                                   std::to_string(static_cast<long long>(expected)) + " samples, more than max_points");
   }
-  const auto dense = static_cast<std::size_t>(std::ceil(expected * options.oversampling)) + 16;
+  // Oversample relative to the densest possible packing so the dart throwing saturates.
+  const auto dense = static_cast<std::size_t>(std::ceil(area / (0.7 * out.spacing * out.spacing) * options.oversampling)) + 16;
   std::mt19937_64 rng(options.seed);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   std::vector<Eigen::Vector3f> pts(dense), nrm(dense);

@@ -1,0 +1,126 @@
+#!/usr/bin/env bash
+# symscan developer entry point. Each command starts from nothing on Debian 12:
+#   ./dev.sh demo    install dependencies, build, run feature extraction on a generated scan
+#   ./dev.sh test    install dependencies, build, run every test and a short fuzz run
+#   ./dev.sh bench   install dependencies, build, run the benchmarks (1M-point facade + real data)
+#   ./dev.sh fuzz [SECONDS]   libFuzzer run of every parser (default 20 s each)
+#   ./dev.sh data    download the public test scans (Debian packages) into build/data
+set -euo pipefail
+cd "$(dirname "$0")"
+ROOT=$(pwd)
+BUILD=${SYMSCAN_BUILD_DIR:-$ROOT/build}
+JOBS=${SYMSCAN_JOBS:-$(nproc)}
+
+PACKAGES=(cmake ninja-build g++ clang pkg-config ccache git ca-certificates
+  libeigen3-dev libtbb-dev libspdlog-dev libnanoflann-dev zlib1g-dev
+  libpcl-dev libopenvdb-dev libboost-iostreams-dev
+  libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
+  libgtest-dev libgmock-dev libbenchmark-dev libsqlite3-dev)
+
+log() { printf '\033[1m== %s\033[0m\n' "$*" >&2; }
+
+deps() {
+  local missing=()
+  for p in "${PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  if [ ${#missing[@]} -eq 0 ]; then return; fi
+  log "installing ${#missing[@]} Debian packages: ${missing[*]}"
+  local SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+}
+
+build() {
+  log "building in $BUILD"
+  cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+  cmake --build "$BUILD" -j "$JOBS"
+}
+
+data() {
+  # Real third-party scans from Debian packages (CC0 / BSD / KIT), cached in build/data.
+  local dest="$BUILD/data"
+  mkdir -p "$dest/debs" "$dest/x"
+  (cd "$dest/debs"
+   for p in libcgal-demo python3-pcl assimp-testmodels; do
+     ls "${p}"_*.deb >/dev/null 2>&1 || apt-get download "$p" >/dev/null 2>&1 || { apt-get update -qq && apt-get download "$p" >/dev/null; }
+     [ -d "$dest/x/$p" ] || dpkg-deb -x "${p}"_*.deb "$dest/x/$p"
+   done)
+  local c="$dest/x/libcgal-demo/usr/share/doc/libcgal-dev"
+  if [ ! -d "$dest/cgal/data" ]; then
+    mkdir -p "$dest/cgal"
+    tar xzf "$c/data.tar.gz" -C "$dest/cgal"
+    tar xzf "$c/examples.tar.gz" -C "$dest/cgal" examples/Point_set_processing_3/data
+  fi
+  ln -sfn "$dest/x/python3-pcl/usr/share/doc/python3-pcl/examples" "$dest/pcl-examples"
+  ln -sfn "$dest/x/assimp-testmodels/usr/share/assimp/models" "$dest/assimp-models"
+  echo "$dest"
+}
+
+fuzz() {
+  local seconds=${1:-20}
+  local fb="$BUILD-fuzz"
+  log "building libFuzzer targets (clang) in $fb"
+  cmake -S "$ROOT" -B "$fb" -G Ninja -DSYMSCAN_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang \
+    -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+  cmake --build "$fb" -j "$JOBS"
+  local failed=0
+  for r in ply pcd las xyz obj off stl; do
+    local work="$fb/corpus-$r"
+    mkdir -p "$work" "$fb/crashes"
+    cp -n "$ROOT/tests/fuzz/corpus/$r/"* "$work/" 2>/dev/null || true
+    log "fuzzing $r for ${seconds}s"
+    if ! "$fb/tests/fuzz/fuzz_$r" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=2048 -timeout=10 \
+         -artifact_prefix="$fb/crashes/$r-" "$work" > "$fb/fuzz-$r.log" 2>&1; then
+      echo "fuzz_$r found a failure; see $fb/fuzz-$r.log and $fb/crashes/ (copy the input to tests/fuzz/regressions/$r/)" >&2
+      tail -30 "$fb/fuzz-$r.log" >&2
+      failed=1
+    else
+      grep -E "^#[0-9]+ +DONE" "$fb/fuzz-$r.log" | tail -1 >&2 || true
+    fi
+  done
+  return $failed
+}
+
+demo() {
+  deps
+  build
+  local out="$ROOT/out/demo"
+  mkdir -p "$out"
+  log "generating a 300,000-point scanner-like facade scan"
+  "$BUILD/tests/bench/symscan-bench" generate facade --points 300000 --out "$out/facade.ply"
+  log "symscan features $out/facade.ply --out $out/features"
+  "$BUILD/client/symscan" features "$out/facade.ply" --out "$out/features" --seed 1
+  "$BUILD/client/symscan" render "$out/facade.ply" "$out/features/lines.ply" --out "$out/features/lines.png"
+  log "results in $out/features: lines.ply (open in CloudCompare/MeshLab), bases.json, stats.json, lines.png"
+}
+
+run_tests() {
+  deps
+  build
+  SYMSCAN_DATA_DIR=$(data) || SYMSCAN_DATA_DIR=""
+  export SYMSCAN_DATA_DIR
+  log "running tests (real data: ${SYMSCAN_DATA_DIR:-none})"
+  (cd "$BUILD" && ctest --output-on-failure -j "$JOBS" --timeout 900)
+  fuzz "${SYMSCAN_FUZZ_SECONDS:-15}"
+  log "all tests passed"
+}
+
+bench() {
+  deps
+  build
+  local d
+  d=$(data)
+  "$BUILD/tests/bench/symscan-bench" features --points "${SYMSCAN_BENCH_POINTS:-1000000}" --repeat 3 --out "$ROOT/out/bench" \
+    "$d/cgal/data/points_3/building.ply" "$d/pcl-examples/pcldata/tutorials/table_scene_lms400.pcd"
+}
+
+case "${1:-}" in
+  demo) demo ;;
+  test) run_tests ;;
+  bench) bench ;;
+  fuzz) deps; fuzz "${2:-20}" ;;
+  data) deps; data ;;
+  *) sed -n '2,8p' "$0"; exit 2 ;;
+esac

@@ -1,0 +1,85 @@
+// Real third-party scans (Debian packages fetched by `./dev.sh data` into build/data; the
+// path comes from $SYMSCAN_DATA_DIR). Skipped, with a message, when the data is absent.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+
+#include "engine/io/read_scan.h"
+#include "engine/pipeline/features_pipeline.h"
+
+namespace symscan {
+namespace {
+
+std::string DataFile(const std::string& rel) {
+  const char* d = std::getenv("SYMSCAN_DATA_DIR");
+  if (d == nullptr || *d == '\0') return "";
+  const std::string p = std::string(d) + "/" + rel;
+  return std::filesystem::exists(p) ? p : "";
+}
+
+#define REQUIRE_DATA(var, rel)                                               \
+  const std::string var = DataFile(rel);                                     \
+  if (var.empty()) GTEST_SKIP() << "SYMSCAN_DATA_DIR lacks " << rel << " (run ./dev.sh data)"
+
+TEST(RealDataTest, TableSceneBinaryCompressedPcd) {
+  REQUIRE_DATA(path, "pcl-examples/pcldata/tutorials/table_scene_lms400.pcd");
+  auto r = ReadScan(path);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->format, "pcd/binary_compressed");
+  EXPECT_EQ(r->cloud.size(), 460400u);
+}
+
+TEST(RealDataTest, OrganisedKinectPcdDropsNaNs) {
+  REQUIRE_DATA(path, "pcl-examples/pcldata/tutorials/correspondence_grouping/milk_cartoon_all_small_clorox.pcd");
+  auto r = ReadScan(path);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->cloud.size(), 241407u);
+  EXPECT_EQ(r->declared_points, 307200u);
+  EXPECT_EQ(r->dropped_non_finite, 307200u - 241407u);
+}
+
+TEST(RealDataTest, UrbanLasIsGeoreferenced) {
+  REQUIRE_DATA(path, "cgal/examples/Point_set_processing_3/data/urban.las");
+  auto r = ReadScan(path);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->format, "las/1.2/fmt3");
+  EXPECT_EQ(r->cloud.size(), 13511u);
+  EXPECT_GT(r->cloud.origin.x(), 5.0e5);
+  // Relative coordinates are small: float keeps millimetres.
+  for (const auto& p : r->cloud.positions) EXPECT_LT(p.cwiseAbs().maxCoeff(), 2000.0f);
+}
+
+TEST(RealDataTest, TruncatedAssimpPlyIsRefusedByName) {
+  REQUIRE_DATA(path, "assimp-models/PLY/pond.0.ply");
+  auto r = ReadScan(path);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kDataLoss);
+  EXPECT_NE(r.status().message().find("pond.0.ply"), std::string::npos);
+}
+
+TEST(RealDataTest, BuildingFacadeGivesLinesAndBases) {
+  REQUIRE_DATA(path, "cgal/data/points_3/building.ply");
+  auto scan = ReadScan(path);
+  ASSERT_TRUE(scan.ok()) << scan.status().ToString();
+  ASSERT_EQ(scan->cloud.size(), 100000u);
+  ASSERT_TRUE(scan->cloud.has_normals());
+  auto r = RunFeatures(std::move(scan).value(), {});
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_GT(r->lines.size(), 300u);
+  EXPECT_GT(r->bases.size(), 20u);
+}
+
+TEST(RealDataTest, FandiskMeshGivesExactCreaseLines) {
+  REQUIRE_DATA(path, "cgal/data/meshes/fandisk.off");
+  auto scan = ReadScan(path);
+  ASSERT_TRUE(scan.ok()) << scan.status().ToString();
+  ASSERT_TRUE(scan->mesh.has_value());
+  auto r = RunFeatures(std::move(scan).value(), {});
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_GT(r->mesh_line_stats.crease_edges, 100u);
+  EXPECT_GT(r->bases.size(), 10u);
+}
+
+}  // namespace
+}  // namespace symscan
