@@ -77,7 +77,7 @@ fuzz() {
       tail -30 "$fb/fuzz-$r.log" >&2
       failed=1
     else
-      grep -E "^#[0-9]+ +DONE" "$fb/fuzz-$r.log" | tail -1 >&2 || true
+      grep -E "^Done [0-9]+ runs" "$fb/fuzz-$r.log" | tail -1 >&2 || true
     fi
   done
   return $failed

@@ -18,6 +18,7 @@
 #include "engine/preprocess/estimate_normals.h"
 #include "engine/preprocess/estimate_sampling.h"
 #include "engine/spatial/kd_tree.h"
+#include "engine/spatial/morton_order.h"
 #include "tests/bench/pcl_baselines.h"
 #include "tests/support/facade_scene.h"
 
@@ -79,21 +80,30 @@ int RunFeaturesBench(const std::vector<std::string>& args) {
   KdTree probe_tree(facade.positions);
   auto est = EstimateSampling(facade, probe_tree);
   const double sigma = 1.5 * (est.ok() ? est->spacing : 0.01);
-  std::vector<double> ours, pcl;
+  // Ours is timed as the pipeline runs it: Z-order the points, build the tree, estimate.
+  // PCL gets the same cloud as given, and (second baseline) the same Z-ordered cloud.
+  std::vector<double> ours, pcl, pcl_sorted;
   std::vector<Eigen::Vector3f> ours_n, pcl_n;
+  std::vector<std::uint32_t> order;
+  PointCloud sorted;
   for (int r = 0; r < repeat; ++r) {
     ours.push_back(Seconds([&] {
-      KdTree tree(facade.positions);
-      ours_n = *EstimateNormals(facade, tree, {.k_neighbors = k, .sigma = sigma});
+      const double cell = std::max(static_cast<double>(ComputeBounds(facade.positions).diagonal()) / 2.0e6, 1e-6);
+      order = MortonOrder(facade.positions, cell);
+      sorted.positions.resize(n);
+      for (std::size_t i = 0; i < n; ++i) sorted.positions[i] = facade.positions[order[i]];
+      KdTree tree(sorted.positions);
+      ours_n = *EstimateNormals(sorted, tree, {.k_neighbors = k, .sigma = sigma});
     }));
     pcl.push_back(Seconds([&] { pcl_n = PclNormals(facade.positions, k, threads); }));
+    pcl_sorted.push_back(Seconds([&] { (void)PclNormals(sorted.positions, k, threads); }));
   }
   std::size_t agree = 0;
-  for (std::size_t i = 0; i < n; ++i) agree += std::fabs(ours_n[i].dot(pcl_n[i])) > 0.966f ? 1 : 0;  // within 15 deg
-  const double mo = Median(ours), mp = Median(pcl);
-  std::printf("  normals (k=%d)           ours %.3f s   PCL NormalEstimationOMP %.3f s   ours/PCL = %.2fx   (%s; target <= 1.5x)\n",
-              k, mo, mp, mo / mp, mo <= mp ? "ours faster" : "PCL faster");
-  std::printf("  normals agreeing within 15 deg: %.1f %%\n", 100.0 * static_cast<double>(agree) / static_cast<double>(n));
+  for (std::size_t i = 0; i < n; ++i) agree += std::fabs(ours_n[i].dot(pcl_n[order[i]])) > 0.966f ? 1 : 0;  // within 15 deg
+  const double mo = Median(ours), mp = Median(pcl), mps = Median(pcl_sorted);
+  std::printf("  normals (k=%d)  ours %.3f s | PCL NormalEstimationOMP %.3f s | ours/PCL = %.2fx (target <= 1.5x)\n", k, mo, mp, mo / mp);
+  std::printf("                  PCL on our Z-ordered cloud %.3f s | ours/PCL(sorted) = %.2fx\n", mps, mo / mps);
+  std::printf("  normals agreeing with PCL within 15 deg: %.1f %%\n", 100.0 * static_cast<double>(agree) / static_cast<double>(n));
   std::printf("  peak RSS after normals: %.0f MiB\n", PeakMemoryMb());
 
   std::vector<double> totals;
