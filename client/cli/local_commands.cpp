@@ -1,6 +1,8 @@
 #include "client/cli/local_commands.h"
 
 #include <chrono>
+#include <cstdlib>
+#include <optional>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
@@ -58,7 +60,7 @@ StatusOr<ReadOptions> ReadOptionsFromFlags(const Flags& f) {
 }  // namespace
 
 int RunFeaturesCommand(const std::vector<std::string>& args) {
-  auto flags = Flags::Parse(args, {"out", "epsilon-res", "threads", "seed", "non-finite", "max-points", "normals", "mesh-lines", "log-level"},
+  auto flags = Flags::Parse(args, {"out", "epsilon-res", "threads", "seed", "non-finite", "max-points", "normals", "mesh-lines", "log-level", "spacing"},
                             {"mls", "quiet"});
   if (!flags.ok()) return Fail(flags.status(), false);
   const Flags& f = *flags;
@@ -83,6 +85,11 @@ int RunFeaturesCommand(const std::vector<std::string>& args) {
     if (*v == "auto") fo.normals = NormalsMode::kAuto;
     else if (*v == "estimate") fo.normals = NormalsMode::kEstimate;
     else return Fail(InvalidArgumentError("--normals must be 'auto' or 'estimate'"), false);
+  }
+  if (auto v = f.Get("spacing")) {
+    if (*v == "median") fo.spacing_statistic = SpacingStatistic::kMedian;
+    else if (*v == "area-weighted") fo.spacing_statistic = SpacingStatistic::kAreaWeightedMedian;
+    else return Fail(InvalidArgumentError("--spacing must be 'median' or 'area-weighted'"), false);
   }
   if (auto v = f.Get("mesh-lines")) {
     if (*v == "exact") fo.mesh_lines = MeshLinesMode::kExact;
@@ -165,7 +172,7 @@ int RunInfoCommand(const std::vector<std::string>& args) {
 }
 
 int RunRenderCommand(const std::vector<std::string>& args) {
-  auto flags = Flags::Parse(args, {"out", "view", "width", "color-by", "max-points"}, {});
+  auto flags = Flags::Parse(args, {"out", "view", "width", "color-by", "max-points", "crop"}, {});
   if (!flags.ok()) return Fail(flags.status(), false);
   const Flags& f = *flags;
   if (f.positional().empty() || !f.Get("out")) {
@@ -185,6 +192,23 @@ int RunRenderCommand(const std::vector<std::string>& args) {
   if (!w.ok()) return Fail(w.status(), false);
   if (*w) ro.width = static_cast<int>(**w);
   const std::string color_by = f.Get("color-by").value_or("");
+  // --crop xmin,ymin,zmin,xmax,ymax,zmax in the base file's relative frame.
+  std::optional<std::array<float, 6>> crop;
+  if (auto c = f.Get("crop")) {
+    std::array<float, 6> b{};
+    std::string rest = *c;
+    for (int i = 0; i < 6; ++i) {
+      const auto comma = rest.find(',');
+      const std::string tok = rest.substr(0, comma);
+      char* end = nullptr;
+      b[i] = std::strtof(tok.c_str(), &end);
+      if (tok.empty() || end != tok.c_str() + tok.size() || (i < 5 && comma == std::string::npos)) {
+        return Fail(InvalidArgumentError("--crop expects xmin,ymin,zmin,xmax,ymax,zmax"), false);
+      }
+      rest = comma == std::string::npos ? "" : rest.substr(comma + 1);
+    }
+    crop = b;
+  }
   std::vector<RenderLayer> layers;
   Eigen::Vector3d base_origin = Eigen::Vector3d::Zero();
   for (std::size_t li = 0; li < f.positional().size(); ++li) {
@@ -212,6 +236,22 @@ int RunRenderCommand(const std::vector<std::string>& args) {
       layer.colors = {li == 0 ? std::array<std::uint8_t, 3>{200, 200, 200} : LabelColor(static_cast<long long>(li) * 7)};
     }
     if (li == 0) layer.normals = std::move(scan->cloud.normals);
+    if (crop) {
+      const auto& b = *crop;
+      RenderLayer kept;
+      kept.splat_radius_px = layer.splat_radius_px;
+      const bool per_point = layer.colors.size() == layer.positions.size();
+      const bool with_normals = layer.normals.size() == layer.positions.size();
+      if (!per_point) kept.colors = layer.colors;
+      for (std::size_t i = 0; i < layer.positions.size(); ++i) {
+        const Eigen::Vector3f& p = layer.positions[i];
+        if (p.x() < b[0] || p.y() < b[1] || p.z() < b[2] || p.x() > b[3] || p.y() > b[4] || p.z() > b[5]) continue;
+        kept.positions.push_back(p);
+        if (per_point) kept.colors.push_back(layer.colors[i]);
+        if (with_normals) kept.normals.push_back(layer.normals[i]);
+      }
+      layer = std::move(kept);
+    }
     layer.splat_radius_px = li == 0 ? 1 : 2;
     layer.on_top = li > 0;
     layers.push_back(std::move(layer));

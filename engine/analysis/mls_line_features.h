@@ -38,7 +38,7 @@ struct MlsLineOptions {
   double max_line_curvature = 0.5;
   // Arcs flatter than this / eps_feat (radius above eps_feat / this) are reported as straight:
   // a window of radius 2 eps_feat cannot resolve them. Beyond the thesis. >= 0.
-  double straight_curvature = 0.2;
+  double straight_curvature = 0.1;
   double merge_radius = 0.3;         // samples closer than this x eps_feat are merged; [0, 1]
   std::uint64_t seed = 1;            // seed order for the Poisson-disc sampling
   Status Validate() const;

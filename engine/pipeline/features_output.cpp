@@ -23,6 +23,7 @@ Json FeaturesStatsJson(const FeaturesResult& r, const FeaturesOutputInfo& info) 
   s["origin"] = Vec(r.cloud.origin);
   s["points"] = r.cloud.size();
   s["spacing"] = r.sampling.spacing;
+  s["spacing_area_weighted"] = r.sampling.spacing_area_weighted;
   s["noise"] = r.sampling.noise;
   s["epsilon_res"] = r.epsilon_res.value;
   s["epsilon_res_estimated"] = r.epsilon_res.estimated;

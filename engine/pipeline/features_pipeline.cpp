@@ -114,7 +114,7 @@ StatusOr<FeaturesResult> RunFeatures(ScanData input, const FeaturesOptions& opti
     SamplingEstimateOptions so = options.sampling;
     so.seed = options.seed;
     SYMSCAN_ASSIGN_OR_RETURN(r.sampling, EstimateSampling(r.cloud, *tree, so));
-    SYMSCAN_ASSIGN_OR_RETURN(r.epsilon_res, ChooseEpsilonRes(r.sampling, options.epsilon_res));
+    SYMSCAN_ASSIGN_OR_RETURN(r.epsilon_res, ChooseEpsilonRes(r.sampling, options.epsilon_res, options.spacing_statistic));
     r.epsilon_feat = options.epsilon_feat_factor * r.epsilon_res.value;
     clock.End();
     spdlog::info("features: {} points, epsilon_res = {:.6g} ({})", r.cloud.size(), r.epsilon_res.value,

@@ -36,6 +36,7 @@ enum class MeshLinesMode {
 
 struct FeaturesOptions {
   std::optional<double> epsilon_res = std::nullopt;  // --epsilon-res; unset = max(spacing, noise) (estimated)
+  SpacingStatistic spacing_statistic = SpacingStatistic::kMedian;  // --spacing median|area-weighted
   double epsilon_feat_factor = 5.0;   // eps_feat = factor x eps_res (thesis 4.7.5); [1, 50]
   NormalsMode normals = NormalsMode::kAuto;
   int normal_k_neighbors = 16;        // PCA neighbourhood (thesis 3.1 uses a Gaussian, sigma below)
@@ -43,7 +44,7 @@ struct FeaturesOptions {
   int curvature_k_neighbors = 16;     // per-point mean-curvature fit neighbourhood
   // Gaussian sigma, in eps_res, of the normal smoothing applied before line extraction
   // (thesis 3.1.1 band-limits normals to the analysis scale). (0, 20].
-  double normal_smoothing = 2.0;
+  double normal_smoothing = 3.0;
   bool mls_projection = false;        // --mls: quadratic MLS smoothing before line extraction
   MeshLinesMode mesh_lines = MeshLinesMode::kExact;
   int threads = 0;                    // 0 = all cores; caps TBB and OpenMP

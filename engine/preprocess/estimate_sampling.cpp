@@ -75,6 +75,25 @@ StatusOr<SamplingEstimate> EstimateSampling(const PointCloud& cloud, const KdTre
   };
   SamplingEstimate out;
   out.samples_used = ids.size();
+  {
+    // Area-weighted median: a point sampled from a sparse region stands for more surface
+    // (weight ~ spacing^2), so scanner density fall-off does not pull the estimate toward the
+    // densest patch near the scanner.
+    std::vector<std::pair<double, double>> sw;
+    for (double x : spacing)
+      if (x > 0) sw.emplace_back(x, x * x);
+    std::sort(sw.begin(), sw.end());
+    double total = 0;
+    for (const auto& [x, w] : sw) total += w;
+    double acc = 0;
+    for (const auto& [x, w] : sw) {
+      acc += w;
+      if (acc >= 0.5 * total) {
+        out.spacing_area_weighted = x;
+        break;
+      }
+    }
+  }
   out.spacing = median(spacing);
   const double m = median(noise);
   if (out.spacing <= 0 || m < 0) {
@@ -87,7 +106,8 @@ StatusOr<SamplingEstimate> EstimateSampling(const PointCloud& cloud, const KdTre
   return out;
 }
 
-StatusOr<EpsilonResChoice> ChooseEpsilonRes(const SamplingEstimate& estimate, std::optional<double> user_value) {
+StatusOr<EpsilonResChoice> ChooseEpsilonRes(const SamplingEstimate& estimate, std::optional<double> user_value,
+                                            SpacingStatistic statistic) {
   EpsilonResChoice c;
   std::ostringstream s;
   s.precision(6);
@@ -99,9 +119,11 @@ StatusOr<EpsilonResChoice> ChooseEpsilonRes(const SamplingEstimate& estimate, st
     c.estimated = false;
     s << "user-supplied (estimates were spacing=" << estimate.spacing << ", noise=" << estimate.noise << ")";
   } else {
-    c.value = std::max(estimate.spacing, estimate.noise);
-    s << "max(spacing=" << estimate.spacing << ", noise=" << estimate.noise << ") = "
-      << (estimate.spacing >= estimate.noise ? "spacing" : "noise");
+    const bool area = statistic == SpacingStatistic::kAreaWeightedMedian && estimate.spacing_area_weighted > 0;
+    const double sp = area ? estimate.spacing_area_weighted : estimate.spacing;
+    c.value = std::max(sp, estimate.noise);
+    s << "max(spacing=" << sp << (area ? " (area-weighted median)" : " (median)") << ", noise=" << estimate.noise
+      << ") = " << (sp >= estimate.noise ? "spacing" : "noise");
   }
   c.derivation = s.str();
   return c;

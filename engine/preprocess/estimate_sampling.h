@@ -3,7 +3,8 @@
 // sets it by hand, symscan estimates it) and ChooseEpsilonRes.
 //
 // Spacing: median over random sample points of the nearest-neighbour distance measured in the
-// local PCA tangent plane (so normal-direction noise does not inflate it).
+// local PCA tangent plane (so normal-direction noise does not inflate it), also as an
+// area-weighted median (beyond the thesis: robust to density fall-off; --spacing area-weighted).
 // Noise: median over sample points of the RMS residual of a PCA plane fit to k neighbours,
 // corrected for the 3 fitted degrees of freedom and for the median's bias.
 #pragma once
@@ -27,6 +28,9 @@ struct SamplingEstimateOptions {
 
 struct SamplingEstimate {
   double spacing = 0;  // median tangent-plane nearest-neighbour distance (input units)
+  // The same distance, median weighted by the surface area each point stands for (spacing^2):
+  // equals `spacing` on uniform samplings, larger where a scanner's density falls off.
+  double spacing_area_weighted = 0;
   double noise = 0;    // estimated std. dev. of normal-direction noise (input units)
   std::size_t samples_used = 0;
 };
@@ -41,7 +45,14 @@ struct EpsilonResChoice {
   std::string derivation;     // e.g. "max(spacing=0.0102, noise=0.0031) = spacing"
 };
 
-// epsilon_res = max(spacing, noise) unless `user_value` is set (which must be > 0).
-StatusOr<EpsilonResChoice> ChooseEpsilonRes(const SamplingEstimate& estimate, std::optional<double> user_value);
+// Which spacing statistic epsilon_res uses.
+enum class SpacingStatistic {
+  kMedian,              // median nearest-neighbour distance (the and thesis' definition)
+  kAreaWeightedMedian,  // for scans whose density falls off strongly with range
+};
+
+// epsilon_res = max(spacing statistic, noise) unless `user_value` is set (which must be > 0).
+StatusOr<EpsilonResChoice> ChooseEpsilonRes(const SamplingEstimate& estimate, std::optional<double> user_value,
+                                            SpacingStatistic statistic = SpacingStatistic::kMedian);
 
 }  // namespace symscan

@@ -51,6 +51,11 @@ StatusOr<Image> RenderPoints(const std::vector<RenderLayer>& layers, const Rende
       ++total;
     }
   if (total == 0) return FailedPreconditionError("RenderPoints: nothing to render");
+  float z0 = 1e30f, z1 = -1e30f;
+  for (const auto& l : layers)
+    for (const auto& p : l.positions)
+      if (p.allFinite()) z0 = std::min(z0, p.dot(toward)), z1 = std::max(z1, p.dot(toward));
+  const float span_z = std::max(z1 - z0, 1e-9f);
   const float span_x = std::max(x1 - x0, 1e-9f), span_y = std::max(y1 - y0, 1e-9f);
   const int margin = 8;
   Image img;
@@ -72,6 +77,10 @@ StatusOr<Image> RenderPoints(const std::vector<RenderLayer>& layers, const Rende
       std::array<std::uint8_t, 3> c = per_point ? l.colors[i] : (l.colors.empty() ? std::array<std::uint8_t, 3>{60, 60, 60} : l.colors[0]);
       if (shade) {
         const float s = 0.35f + 0.65f * std::fabs(l.normals[i].dot(light));
+        for (auto& ch : c) ch = static_cast<std::uint8_t>(std::min(255.0f, ch * s));
+      } else if (!l.on_top) {
+        // No normals: depth cue, nearer points brighter.
+        const float s = 0.45f + 0.55f * (p.dot(toward) - z0) / span_z;
         for (auto& ch : c) ch = static_cast<std::uint8_t>(std::min(255.0f, ch * s));
       }
       const int r = l.splat_radius_px;

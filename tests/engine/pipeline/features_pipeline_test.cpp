@@ -43,6 +43,33 @@ TEST(FeaturesPipelineTest, NoisyBoxStillGivesTwelveLines) {
   EXPECT_EQ(big, 12u);
 }
 
+TEST(FeaturesPipelineTest, NoisyCylinderWithEstimatedNormalsGivesRimArcs) {
+  const double radius = 0.25, height = 0.4;
+  ScanData in;
+  in.cloud = testing::SampleCylinder(radius, height, true, {.spacing = 0.01, .noise = 0.0045, .seed = 4});
+  in.cloud.normals.clear();
+  auto r = RunFeatures(std::move(in), {});
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  ASSERT_GT(r->lines.size(), 30u);
+  std::size_t good = 0;
+  for (const LineSample& s : r->lines) {
+    const double rad = std::hypot(s.position.x(), s.position.y());
+    const double dz = std::min<double>(std::fabs(s.position.z()), std::fabs(s.position.z() - height));
+    if (std::hypot(rad - radius, dz) < 0.02 && std::fabs(s.line_curvature - 1.0 / radius) < 0.15 / radius) ++good;
+  }
+  // Per sample the noise shows; per cluster (a run along one rim) the mean is accurate.
+  EXPECT_GT(static_cast<double>(good) / r->lines.size(), 0.75);
+  std::size_t rim_clusters = 0, rim_samples = 0;
+  for (const auto& c : r->graph.clusters) {
+    if (c.members.size() < 8) continue;
+    EXPECT_NEAR(c.line_curvature, 1.0 / radius, 0.1 / radius);
+    ++rim_clusters;
+    rim_samples += c.members.size();
+  }
+  EXPECT_GE(rim_clusters, 2u);
+  EXPECT_GT(static_cast<double>(rim_samples) / r->lines.size(), 0.6);
+}
+
 TEST(FeaturesPipelineTest, PlaneGivesNoLines) {
   ScanData in;
   in.cloud = testing::SamplePlane(1, 1, {.spacing = 0.01, .noise = 0.004, .seed = 3});

@@ -17,8 +17,25 @@ TEST(EstimateSamplingTest, RecoversGeneratorSpacingAndNoise) {
       ASSERT_TRUE(e.ok()) << e.status().ToString();
       EXPECT_NEAR(e->spacing, spacing, 0.08 * spacing) << "spacing " << spacing << " noise " << noise;
       EXPECT_NEAR(e->noise, noise, 0.15 * noise + 0.02 * spacing) << "spacing " << spacing << " noise " << noise;
+      EXPECT_NEAR(e->spacing_area_weighted, spacing, 0.08 * spacing);
     }
   }
+}
+
+TEST(EstimateSamplingTest, AreaWeightedSpacingFollowsTheSurfaceNotThePointCount) {
+  // 1 m^2 at 5 mm spacing (40,000 points) beside 3 m^2 at 20 mm (7,500 points): most points are
+  // dense, most surface is sparse.
+  PointCloud dense = testing::SamplePlane(1, 1, {.spacing = 0.005, .jitter = 0.02});
+  const PointCloud sparse = testing::SamplePlane(3, 1, {.spacing = 0.02, .jitter = 0.02});
+  for (auto p : sparse.positions) dense.positions.push_back(p + Eigen::Vector3f(1.5f, 0, 0));
+  KdTree tree(dense.positions);
+  auto e = EstimateSampling(dense, tree, {.max_samples = 200000});
+  ASSERT_TRUE(e.ok());
+  EXPECT_NEAR(e->spacing, 0.005, 0.0005);
+  EXPECT_NEAR(e->spacing_area_weighted, 0.02, 0.002);
+  auto area = ChooseEpsilonRes(*e, std::nullopt, SpacingStatistic::kAreaWeightedMedian);
+  ASSERT_TRUE(area.ok());
+  EXPECT_NEAR(area->value, 0.02, 0.002);
 }
 
 TEST(EstimateSamplingTest, EpsilonResIsTheLargerOrTheUsersValue) {
