@@ -20,6 +20,7 @@ add_library(symscan_io STATIC
   io/read_scan.cpp
   io/ply_writer.cpp
   io/pcd_writer.cpp
+  io/atomic_file.cpp
   io/json.cpp
   io/png_writer.cpp
 )

@@ -1,9 +1,9 @@
 #include "engine/io/json.h"
 
+#include "engine/io/atomic_file.h"
+
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 
 namespace symscan {
 
@@ -105,18 +105,7 @@ std::string Json::Dump(int indent) const {
 }
 
 Status WriteTextFile(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) return InternalError("WriteTextFile: cannot create " + tmp);
-    f << text;
-    f.flush();
-    if (!f) return InternalError("WriteTextFile: write failed for " + tmp);
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return InternalError("WriteTextFile: cannot rename " + tmp + ": " + ec.message());
-  return Status::Ok();
+  return WriteFileAtomically(path, text, "WriteTextFile");
 }
 
 }  // namespace symscan

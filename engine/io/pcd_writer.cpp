@@ -1,8 +1,8 @@
 #include "engine/io/pcd_writer.h"
 
+#include "engine/io/atomic_file.h"
+
 #include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <sstream>
 #include <vector>
 
@@ -25,31 +25,25 @@ Status WritePcd(const std::string& path, const PointCloud& cloud) {
   const Eigen::Vector3d vp = cloud.scanner_position.value_or(Eigen::Vector3d::Zero());
   h << "\nWIDTH " << cloud.size() << "\nHEIGHT 1\nVIEWPOINT " << vp.x() << " " << vp.y() << " " << vp.z()
     << " 1 0 0 0\nPOINTS " << cloud.size() << "\nDATA binary\n";
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) return InternalError("WritePcd: cannot create " + tmp);
-    const std::string hs = h.str();
-    f.write(hs.data(), static_cast<std::streamsize>(hs.size()));
-    std::vector<char> rec(static_cast<std::size_t>(fields) * 4);
-    for (std::size_t i = 0; i < cloud.size(); ++i) {
-      char* o = rec.data();
-      std::memcpy(o, cloud.positions[i].data(), 12), o += 12;
-      if (n) std::memcpy(o, cloud.normals[i].data(), 12), o += 12;
-      if (in) std::memcpy(o, &cloud.intensity[i], 4), o += 4;
-      if (c) {
-        const std::uint32_t rgb = (std::uint32_t{cloud.colors[i][0]} << 16) | (std::uint32_t{cloud.colors[i][1]} << 8) | cloud.colors[i][2];
-        std::memcpy(o, &rgb, 4);
-      }
-      f.write(rec.data(), static_cast<std::streamsize>(rec.size()));
+  AtomicFile f(path, "WritePcd");
+  SYMSCAN_RETURN_IF_ERROR(f.Open());
+  SYMSCAN_RETURN_IF_ERROR(f.Write(h.str()));
+  std::string body;
+  body.reserve(cloud.size() * static_cast<std::size_t>(fields) * 4);
+  std::vector<char> rec(static_cast<std::size_t>(fields) * 4);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    char* o = rec.data();
+    std::memcpy(o, cloud.positions[i].data(), 12), o += 12;
+    if (n) std::memcpy(o, cloud.normals[i].data(), 12), o += 12;
+    if (in) std::memcpy(o, &cloud.intensity[i], 4), o += 4;
+    if (c) {
+      const std::uint32_t rgb = (std::uint32_t{cloud.colors[i][0]} << 16) | (std::uint32_t{cloud.colors[i][1]} << 8) | cloud.colors[i][2];
+      std::memcpy(o, &rgb, 4);
     }
-    f.flush();
-    if (!f) return InternalError("WritePcd: write failed for " + tmp);
+    body.append(rec.data(), rec.size());
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return InternalError("WritePcd: cannot rename " + tmp + " to " + path + ": " + ec.message());
-  return Status::Ok();
+  SYMSCAN_RETURN_IF_ERROR(f.Write(body));
+  return f.Commit();
 }
 
 }  // namespace symscan

@@ -1,9 +1,9 @@
 #include "engine/io/ply_writer.h"
 
+#include "engine/io/atomic_file.h"
+
 #include <cstdio>
 #include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <sstream>
 
 namespace symscan {
@@ -33,38 +33,29 @@ Status WritePly(const std::string& path, const PointCloud& cloud, const std::vec
   for (const auto& p : extra) h << "property " << (p.values.index() == 0 ? "float " : "int ") << p.name << "\n";
   h << "end_header\n";
   std::size_t rec = 12 + (normals ? 12 : 0) + (colors ? 3 : 0) + (inten ? 4 : 0) + 4 * extra.size();
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) return InternalError("WritePly: cannot create " + tmp);
-    const std::string hs = h.str();
-    f.write(hs.data(), static_cast<std::streamsize>(hs.size()));
-    std::vector<char> buf;
-    constexpr std::size_t kBatch = 65536;
-    buf.resize(rec * kBatch);
-    for (std::size_t s = 0; s < n; s += kBatch) {
-      const std::size_t e = std::min(n, s + kBatch);
-      char* o = buf.data();
-      for (std::size_t i = s; i < e; ++i) {
-        std::memcpy(o, cloud.positions[i].data(), 12), o += 12;
-        if (normals) std::memcpy(o, cloud.normals[i].data(), 12), o += 12;
-        if (colors) std::memcpy(o, cloud.colors[i].data(), 3), o += 3;
-        if (inten) std::memcpy(o, &cloud.intensity[i], 4), o += 4;
-        for (const auto& p : extra) {
-          if (p.values.index() == 0) std::memcpy(o, &std::get<0>(p.values)[i], 4);
-          else std::memcpy(o, &std::get<1>(p.values)[i], 4);
-          o += 4;
-        }
+  AtomicFile f(path, "WritePly");
+  SYMSCAN_RETURN_IF_ERROR(f.Open());
+  SYMSCAN_RETURN_IF_ERROR(f.Write(h.str()));
+  std::vector<char> buf;
+  constexpr std::size_t kBatch = 65536;
+  buf.resize(rec * kBatch);
+  for (std::size_t s = 0; s < n; s += kBatch) {
+    const std::size_t e = std::min(n, s + kBatch);
+    char* o = buf.data();
+    for (std::size_t i = s; i < e; ++i) {
+      std::memcpy(o, cloud.positions[i].data(), 12), o += 12;
+      if (normals) std::memcpy(o, cloud.normals[i].data(), 12), o += 12;
+      if (colors) std::memcpy(o, cloud.colors[i].data(), 3), o += 3;
+      if (inten) std::memcpy(o, &cloud.intensity[i], 4), o += 4;
+      for (const auto& p : extra) {
+        if (p.values.index() == 0) std::memcpy(o, &std::get<0>(p.values)[i], 4);
+        else std::memcpy(o, &std::get<1>(p.values)[i], 4);
+        o += 4;
       }
-      f.write(buf.data(), o - buf.data());
     }
-    f.flush();
-    if (!f) return InternalError("WritePly: write failed for " + tmp);
+    SYMSCAN_RETURN_IF_ERROR(f.Write(std::string_view(buf.data(), static_cast<std::size_t>(o - buf.data()))));
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return InternalError("WritePly: cannot rename " + tmp + " to " + path + ": " + ec.message());
-  return Status::Ok();
+  return f.Commit();
 }
 
 }  // namespace symscan

@@ -2,8 +2,8 @@
 
 #include <zlib.h>
 
-#include <filesystem>
-#include <fstream>
+#include "engine/io/atomic_file.h"
+
 
 namespace symscan {
 namespace {
@@ -45,17 +45,7 @@ Status WritePng(const std::string& path, int width, int height, const std::vecto
   Chunk(png, "IHDR", ihdr);
   Chunk(png, "IDAT", z);
   Chunk(png, "IEND", "");
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) return InternalError("WritePng: cannot create " + tmp);
-    f.write(png.data(), static_cast<std::streamsize>(png.size()));
-    if (!f) return InternalError("WritePng: write failed for " + tmp);
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return InternalError("WritePng: cannot rename " + tmp + ": " + ec.message());
-  return Status::Ok();
+  return WriteFileAtomically(path, png, "WritePng");
 }
 
 }  // namespace symscan

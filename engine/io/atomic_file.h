@@ -1,0 +1,35 @@
+// AtomicFile: writes a file so readers see either the old content or the complete new one:
+// data goes to "<path>.tmp", is flushed and fsynced, then renamed over `path`. A file that is
+// never committed is removed. Used by every writer (results are never half-written).
+#pragma once
+
+#include <cstdio>
+#include <string>
+#include <string_view>
+
+#include "engine/core/status.h"
+
+namespace symscan {
+
+class AtomicFile {
+ public:
+  // `writer` names the caller in error messages ("WritePly").
+  AtomicFile(std::string path, std::string writer);
+  ~AtomicFile();
+  AtomicFile(const AtomicFile&) = delete;
+  AtomicFile& operator=(const AtomicFile&) = delete;
+
+  Status Open();
+  Status Write(std::string_view bytes);
+  // Flush, fsync, rename. The object is finished afterwards.
+  Status Commit();
+
+ private:
+  std::string path_, tmp_, writer_;
+  std::FILE* file_ = nullptr;
+};
+
+// One-shot helper: the whole content at once.
+Status WriteFileAtomically(const std::string& path, std::string_view bytes, const std::string& writer);
+
+}  // namespace symscan
