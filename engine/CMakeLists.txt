@@ -44,6 +44,8 @@ add_library(symscan_engine STATIC
   analysis/mesh_feature_lines.cpp
   matching/feature_graph.cpp
   matching/bases.cpp
+  matching/base_matching.cpp
+  matching/iterative_closest_lines.cpp
   pipeline/features_pipeline.cpp
   pipeline/features_output.cpp
   pipeline/peak_memory.cpp

@@ -40,6 +40,7 @@ symscan_test(analysis_test
 symscan_test(matching_test
   engine/matching/feature_graph_test.cpp
   engine/matching/bases_test.cpp
+  engine/matching/iterative_closest_lines_test.cpp
 )
 symscan_test(pipeline_test
   engine/pipeline/features_pipeline_test.cpp

@@ -101,7 +101,12 @@ StatusOr<std::vector<Base>> ExtractBases(const std::vector<LineSample>& samples,
       base.corner = corner.cast<float>();
       base.frame.col(0) = e1.cast<float>();
       base.frame.col(1) = e2.cast<float>();
-      base.frame.col(2) = e1.cross(e2).cast<float>();
+      // Third axis on the surface's side (mean normal), not e1 x e2: frames are then left- or
+      // right-handed, and a mirror symmetry maps a frame onto one of opposite handedness, so
+      // AlignBases yields the reflection directly (thesis 4.2.2).
+      Eigen::Vector3d e3 = e1.cross(e2);
+      if (e3.dot((s1.normal + s2.normal).cast<double>()) < 0) e3 = -e3;
+      base.frame.col(2) = e3.cast<float>();
       base.descriptor = desc;
       if (swap) std::swap(base.descriptor.curvature_a, base.descriptor.curvature_b);
       bases.push_back(base);

@@ -6,7 +6,8 @@
 // symmetries map a base onto a swapped one. Each cluster pair is used once, through its
 // closest connecting edge. The frame's origin is the implicit corner (closest point of the two
 // tangent lines); axis 1 follows line A away from the corner, axis 2 the part of line B's
-// direction orthogonal to it, axis 3 = axis1 x axis2 (so swapped bases are mirror images).
+// direction orthogonal to it, axis 3 = +-(axis1 x axis2) on the side of the surface normal.
+// Frames therefore have either handedness; the swapped base has the opposite one.
 #pragma once
 
 #include <cstdint>

@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "engine/io/read_scan.h"
+#include "engine/matching/iterative_closest_lines.h"
 #include "engine/pipeline/features_pipeline.h"
 
 namespace symscan {
@@ -68,6 +69,48 @@ TEST(RealDataTest, BuildingFacadeGivesLinesAndBases) {
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   EXPECT_GT(r->lines.size(), 300u);
   EXPECT_GT(r->bases.size(), 20u);
+}
+
+// Thesis Fig. 4.6 on a real scan: two disjoint halves of building.ply (even / odd points),
+// lines extracted separately, one half moved; ICL brings it back within 0.6 % of the
+// longest bounding-box side.
+TEST(RealDataTest, IclAlignsDisjointHalvesOfBuilding) {
+  REQUIRE_DATA(path, "cgal/data/points_3/building.ply");
+  auto scan = ReadScan(path);
+  ASSERT_TRUE(scan.ok()) << scan.status().ToString();
+  ScanData halves[2];
+  for (std::size_t i = 0; i < scan->cloud.size(); ++i) {
+    halves[i % 2].cloud.positions.push_back(scan->cloud.positions[i]);
+    halves[i % 2].cloud.normals.push_back(scan->cloud.normals[i]);
+  }
+  const Bounds b = ComputeBounds(scan->cloud.positions);
+  std::vector<LineSample> lines[2];
+  for (int h = 0; h < 2; ++h) {
+    auto r = RunFeatures(std::move(halves[h]), {.seed = static_cast<std::uint64_t>(h + 1)});
+    ASSERT_TRUE(r.ok()) << r.status().ToString();
+    lines[h] = r->lines;
+  }
+  const Eigen::Vector3d c = (0.5f * (b.min + b.max)).cast<double>();
+  const Eigen::Matrix3d rot = Eigen::AngleAxisd(0.03, Eigen::Vector3d(0.2, 0.1, 1).normalized()).toRotationMatrix();
+  const RigidTransform truth = *RigidTransform::FromLinearTranslation(rot, c - rot * c + Eigen::Vector3d(0.2, -0.15, 0.05));
+  for (auto& s : lines[1]) {
+    s.position = truth.Apply(s.position.cast<double>()).cast<float>();
+    s.tangent = truth.ApplyToVector(s.tangent.cast<double>()).cast<float>();
+    s.normal = truth.ApplyToVector(s.normal.cast<double>()).cast<float>();
+  }
+  IclSolver solver(lines[0]);
+  auto r = solver.Align(lines[1], RigidTransform(), {.sigma = 0.15, .max_distance_sigmas = 6});
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  const RigidTransform residual = r->transform * truth;
+  double err = 0;
+  for (int k = 0; k < 8; ++k) {
+    const Eigen::Vector3d p((k & 1) ? b.max.x() : b.min.x(), (k & 2) ? b.max.y() : b.min.y(), (k & 4) ? b.max.z() : b.min.z());
+    err = std::max(err, (residual.Apply(p) - p).norm());
+  }
+  const double rel = err / b.extent().maxCoeff();
+  std::printf("building.ply halves: ICL max error %.3f %% of the longest side (%zu / %zu lines, %zu correspondences)\n",
+              100 * rel, lines[0].size(), lines[1].size(), r->correspondences);
+  EXPECT_LT(rel, 0.006);
 }
 
 TEST(RealDataTest, FandiskMeshGivesExactCreaseLines) {

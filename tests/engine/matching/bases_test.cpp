@@ -46,10 +46,11 @@ TEST(BasesTest, PerpendicularLinesGiveTwoMirroredBasesParallelLinesNone) {
   EXPECT_TRUE(b0.descriptor.both_straight);
   const Base& b1 = (*bases)[1];
   EXPECT_EQ(b1.cluster_a, b0.cluster_b);
+  // Third axes follow the surface normal (+z); the swapped base has the other handedness.
+  EXPECT_TRUE(b0.frame.col(2).isApprox(Eigen::Vector3f::UnitZ(), 1e-5f));
+  EXPECT_TRUE(b1.frame.col(2).isApprox(Eigen::Vector3f::UnitZ(), 1e-5f));
   EXPECT_NEAR(b0.frame.determinant(), 1.0f, 1e-5f);
-  EXPECT_NEAR(b1.frame.determinant(), 1.0f, 1e-5f);
-  // The swapped base's frame is the mirror image of the first one's.
-  EXPECT_TRUE(b1.frame.col(2).isApprox(-b0.frame.col(2), 1e-5f));
+  EXPECT_NEAR(b1.frame.determinant(), -1.0f, 1e-5f);
   // Clusters with too few segments give no bases.
   EXPECT_TRUE(ExtractBases(s, *g, {.min_cluster_segments = 9})->empty());
 }
