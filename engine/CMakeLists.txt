@@ -46,6 +46,8 @@ add_library(symscan_engine STATIC
   matching/bases.cpp
   matching/base_matching.cpp
   matching/iterative_closest_lines.cpp
+  symmetry/line_features.cpp
+  symmetry/ransac_inner_loop.cpp
   pipeline/features_pipeline.cpp
   pipeline/features_output.cpp
   pipeline/peak_memory.cpp

@@ -1,6 +1,7 @@
 # tests/ mirrors the source tree (STYLE.md 8).
 add_library(symscan_testing STATIC
   support/synthetic_shapes.cpp
+  support/glyph_plate.cpp
   support/facade_scene.cpp
 )
 target_link_libraries(symscan_testing PUBLIC symscan_core)
@@ -41,6 +42,9 @@ symscan_test(matching_test
   engine/matching/feature_graph_test.cpp
   engine/matching/bases_test.cpp
   engine/matching/iterative_closest_lines_test.cpp
+)
+symscan_test(symmetry_test
+  engine/symmetry/ransac_inner_loop_test.cpp
 )
 symscan_test(pipeline_test
   engine/pipeline/features_pipeline_test.cpp

@@ -21,6 +21,7 @@
 #include "engine/spatial/morton_order.h"
 #include "tests/bench/pcl_baselines.h"
 #include "tests/support/facade_scene.h"
+#include "tests/support/glyph_plate.h"
 
 namespace symscan::bench {
 namespace {
@@ -158,9 +159,26 @@ int RunFeaturesBench(const std::vector<std::string>& args) {
 
 int RunGenerate(const std::vector<std::string>& args) {
   auto flags = cli::Flags::Parse(args, {"points", "noise", "seed", "out"}, {});
-  if (!flags.ok() || flags->positional().size() != 1 || flags->positional()[0] != "facade" || !flags->Get("out")) {
-    std::fprintf(stderr, "usage: symscan-bench generate facade --out FILE.ply [--points N] [--noise M] [--seed S]\n");
+  if (!flags.ok() || flags->positional().size() != 1 || !flags->Get("out") ||
+      (flags->positional()[0] != "facade" && flags->positional()[0] != "glyphs")) {
+    std::fprintf(stderr, "usage: symscan-bench generate facade|glyphs --out FILE.ply [--points N] [--noise M] [--seed S]\n");
     return 2;
+  }
+  if (flags->positional()[0] == "glyphs") {
+    testing::GlyphPlateOptions go;
+    auto noise = flags->GetDouble("noise");
+    auto seed = flags->GetInt("seed", 0, INT64_MAX);
+    if (!noise.ok() || !seed.ok()) return 2;
+    if (*noise) go.noise = **noise;
+    if (*seed) go.seed = static_cast<std::uint64_t>(**seed);
+    const testing::GlyphPlate plate = testing::GenerateGlyphPlate(go);
+    std::vector<std::int32_t> label(plate.label.begin(), plate.label.end());
+    PointCloud c = plate.cloud;
+    if (Status st = WritePly(*flags->Get("out"), c, {{"instance", label}}); !st.ok()) {
+      std::fprintf(stderr, "symscan-bench: %s\n", st.ToString().c_str());
+      return 1;
+    }
+    return 0;
   }
   testing::FacadeOptions fo;
   auto pts = flags->GetInt("points", 1000, 200'000'000);

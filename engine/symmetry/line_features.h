@@ -1,0 +1,26 @@
+// LineFeatures: the read-only view of a features result that the symmetry stages work on
+// (line samples, their graph and bases, plus the scales they were extracted at).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "engine/analysis/line_sample.h"
+#include "engine/matching/bases.h"
+#include "engine/matching/feature_graph.h"
+
+namespace symscan {
+
+struct LineFeatures {
+  const std::vector<LineSample>& lines;
+  const FeatureGraph& graph;
+  const std::vector<Base>& bases;
+  double epsilon_res = 0;
+  double epsilon_feat = 0;
+  double model_size = 0;  // bounding-box diagonal of the scan (input units)
+};
+
+// Adjacency lists of the feature graph (symmetric).
+std::vector<std::vector<std::uint32_t>> GraphAdjacency(const FeatureGraph& graph, std::size_t samples);
+
+}  // namespace symscan

@@ -1,0 +1,236 @@
+#include "engine/symmetry/ransac_inner_loop.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <memory>
+#include <queue>
+#include <random>
+
+#include <tbb/parallel_for.h>
+
+#include "engine/matching/base_matching.h"
+#include "engine/matching/iterative_closest_lines.h"
+#include "engine/spatial/kd_tree.h"
+
+namespace symscan {
+
+Status InnerLoopOptions::Validate() const {
+  if (trials < 1) return InvalidArgumentError("InnerLoopOptions.trials must be >= 1");
+  if (!(icl_sigma_res > 0)) return InvalidArgumentError("InnerLoopOptions.icl_sigma_res must be > 0");
+  if (!(min_segment_weight > 0 && min_segment_weight < 1)) return InvalidArgumentError("InnerLoopOptions.min_segment_weight must be in (0, 1)");
+  if (!(max_growth > 0 && max_growth <= 1)) return InvalidArgumentError("InnerLoopOptions.max_growth must be in (0, 1]");
+  if (!(min_match_score >= 0)) return InvalidArgumentError("InnerLoopOptions.min_match_score must be >= 0");
+  if (!(duplicate_distance > 0)) return InvalidArgumentError("InnerLoopOptions.duplicate_distance must be > 0");
+  if (!(descriptor_tolerance > 0)) return InvalidArgumentError("InnerLoopOptions.descriptor_tolerance must be > 0");
+  if (icl_iterations < 1) return InvalidArgumentError("InnerLoopOptions.icl_iterations must be >= 1");
+  if (max_candidates_per_trial < 1) return InvalidArgumentError("InnerLoopOptions.max_candidates_per_trial must be >= 1");
+  return Status::Ok();
+}
+
+namespace {
+
+Status CheckFeatures(const LineFeatures& f) {
+  if (!(f.epsilon_res > 0) || !(f.epsilon_feat > 0) || !(f.model_size > 0))
+    return InvalidArgumentError("LineFeatures: epsilon_res, epsilon_feat and model_size must be > 0");
+  if (f.graph.cluster_of.size() != f.lines.size()) return InvalidArgumentError("LineFeatures: graph does not match the lines");
+  return Status::Ok();
+}
+
+// Everything one RunInnerLoop shares between trials (read-only, thread-safe).
+class MatchContext {
+ public:
+  MatchContext(const LineFeatures& f, const std::vector<std::vector<std::uint32_t>>& adj, const InnerLoopOptions& o)
+      : f_(f), adj_(adj), o_(o), sigma_(o.icl_sigma_res * f.epsilon_res) {
+    positions_.reserve(f.lines.size());
+    for (const auto& s : f.lines) positions_.push_back(s.position);
+    tree_ = std::make_unique<KdTree>(positions_);
+    cos_t_ = std::cos(25.0 * M_PI / 180.0);
+    cos_n_ = std::cos(60.0 * M_PI / 180.0);
+    kappa_tol_ = o.descriptor_tolerance / f.epsilon_feat;
+  }
+
+  LineMatch Match(std::uint32_t b0, std::uint32_t bi) const {
+    LineMatch m;
+    m.base = bi;
+    m.transform = AlignBases(f_.bases[b0], f_.bases[bi]);
+    IclOptions icl{.sigma = sigma_, .max_distance_sigmas = 3, .curvature_tolerance = kappa_tol_,
+                   .max_iterations = o_.icl_iterations};
+    // Thesis order: analytic alignment, ICL on the base lines, growth, ICL, growth, final ICL.
+    if (auto r = AlignLines(BaseSegments(b0), f_.lines, *tree_, m.transform, icl); r.ok()) m.transform = r->transform;
+    for (int round = 0; round < 2; ++round) {
+      m.score = Grow(b0, m.transform, m.segments);
+      if (m.segments.size() < 3) break;
+      std::vector<LineSample> src;
+      src.reserve(m.segments.size());
+      for (auto seg : m.segments) src.push_back(f_.lines[seg]);
+      if (auto r = AlignLines(src, f_.lines, *tree_, m.transform, icl); r.ok()) m.transform = r->transform;
+    }
+    return m;
+  }
+
+  // Max displacement between two placements of B0's segments.
+  double Separation(std::uint32_t b0, const RigidTransform& a, const RigidTransform& b) const {
+    double d = 0;
+    for (const auto& s : BaseSegments(b0)) {
+      const Eigen::Vector3d p = s.position.cast<double>();
+      d = std::max(d, (a.Apply(p) - b.Apply(p)).norm());
+    }
+    return d;
+  }
+
+  std::vector<LineSample> BaseSegments(std::uint32_t b0) const {
+    const Base& b = f_.bases[b0];
+    std::vector<LineSample> out;
+    for (std::uint32_t c : {b.cluster_a, b.cluster_b})
+      for (std::uint32_t s : f_.graph.clusters[c].members) {
+        if ((f_.lines[s].position - b.corner).norm() > GrowthRadius()) continue;
+        out.push_back(f_.lines[s]);
+      }
+    return out;
+  }
+
+ private:
+  double GrowthRadius() const { return o_.max_growth * f_.model_size; }
+
+  // Region growing from B0's clusters (4.3.3); returns the score, fills the matched segments.
+  double Grow(std::uint32_t b0, const RigidTransform& T, std::vector<std::uint32_t>& matched) const {
+    const Base& base = f_.bases[b0];
+    matched.clear();
+    using Item = std::pair<float, std::uint32_t>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+    std::vector<char> seen(f_.lines.size(), 0);
+    auto push = [&](std::uint32_t s) {
+      if (seen[s]) return;
+      seen[s] = 1;
+      const float d = (f_.lines[s].position - base.corner).norm();
+      if (d <= GrowthRadius()) queue.push({d, s});
+    };
+    for (std::uint32_t c : {base.cluster_a, base.cluster_b})
+      for (std::uint32_t s : f_.graph.clusters[c].members) push(s);
+    const double inv2s2 = 1.0 / (2.0 * sigma_ * sigma_);
+    double score = 0;
+    std::vector<Neighbor> nb;
+    while (!queue.empty()) {
+      const std::uint32_t s = queue.top().second;
+      queue.pop();
+      const LineSample& ls = f_.lines[s];
+      const Eigen::Vector3d q = T.Apply(ls.position.cast<double>());
+      const Eigen::Vector3d tq = T.ApplyToVector(ls.tangent.cast<double>());
+      const Eigen::Vector3d nq = T.ApplyToVector(ls.normal.cast<double>());
+      tree_->Knn(q.cast<float>(), 4, nb);
+      double best = 3 * sigma_;
+      bool found = false;
+      for (const auto& [j, d2] : nb) {
+        if (j == s) continue;  // a segment never supports its own match
+        const LineSample& x = f_.lines[j];
+        if (std::fabs(tq.dot(x.tangent.cast<double>())) < cos_t_ || nq.dot(x.normal.cast<double>()) < cos_n_) continue;
+        if (std::fabs(ls.line_curvature - x.line_curvature) > kappa_tol_) continue;
+        const Eigen::Vector3d r = x.position.cast<double>() - q;
+        const Eigen::Vector3d t = x.tangent.cast<double>();
+        const double d = (r - t * t.dot(r)).norm();
+        if (d < best) best = d, found = true;
+      }
+      if (!found) continue;
+      const double w = std::exp(-best * best * inv2s2);
+      if (w < o_.min_segment_weight) continue;
+      score += w;
+      matched.push_back(s);
+      for (std::uint32_t n : adj_[s]) push(n);
+    }
+    std::sort(matched.begin(), matched.end());
+    return score;
+  }
+
+  const LineFeatures& f_;
+  const std::vector<std::vector<std::uint32_t>>& adj_;
+  const InnerLoopOptions& o_;
+  double sigma_;
+  double cos_t_ = 0, cos_n_ = 0, kappa_tol_ = 0;
+  std::vector<Eigen::Vector3f> positions_;
+  std::unique_ptr<KdTree> tree_;
+};
+
+LineSymmetryCandidate RunTrial(const MatchContext& ctx, const LineFeatures& f, const InnerLoopOptions& o,
+                               const std::vector<std::uint32_t>& usable, int trial) {
+  LineSymmetryCandidate cand;
+  cand.trial = trial;
+  std::mt19937_64 rng(o.seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(trial) * 0xBF58476D1CE4E5B9ull + 1);
+  cand.base0 = usable[std::uniform_int_distribution<std::size_t>(0, usable.size() - 1)(rng)];
+  const Base& b0 = f.bases[cand.base0];
+  const BaseMatchOptions mo{.curvature_tolerance = o.descriptor_tolerance / f.epsilon_feat};
+  std::vector<std::uint32_t> others;
+  for (std::uint32_t i : usable)
+    if (i != cand.base0 && DescriptorsMatch(b0.descriptor, f.bases[i].descriptor, mo)) others.push_back(i);
+  if (others.size() > o.max_candidates_per_trial) {
+    std::shuffle(others.begin(), others.end(), rng);
+    others.resize(o.max_candidates_per_trial);
+    std::sort(others.begin(), others.end());
+  }
+  const double dup = o.duplicate_distance * f.epsilon_feat;
+  for (std::uint32_t bi : others) {
+    LineMatch m = ctx.Match(cand.base0, bi);
+    if (m.score < o.min_match_score) continue;
+    if (ctx.Separation(cand.base0, m.transform, RigidTransform()) < dup) continue;  // the trivial self-match
+    bool replaced = false, dominated = false;
+    for (auto& e : cand.matches) {
+      if (ctx.Separation(cand.base0, e.transform, m.transform) >= dup) continue;
+      if (m.score > e.score) {
+        e = m;
+        replaced = true;
+      } else {
+        dominated = true;
+      }
+      break;
+    }
+    if (!replaced && !dominated) cand.matches.push_back(std::move(m));
+  }
+  if (!cand.matches.empty()) {
+    double sum = 0;
+    for (const auto& m : cand.matches) sum += m.score;
+    cand.mean_score = sum / static_cast<double>(cand.matches.size());
+    const double instances = static_cast<double>(cand.matches.size() + 1);
+    cand.score = cand.mean_score * instances * instances;  // eq. 4.3
+  }
+  return cand;
+}
+
+}  // namespace
+
+StatusOr<LineMatch> MatchBasePair(const LineFeatures& features, const std::vector<std::vector<std::uint32_t>>& adjacency,
+                                  std::uint32_t base0, std::uint32_t base_i, const InnerLoopOptions& options) {
+  SYMSCAN_RETURN_IF_ERROR(options.Validate());
+  SYMSCAN_RETURN_IF_ERROR(CheckFeatures(features));
+  if (base0 >= features.bases.size() || base_i >= features.bases.size()) return InvalidArgumentError("MatchBasePair: base index out of range");
+  MatchContext ctx(features, adjacency, options);
+  return ctx.Match(base0, base_i);
+}
+
+StatusOr<LineSymmetryCandidate> RunInnerLoop(const LineFeatures& features, const InnerLoopOptions& options,
+                                             const std::vector<char>& usable_bases, Progress& progress) {
+  SYMSCAN_RETURN_IF_ERROR(options.Validate());
+  SYMSCAN_RETURN_IF_ERROR(CheckFeatures(features));
+  if (!usable_bases.empty() && usable_bases.size() != features.bases.size())
+    return InvalidArgumentError("RunInnerLoop: usable_bases must have one entry per base");
+  std::vector<std::uint32_t> usable;
+  for (std::uint32_t i = 0; i < features.bases.size(); ++i)
+    if (usable_bases.empty() || usable_bases[i]) usable.push_back(i);
+  if (usable.size() < 2) return LineSymmetryCandidate{};
+  const auto adjacency = GraphAdjacency(features.graph, features.lines.size());
+  MatchContext ctx(features, adjacency, options);
+  std::vector<LineSymmetryCandidate> results(static_cast<std::size_t>(options.trials));
+  std::atomic<int> done{0};
+  std::atomic<bool> stopped{false};
+  tbb::parallel_for(0, options.trials, [&](int t) {
+    if (stopped) return;
+    results[static_cast<std::size_t>(t)] = RunTrial(ctx, features, options, usable, t);
+    if (progress.was_interrupted(100 * (done.fetch_add(1) + 1) / options.trials)) stopped = true;
+  });
+  if (stopped) return CancelledError("RunInnerLoop: cancelled");
+  LineSymmetryCandidate best;
+  for (auto& r : results)
+    if (r.score > best.score) best = std::move(r);  // strict: ties keep the earliest trial
+  return best;
+}
+
+}  // namespace symscan

@@ -1,0 +1,66 @@
+// RanSaC inner loop of line-feature matching (thesis 4.3.3).
+//
+// Each trial picks a random base B0 and every base B1..Bn whose descriptor matches (4.3.1).
+// For each pair: align the two bases analytically, refine with ICL, grow a region over the
+// line graph from B0 (priority queue by distance to B0's corner) keeping segments whose
+// point-to-line weight is at least `min_segment_weight` and stopping at `max_growth` of the
+// model size, run ICL on the matched segments, grow again, align a last time. Pairs scoring
+// below `min_match_score` are dropped; matches that land within `duplicate_distance` of an
+// earlier one keep only the better (against "ghosting" on parallel lines). A trial's
+// candidate scores mean match score x instances^2 (eq. 4.3); the best trial wins.
+//
+// Beyond the thesis: trials run in parallel; each trial draws from its own generator seeded
+// by (seed, trial index) and ties break by trial index, so any thread count gives the same
+// result for the same seed.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "engine/core/progress.h"
+#include "engine/core/rigid_transform.h"
+#include "engine/core/status.h"
+#include "engine/symmetry/line_features.h"
+
+namespace symscan {
+
+struct InnerLoopOptions {
+  int trials = 100;                  // thesis 4.3.3: "typically 100"; >= 1
+  double icl_sigma_res = 1.0;        // ICL / growth Gaussian sigma in eps_res (thesis 4.7.5); > 0
+  double min_segment_weight = 0.02;  // thesis 4.3.3; (0, 1)
+  double max_growth = 0.1;           // growth radius as a fraction of the model size (thesis); (0, 1]
+  double min_match_score = 50;       // thesis 4.3.3; >= 0 (sum of segment weights)
+  double duplicate_distance = 0.5;   // in eps_feat (thesis 4.3.3); > 0
+  double descriptor_tolerance = 0.1; // in 1/eps_feat (thesis 4.3.1); > 0
+  int icl_iterations = 10;           // per ICL call in the inner loop; >= 1
+  std::size_t max_candidates_per_trial = 400;  // cap on B1..Bn (descriptor matches) per trial
+  std::uint64_t seed = 1;
+  Status Validate() const;
+};
+
+struct LineMatch {
+  std::uint32_t base = 0;        // Bi
+  RigidTransform transform;      // maps B0's neighbourhood onto Bi's
+  double score = 0;              // sum of matched segment weights
+  std::vector<std::uint32_t> segments;  // B0-side segments that matched
+};
+
+struct LineSymmetryCandidate {
+  std::uint32_t base0 = 0;
+  std::vector<LineMatch> matches;  // excluding the identity
+  double mean_score = 0;
+  double score = 0;                // mean_score x (matches + 1)^2, eq. 4.3
+  int trial = -1;
+};
+
+// Matches one base pair (exposed for tests and for the refinement stage).
+StatusOr<LineMatch> MatchBasePair(const LineFeatures& features, const std::vector<std::vector<std::uint32_t>>& adjacency,
+                                  std::uint32_t base0, std::uint32_t base_i, const InnerLoopOptions& options);
+
+// Runs all trials and returns the best candidate (no matches when nothing scored).
+// `usable_bases` (optional, empty = all) restricts B0 and B1..Bn, e.g. to unvisited bases.
+StatusOr<LineSymmetryCandidate> RunInnerLoop(const LineFeatures& features, const InnerLoopOptions& options,
+                                             const std::vector<char>& usable_bases = {},
+                                             Progress& progress = NullProgress());
+
+}  // namespace symscan

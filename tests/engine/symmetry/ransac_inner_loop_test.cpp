@@ -1,0 +1,143 @@
+// RanSaC inner loop on the glyph plate (thesis Fig. 4.8 setup): the best candidate's matches
+// are the true relative transforms between copies of one glyph, mirrors included.
+#include "engine/symmetry/ransac_inner_loop.h"
+
+#include <gtest/gtest.h>
+
+#include <map>
+#include <tuple>
+
+#include "engine/core/threading.h"
+#include "engine/pipeline/features_pipeline.h"
+#include "tests/support/glyph_plate.h"
+
+namespace symscan {
+namespace {
+
+class InnerLoopTest : public ::testing::Test {
+ protected:
+  void SetUp() override { Build(0.0, 5); }
+  void Build(double noise, std::uint64_t seed) {
+    plate_ = testing::GenerateGlyphPlate({.copies_per_type = 4, .mirrored_per_type = 1, .noise = noise, .seed = seed});
+    ScanData in;
+    in.cloud = plate_.cloud;
+    auto r = RunFeatures(std::move(in), {.seed = 3});
+    ASSERT_TRUE(r.ok()) << r.status().ToString();
+    features_ = std::move(r).value();
+    // The features cloud is Z-ordered; map labels through input_index.
+    labels_.resize(features_.cloud.size());
+    for (std::size_t i = 0; i < labels_.size(); ++i) labels_[i] = plate_.label[features_.input_index[i]];
+    tree_ = std::make_unique<KdTree>(features_.cloud.positions);
+  }
+
+  LineFeatures View() const {
+    const Bounds b = ComputeBounds(features_.cloud.positions);
+    return {features_.lines, features_.graph, features_.bases, features_.epsilon_res.value, features_.epsilon_feat, b.diagonal()};
+  }
+
+  // Glyph instance at a position: the most common glyph label among the nearest points (base
+  // corners on a glyph's foot sit between glyph and plate points), -1 if none is near.
+  int InstanceAt(const Eigen::Vector3f& p) const {
+    std::vector<Neighbor> nb;
+    tree_->Knn(p, 24, nb);
+    std::map<int, int> votes;
+    for (const auto& [j, d2] : nb)
+      if (labels_[j] >= 0 && d2 < 0.05f * 0.05f) ++votes[labels_[j]];
+    int best = -1, count = 0;
+    for (const auto& [l, c] : votes)
+      if (c > count) best = l, count = c;
+    return best;
+  }
+
+  testing::GlyphPlate plate_;
+  FeaturesResult features_;
+  std::vector<int> labels_;
+  std::unique_ptr<KdTree> tree_;
+};
+
+class InnerLoopMatchTest : public InnerLoopTest, public ::testing::WithParamInterface<std::tuple<double, int>> {};
+
+TEST_P(InnerLoopMatchTest, BestCandidateMapsOneGlyphOntoItsCopies) {
+  const auto [noise, seed] = GetParam();
+  Build(noise, static_cast<std::uint64_t>(seed));
+  InnerLoopOptions o;
+  o.trials = 60;
+  o.min_match_score = 8;  // a glyph carries ~40 line samples at this resolution
+  o.seed = 11;
+  auto cand = RunInnerLoop(View(), o);
+  ASSERT_TRUE(cand.ok()) << cand.status().ToString();
+  ASSERT_GE(cand->matches.size(), 2u) << "score " << cand->score;
+  const Base& b0 = features_.bases[cand->base0];
+  const int src = InstanceAt(b0.corner);
+  ASSERT_GE(src, 0) << "B0 lies on the plate";
+  // The inner loop is local (growth stops at 10 % of the model size), so a candidate also
+  // holds partial matches such as a stroke corner onto its own mirror image; geometric
+  // validation decides between them. The claim to check: for the other copies of B0's glyph,
+  // the true relative transform (with the right reflection flag) is among the matches.
+  std::map<int, bool> found_on, best_is_true;
+  std::map<int, double> best_score;
+  for (const LineMatch& m : cand->matches) {
+    const int dst = InstanceAt(features_.bases[m.base].corner);
+    if (dst < 0 || dst == src || plate_.instances[dst].type != plate_.instances[src].type) continue;
+    const RigidTransform truth = plate_.instances[dst].transform * plate_.instances[src].transform.Inverse();
+    const Eigen::Vector3d c = plate_.instances[src].transform.Apply(Eigen::Vector3d(0.2, 0.3, 0.05));
+    const bool is_true = m.transform.is_reflection() == truth.is_reflection() &&
+                         truth.RotationAngleTo(m.transform) < 1.0 * M_PI / 180.0 &&
+                         (truth.Apply(c) - m.transform.Apply(c)).norm() < 0.01;
+    found_on[dst] = found_on[dst] || is_true;
+    if (!best_score.count(dst) || m.score > best_score[dst]) best_score[dst] = m.score, best_is_true[dst] = is_true;
+  }
+  int same_type_copies = 0, found = 0, best = 0, mirrored = 0;
+  for (std::size_t k = 0; k < plate_.instances.size(); ++k) {
+    if (static_cast<int>(k) == src || plate_.instances[k].type != plate_.instances[src].type) continue;
+    ++same_type_copies;
+    if (found_on[static_cast<int>(k)]) {
+      ++found;
+      mirrored += plate_.instances[k].transform.is_reflection() != plate_.instances[src].transform.is_reflection();
+    }
+    best += best_is_true[static_cast<int>(k)] ? 1 : 0;
+  }
+  EXPECT_GE(found, same_type_copies - 1) << "of " << same_type_copies << " other copies";
+  std::printf("inner loop: B0 on copy %d (%s): true transform found for %d of %d other copies (%d mirrored), best-scoring on %d\n",
+              src, plate_.instances[src].transform.is_reflection() ? "mirrored" : "proper", found, same_type_copies, mirrored, best);
+}
+
+// Noise-free and at sigma = 0.5 eps_res (eps_res ~ 0.009 here), two scene layouts each.
+INSTANTIATE_TEST_SUITE_P(NoiseAndLayout, InnerLoopMatchTest,
+                         ::testing::Values(std::make_tuple(0.0, 5), std::make_tuple(0.0, 6), std::make_tuple(0.0045, 5),
+                                           std::make_tuple(0.0045, 7)));
+
+TEST_F(InnerLoopTest, SameSeedSameCandidateForAnyThreadCount) {
+  InnerLoopOptions o;
+  o.trials = 24;
+  o.min_match_score = 8;
+  o.seed = 4;
+  LineSymmetryCandidate a, b;
+  {
+    ThreadLimit one(1);
+    a = *RunInnerLoop(View(), o);
+  }
+  {
+    ThreadLimit two(2);
+    b = *RunInnerLoop(View(), o);
+  }
+  EXPECT_EQ(a.base0, b.base0);
+  EXPECT_EQ(a.trial, b.trial);
+  ASSERT_EQ(a.matches.size(), b.matches.size());
+  for (std::size_t i = 0; i < a.matches.size(); ++i) {
+    EXPECT_EQ(a.matches[i].base, b.matches[i].base);
+    EXPECT_TRUE(a.matches[i].transform.matrix().isApprox(b.matches[i].transform.matrix(), 1e-12));
+  }
+}
+
+TEST_F(InnerLoopTest, RejectsBadOptions) {
+  InnerLoopOptions o;
+  o.trials = 0;
+  EXPECT_EQ(RunInnerLoop(View(), o).status().code(), StatusCode::kInvalidArgument);
+  o = {};
+  o.min_segment_weight = 1.5;
+  EXPECT_EQ(RunInnerLoop(View(), o).status().code(), StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace symscan
