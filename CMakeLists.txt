@@ -37,6 +37,7 @@ include(tbb)
 include(openmp)
 include(nanoflann)
 include(spdlog)
+include(openvdb)
 
 add_subdirectory(engine)
 add_subdirectory(client)

@@ -30,6 +30,7 @@ target_link_libraries(symscan_io PUBLIC symscan_core PRIVATE ZLIB::ZLIB)
 add_library(symscan_engine STATIC
   spatial/kd_tree.cpp
   spatial/morton_order.cpp
+  spatial/sparse_voxel_grid.cpp
   preprocess/estimate_sampling.cpp
   preprocess/poisson_disc_subsample.cpp
   preprocess/sample_mesh.cpp
@@ -48,9 +49,10 @@ add_library(symscan_engine STATIC
   matching/iterative_closest_lines.cpp
   symmetry/line_features.cpp
   symmetry/ransac_inner_loop.cpp
+  symmetry/geometric_validation.cpp
   pipeline/features_pipeline.cpp
   pipeline/features_output.cpp
   pipeline/peak_memory.cpp
   visualize/render_points.cpp
 )
-target_link_libraries(symscan_engine PUBLIC symscan_io symscan_core spdlog::spdlog PRIVATE symscan_nanoflann)
+target_link_libraries(symscan_engine PUBLIC symscan_io symscan_core spdlog::spdlog PRIVATE symscan_nanoflann OpenVDB::openvdb)

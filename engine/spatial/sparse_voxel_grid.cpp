@@ -1,0 +1,93 @@
+#include "engine/spatial/sparse_voxel_grid.h"
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/Morphology.h>
+
+namespace symscan {
+namespace {
+
+std::once_flag g_init;
+
+openvdb::Coord ToCoord(const Eigen::Vector3i& v) { return openvdb::Coord(v.x(), v.y(), v.z()); }
+
+}  // namespace
+
+struct SparseVoxelGrid::Impl {
+  openvdb::Int32Grid::Ptr grid;
+};
+
+SparseVoxelGrid::SparseVoxelGrid(double voxel_size, std::int32_t background)
+    : voxel_size_(voxel_size), background_(background), impl_(std::make_unique<Impl>()) {
+  std::call_once(g_init, [] { openvdb::initialize(); });
+  impl_->grid = openvdb::Int32Grid::create(background);
+}
+
+SparseVoxelGrid::~SparseVoxelGrid() = default;
+SparseVoxelGrid::SparseVoxelGrid(SparseVoxelGrid&&) noexcept = default;
+SparseVoxelGrid& SparseVoxelGrid::operator=(SparseVoxelGrid&&) noexcept = default;
+
+Eigen::Vector3i SparseVoxelGrid::IndexOf(const Eigen::Vector3d& p) const {
+  const Eigen::Vector3d q = p / voxel_size_;
+  return Eigen::Vector3i(static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())),
+                         static_cast<int>(std::floor(q.z())));
+}
+
+Eigen::Vector3d SparseVoxelGrid::CenterOf(const Eigen::Vector3i& ijk) const {
+  return (ijk.cast<double>() + Eigen::Vector3d::Constant(0.5)) * voxel_size_;
+}
+
+std::int32_t SparseVoxelGrid::Get(const Eigen::Vector3i& ijk) const {
+  return impl_->grid->tree().getValue(ToCoord(ijk));
+}
+
+void SparseVoxelGrid::Set(const Eigen::Vector3i& ijk, std::int32_t value) {
+  impl_->grid->tree().setValueOn(ToCoord(ijk), value);
+}
+
+bool SparseVoxelGrid::IsSet(const Eigen::Vector3i& ijk) const { return impl_->grid->tree().isValueOn(ToCoord(ijk)); }
+
+std::size_t SparseVoxelGrid::ActiveCount() const { return static_cast<std::size_t>(impl_->grid->activeVoxelCount()); }
+
+std::vector<Eigen::Vector3i> SparseVoxelGrid::ActiveVoxels() const {
+  std::vector<Eigen::Vector3i> out;
+  out.reserve(ActiveCount());
+  for (auto it = impl_->grid->cbeginValueOn(); it; ++it) {
+    if (it.isVoxelValue()) {
+      const openvdb::Coord c = it.getCoord();
+      out.emplace_back(c.x(), c.y(), c.z());
+    } else {
+      openvdb::CoordBBox box;
+      it.getBoundingBox(box);
+      for (auto c = box.begin(); c; ++c) out.emplace_back((*c).x(), (*c).y(), (*c).z());
+    }
+  }
+  std::sort(out.begin(), out.end(), [](const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
+    return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+  });
+  return out;
+}
+
+void SparseVoxelGrid::Dilate(int iterations, std::int32_t fill) {
+  if (iterations <= 0) return;
+  // Dilation activates neighbours with their current (background) value; give them `fill`.
+  const auto before = impl_->grid->deepCopy();
+  openvdb::tools::dilateActiveValues(impl_->grid->tree(), iterations, openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                     openvdb::tools::IGNORE_TILES);
+  for (auto it = impl_->grid->beginValueOn(); it; ++it)
+    if (!before->tree().isValueOn(it.getCoord())) it.setValue(fill);
+}
+
+void SparseVoxelGrid::Erode(int iterations) {
+  if (iterations <= 0) return;
+  openvdb::tools::erodeActiveValues(impl_->grid->tree(), iterations, openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                    openvdb::tools::IGNORE_TILES);
+  openvdb::tools::pruneInactive(impl_->grid->tree());
+}
+
+std::size_t SparseVoxelGrid::MemoryBytes() const { return static_cast<std::size_t>(impl_->grid->memUsage()); }
+
+}  // namespace symscan

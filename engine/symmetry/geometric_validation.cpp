@@ -1,0 +1,165 @@
+#include "engine/symmetry/geometric_validation.h"
+
+#include <cmath>
+#include <queue>
+
+#include <Eigen/Eigenvalues>
+
+#include "engine/spatial/sparse_voxel_grid.h"
+
+namespace symscan {
+
+Status ValidationOptions::Validate() const {
+  if (!(voxel_size_res > 0)) return InvalidArgumentError("ValidationOptions.voxel_size_res must be > 0");
+  if (!(comparison_radius_cells > 0)) return InvalidArgumentError("ValidationOptions.comparison_radius_cells must be > 0");
+  if (!(max_normal_angle_deg > 0 && max_normal_angle_deg <= 90)) return InvalidArgumentError("ValidationOptions.max_normal_angle_deg must be in (0, 90]");
+  if (!(max_offset_res > 0)) return InvalidArgumentError("ValidationOptions.max_offset_res must be > 0");
+  if (!(max_outlier_fraction >= 0 && max_outlier_fraction < 1)) return InvalidArgumentError("ValidationOptions.max_outlier_fraction must be in [0, 1)");
+  if (!(max_hole_fraction >= 0 && max_hole_fraction < 1)) return InvalidArgumentError("ValidationOptions.max_hole_fraction must be in [0, 1)");
+  if (min_points < 3) return InvalidArgumentError("ValidationOptions.min_points must be >= 3");
+  if (max_voxels < 1) return InvalidArgumentError("ValidationOptions.max_voxels must be >= 1");
+  return Status::Ok();
+}
+
+namespace {
+
+struct Plane {
+  bool hole = true;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+};
+
+}  // namespace
+
+StatusOr<ValidatedSymmetry> ValidateSymmetry(const PointCloud& cloud, const KdTree& tree,
+                                             const std::vector<std::int32_t>& claimed,
+                                             const Eigen::Vector3d& reference,
+                                             const std::vector<RigidTransform>& transforms, double epsilon_res,
+                                             const ValidationOptions& o, Progress& progress) {
+  SYMSCAN_RETURN_IF_ERROR(o.Validate());
+  if (!(epsilon_res > 0)) return InvalidArgumentError("ValidateSymmetry: epsilon_res must be > 0");
+  if (!claimed.empty() && claimed.size() != cloud.size()) return InvalidArgumentError("ValidateSymmetry: claimed must have one entry per point");
+  if (transforms.empty()) return InvalidArgumentError("ValidateSymmetry: needs at least one transform besides the identity");
+  if (!reference.allFinite()) return InvalidArgumentError("ValidateSymmetry: reference point is not finite");
+  ValidatedSymmetry out;
+  out.instances.push_back(RigidTransform());
+  for (const auto& t : transforms) out.instances.push_back(t);
+  const int k = static_cast<int>(out.instances.size());
+  std::vector<RigidTransform> inverse;
+  for (const auto& t : out.instances) inverse.push_back(t.Inverse());
+
+  const double cell = o.voxel_size_res * epsilon_res;
+  const double r_comp = o.comparison_radius_cells * cell * std::sqrt(3.0);
+  const double cos_max = std::cos(o.max_normal_angle_deg * M_PI / 180.0);
+  const double max_offset = o.max_offset_res * epsilon_res;
+  SparseVoxelGrid urshape(cell, -1);    // urshape frame: 1 = accepted, 0 = rejected/seen
+  SparseVoxelGrid occupancy(cell, -1);  // scan frame: instance owning the voxel
+  out.point_instance.assign(cloud.size(), -1);
+  out.instance_points.assign(static_cast<std::size_t>(k), 0);
+  auto is_free = [&](std::uint32_t j) { return claimed.empty() || claimed[j] < 0; };
+
+  std::vector<Neighbor> nb;
+  auto fit = [&](const Eigen::Vector3d& centre, int inst) {
+    Plane pl;
+    tree.Radius(centre.cast<float>(), static_cast<float>(r_comp), nb);
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    int n = 0;
+    for (const auto& [j, d2] : nb) {
+      if (!is_free(j) || (out.point_instance[j] >= 0 && out.point_instance[j] != inst)) continue;
+      mean += cloud.positions[j].cast<double>();
+      ++n;
+    }
+    if (n < o.min_points) return pl;
+    mean /= n;
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (const auto& [j, d2] : nb) {
+      if (!is_free(j) || (out.point_instance[j] >= 0 && out.point_instance[j] != inst)) continue;
+      const Eigen::Vector3d q = cloud.positions[j].cast<double>() - mean;
+      cov += q * q.transpose();
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+    es.computeDirect(cov);
+    pl.hole = false;
+    pl.centroid = mean;
+    pl.normal = es.eigenvectors().col(0);
+    return pl;
+  };
+
+  using Item = std::pair<double, Eigen::Vector3i>;
+  auto cmp = [](const Item& a, const Item& b) {
+    if (a.first != b.first) return a.first > b.first;
+    return std::lexicographical_compare(b.second.data(), b.second.data() + 3, a.second.data(), a.second.data() + 3);
+  };
+  std::priority_queue<Item, std::vector<Item>, decltype(cmp)> queue(cmp);
+  const Eigen::Vector3i start = urshape.IndexOf(reference);
+  queue.push({0.0, start});
+  urshape.Set(start, 0);
+  std::size_t processed = 0;
+  std::vector<Plane> planes(static_cast<std::size_t>(k));
+  while (!queue.empty()) {
+    const Eigen::Vector3i v = queue.top().second;
+    queue.pop();
+    if ((++processed & 1023) == 0 && progress.was_interrupted()) return CancelledError("ValidateSymmetry: cancelled");
+    const Eigen::Vector3d c = urshape.CenterOf(v);
+    // Occupancy: no instance may land on a scan voxel owned by another instance.
+    bool collision = false;
+    for (int i = 0; i < k && !collision; ++i) {
+      const std::int32_t owner = occupancy.Get(occupancy.IndexOf(out.instances[i].Apply(c)));
+      collision = owner >= 0 && owner != i;
+    }
+    if (collision) continue;
+    for (int i = 0; i < k; ++i) planes[i] = fit(out.instances[i].Apply(c), i);
+    if (planes[0].hole) continue;  // the urshape itself needs geometry here
+    // Compare each instance's plane, mapped back into the urshape, with the urshape's.
+    const Eigen::Vector3d n0 = planes[0].normal;
+    const double off0 = n0.dot(c - planes[0].centroid);
+    int holes = 0, mismatches = 0, compared = 0;
+    for (int i = 1; i < k; ++i) {
+      if (planes[i].hole) {
+        ++holes;
+        continue;
+      }
+      ++compared;
+      const Eigen::Vector3d ni = inverse[i].ApplyToVector(planes[i].normal);
+      const Eigen::Vector3d ci = inverse[i].Apply(planes[i].centroid);
+      const double dot = n0.dot(ni);
+      const double offi = (dot >= 0 ? 1.0 : -1.0) * ni.dot(c - ci);
+      if (std::fabs(dot) < cos_max || std::fabs(offi - off0) > max_offset) ++mismatches;
+    }
+    const int others = k - 1;
+    if (holes > o.max_hole_fraction * others) continue;
+    if (compared == 0 || mismatches > o.max_outlier_fraction * compared) continue;
+    // Accept: the voxel joins the urshape; each instance claims its image.
+    urshape.Set(v, 1);
+    ++out.urshape_voxels;
+    if (out.urshape_voxels > o.max_voxels) {
+      return ResourceExhaustedError("ValidateSymmetry: urshape exceeds max_voxels = " + std::to_string(o.max_voxels));
+    }
+    for (int i = 0; i < k; ++i) {
+      const Eigen::Vector3d ci = out.instances[i].Apply(c);
+      occupancy.Set(occupancy.IndexOf(ci), i);
+      tree.Radius(ci.cast<float>(), static_cast<float>(0.5 * std::sqrt(3.0) * cell), nb);
+      for (const auto& [j, d2] : nb) {
+        if (!is_free(j) || out.point_instance[j] >= 0) continue;
+        if (urshape.IndexOf(inverse[i].Apply(cloud.positions[j].cast<double>())) != v) continue;
+        out.point_instance[j] = i;
+        ++out.instance_points[i];
+        if (i == 0) out.urshape_points.push_back(j);
+      }
+    }
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const Eigen::Vector3i w = v + Eigen::Vector3i(dx, dy, dz);
+          if (urshape.IsSet(w)) continue;
+          urshape.Set(w, 0);
+          queue.push({(urshape.CenterOf(w) - reference).norm(), w});
+        }
+  }
+  const double n_inst = static_cast<double>(k);
+  out.score = static_cast<double>(out.urshape_voxels) * n_inst * n_inst;
+  std::sort(out.urshape_points.begin(), out.urshape_points.end());
+  return out;
+}
+
+}  // namespace symscan

@@ -1,0 +1,57 @@
+// ValidateSymmetry: geometric validation by grid-based growing (thesis 4.4.1-4.4.3).
+//
+// Given transforms T_1..T_k (T_0 = identity is implied) that map a piece of the scan onto
+// other places, grow the urshape over a voxel grid imposed on the urshape (voxel = 5 eps_res),
+// starting at the reference point, in order of distance. For a voxel with centre c, every
+// instance i compares the geometry inside the comparison sphere (radius r_comp = 2 x the
+// cell diagonal) around T_i(c): a plane is fitted to the scan points there (holes: fewer than
+// 6 points), mapped back into the urshape and compared with the urshape's own plane (normal
+// within 25 deg, offset within the distance threshold). The voxel joins the urshape when at
+// most 20 % of the non-hole instances mismatch and at most 30 % are holes, and when no
+// instance's target region is claimed by another instance (occupancy keeps instances
+// disjoint). Growing stops when no neighbour can join, so the urshape is maximal.
+//
+// OpenVDB grids hold the urshape mask (urshape frame) and the instance occupancy (scan frame).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "engine/core/point_cloud.h"
+#include "engine/core/progress.h"
+#include "engine/core/rigid_transform.h"
+#include "engine/core/status.h"
+#include "engine/spatial/kd_tree.h"
+
+namespace symscan {
+
+struct ValidationOptions {
+  double voxel_size_res = 5.0;        // urshape voxel in eps_res (thesis 4.4.2); > 0
+  double comparison_radius_cells = 2; // r_comp in cell diagonals (thesis 4.4.2); > 0
+  double max_normal_angle_deg = 25;   // thesis 4.4.1; (0, 90]
+  double max_offset_res = 2.0;        // plane offset threshold in eps_res (thesis 4.7.5); > 0
+  double max_outlier_fraction = 0.2;  // thesis 4.4.1; [0, 1)
+  double max_hole_fraction = 0.3;     // thesis 4.4.3 (terrestrial scans); [0, 1)
+  int min_points = 6;                 // fewer points in a sphere = hole (thesis 4.4.3); >= 3
+  std::size_t max_voxels = 20'000'000;// refuse to grow beyond this many urshape voxels
+  Status Validate() const;
+};
+
+struct ValidatedSymmetry {
+  std::vector<RigidTransform> instances;       // urshape -> scan; instances[0] = identity
+  std::vector<std::uint32_t> urshape_points;   // scan points of instance 0 inside the urshape
+  std::vector<std::int32_t> point_instance;    // per scan point: instance index or -1
+  std::vector<std::size_t> instance_points;    // points claimed per instance
+  std::size_t urshape_voxels = 0;              // voxel-quantised urshape size
+  double score = 0;                            // urshape_voxels x instances^2 (thesis 4.5.1)
+};
+
+// `claimed`: per scan point, -1 if free, otherwise already owned by an earlier symmetry (the
+// outer loop's "visited" marks); such points are never compared or assigned. May be empty.
+StatusOr<ValidatedSymmetry> ValidateSymmetry(const PointCloud& cloud, const KdTree& tree,
+                                             const std::vector<std::int32_t>& claimed,
+                                             const Eigen::Vector3d& reference,
+                                             const std::vector<RigidTransform>& transforms, double epsilon_res,
+                                             const ValidationOptions& options, Progress& progress = NullProgress());
+
+}  // namespace symscan
