@@ -40,8 +40,9 @@ Status CheckFeatures(const LineFeatures& f) {
 // Everything one RunInnerLoop shares between trials (read-only, thread-safe).
 class MatchContext {
  public:
-  MatchContext(const LineFeatures& f, const std::vector<std::vector<std::uint32_t>>& adj, const InnerLoopOptions& o)
-      : f_(f), adj_(adj), o_(o), sigma_(o.icl_sigma_res * f.epsilon_res) {
+  MatchContext(const LineFeatures& f, const InnerLoopOptions& o)
+      : f_(f), adj_storage_(GraphAdjacency(f.graph, f.lines.size())), adj_(adj_storage_), o_(o),
+        sigma_(o.icl_sigma_res * f.epsilon_res) {
     positions_.reserve(f.lines.size());
     for (const auto& s : f.lines) positions_.push_back(s.position);
     tree_ = std::make_unique<KdTree>(positions_);
@@ -77,6 +78,11 @@ class MatchContext {
       d = std::max(d, (a.Apply(p) - b.Apply(p)).norm());
     }
     return d;
+  }
+
+  double Score(std::uint32_t b0, const RigidTransform& t) const {
+    std::vector<std::uint32_t> matched;
+    return Grow(b0, t, matched);
   }
 
   std::vector<LineSample> BaseSegments(std::uint32_t b0) const {
@@ -143,6 +149,7 @@ class MatchContext {
   }
 
   const LineFeatures& f_;
+  std::vector<std::vector<std::uint32_t>> adj_storage_;
   const std::vector<std::vector<std::uint32_t>>& adj_;
   const InnerLoopOptions& o_;
   double sigma_;
@@ -151,12 +158,10 @@ class MatchContext {
   std::unique_ptr<KdTree> tree_;
 };
 
-LineSymmetryCandidate RunTrial(const MatchContext& ctx, const LineFeatures& f, const InnerLoopOptions& o,
-                               const std::vector<std::uint32_t>& usable, int trial) {
+LineSymmetryCandidate MatchAllFrom(const MatchContext& ctx, const LineFeatures& f, const InnerLoopOptions& o,
+                                   std::uint32_t base0, const std::vector<std::uint32_t>& usable, std::mt19937_64& rng) {
   LineSymmetryCandidate cand;
-  cand.trial = trial;
-  std::mt19937_64 rng(o.seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(trial) * 0xBF58476D1CE4E5B9ull + 1);
-  cand.base0 = usable[std::uniform_int_distribution<std::size_t>(0, usable.size() - 1)(rng)];
+  cand.base0 = base0;
   const Base& b0 = f.bases[cand.base0];
   const BaseMatchOptions mo{.curvature_tolerance = o.descriptor_tolerance / f.epsilon_feat};
   std::vector<std::uint32_t> others;
@@ -195,15 +200,37 @@ LineSymmetryCandidate RunTrial(const MatchContext& ctx, const LineFeatures& f, c
   return cand;
 }
 
+std::mt19937_64 TrialRng(std::uint64_t seed, std::uint64_t trial) {
+  return std::mt19937_64(seed * 0x9E3779B97F4A7C15ull + trial * 0xBF58476D1CE4E5B9ull + 1);
+}
+
 }  // namespace
 
-StatusOr<LineMatch> MatchBasePair(const LineFeatures& features, const std::vector<std::vector<std::uint32_t>>& adjacency,
-                                  std::uint32_t base0, std::uint32_t base_i, const InnerLoopOptions& options) {
-  SYMSCAN_RETURN_IF_ERROR(options.Validate());
-  SYMSCAN_RETURN_IF_ERROR(CheckFeatures(features));
-  if (base0 >= features.bases.size() || base_i >= features.bases.size()) return InvalidArgumentError("MatchBasePair: base index out of range");
-  MatchContext ctx(features, adjacency, options);
-  return ctx.Match(base0, base_i);
+struct LineMatcher::Impl {
+  Impl(const LineFeatures& f, const InnerLoopOptions& o) : features(f), options(o), ctx(f, o) {}
+  const LineFeatures& features;
+  const InnerLoopOptions& options;
+  MatchContext ctx;
+};
+
+LineMatcher::LineMatcher(const LineFeatures& features, const InnerLoopOptions& options)
+    : impl_(std::make_unique<Impl>(features, options)) {}
+LineMatcher::~LineMatcher() = default;
+
+LineMatch LineMatcher::Match(std::uint32_t base0, std::uint32_t base_i) const { return impl_->ctx.Match(base0, base_i); }
+
+LineSymmetryCandidate LineMatcher::MatchAll(std::uint32_t base0, const std::vector<std::uint32_t>& usable,
+                                            std::uint64_t rng_seed) const {
+  std::mt19937_64 rng(rng_seed);
+  return MatchAllFrom(impl_->ctx, impl_->features, impl_->options, base0, usable, rng);
+}
+
+double LineMatcher::Score(std::uint32_t base0, const RigidTransform& transform) const {
+  return impl_->ctx.Score(base0, transform);
+}
+
+double LineMatcher::Separation(std::uint32_t base0, const RigidTransform& a, const RigidTransform& b) const {
+  return impl_->ctx.Separation(base0, a, b);
 }
 
 StatusOr<LineSymmetryCandidate> RunInnerLoop(const LineFeatures& features, const InnerLoopOptions& options,
@@ -216,14 +243,17 @@ StatusOr<LineSymmetryCandidate> RunInnerLoop(const LineFeatures& features, const
   for (std::uint32_t i = 0; i < features.bases.size(); ++i)
     if (usable_bases.empty() || usable_bases[i]) usable.push_back(i);
   if (usable.size() < 2) return LineSymmetryCandidate{};
-  const auto adjacency = GraphAdjacency(features.graph, features.lines.size());
-  MatchContext ctx(features, adjacency, options);
+  MatchContext ctx(features, options);
   std::vector<LineSymmetryCandidate> results(static_cast<std::size_t>(options.trials));
   std::atomic<int> done{0};
   std::atomic<bool> stopped{false};
   tbb::parallel_for(0, options.trials, [&](int t) {
     if (stopped) return;
-    results[static_cast<std::size_t>(t)] = RunTrial(ctx, features, options, usable, t);
+    std::mt19937_64 rng = TrialRng(options.seed, static_cast<std::uint64_t>(t));
+    const std::uint32_t base0 = usable[std::uniform_int_distribution<std::size_t>(0, usable.size() - 1)(rng)];
+    LineSymmetryCandidate c = MatchAllFrom(ctx, features, options, base0, usable, rng);
+    c.trial = t;
+    results[static_cast<std::size_t>(t)] = std::move(c);
     if (progress.was_interrupted(100 * (done.fetch_add(1) + 1) / options.trials)) stopped = true;
   });
   if (stopped) return CancelledError("RunInnerLoop: cancelled");

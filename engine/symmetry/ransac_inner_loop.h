@@ -15,6 +15,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "engine/core/progress.h"
@@ -53,9 +54,28 @@ struct LineSymmetryCandidate {
   int trial = -1;
 };
 
-// Matches one base pair (exposed for tests and for the refinement stage).
-StatusOr<LineMatch> MatchBasePair(const LineFeatures& features, const std::vector<std::vector<std::uint32_t>>& adjacency,
-                                  std::uint32_t base0, std::uint32_t base_i, const InnerLoopOptions& options);
+// LineMatcher: the matching machinery of one features set (k-d tree over the line samples, graph
+// adjacency), shared by the inner loop, refinement and prediction. Const methods are
+// thread-safe.
+class LineMatcher {
+ public:
+  // Keeps references to `features` and `options`, which must outlive the matcher.
+  LineMatcher(const LineFeatures& features, const InnerLoopOptions& options);
+  ~LineMatcher();
+  // Matches one base pair: analytic alignment, ICL, growth, ICL, growth, final ICL.
+  LineMatch Match(std::uint32_t base0, std::uint32_t base_i) const;
+  // All matches of `base0` against the usable bases with matching descriptors (one trial with
+  // a fixed B0); `rng_seed` picks the subset when there are more than the cap.
+  LineSymmetryCandidate MatchAll(std::uint32_t base0, const std::vector<std::uint32_t>& usable, std::uint64_t rng_seed) const;
+  // Line-matching score of B0's neighbourhood under a given transform (growth only, no ICL).
+  double Score(std::uint32_t base0, const RigidTransform& transform) const;
+  // Max displacement between two placements of B0's segments.
+  double Separation(std::uint32_t base0, const RigidTransform& a, const RigidTransform& b) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 // Runs all trials and returns the best candidate (no matches when nothing scored).
 // `usable_bases` (optional, empty = all) restricts B0 and B1..Bn, e.g. to unvisited bases.
