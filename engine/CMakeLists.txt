@@ -50,6 +50,9 @@ add_library(symscan_engine STATIC
   symmetry/line_features.cpp
   symmetry/ransac_inner_loop.cpp
   symmetry/geometric_validation.cpp
+  symmetry/candidate_loop.cpp
+  symmetry/refine_symmetry.cpp
+  symmetry/detect_symmetries.cpp
   pipeline/features_pipeline.cpp
   pipeline/features_output.cpp
   pipeline/peak_memory.cpp

@@ -9,6 +9,7 @@ namespace symscan {
 Status BaseOptions::Validate() const {
   if (min_cluster_segments < 1) return InvalidArgumentError("BaseOptions.min_cluster_segments must be >= 1");
   if (!(min_motion_angle_deg > 0 && min_motion_angle_deg <= 90)) return InvalidArgumentError("BaseOptions.min_motion_angle_deg must be in (0, 90]");
+  if (max_pair_distance && !(*max_pair_distance > 0)) return InvalidArgumentError("BaseOptions.max_pair_distance must be > 0");
   return Status::Ok();
 }
 
@@ -41,6 +42,7 @@ StatusOr<std::vector<Base>> ExtractBases(const std::vector<LineSample>& samples,
     if (graph.clusters[ca].members.size() < options.min_cluster_segments ||
         graph.clusters[cb].members.size() < options.min_cluster_segments) continue;
     const float d = (samples[a].position - samples[b].position).squaredNorm();
+    if (options.max_pair_distance && d > *options.max_pair_distance * *options.max_pair_distance) continue;
     const auto key = std::make_pair(std::min(ca, cb), std::max(ca, cb));
     const auto e = ca < cb ? std::make_pair(a, b) : std::make_pair(b, a);
     auto it = best.find(key);

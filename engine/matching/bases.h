@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -23,6 +24,9 @@ namespace symscan {
 struct BaseOptions {
   std::size_t min_cluster_segments = 4;  // thesis 4.2.2: "at least 4-8"; >= 1
   double min_motion_angle_deg = 20;      // union non-slippable threshold; (0, 90]
+  // Bases are corners of *nearby* lines (thesis 4.2.2): graph edges longer than this (input
+  // units) form no base. Unset = no limit; the pipeline sets 6 eps_feat.
+  std::optional<double> max_pair_distance = std::nullopt;
   Status Validate() const;
 };
 

@@ -24,6 +24,7 @@ Status FeaturesOptions::Validate() const {
   if (normal_k_neighbors < 3 || normal_k_neighbors > 1000) return InvalidArgumentError("normal_k_neighbors must be in [3, 1000]");
   if (!(normal_sigma_spacings > 0)) return InvalidArgumentError("normal_sigma_spacings must be > 0");
   if (curvature_k_neighbors < 6 || curvature_k_neighbors > 1000) return InvalidArgumentError("curvature_k_neighbors must be in [6, 1000]");
+  if (!(base_pair_distance > 0)) return InvalidArgumentError("base_pair_distance must be > 0");
   if (!(normal_smoothing > 0 && normal_smoothing <= 20)) return InvalidArgumentError("normal_smoothing must be in (0, 20]");
   if (!(graph_distance_tolerance > 0 && graph_distance_tolerance <= 10)) return InvalidArgumentError("graph_distance_tolerance must be in (0, 10]");
   if (threads < 0 || threads > 1024) return InvalidArgumentError("threads must be in [0, 1024]");
@@ -183,7 +184,9 @@ StatusOr<FeaturesResult> RunFeatures(ScanData input, const FeaturesOptions& opti
     clock.End();
 
     clock.Begin("bases");
-    SYMSCAN_ASSIGN_OR_RETURN(r.bases, ExtractBases(r.lines, r.graph, options.bases));
+    BaseOptions bo = options.bases;
+    if (!bo.max_pair_distance) bo.max_pair_distance = options.base_pair_distance * r.epsilon_feat;
+    SYMSCAN_ASSIGN_OR_RETURN(r.bases, ExtractBases(r.lines, r.graph, bo));
     clock.End();
   } catch (const std::bad_alloc&) {
     return ResourceExhaustedError("RunFeatures: out of memory");

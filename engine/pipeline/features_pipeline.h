@@ -57,6 +57,7 @@ struct FeaturesOptions {
   // in the line positions). (0, 10].
   double graph_distance_tolerance = 2.0;
   BaseOptions bases = {};
+  double base_pair_distance = 6.0;    // bases pair lines at most this many eps_feat apart; > 0
   MeshFeatureLineOptions mesh_feature_lines = {};  // spacing is filled in (eps_feat / 2)
   Status Validate() const;
 };

@@ -18,6 +18,7 @@ Status ValidationOptions::Validate() const {
   if (!(max_hole_fraction >= 0 && max_hole_fraction < 1)) return InvalidArgumentError("ValidationOptions.max_hole_fraction must be in [0, 1)");
   if (min_points < 3) return InvalidArgumentError("ValidationOptions.min_points must be >= 3");
   if (max_voxels < 1) return InvalidArgumentError("ValidationOptions.max_voxels must be >= 1");
+  if (!(flat_variation > 0 && flat_variation < 1.0 / 3.0)) return InvalidArgumentError("ValidationOptions.flat_variation must be in (0, 1/3)");
   return Status::Ok();
 }
 
@@ -25,6 +26,7 @@ namespace {
 
 struct Plane {
   bool hole = true;
+  double variation = 0;  // lambda_min / sum(lambda)
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
 };
@@ -54,6 +56,7 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const PointCloud& cloud, const KdTr
   const double max_offset = o.max_offset_res * epsilon_res;
   SparseVoxelGrid urshape(cell, -1);    // urshape frame: 1 = accepted, 0 = rejected/seen
   SparseVoxelGrid occupancy(cell, -1);  // scan frame: instance owning the voxel
+  SparseVoxelGrid flat_steps(cell, 0);  // urshape frame: steps from non-flat accepted geometry
   out.point_instance.assign(cloud.size(), -1);
   out.instance_points.assign(static_cast<std::size_t>(k), 0);
   auto is_free = [&](std::uint32_t j) { return claimed.empty() || claimed[j] < 0; };
@@ -82,6 +85,8 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const PointCloud& cloud, const KdTr
     pl.hole = false;
     pl.centroid = mean;
     pl.normal = es.eigenvectors().col(0);
+    const double sum = es.eigenvalues().sum();
+    pl.variation = sum > 0 ? std::max(0.0, es.eigenvalues()(0)) / sum : 0.0;
     return pl;
   };
 
@@ -110,6 +115,9 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const PointCloud& cloud, const KdTr
     if (collision) continue;
     for (int i = 0; i < k; ++i) planes[i] = fit(out.instances[i].Apply(c), i);
     if (planes[0].hole) continue;  // the urshape itself needs geometry here
+    const bool flat = planes[0].variation < o.flat_variation;
+    const int steps = flat ? flat_steps.Get(v) + 1 : 0;
+    if (flat && o.max_flat_steps >= 0 && steps > o.max_flat_steps) continue;
     // Compare each instance's plane, mapped back into the urshape, with the urshape's.
     const Eigen::Vector3d n0 = planes[0].normal;
     const double off0 = n0.dot(c - planes[0].centroid);
@@ -126,9 +134,9 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const PointCloud& cloud, const KdTr
       const double offi = (dot >= 0 ? 1.0 : -1.0) * ni.dot(c - ci);
       if (std::fabs(dot) < cos_max || std::fabs(offi - off0) > max_offset) ++mismatches;
     }
-    const int others = k - 1;
-    if (holes > o.max_hole_fraction * others) continue;
-    if (compared == 0 || mismatches > o.max_outlier_fraction * compared) continue;
+    // Fractions are of all instances, the urshape's own included (thesis 4.4.1, 4.4.3).
+    if (holes > o.max_hole_fraction * k) continue;
+    if (compared == 0 || mismatches > o.max_outlier_fraction * (compared + 1)) continue;
     // Accept: the voxel joins the urshape; each instance claims its image.
     urshape.Set(v, 1);
     ++out.urshape_voxels;
@@ -151,8 +159,13 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const PointCloud& cloud, const KdTr
       for (int dy = -1; dy <= 1; ++dy)
         for (int dz = -1; dz <= 1; ++dz) {
           const Eigen::Vector3i w = v + Eigen::Vector3i(dx, dy, dz);
-          if (urshape.IsSet(w)) continue;
+          if (urshape.IsSet(w)) {
+            // A voxel waiting in the queue may now be closer to non-flat geometry.
+            if (urshape.Get(w) == 0 && flat_steps.Get(w) > steps) flat_steps.Set(w, steps);
+            continue;
+          }
           urshape.Set(w, 0);
+          flat_steps.Set(w, steps);
           queue.push({(urshape.CenterOf(w) - reference).norm(), w});
         }
   }

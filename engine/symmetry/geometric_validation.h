@@ -34,6 +34,12 @@ struct ValidationOptions {
   double max_hole_fraction = 0.3;     // thesis 4.4.3 (terrestrial scans); [0, 1)
   int min_points = 6;                 // fewer points in a sphere = hole (thesis 4.4.3); >= 3
   std::size_t max_voxels = 20'000'000;// refuse to grow beyond this many urshape voxels
+  // Beyond the thesis: flat voxels (surface variation below `flat_variation` in the urshape's
+  // sphere) join only within this many voxel steps of non-flat urshape geometry, so instances
+  // do not claim unbounded featureless surroundings (a wall, the plate) and the score counts
+  // geometry that carries evidence. Negative = unlimited (the thesis' behaviour).
+  int max_flat_steps = 3;
+  double flat_variation = 0.01;       // lambda_min / sum(lambda) of the sphere's points; (0, 1/3)
   Status Validate() const;
 };
 

@@ -1,7 +1,9 @@
 // GenerateGlyphPlate: the thesis' Figure 4.8 scene with a known answer: a flat plate carrying
-// raised glyphs ("F" and "L" shapes made of boxes, neither mirror-symmetric) at random
-// rotations about z and translations, some mirrored. Every copy's rigid transform (glyph frame
-// -> plate frame, reflections included) and every point's glyph label are returned.
+// raised glyphs at random rotations about z and translations, some mirrored, some cut by a
+// hole. A glyph is a prism over an irregular polygon (random corner angles and edge lengths,
+// so it has no repeated sub-part and no mirror symmetry of its own); two glyph types. Every
+// copy's rigid transform (glyph frame -> plate frame, reflections included) and every
+// point's glyph label are returned.
 #pragma once
 
 #include <cstdint>
@@ -17,13 +19,15 @@ struct GlyphPlateOptions {
   int mirrored_per_type = 1;   // of which this many are mirror images
   double spacing = 0.01;       // sample spacing (m)
   double noise = 0;            // std. dev. along the normal
-  double glyph_size = 0.6;     // glyph height (m); width 2/3 of it; strokes are 1/6 of it
-  double height = 0.1;         // how far glyphs stand up from the plate
+  double glyph_size = 1.0;     // glyph diameter (m)
+  double height = 0.12;        // how far glyphs stand up from the plate
+  int holes = 1;               // copies (of type 0) with a hole cut into them
   std::uint64_t seed = 1;
 };
 
 struct GlyphInstance {
-  int type = 0;                 // 0 = F, 1 = L
+  int type = 0;                 // glyph type, 0 or 1
+  bool has_hole = false;
   RigidTransform transform;     // glyph frame -> plate frame
 };
 

@@ -24,7 +24,7 @@ class ValidationTest : public ::testing::Test {
     return t;
   }
   Eigen::Vector3d Reference() const {
-    return plate_.instances[copies_[0]].transform.Apply(Eigen::Vector3d(0.05, 0.5, 0.1));  // top of the stem
+    return plate_.instances[copies_[0]].transform.Apply(Eigen::Vector3d(0, 0, 0.1));  // centre of the top face
   }
   testing::GlyphPlate plate_;
   std::unique_ptr<KdTree> tree_;
@@ -52,6 +52,13 @@ TEST_F(ValidationTest, TrueTransformsRecoverEveryCopyDisjointly) {
       ++labelled_glyph;
       correct += copies_[inst] == g ? 1 : 0;
     }
+  }
+  for (std::size_t i = 0; i < copies_.size(); ++i) {
+    std::size_t n = 0, hit = 0;
+    for (std::size_t p = 0; p < plate_.cloud.size(); ++p)
+      if (plate_.label[p] == copies_[i]) ++n, hit += v->point_instance[p] == static_cast<int>(i) ? 1 : 0;
+    std::printf("  copy %d (%s%s): recall %.3f of %zu points\n", copies_[i], plate_.instances[copies_[i]].transform.is_reflection() ? "mirrored" : "proper",
+                plate_.instances[copies_[i]].has_hole ? ", hole" : "", static_cast<double>(hit) / n, n);
   }
   const double recall = static_cast<double>(recalled) / glyph_points;
   const double precision = static_cast<double>(correct) / std::max<std::size_t>(1, labelled_glyph);

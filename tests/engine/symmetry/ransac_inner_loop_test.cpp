@@ -80,7 +80,7 @@ TEST_P(InnerLoopMatchTest, BestCandidateMapsOneGlyphOntoItsCopies) {
     const int dst = InstanceAt(features_.bases[m.base].corner);
     if (dst < 0 || dst == src || plate_.instances[dst].type != plate_.instances[src].type) continue;
     const RigidTransform truth = plate_.instances[dst].transform * plate_.instances[src].transform.Inverse();
-    const Eigen::Vector3d c = plate_.instances[src].transform.Apply(Eigen::Vector3d(0.2, 0.3, 0.05));
+    const Eigen::Vector3d c = plate_.instances[src].transform.Apply(Eigen::Vector3d(0, 0, 0.05));
     const bool is_true = m.transform.is_reflection() == truth.is_reflection() &&
                          truth.RotationAngleTo(m.transform) < 1.0 * M_PI / 180.0 &&
                          (truth.Apply(c) - m.transform.Apply(c)).norm() < 0.01;
@@ -100,6 +100,45 @@ TEST_P(InnerLoopMatchTest, BestCandidateMapsOneGlyphOntoItsCopies) {
   EXPECT_GE(found, same_type_copies - 1) << "of " << same_type_copies << " other copies";
   std::printf("inner loop: B0 on copy %d (%s): true transform found for %d of %d other copies (%d mirrored), best-scoring on %d\n",
               src, plate_.instances[src].transform.is_reflection() ? "mirrored" : "proper", found, same_type_copies, mirrored, best);
+}
+
+// Line matching from every base of one glyph copy: how many other copies does each base find
+// with the true transform? (Bases are not perfectly repeatable across copies, so not every
+// base can succeed; most must.)
+TEST_P(InnerLoopMatchTest, MatchingFromEachBaseFindsTheTrueTransforms) {
+  const auto [noise, seed] = GetParam();
+  Build(noise, static_cast<std::uint64_t>(seed));
+  InnerLoopOptions o;
+  o.min_match_score = 8;
+  const LineFeatures view = View();
+  LineMatcher matcher(view, o);
+  std::vector<std::uint32_t> all(features_.bases.size());
+  for (std::uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+  const int src = 0;  // copy 0 is type 0 and mirrored
+  int bases_on_src = 0, good_bases = 0;
+  std::vector<int> histogram(4, 0);
+  for (std::uint32_t b = 0; b < features_.bases.size(); ++b) {
+    if (InstanceAt(features_.bases[b].corner) != src) continue;
+    ++bases_on_src;
+    const LineSymmetryCandidate c = matcher.MatchAll(b, all, 1);
+    std::map<int, bool> ok;
+    for (const LineMatch& m : c.matches) {
+      const int dst = InstanceAt(features_.bases[m.base].corner);
+      if (dst < 0 || dst == src || plate_.instances[dst].type != plate_.instances[src].type) continue;
+      const RigidTransform truth = plate_.instances[dst].transform * plate_.instances[src].transform.Inverse();
+      const Eigen::Vector3d p = plate_.instances[src].transform.Apply(Eigen::Vector3d(0, 0, 0.05));
+      ok[dst] = ok[dst] || (m.transform.is_reflection() == truth.is_reflection() && truth.RotationAngleTo(m.transform) < M_PI / 180.0 &&
+                            (truth.Apply(p) - m.transform.Apply(p)).norm() < 0.01);
+    }
+    int n = 0;
+    for (const auto& [d, good] : ok) n += good ? 1 : 0;
+    ++histogram[std::min(n, 3)];
+    good_bases += n >= 2 ? 1 : 0;
+  }
+  std::printf("bases on copy 0: %d; finding 0/1/2/3 copies: %d %d %d %d\n", bases_on_src, histogram[0], histogram[1], histogram[2], histogram[3]);
+  ASSERT_GT(bases_on_src, 4);
+  EXPECT_GE(static_cast<double>(good_bases) / bases_on_src, 0.5);
+  EXPECT_GT(histogram[3], 0);
 }
 
 // Noise-free and at sigma = 0.5 eps_res (eps_res ~ 0.009 here), two scene layouts each.

@@ -1,0 +1,73 @@
+#include "engine/symmetry/candidate_loop.h"
+
+#include <algorithm>
+
+namespace symscan {
+
+Status CandidateLoopOptions::Validate() const {
+  if (candidates < 1) return InvalidArgumentError("CandidateLoopOptions.candidates must be >= 1");
+  if (!(min_instance_fraction >= 0 && min_instance_fraction < 1)) return InvalidArgumentError("CandidateLoopOptions.min_instance_fraction must be in [0, 1)");
+  return Status::Ok();
+}
+
+StatusOr<SymmetryCandidate> ValidateLineCandidate(const PointCloud& cloud, const KdTree& tree,
+                                                  const std::vector<std::int32_t>& claimed, const LineFeatures& features,
+                                                  const LineSymmetryCandidate& lines, const ValidationOptions& validation,
+                                                  double min_instance_fraction, Progress& progress) {
+  SymmetryCandidate out;
+  out.lines = lines;
+  out.reference = features.bases[lines.base0].corner.cast<double>();
+  // Several matches may land on the same place (a corner and its own mirror image); keep the
+  // best-scoring transform per target location.
+  std::vector<const LineMatch*> order;
+  for (const auto& m : lines.matches) order.push_back(&m);
+  std::stable_sort(order.begin(), order.end(), [](const LineMatch* a, const LineMatch* b) { return a->score > b->score; });
+  const double same_place = validation.voxel_size_res * features.epsilon_res;
+  std::vector<RigidTransform> transforms;
+  for (const LineMatch* m : order) {
+    const Eigen::Vector3d target = m->transform.Apply(out.reference);
+    if ((target - out.reference).norm() < same_place) continue;
+    bool taken = false;
+    for (const auto& t : transforms) taken = taken || (t.Apply(out.reference) - target).norm() < same_place;
+    if (!taken) transforms.push_back(m->transform);
+  }
+  if (transforms.empty()) return FailedPreconditionError("ValidateLineCandidate: no transform left to validate");
+  for (int pass = 0; pass < 2; ++pass) {
+    SYMSCAN_ASSIGN_OR_RETURN(out.validated, ValidateSymmetry(cloud, tree, claimed, out.reference, transforms,
+                                                             features.epsilon_res, validation, progress));
+    const double floor = min_instance_fraction * static_cast<double>(out.validated.instance_points[0]);
+    std::vector<RigidTransform> kept;
+    for (std::size_t i = 1; i < out.validated.instances.size(); ++i)
+      if (static_cast<double>(out.validated.instance_points[i]) >= floor) kept.push_back(out.validated.instances[i]);
+    if (kept.empty()) return FailedPreconditionError("ValidateLineCandidate: no instance claims enough points");
+    if (kept.size() == transforms.size() || pass == 1) break;
+    transforms = std::move(kept);
+  }
+  return out;
+}
+
+StatusOr<CandidateLoopResult> RunCandidateLoop(const PointCloud& cloud, const KdTree& tree,
+                                               const std::vector<std::int32_t>& claimed, const LineFeatures& features,
+                                               const std::vector<char>& usable_bases, const InnerLoopOptions& inner,
+                                               const ValidationOptions& validation, const CandidateLoopOptions& options,
+                                               std::uint64_t seed, Progress& progress) {
+  SYMSCAN_RETURN_IF_ERROR(options.Validate());
+  CandidateLoopResult result;
+  for (int c = 0; c < options.candidates; ++c) {
+    InnerLoopOptions io = inner;
+    io.seed = seed * 1000003ull + static_cast<std::uint64_t>(c) + 1;
+    SYMSCAN_ASSIGN_OR_RETURN(auto lines, RunInnerLoop(features, io, usable_bases, progress));
+    if (lines.matches.empty()) continue;
+    auto cand = ValidateLineCandidate(cloud, tree, claimed, features, lines, validation, options.min_instance_fraction, progress);
+    if (!cand.ok()) {
+      if (cand.status().code() == StatusCode::kCancelled) return cand.status();
+      continue;
+    }
+    if (cand->validated.instances.size() < 2) continue;
+    if (!result.best || cand->validated.score > result.best->validated.score) result.best = *cand;
+    result.all.push_back(std::move(cand).value());
+  }
+  return result;
+}
+
+}  // namespace symscan

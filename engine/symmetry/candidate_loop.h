@@ -1,0 +1,50 @@
+// RunCandidateLoop (thesis 4.5.1): several inner-loop results, each validated on the full
+// geometry; the best by voxel-quantised urshape size x instances^2 wins.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "engine/core/point_cloud.h"
+#include "engine/core/progress.h"
+#include "engine/spatial/kd_tree.h"
+#include "engine/symmetry/geometric_validation.h"
+#include "engine/symmetry/ransac_inner_loop.h"
+
+namespace symscan {
+
+struct CandidateLoopOptions {
+  int candidates = 5;  // thesis 4.5.1; >= 1
+  // Instances that claim fewer points than this fraction of the urshape's are dropped and the
+  // rest validated again. [0, 1).
+  double min_instance_fraction = 0.25;
+  Status Validate() const;
+};
+
+// One validated symmetry with the line matching it came from.
+struct SymmetryCandidate {
+  LineSymmetryCandidate lines;
+  Eigen::Vector3d reference = Eigen::Vector3d::Zero();  // urshape growth seed (B0's corner)
+  ValidatedSymmetry validated;
+};
+
+// Validates the line candidate: transforms landing on the same place are reduced to the best
+// scoring one, weak instances are pruned (one revalidation).
+StatusOr<SymmetryCandidate> ValidateLineCandidate(const PointCloud& cloud, const KdTree& tree,
+                                                  const std::vector<std::int32_t>& claimed, const LineFeatures& features,
+                                                  const LineSymmetryCandidate& lines, const ValidationOptions& validation,
+                                                  double min_instance_fraction, Progress& progress);
+
+struct CandidateLoopResult {
+  std::optional<SymmetryCandidate> best;
+  std::vector<SymmetryCandidate> all;  // every validated candidate (for the relations list)
+};
+
+StatusOr<CandidateLoopResult> RunCandidateLoop(const PointCloud& cloud, const KdTree& tree,
+                                               const std::vector<std::int32_t>& claimed, const LineFeatures& features,
+                                               const std::vector<char>& usable_bases, const InnerLoopOptions& inner,
+                                               const ValidationOptions& validation, const CandidateLoopOptions& options,
+                                               std::uint64_t seed, Progress& progress = NullProgress());
+
+}  // namespace symscan

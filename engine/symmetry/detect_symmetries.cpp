@@ -1,0 +1,101 @@
+#include "engine/symmetry/detect_symmetries.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace symscan {
+
+Status SymmetryDetectionOptions::Validate() const {
+  SYMSCAN_RETURN_IF_ERROR(inner.Validate());
+  SYMSCAN_RETURN_IF_ERROR(validation.Validate());
+  SYMSCAN_RETURN_IF_ERROR(candidates.Validate());
+  SYMSCAN_RETURN_IF_ERROR(refinement.Validate());
+  if (max_outer < 1) return InvalidArgumentError("max_outer must be >= 1");
+  if (min_points < 1) return InvalidArgumentError("min_points must be >= 1");
+  return Status::Ok();
+}
+
+namespace {
+
+void AddRelations(const SymmetryCandidate& c, int symmetry, const Eigen::Vector3d& centre, double tolerance,
+                  std::vector<SymmetryRelation>& out) {
+  const auto& v = c.validated;
+  if (v.instance_points.empty() || v.instance_points[0] == 0) return;
+  for (std::size_t i = 1; i < v.instances.size(); ++i) {
+    const double support = std::min(1.0, static_cast<double>(v.instance_points[i]) / static_cast<double>(v.instance_points[0]));
+    if (support <= 0) continue;
+    const RigidTransform& t = v.instances[i];
+    bool merged = false;
+    for (auto& r : out) {
+      if (r.transform.is_reflection() != t.is_reflection()) continue;
+      if (r.transform.RotationAngleTo(t) > 2.0 * M_PI / 180.0) continue;
+      if ((r.transform.Apply(centre) - t.Apply(centre)).norm() > tolerance) continue;
+      if (support > r.support) r.support = support;
+      if (symmetry >= 0) r.symmetry = symmetry;
+      merged = true;
+      break;
+    }
+    if (!merged) out.push_back({t, support, symmetry});
+  }
+}
+
+}  // namespace
+
+StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTree& tree, const LineFeatures& features,
+                                             const SymmetryDetectionOptions& options, Progress& progress) {
+  SYMSCAN_RETURN_IF_ERROR(options.Validate());
+  SymmetryDetection out;
+  out.point_symmetry.assign(cloud.size(), -1);
+  out.point_instance.assign(cloud.size(), -1);
+  std::vector<char> usable(features.bases.size(), 1);
+  const LineMatcher matcher(features, options.inner);
+  const Bounds b = ComputeBounds(cloud.positions);
+  const Eigen::Vector3d centre = (0.5f * (b.min + b.max)).cast<double>();
+  for (int round = 0; round < options.max_outer; ++round) {
+    out.outer_rounds = round + 1;
+    if (std::count(usable.begin(), usable.end(), 1) < 2) break;
+    const std::uint64_t seed = options.seed * 7919ull + static_cast<std::uint64_t>(round);
+    SYMSCAN_ASSIGN_OR_RETURN(auto loop, RunCandidateLoop(cloud, tree, out.point_symmetry, features, usable, options.inner,
+                                                         options.validation, options.candidates, seed, progress));
+    if (!loop.best) break;
+    SymmetryCandidate best = *loop.best;
+    SYMSCAN_ASSIGN_OR_RETURN(auto stats, RefineSymmetry(cloud, tree, out.point_symmetry, features, matcher, usable, options.inner,
+                                                        options.validation, options.refinement, seed, best, progress));
+    std::size_t covered = 0;
+    for (auto n : best.validated.instance_points) covered += n;
+    const int id = covered >= options.min_points ? static_cast<int>(out.symmetries.size()) : -1;
+    for (const auto& c : loop.all) AddRelations(c, -1, centre, 2 * features.epsilon_feat, out.relations);
+    AddRelations(best, id, centre, 2 * features.epsilon_feat, out.relations);
+    if (id < 0) break;  // nothing left that covers enough points
+    DetectedSymmetry s;
+    s.base0 = best.lines.base0;
+    s.reference = best.reference;
+    s.instances = best.validated.instances;
+    s.instance_points = best.validated.instance_points;
+    s.urshape_points = best.validated.urshape_points;
+    s.urshape_voxels = best.validated.urshape_voxels;
+    s.score = best.validated.score;
+    s.line_score = best.lines.score;
+    s.refinement = stats;
+    for (std::size_t p = 0; p < cloud.size(); ++p) {
+      if (best.validated.point_instance[p] < 0) continue;
+      out.point_symmetry[p] = id;
+      out.point_instance[p] = best.validated.point_instance[p];
+    }
+    out.symmetries.push_back(std::move(s));
+    // Bases on claimed geometry are visited.
+    std::vector<Neighbor> nb;
+    for (std::size_t i = 0; i < features.bases.size(); ++i) {
+      if (!usable[i]) continue;
+      tree.Knn(features.bases[i].corner, 1, nb);
+      if (!nb.empty() && out.point_symmetry[nb[0].first] >= 0) usable[i] = 0;
+    }
+    usable[best.lines.base0] = 0;
+    if (progress.was_interrupted()) return CancelledError("DetectSymmetries: cancelled");
+  }
+  std::stable_sort(out.relations.begin(), out.relations.end(),
+                   [](const SymmetryRelation& a, const SymmetryRelation& b) { return a.support > b.support; });
+  return out;
+}
+
+}  // namespace symscan

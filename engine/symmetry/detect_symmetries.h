@@ -1,0 +1,59 @@
+// DetectSymmetries: the outer loop of partial symmetry detection (thesis 4.5).
+//
+// Each round runs the candidate loop on what is still unclaimed, refines the winner
+// (adjacent bases, prediction) and records it when it covers at least `min_points` points;
+// its points are then claimed and the bases on them marked visited. Symmetries come out in
+// order of importance. Beyond the thesis, every instance transform that validation verified
+// in any candidate, including ones whose geometry a stronger symmetry had already claimed, is
+// kept in `relations` (e.g. the global reflection of a facade whose windows were claimed first).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "engine/symmetry/candidate_loop.h"
+#include "engine/symmetry/refine_symmetry.h"
+
+namespace symscan {
+
+struct SymmetryDetectionOptions {
+  InnerLoopOptions inner = {};
+  ValidationOptions validation = {};
+  CandidateLoopOptions candidates = {};
+  RefinementOptions refinement = {};
+  int max_outer = 20;              // outer rounds; >= 1
+  std::size_t min_points = 1000;   // thesis 4.5.1; a symmetry must cover this many points; >= 1
+  std::uint64_t seed = 1;
+  Status Validate() const;
+};
+
+struct DetectedSymmetry {
+  std::uint32_t base0 = 0;
+  Eigen::Vector3d reference = Eigen::Vector3d::Zero();
+  std::vector<RigidTransform> instances;      // urshape -> scan, [0] = identity
+  std::vector<std::size_t> instance_points;
+  std::vector<std::uint32_t> urshape_points;  // scan indices (urshape frame = instance 0 = scan frame)
+  std::size_t urshape_voxels = 0;
+  double score = 0;
+  double line_score = 0;                      // eq. 4.3 of the winning line candidate
+  RefinementStats refinement;
+};
+
+struct SymmetryRelation {
+  RigidTransform transform;  // scan -> scan
+  double support = 0;        // fraction of the urshape's points the image covered, in [0, 1]
+  int symmetry = -1;         // the symmetry it became part of, or -1
+};
+
+struct SymmetryDetection {
+  std::vector<DetectedSymmetry> symmetries;  // most important first
+  std::vector<std::int32_t> point_symmetry;  // per scan point, or -1
+  std::vector<std::int32_t> point_instance;  // per scan point, or -1
+  std::vector<SymmetryRelation> relations;
+  int outer_rounds = 0;
+};
+
+StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTree& tree, const LineFeatures& features,
+                                             const SymmetryDetectionOptions& options, Progress& progress = NullProgress());
+
+}  // namespace symscan

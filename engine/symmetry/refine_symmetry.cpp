@@ -1,0 +1,129 @@
+#include "engine/symmetry/refine_symmetry.h"
+
+#include <map>
+#include <random>
+
+namespace symscan {
+
+Status RefinementOptions::Validate() const {
+  if (sampled_bases < 0) return InvalidArgumentError("RefinementOptions.sampled_bases must be >= 0");
+  if (prediction_rounds < 0) return InvalidArgumentError("RefinementOptions.prediction_rounds must be >= 0");
+  if (max_instances < 2) return InvalidArgumentError("RefinementOptions.max_instances must be >= 2");
+  return Status::Ok();
+}
+
+namespace {
+
+// Instance owning the scan point nearest to `p`, or -1.
+int InstanceAt(const KdTree& tree, const std::vector<std::int32_t>& point_instance, const Eigen::Vector3d& p,
+               double radius) {
+  std::vector<Neighbor> nb;
+  tree.Knn(p.cast<float>(), 1, nb);
+  if (nb.empty() || nb[0].second > radius * radius) return -1;
+  return point_instance[nb[0].first];
+}
+
+}  // namespace
+
+StatusOr<RefinementStats> RefineSymmetry(const PointCloud& cloud, const KdTree& tree,
+                                         const std::vector<std::int32_t>& claimed, const LineFeatures& features,
+                                         const LineMatcher& matcher, const std::vector<char>& usable_bases,
+                                         const InnerLoopOptions& inner, const ValidationOptions& validation,
+                                         const RefinementOptions& options, std::uint64_t seed, SymmetryCandidate& symmetry,
+                                         Progress& progress) {
+  SYMSCAN_RETURN_IF_ERROR(options.Validate());
+  RefinementStats stats;
+  std::vector<RigidTransform> transforms(symmetry.validated.instances.begin() + 1, symmetry.validated.instances.end());
+  const double same_place = validation.voxel_size_res * features.epsilon_res;
+  const double near = 2.0 * features.epsilon_feat;
+  auto is_new = [&](const RigidTransform& t) {
+    const Eigen::Vector3d target = t.Apply(symmetry.reference);
+    if ((target - symmetry.reference).norm() < same_place) return false;
+    for (const auto& e : transforms)
+      if ((e.Apply(symmetry.reference) - target).norm() < same_place) return false;
+    return true;
+  };
+  std::vector<std::uint32_t> usable;
+  for (std::uint32_t i = 0; i < features.bases.size(); ++i)
+    if (usable_bases.empty() || usable_bases[i]) usable.push_back(i);
+
+  // 1. Votes for adjacent bases, clustered in the urshape on an eps_feat grid.
+  struct Vote {
+    int count = 0;
+    std::uint32_t representative = UINT32_MAX;  // a base inside instance 0
+  };
+  std::map<std::tuple<int, int, int>, Vote> votes;
+  const auto& inst = symmetry.validated.instances;
+  for (std::uint32_t b : usable) {
+    if (b == symmetry.lines.base0) continue;
+    const Eigen::Vector3d c = features.bases[b].corner.cast<double>();
+    const int i = InstanceAt(tree, symmetry.validated.point_instance, c, near);
+    if (i < 0) continue;
+    const Eigen::Vector3d u = inst[static_cast<std::size_t>(i)].Inverse().Apply(c) / features.epsilon_feat;
+    Vote& v = votes[{static_cast<int>(std::floor(u.x())), static_cast<int>(std::floor(u.y())), static_cast<int>(std::floor(u.z()))}];
+    ++v.count;
+    if (i == 0 && v.representative == UINT32_MAX) v.representative = b;
+  }
+  std::vector<std::pair<int, std::uint32_t>> weighted;
+  for (const auto& [key, v] : votes)
+    if (v.representative != UINT32_MAX && v.count > 1) weighted.emplace_back(v.count, v.representative);
+  std::mt19937_64 rng(seed ^ 0xA5A5A5A5ull);
+  for (int s = 0; s < options.sampled_bases && !weighted.empty(); ++s) {
+    std::vector<double> w;
+    for (const auto& [c, b] : weighted) w.push_back(c);
+    const std::size_t pick = std::discrete_distribution<std::size_t>(w.begin(), w.end())(rng);
+    const std::uint32_t b = weighted[pick].second;
+    weighted.erase(weighted.begin() + static_cast<std::ptrdiff_t>(pick));
+    const LineSymmetryCandidate c = matcher.MatchAll(b, usable, rng());
+    for (const LineMatch& m : c.matches) {
+      // m maps the neighbourhood of b (inside instance 0) onto a new place: an instance
+      // transform of the urshape, unless it lands on a known instance.
+      if (InstanceAt(tree, symmetry.validated.point_instance, m.transform.Apply(features.bases[b].corner.cast<double>()), near) >= 0) continue;
+      if (transforms.size() + 1 >= options.max_instances || !is_new(m.transform)) continue;
+      transforms.push_back(m.transform);
+      ++stats.added_by_bases;
+    }
+    if (progress.was_interrupted()) return CancelledError("RefineSymmetry: cancelled");
+  }
+
+  // 2. Prediction: continue the pattern of neighbouring instances.
+  for (int round = 0; round < options.prediction_rounds; ++round) {
+    std::vector<RigidTransform> all = {RigidTransform()};
+    all.insert(all.end(), transforms.begin(), transforms.end());
+    std::vector<RigidTransform> found;
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      // The nearest other instance defines the step.
+      std::size_t j_best = i;
+      double d_best = 1e300;
+      const Eigen::Vector3d pi = all[i].Apply(symmetry.reference);
+      for (std::size_t j = 0; j < all.size(); ++j) {
+        if (j == i) continue;
+        const double d = (all[j].Apply(symmetry.reference) - pi).norm();
+        if (d < d_best) d_best = d, j_best = j;
+      }
+      if (j_best == i) continue;
+      const RigidTransform step = all[j_best] * all[i].Inverse();
+      const RigidTransform predicted = step * all[j_best];
+      if (!is_new(predicted)) continue;
+      bool dup = false;
+      for (const auto& f : found) dup = dup || (f.Apply(symmetry.reference) - predicted.Apply(symmetry.reference)).norm() < same_place;
+      if (dup) continue;
+      if (matcher.Score(symmetry.lines.base0, predicted) < inner.min_match_score) continue;
+      found.push_back(predicted);
+    }
+    if (found.empty()) break;
+    for (auto& f : found) {
+      if (transforms.size() + 1 >= options.max_instances) break;
+      transforms.push_back(f);
+      ++stats.added_by_prediction;
+    }
+    if (progress.was_interrupted()) return CancelledError("RefineSymmetry: cancelled");
+  }
+  if (stats.added_by_bases + stats.added_by_prediction == 0) return stats;
+  SYMSCAN_ASSIGN_OR_RETURN(auto revalidated, ValidateSymmetry(cloud, tree, claimed, symmetry.reference, transforms,
+                                                              features.epsilon_res, validation, progress));
+  if (revalidated.score > symmetry.validated.score) symmetry.validated = std::move(revalidated);
+  return stats;
+}
+
+}  // namespace symscan
