@@ -53,7 +53,10 @@ add_library(symscan_engine STATIC
   symmetry/candidate_loop.cpp
   symmetry/refine_symmetry.cpp
   symmetry/detect_symmetries.cpp
+  reconstruction/symmetry_reconstruction.cpp
   pipeline/features_pipeline.cpp
+  pipeline/detect_pipeline.cpp
+  pipeline/detect_output.cpp
   pipeline/features_output.cpp
   pipeline/peak_memory.cpp
   visualize/render_points.cpp

@@ -6,6 +6,8 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <set>
+#include <variant>
 
 #include <spdlog/spdlog.h>
 
@@ -17,6 +19,7 @@
 #include "engine/io/read_scan.h"
 #include "engine/visualize/render_points.h"
 #include "engine/pipeline/features_output.h"
+#include "engine/pipeline/detect_output.h"
 #include "engine/pipeline/features_pipeline.h"
 
 namespace symscan::cli {
@@ -59,47 +62,86 @@ StatusOr<ReadOptions> ReadOptionsFromFlags(const Flags& f) {
 
 }  // namespace
 
+namespace {
+
+const std::set<std::string> kFeatureFlags = {"epsilon-res", "threads", "seed", "non-finite", "max-points", "normals",
+                                             "mesh-lines", "log-level", "spacing"};
+
+// Engine options shared by `features` and `detect`; fails on the first bad flag.
+StatusOr<FeaturesOptions> FeaturesOptionsFromFlags(const Flags& f) {
+  FeaturesOptions fo;
+  SYMSCAN_ASSIGN_OR_RETURN(fo.epsilon_res, f.GetDouble("epsilon-res"));
+  SYMSCAN_ASSIGN_OR_RETURN(auto th, f.GetInt("threads", 0, 1024));
+  if (th) fo.threads = static_cast<int>(*th);
+  SYMSCAN_ASSIGN_OR_RETURN(auto seed, f.GetInt("seed", 0, INT64_MAX));
+  if (seed) fo.seed = static_cast<std::uint64_t>(*seed);
+  fo.mls_projection = f.Has("mls");
+  if (auto v = f.Get("normals")) {
+    if (*v == "auto") fo.normals = NormalsMode::kAuto;
+    else if (*v == "estimate") fo.normals = NormalsMode::kEstimate;
+    else return InvalidArgumentError("--normals must be 'auto' or 'estimate'");
+  }
+  if (auto v = f.Get("spacing")) {
+    if (*v == "median") fo.spacing_statistic = SpacingStatistic::kMedian;
+    else if (*v == "area-weighted") fo.spacing_statistic = SpacingStatistic::kAreaWeightedMedian;
+    else return InvalidArgumentError("--spacing must be 'median' or 'area-weighted'");
+  }
+  if (auto v = f.Get("mesh-lines")) {
+    if (*v == "exact") fo.mesh_lines = MeshLinesMode::kExact;
+    else if (*v == "mls") fo.mesh_lines = MeshLinesMode::kMls;
+    else return InvalidArgumentError("--mesh-lines must be 'exact' or 'mls'");
+  }
+  if (auto v = f.Get("log-level")) spdlog::set_level(spdlog::level::from_str(*v));
+  return fo;
+}
+
+struct LoadedInput {
+  ScanData scan;
+  FeaturesOutputInfo info;
+};
+
+// Reads INPUT with the read flags; returns the exit code on failure.
+std::variant<LoadedInput, int> LoadInput(const Flags& f) {
+  auto ro = ReadOptionsFromFlags(f);
+  if (!ro.ok()) return Fail(ro.status(), false);
+  const std::string input = f.positional()[0];
+  const auto t0 = std::chrono::steady_clock::now();
+  auto scan = ReadScan(input, *ro);
+  if (!scan.ok()) return Fail(scan.status(), true);
+  LoadedInput in;
+  in.info.input_path = input;
+  in.info.format = scan->format;
+  in.info.input_points = scan->cloud.size();
+  in.info.dropped_non_finite = scan->dropped_non_finite;
+  in.info.read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (scan->dropped_non_finite > 0) spdlog::warn("{}: dropped {} points with NaN/Inf coordinates", input, scan->dropped_non_finite);
+  if (scan->cloud.empty() && !scan->mesh) {
+    return Fail(InvalidArgumentError(input + " contains no usable points (" + std::to_string(scan->declared_points) +
+                                     " declared, " + std::to_string(scan->dropped_non_finite) + " non-finite)"), true);
+  }
+  in.scan = std::move(scan).value();
+  return in;
+}
+
+std::set<std::string> With(std::set<std::string> a, const std::set<std::string>& b) {
+  a.insert(b.begin(), b.end());
+  return a;
+}
+
+}  // namespace
+
 int RunFeaturesCommand(const std::vector<std::string>& args) {
-  auto flags = Flags::Parse(args, {"out", "epsilon-res", "threads", "seed", "non-finite", "max-points", "normals", "mesh-lines", "log-level", "spacing"},
-                            {"mls", "quiet"});
+  auto flags = Flags::Parse(args, With(kFeatureFlags, {"out"}), {"mls", "quiet"});
   if (!flags.ok()) return Fail(flags.status(), false);
   const Flags& f = *flags;
   if (f.positional().size() != 1 || !f.Get("out")) {
     std::fprintf(stderr, "usage: symscan features INPUT --out DIR [options]  (see symscan help)\n");
     return kExitUsage;
   }
-  auto ro = ReadOptionsFromFlags(f);
-  if (!ro.ok()) return Fail(ro.status(), false);
-  FeaturesOptions fo;
-  auto eps = f.GetDouble("epsilon-res");
-  if (!eps.ok()) return Fail(eps.status(), false);
-  fo.epsilon_res = *eps;
-  auto th = f.GetInt("threads", 0, 1024);
-  if (!th.ok()) return Fail(th.status(), false);
-  if (*th) fo.threads = static_cast<int>(**th);
-  auto seed = f.GetInt("seed", 0, INT64_MAX);
-  if (!seed.ok()) return Fail(seed.status(), false);
-  if (*seed) fo.seed = static_cast<std::uint64_t>(**seed);
-  fo.mls_projection = f.Has("mls");
-  if (auto v = f.Get("normals")) {
-    if (*v == "auto") fo.normals = NormalsMode::kAuto;
-    else if (*v == "estimate") fo.normals = NormalsMode::kEstimate;
-    else return Fail(InvalidArgumentError("--normals must be 'auto' or 'estimate'"), false);
-  }
-  if (auto v = f.Get("spacing")) {
-    if (*v == "median") fo.spacing_statistic = SpacingStatistic::kMedian;
-    else if (*v == "area-weighted") fo.spacing_statistic = SpacingStatistic::kAreaWeightedMedian;
-    else return Fail(InvalidArgumentError("--spacing must be 'median' or 'area-weighted'"), false);
-  }
-  if (auto v = f.Get("mesh-lines")) {
-    if (*v == "exact") fo.mesh_lines = MeshLinesMode::kExact;
-    else if (*v == "mls") fo.mesh_lines = MeshLinesMode::kMls;
-    else return Fail(InvalidArgumentError("--mesh-lines must be 'exact' or 'mls'"), false);
-  }
-  if (auto v = f.Get("log-level")) spdlog::set_level(spdlog::level::from_str(*v));
+  auto fo = FeaturesOptionsFromFlags(f);
+  if (!fo.ok()) return Fail(fo.status(), false);
   // Parameters are checked before any work (STYLE.md 3: validate, then run).
-  if (Status s = fo.Validate(); !s.ok()) return Fail(s, false);
-
+  if (Status s = fo->Validate(); !s.ok()) return Fail(s, false);
   ProgressPrinter printer;
   Progress progress([&](const std::string& stage, int pct) {
     if (!f.Has("quiet")) printer(stage, pct);
@@ -107,31 +149,64 @@ int RunFeaturesCommand(const std::vector<std::string>& args) {
   g_progress = &progress;
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
-
-  const std::string input = f.positional()[0];
-  const auto t0 = std::chrono::steady_clock::now();
-  auto scan = ReadScan(input, *ro);
-  if (!scan.ok()) return Fail(scan.status(), true);
-  FeaturesOutputInfo info;
-  info.input_path = input;
-  info.format = scan->format;
-  info.input_points = scan->cloud.size();
-  info.dropped_non_finite = scan->dropped_non_finite;
-  info.read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (scan->dropped_non_finite > 0) {
-    spdlog::warn("{}: dropped {} points with NaN/Inf coordinates", input, scan->dropped_non_finite);
-  }
-  if (scan->cloud.empty() && !scan->mesh) {
-    return Fail(InvalidArgumentError(input + " contains no usable points (" + std::to_string(scan->declared_points) +
-                                     " declared, " + std::to_string(scan->dropped_non_finite) + " non-finite)"), true);
-  }
-  auto result = RunFeatures(std::move(scan).value(), fo, progress);
+  auto loaded = LoadInput(f);
+  if (std::holds_alternative<int>(loaded)) return std::get<int>(loaded);
+  LoadedInput& in = std::get<LoadedInput>(loaded);
+  auto result = RunFeatures(std::move(in.scan), *fo, progress);
   printer.Finish();
   if (!result.ok()) return Fail(result.status(), result.status().code() == StatusCode::kFailedPrecondition);
-  if (Status s = WriteFeaturesOutput(*f.Get("out"), *result, info); !s.ok()) return Fail(s, false);
+  if (Status s = WriteFeaturesOutput(*f.Get("out"), *result, in.info); !s.ok()) return Fail(s, false);
   std::fprintf(stderr, "symscan: %zu points, epsilon_res %.6g (%s), %zu line samples, %zu clusters, %zu bases -> %s\n",
                result->cloud.size(), result->epsilon_res.value, result->epsilon_res.derivation.c_str(),
                result->lines.size(), result->graph.clusters.size(), result->bases.size(), f.Get("out")->c_str());
+  return kExitOk;
+}
+
+int RunDetectCommand(const std::vector<std::string>& args) {
+  auto flags = Flags::Parse(args, With(kFeatureFlags, {"out", "max-outer", "min-points", "trials", "candidates", "min-match-score"}),
+                            {"mls", "quiet", "reconstruct"});
+  if (!flags.ok()) return Fail(flags.status(), false);
+  const Flags& f = *flags;
+  if (f.positional().size() != 1 || !f.Get("out")) {
+    std::fprintf(stderr, "usage: symscan detect INPUT --out DIR [options]  (see symscan help)\n");
+    return kExitUsage;
+  }
+  DetectOptions o;
+  auto fo = FeaturesOptionsFromFlags(f);
+  if (!fo.ok()) return Fail(fo.status(), false);
+  o.features = *fo;
+  o.reconstruct = f.Has("reconstruct");
+  auto outer = f.GetInt("max-outer", 0, 100000);
+  auto minp = f.GetInt("min-points", 0, INT64_MAX);
+  auto trials = f.GetInt("trials", 0, 100000);
+  auto cands = f.GetInt("candidates", 0, 1000);
+  auto score = f.GetDouble("min-match-score");
+  for (const Status& s : {outer.status(), minp.status(), trials.status(), cands.status(), score.status()})
+    if (!s.ok()) return Fail(s, false);
+  if (*outer) o.symmetry.max_outer = static_cast<int>(**outer);
+  if (*minp) o.symmetry.min_points = static_cast<std::size_t>(**minp);
+  if (*trials) o.symmetry.inner.trials = static_cast<int>(**trials);
+  if (*cands) o.symmetry.candidates.candidates = static_cast<int>(**cands);
+  if (*score) o.symmetry.inner.min_match_score = **score;
+  if (Status s = o.Validate(); !s.ok()) return Fail(s, false);
+  ProgressPrinter printer;
+  Progress progress([&](const std::string& stage, int pct) {
+    if (!f.Has("quiet")) printer(stage, pct);
+  });
+  g_progress = &progress;
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  auto loaded = LoadInput(f);
+  if (std::holds_alternative<int>(loaded)) return std::get<int>(loaded);
+  LoadedInput& in = std::get<LoadedInput>(loaded);
+  auto result = RunDetect(std::move(in.scan), o, progress);
+  printer.Finish();
+  if (!result.ok()) return Fail(result.status(), result.status().code() == StatusCode::kFailedPrecondition);
+  if (Status s = WriteDetectOutput(*f.Get("out"), *result, o, in.info); !s.ok()) return Fail(s, false);
+  std::size_t instances = 0;
+  for (const auto& s : result->detection.symmetries) instances += s.instances.size();
+  std::fprintf(stderr, "symscan: %zu points, %zu symmetries, %zu instances, %zu relations -> %s\n", result->features.cloud.size(),
+               result->detection.symmetries.size(), instances, result->detection.relations.size(), f.Get("out")->c_str());
   return kExitOk;
 }
 

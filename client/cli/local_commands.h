@@ -8,6 +8,7 @@ namespace symscan::cli {
 
 // Returns the process exit code (see exit_codes.h).
 int RunFeaturesCommand(const std::vector<std::string>& args);
+int RunDetectCommand(const std::vector<std::string>& args);
 int RunInfoCommand(const std::vector<std::string>& args);
 int RunRenderCommand(const std::vector<std::string>& args);
 

@@ -12,6 +12,7 @@ void Usage() {
   std::fprintf(stderr,
                "usage: symscan COMMAND [options]\n\n"
                "local commands:\n"
+               "  detect INPUT --out DIR     partial symmetries: urshapes, instances, labels (result.json)\n"
                "  features INPUT --out DIR   extract MLS feature lines, feature graph and bases\n"
                "  info INPUT                 print what a scan or mesh file holds\n"
                "  render BASE [OVERLAY...] --out IMG.png [--view front|back|top|side|iso] [--width PX]\n"
@@ -28,6 +29,13 @@ void Usage() {
                "  --mls               quadratic MLS projection before line extraction\n"
                "  --quiet             no progress output\n"
                "  --log-level L       trace|debug|info|warn|error (default info)\n\n"
+               "detect options (all of the above, plus):\n"
+               "  --max-outer N       outer-loop rounds, i.e. at most N symmetries (default 20)\n"
+               "  --min-points N      a symmetry must cover N points (default 1000)\n"
+               "  --trials N          inner RanSaC trials (default 100)\n"
+               "  --candidates N      validated candidates per outer round (default 5)\n"
+               "  --min-match-score S line-matching score a base pair needs (default 50)\n"
+               "  --reconstruct       also write reconstructed.ply (symmetry-enhanced)\n\n"
                "exit codes: 0 ok, 1 failure, 2 usage, 3 bad input file, 4 resources, 130 cancelled\n");
 }
 
@@ -41,6 +49,7 @@ int main(int argc, char** argv) {
   const std::string cmd = argv[1];
   const std::vector<std::string> args(argv + 2, argv + argc);
   if (cmd == "features") return symscan::cli::RunFeaturesCommand(args);
+  if (cmd == "detect") return symscan::cli::RunDetectCommand(args);
   if (cmd == "info") return symscan::cli::RunInfoCommand(args);
   if (cmd == "render") return symscan::cli::RunRenderCommand(args);
   if (cmd == "help" || cmd == "--help" || cmd == "-h") {

@@ -22,7 +22,7 @@ struct PlyWriteOptions {
   bool write_normals = true;     // nx ny nz when the cloud has normals
   bool write_colors = true;      // red green blue (uchar) when present
   bool write_intensity = true;   // float intensity when present
-  std::vector<std::string> comments;
+  std::vector<std::string> comments = {};
 };
 
 // Writes `cloud` (positions relative to its origin; the origin goes into a comment) plus

@@ -1,0 +1,122 @@
+#include "engine/pipeline/detect_output.h"
+
+#include <filesystem>
+
+#include "engine/io/ply_writer.h"
+
+namespace symscan {
+namespace {
+
+Json Matrix(const RigidTransform& t) { return Json::ArrayOf(t.RowMajor()); }
+
+}  // namespace
+
+Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const FeaturesOutputInfo& info) {
+  const FeaturesResult& f = r.features;
+  Json j = Json::MakeObject();
+  j["format"] = "symscan.result/1";
+  j["input"]["path"] = info.input_path;
+  j["input"]["format"] = info.format;
+  j["input"]["points"] = f.cloud.size();
+  j["input"]["dropped_non_finite"] = info.dropped_non_finite;
+  j["input"]["origin"] = Json::ArrayOf(std::vector<double>{f.cloud.origin.x(), f.cloud.origin.y(), f.cloud.origin.z()});
+  Json& p = j["parameters"];
+  p["epsilon_res"] = f.epsilon_res.value;
+  p["epsilon_res_estimated"] = f.epsilon_res.estimated;
+  p["epsilon_res_derivation"] = f.epsilon_res.derivation;
+  p["epsilon_feat"] = f.epsilon_feat;
+  p["seed"] = o.features.seed;
+  p["threads"] = o.features.threads;
+  p["max_outer"] = o.symmetry.max_outer;
+  p["min_points"] = o.symmetry.min_points;
+  p["inner_trials"] = o.symmetry.inner.trials;
+  p["candidates"] = o.symmetry.candidates.candidates;
+  p["min_match_score"] = o.symmetry.inner.min_match_score;
+  p["min_segment_weight"] = o.symmetry.inner.min_segment_weight;
+  p["max_growth"] = o.symmetry.inner.max_growth;
+  p["voxel_size"] = o.symmetry.validation.voxel_size_res * f.epsilon_res.value;
+  p["max_normal_angle_deg"] = o.symmetry.validation.max_normal_angle_deg;
+  p["max_outlier_fraction"] = o.symmetry.validation.max_outlier_fraction;
+  p["max_hole_fraction"] = o.symmetry.validation.max_hole_fraction;
+  p["max_flat_steps"] = o.symmetry.validation.max_flat_steps;
+  p["reconstruct"] = o.reconstruct;
+  Json syms = Json::MakeArray();
+  for (std::size_t s = 0; s < r.detection.symmetries.size(); ++s) {
+    const DetectedSymmetry& d = r.detection.symmetries[s];
+    Json js = Json::MakeObject();
+    js["id"] = s;
+    js["score"] = d.score;
+    js["urshape_file"] = "urshape_" + std::to_string(s) + ".ply";
+    js["urshape_points"] = d.urshape_points.size();
+    js["urshape_voxels"] = d.urshape_voxels;
+    Json inst = Json::MakeArray();
+    for (std::size_t i = 0; i < d.instances.size(); ++i) {
+      Json ji = Json::MakeObject();
+      ji["id"] = i;
+      ji["transform"] = Matrix(d.instances[i]);
+      ji["reflection"] = d.instances[i].is_reflection();
+      ji["points"] = d.instance_points[i];
+      inst.push_back(std::move(ji));
+    }
+    js["instances"] = std::move(inst);
+    js["refinement"]["added_by_bases"] = d.refinement.added_by_bases;
+    js["refinement"]["added_by_prediction"] = d.refinement.added_by_prediction;
+    syms.push_back(std::move(js));
+  }
+  j["symmetries"] = std::move(syms);
+  Json rel = Json::MakeArray();
+  for (const auto& x : r.detection.relations) {
+    Json jr = Json::MakeObject();
+    jr["transform"] = Matrix(x.transform);
+    jr["reflection"] = x.transform.is_reflection();
+    jr["support"] = x.support;
+    jr["symmetry"] = x.symmetry;
+    rel.push_back(std::move(jr));
+  }
+  j["relations"] = std::move(rel);
+  Json& t = j["timings_s"];
+  t = Json::MakeObject();
+  double total = info.read_seconds;
+  t["read"] = info.read_seconds;
+  for (const auto& st : f.timings) t[st.stage] = st.seconds, total += st.seconds;
+  for (const auto& st : r.timings) t[st.stage] = st.seconds, total += st.seconds;
+  t["total"] = total;
+  j["peak_memory_mb"] = r.peak_memory_mb;
+  return j;
+}
+
+Status WriteDetectOutput(const std::string& dir, const DetectResult& r, const DetectOptions& o, const FeaturesOutputInfo& info) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return InvalidArgumentError("WriteDetectOutput: cannot create directory " + dir + ": " + ec.message());
+  const FeaturesResult& f = r.features;
+  // labels.ply in input order: features.cloud is Z-ordered, input_index maps back.
+  const std::size_t n = f.cloud.size();
+  PointCloud in_order;
+  in_order.origin = f.cloud.origin;
+  in_order.positions.resize(n);
+  std::vector<std::int32_t> sym(n, -1), inst(n, -1);
+  const bool mapped = f.input_index.size() == n && !f.from_mesh;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t dst = mapped ? f.input_index[i] : i;
+    in_order.positions[dst] = f.cloud.positions[i];
+    sym[dst] = r.detection.point_symmetry[i];
+    inst[dst] = r.detection.point_instance[i];
+  }
+  SYMSCAN_RETURN_IF_ERROR(WritePly(dir + "/labels.ply", in_order, {{"symmetry", sym}, {"instance", inst}},
+                                   {.write_normals = false, .write_colors = false, .write_intensity = false}));
+  for (std::size_t s = 0; s < r.detection.symmetries.size(); ++s) {
+    const DetectedSymmetry& d = r.detection.symmetries[s];
+    PointCloud u;
+    u.origin = f.cloud.origin;
+    for (auto idx : d.urshape_points) {
+      u.positions.push_back(f.cloud.positions[idx]);
+      u.normals.push_back(f.cloud.normals[idx]);
+    }
+    SYMSCAN_RETURN_IF_ERROR(WritePly(dir + "/urshape_" + std::to_string(s) + ".ply", u));
+  }
+  if (r.reconstructed) SYMSCAN_RETURN_IF_ERROR(WritePly(dir + "/reconstructed.ply", *r.reconstructed));
+  return WriteTextFile(dir + "/result.json", DetectResultJson(r, o, info).Dump());
+}
+
+}  // namespace symscan

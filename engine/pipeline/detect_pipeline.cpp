@@ -1,0 +1,54 @@
+#include "engine/pipeline/detect_pipeline.h"
+
+#include <chrono>
+
+#include <spdlog/spdlog.h>
+
+#include "engine/core/threading.h"
+#include "engine/pipeline/peak_memory.h"
+#include "engine/reconstruction/symmetry_reconstruction.h"
+#include "engine/spatial/kd_tree.h"
+
+namespace symscan {
+
+Status DetectOptions::Validate() const {
+  SYMSCAN_RETURN_IF_ERROR(features.Validate());
+  return symmetry.Validate();
+}
+
+StatusOr<DetectResult> RunDetect(ScanData input, const DetectOptions& options, Progress& progress) {
+  SYMSCAN_RETURN_IF_ERROR(options.Validate());
+  ThreadLimit threads(options.features.threads);
+  DetectResult r;
+  SYMSCAN_ASSIGN_OR_RETURN(r.features, RunFeatures(std::move(input), options.features, progress));
+  try {
+    auto t0 = std::chrono::steady_clock::now();
+    progress.start("symmetry_detection");
+    const KdTree tree(r.features.cloud.positions);
+    const Bounds b = ComputeBounds(r.features.cloud.positions);
+    const LineFeatures view{r.features.lines, r.features.graph, r.features.bases, r.features.epsilon_res.value,
+                            r.features.epsilon_feat, b.diagonal()};
+    SymmetryDetectionOptions so = options.symmetry;
+    so.seed = options.features.seed;
+    SYMSCAN_ASSIGN_OR_RETURN(r.detection, DetectSymmetries(r.features.cloud, tree, view, so, progress));
+    progress.end();
+    r.timings.push_back({"symmetry_detection", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()});
+    spdlog::info("detect: {} symmetries, {} relations", r.detection.symmetries.size(), r.detection.relations.size());
+    if (options.reconstruct) {
+      t0 = std::chrono::steady_clock::now();
+      progress.start("reconstruction");
+      SYMSCAN_ASSIGN_OR_RETURN(PointCloud rec, ReconstructBySymmetry(r.features.cloud, r.detection, r.features.epsilon_res.value, {}, progress));
+      r.reconstructed = std::move(rec);
+      progress.end();
+      r.timings.push_back({"reconstruction", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()});
+    }
+  } catch (const std::bad_alloc&) {
+    return ResourceExhaustedError("RunDetect: out of memory");
+  } catch (const std::exception& e) {
+    return InternalError(std::string("RunDetect: ") + e.what());
+  }
+  r.peak_memory_mb = PeakMemoryMb();
+  return r;
+}
+
+}  // namespace symscan
