@@ -93,6 +93,21 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     usable[best.lines.base0] = 0;
     if (progress.was_interrupted()) return CancelledError("DetectSymmetries: cancelled");
   }
+  // Most important first (refinement can reorder scores found round by round).
+  std::vector<int> order(out.symmetries.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return out.symmetries[a].score > out.symmetries[b].score; });
+  std::vector<int> new_id(order.size());
+  std::vector<DetectedSymmetry> sorted;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    new_id[static_cast<std::size_t>(order[k])] = static_cast<int>(k);
+    sorted.push_back(std::move(out.symmetries[static_cast<std::size_t>(order[k])]));
+  }
+  out.symmetries = std::move(sorted);
+  for (auto& s : out.point_symmetry)
+    if (s >= 0) s = new_id[static_cast<std::size_t>(s)];
+  for (auto& r : out.relations)
+    if (r.symmetry >= 0) r.symmetry = new_id[static_cast<std::size_t>(r.symmetry)];
   std::stable_sort(out.relations.begin(), out.relations.end(),
                    [](const SymmetryRelation& a, const SymmetryRelation& b) { return a.support > b.support; });
   return out;
