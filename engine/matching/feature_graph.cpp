@@ -16,14 +16,16 @@ Status FeatureGraphOptions::Validate() const {
   if (!(distance_tolerance > 0)) return InvalidArgumentError("FeatureGraphOptions.distance_tolerance must be > 0");
   if (!(angle_tolerance_deg > 0 && angle_tolerance_deg < 90)) return InvalidArgumentError("FeatureGraphOptions.angle_tolerance_deg must be in (0, 90)");
   if (!(curvature_tolerance > 0)) return InvalidArgumentError("FeatureGraphOptions.curvature_tolerance must be > 0");
+  if (!(max_cluster_gap >= 0)) return InvalidArgumentError("FeatureGraphOptions.max_cluster_gap must be >= 0");
+  if (!(straight_model_curvature >= 0)) return InvalidArgumentError("FeatureGraphOptions.straight_model_curvature must be >= 0");
   return Status::Ok();
 }
 
 namespace {
 
 // Distance of x from the arc/line model of sample a.
-double DistanceToModel(const LineSample& a, const Eigen::Vector3f& x) {
-  if (a.line_curvature <= 0 || a.axis.squaredNorm() == 0) {
+double DistanceToModel(const LineSample& a, const Eigen::Vector3f& x, bool straight) {
+  if (straight || a.line_curvature <= 0 || a.axis.squaredNorm() == 0) {
     const Eigen::Vector3f d = x - a.position;
     return (d - a.tangent * a.tangent.dot(d)).norm();
   }
@@ -54,9 +56,16 @@ struct UnionFind {
 bool OnSameArc(const LineSample& a, const LineSample& b, const FeatureGraphOptions& o) {
   const double cos_tol = std::cos(o.angle_tolerance_deg * M_PI / 180.0);
   if (std::fabs(a.tangent.dot(b.tangent)) < cos_tol) return false;
-  if (std::fabs(a.line_curvature - b.line_curvature) > o.curvature_tolerance) return false;
   if (a.normal.dot(b.normal) < cos_tol) return false;
-  return DistanceToModel(a, b.position) <= o.distance_tolerance && DistanceToModel(b, a.position) <= o.distance_tolerance;
+  const bool straight = std::max(a.line_curvature, b.line_curvature) < o.straight_model_curvature;
+  if (!straight && std::fabs(a.line_curvature - b.line_curvature) > o.curvature_tolerance) return false;
+  // Along a gently curved run the chord to b deviates from a's tangent by d^2 kappa / 2.
+  double tol = o.distance_tolerance;
+  if (straight) {
+    const double d = (b.position - a.position).norm();
+    tol += 0.5 * d * d * std::max(a.line_curvature, b.line_curvature);
+  }
+  return DistanceToModel(a, b.position, straight) <= tol && DistanceToModel(b, a.position, straight) <= tol;
 }
 
 StatusOr<FeatureGraph> BuildFeatureGraph(const std::vector<LineSample>& samples, const FeatureGraphOptions& options,
@@ -104,7 +113,9 @@ StatusOr<FeatureGraph> BuildFeatureGraph(const std::vector<LineSample>& samples,
   for (std::uint32_t i = 0; i < n; ++i) {
     for (std::uint32_t j : adj[i]) {
       g.edges.emplace_back(std::min(i, j), std::max(i, j));
-      if (OnSameArc(samples[i], samples[j], options)) uf.Unite(i, j);
+      const bool close = options.max_cluster_gap <= 0 ||
+                         (samples[i].position - samples[j].position).norm() <= options.max_cluster_gap;
+      if (close && OnSameArc(samples[i], samples[j], options)) uf.Unite(i, j);
     }
   }
   std::sort(g.edges.begin(), g.edges.end());

@@ -24,6 +24,15 @@ struct FeatureGraphOptions {
   double distance_tolerance = 0;  // same-arc distance tolerance (input units); > 0; eps_res
   double angle_tolerance_deg = 20;// same-arc tangent tolerance; (0, 90)
   double curvature_tolerance = 0; // same-arc |kappa_a - kappa_b| tolerance (1/length); > 0; 0.1/eps_feat
+  // Samples both flatter than this (1/length) are compared as straight lines: on scans, noise
+  // gives straight edges small spurious curvatures that would otherwise split them into
+  // one-sample clusters. 0 = off (default: it also merges polygon edges meeting at shallow
+  // corners, which costs more on objects than it gains on facades). >= 0.
+  double straight_model_curvature = 0;
+  // Line clusters are *runs*: samples further apart than this (input units) are not joined even
+  // when collinear (the sills of a row of windows stay separate clusters). 0 = unlimited
+  // (default). >= 0.
+  double max_cluster_gap = 0;
   Status Validate() const;
 };
 

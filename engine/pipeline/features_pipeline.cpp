@@ -24,6 +24,8 @@ Status FeaturesOptions::Validate() const {
   if (normal_k_neighbors < 3 || normal_k_neighbors > 1000) return InvalidArgumentError("normal_k_neighbors must be in [3, 1000]");
   if (!(normal_sigma_spacings > 0)) return InvalidArgumentError("normal_sigma_spacings must be > 0");
   if (curvature_k_neighbors < 6 || curvature_k_neighbors > 1000) return InvalidArgumentError("curvature_k_neighbors must be in [6, 1000]");
+  if (!(straight_model_curvature >= 0)) return InvalidArgumentError("straight_model_curvature must be >= 0");
+  if (!(cluster_gap >= 0)) return InvalidArgumentError("cluster_gap must be >= 0");
   if (!(base_pair_distance > 0)) return InvalidArgumentError("base_pair_distance must be > 0");
   if (!(normal_smoothing > 0 && normal_smoothing <= 20)) return InvalidArgumentError("normal_smoothing must be in (0, 20]");
   if (!(graph_distance_tolerance > 0 && graph_distance_tolerance <= 10)) return InvalidArgumentError("graph_distance_tolerance must be in (0, 10]");
@@ -180,6 +182,8 @@ StatusOr<FeaturesResult> RunFeatures(ScanData input, const FeaturesOptions& opti
     FeatureGraphOptions go = options.graph;
     go.distance_tolerance = options.graph_distance_tolerance * r.epsilon_res.value;
     go.curvature_tolerance = 0.1 / r.epsilon_feat;
+    go.straight_model_curvature = options.straight_model_curvature / r.epsilon_feat;
+    go.max_cluster_gap = options.cluster_gap * r.epsilon_feat;
     SYMSCAN_ASSIGN_OR_RETURN(r.graph, BuildFeatureGraph(r.lines, go, progress));
     clock.End();
 

@@ -57,6 +57,10 @@ struct FeaturesOptions {
   // in the line positions). (0, 10].
   double graph_distance_tolerance = 2.0;
   BaseOptions bases = {};
+  // Clustering compares samples flatter than this / eps_feat as straight lines (see
+  // FeatureGraphOptions::straight_model_curvature; 0 = off). >= 0.
+  double straight_model_curvature = 0.0;
+  double cluster_gap = 0;             // line clusters break at gaps wider than this x eps_feat (0 = never); >= 0
   double base_pair_distance = 6.0;    // bases pair lines at most this many eps_feat apart; > 0
   MeshFeatureLineOptions mesh_feature_lines = {};  // spacing is filled in (eps_feat / 2)
   Status Validate() const;

@@ -9,6 +9,8 @@
 
 #include "engine/io/ply_writer.h"
 #include "engine/pipeline/features_output.h"
+#include "engine/io/read_scan.h"
+#include "tests/support/glyph_plate.h"
 #include "tests/support/synthetic_shapes.h"
 #include "tests/support/test_files.h"
 
@@ -163,6 +165,39 @@ TEST_F(FeaturesCliTest, ExitCodesForBadParametersAndBadFiles) {
   EXPECT_NE(testing::ReadFile(dir_.File("stderr")).find("no usable points"), std::string::npos);
   EXPECT_EQ(Run("features " + dir_.File("nan.xyz") + " --out " + dir_.File("o") + " --non-finite reject"), 3);
   EXPECT_EQ(Run("bogus"), 2);
+}
+
+TEST_F(FeaturesCliTest, DetectWritesTheOutputContract) {
+  const auto plate = testing::GenerateGlyphPlate({.copies_per_type = 2, .mirrored_per_type = 1, .holes = 0, .seed = 3});
+  PointCloud c = plate.cloud;
+  c.origin = Eigen::Vector3d(300000.0, 5000000.0, 10.0);
+  ASSERT_TRUE(WritePly(dir_.File("plate.ply"), c).ok());
+  ASSERT_EQ(Run("detect " + dir_.File("plate.ply") + " --out " + dir_.File("det") + " --seed 4 --min-match-score 8 --reconstruct"), 0)
+      << testing::ReadFile(dir_.File("stderr"));
+  const std::string json = testing::ReadFile(dir_.File("det/result.json"));
+  for (const char* key : {"\"format\": \"symscan.result/1\"", "\"origin\": [300000, 5000000, 10]", "\"epsilon_res\"",
+                          "\"epsilon_res_estimated\": true", "\"symmetries\"", "\"urshape_file\": \"urshape_0.ply\"",
+                          "\"transform\": [", "\"reflection\"", "\"relations\"", "\"timings_s\"", "\"peak_memory_mb\""})
+    EXPECT_NE(json.find(key), std::string::npos) << key;
+  EXPECT_TRUE(std::filesystem::exists(dir_.File("det/urshape_0.ply")));
+  EXPECT_TRUE(std::filesystem::exists(dir_.File("det/reconstructed.ply")));
+  // labels.ply: one vertex per input point, in input order, with the two label columns.
+  ReadOptions ro;
+  ro.keep_extra_properties = true;
+  auto labels = ReadScan(dir_.File("det/labels.ply"), ro);
+  ASSERT_TRUE(labels.ok()) << labels.status().ToString();
+  ASSERT_EQ(labels->cloud.size(), c.size());
+  EXPECT_TRUE(labels->cloud.origin.isApprox(c.origin));
+  for (std::size_t i = 0; i < c.size(); i += 101) EXPECT_LT((labels->cloud.positions[i] - c.positions[i]).norm(), 1e-4f) << i;
+  ASSERT_EQ(labels->extra_properties.size(), 2u);
+  EXPECT_EQ(labels->extra_properties[0].first, "symmetry");
+  EXPECT_EQ(labels->extra_properties[1].first, "instance");
+  std::size_t labelled = 0;
+  for (float v : labels->extra_properties[0].second) labelled += v >= 0 ? 1 : 0;
+  EXPECT_GT(labelled, c.size() / 10);
+  EXPECT_EQ(Run("detect " + dir_.File("plate.ply") + " --out " + dir_.File("x") + " --max-outer 0"), 2);
+  EXPECT_NE(testing::ReadFile(dir_.File("stderr")).find("max_outer"), std::string::npos);
+  EXPECT_EQ(Run("detect " + dir_.File("plate.ply") + " --out " + dir_.File("x") + " --trials nope"), 2);
 }
 
 TEST(DependencyRuleTest, EngineNeverIncludesGrpcOrProtobuf) {

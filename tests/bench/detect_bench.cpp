@@ -1,0 +1,139 @@
+// Benchmark of `detect` end to end (reading, features, detection) on generated facades of
+// several sizes, the glyph plate (with ground truth) and real scans given as files. Prints
+// seconds per stage, peak memory, recall/precision where ground truth exists, and the
+// scaling exponent between the two largest facade sizes.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "client/cli/flags.h"
+#include "engine/io/ply_writer.h"
+#include "engine/io/read_scan.h"
+#include "engine/pipeline/detect_pipeline.h"
+#include "engine/pipeline/peak_memory.h"
+#include "tests/support/facade_scene.h"
+#include "tests/support/glyph_plate.h"
+
+namespace symscan::bench {
+namespace {
+
+double Total(const DetectResult& r, double extra) {
+  double t = extra;
+  for (const auto& s : r.features.timings) t += s.seconds;
+  for (const auto& s : r.timings) t += s.seconds;
+  return t;
+}
+
+void PrintRun(const char* name, const DetectResult& r, double read_s) {
+  std::printf("== %s: %zu points, eps_res %.4g, %zu lines, %zu bases\n", name, r.features.cloud.size(),
+              r.features.epsilon_res.value, r.features.lines.size(), r.features.bases.size());
+  if (read_s > 0) std::printf("    %-20s %8.3f s\n", "read/generate", read_s);
+  for (const auto& s : r.features.timings) std::printf("    %-20s %8.3f s\n", s.stage.c_str(), s.seconds);
+  for (const auto& s : r.timings) std::printf("    %-20s %8.3f s\n", s.stage.c_str(), s.seconds);
+  std::size_t instances = 0;
+  for (const auto& s : r.detection.symmetries) instances += s.instances.size();
+  std::printf("    %-20s %8.3f s   (%zu symmetries, %zu instances, %zu relations; peak RSS %.0f MiB)\n", "TOTAL",
+              Total(r, read_s), r.detection.symmetries.size(), instances, r.detection.relations.size(), PeakMemoryMb());
+}
+
+}  // namespace
+
+int RunDetectBench(const std::vector<std::string>& args) {
+  auto flags = cli::Flags::Parse(args, {"sizes", "threads", "min-match-score"}, {});
+  if (!flags.ok()) {
+    std::fprintf(stderr, "symscan-bench: %s\n", flags.status().ToString().c_str());
+    return 2;
+  }
+  std::vector<std::size_t> sizes = {1'000'000, 8'000'000};
+  if (auto s = flags->Get("sizes")) {
+    sizes.clear();
+    std::size_t pos = 0;
+    while (pos < s->size()) {
+      const std::size_t comma = s->find(',', pos);
+      sizes.push_back(static_cast<std::size_t>(std::stod(s->substr(pos, comma - pos))));
+      if (comma == std::string::npos) break;
+      pos = comma + 1;
+    }
+  }
+  DetectOptions o;
+  if (auto t = flags->GetInt("threads", 0, 1024); t.ok() && *t) o.features.threads = static_cast<int>(**t);
+  if (auto m = flags->GetDouble("min-match-score"); m.ok() && *m) o.symmetry.inner.min_match_score = **m;
+
+  // Glyph plate with ground truth.
+  {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto plate = testing::GenerateGlyphPlate({.noise = 0.0045, .seed = 5});
+    const double gen = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ScanData in;
+    in.cloud = plate.cloud;
+    DetectOptions go = o;
+    go.symmetry.inner.min_match_score = 8;
+    auto r = RunDetect(std::move(in), go);
+    if (!r.ok()) {
+      std::fprintf(stderr, "glyph plate: %s\n", r.status().ToString().c_str());
+      return 1;
+    }
+    PrintRun("glyph plate (noise 0.5 eps_res)", *r, gen);
+    std::map<std::pair<int, int>, std::map<int, std::size_t>> hist;
+    std::size_t glyph = 0;
+    for (std::size_t i = 0; i < r->features.cloud.size(); ++i) {
+      const int g = plate.label[r->features.input_index[i]];
+      if (g < 0) continue;
+      ++glyph;
+      if (r->detection.point_symmetry[i] >= 0) ++hist[{r->detection.point_symmetry[i], r->detection.point_instance[i]}][g];
+    }
+    std::size_t labelled = 0, pure = 0;
+    for (const auto& [k, h] : hist) {
+      std::size_t best = 0;
+      for (const auto& [g, c] : h) labelled += c, best = std::max(best, c);
+      pure += best;
+    }
+    std::printf("    recall %.4f, precision %.4f (glyph points; see tests/engine/symmetry/detect_symmetries_test.cpp)\n",
+                static_cast<double>(pure) / glyph, labelled ? static_cast<double>(pure) / labelled : 0.0);
+  }
+  std::vector<double> totals;
+  for (std::size_t n : sizes) {
+    const auto t0 = std::chrono::steady_clock::now();
+    ScanData in;
+    // Larger scans cover a larger facade (a city block at 8M) at the same density.
+    const double grow = std::sqrt(static_cast<double>(n) / 1.0e6);
+    in.cloud = testing::GenerateFacade({.points = n, .floors = std::max(4, static_cast<int>(4 * grow)),
+                                        .windows_per_floor = std::max(6, static_cast<int>(6 * grow))});
+    const double gen = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    auto r = RunDetect(std::move(in), o);
+    if (!r.ok()) {
+      std::fprintf(stderr, "facade %zu: %s\n", n, r.status().ToString().c_str());
+      return 1;
+    }
+    const std::string name = "facade " + std::to_string(n) + " points";
+    PrintRun(name.c_str(), *r, gen);
+    totals.push_back(Total(*r, 0));  // generation is not part of the measured pipeline
+  }
+  if (sizes.size() >= 2) {
+    const double e = std::log(totals.back() / totals[totals.size() - 2]) /
+                     std::log(static_cast<double>(sizes.back()) / static_cast<double>(sizes[sizes.size() - 2]));
+    std::printf("== scaling exponent between %zu and %zu points (features + detection): %.2f (1 = linear)\n",
+                sizes[sizes.size() - 2], sizes.back(), e);
+  }
+  for (const std::string& file : flags->positional()) {
+    const auto t0 = std::chrono::steady_clock::now();
+    auto scan = ReadScan(file);
+    const double read_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!scan.ok()) {
+      std::printf("== %s: %s\n", file.c_str(), scan.status().ToString().c_str());
+      continue;
+    }
+    auto r = RunDetect(std::move(scan).value(), o);
+    if (!r.ok()) {
+      std::printf("== %s: %s\n", file.c_str(), r.status().ToString().c_str());
+      continue;
+    }
+    PrintRun(file.c_str(), *r, read_s);
+  }
+  return 0;
+}
+
+}  // namespace symscan::bench
