@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # symscan developer entry point. Each command starts from nothing on Debian 12:
-#   ./dev.sh demo    install dependencies, build, run feature extraction on a generated scan
+#   ./dev.sh demo    install dependencies, build, run symmetry detection and feature extraction on generated scans
 #   ./dev.sh test    install dependencies, build, run every test and a short fuzz run
 #   ./dev.sh bench   install dependencies, build, run the benchmarks (1M-point facade + real data)
 #   ./dev.sh fuzz [SECONDS]   libFuzzer run of every parser (default 20 s each)
@@ -88,12 +88,16 @@ demo() {
   build
   local out="$ROOT/out/demo"
   mkdir -p "$out"
-  log "generating a 300,000-point scanner-like facade scan"
+  log "generating a plate with 8 raised glyphs (2 shapes, mirrored copies, a hole), 190,000 points"
+  "$BUILD/tests/bench/symscan-bench" generate glyphs --noise 0.002 --out "$out/glyphs.ply"
+  log "symscan detect $out/glyphs.ply --out $out/detect --reconstruct"
+  "$BUILD/client/symscan" detect "$out/glyphs.ply" --out "$out/detect" --seed 1 --reconstruct
+  "$BUILD/client/symscan" render "$out/detect/labels.ply" --color-by instance --view top --out "$out/detect/labels.png"
+  log "generating a 300,000-point scanner-like facade; symscan features"
   "$BUILD/tests/bench/symscan-bench" generate facade --points 300000 --out "$out/facade.ply"
-  log "symscan features $out/facade.ply --out $out/features"
-  "$BUILD/client/symscan" features "$out/facade.ply" --out "$out/features" --seed 1
+  "$BUILD/client/symscan" features "$out/facade.ply" --out "$out/features" --seed 1 --quiet
   "$BUILD/client/symscan" render "$out/facade.ply" "$out/features/lines.ply" --out "$out/features/lines.png"
-  log "results in $out/features: lines.ply (open in CloudCompare/MeshLab), bases.json, stats.json, lines.png"
+  log "results: $out/detect (result.json, labels.ply, urshape_*.ply, reconstructed.ply, labels.png) and $out/features"
 }
 
 run_tests() {

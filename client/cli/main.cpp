@@ -34,7 +34,7 @@ void Usage() {
                "  --min-points N      a symmetry must cover N points (default 1000)\n"
                "  --trials N          inner RanSaC trials (default 100)\n"
                "  --candidates N      validated candidates per outer round (default 5)\n"
-               "  --min-match-score S line-matching score a base pair needs (default 50)\n"
+               "  --min-match-score S line-matching score a base pair needs (default 10)\n"
                "  --reconstruct       also write reconstructed.ply (symmetry-enhanced)\n\n"
                "exit codes: 0 ok, 1 failure, 2 usage, 3 bad input file, 4 resources, 130 cancelled\n");
 }

@@ -30,7 +30,9 @@ struct InnerLoopOptions {
   double icl_sigma_res = 1.0;        // ICL / growth Gaussian sigma in eps_res (thesis 4.7.5); > 0
   double min_segment_weight = 0.02;  // thesis 4.3.3; (0, 1)
   double max_growth = 0.1;           // growth radius as a fraction of the model size (thesis); (0, 1]
-  double min_match_score = 50;       // thesis 4.3.3; >= 0 (sum of segment weights)
+  // Sum of matched segment weights a base pair needs (thesis 4.3.3 uses 50 at its line density;
+  // our line samples are about one per eps_feat, so a 10-segment match is comparable). >= 0.
+  double min_match_score = 10;
   double duplicate_distance = 0.5;   // in eps_feat (thesis 4.3.3); > 0
   double descriptor_tolerance = 0.1; // in 1/eps_feat (thesis 4.3.1); > 0
   int icl_iterations = 10;           // per ICL call in the inner loop; >= 1
