@@ -48,6 +48,9 @@ symscan_test(symmetry_test
   engine/symmetry/geometric_validation_test.cpp
   engine/symmetry/detect_symmetries_test.cpp
 )
+symscan_test(reconstruction_test
+  engine/reconstruction/symmetry_reconstruction_test.cpp
+)
 symscan_test(pipeline_test
   engine/pipeline/features_pipeline_test.cpp
 )
