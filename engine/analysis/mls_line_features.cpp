@@ -23,6 +23,7 @@ Status MlsLineOptions::Validate() const {
   if (!(min_curvature >= 0)) return InvalidArgumentError("MlsLineOptions.min_curvature must be >= 0");
   if (!(straight_curvature >= 0)) return InvalidArgumentError("MlsLineOptions.straight_curvature must be >= 0");
   if (!(max_line_curvature > 0)) return InvalidArgumentError("MlsLineOptions.max_line_curvature must be > 0");
+  if (!(seed_radius > 0 && seed_radius <= 2)) return InvalidArgumentError("MlsLineOptions.seed_radius must be in (0, 2]");
   if (!(merge_radius >= 0 && merge_radius <= 1)) return InvalidArgumentError("MlsLineOptions.merge_radius must be in [0, 1]");
   return Status::Ok();
 }
@@ -155,7 +156,7 @@ StatusOr<MlsLineResult> ExtractMlsLineFeatures(const PointCloud& cloud, const Kd
                                                const MlsLineOptions& options, Progress& progress) {
   SYMSCAN_RETURN_IF_ERROR(options.Validate());
   if (!cloud.has_normals()) return FailedPreconditionError("ExtractMlsLineFeatures: the cloud has no normals");
-  SYMSCAN_ASSIGN_OR_RETURN(auto seeds, PoissonDiscSubsample(cloud.positions, {.radius = options.epsilon_feat, .seed = options.seed}));
+  SYMSCAN_ASSIGN_OR_RETURN(auto seeds, PoissonDiscSubsample(cloud.positions, {.radius = options.seed_radius * options.epsilon_feat, .seed = options.seed}));
   MlsLineResult result;
   result.seeds = seeds.size();
   std::vector<std::optional<LineSample>> projected(seeds.size());

@@ -40,6 +40,7 @@ struct MlsLineOptions {
   // a window of radius 2 eps_feat cannot resolve them. Beyond the thesis. >= 0.
   double straight_curvature = 0.1;
   double merge_radius = 0.3;         // samples closer than this x eps_feat are merged; [0, 1]
+  double seed_radius = 1.0;          // Poisson-disc seed radius in eps_feat (thesis 4.2.1: 1); (0, 2]
   std::uint64_t seed = 1;            // seed order for the Poisson-disc sampling
   Status Validate() const;
 };
