@@ -38,7 +38,9 @@ include(openmp)
 include(nanoflann)
 include(spdlog)
 include(openvdb)
+include(grpc)
 
+add_subdirectory(proto)
 add_subdirectory(engine)
 add_subdirectory(client)
 
