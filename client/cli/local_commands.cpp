@@ -95,6 +95,21 @@ StatusOr<FeaturesOptions> FeaturesOptionsFromFlags(const Flags& f) {
   return fo;
 }
 
+// Progress on stderr plus SIGINT/SIGTERM -> stop, for one long-running command.
+struct CommandProgress {
+  explicit CommandProgress(bool quiet)
+      : progress([this, quiet](const std::string& stage, int pct) {
+          if (!quiet) printer(stage, pct);
+        }) {
+    g_progress = &progress;
+    std::signal(SIGINT, OnSignal);
+    std::signal(SIGTERM, OnSignal);
+  }
+  ~CommandProgress() { g_progress = nullptr; }
+  ProgressPrinter printer;
+  Progress progress;
+};
+
 struct LoadedInput {
   ScanData scan;
   FeaturesOutputInfo info;
@@ -142,18 +157,13 @@ int RunFeaturesCommand(const std::vector<std::string>& args) {
   if (!fo.ok()) return Fail(fo.status(), false);
   // Parameters are checked before any work (STYLE.md 3: validate, then run).
   if (Status s = fo->Validate(); !s.ok()) return Fail(s, false);
-  ProgressPrinter printer;
-  Progress progress([&](const std::string& stage, int pct) {
-    if (!f.Has("quiet")) printer(stage, pct);
-  });
-  g_progress = &progress;
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  CommandProgress cp(f.Has("quiet"));
+  Progress& progress = cp.progress;
   auto loaded = LoadInput(f);
   if (std::holds_alternative<int>(loaded)) return std::get<int>(loaded);
   LoadedInput& in = std::get<LoadedInput>(loaded);
   auto result = RunFeatures(std::move(in.scan), *fo, progress);
-  printer.Finish();
+  cp.printer.Finish();
   if (!result.ok()) return Fail(result.status(), result.status().code() == StatusCode::kFailedPrecondition);
   if (Status s = WriteFeaturesOutput(*f.Get("out"), *result, in.info); !s.ok()) return Fail(s, false);
   std::fprintf(stderr, "symscan: %zu points, epsilon_res %.6g (%s), %zu line samples, %zu clusters, %zu bases -> %s\n",
@@ -189,18 +199,13 @@ int RunDetectCommand(const std::vector<std::string>& args) {
   if (*cands) o.symmetry.candidates.candidates = static_cast<int>(**cands);
   if (*score) o.symmetry.inner.min_match_score = **score;
   if (Status s = o.Validate(); !s.ok()) return Fail(s, false);
-  ProgressPrinter printer;
-  Progress progress([&](const std::string& stage, int pct) {
-    if (!f.Has("quiet")) printer(stage, pct);
-  });
-  g_progress = &progress;
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  CommandProgress cp(f.Has("quiet"));
+  Progress& progress = cp.progress;
   auto loaded = LoadInput(f);
   if (std::holds_alternative<int>(loaded)) return std::get<int>(loaded);
   LoadedInput& in = std::get<LoadedInput>(loaded);
   auto result = RunDetect(std::move(in.scan), o, progress);
-  printer.Finish();
+  cp.printer.Finish();
   if (!result.ok()) return Fail(result.status(), result.status().code() == StatusCode::kFailedPrecondition);
   if (Status s = WriteDetectOutput(*f.Get("out"), *result, o, in.info); !s.ok()) return Fail(s, false);
   std::size_t instances = 0;
