@@ -124,21 +124,14 @@ StatusOr<ScanData> ReadPly(std::string_view data, const std::string& name, const
     const std::string_view line = header.Line();
     TextCursor lc(line);
     const std::string_view kw = lc.Token();
-    TextCursor lc2(line);
-    lc2.Token();
-    if (kw == "comment" && lc2.Token() == "scanner") {
-      Eigen::Vector3d o;
-      bool ok = true;
-      for (int k = 0; k < 3; ++k) ok = ok && io_internal::ParseDouble(lc2.Token(), o[k]);
-      if (ok && o.allFinite()) file_scanner = o;
-      continue;
-    }
-    if (kw == "comment" && lc.Token() == "origin") {
-      // Files written by symscan store coordinates relative to "comment origin X Y Z".
-      Eigen::Vector3d o;
-      bool ok = true;
-      for (int k = 0; k < 3; ++k) ok = ok && io_internal::ParseDouble(lc.Token(), o[k]);
-      if (ok && o.allFinite()) file_origin = o;
+    if (kw == "comment") {
+      // Files written by symscan carry "comment origin X Y Z" (coordinates are relative to
+      // it) and "comment scanner X Y Z" (absolute scanner position).
+      const std::string_view what = lc.Token();
+      Eigen::Vector3d v;
+      bool ok = what == "origin" || what == "scanner";
+      for (int k = 0; k < 3 && ok; ++k) ok = io_internal::ParseDouble(lc.Token(), v[k]);
+      if (ok && v.allFinite()) (what == "origin" ? file_origin : file_scanner) = v;
       continue;
     }
     if (kw.empty() || kw == "comment" || kw == "obj_info") continue;
