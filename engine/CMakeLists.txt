@@ -59,6 +59,7 @@ add_library(symscan_engine STATIC
   pipeline/detect_output.cpp
   pipeline/features_output.cpp
   pipeline/peak_memory.cpp
+  pipeline/run_job.cpp
   visualize/render_points.cpp
 )
 target_link_libraries(symscan_engine PUBLIC symscan_io symscan_core spdlog::spdlog PRIVATE symscan_nanoflann OpenVDB::openvdb)

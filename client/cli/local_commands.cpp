@@ -1,13 +1,11 @@
 #include "client/cli/local_commands.h"
 
-#include <chrono>
 #include <cstdlib>
 #include <optional>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <set>
-#include <variant>
 
 #include <spdlog/spdlog.h>
 
@@ -21,6 +19,7 @@
 #include "engine/pipeline/features_output.h"
 #include "engine/pipeline/detect_output.h"
 #include "engine/pipeline/features_pipeline.h"
+#include "engine/pipeline/run_job.h"
 
 namespace symscan::cli {
 
@@ -110,34 +109,6 @@ struct CommandProgress {
   Progress progress;
 };
 
-struct LoadedInput {
-  ScanData scan;
-  FeaturesOutputInfo info;
-};
-
-// Reads INPUT with the read flags; returns the exit code on failure.
-std::variant<LoadedInput, int> LoadInput(const Flags& f) {
-  auto ro = ReadOptionsFromFlags(f);
-  if (!ro.ok()) return Fail(ro.status(), false);
-  const std::string input = f.positional()[0];
-  const auto t0 = std::chrono::steady_clock::now();
-  auto scan = ReadScan(input, *ro);
-  if (!scan.ok()) return Fail(scan.status(), true);
-  LoadedInput in;
-  in.info.input_path = input;
-  in.info.format = scan->format;
-  in.info.input_points = scan->cloud.size();
-  in.info.dropped_non_finite = scan->dropped_non_finite;
-  in.info.read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (scan->dropped_non_finite > 0) spdlog::warn("{}: dropped {} points with NaN/Inf coordinates", input, scan->dropped_non_finite);
-  if (scan->cloud.empty() && !scan->mesh) {
-    return Fail(InvalidArgumentError(input + " contains no usable points (" + std::to_string(scan->declared_points) +
-                                     " declared, " + std::to_string(scan->dropped_non_finite) + " non-finite)"), true);
-  }
-  in.scan = std::move(scan).value();
-  return in;
-}
-
 std::set<std::string> With(std::set<std::string> a, const std::set<std::string>& b) {
   a.insert(b.begin(), b.end());
   return a;
@@ -157,18 +128,17 @@ int RunFeaturesCommand(const std::vector<std::string>& args) {
   if (!fo.ok()) return Fail(fo.status(), false);
   // Parameters are checked before any work (STYLE.md 3: validate, then run).
   if (Status s = fo->Validate(); !s.ok()) return Fail(s, false);
+  auto ro = ReadOptionsFromFlags(f);
+  if (!ro.ok()) return Fail(ro.status(), false);
+  JobSpec spec{.kind = JobKind::kFeatures, .read = *ro, .detect = {.features = *fo}, .input_name = ""};
   CommandProgress cp(f.Has("quiet"));
-  Progress& progress = cp.progress;
-  auto loaded = LoadInput(f);
-  if (std::holds_alternative<int>(loaded)) return std::get<int>(loaded);
-  LoadedInput& in = std::get<LoadedInput>(loaded);
-  auto result = RunFeatures(std::move(in.scan), *fo, progress);
+  auto outcome = RunJob(f.positional()[0], spec, *f.Get("out"), cp.progress);
   cp.printer.Finish();
-  if (!result.ok()) return Fail(result.status(), result.status().code() == StatusCode::kFailedPrecondition);
-  if (Status s = WriteFeaturesOutput(*f.Get("out"), *result, in.info); !s.ok()) return Fail(s, false);
+  if (!outcome.ok()) return Fail(outcome.status(), true);
+  const FeaturesResult& r = *outcome->features;
   std::fprintf(stderr, "symscan: %zu points, epsilon_res %.6g (%s), %zu line samples, %zu clusters, %zu bases -> %s\n",
-               result->cloud.size(), result->epsilon_res.value, result->epsilon_res.derivation.c_str(),
-               result->lines.size(), result->graph.clusters.size(), result->bases.size(), f.Get("out")->c_str());
+               r.cloud.size(), r.epsilon_res.value, r.epsilon_res.derivation.c_str(), r.lines.size(),
+               r.graph.clusters.size(), r.bases.size(), f.Get("out")->c_str());
   return kExitOk;
 }
 
@@ -198,20 +168,19 @@ int RunDetectCommand(const std::vector<std::string>& args) {
   if (*trials) o.symmetry.inner.trials = static_cast<int>(**trials);
   if (*cands) o.symmetry.candidates.candidates = static_cast<int>(**cands);
   if (*score) o.symmetry.inner.min_match_score = **score;
-  if (Status s = o.Validate(); !s.ok()) return Fail(s, false);
+  auto ro = ReadOptionsFromFlags(f);
+  if (!ro.ok()) return Fail(ro.status(), false);
+  JobSpec spec{.kind = JobKind::kDetect, .read = *ro, .detect = o, .input_name = ""};
+  if (Status s = spec.Validate(); !s.ok()) return Fail(s, false);
   CommandProgress cp(f.Has("quiet"));
-  Progress& progress = cp.progress;
-  auto loaded = LoadInput(f);
-  if (std::holds_alternative<int>(loaded)) return std::get<int>(loaded);
-  LoadedInput& in = std::get<LoadedInput>(loaded);
-  auto result = RunDetect(std::move(in.scan), o, progress);
+  auto outcome = RunJob(f.positional()[0], spec, *f.Get("out"), cp.progress);
   cp.printer.Finish();
-  if (!result.ok()) return Fail(result.status(), result.status().code() == StatusCode::kFailedPrecondition);
-  if (Status s = WriteDetectOutput(*f.Get("out"), *result, o, in.info); !s.ok()) return Fail(s, false);
+  if (!outcome.ok()) return Fail(outcome.status(), true);
+  const DetectResult& r = *outcome->detect;
   std::size_t instances = 0;
-  for (const auto& s : result->detection.symmetries) instances += s.instances.size();
-  std::fprintf(stderr, "symscan: %zu points, %zu symmetries, %zu instances, %zu relations -> %s\n", result->features.cloud.size(),
-               result->detection.symmetries.size(), instances, result->detection.relations.size(), f.Get("out")->c_str());
+  for (const auto& s : r.detection.symmetries) instances += s.instances.size();
+  std::fprintf(stderr, "symscan: %zu points, %zu symmetries, %zu instances, %zu relations -> %s\n", r.features.cloud.size(),
+               r.detection.symmetries.size(), instances, r.detection.relations.size(), f.Get("out")->c_str());
   return kExitOk;
 }
 

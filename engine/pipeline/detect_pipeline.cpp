@@ -1,6 +1,7 @@
 #include "engine/pipeline/detect_pipeline.h"
 
 #include <chrono>
+#include <optional>
 
 #include <spdlog/spdlog.h>
 
@@ -16,9 +17,9 @@ Status DetectOptions::Validate() const {
   return symmetry.Validate();
 }
 
-StatusOr<DetectResult> RunDetect(ScanData input, const DetectOptions& options, Progress& progress) {
-  SYMSCAN_RETURN_IF_ERROR(options.Validate());
-  ThreadLimit threads(options.features.threads);
+namespace {
+
+StatusOr<DetectResult> RunDetectCapped(ScanData input, const DetectOptions& options, Progress& progress) {
   DetectResult r;
   SYMSCAN_ASSIGN_OR_RETURN(r.features, RunFeatures(std::move(input), options.features, progress));
   try {
@@ -49,6 +50,15 @@ StatusOr<DetectResult> RunDetect(ScanData input, const DetectOptions& options, P
   }
   r.peak_memory_mb = PeakMemoryMb();
   return r;
+}
+
+}  // namespace
+
+StatusOr<DetectResult> RunDetect(ScanData input, const DetectOptions& options, Progress& progress) {
+  SYMSCAN_RETURN_IF_ERROR(options.Validate());
+  std::optional<StatusOr<DetectResult>> out;
+  ThreadLimit(options.features.threads).Run([&] { out.emplace(RunDetectCapped(std::move(input), options, progress)); });
+  return std::move(*out);
 }
 
 }  // namespace symscan

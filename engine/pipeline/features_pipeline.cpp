@@ -1,5 +1,6 @@
 #include "engine/pipeline/features_pipeline.h"
 
+#include <optional>
 #include <chrono>
 #include <cmath>
 
@@ -69,9 +70,9 @@ class StageClock {
 
 }  // namespace
 
-StatusOr<FeaturesResult> RunFeatures(ScanData input, const FeaturesOptions& options, Progress& progress) {
-  SYMSCAN_RETURN_IF_ERROR(options.Validate());
-  ThreadLimit threads(options.threads);
+namespace {
+
+StatusOr<FeaturesResult> RunFeaturesCapped(ScanData input, const FeaturesOptions& options, Progress& progress) {
   FeaturesResult r;
   StageClock clock(r, progress);
   try {
@@ -199,6 +200,15 @@ StatusOr<FeaturesResult> RunFeatures(ScanData input, const FeaturesOptions& opti
   }
   r.peak_memory_mb = PeakMemoryMb();
   return r;
+}
+
+}  // namespace
+
+StatusOr<FeaturesResult> RunFeatures(ScanData input, const FeaturesOptions& options, Progress& progress) {
+  SYMSCAN_RETURN_IF_ERROR(options.Validate());
+  std::optional<StatusOr<FeaturesResult>> out;
+  ThreadLimit(options.threads).Run([&] { out.emplace(RunFeaturesCapped(std::move(input), options, progress)); });
+  return std::move(*out);
 }
 
 }  // namespace symscan

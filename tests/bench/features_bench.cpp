@@ -70,7 +70,7 @@ int RunFeaturesBench(const std::vector<std::string>& args) {
   const int threads = static_cast<int>(threads_flag->value_or(0)) == 0 ? HardwareThreads() : static_cast<int>(**threads_flag);
   const int k = static_cast<int>(kflag->value_or(16));
   const int repeat = static_cast<int>(repeat_flag->value_or(3));
-  ThreadLimit limit(threads);
+  GlobalThreadLimit limit(threads);
 
   std::printf("== symscan-bench features: facade scene, %zu points, %d threads, k = %d, median of %d runs\n", n, threads, k, repeat);
   PointCloud facade;

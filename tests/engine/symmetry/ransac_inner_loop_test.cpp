@@ -152,14 +152,8 @@ TEST_F(InnerLoopTest, SameSeedSameCandidateForAnyThreadCount) {
   o.min_match_score = 8;
   o.seed = 4;
   LineSymmetryCandidate a, b;
-  {
-    ThreadLimit one(1);
-    a = *RunInnerLoop(View(), o);
-  }
-  {
-    ThreadLimit two(2);
-    b = *RunInnerLoop(View(), o);
-  }
+  ThreadLimit(1).Run([&] { a = *RunInnerLoop(View(), o); });
+  ThreadLimit(2).Run([&] { b = *RunInnerLoop(View(), o); });
   EXPECT_EQ(a.base0, b.base0);
   EXPECT_EQ(a.trial, b.trial);
   ASSERT_EQ(a.matches.size(), b.matches.size());
