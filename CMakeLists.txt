@@ -42,6 +42,7 @@ include(grpc)
 
 add_subdirectory(proto)
 add_subdirectory(engine)
+add_subdirectory(server)
 add_subdirectory(client)
 
 if(SYMSCAN_BUILD_TESTS)

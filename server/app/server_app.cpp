@@ -1,0 +1,121 @@
+#include "server/app/server_app.h"
+
+#include <chrono>
+#include <filesystem>
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <grpcpp/server_builder.h>
+#include <spdlog/spdlog.h>
+
+#include "engine/io/atomic_file.h"
+
+namespace symscan::server {
+namespace fs = std::filesystem;
+
+StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(const ServerConfig& config) {
+  SYMSCAN_RETURN_IF_ERROR(config.Validate());
+  std::unique_ptr<ServerApp> app(new ServerApp(config));
+  std::error_code ec;
+  for (const char* sub : {"", "/uploads", "/results"}) {
+    fs::create_directories(config.data_dir + sub, ec);
+    if (ec) return FailedPreconditionError("data-dir: cannot create " + config.data_dir + sub + ": " + ec.message());
+  }
+  SYMSCAN_ASSIGN_OR_RETURN(app->store_, SqliteJobStore::Open(config.data_dir + "/jobs.db"));
+  SYMSCAN_ASSIGN_OR_RETURN(std::vector<std::string> recovered, app->store_->RecoverInterruptedJobs(NowMs()));
+  for (const std::string& id : recovered) spdlog::warn("job={} event=recovered reason=\"was running when the server stopped\"", id);
+  app->uploads_ = std::make_unique<UploadFiles>(config.data_dir + "/uploads", *app->store_, config.max_upload_bytes);
+  JobRunnerOptions ro;
+  ro.data_dir = config.data_dir;
+  ro.data_root = config.data_root;
+  ro.workers = config.workers;
+  ro.threads_per_job = config.threads_per_job;
+  ro.max_points = config.max_points;
+  app->runner_ = std::make_unique<JobRunner>(*app->store_, app->events_, *app->uploads_, ro);
+  app->pool_ = std::make_unique<ThreadPool>(config.handler_threads);
+  ServiceOptions so;
+  so.token = config.token;
+  so.data_root = config.data_root;
+  so.max_queued = config.queue_bound;
+  so.per_job_threads = app->runner_->threads_per_job();
+  so.max_points = config.max_points;
+  app->service_ = std::make_unique<SymscanService>(so, *app->store_, app->events_, *app->uploads_, *app->runner_, *app->pool_);
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  builder.AddListeningPort(config.listen, grpc::InsecureServerCredentials(), &app->port_);
+  builder.RegisterService(app->service_.get());
+  builder.SetMaxReceiveMessageSize(8 << 20);
+  builder.SetMaxSendMessageSize(8 << 20);
+  // Long WatchJob / StreamResults streams: accept the client's keepalive pings (PITFALLS.md).
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 10000);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+  app->server_ = builder.BuildAndStart();
+  if (!app->server_ || app->port_ == 0) return FailedPreconditionError("listen: cannot serve on " + config.listen);
+  auto* health = app->server_->GetHealthCheckService();
+  health->SetServingStatus(true);
+  health->SetServingStatus(v1::Symscan::service_full_name(), true);
+  app->runner_->Start();
+  app->janitor_ = std::thread([a = app.get()] { a->JanitorLoop(); });
+  const std::string host = config.listen.substr(0, config.listen.rfind(':'));
+  spdlog::info("event=serving listen={}:{} data_dir={} workers={} threads_per_job={} auth={}", host, app->port_,
+               config.data_dir, config.workers, app->runner_->threads_per_job(), config.token.empty() ? "none" : "bearer");
+  if (!config.port_file.empty())
+    SYMSCAN_RETURN_IF_ERROR(WriteFileAtomically(config.port_file, std::to_string(app->port_) + "\n", "symscan-server"));
+  return app;
+}
+
+ServerApp::~ServerApp() { Shutdown(); }
+
+void ServerApp::JanitorLoop() {
+  std::unique_lock lock(mu_);
+  while (!stopping_) {
+    lock.unlock();
+    const auto cutoff = NowMs() - static_cast<std::int64_t>(config_.retention_hours * 3600e3);
+    auto expired = store_->ListFinishedBefore(cutoff);
+    if (expired.ok()) {
+      for (const std::string& id : *expired) {
+        if (Status s = store_->DeleteJob(id); s.ok()) {
+          runner_->RemoveResult(id);
+          spdlog::info("job={} event=expired retention_hours={}", id, config_.retention_hours);
+        }
+      }
+    } else {
+      spdlog::error("event=retention_failed error=\"{}\"", expired.status().ToString());
+    }
+    lock.lock();
+    cv_.wait_for(lock, std::chrono::seconds(60), [this] { return stopping_; });
+  }
+}
+
+void ServerApp::Shutdown() {
+  if (shut_down_) return;
+  shut_down_ = true;
+  spdlog::info("event=shutdown step=not_serving");
+  if (server_) {
+    auto* health = server_->GetHealthCheckService();
+    health->SetServingStatus(false);
+    health->SetServingStatus(v1::Symscan::service_full_name(), false);
+  }
+  if (runner_) {
+    runner_->StopClaiming();
+    spdlog::info("event=shutdown step=drain running={} grace_seconds={}", runner_->running(), config_.grace_seconds);
+    runner_->Drain(static_cast<int>(config_.grace_seconds * 1000));
+  }
+  if (server_) {
+    spdlog::info("event=shutdown step=stop_server");
+    server_->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(5));
+    server_->Wait();
+  }
+  {
+    std::lock_guard lock(mu_);
+    stopping_ = true;
+  }
+  cv_.notify_all();
+  if (janitor_.joinable()) janitor_.join();
+  pool_.reset();  // finishes posted handler work
+  spdlog::info("event=shutdown step=done");
+}
+
+}  // namespace symscan::server

@@ -1,0 +1,54 @@
+// ServerApp: symscan-server assembled: the SQLite job store, uploads, the worker pool, the
+// gRPC service with health checking and reflection, and the retention janitor.
+//
+// Start() recovers jobs that were running when the previous process died (they run again).
+// Shutdown() is the SIGTERM sequence: health NOT_SERVING, stop claiming jobs, give running
+// jobs `grace_seconds` to finish (the rest are stopped and requeued), then stop the gRPC
+// server with a deadline, cancelling open streams.
+#pragma once
+
+#include <condition_variable>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include <grpcpp/server.h>
+
+#include "server/config/server_config.h"
+#include "server/jobs/job_events.h"
+#include "server/jobs/job_runner.h"
+#include "server/service/symscan_service.h"
+#include "server/store/sqlite_job_store.h"
+#include "server/uploads/upload_files.h"
+#include "server/util/thread_pool.h"
+
+namespace symscan::server {
+
+class ServerApp {
+ public:
+  static StatusOr<std::unique_ptr<ServerApp>> Start(const ServerConfig& config);
+  ~ServerApp();
+  int port() const { return port_; }
+  void Shutdown();
+
+ private:
+  explicit ServerApp(ServerConfig config) : config_(std::move(config)) {}
+  void JanitorLoop();
+
+  const ServerConfig config_;
+  std::unique_ptr<SqliteJobStore> store_;
+  JobEvents events_;
+  std::unique_ptr<UploadFiles> uploads_;
+  std::unique_ptr<JobRunner> runner_;
+  std::unique_ptr<ThreadPool> pool_;
+  std::unique_ptr<SymscanService> service_;
+  std::unique_ptr<grpc::Server> server_;
+  int port_ = 0;
+  std::mutex mu_;  // guards stopping_
+  std::condition_variable cv_;
+  bool stopping_ = false;
+  bool shut_down_ = false;
+  std::thread janitor_;
+};
+
+}  // namespace symscan::server

@@ -1,0 +1,42 @@
+// ServerConfig: every setting of symscan-server, with its default. Sources, later ones
+// winning: the defaults below, a config file (--config FILE or SYMSCAN_CONFIG; lines
+// "name = value", '#' comments), the environment (SYMSCAN_<NAME>, e.g. SYMSCAN_DATA_DIR),
+// then command-line flags (--data-dir). The names are the same in all three, with '-' in
+// flags and files and '_' in the environment.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "engine/core/status.h"
+
+namespace symscan::server {
+
+struct ServerConfig {
+  std::string listen = "127.0.0.1:50051";        // --listen ADDR:PORT; port 0 picks a free port
+  std::string data_dir = "symscan-data";        // --data-dir: jobs.db, uploads/, results/
+  std::string data_root = "";                   // --data-root: SubmitJob.server_path root; empty = refused
+  std::size_t queue_bound = 1000;               // --queue-bound: queued jobs before RESOURCE_EXHAUSTED; >= 1
+  std::uint64_t max_upload_bytes = 16ull << 30; // --max-upload-bytes (16 GiB)
+  std::uint64_t max_points = 2'000'000'000;     // --max-points: per scan
+  double retention_hours = 168;                 // --retention-hours: finished jobs and results kept (7 days); > 0
+  std::string token = "";                       // --token: bearer token required from clients; empty = none
+  int workers = 1;                              // --workers: jobs run at once; [1, 256]
+  int threads_per_job = 0;                      // --threads-per-job: engine threads per job; 0 = cores / workers
+  double grace_seconds = 30;                    // --grace-seconds: SIGTERM waits this long for running jobs
+  int handler_threads = 4;                      // --handler-threads: pool for store and file work of RPCs; [1, 64]
+  std::string port_file = "";                   // --port-file: write the bound port here once serving
+  std::string log_level = "info";               // --log-level: trace|debug|info|warn|error
+  std::string config = "";                      // --config FILE
+
+  Status Validate() const;
+};
+
+// `args` are argv[1..]; `env` is the environment (name -> value).
+StatusOr<ServerConfig> LoadServerConfig(const std::vector<std::string>& args, const std::map<std::string, std::string>& env);
+// The help text: every option, its default and meaning.
+std::string ServerConfigHelp();
+
+}  // namespace symscan::server

@@ -1,0 +1,40 @@
+// JobEvents: in-process fan-out of job events (queued, started, stage progress, messages,
+// finished) from workers to WatchJob streams. Durable state lives in the JobStore; this only
+// carries live updates, so a watcher first reads the job from the store, then follows here.
+//
+// Thread-safe. Listeners run on the publishing thread and must not block (a WatchJob
+// reactor queues the event and returns).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <string>
+
+#include "symscan/v1/symscan.pb.h"
+
+namespace symscan::server {
+
+class JobEvents {
+ public:
+  using Listener = std::function<void(const v1::JobEvent&)>;
+  // Returns a token for Unsubscribe. After Unsubscribe returns, `listener` is never called again.
+  std::uint64_t Subscribe(const std::string& job_id, Listener listener);
+  void Unsubscribe(std::uint64_t token);
+  void Publish(const std::string& job_id, const v1::JobEvent& event);
+
+ private:
+  struct Entry {
+    std::string job_id;
+    Listener listener;
+  };
+  std::mutex mu_;  // guards next_, listeners_; held while listeners run (they must not block)
+  std::uint64_t next_ = 1;
+  std::multimap<std::string, std::uint64_t> by_job_;
+  std::map<std::uint64_t, Entry> listeners_;
+};
+
+std::int64_t NowMs();
+
+}  // namespace symscan::server

@@ -1,0 +1,244 @@
+#include "server/jobs/job_runner.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+
+#include <spdlog/spdlog.h>
+
+#include "engine/core/threading.h"
+#include "engine/io/atomic_file.h"
+#include "engine/pipeline/run_job.h"
+#include "server/convert/job_result.h"
+#include "server/convert/parameters.h"
+#include "server/convert/status.h"
+#include "server/util/paths.h"
+
+namespace symscan::server {
+namespace fs = std::filesystem;
+namespace {
+
+void FsyncPath(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+}
+
+v1::JobError ToJobError(const Status& s) {
+  v1::JobError e;
+  e.set_code(ToRpcCode(s.code()));
+  e.set_message(s.message());
+  return e;
+}
+
+}  // namespace
+
+JobRunner::JobRunner(JobStore& store, JobEvents& events, UploadFiles& uploads, JobRunnerOptions options)
+    : store_(store), events_(events), uploads_(uploads), options_(std::move(options)),
+      results_dir_(options_.data_dir + "/results") {
+  threads_per_job_ = options_.threads_per_job > 0 ? options_.threads_per_job
+                                                  : std::max(1, HardwareThreads() / std::max(1, options_.workers));
+}
+
+JobRunner::~JobRunner() {
+  StopClaiming();
+  Drain(0);
+}
+
+void JobRunner::Start() {
+  std::error_code ec;
+  fs::create_directories(results_dir_, ec);
+  // Leftovers of jobs that died mid-write never become results.
+  for (const auto& e : fs::directory_iterator(results_dir_, ec))
+    if (e.path().extension() == ".tmp") fs::remove_all(e.path(), ec);
+  for (int i = 0; i < options_.workers; ++i) threads_.emplace_back([this, i] { WorkerLoop(i); });
+}
+
+void JobRunner::Notify() {
+  {
+    std::lock_guard lock(mu_);
+    wake_ = true;
+  }
+  cv_.notify_all();
+}
+
+void JobRunner::Cancel(const std::string& id) {
+  std::lock_guard lock(mu_);
+  if (auto it = running_.find(id); it != running_.end()) it->second.progress->RequestStop();
+}
+
+void JobRunner::StopClaiming() {
+  claiming_ = false;
+  cv_.notify_all();
+}
+
+int JobRunner::running() const {
+  std::lock_guard lock(mu_);
+  return static_cast<int>(running_.size());
+}
+
+void JobRunner::Drain(int grace_ms) {
+  StopClaiming();
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(grace_ms);
+  while (running() > 0 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  {
+    std::lock_guard lock(mu_);
+    for (auto& [id, r] : running_) {
+      spdlog::warn("job={} event=requeue reason=shutdown grace={}ms", id, grace_ms);
+      r.shutting_down = true;
+      r.progress->RequestStop();
+    }
+  }
+  for (auto& t : threads_)
+    if (t.joinable()) t.join();
+  threads_.clear();
+}
+
+void JobRunner::RemoveResult(const std::string& id) {
+  std::error_code ec;
+  fs::remove_all(ResultDir(id), ec);
+  fs::remove_all(ResultDir(id) + ".tmp", ec);
+}
+
+void JobRunner::Publish(const std::string& id, v1::JobEvent e) {
+  e.set_time_ms(NowMs());
+  events_.Publish(id, e);
+}
+
+void JobRunner::WorkerLoop(int index) {
+  while (claiming_) {
+    auto claimed = store_.ClaimNextJob(NowMs());
+    if (!claimed.ok()) {
+      spdlog::error("worker={} event=claim_failed error=\"{}\"", index, claimed.status().ToString());
+    } else if (claimed->has_value()) {
+      RunOne(std::move(**claimed));
+      continue;
+    }
+    std::unique_lock lock(mu_);
+    cv_.wait_for(lock, std::chrono::milliseconds(500), [this] { return wake_ || !claiming_; });
+    wake_ = false;
+  }
+}
+
+void JobRunner::RunOne(v1::Job job) {
+  const std::string id = job.id();
+  auto last_store = std::make_shared<std::chrono::steady_clock::time_point>();
+  auto last_stage = std::make_shared<std::string>();
+  auto progress = std::make_shared<Progress>([this, id, last_store, last_stage](const std::string& stage, int percent) {
+    v1::JobEvent e;
+    e.mutable_stage()->set_stage(stage);
+    e.mutable_stage()->set_percent(percent);
+    Publish(id, e);
+    const auto now = std::chrono::steady_clock::now();
+    if (stage != *last_stage || now - *last_store > std::chrono::milliseconds(options_.progress_store_interval_ms)) {
+      *last_stage = stage;
+      *last_store = now;
+      if (Status s = store_.UpdateProgress(id, stage, percent); !s.ok())
+        spdlog::warn("job={} event=progress_store_failed error=\"{}\"", id, s.ToString());
+    }
+  });
+  {
+    std::lock_guard lock(mu_);
+    running_[id] = Running{progress, false};
+  }
+  spdlog::info("job={} event=started attempt={} kind={} input={}", id, job.attempts(), v1::JobKind_Name(job.kind()), job.input());
+  {
+    v1::JobEvent e;
+    e.set_started(v1::JOB_STATE_RUNNING);
+    Publish(id, e);
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string tmp = ResultDir(id) + ".tmp";
+  Status status;
+  try {
+    std::string input;
+    StatusOr<JobSpec> spec = ToJobSpec(job.kind(), job.parameters(), threads_per_job_, options_.max_points);
+    if (!spec.ok()) {
+      status = spec.status();
+    } else if (!job.upload_id().empty()) {
+      auto up = store_.GetUpload(job.upload_id());
+      if (!up.ok()) status = up.status();
+      else {
+        input = uploads_.DataPath(up->id);
+        spec->input_name = up->file_name;
+      }
+    } else {
+      auto resolved = ResolveUnderRoot(options_.data_root, job.server_path());
+      if (!resolved.ok()) status = resolved.status();
+      else {
+        input = *resolved;
+        spec->input_name = job.server_path();
+      }
+    }
+    if (status.ok()) {
+      std::error_code ec;
+      fs::remove_all(tmp, ec);
+      fs::create_directories(tmp + "/out", ec);
+      if (ec) status = InternalError("cannot create " + tmp + ": " + ec.message());
+    }
+    if (status.ok()) {
+      StatusOr<JobOutcome> outcome = RunJob(input, *spec, tmp + "/out", *progress);
+      if (!outcome.ok()) {
+        status = outcome.status();
+      } else {
+        StatusOr<v1::StoredResult> stored = BuildStoredResult(*outcome, job, tmp + "/out");
+        if (!stored.ok()) status = stored.status();
+        else status = WriteFileAtomically(tmp + "/stored_result.pb", stored->SerializeAsString(), "JobRunner");
+      }
+    }
+    if (status.ok()) {
+      FsyncPath(tmp + "/out");
+      FsyncPath(tmp);
+      std::error_code ec;
+      fs::remove_all(ResultDir(id), ec);
+      fs::rename(tmp, ResultDir(id), ec);
+      if (ec) status = InternalError("cannot publish the result of job " + id + ": " + ec.message());
+      FsyncPath(results_dir_);
+    }
+  } catch (const std::bad_alloc&) {
+    status = ResourceExhaustedError("job " + id + ": out of memory");
+  } catch (const std::exception& e) {
+    status = InternalError("job " + id + ": " + e.what());
+  } catch (...) {
+    status = InternalError("job " + id + ": unknown exception");
+  }
+  bool requeue = false;
+  {
+    std::lock_guard lock(mu_);
+    requeue = running_[id].shutting_down && status.code() == StatusCode::kCancelled;
+    running_.erase(id);
+  }
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::error_code ec;
+  if (!status.ok()) fs::remove_all(tmp, ec);
+  if (requeue) {
+    if (Status s = store_.RequeueJob(id); !s.ok()) spdlog::error("job={} event=requeue_failed error=\"{}\"", id, s.ToString());
+    v1::JobEvent e;
+    e.set_message("the server is shutting down; the job was requeued and runs again after restart");
+    Publish(id, e);
+    spdlog::info("job={} event=requeued seconds={:.2f}", id, secs);
+    return;
+  }
+  v1::JobState state = status.ok() ? v1::JOB_STATE_SUCCEEDED
+                       : status.code() == StatusCode::kCancelled ? v1::JOB_STATE_CANCELLED
+                                                                 : v1::JOB_STATE_FAILED;
+  if (state == v1::JOB_STATE_CANCELLED) status = CancelledError("cancelled by CancelJob while running");
+  auto finished = store_.FinishJob(id, state, ToJobError(status), NowMs());
+  if (!finished.ok()) {
+    spdlog::error("job={} event=finish_failed error=\"{}\"", id, finished.status().ToString());
+    return;
+  }
+  if (status.ok()) spdlog::info("job={} event=succeeded seconds={:.2f}", id, secs);
+  else spdlog::warn("job={} event={} seconds={:.2f} error=\"{}\"", id, state == v1::JOB_STATE_CANCELLED ? "cancelled" : "failed", secs, status.ToString());
+  v1::JobEvent e;
+  e.mutable_finished()->set_state(state);
+  if (!status.ok()) *e.mutable_finished()->mutable_error() = ToJobError(status);
+  Publish(id, e);
+}
+
+}  // namespace symscan::server

@@ -1,0 +1,84 @@
+// JobRunner: the worker pool. Each of `workers` threads claims the best queued job from the
+// JobStore, runs it with the engine (RunJob) capped at `threads_per_job` threads, and
+// publishes its progress to JobEvents (live) and the store (stage changes, and at most
+// every `progress_store_interval_ms` otherwise).
+//
+// Results are all-or-nothing: the engine writes DATA/results/<id>.tmp/, which is renamed to
+// DATA/results/<id>/ before the job is marked SUCCEEDED. A crash at any point leaves either
+// no result or a complete one; a job found RUNNING at startup runs again.
+//
+// Shutdown (SIGTERM): StopClaiming(), then Drain(grace) lets running jobs finish; jobs still
+// running at the deadline are stopped and go back to QUEUED for the next start.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "engine/core/progress.h"
+#include "server/jobs/job_events.h"
+#include "server/store/job_store.h"
+#include "server/uploads/upload_files.h"
+
+namespace symscan::server {
+
+struct JobRunnerOptions {
+  std::string data_dir;             // results under DATA/results, server paths under data_root
+  std::string data_root;            // SubmitJob.server_path is relative to this
+  int workers = 1;                  // jobs run at once; >= 1
+  int threads_per_job = 0;          // engine threads per job; 0 = hardware / workers
+  std::uint64_t max_points = 1'000'000'000;  // per scan
+  int progress_store_interval_ms = 2000;
+};
+
+class JobRunner {
+ public:
+  JobRunner(JobStore& store, JobEvents& events, UploadFiles& uploads, JobRunnerOptions options);
+  ~JobRunner();
+
+  void Start();
+  // Wakes an idle worker (a job was queued).
+  void Notify();
+  // Stops the job if it runs in this process (CancelJob already recorded the request).
+  void Cancel(const std::string& id);
+  void StopClaiming();
+  // Waits up to `grace_ms` for running jobs, then stops and requeues the rest; joins workers.
+  void Drain(int grace_ms);
+  int running() const;
+  int threads_per_job() const { return threads_per_job_; }
+
+  std::string ResultDir(const std::string& id) const { return results_dir_ + "/" + id; }
+  // Removes a job's stored result (DeleteJob, retention).
+  void RemoveResult(const std::string& id);
+
+ private:
+  struct Running {
+    std::shared_ptr<Progress> progress;
+    bool shutting_down = false;  // stopped by Drain: requeue, do not fail
+  };
+  void WorkerLoop(int index);
+  void RunOne(v1::Job job);
+  void Publish(const std::string& id, v1::JobEvent e);
+
+  JobStore& store_;
+  JobEvents& events_;
+  UploadFiles& uploads_;
+  const JobRunnerOptions options_;
+  const std::string results_dir_;
+  int threads_per_job_;
+
+  std::atomic<bool> claiming_{true};
+  mutable std::mutex mu_;  // guards running_, wake_
+  std::condition_variable cv_;
+  bool wake_ = false;
+  std::map<std::string, Running> running_;
+  std::vector<std::thread> threads_;
+};
+
+}  // namespace symscan::server

@@ -1,0 +1,503 @@
+#include "server/service/symscan_service.h"
+
+#include <atomic>
+#include <deque>
+#include <mutex>
+#include <random>
+
+#include <spdlog/spdlog.h>
+
+#include "server/convert/parameters.h"
+#include "server/convert/status.h"
+#include "server/service/result_plan.h"
+#include "server/util/paths.h"
+
+namespace symscan::server {
+namespace {
+
+constexpr std::size_t kMaxChunkBytes = 1 << 20;
+
+// Runs `body`, turning escaping exceptions into INTERNAL (STYLE.md 4: never UNKNOWN).
+Status Guarded(const std::function<Status()>& body) {
+  try {
+    return body();
+  } catch (const std::bad_alloc&) {
+    return ResourceExhaustedError("out of memory");
+  } catch (const std::exception& e) {
+    return InternalError(std::string("internal error: ") + e.what());
+  } catch (...) {
+    return InternalError("internal error");
+  }
+}
+
+std::string NewJobId() {
+  static std::mutex mu;
+  static std::mt19937_64 rng{std::random_device{}()};
+  std::lock_guard lock(mu);
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "j-%016llx", static_cast<unsigned long long>(rng()));
+  return buf;
+}
+
+bool IsFinished(v1::JobState s) {
+  return s == v1::JOB_STATE_SUCCEEDED || s == v1::JOB_STATE_FAILED || s == v1::JOB_STATE_CANCELLED;
+}
+
+// Deletes a reactor after both OnDone and its last pool task, whichever comes later.
+class Lifetime {
+ public:
+  void AddTask() {
+    std::lock_guard lock(mu_);
+    ++tasks_;
+  }
+  // True: the caller must delete the reactor now.
+  bool TaskDone() {
+    std::lock_guard lock(mu_);
+    return --tasks_ == 0 && done_;
+  }
+  bool Done() {
+    std::lock_guard lock(mu_);
+    done_ = true;
+    return tasks_ == 0;
+  }
+
+ private:
+  std::mutex mu_;  // guards tasks_, done_
+  int tasks_ = 0;
+  bool done_ = false;
+};
+
+class UploadReactor final : public grpc::ServerReadReactor<v1::UploadScanRequest> {
+ public:
+  UploadReactor(SymscanService& svc, v1::UploadScanResponse* response, const grpc::Status& initial)
+      : svc_(svc), response_(response) {
+    if (!initial.ok()) {
+      Finish(initial);
+      return;
+    }
+    StartRead(&request_);
+  }
+
+  void OnReadDone(bool ok) override {
+    if (!ok) {
+      // The client half-closed (or vanished) without UploadFinish: what is committed stays,
+      // and the response tells it where to resume.
+      if (!upload_) Finish(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "UploadScan: the stream ended before UploadStart"));
+      else Finish(grpc::Status::OK);
+      return;
+    }
+    life_.AddTask();
+    svc_.pool().Post([this] {
+      const Status s = Guarded([this] { return Handle(); });
+      if (!s.ok()) {
+        if (upload_) spdlog::warn("upload={} event=refused error=\"{}\"", upload_->id, s.ToString());
+        Finish(ToGrpcStatus(s));
+      } else if (finished_) {
+        spdlog::info("upload={} event=complete bytes={} sha256={}", upload_->id, upload_->committed, upload_->sha256);
+        Finish(grpc::Status::OK);
+      } else {
+        StartRead(&request_);
+      }
+      if (life_.TaskDone()) delete this;
+    });
+  }
+
+  void OnDone() override {
+    if (upload_) svc_.uploads().Release(upload_->id);
+    if (life_.Done()) delete this;
+  }
+
+ private:
+  Status Handle() {
+    switch (request_.kind_case()) {
+      case v1::UploadScanRequest::kStart: {
+        if (upload_) return InvalidArgumentError("UploadScan: start sent twice");
+        const v1::UploadStart& st = request_.start();
+        StatusOr<UploadRecord> u = st.upload_id().empty()
+                                       ? svc_.uploads().Start(st.file_name(), st.total_size(), NowMs())
+                                       : svc_.uploads().Resume(st.upload_id());
+        if (!u.ok()) return u.status();
+        upload_ = std::move(u).value();
+        spdlog::info("upload={} event={} file={} size={} committed={}", upload_->id, st.upload_id().empty() ? "start" : "resume",
+                     upload_->file_name, upload_->total_size, upload_->committed);
+        break;
+      }
+      case v1::UploadScanRequest::kChunk: {
+        if (!upload_) return InvalidArgumentError("UploadScan: the first message must be start");
+        const std::string& data = request_.chunk().data();
+        if (data.size() > kMaxChunkBytes)
+          return InvalidArgumentError("chunk.data has " + std::to_string(data.size()) + " bytes; at most 1048576 per chunk");
+        SYMSCAN_RETURN_IF_ERROR(svc_.uploads().Append(*upload_, request_.chunk().offset(), data));
+        break;
+      }
+      case v1::UploadScanRequest::kFinish:
+        if (!upload_) return InvalidArgumentError("UploadScan: the first message must be start");
+        SYMSCAN_RETURN_IF_ERROR(svc_.uploads().Finish(*upload_, request_.finish().sha256()));
+        finished_ = true;
+        break;
+      default:
+        return InvalidArgumentError("UploadScan: empty message (set start, chunk or finish)");
+    }
+    response_->set_upload_id(upload_->id);
+    response_->set_committed_size(upload_->committed);
+    response_->set_sha256(upload_->sha256);
+    return Status::Ok();
+  }
+
+  SymscanService& svc_;
+  v1::UploadScanResponse* response_;
+  v1::UploadScanRequest request_;
+  std::optional<UploadRecord> upload_;  // touched only by the one task or read in flight
+  bool finished_ = false;
+  Lifetime life_;
+};
+
+class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
+ public:
+  WatchReactor(SymscanService& svc, std::string id, const grpc::Status& initial) : svc_(svc), id_(std::move(id)) {
+    if (!initial.ok()) {
+      finish_called_ = true;
+      Finish(initial);
+      return;
+    }
+    // Subscribe first, then read the store: an event between the two is seen twice, never lost.
+    token_ = svc_.events().Subscribe(id_, [this](const v1::JobEvent& e) { Enqueue(e); });
+    life_.AddTask();
+    svc_.pool().Post([this] {
+      Snapshot();
+      if (life_.TaskDone()) delete this;
+    });
+  }
+
+  void OnWriteDone(bool ok) override {
+    std::lock_guard lock(mu_);
+    writing_ = false;
+    if (!ok) return FinishLocked(grpc::Status(grpc::StatusCode::CANCELLED, "WatchJob: the client went away"));
+    if (current_.has_finished()) return FinishLocked(grpc::Status::OK);
+    MaybeWriteLocked();
+  }
+
+  void OnCancel() override {
+    std::lock_guard lock(mu_);
+    if (!writing_) FinishLocked(grpc::Status(grpc::StatusCode::CANCELLED, "WatchJob: cancelled by the client"));
+  }
+
+  void OnDone() override {
+    if (token_ != 0) svc_.events().Unsubscribe(token_);
+    if (life_.Done()) delete this;
+  }
+
+ private:
+  void Snapshot() {
+    StatusOr<v1::Job> job = svc_.store().GetJob(id_);
+    std::lock_guard lock(mu_);
+    if (!job.ok()) return FinishLocked(ToGrpcStatus(job.status()));
+    std::vector<v1::JobEvent> snap;
+    const std::int64_t now = NowMs();
+    auto add = [&] { return &snap.emplace_back(); };
+    if (job->state() == v1::JOB_STATE_QUEUED) {
+      auto* e = add();
+      e->set_time_ms(now);
+      e->set_queued(v1::JOB_STATE_QUEUED);
+    } else if (job->state() == v1::JOB_STATE_RUNNING) {
+      auto* e = add();
+      e->set_time_ms(now);
+      e->set_started(v1::JOB_STATE_RUNNING);
+      if (!job->stage().empty()) {
+        auto* s = add();
+        s->set_time_ms(now);
+        s->mutable_stage()->set_stage(job->stage());
+        s->mutable_stage()->set_percent(job->percent());
+      }
+    } else if (IsFinished(job->state())) {
+      auto* e = add();
+      e->set_time_ms(job->end_time_ms());
+      e->mutable_finished()->set_state(job->state());
+      if (job->has_error()) *e->mutable_finished()->mutable_error() = job->error();
+    }
+    snapshot_done_ = true;
+    for (auto& e : snap) queue_.push_back(std::move(e));
+    for (auto& e : early_) queue_.push_back(std::move(e));
+    early_.clear();
+    MaybeWriteLocked();
+  }
+
+  void Enqueue(const v1::JobEvent& e) {
+    std::lock_guard lock(mu_);
+    if (finish_called_) return;
+    if (!snapshot_done_) {
+      early_.push_back(e);
+      return;
+    }
+    // A slow client gets the latest percent of a stage, not a backlog of every percent.
+    if (e.has_stage() && !queue_.empty() && queue_.back().has_stage() && queue_.back().stage().stage() == e.stage().stage())
+      queue_.back() = e;
+    else
+      queue_.push_back(e);
+    MaybeWriteLocked();
+  }
+
+  void MaybeWriteLocked() {
+    if (writing_ || finish_called_ || queue_.empty()) return;
+    current_ = std::move(queue_.front());
+    queue_.pop_front();
+    writing_ = true;
+    StartWrite(&current_);
+  }
+
+  void FinishLocked(const grpc::Status& s) {
+    if (finish_called_) return;
+    finish_called_ = true;
+    Finish(s);
+  }
+
+  SymscanService& svc_;
+  const std::string id_;
+  std::uint64_t token_ = 0;
+  std::mutex mu_;  // guards everything below
+  std::deque<v1::JobEvent> queue_;
+  std::vector<v1::JobEvent> early_;  // live events before the snapshot was queued
+  v1::JobEvent current_;             // the write in flight
+  bool writing_ = false;
+  bool snapshot_done_ = false;
+  bool finish_called_ = false;
+  Lifetime life_;
+};
+
+class ResultsReactor final : public grpc::ServerWriteReactor<v1::ResultChunk> {
+ public:
+  ResultsReactor(SymscanService& svc, const v1::StreamResultsRequest& request, const grpc::Status& initial)
+      : svc_(svc), request_(request) {
+    if (!initial.ok()) {
+      Finish(initial);
+      return;
+    }
+    Post(true);
+  }
+
+  void OnWriteDone(bool ok) override {
+    if (!ok) {
+      spdlog::info("job={} event=results_interrupted next_index={}", request_.job_id(), index_);
+      Finish(grpc::Status(grpc::StatusCode::CANCELLED, "StreamResults: the client went away"));
+      return;
+    }
+    ++index_;
+    Post(false);
+  }
+
+  void OnCancel() override { cancelled_ = true; }
+
+  void OnDone() override {
+    if (life_.Done()) delete this;
+  }
+
+ private:
+  void Post(bool first) {
+    life_.AddTask();
+    svc_.pool().Post([this, first] {
+      const Status s = Guarded([&] { return first ? Load() : Status::Ok(); });
+      if (!s.ok()) Finish(ToGrpcStatus(s));
+      else Next();
+      if (life_.TaskDone()) delete this;
+    });
+  }
+
+  Status Load() {
+    SYMSCAN_ASSIGN_OR_RETURN(v1::Job job, svc_.store().GetJob(request_.job_id()));
+    if (job.state() != v1::JOB_STATE_SUCCEEDED)
+      return FailedPreconditionError("job " + job.id() + " is " + v1::JobState_Name(job.state()) +
+                                     "; results exist once it has succeeded");
+    SYMSCAN_ASSIGN_OR_RETURN(ResultPlan plan, ResultPlan::Load(svc_.runner().ResultDir(job.id()), request_.view()));
+    if (request_.start_index() > plan.size())
+      return InvalidArgumentError("start_index " + std::to_string(request_.start_index()) + " is past the last chunk (" +
+                                  std::to_string(plan.size()) + " chunks)");
+    plan_ = std::move(plan);
+    index_ = request_.start_index();
+    return Status::Ok();
+  }
+
+  // Writes chunk index_ or finishes; the last thing it does is StartWrite or Finish.
+  void Next() {
+    if (cancelled_) return Finish(grpc::Status(grpc::StatusCode::CANCELLED, "StreamResults: cancelled by the client"));
+    if (index_ >= plan_->size()) return Finish(grpc::Status::OK);
+    StatusOr<v1::ResultChunk> c = [&]() -> StatusOr<v1::ResultChunk> {
+      try {
+        return plan_->Chunk(index_);
+      } catch (const std::exception& e) {
+        return InternalError(std::string("StreamResults: ") + e.what());
+      }
+    }();
+    if (!c.ok()) return Finish(ToGrpcStatus(c.status()));
+    current_ = std::move(c).value();
+    StartWrite(&current_);
+  }
+
+  SymscanService& svc_;
+  const v1::StreamResultsRequest request_;
+  std::optional<ResultPlan> plan_;
+  std::uint64_t index_ = 0;
+  v1::ResultChunk current_;
+  std::atomic<bool> cancelled_{false};
+  Lifetime life_;
+};
+
+}  // namespace
+
+grpc::Status SymscanService::Authorize(grpc::CallbackServerContext* ctx) const {
+  if (options_.token.empty()) return grpc::Status::OK;
+  const auto& md = ctx->client_metadata();
+  const auto it = md.find("authorization");
+  const std::string expected = "Bearer " + options_.token;
+  if (it == md.end()) return {grpc::StatusCode::UNAUTHENTICATED, "this server requires a bearer token (authorization metadata)"};
+  const std::string got(it->second.data(), it->second.size());
+  unsigned diff = got.size() != expected.size() ? 1u : 0u;
+  for (std::size_t i = 0; i < std::min(got.size(), expected.size()); ++i) diff |= static_cast<unsigned>(got[i] ^ expected[i]);
+  if (diff != 0) return {grpc::StatusCode::UNAUTHENTICATED, "the bearer token is not valid"};
+  return grpc::Status::OK;
+}
+
+grpc::ServerUnaryReactor* SymscanService::Unary(grpc::CallbackServerContext* ctx, std::function<Status()> body) {
+  grpc::ServerUnaryReactor* r = ctx->DefaultReactor();
+  if (grpc::Status a = Authorize(ctx); !a.ok()) {
+    r->Finish(a);
+    return r;
+  }
+  pool_.Post([r, body = std::move(body)] { r->Finish(ToGrpcStatus(Guarded(body))); });
+  return r;
+}
+
+grpc::ServerReadReactor<v1::UploadScanRequest>* SymscanService::UploadScan(grpc::CallbackServerContext* ctx,
+                                                                           v1::UploadScanResponse* response) {
+  return new UploadReactor(*this, response, Authorize(ctx));
+}
+
+grpc::ServerUnaryReactor* SymscanService::QueryUpload(grpc::CallbackServerContext* ctx, const v1::QueryUploadRequest* request,
+                                                      v1::QueryUploadResponse* response) {
+  return Unary(ctx, [this, request, response]() -> Status {
+    if (request->upload_id().empty()) return InvalidArgumentError("upload_id is empty");
+    SYMSCAN_ASSIGN_OR_RETURN(UploadRecord u, store_.GetUpload(request->upload_id()));
+    response->set_upload_id(u.id);
+    response->set_committed_offset(u.committed);
+    response->set_total_size(u.total_size);
+    response->set_complete(u.complete);
+    return Status::Ok();
+  });
+}
+
+Status SymscanService::DoSubmit(const v1::SubmitJobRequest& req, v1::Job& job) {
+  if (req.idempotency_key().size() > 256) return InvalidArgumentError("idempotency_key is longer than 256 bytes");
+  v1::Job j;
+  switch (req.input_case()) {
+    case v1::SubmitJobRequest::kUploadId: {
+      SYMSCAN_ASSIGN_OR_RETURN(UploadRecord u, store_.GetUpload(req.upload_id()));
+      if (!u.complete)
+        return FailedPreconditionError("upload " + u.id + " is incomplete (" + std::to_string(u.committed) + " of " +
+                                       std::to_string(u.total_size) + " bytes, not finished)");
+      j.set_upload_id(u.id);
+      j.set_input(u.file_name);
+      break;
+    }
+    case v1::SubmitJobRequest::kServerPath: {
+      SYMSCAN_ASSIGN_OR_RETURN(std::string resolved, ResolveUnderRoot(options_.data_root, req.server_path()));
+      (void)resolved;
+      j.set_server_path(req.server_path());
+      j.set_input(req.server_path());
+      break;
+    }
+    default:
+      return InvalidArgumentError("input: set upload_id or server_path");
+  }
+  SYMSCAN_RETURN_IF_ERROR(ToJobSpec(req.kind(), req.parameters(), options_.per_job_threads, options_.max_points).status());
+  j.set_id(NewJobId());
+  j.set_kind(req.kind() == v1::JOB_KIND_UNSPECIFIED ? v1::JOB_KIND_DETECT : req.kind());
+  j.set_priority(req.priority());
+  *j.mutable_parameters() = req.parameters();
+  j.set_create_time_ms(NowMs());
+  j.set_idempotency_key(req.idempotency_key());
+  SYMSCAN_ASSIGN_OR_RETURN(CreateJobResult created, store_.CreateJob(std::move(j), options_.max_queued));
+  job = std::move(created.job);
+  if (created.created) {
+    spdlog::info("job={} event=queued kind={} input={} priority={}", job.id(), v1::JobKind_Name(job.kind()), job.input(),
+                 job.priority());
+    v1::JobEvent e;
+    e.set_time_ms(NowMs());
+    e.set_queued(v1::JOB_STATE_QUEUED);
+    events_.Publish(job.id(), e);
+    runner_.Notify();
+  } else {
+    spdlog::info("job={} event=resubmitted idempotency_key={}", job.id(), job.idempotency_key());
+  }
+  return Status::Ok();
+}
+
+grpc::ServerUnaryReactor* SymscanService::SubmitJob(grpc::CallbackServerContext* ctx, const v1::SubmitJobRequest* request,
+                                                    v1::Job* response) {
+  return Unary(ctx, [this, request, response] { return DoSubmit(*request, *response); });
+}
+
+grpc::ServerUnaryReactor* SymscanService::GetJob(grpc::CallbackServerContext* ctx, const v1::GetJobRequest* request,
+                                                 v1::Job* response) {
+  return Unary(ctx, [this, request, response]() -> Status {
+    if (request->id().empty()) return InvalidArgumentError("id is empty");
+    SYMSCAN_ASSIGN_OR_RETURN(*response, store_.GetJob(request->id()));
+    return Status::Ok();
+  });
+}
+
+grpc::ServerUnaryReactor* SymscanService::ListJobs(grpc::CallbackServerContext* ctx, const v1::ListJobsRequest* request,
+                                                   v1::ListJobsResponse* response) {
+  return Unary(ctx, [this, request, response]() -> Status {
+    const int size = request->page_size() == 0 ? 50 : request->page_size();
+    if (size < 0 || size > 1000) return InvalidArgumentError("page_size must be in [0, 1000] (0 = 50)");
+    SYMSCAN_ASSIGN_OR_RETURN(JobPage page, store_.ListJobs(request->state(), size, request->page_token()));
+    for (auto& j : page.jobs) *response->add_jobs() = std::move(j);
+    response->set_next_page_token(page.next_page_token);
+    return Status::Ok();
+  });
+}
+
+grpc::ServerUnaryReactor* SymscanService::CancelJob(grpc::CallbackServerContext* ctx, const v1::CancelJobRequest* request,
+                                                    v1::Job* response) {
+  return Unary(ctx, [this, request, response]() -> Status {
+    if (request->id().empty()) return InvalidArgumentError("id is empty");
+    SYMSCAN_ASSIGN_OR_RETURN(*response, store_.CancelJob(request->id(), NowMs()));
+    spdlog::info("job={} event=cancel_requested state={}", response->id(), v1::JobState_Name(response->state()));
+    if (response->state() == v1::JOB_STATE_CANCELLED) {
+      v1::JobEvent e;
+      e.set_time_ms(NowMs());
+      e.mutable_finished()->set_state(v1::JOB_STATE_CANCELLED);
+      *e.mutable_finished()->mutable_error() = response->error();
+      events_.Publish(response->id(), e);
+    } else {
+      runner_.Cancel(response->id());
+    }
+    return Status::Ok();
+  });
+}
+
+grpc::ServerUnaryReactor* SymscanService::DeleteJob(grpc::CallbackServerContext* ctx, const v1::DeleteJobRequest* request,
+                                                    v1::DeleteJobResponse*) {
+  return Unary(ctx, [this, request]() -> Status {
+    if (request->id().empty()) return InvalidArgumentError("id is empty");
+    SYMSCAN_RETURN_IF_ERROR(store_.DeleteJob(request->id()));
+    runner_.RemoveResult(request->id());
+    spdlog::info("job={} event=deleted", request->id());
+    return Status::Ok();
+  });
+}
+
+grpc::ServerWriteReactor<v1::JobEvent>* SymscanService::WatchJob(grpc::CallbackServerContext* ctx,
+                                                                 const v1::WatchJobRequest* request) {
+  grpc::Status initial = Authorize(ctx);
+  if (initial.ok() && request->id().empty()) initial = {grpc::StatusCode::INVALID_ARGUMENT, "id is empty"};
+  return new WatchReactor(*this, request->id(), initial);
+}
+
+grpc::ServerWriteReactor<v1::ResultChunk>* SymscanService::StreamResults(grpc::CallbackServerContext* ctx,
+                                                                         const v1::StreamResultsRequest* request) {
+  grpc::Status initial = Authorize(ctx);
+  if (initial.ok() && request->job_id().empty()) initial = {grpc::StatusCode::INVALID_ARGUMENT, "job_id is empty"};
+  return new ResultsReactor(*this, *request, initial);
+}
+
+}  // namespace symscan::server

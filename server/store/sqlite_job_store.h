@@ -1,0 +1,53 @@
+// SqliteJobStore: JobStore on one embedded SQLite file (WAL journal, synchronous=FULL, so a
+// committed transaction survives power loss). One connection, serialised by a mutex; claims
+// use BEGIN IMMEDIATE. Never put the database on NFS (PITFALLS.md).
+#pragma once
+
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "server/store/job_store.h"
+
+struct sqlite3;
+
+namespace symscan::server {
+
+class SqliteJobStore final : public JobStore {
+ public:
+  // Opens (creating if needed) the database at `path` and its schema.
+  static StatusOr<std::unique_ptr<SqliteJobStore>> Open(const std::string& path);
+  ~SqliteJobStore() override;
+
+  StatusOr<CreateJobResult> CreateJob(v1::Job job, std::size_t max_queued) override;
+  StatusOr<v1::Job> GetJob(const std::string& id) override;
+  StatusOr<JobPage> ListJobs(v1::JobState state, int page_size, const std::string& page_token) override;
+  StatusOr<std::optional<v1::Job>> ClaimNextJob(std::int64_t now_ms) override;
+  Status UpdateProgress(const std::string& id, const std::string& stage, int percent) override;
+  StatusOr<v1::Job> FinishJob(const std::string& id, v1::JobState state, const v1::JobError& error,
+                              std::int64_t now_ms) override;
+  StatusOr<v1::Job> CancelJob(const std::string& id, std::int64_t now_ms) override;
+  Status RequeueJob(const std::string& id) override;
+  StatusOr<std::vector<std::string>> RecoverInterruptedJobs(std::int64_t now_ms) override;
+  Status DeleteJob(const std::string& id) override;
+  StatusOr<std::vector<std::string>> ListFinishedBefore(std::int64_t before_ms) override;
+  StatusOr<std::size_t> CountJobs(v1::JobState state) override;
+
+  Status CreateUpload(const UploadRecord& upload) override;
+  StatusOr<UploadRecord> GetUpload(const std::string& id) override;
+  Status SetUploadCommitted(const std::string& id, std::uint64_t committed) override;
+  Status CompleteUpload(const std::string& id, const std::string& sha256) override;
+
+ private:
+  explicit SqliteJobStore(sqlite3* db, std::string path) : db_(db), path_(std::move(path)) {}
+  class Tx;
+  StatusOr<v1::Job> LoadJob(const std::string& id);    // requires mu_
+  Status SaveJob(const v1::Job& job);                  // requires mu_
+  Status Exec(const char* sql);                        // requires mu_
+
+  std::mutex mu_;  // guards db_ (one connection, one transaction at a time)
+  sqlite3* db_;
+  const std::string path_;
+};
+
+}  // namespace symscan::server
