@@ -1,6 +1,7 @@
 # proto/: one library with the generated messages and gRPC stubs (route_guide pattern:
 # protobuf_generate once for C++ and once with the gRPC plugin).
-add_library(symscan_proto STATIC symscan/v1/symscan.proto symscan/v1/stored_result.proto)
+add_library(symscan_proto STATIC symscan/v1/symscan.proto symscan/v1/stored_result.proto
+            grpc/health/v1/health.proto)
 target_link_libraries(symscan_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 target_include_directories(symscan_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 protobuf_generate(TARGET symscan_proto LANGUAGE cpp IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR})

@@ -68,3 +68,20 @@ symscan_test(integration_test integration/real_data_test.cpp)
 add_executable(proto_test proto/symscan_proto_test.cpp)
 target_link_libraries(proto_test PRIVATE symscan_proto GTest::gtest_main)
 gtest_discover_tests(proto_test DISCOVERY_TIMEOUT 60)
+
+# Service: unit tests of server/ parts, then the real server process over loopback.
+add_subdirectory(proto)
+
+add_executable(server_test
+  server/store/sqlite_job_store_test.cpp
+  server/config/server_config_test.cpp
+  server/convert/parameters_test.cpp
+)
+target_link_libraries(server_test PRIVATE symscan_server_lib GTest::gtest_main)
+gtest_discover_tests(server_test DISCOVERY_TIMEOUT 60)
+
+add_executable(service_test integration/service_test.cpp support/server_process.cpp)
+target_link_libraries(service_test PRIVATE symscan_sdk symscan_engine symscan_testing symscan_test_protos GTest::gtest_main)
+target_compile_definitions(service_test PRIVATE SYMSCAN_SERVER_PATH="$<TARGET_FILE:symscan-server>")
+add_dependencies(service_test symscan-server)
+gtest_discover_tests(service_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

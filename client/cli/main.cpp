@@ -5,6 +5,7 @@
 
 #include "client/cli/exit_codes.h"
 #include "client/cli/local_commands.h"
+#include "client/cli/remote_commands.h"
 
 namespace {
 
@@ -36,7 +37,23 @@ void Usage() {
                "  --candidates N      validated candidates per outer round (default 5)\n"
                "  --min-match-score S line-matching score a base pair needs (default 10)\n"
                "  --reconstruct       also write reconstructed.ply (symmetry-enhanced)\n\n"
-               "exit codes: 0 ok, 1 failure, 2 usage, 3 bad input file, 4 resources, 130 cancelled\n");
+               "remote commands (--server ADDR:PORT or SYMSCAN_SERVER, default 127.0.0.1:50051;\n"
+               "                 --token T or SYMSCAN_TOKEN):\n"
+               "  submit INPUT [options]     upload INPUT (resumable) and queue a job; prints the job id on stdout\n"
+               "         --server-path P     instead of INPUT: a file under the server's data root\n"
+               "         --kind K            detect|features (default detect)\n"
+               "         --priority N        higher runs first (default 0)\n"
+               "         --idempotency-key K resubmitting with the same key returns the same job\n"
+               "         plus every features/detect option above\n"
+               "  watch JOB                  follow progress; exits 0 exactly when the job succeeded\n"
+               "  results JOB --out DIR      download the job's output directory (as `detect --out DIR`); resumable\n"
+               "  status JOB                 first line: queued|running|succeeded|failed|cancelled, then details\n"
+               "  list [--state S] [--page-size N]  one job per line: id, state, kind, percent, input\n"
+               "  cancel JOB                 cancel a queued or running job\n"
+               "  delete JOB                 delete a finished job and its stored results\n"
+               "  health [--service NAME]    prints SERVING (exit 0) or NOT_SERVING (exit 5)\n\n"
+               "exit codes: 0 ok, 1 failure, 2 usage, 3 bad input file (or unknown job), 4 resources,\n"
+               "            5 server unavailable, 6 not authenticated, 130 cancelled\n");
 }
 
 }  // namespace
@@ -52,6 +69,7 @@ int main(int argc, char** argv) {
   if (cmd == "detect") return symscan::cli::RunDetectCommand(args);
   if (cmd == "info") return symscan::cli::RunInfoCommand(args);
   if (cmd == "render") return symscan::cli::RunRenderCommand(args);
+  if (symscan::cli::IsRemoteCommand(cmd)) return symscan::cli::RunRemoteCommand(cmd, args);
   if (cmd == "help" || cmd == "--help" || cmd == "-h") {
     Usage();
     return symscan::cli::kExitOk;

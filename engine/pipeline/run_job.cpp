@@ -14,9 +14,10 @@ Status JobSpec::Validate() const {
   return kind == JobKind::kDetect ? detect.Validate() : detect.features.Validate();
 }
 
-StatusOr<JobOutcome> RunJob(const std::string& input_path, const JobSpec& spec, const std::string& out_dir,
-                            Progress& progress) {
-  SYMSCAN_RETURN_IF_ERROR(spec.Validate());
+namespace {
+
+StatusOr<JobOutcome> RunJobNamed(const std::string& input_path, const JobSpec& spec, const std::string& out_dir,
+                                 Progress& progress) {
   JobOutcome out;
   out.kind = spec.kind;
   progress.start("read");
@@ -43,6 +44,20 @@ StatusOr<JobOutcome> RunJob(const std::string& input_path, const JobSpec& spec, 
     SYMSCAN_RETURN_IF_ERROR(WriteDetectOutput(out_dir, *out.detect, spec.detect, out.info));
   }
   return out;
+}
+
+}  // namespace
+
+StatusOr<JobOutcome> RunJob(const std::string& input_path, const JobSpec& spec, const std::string& out_dir,
+                            Progress& progress) {
+  SYMSCAN_RETURN_IF_ERROR(spec.Validate());
+  StatusOr<JobOutcome> out = RunJobNamed(input_path, spec, out_dir, progress);
+  if (out.ok() || spec.input_name.empty() || spec.input_name == input_path) return out;
+  // Messages name the input as its owner knows it (the server stores uploads under ids).
+  std::string m = out.status().message();
+  for (std::size_t at = m.find(input_path); at != std::string::npos; at = m.find(input_path, at + spec.input_name.size()))
+    m.replace(at, input_path.size(), spec.input_name);
+  return Status(out.status().code(), m);
 }
 
 }  // namespace symscan

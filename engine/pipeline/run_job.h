@@ -24,7 +24,8 @@ struct JobSpec {
   JobKind kind = JobKind::kDetect;
   ReadOptions read = {};
   DetectOptions detect = {};   // a features job uses detect.features only
-  // Recorded as the input's path in result.json / stats.json; empty = the path given.
+  // Recorded as the input's path in result.json / stats.json, and used for it in error
+  // messages; empty = the path given.
   std::string input_name;
   Status Validate() const;
 };

@@ -50,7 +50,7 @@ const std::vector<Option>& Options() {
        [](ServerConfig& c, const std::string& v) { return ParseDouble("retention-hours", v, c.retention_hours); }},
       {"token", "bearer token clients must send (authorization: Bearer TOKEN); empty = none (default empty)",
        [](ServerConfig& c, const std::string& v) { c.token = v; return Status::Ok(); }},
-      {"workers", "jobs run at once (default 1)",
+      {"workers", "jobs run at once; 0 = accept and queue jobs but run none (default 1)",
        [](ServerConfig& c, const std::string& v) { return ParseNumber("workers", v, c.workers); }},
       {"threads-per-job", "engine threads per job; 0 = cores / workers (default 0)",
        [](ServerConfig& c, const std::string& v) { return ParseNumber("threads-per-job", v, c.threads_per_job); }},
@@ -116,7 +116,7 @@ Status ServerConfig::Validate() const {
   if (queue_bound < 1) return InvalidArgumentError("queue-bound must be >= 1");
   if (max_points < 1) return InvalidArgumentError("max-points must be >= 1");
   if (!(retention_hours > 0)) return InvalidArgumentError("retention-hours must be > 0");
-  if (workers < 1 || workers > 256) return InvalidArgumentError("workers must be in [1, 256]");
+  if (workers < 0 || workers > 256) return InvalidArgumentError("workers must be in [0, 256] (0 = accept jobs, run none)");
   if (threads_per_job < 0 || threads_per_job > 1024) return InvalidArgumentError("threads-per-job must be in [0, 1024]");
   if (!(grace_seconds >= 0)) return InvalidArgumentError("grace-seconds must be >= 0");
   if (handler_threads < 1 || handler_threads > 64) return InvalidArgumentError("handler-threads must be in [1, 64]");

@@ -23,7 +23,7 @@ struct ServerConfig {
   std::uint64_t max_points = 2'000'000'000;     // --max-points: per scan
   double retention_hours = 168;                 // --retention-hours: finished jobs and results kept (7 days); > 0
   std::string token = "";                       // --token: bearer token required from clients; empty = none
-  int workers = 1;                              // --workers: jobs run at once; [1, 256]
+  int workers = 1;                              // --workers: jobs run at once; [0, 256]; 0 = queue only (another replica runs them)
   int threads_per_job = 0;                      // --threads-per-job: engine threads per job; 0 = cores / workers
   double grace_seconds = 30;                    // --grace-seconds: SIGTERM waits this long for running jobs
   int handler_threads = 4;                      // --handler-threads: pool for store and file work of RPCs; [1, 64]

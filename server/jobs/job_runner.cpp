@@ -164,7 +164,7 @@ void JobRunner::RunOne(v1::Job job) {
       auto up = store_.GetUpload(job.upload_id());
       if (!up.ok()) status = up.status();
       else {
-        input = uploads_.DataPath(up->id);
+        input = uploads_.DataPath(*up);
         spec->input_name = up->file_name;
       }
     } else {

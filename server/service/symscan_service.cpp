@@ -113,12 +113,20 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadScanRequest
       case v1::UploadScanRequest::kStart: {
         if (upload_) return InvalidArgumentError("UploadScan: start sent twice");
         const v1::UploadStart& st = request_.start();
-        StatusOr<UploadRecord> u = st.upload_id().empty()
-                                       ? svc_.uploads().Start(st.file_name(), st.total_size(), NowMs())
-                                       : svc_.uploads().Resume(st.upload_id());
+        bool resumed = false;
+        StatusOr<UploadRecord> u = NotFoundError("");
+        if (!st.upload_id().empty()) {
+          u = svc_.uploads().Resume(st.upload_id());
+          resumed = u.ok();
+        }
+        if (!u.ok() && u.status().code() == StatusCode::kNotFound)
+          u = svc_.uploads().Start(st.upload_id(), st.file_name(), st.total_size(), NowMs());
         if (!u.ok()) return u.status();
         upload_ = std::move(u).value();
-        spdlog::info("upload={} event={} file={} size={} committed={}", upload_->id, st.upload_id().empty() ? "start" : "resume",
+        if (resumed && st.total_size() != upload_->total_size)
+          return FailedPreconditionError("start.total_size " + std::to_string(st.total_size()) + " differs from upload " +
+                                         upload_->id + "'s " + std::to_string(upload_->total_size) + " bytes");
+        spdlog::info("upload={} event={} file={} size={} committed={}", upload_->id, resumed ? "resume" : "start",
                      upload_->file_name, upload_->total_size, upload_->committed);
         break;
       }

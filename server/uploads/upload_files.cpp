@@ -5,6 +5,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <cerrno>
 #include <cstring>
 #include <memory>
@@ -40,6 +41,12 @@ Status Errno(const std::string& what, const std::string& path) {
 
 }  // namespace
 
+std::string UploadFiles::DataPath(const UploadRecord& u) const {
+  std::string ext = u.file_name.substr(u.file_name.rfind('.') + 1);
+  for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  return dir_ + "/" + u.id + "." + ext;
+}
+
 bool UploadFiles::Acquire(const std::string& id) {
   std::lock_guard lock(mu_);
   return busy_.insert(id).second;
@@ -50,20 +57,25 @@ void UploadFiles::Release(const std::string& id) {
   busy_.erase(id);
 }
 
-StatusOr<UploadRecord> UploadFiles::Start(const std::string& file_name, std::uint64_t total_size, std::int64_t now_ms) {
+StatusOr<UploadRecord> UploadFiles::Start(const std::string& id, const std::string& file_name, std::uint64_t total_size,
+                                          std::int64_t now_ms) {
+  if (id.size() > 64) return InvalidArgumentError("start.upload_id is longer than 64 characters");
+  for (char ch : id)
+    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-' && ch != '_')
+      return InvalidArgumentError("start.upload_id '" + id + "' may only contain A-Z a-z 0-9 - _");
   if (file_name.empty() || file_name.find('/') != std::string::npos || file_name == "." || file_name == ".." ||
-      file_name.find('.') == std::string::npos || file_name.size() > 255)
+      file_name.find('.') == std::string::npos || file_name.back() == '.' || file_name.size() > 255)
     return InvalidArgumentError("start.file_name '" + file_name + "' must be a plain file name with an extension (scan.ply)");
   if (total_size > max_size_)
     return ResourceExhaustedError("start.total_size " + std::to_string(total_size) + " bytes exceeds the server's upload limit of " +
                                   std::to_string(max_size_) + " bytes");
   UploadRecord u;
-  u.id = NewUploadId();
+  u.id = id.empty() ? NewUploadId() : id;
   u.file_name = file_name;
   u.total_size = total_size;
   u.create_time_ms = now_ms;
   {
-    const std::string path = DataPath(u.id);
+    const std::string path = DataPath(u);
     Fd f{::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644)};
     if (f.fd < 0) return Errno("UploadScan: cannot create", path);
   }
@@ -76,7 +88,7 @@ StatusOr<UploadRecord> UploadFiles::Resume(const std::string& id) {
   SYMSCAN_ASSIGN_OR_RETURN(UploadRecord u, store_.GetUpload(id));
   if (u.complete) return FailedPreconditionError("upload " + id + " is already complete");
   if (!Acquire(id)) return FailedPreconditionError("upload " + id + " is being written by another stream");
-  const std::string path = DataPath(id);
+  const std::string path = DataPath(u);
   // Bytes past the committed offset were never acknowledged: drop them.
   if (::truncate(path.c_str(), static_cast<off_t>(u.committed)) != 0) {
     Release(id);
@@ -93,7 +105,7 @@ Status UploadFiles::Append(UploadRecord& u, std::uint64_t offset, std::string_vi
     return ResourceExhaustedError("upload " + u.id + " passes its declared size of " + std::to_string(u.total_size) + " bytes");
   if (u.committed + data.size() > max_size_)
     return ResourceExhaustedError("upload " + u.id + " passes the server's limit of " + std::to_string(max_size_) + " bytes");
-  const std::string path = DataPath(u.id);
+  const std::string path = DataPath(u);
   Fd f{::open(path.c_str(), O_WRONLY | O_CLOEXEC)};
   if (f.fd < 0) return Errno("UploadScan: cannot open", path);
   std::size_t done = 0;
@@ -115,10 +127,10 @@ Status UploadFiles::Finish(UploadRecord& u, const std::string& sha256) {
   if (u.committed != u.total_size)
     return FailedPreconditionError("upload " + u.id + " has " + std::to_string(u.committed) + " of " +
                                    std::to_string(u.total_size) + " bytes; send the rest before finish");
-  SYMSCAN_ASSIGN_OR_RETURN(std::string actual, Sha256File(DataPath(u.id)));
+  SYMSCAN_ASSIGN_OR_RETURN(std::string actual, Sha256File(DataPath(u)));
   if (actual != sha256) {
     // The bytes are wrong somewhere; keeping them would only resume a corrupt file.
-    if (::truncate(DataPath(u.id).c_str(), 0) == 0) {
+    if (::truncate(DataPath(u).c_str(), 0) == 0) {
       SYMSCAN_RETURN_IF_ERROR(store_.SetUploadCommitted(u.id, 0));
       u.committed = 0;
     }

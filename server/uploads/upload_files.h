@@ -1,6 +1,5 @@
-// UploadFiles: the bytes of resumable uploads (google.bytestream pattern). Each upload is one
-// file DIR/<id>.data; its committed size lives in the JobStore and only moves after the bytes
-// are fsynced, so after a crash or a broken connection the client resumes at the committed
+// UploadFiles: the bytes of resumable uploads (google.bytestream pattern). The committed
+// size of an upload lives in the JobStore and only moves after the bytes are fsynced, so after a crash or a broken connection the client resumes at the committed
 // offset (QueryUpload) and nothing acknowledged is lost.
 //
 // Thread-safety: calls for different uploads may run concurrently; one upload is driven by
@@ -21,9 +20,11 @@ class UploadFiles {
  public:
   UploadFiles(std::string dir, JobStore& store, std::uint64_t max_size) : dir_(std::move(dir)), store_(store), max_size_(max_size) {}
 
-  // A new upload. INVALID_ARGUMENT for a file name with a path or without an extension;
-  // RESOURCE_EXHAUSTED above the size limit.
-  StatusOr<UploadRecord> Start(const std::string& file_name, std::uint64_t total_size, std::int64_t now_ms);
+  // A new upload with the client's `id` (empty: one is generated). INVALID_ARGUMENT for a bad
+  // id or a file name with a path or without an extension; RESOURCE_EXHAUSTED above the
+  // size limit.
+  StatusOr<UploadRecord> Start(const std::string& id, const std::string& file_name, std::uint64_t total_size,
+                               std::int64_t now_ms);
   // Re-opens an incomplete upload at its committed offset (bytes past it are discarded) and
   // marks it busy until Release().
   StatusOr<UploadRecord> Resume(const std::string& id);
@@ -35,7 +36,9 @@ class UploadFiles {
   // A mismatch is INVALID_ARGUMENT and resets the upload to empty.
   Status Finish(UploadRecord& upload, const std::string& sha256);
 
-  std::string DataPath(const std::string& id) const { return dir_ + "/" + id + ".data"; }
+  // DIR/<id>.<extension of the file name>: the extension selects the reader (.xyz and .csv
+  // have no magic bytes).
+  std::string DataPath(const UploadRecord& upload) const;
   std::uint64_t max_size() const { return max_size_; }
 
  private:

@@ -1,0 +1,554 @@
+// The symscan service end to end: a real symscan-server process on 127.0.0.1 port 0 with a
+// real SQLite store, and the real SDK over loopback. Scenes are generated glyph plates
+// (tests/support/glyph_plate.h); local runs use the engine's RunJob, as `symscan detect` does.
+#include <signal.h>
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <thread>
+
+#include <grpcpp/create_channel.h>
+
+#include "client/sdk/symscan_client.h"
+#include "engine/io/ply_writer.h"
+#include "engine/pipeline/run_job.h"
+#include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
+#include "tests/support/glyph_plate.h"
+#include "tests/support/server_process.h"
+
+namespace symscan {
+namespace {
+namespace fs = std::filesystem;
+using client::Client;
+using testing::ServerProcess;
+using testing::TempDir;
+
+std::string ReadBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void WriteBytes(const std::string& path, const std::string& data) {
+  std::ofstream out(path, std::ios::binary);
+  out << data;
+}
+
+// result.json without what legitimately differs between two runs: timings, peak memory and
+// the thread count (the server caps it per job).
+std::string Comparable(const std::string& json) {
+  std::istringstream in(json);
+  std::string line, out;
+  bool in_timings = false;
+  while (std::getline(in, line)) {
+    if (line.find("\"timings_s\"") != std::string::npos) in_timings = true;
+    const bool skip = in_timings || line.find("\"peak_memory_mb\"") != std::string::npos ||
+                      line.find("\"threads\"") != std::string::npos;
+    if (in_timings && line.find('}') != std::string::npos) in_timings = false;
+    if (!skip) out += line + "\n";
+  }
+  return out;
+}
+
+class ServiceTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    scenes_ = new TempDir("service_scenes");
+    // Small: detection takes about a second. Large: long enough to act on a running job.
+    WriteScene(scenes_->path() + "/small.ply", {.copies_per_type = 3, .spacing = 0.012, .seed = 3});
+    WriteScene(scenes_->path() + "/large.ply", {.copies_per_type = 4, .spacing = 0.008, .seed = 5});
+  }
+  static void TearDownTestSuite() {
+    delete scenes_;
+    scenes_ = nullptr;
+  }
+  static void WriteScene(const std::string& path, const testing::GlyphPlateOptions& o) {
+    const auto plate = testing::GenerateGlyphPlate(o);
+    ASSERT_TRUE(WritePly(path, plate.cloud).ok());
+  }
+  static std::string Small() { return scenes_->path() + "/small.ply"; }
+  static std::string Large() { return scenes_->path() + "/large.ply"; }
+
+  void StartServer(const std::vector<std::string>& args = {}) {
+    server_ = ServerProcess::Start(SYMSCAN_SERVER_PATH, dir_.path() + "/data", args);
+    ASSERT_NE(server_, nullptr);
+    Connect();
+  }
+  void Connect(const std::string& token = "") {
+    client::ClientOptions o;
+    o.server = server_->address();
+    o.token = token;
+    o.retry_backoff_ms = 50;
+    auto c = Client::Connect(o);
+    ASSERT_TRUE(c.ok());
+    client_ = std::move(c).value();
+  }
+  std::string Upload(const std::string& path) {
+    auto up = client_->Upload(path);
+    EXPECT_TRUE(up.ok()) << up.status();
+    return up.ok() ? up->upload_id() : "";
+  }
+  absl::StatusOr<v1::Job> SubmitUpload(const std::string& upload_id, const std::string& key = "", int priority = 0) {
+    v1::SubmitJobRequest r;
+    r.set_upload_id(upload_id);
+    r.set_kind(v1::JOB_KIND_DETECT);
+    r.mutable_parameters()->set_seed(2);
+    r.set_idempotency_key(key);
+    r.set_priority(priority);
+    return client_->Submit(r);
+  }
+  // Polls GetJob until `state` (or a final state); returns the last job seen.
+  v1::Job WaitFor(const std::string& id, v1::JobState state, int timeout_s = 120) {
+    v1::Job last;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(timeout_s);
+    while (std::chrono::steady_clock::now() < deadline) {
+      auto j = client_->GetJob(id);
+      if (j.ok()) {
+        last = *j;
+        if (j->state() == state || j->state() == v1::JOB_STATE_SUCCEEDED || j->state() == v1::JOB_STATE_FAILED ||
+            j->state() == v1::JOB_STATE_CANCELLED)
+          return last;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    ADD_FAILURE() << "job " << id << " did not reach " << v1::JobState_Name(state);
+    return last;
+  }
+
+  static TempDir* scenes_;
+  TempDir dir_{"service"};
+  std::unique_ptr<ServerProcess> server_;
+  std::unique_ptr<Client> client_;
+};
+TempDir* ServiceTest::scenes_ = nullptr;
+
+TEST_F(ServiceTest, UploadSubmitWatchResultsEqualsLocalDetect) {
+  StartServer();
+  const std::string id = Upload(Small());
+  auto job = SubmitUpload(id);
+  ASSERT_TRUE(job.ok()) << job.status();
+  EXPECT_EQ(job->state(), v1::JOB_STATE_QUEUED);
+  std::vector<v1::JobEvent> events;
+  auto done = client_->Watch(job->id(), [&](const v1::JobEvent& e) { events.push_back(e); });
+  ASSERT_TRUE(done.ok()) << done.status();
+  ASSERT_EQ(done->state(), v1::JOB_STATE_SUCCEEDED) << done->error().message();
+  ASSERT_FALSE(events.empty());
+  EXPECT_TRUE(events.back().has_finished());
+  bool saw_stage = false;
+  for (const auto& e : events) saw_stage |= e.has_stage() && e.stage().stage() == "symmetry_detection";
+  EXPECT_TRUE(saw_stage);
+
+  const std::string remote = dir_.path() + "/remote";
+  auto manifest = client_->FetchResults(job->id(), remote);
+  ASSERT_TRUE(manifest.ok()) << manifest.status();
+  EXPECT_GT(manifest->symmetries(), 0u);
+
+  // The same file, seed and thread count, locally.
+  const std::string local = dir_.path() + "/local";
+  JobSpec spec;
+  spec.detect.features.seed = 2;
+  spec.input_name = "small.ply";
+  ASSERT_TRUE(RunJob(Small(), spec, local).ok());
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(local)) names.push_back(e.path().filename().string());
+  std::size_t remote_files = 0;
+  for (const auto& e : fs::directory_iterator(remote)) {
+    (void)e;
+    ++remote_files;
+  }
+  EXPECT_EQ(remote_files, names.size());
+  for (const std::string& n : names) {
+    ASSERT_TRUE(fs::exists(remote + "/" + n)) << n;
+    if (n == "result.json") EXPECT_EQ(Comparable(ReadBytes(remote + "/" + n)), Comparable(ReadBytes(local + "/" + n)));
+    else EXPECT_TRUE(ReadBytes(remote + "/" + n) == ReadBytes(local + "/" + n)) << n << " differs";
+  }
+  // Attaching to a finished job replays its end state.
+  std::vector<v1::JobEvent> replay;
+  ASSERT_TRUE(client_->Watch(job->id(), [&](const v1::JobEvent& e) { replay.push_back(e); }).ok());
+  ASSERT_EQ(replay.size(), 1u);
+  EXPECT_EQ(replay[0].finished().state(), v1::JOB_STATE_SUCCEEDED);
+  // Every server log line about the job names it.
+  EXPECT_NE(server_->Log().find("job=" + job->id() + " event=succeeded"), std::string::npos);
+}
+
+TEST_F(ServiceTest, InterruptedUploadResumesAfterAServerCrash) {
+  StartServer();
+  const std::string data = ReadBytes(Large());
+  ASSERT_GT(data.size(), 3u << 20);
+  const std::string sha = client::BytesSha256(data);
+  // The client stops after 2.5 MiB (a broken connection, from the server's side).
+  auto part = client_->UploadBytes("u-resume-test", "large.ply", data, (5u << 20) / 2, sha);
+  ASSERT_TRUE(part.ok()) << part.status();
+  EXPECT_EQ(part->committed_size(), (5u << 20) / 2);
+  EXPECT_TRUE(part->sha256().empty());
+  // Committed bytes were fsynced: they survive kill -9.
+  server_->Kill();
+  server_ = ServerProcess::Start(SYMSCAN_SERVER_PATH, dir_.path() + "/data");
+  ASSERT_NE(server_, nullptr);
+  Connect();
+  auto q = client_->QueryUpload("u-resume-test");
+  ASSERT_TRUE(q.ok()) << q.status();
+  EXPECT_EQ(q->committed_offset(), (5u << 20) / 2);
+  EXPECT_FALSE(q->complete());
+  // Submitting an incomplete upload is refused.
+  EXPECT_EQ(SubmitUpload("u-resume-test").status().code(), absl::StatusCode::kFailedPrecondition);
+  auto rest = client_->UploadBytes("u-resume-test", "large.ply", data, data.size(), sha);
+  ASSERT_TRUE(rest.ok()) << rest.status();
+  EXPECT_EQ(rest->committed_size(), data.size());
+  EXPECT_EQ(rest->sha256(), sha);
+  EXPECT_EQ(ReadBytes(dir_.path() + "/data/uploads/u-resume-test.ply"), data);
+  auto job = SubmitUpload("u-resume-test");
+  ASSERT_TRUE(job.ok()) << job.status();
+  EXPECT_EQ(WaitFor(job->id(), v1::JOB_STATE_SUCCEEDED).state(), v1::JOB_STATE_SUCCEEDED);
+}
+
+TEST_F(ServiceTest, WrongSha256IsRefused) {
+  StartServer();
+  const std::string data = ReadBytes(Small());
+  auto r = client_->UploadBytes("u-badsha", "small.ply", data, data.size(), std::string(64, '0'));
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(r.status().message().find("sha256"), std::string::npos);
+  auto q = client_->QueryUpload("u-badsha");
+  ASSERT_TRUE(q.ok());
+  EXPECT_FALSE(q->complete());
+  EXPECT_EQ(SubmitUpload("u-badsha").status().code(), absl::StatusCode::kFailedPrecondition);
+}
+
+TEST_F(ServiceTest, OversizedUploadIsRefusedWhileItStreams) {
+  StartServer({"--max-upload-bytes", "3000000"});
+  // Declared too large: refused at the start.
+  const std::string big(4'000'000, 'x');
+  auto declared = client_->UploadBytes("u-big", "big.ply", big, big.size(), client::BytesSha256(big));
+  EXPECT_EQ(declared.status().code(), absl::StatusCode::kResourceExhausted);
+  // Declared small, then more bytes than declared: refused at the chunk that passes.
+  auto channel = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
+  auto stub = v1::Symscan::NewStub(channel);
+  grpc::ClientContext ctx;
+  v1::UploadScanResponse resp;
+  auto w = stub->UploadScan(&ctx, &resp);
+  v1::UploadScanRequest start;
+  start.mutable_start()->set_upload_id("u-liar");
+  start.mutable_start()->set_file_name("liar.ply");
+  start.mutable_start()->set_total_size(1'500'000);
+  ASSERT_TRUE(w->Write(start));
+  std::uint64_t off = 0;
+  for (int i = 0; i < 4; ++i) {
+    v1::UploadScanRequest c;
+    c.mutable_chunk()->set_offset(off);
+    c.mutable_chunk()->set_data(std::string(1 << 20, 'y'));
+    off += 1 << 20;
+    if (!w->Write(c)) break;
+  }
+  w->WritesDone();
+  const grpc::Status s = w->Finish();
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << s.error_message();
+  auto q = client_->QueryUpload("u-liar");
+  ASSERT_TRUE(q.ok());
+  EXPECT_EQ(q->committed_offset(), 1u << 20);  // the first chunk fit
+}
+
+TEST_F(ServiceTest, IdempotentResubmissionReturnsTheSameJob) {
+  StartServer({"--workers", "0"});
+  const std::string id = Upload(Small());
+  auto a = SubmitUpload(id, "pipeline-42");
+  auto b = SubmitUpload(id, "pipeline-42");
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(a->id(), b->id());
+  auto c = SubmitUpload(id, "pipeline-43");
+  ASSERT_TRUE(c.ok());
+  EXPECT_NE(c->id(), a->id());
+  auto list = client_->ListJobs(v1::JOB_STATE_UNSPECIFIED, 100, "");
+  ASSERT_TRUE(list.ok());
+  EXPECT_EQ(list->jobs_size(), 2);
+}
+
+TEST_F(ServiceTest, FullQueueIsResourceExhausted) {
+  StartServer({"--workers", "0", "--queue-bound", "2"});
+  const std::string id = Upload(Small());
+  ASSERT_TRUE(SubmitUpload(id).ok());
+  ASSERT_TRUE(SubmitUpload(id).ok());
+  auto third = SubmitUpload(id);
+  EXPECT_EQ(third.status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_NE(third.status().message().find("queue is full"), std::string::npos);
+}
+
+TEST_F(ServiceTest, CancelWorksWhileQueuedAndWhileRunning) {
+  StartServer({"--workers", "1"});
+  const std::string id = Upload(Large());
+  auto running = SubmitUpload(id, "", 10);
+  ASSERT_TRUE(running.ok());
+  auto queued = SubmitUpload(id, "", 0);
+  ASSERT_TRUE(queued.ok());
+  ASSERT_EQ(WaitFor(running->id(), v1::JOB_STATE_RUNNING).state(), v1::JOB_STATE_RUNNING);
+  auto cq = client_->Cancel(queued->id());
+  ASSERT_TRUE(cq.ok()) << cq.status();
+  EXPECT_EQ(cq->state(), v1::JOB_STATE_CANCELLED);
+  auto cr = client_->Cancel(running->id());
+  ASSERT_TRUE(cr.ok()) << cr.status();
+  EXPECT_TRUE(cr->cancel_requested());
+  auto end = client_->Watch(running->id());
+  ASSERT_TRUE(end.ok());
+  EXPECT_EQ(end->state(), v1::JOB_STATE_CANCELLED);
+  EXPECT_EQ(end->error().code(), static_cast<int>(absl::StatusCode::kCancelled));
+  EXPECT_FALSE(fs::exists(dir_.path() + "/data/results/" + running->id()));
+  // Cancelling a finished job is a named precondition failure; results do not exist.
+  EXPECT_EQ(client_->Cancel(queued->id()).status().code(), absl::StatusCode::kFailedPrecondition);
+  auto res = client_->StreamResults(running->id(), v1::RESULT_VIEW_FILES, 0, [](const v1::ResultChunk&) { return true; });
+  EXPECT_EQ(res.status().code(), absl::StatusCode::kFailedPrecondition);
+}
+
+TEST_F(ServiceTest, KillMinus9MidJobThenRestartCompletesTheJob) {
+  StartServer();
+  const std::string id = Upload(Large());
+  auto job = SubmitUpload(id);
+  ASSERT_TRUE(job.ok());
+  ASSERT_EQ(WaitFor(job->id(), v1::JOB_STATE_RUNNING).state(), v1::JOB_STATE_RUNNING);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  server_->Kill();
+  server_ = ServerProcess::Start(SYMSCAN_SERVER_PATH, dir_.path() + "/data");
+  ASSERT_NE(server_, nullptr);
+  Connect();
+  auto end = client_->Watch(job->id());
+  ASSERT_TRUE(end.ok()) << end.status();
+  EXPECT_EQ(end->state(), v1::JOB_STATE_SUCCEEDED) << end->error().message();
+  EXPECT_EQ(end->attempts(), 2);
+  EXPECT_NE(server_->Log().find("job=" + job->id() + " event=recovered"), std::string::npos);
+  auto m = client_->FetchResults(job->id(), dir_.path() + "/out");
+  ASSERT_TRUE(m.ok()) << m.status();
+  EXPECT_GT(m->files_size(), 1);
+}
+
+TEST_F(ServiceTest, SigtermRequeuesARunningJobAndShutsDownInTime) {
+  StartServer({"--grace-seconds", "0.2"});
+  const std::string id = Upload(Large());
+  auto job = SubmitUpload(id);
+  ASSERT_TRUE(job.ok());
+  ASSERT_EQ(WaitFor(job->id(), v1::JOB_STATE_RUNNING).state(), v1::JOB_STATE_RUNNING);
+  // A watcher attached during shutdown is ended by the server, not left hanging.
+  std::thread watcher([&] {
+    client::ClientOptions o;
+    o.server = server_->address();
+    o.max_retries = 0;
+    auto c = Client::Connect(o);
+    (void)(*c)->Watch(job->id());
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_EQ(server_->Terminate(30000), 0) << server_->Log();
+  watcher.join();
+  const std::string log = server_->Log();
+  const auto not_serving = log.find("step=not_serving"), drain = log.find("step=drain"), done = log.find("step=done");
+  ASSERT_NE(not_serving, std::string::npos);
+  EXPECT_LT(not_serving, drain);
+  EXPECT_LT(drain, done);
+  EXPECT_NE(log.find("job=" + job->id() + " event=requeued"), std::string::npos);
+  server_ = ServerProcess::Start(SYMSCAN_SERVER_PATH, dir_.path() + "/data");
+  ASSERT_NE(server_, nullptr);
+  Connect();
+  auto end = client_->Watch(job->id());
+  ASSERT_TRUE(end.ok());
+  EXPECT_EQ(end->state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(end->attempts(), 2);
+}
+
+TEST_F(ServiceTest, SigtermLetsAShortJobFinishWithinTheGracePeriod) {
+  StartServer({"--grace-seconds", "60"});
+  const std::string id = Upload(Small());
+  auto job = SubmitUpload(id);
+  ASSERT_TRUE(job.ok());
+  ASSERT_EQ(WaitFor(job->id(), v1::JOB_STATE_RUNNING).state(), v1::JOB_STATE_RUNNING);
+  EXPECT_EQ(server_->Terminate(60000), 0);
+  server_ = ServerProcess::Start(SYMSCAN_SERVER_PATH, dir_.path() + "/data");
+  ASSERT_NE(server_, nullptr);
+  Connect();
+  auto j = client_->GetJob(job->id());
+  ASSERT_TRUE(j.ok());
+  EXPECT_EQ(j->state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(j->attempts(), 1);
+}
+
+TEST_F(ServiceTest, MalformedEmptyAndNanScansFailTheJobWithAClearStatus) {
+  StartServer();
+  const std::string good = ReadBytes(Small());
+  struct Case {
+    std::string name, data;
+    absl::StatusCode code;
+    std::string says;
+  };
+  std::string nan_ply = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  for (int i = 0; i < 3; ++i) nan_ply += "nan nan nan\n";
+  const std::vector<Case> cases = {
+      {"truncated.ply", good.substr(0, good.size() / 2), absl::StatusCode::kDataLoss, "truncated.ply"},
+      {"empty.ply", "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\nproperty float z\nend_header\n",
+       absl::StatusCode::kInvalidArgument, "no usable points"},
+      {"nan.ply", nan_ply, absl::StatusCode::kInvalidArgument, "3 non-finite"},
+      {"garbage.ply", std::string(1000, '\x07'), absl::StatusCode::kInvalidArgument, "garbage.ply"},
+  };
+  for (const Case& c : cases) {
+    const std::string uid = "u-" + c.name.substr(0, c.name.find('.'));
+    auto up = client_->UploadBytes(uid, c.name, c.data, c.data.size(), client::BytesSha256(c.data));
+    ASSERT_TRUE(up.ok()) << c.name << ": " << up.status();
+    auto job = SubmitUpload(uid);
+    ASSERT_TRUE(job.ok());
+    auto end = client_->Watch(job->id());
+    ASSERT_TRUE(end.ok());
+    EXPECT_EQ(end->state(), v1::JOB_STATE_FAILED) << c.name;
+    EXPECT_EQ(end->error().code(), static_cast<int>(c.code)) << c.name << ": " << end->error().message();
+    EXPECT_NE(end->error().message().find(c.says), std::string::npos) << c.name << ": " << end->error().message();
+  }
+  // The server survived all of them.
+  EXPECT_EQ(*client_->Health(), "SERVING");
+}
+
+TEST_F(ServiceTest, ResultStreamResumesAfterTheClientVanishes) {
+  StartServer();
+  const std::string id = Upload(Small());
+  auto job = SubmitUpload(id);
+  ASSERT_TRUE(job.ok());
+  ASSERT_EQ(client_->Watch(job->id())->state(), v1::JOB_STATE_SUCCEEDED);
+  // Structured view in one go, then in two parts with a disconnect after 3 chunks.
+  std::vector<std::string> whole, parts;
+  auto all = client_->StreamResults(job->id(), v1::RESULT_VIEW_STRUCTURED, 0, [&](const v1::ResultChunk& c) {
+    whole.push_back(c.SerializeAsString());
+    return true;
+  });
+  ASSERT_TRUE(all.ok()) << all.status();
+  ASSERT_GT(whole.size(), 5u);
+  v1::ResultChunk first;
+  ASSERT_TRUE(first.ParseFromString(whole[0]));
+  ASSERT_TRUE(first.has_manifest());
+  EXPECT_EQ(first.manifest().total_chunks(), whole.size());
+  EXPECT_FALSE(first.manifest().result_json().empty());
+  auto head = client_->StreamResults(job->id(), v1::RESULT_VIEW_STRUCTURED, 0, [&](const v1::ResultChunk& c) {
+    parts.push_back(c.SerializeAsString());
+    return parts.size() < 3;
+  });
+  ASSERT_TRUE(head.ok());
+  EXPECT_EQ(*head, 3u);
+  auto tail = client_->StreamResults(job->id(), v1::RESULT_VIEW_STRUCTURED, *head, [&](const v1::ResultChunk& c) {
+    parts.push_back(c.SerializeAsString());
+    return true;
+  });
+  ASSERT_TRUE(tail.ok());
+  EXPECT_EQ(parts, whole);
+  // The labels add up to every point, and instances carry 4x4 transforms.
+  std::uint64_t labelled = 0, instances = 0;
+  for (const auto& s : whole) {
+    v1::ResultChunk c;
+    c.ParseFromString(s);
+    if (c.has_labels()) {
+      EXPECT_EQ(c.labels().first_point(), labelled);
+      labelled += c.labels().symmetry().size() / 4;
+      EXPECT_EQ(c.labels().positions().size(), 3 * c.labels().symmetry().size());
+    }
+    if (c.has_instances())
+      for (const auto& i : c.instances().instances()) {
+        EXPECT_EQ(i.transform_size(), 16);
+        ++instances;
+      }
+  }
+  EXPECT_EQ(labelled, first.manifest().labelled_points());
+  EXPECT_EQ(instances, first.manifest().instances());
+  // FetchResults interrupted after 2 chunks resumes into the same directory.
+  const std::string out = dir_.path() + "/fetched";
+  auto stopped = client_->FetchResults(job->id(), out, {.max_chunks = 2});
+  EXPECT_EQ(stopped.status().code(), absl::StatusCode::kCancelled);
+  auto resumed = client_->FetchResults(job->id(), out);
+  ASSERT_TRUE(resumed.ok()) << resumed.status();
+  const std::string again = dir_.path() + "/fetched_again";
+  ASSERT_TRUE(client_->FetchResults(job->id(), again).ok());
+  for (const auto& f : resumed->files()) EXPECT_EQ(ReadBytes(out + "/" + f.name()), ReadBytes(again + "/" + f.name())) << f.name();
+  EXPECT_FALSE(fs::exists(out + "/.symscan-results.partial"));
+  // Past the end is a named error.
+  auto past = client_->StreamResults(job->id(), v1::RESULT_VIEW_STRUCTURED, whole.size() + 1, [](const v1::ResultChunk&) { return true; });
+  EXPECT_EQ(past.status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST_F(ServiceTest, ServerPathsOutsideTheDataRootAreRefused) {
+  const std::string root = dir_.path() + "/scans";
+  fs::create_directories(root + "/site");
+  fs::copy_file(Small(), root + "/site/small.ply");
+  WriteBytes(dir_.path() + "/secret.ply", "ply\n");
+  fs::create_symlink(dir_.path() + "/secret.ply", root + "/escape.ply");
+  StartServer({"--data-root", root, "--workers", "0"});
+  v1::SubmitJobRequest r;
+  for (const std::string bad : {"../secret.ply", "/etc/passwd", "site/../../secret.ply", "escape.ply"}) {
+    r.set_server_path(bad);
+    auto j = client_->Submit(r);
+    EXPECT_EQ(j.status().code(), absl::StatusCode::kInvalidArgument) << bad << ": " << j.status();
+  }
+  r.set_server_path("site/missing.ply");
+  EXPECT_EQ(client_->Submit(r).status().code(), absl::StatusCode::kNotFound);
+  r.set_server_path("site/small.ply");
+  auto ok = client_->Submit(r);
+  ASSERT_TRUE(ok.ok()) << ok.status();
+  EXPECT_EQ(ok->server_path(), "site/small.ply");
+}
+
+TEST_F(ServiceTest, BadRequestsAreNamedNeverUnknown) {
+  StartServer({"--workers", "0"});
+  const std::string id = Upload(Small());
+  v1::SubmitJobRequest r;
+  r.set_upload_id(id);
+  r.mutable_parameters()->set_epsilon_res(-1);
+  auto bad = client_->Submit(r);
+  EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(bad.status().message().find("parameters.epsilon_res"), std::string::npos) << bad.status();
+  EXPECT_EQ(client_->Submit(v1::SubmitJobRequest()).status().code(), absl::StatusCode::kInvalidArgument);
+  r.Clear();
+  r.set_upload_id("u-never");
+  EXPECT_EQ(client_->Submit(r).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(client_->GetJob("j-nope").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(client_->GetJob("").status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(client_->ListJobs(v1::JOB_STATE_UNSPECIFIED, 5000, "").status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(client_->Watch("j-nope").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(client_->Delete("j-nope").code(), absl::StatusCode::kNotFound);
+}
+
+TEST_F(ServiceTest, TokenIsRequiredWhenConfigured) {
+  StartServer({"--token", "s3cret", "--workers", "0"});
+  EXPECT_EQ(client_->GetJob("j-x").status().code(), absl::StatusCode::kUnauthenticated);
+  EXPECT_EQ(client_->Upload(Small()).status().code(), absl::StatusCode::kUnauthenticated);
+  Connect("wrong");
+  EXPECT_EQ(client_->ListJobs(v1::JOB_STATE_UNSPECIFIED, 10, "").status().code(), absl::StatusCode::kUnauthenticated);
+  Connect("s3cret");
+  EXPECT_TRUE(client_->ListJobs(v1::JOB_STATE_UNSPECIFIED, 10, "").ok());
+  EXPECT_EQ(client_->GetJob("j-x").status().code(), absl::StatusCode::kNotFound);
+  // Health stays open for probes.
+  EXPECT_EQ(*client_->Health(), "SERVING");
+}
+
+TEST_F(ServiceTest, HealthAndReflectionAnswer) {
+  StartServer({"--workers", "0"});
+  EXPECT_EQ(*client_->Health(), "SERVING");
+  EXPECT_EQ(*client_->Health("symscan.v1.Symscan"), "SERVING");
+  EXPECT_EQ(client_->Health("no.such.Service").status().code(), absl::StatusCode::kNotFound);
+  auto channel = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
+  auto stub = grpc::reflection::v1alpha::ServerReflection::NewStub(channel);
+  grpc::ClientContext ctx;
+  auto stream = stub->ServerReflectionInfo(&ctx);
+  grpc::reflection::v1alpha::ServerReflectionRequest req;
+  req.set_list_services("");
+  ASSERT_TRUE(stream->Write(req));
+  grpc::reflection::v1alpha::ServerReflectionResponse resp;
+  ASSERT_TRUE(stream->Read(&resp));
+  std::vector<std::string> services;
+  for (const auto& s : resp.list_services_response().service()) services.push_back(s.name());
+  EXPECT_NE(std::find(services.begin(), services.end(), "symscan.v1.Symscan"), services.end());
+  req.set_file_containing_symbol("symscan.v1.Symscan");
+  ASSERT_TRUE(stream->Write(req));
+  ASSERT_TRUE(stream->Read(&resp));
+  EXPECT_GT(resp.file_descriptor_response().file_descriptor_proto_size(), 0);
+  stream->WritesDone();
+  EXPECT_TRUE(stream->Finish().ok());
+}
+
+}  // namespace
+}  // namespace symscan

@@ -1,0 +1,59 @@
+// ServerConfig precedence (defaults < file < environment < flags) and named errors.
+#include "server/config/server_config.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace symscan::server {
+namespace {
+
+TEST(ServerConfigTest, DefaultsAreValid) {
+  auto c = LoadServerConfig({}, {});
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_EQ(c->listen, "127.0.0.1:50051");
+  EXPECT_EQ(c->workers, 1);
+  EXPECT_EQ(c->queue_bound, 1000u);
+  EXPECT_TRUE(c->token.empty());
+}
+
+TEST(ServerConfigTest, FlagsBeatEnvironmentWhichBeatsTheFile) {
+  const auto path = std::filesystem::temp_directory_path() / ("symscan_cfg_" + std::to_string(::getpid()) + ".conf");
+  {
+    std::ofstream f(path);
+    f << "# comment\nworkers = 3\nqueue_bound = 7\ndata-dir = /from/file\nlisten = 0.0.0.0:1\n";
+  }
+  auto c = LoadServerConfig({"--config", path.string(), "--listen", "127.0.0.1:0"},
+                            {{"SYMSCAN_QUEUE_BOUND", "9"}, {"SYMSCAN_LISTEN", "1.2.3.4:5"}});
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_EQ(c->workers, 3);            // file
+  EXPECT_EQ(c->queue_bound, 9u);       // env over file
+  EXPECT_EQ(c->data_dir, "/from/file");
+  EXPECT_EQ(c->listen, "127.0.0.1:0"); // flag over env
+  std::filesystem::remove(path);
+}
+
+TEST(ServerConfigTest, BadValuesAreNamed) {
+  auto bad_flag = LoadServerConfig({"--workers", "many"}, {});
+  ASSERT_FALSE(bad_flag.ok());
+  EXPECT_NE(bad_flag.status().message().find("workers"), std::string::npos);
+  auto unknown = LoadServerConfig({"--no-such-flag", "1"}, {});
+  EXPECT_NE(unknown.status().message().find("--no-such-flag"), std::string::npos);
+  auto env = LoadServerConfig({}, {{"SYMSCAN_RETENTION_HOURS", "-1"}});
+  ASSERT_FALSE(env.ok());
+  EXPECT_NE(env.status().message().find("retention-hours"), std::string::npos);
+  auto missing = LoadServerConfig({"--config", "/no/such/file.conf"}, {});
+  EXPECT_EQ(missing.status().code(), StatusCode::kNotFound);
+  EXPECT_FALSE(LoadServerConfig({"--listen"}, {}).ok());
+}
+
+TEST(ServerConfigTest, HelpListsEveryOption) {
+  const std::string h = ServerConfigHelp();
+  for (const char* name : {"--listen", "--data-dir", "--data-root", "--queue-bound", "--max-upload-bytes", "--max-points",
+                           "--retention-hours", "--token", "--workers", "--threads-per-job", "--grace-seconds"})
+    EXPECT_NE(h.find(name), std::string::npos) << name;
+}
+
+}  // namespace
+}  // namespace symscan::server
