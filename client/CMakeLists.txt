@@ -16,3 +16,4 @@ target_link_libraries(symscan_cli_lib PUBLIC symscan_engine symscan_sdk)
 
 add_executable(symscan cli/main.cpp)
 target_link_libraries(symscan PRIVATE symscan_cli_lib)
+add_subdirectory(python)

@@ -85,3 +85,20 @@ target_link_libraries(service_test PRIVATE symscan_sdk symscan_engine symscan_te
 target_compile_definitions(service_test PRIVATE SYMSCAN_SERVER_PATH="$<TARGET_FILE:symscan-server>")
 add_dependencies(service_test symscan-server)
 gtest_discover_tests(service_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+add_executable(cli_remote_test client/cli/remote_commands_test.cpp support/server_process.cpp)
+target_link_libraries(cli_remote_test PRIVATE symscan_engine symscan_testing GTest::gtest_main)
+target_compile_definitions(cli_remote_test PRIVATE SYMSCAN_SERVER_PATH="$<TARGET_FILE:symscan-server>"
+                                                   SYMSCAN_CLI_PATH="$<TARGET_FILE:symscan>")
+add_dependencies(cli_remote_test symscan-server symscan)
+gtest_discover_tests(cli_remote_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# The Python example client, on Debian's interpreter (it sees python3-grpcio).
+if(TARGET symscan_python_stubs AND EXISTS /usr/bin/python3)
+  add_executable(symscan_write_glyph_plate support/write_glyph_plate_main.cpp)
+  target_link_libraries(symscan_write_glyph_plate PRIVATE symscan_engine symscan_testing)
+  add_test(NAME python_client_test
+           COMMAND ${CMAKE_COMMAND} -E env PYTHONDONTWRITEBYTECODE=1 /bin/sh -c
+                   "$<TARGET_FILE:symscan_write_glyph_plate> python_plate.ply && /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/client/python/symscan_client_test.py $<TARGET_FILE:symscan-server> ${SYMSCAN_PYTHON_GEN} python_plate.ply ${CMAKE_SOURCE_DIR}")
+  set_tests_properties(python_client_test PROPERTIES TIMEOUT 600)
+endif()

@@ -1,0 +1,90 @@
+#!/usr/bin/python3
+"""The Python example client (client/python/symscan_client.py) against a real symscan-server:
+health, resumable upload, submit, watch, structured results and the files view."""
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+
+SERVER, GEN, SCAN, SOURCE = sys.argv[1:5]
+sys.path.insert(0, os.path.join(SOURCE, "client/python"))
+import symscan_client  # noqa: E402
+
+
+class PythonClientTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.mkdtemp(prefix="symscan_py_")
+        port_file = os.path.join(cls.tmp, "port")
+        cls.log = open(os.path.join(cls.tmp, "server.log"), "w")
+        cls.proc = subprocess.Popen([SERVER, "--listen", "127.0.0.1:0", "--data-dir", os.path.join(cls.tmp, "data"),
+                                     "--port-file", port_file], stdout=cls.log, stderr=cls.log)
+        deadline = time.time() + 60
+        while not (os.path.exists(port_file) and open(port_file).read().strip()):
+            if time.time() > deadline or cls.proc.poll() is not None:
+                raise RuntimeError("symscan-server did not start")
+            time.sleep(0.05)
+        cls.client = symscan_client.Client("127.0.0.1:" + open(port_file).read().strip(), GEN)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.proc.send_signal(signal.SIGTERM)
+        cls.proc.wait(timeout=60)
+        cls.log.close()
+        shutil.rmtree(cls.tmp)
+
+    def test_health(self):
+        self.assertEqual(self.client.health(), "SERVING")
+        self.assertEqual(self.client.health("symscan.v1.Symscan"), "SERVING")
+
+    def test_upload_submit_watch_results(self):
+        up = self.client.upload(SCAN)
+        self.assertEqual(up.committed_size, os.path.getsize(SCAN))
+        self.assertEqual(len(up.sha256), 64)
+        job = self.client.submit(up.upload_id, seed=2)
+        events = []
+        final = self.client.watch(job.id, events.append)
+        self.assertEqual(final.state, self.client.pb.JOB_STATE_SUCCEEDED, final.error.message)
+        self.assertTrue(any(e.HasField("stage") for e in events))
+        r = self.client.structured_results(job.id)
+        m = r["manifest"]
+        self.assertGreater(m.symmetries, 0)
+        self.assertEqual(len(r["labels"]["symmetry"]), m.labelled_points)
+        self.assertEqual(len(r["labels"]["positions"]), 3 * m.labelled_points)
+        self.assertEqual(sum(len(v) for v in r["instances"].values()), m.instances)
+        for sym, pts in r["urshapes"].items():
+            labelled = sum(1 for s, i in zip(r["labels"]["symmetry"], r["labels"]["instance"]) if s == sym and i == 0)
+            self.assertGreater(len(pts) // 3, 0)
+            self.assertGreater(labelled, 0)
+        out = os.path.join(self.tmp, "files")
+        manifest = self.client.fetch_files(job.id, out)
+        self.assertIn("result.json", os.listdir(out))
+        self.assertEqual(sorted(os.listdir(out)), sorted(f.name for f in manifest.files))
+
+    def test_resumed_upload(self):
+        data = open(SCAN, "rb").read()
+        part = os.path.join(self.tmp, "part.ply")
+        # A first stream that stops half-way (only the first chunks were sent) ...
+        with open(part, "wb") as f:
+            f.write(data)
+        pb = self.client.pb
+
+        def first_half():
+            yield pb.UploadScanRequest(start=pb.UploadStart(upload_id="u-py-resume", file_name="part.ply",
+                                                            total_size=len(data)))
+            yield pb.UploadScanRequest(chunk=pb.UploadChunk(offset=0, data=data[:symscan_client.CHUNK]))
+
+        self.client.stub.UploadScan(first_half())
+        q = self.client.stub.QueryUpload(pb.QueryUploadRequest(upload_id="u-py-resume"))
+        self.assertEqual(q.committed_offset, symscan_client.CHUNK)
+        # ... resumes where the server committed.
+        done = self.client.upload(part, upload_id="u-py-resume")
+        self.assertEqual(done.committed_size, len(data))
+
+
+if __name__ == "__main__":
+    unittest.main(argv=[sys.argv[0], "-v"])
