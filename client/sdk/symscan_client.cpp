@@ -94,6 +94,8 @@ absl::StatusOr<std::unique_ptr<Client>> Client::Connect(const ClientOptions& opt
   args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 10000);
   args.SetInt(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 0);
   args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 2000);
+  // Result chunks are up to 1 MiB: let a few be in flight per stream.
+  args.SetInt(GRPC_ARG_HTTP2_STREAM_LOOKAHEAD_BYTES, 8 << 20);
   auto channel = grpc::CreateCustomChannel(options.server, grpc::InsecureChannelCredentials(), args);
   return std::unique_ptr<Client>(new Client(options, std::move(channel)));
 }
@@ -181,16 +183,17 @@ absl::StatusOr<v1::UploadScanResponse> Client::Upload(const std::string& path,
     req.mutable_start()->set_file_name(name);
     req.mutable_start()->set_total_size(size);
     bool ok = w->Write(req);
-    std::string buf(options_.chunk_bytes, '\0');
     in.clear();
     in.seekg(static_cast<std::streamoff>(committed));
+    // One message reused for every chunk: the file is read straight into its buffer.
+    v1::UploadScanRequest c;
+    std::string& buf = *c.mutable_chunk()->mutable_data();
     for (std::uint64_t off = committed; ok && off < size;) {
       const std::uint64_t n = std::min<std::uint64_t>(options_.chunk_bytes, size - off);
+      buf.resize(n);
       in.read(buf.data(), static_cast<std::streamsize>(n));
       if (static_cast<std::uint64_t>(in.gcount()) != n) return absl::DataLossError(path + " changed while uploading");
-      v1::UploadScanRequest c;
       c.mutable_chunk()->set_offset(off);
-      c.mutable_chunk()->set_data(buf.data(), n);
       ok = w->Write(c);
       off += n;
       if (ok && on_progress) on_progress(off, size);

@@ -51,6 +51,8 @@ StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(const ServerConfig& config
   // Long WatchJob / StreamResults streams: accept the client's keepalive pings (PITFALLS.md).
   builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 10000);
   builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+  // Uploads arrive in 1 MiB messages: let a few be in flight per stream.
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_STREAM_LOOKAHEAD_BYTES, 8 << 20);
   app->server_ = builder.BuildAndStart();
   if (!app->server_ || app->port_ == 0) return FailedPreconditionError("listen: cannot serve on " + config.listen);
   auto* health = app->server_->GetHealthCheckService();

@@ -14,6 +14,7 @@ grpc::Status ToGrpcStatus(const Status& status) {
     case StatusCode::kNotFound: c = grpc::StatusCode::NOT_FOUND; break;
     case StatusCode::kResourceExhausted: c = grpc::StatusCode::RESOURCE_EXHAUSTED; break;
     case StatusCode::kFailedPrecondition: c = grpc::StatusCode::FAILED_PRECONDITION; break;
+    case StatusCode::kAborted: c = grpc::StatusCode::ABORTED; break;
     case StatusCode::kUnimplemented: c = grpc::StatusCode::UNIMPLEMENTED; break;
     case StatusCode::kInternal: c = grpc::StatusCode::INTERNAL; break;
     case StatusCode::kDataLoss: c = grpc::StatusCode::DATA_LOSS; break;

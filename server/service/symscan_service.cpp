@@ -79,42 +79,56 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadScanRequest
   }
 
   void OnReadDone(bool ok) override {
-    if (!ok) {
-      // The client half-closed (or vanished) without UploadFinish: what is committed stays,
-      // and the response tells it where to resume.
-      if (!upload_) Finish(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "UploadScan: the stream ended before UploadStart"));
-      else Finish(grpc::Status::OK);
-      return;
-    }
     life_.AddTask();
-    svc_.pool().Post([this] {
-      const Status s = Guarded([this] { return Handle(); });
-      if (!s.ok()) {
-        if (upload_) spdlog::warn("upload={} event=refused error=\"{}\"", upload_->id, s.ToString());
-        Finish(ToGrpcStatus(s));
-      } else if (finished_) {
-        spdlog::info("upload={} event=complete bytes={} sha256={}", upload_->id, upload_->committed, upload_->sha256);
-        Finish(grpc::Status::OK);
+    svc_.pool().Post([this, ok] {
+      if (!ok) {
+        // The client half-closed (or vanished) without UploadFinish: what was written is
+        // synced and committed, and the response says where to resume.
+        if (!session_) {
+          Finish(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "UploadScan: the stream ended before UploadStart"));
+        } else {
+          const Status s = Guarded([this] { return session_->Sync(); });
+          FillResponse();
+          Finish(ToGrpcStatus(s));
+        }
       } else {
-        StartRead(&request_);
+        const Status s = Guarded([this] { return Handle(); });
+        if (!s.ok()) {
+          if (session_) {
+            spdlog::warn("upload={} event=refused error=\"{}\"", session_->record().id, s.ToString());
+            (void)session_->Sync();
+          }
+          Finish(ToGrpcStatus(s));
+        } else if (finished_) {
+          spdlog::info("upload={} event=complete bytes={} sha256={}", session_->record().id, session_->written(),
+                       session_->record().sha256);
+          Finish(grpc::Status::OK);
+        } else {
+          StartRead(&request_);
+        }
       }
       if (life_.TaskDone()) delete this;
     });
   }
 
   void OnDone() override {
-    if (upload_) svc_.uploads().Release(upload_->id);
     if (life_.Done()) delete this;
   }
 
  private:
+  void FillResponse() {
+    response_->set_upload_id(session_->record().id);
+    response_->set_committed_size(session_->record().committed);
+    response_->set_sha256(session_->record().sha256);
+  }
+
   Status Handle() {
     switch (request_.kind_case()) {
       case v1::UploadScanRequest::kStart: {
-        if (upload_) return InvalidArgumentError("UploadScan: start sent twice");
+        if (session_) return InvalidArgumentError("UploadScan: start sent twice");
         const v1::UploadStart& st = request_.start();
         bool resumed = false;
-        StatusOr<UploadRecord> u = NotFoundError("");
+        StatusOr<std::unique_ptr<UploadSession>> u = NotFoundError("");
         if (!st.upload_id().empty()) {
           u = svc_.uploads().Resume(st.upload_id());
           resumed = u.ok();
@@ -122,40 +136,39 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadScanRequest
         if (!u.ok() && u.status().code() == StatusCode::kNotFound)
           u = svc_.uploads().Start(st.upload_id(), st.file_name(), st.total_size(), NowMs());
         if (!u.ok()) return u.status();
-        upload_ = std::move(u).value();
-        if (resumed && st.total_size() != upload_->total_size)
+        session_ = std::move(u).value();
+        const UploadRecord& r = session_->record();
+        if (resumed && st.total_size() != r.total_size)
           return FailedPreconditionError("start.total_size " + std::to_string(st.total_size()) + " differs from upload " +
-                                         upload_->id + "'s " + std::to_string(upload_->total_size) + " bytes");
-        spdlog::info("upload={} event={} file={} size={} committed={}", upload_->id, resumed ? "resume" : "start",
-                     upload_->file_name, upload_->total_size, upload_->committed);
+                                         r.id + "'s " + std::to_string(r.total_size) + " bytes");
+        spdlog::info("upload={} event={} file={} size={} committed={}", r.id, resumed ? "resume" : "start", r.file_name,
+                     r.total_size, r.committed);
         break;
       }
       case v1::UploadScanRequest::kChunk: {
-        if (!upload_) return InvalidArgumentError("UploadScan: the first message must be start");
+        if (!session_) return InvalidArgumentError("UploadScan: the first message must be start");
         const std::string& data = request_.chunk().data();
         if (data.size() > kMaxChunkBytes)
           return InvalidArgumentError("chunk.data has " + std::to_string(data.size()) + " bytes; at most 1048576 per chunk");
-        SYMSCAN_RETURN_IF_ERROR(svc_.uploads().Append(*upload_, request_.chunk().offset(), data));
+        SYMSCAN_RETURN_IF_ERROR(session_->Append(request_.chunk().offset(), data));
         break;
       }
       case v1::UploadScanRequest::kFinish:
-        if (!upload_) return InvalidArgumentError("UploadScan: the first message must be start");
-        SYMSCAN_RETURN_IF_ERROR(svc_.uploads().Finish(*upload_, request_.finish().sha256()));
+        if (!session_) return InvalidArgumentError("UploadScan: the first message must be start");
+        SYMSCAN_RETURN_IF_ERROR(session_->Finish(request_.finish().sha256()));
         finished_ = true;
         break;
       default:
         return InvalidArgumentError("UploadScan: empty message (set start, chunk or finish)");
     }
-    response_->set_upload_id(upload_->id);
-    response_->set_committed_size(upload_->committed);
-    response_->set_sha256(upload_->sha256);
+    FillResponse();
     return Status::Ok();
   }
 
   SymscanService& svc_;
   v1::UploadScanResponse* response_;
   v1::UploadScanRequest request_;
-  std::optional<UploadRecord> upload_;  // touched only by the one task or read in flight
+  std::unique_ptr<UploadSession> session_;  // touched only by the one task or read in flight
   bool finished_ = false;
   Lifetime life_;
 };

@@ -1,16 +1,14 @@
 #include "server/uploads/upload_files.h"
 
-#include "server/util/sha256.h"
-
 #include <fcntl.h>
 #include <unistd.h>
 
 #include <cctype>
 #include <cerrno>
 #include <cstring>
-#include <memory>
 #include <random>
-#include <vector>
+
+#include <spdlog/spdlog.h>
 
 namespace symscan::server {
 namespace {
@@ -23,13 +21,6 @@ std::string NewUploadId() {
   std::snprintf(buf, sizeof buf, "u-%016llx", static_cast<unsigned long long>(rng()));
   return buf;
 }
-
-struct Fd {
-  int fd = -1;
-  ~Fd() {
-    if (fd >= 0) ::close(fd);
-  }
-};
 
 Status Errno(const std::string& what, const std::string& path) {
   const int e = errno;
@@ -57,8 +48,8 @@ void UploadFiles::Release(const std::string& id) {
   busy_.erase(id);
 }
 
-StatusOr<UploadRecord> UploadFiles::Start(const std::string& id, const std::string& file_name, std::uint64_t total_size,
-                                          std::int64_t now_ms) {
+StatusOr<std::unique_ptr<UploadSession>> UploadFiles::Start(const std::string& id, const std::string& file_name,
+                                                            std::uint64_t total_size, std::int64_t now_ms) {
   if (id.size() > 64) return InvalidArgumentError("start.upload_id is longer than 64 characters");
   for (char ch : id)
     if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-' && ch != '_')
@@ -74,72 +65,96 @@ StatusOr<UploadRecord> UploadFiles::Start(const std::string& id, const std::stri
   u.file_name = file_name;
   u.total_size = total_size;
   u.create_time_ms = now_ms;
-  {
-    const std::string path = DataPath(u);
-    Fd f{::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644)};
-    if (f.fd < 0) return Errno("UploadScan: cannot create", path);
+  if (!Acquire(u.id)) return AbortedError("upload " + u.id + " is being written by another stream; retry");
+  const std::string path = DataPath(u);
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    Release(u.id);
+    return Errno("UploadScan: cannot create", path);
   }
+  std::unique_ptr<UploadSession> s(new UploadSession(*this, u, fd));
   SYMSCAN_RETURN_IF_ERROR(store_.CreateUpload(u));
-  Acquire(u.id);
-  return u;
+  return s;
 }
 
-StatusOr<UploadRecord> UploadFiles::Resume(const std::string& id) {
+StatusOr<std::unique_ptr<UploadSession>> UploadFiles::Resume(const std::string& id) {
   SYMSCAN_ASSIGN_OR_RETURN(UploadRecord u, store_.GetUpload(id));
   if (u.complete) return FailedPreconditionError("upload " + id + " is already complete");
-  if (!Acquire(id)) return FailedPreconditionError("upload " + id + " is being written by another stream");
+  if (!Acquire(id)) return AbortedError("upload " + id + " is being written by another stream; retry");
   const std::string path = DataPath(u);
-  // Bytes past the committed offset were never acknowledged: drop them.
-  if (::truncate(path.c_str(), static_cast<off_t>(u.committed)) != 0) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC);
+  if (fd < 0) {
     Release(id);
-    return Errno("UploadScan: cannot truncate", path);
+    return Errno("UploadScan: cannot open", path);
   }
-  return u;
+  std::unique_ptr<UploadSession> s(new UploadSession(*this, u, fd));
+  // Bytes past the committed offset were never acknowledged: drop them.
+  if (::ftruncate(fd, static_cast<off_t>(u.committed)) != 0) return Errno("UploadScan: cannot truncate", path);
+  SYMSCAN_RETURN_IF_ERROR(s->hash_.UpdateFromFile(path, u.committed));
+  s->written_ = u.committed;
+  return s;
 }
 
-Status UploadFiles::Append(UploadRecord& u, std::uint64_t offset, std::string_view data) {
-  if (offset != u.committed)
-    return FailedPreconditionError("chunk.offset " + std::to_string(offset) + " != committed offset " +
-                                   std::to_string(u.committed) + " of upload " + u.id + " (QueryUpload, then resume there)");
-  if (u.committed + data.size() > u.total_size)
-    return ResourceExhaustedError("upload " + u.id + " passes its declared size of " + std::to_string(u.total_size) + " bytes");
-  if (u.committed + data.size() > max_size_)
-    return ResourceExhaustedError("upload " + u.id + " passes the server's limit of " + std::to_string(max_size_) + " bytes");
-  const std::string path = DataPath(u);
-  Fd f{::open(path.c_str(), O_WRONLY | O_CLOEXEC)};
-  if (f.fd < 0) return Errno("UploadScan: cannot open", path);
+UploadSession::~UploadSession() {
+  if (written_ > record_.committed && !record_.complete) {
+    if (Status s = Sync(); !s.ok()) spdlog::warn("upload={} event=sync_failed error=\"{}\"", record_.id, s.ToString());
+  }
+  ::close(fd_);
+  files_.Release(record_.id);
+}
+
+Status UploadSession::Append(std::uint64_t offset, std::string_view data) {
+  if (offset != written_)
+    return FailedPreconditionError("chunk.offset " + std::to_string(offset) + " != next offset " + std::to_string(written_) +
+                                   " of upload " + record_.id + " (QueryUpload, then resume at the committed offset)");
+  if (written_ + data.size() > record_.total_size)
+    return ResourceExhaustedError("upload " + record_.id + " passes its declared size of " +
+                                  std::to_string(record_.total_size) + " bytes");
+  if (written_ + data.size() > files_.max_size_)
+    return ResourceExhaustedError("upload " + record_.id + " passes the server's limit of " + std::to_string(files_.max_size_) +
+                                  " bytes");
   std::size_t done = 0;
   while (done < data.size()) {
-    const ssize_t w = ::pwrite(f.fd, data.data() + done, data.size() - done, static_cast<off_t>(offset + done));
+    const ssize_t w = ::pwrite(fd_, data.data() + done, data.size() - done, static_cast<off_t>(offset + done));
     if (w < 0) {
       if (errno == EINTR) continue;
-      return Errno("UploadScan: write error on", path);
+      return Errno("UploadScan: write error on", files_.DataPath(record_));
     }
     done += static_cast<std::size_t>(w);
   }
-  if (::fdatasync(f.fd) != 0) return Errno("UploadScan: fdatasync failed on", path);
-  SYMSCAN_RETURN_IF_ERROR(store_.SetUploadCommitted(u.id, u.committed + data.size()));
-  u.committed += data.size();
+  hash_.Update(data);
+  written_ += data.size();
+  if (written_ - record_.committed >= files_.sync_bytes_) return Sync();
   return Status::Ok();
 }
 
-Status UploadFiles::Finish(UploadRecord& u, const std::string& sha256) {
-  if (u.committed != u.total_size)
-    return FailedPreconditionError("upload " + u.id + " has " + std::to_string(u.committed) + " of " +
-                                   std::to_string(u.total_size) + " bytes; send the rest before finish");
-  SYMSCAN_ASSIGN_OR_RETURN(std::string actual, Sha256File(DataPath(u)));
+Status UploadSession::Sync() {
+  if (written_ == record_.committed) return Status::Ok();
+  if (::fdatasync(fd_) != 0) return Errno("UploadScan: fdatasync failed on", files_.DataPath(record_));
+  SYMSCAN_RETURN_IF_ERROR(files_.store_.SetUploadCommitted(record_.id, written_));
+  record_.committed = written_;
+  return Status::Ok();
+}
+
+Status UploadSession::Finish(const std::string& sha256) {
+  if (written_ != record_.total_size)
+    return FailedPreconditionError("upload " + record_.id + " has " + std::to_string(written_) + " of " +
+                                   std::to_string(record_.total_size) + " bytes; send the rest before finish");
+  SYMSCAN_RETURN_IF_ERROR(Sync());
+  const std::string actual = hash_.HexDigest();
   if (actual != sha256) {
     // The bytes are wrong somewhere; keeping them would only resume a corrupt file.
-    if (::truncate(DataPath(u).c_str(), 0) == 0) {
-      SYMSCAN_RETURN_IF_ERROR(store_.SetUploadCommitted(u.id, 0));
-      u.committed = 0;
+    if (::ftruncate(fd_, 0) == 0) {
+      SYMSCAN_RETURN_IF_ERROR(files_.store_.SetUploadCommitted(record_.id, 0));
+      record_.committed = 0;
+      written_ = 0;
     }
     return InvalidArgumentError("finish.sha256 " + sha256 + " does not match the uploaded bytes (sha256 " + actual +
-                                "); upload " + u.id + " was reset to empty");
+                                "); upload " + record_.id + " was reset to empty");
   }
-  SYMSCAN_RETURN_IF_ERROR(store_.CompleteUpload(u.id, actual));
-  u.complete = true;
-  u.sha256 = actual;
+  SYMSCAN_RETURN_IF_ERROR(files_.store_.CompleteUpload(record_.id, actual));
+  record_.complete = true;
+  record_.sha256 = actual;
   return Status::Ok();
 }
 

@@ -1,40 +1,65 @@
-// UploadFiles: the bytes of resumable uploads (google.bytestream pattern). The committed
-// size of an upload lives in the JobStore and only moves after the bytes are fsynced, so after a crash or a broken connection the client resumes at the committed
-// offset (QueryUpload) and nothing acknowledged is lost.
+// UploadFiles: the bytes of resumable uploads (google.bytestream pattern). Each upload is one
+// file DIR/<id>.<ext>; its committed size lives in the JobStore and only moves after the bytes
+// below it are fsynced, so after a crash or a broken connection the client resumes at the
+// committed offset (QueryUpload) and nothing acknowledged is lost. To keep fsyncs off the
+// per-chunk path, a session syncs and commits every `sync_bytes` and when it ends.
 //
-// Thread-safety: calls for different uploads may run concurrently; one upload is driven by
-// one stream at a time (a second stream on the same upload gets FAILED_PRECONDITION).
+// Thread-safety: sessions of different uploads may run concurrently; an upload has at most
+// one session at a time (a second gets ABORTED). A session is used by one thread
+// at a time.
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <mutex>
 #include <set>
 #include <string>
 #include <string_view>
 
 #include "server/store/job_store.h"
+#include "server/util/sha256.h"
 
 namespace symscan::server {
 
+class UploadFiles;
+
+class UploadSession {
+ public:
+  ~UploadSession();  // syncs and commits what was written (best effort), releases the upload
+  const UploadRecord& record() const { return record_; }
+  // Bytes written by this session, fsynced or not.
+  std::uint64_t written() const { return written_; }
+  // Appends at `offset`, which must equal written(). RESOURCE_EXHAUSTED when the data would
+  // pass the declared size or the server limit.
+  Status Append(std::uint64_t offset, std::string_view data);
+  // fdatasync, then moves the committed offset to written().
+  Status Sync();
+  // Syncs, checks the whole file against `sha256` (lower-case hex) and marks the upload
+  // complete. A mismatch is INVALID_ARGUMENT and resets the upload to empty.
+  Status Finish(const std::string& sha256);
+
+ private:
+  friend class UploadFiles;
+  UploadSession(UploadFiles& files, UploadRecord record, int fd) : files_(files), record_(std::move(record)), fd_(fd) {}
+  UploadFiles& files_;
+  UploadRecord record_;
+  int fd_;
+  std::uint64_t written_ = 0;
+  Sha256Hasher hash_;
+};
+
 class UploadFiles {
  public:
-  UploadFiles(std::string dir, JobStore& store, std::uint64_t max_size) : dir_(std::move(dir)), store_(store), max_size_(max_size) {}
+  UploadFiles(std::string dir, JobStore& store, std::uint64_t max_size, std::uint64_t sync_bytes = 8 << 20)
+      : dir_(std::move(dir)), store_(store), max_size_(max_size), sync_bytes_(sync_bytes) {}
 
   // A new upload with the client's `id` (empty: one is generated). INVALID_ARGUMENT for a bad
   // id or a file name with a path or without an extension; RESOURCE_EXHAUSTED above the
   // size limit.
-  StatusOr<UploadRecord> Start(const std::string& id, const std::string& file_name, std::uint64_t total_size,
-                               std::int64_t now_ms);
-  // Re-opens an incomplete upload at its committed offset (bytes past it are discarded) and
-  // marks it busy until Release().
-  StatusOr<UploadRecord> Resume(const std::string& id);
-  void Release(const std::string& id);
-  // Appends at `offset`, which must equal the committed size; fsyncs, then commits.
-  // RESOURCE_EXHAUSTED when the data would pass the declared size or the server limit.
-  Status Append(UploadRecord& upload, std::uint64_t offset, std::string_view data);
-  // Verifies the whole file against `sha256` (lower-case hex) and marks the upload complete.
-  // A mismatch is INVALID_ARGUMENT and resets the upload to empty.
-  Status Finish(UploadRecord& upload, const std::string& sha256);
+  StatusOr<std::unique_ptr<UploadSession>> Start(const std::string& id, const std::string& file_name,
+                                                 std::uint64_t total_size, std::int64_t now_ms);
+  // Re-opens an incomplete upload at its committed offset (bytes past it are discarded).
+  StatusOr<std::unique_ptr<UploadSession>> Resume(const std::string& id);
 
   // DIR/<id>.<extension of the file name>: the extension selects the reader (.xyz and .csv
   // have no magic bytes).
@@ -42,13 +67,16 @@ class UploadFiles {
   std::uint64_t max_size() const { return max_size_; }
 
  private:
+  friend class UploadSession;
   bool Acquire(const std::string& id);
+  void Release(const std::string& id);
 
   const std::string dir_;
   JobStore& store_;
   const std::uint64_t max_size_;
+  const std::uint64_t sync_bytes_;
   std::mutex mu_;
-  std::set<std::string> busy_;  // guarded by mu_: uploads with a stream attached
+  std::set<std::string> busy_;  // guarded by mu_: uploads with a session
 };
 
 }  // namespace symscan::server

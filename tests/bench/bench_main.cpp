@@ -7,17 +7,22 @@ namespace symscan::bench {
 int RunFeaturesBench(const std::vector<std::string>& args);
 int RunGenerate(const std::vector<std::string>& args);
 int RunDetectBench(const std::vector<std::string>& args);
+int RunServiceBench(const std::vector<std::string>& args);
 }
 
 int main(int argc, char** argv) {
   const std::string cmd = argc > 1 ? argv[1] : "";
   if (cmd == "generate") return symscan::bench::RunGenerate(std::vector<std::string>(argv + 2, argv + argc));
   if (cmd == "detect") return symscan::bench::RunDetectBench(std::vector<std::string>(argv + 2, argv + argc));
+  if (cmd == "service") return symscan::bench::RunServiceBench(std::vector<std::string>(argv + 2, argv + argc));
   if (cmd == "features") return symscan::bench::RunFeaturesBench(std::vector<std::string>(argv + 2, argv + argc));
   std::fprintf(stderr,
                "usage: symscan-bench generate facade --out FILE.ply [--points N] [--noise M] [--seed S]\n"
                "       symscan-bench detect [--sizes 1000000,8000000] [--threads N] [--min-match-score S] [FILE...]\n"
                "       symscan-bench features [--points N] [--threads N] [--k K] [--repeat R] [--out DIR] [FILE...]\n"
+               "       symscan-bench service [--upload-mb N] [--clients N] [--fetch-repeat R]\n"
+               "  service: upload and result-stream MB/s vs raw loopback copies; N concurrent clients\n"
+               "  submitting and fetching a job each (exactly-once check, SubmitJob/GetJob p50/p99).\n"
                "  Generates an N-point facade scan (default 1000000) and prints, side by side,\n"
                "  our normal estimation vs PCL NormalEstimationOMP (same k, medians of R runs, ratio),\n"
                "  seconds per features stage and peak memory; then the same stages for each FILE.\n");

@@ -26,6 +26,7 @@ class ServerProcess {
   // (the process is then killed).
   int Terminate(int timeout_ms);
   bool running() const { return pid_ > 0; }
+  int pid() const { return pid_; }
   std::string Log() const;
 
  private:
