@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # symscan developer entry point. Each command starts from nothing on Debian 12:
-#   ./dev.sh demo    install dependencies, build, run symmetry detection and feature extraction on generated scans
+#   ./dev.sh demo    install dependencies, build, start symscan-server (embedded SQLite store), upload a
+#                    generated scan, run detection on the server and download the results to out/demo/
 #   ./dev.sh test    install dependencies, build, run every test and a short fuzz run
-#   ./dev.sh bench   install dependencies, build, run the benchmarks (1M-point facade + real data)
+#   ./dev.sh serve   install dependencies, build, run symscan-server on 127.0.0.1:50051 (data in ./symscan-data)
+#   ./dev.sh bench   install dependencies, build, run the benchmarks (features, detection, service)
 #   ./dev.sh fuzz [SECONDS]   libFuzzer run of every parser (default 20 s each)
 #   ./dev.sh data    download the public test scans (Debian packages) into build/data
 set -euo pipefail
@@ -15,7 +17,8 @@ PACKAGES=(cmake ninja-build g++ clang libclang-rt-14-dev pkg-config ccache git c
   libeigen3-dev libtbb-dev libspdlog-dev libnanoflann-dev zlib1g-dev
   libpcl-dev libopenvdb-dev libboost-iostreams-dev
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
-  libgtest-dev libgmock-dev libbenchmark-dev libsqlite3-dev)
+  libgtest-dev libgmock-dev libbenchmark-dev libsqlite3-dev libssl-dev libabsl-dev
+  python3 python3-grpcio python3-protobuf)
 
 log() { printf '\033[1m== %s\033[0m\n' "$*" >&2; }
 
@@ -87,25 +90,44 @@ demo() {
   deps
   build
   local out="$ROOT/out/demo"
+  rm -rf "$out/server-data" "$out/detect"
   mkdir -p "$out"
+  log "starting symscan-server (embedded SQLite store in $out/server-data)"
+  "$BUILD/server/symscan-server" --listen 127.0.0.1:0 --data-dir "$out/server-data" --port-file "$out/server.port" \
+    > "$out/server.log" 2>&1 &
+  local pid=$!
+  trap 'kill -TERM '"$pid"' 2>/dev/null; wait '"$pid"' 2>/dev/null || true' EXIT
+  for _ in $(seq 1 300); do [ -s "$out/server.port" ] && break; sleep 0.1; done
+  [ -s "$out/server.port" ] || { cat "$out/server.log" >&2; echo "symscan-server did not start" >&2; exit 1; }
+  export SYMSCAN_SERVER="127.0.0.1:$(cat "$out/server.port")"
+  "$BUILD/client/symscan" health
   log "generating a plate with 8 raised glyphs (2 shapes, mirrored copies, a hole), 190,000 points"
   "$BUILD/tests/bench/symscan-bench" generate glyphs --noise 0.002 --out "$out/glyphs.ply"
-  log "symscan detect $out/glyphs.ply --out $out/detect --reconstruct"
-  "$BUILD/client/symscan" detect "$out/glyphs.ply" --out "$out/detect" --seed 1 --reconstruct
+  log "symscan submit $out/glyphs.ply --reconstruct   (upload, then detection on the server)"
+  local job
+  job=$("$BUILD/client/symscan" submit "$out/glyphs.ply" --seed 1 --reconstruct)
+  log "symscan watch $job"
+  "$BUILD/client/symscan" watch "$job"
+  log "symscan results $job --out $out/detect"
+  "$BUILD/client/symscan" results "$job" --out "$out/detect"
+  "$BUILD/client/symscan" status "$job"
   "$BUILD/client/symscan" render "$out/detect/labels.ply" --color-by instance --view top --out "$out/detect/labels.png"
-  log "generating a 300,000-point scanner-like facade; symscan features"
-  "$BUILD/tests/bench/symscan-bench" generate facade --points 300000 --out "$out/facade.ply"
-  "$BUILD/client/symscan" features "$out/facade.ply" --out "$out/features" --seed 1 --quiet
-  "$BUILD/client/symscan" render "$out/facade.ply" "$out/features/lines.ply" --out "$out/features/lines.png"
-  log "results: $out/detect (result.json, labels.ply, urshape_*.ply, reconstructed.ply, labels.png) and $out/features"
+  log "results: $out/detect (result.json, labels.ply, urshape_*.ply, reconstructed.ply, labels.png); server log $out/server.log"
+}
+
+serve() {
+  deps
+  build
+  log "symscan-server on ${SYMSCAN_LISTEN:-127.0.0.1:50051}, data in ${SYMSCAN_DATA_DIR:-$ROOT/symscan-data} (Ctrl-C stops it)"
+  exec "$BUILD/server/symscan-server" --listen "${SYMSCAN_LISTEN:-127.0.0.1:50051}" --data-dir "${SYMSCAN_DATA_DIR:-$ROOT/symscan-data}"
 }
 
 run_tests() {
   deps
   build
-  SYMSCAN_DATA_DIR=$(data) || SYMSCAN_DATA_DIR=""
-  export SYMSCAN_DATA_DIR
-  log "running tests (real data: ${SYMSCAN_DATA_DIR:-none})"
+  SYMSCAN_TEST_DATA=$(data) || SYMSCAN_TEST_DATA=""
+  export SYMSCAN_TEST_DATA
+  log "running tests (real data: ${SYMSCAN_TEST_DATA:-none})"
   (cd "$BUILD" && ctest --output-on-failure -j "$JOBS" --timeout 900)
   fuzz "${SYMSCAN_FUZZ_SECONDS:-15}"
   log "all tests passed"
@@ -118,13 +140,16 @@ bench() {
   d=$(data)
   "$BUILD/tests/bench/symscan-bench" features --points "${SYMSCAN_BENCH_POINTS:-1000000}" --repeat 3 --out "$ROOT/out/bench" \
     "$d/cgal/data/points_3/building.ply" "$d/pcl-examples/pcldata/tutorials/table_scene_lms400.pcd"
+  "$BUILD/tests/bench/symscan-bench" detect
+  "$BUILD/tests/bench/symscan-bench" service --upload-mb 256 --clients 50 --fetch-repeat 10
 }
 
 case "${1:-}" in
   demo) demo ;;
   test) run_tests ;;
   bench) bench ;;
+  serve) serve ;;
   fuzz) deps; fuzz "${2:-20}" ;;
   data) deps; data ;;
-  *) sed -n '2,8p' "$0"; exit 2 ;;
+  *) sed -n '2,10p' "$0"; exit 2 ;;
 esac

@@ -210,7 +210,7 @@ int RunServiceBench(const std::vector<std::string>& args) {
   std::printf("upload %zu MiB (includes client sha256 and server-side verification):\n", mb);
   std::printf("  raw loopback socket -> file             %8.1f MB/s\n", mib / raw_s);
   std::printf("  raw loopback socket -> file, fsync/MiB  %8.1f MB/s\n", mib / raw_sync_s);
-  std::printf("  symscan UploadScan (fsync per chunk)    %8.1f MB/s   ours/raw = %.2f, ours/raw+fsync = %.2f\n", mib / ours_s,
+  std::printf("  symscan UploadScan (fsync every 8 MiB)  %8.1f MB/s   ours/raw = %.2f, ours/raw+fsync = %.2f\n", mib / ours_s,
               raw_s / ours_s, raw_sync_s / ours_s);
   std::error_code ec;
   fs::remove(dir.path() + "/raw_copy.bin", ec);

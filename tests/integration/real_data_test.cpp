@@ -1,5 +1,5 @@
 // Real third-party scans (Debian packages fetched by `./dev.sh data` into build/data; the
-// path comes from $SYMSCAN_DATA_DIR). Skipped, with a message, when the data is absent.
+// path comes from $SYMSCAN_TEST_DATA). Skipped, with a message, when the data is absent.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -13,7 +13,7 @@ namespace symscan {
 namespace {
 
 std::string DataFile(const std::string& rel) {
-  const char* d = std::getenv("SYMSCAN_DATA_DIR");
+  const char* d = std::getenv("SYMSCAN_TEST_DATA");
   if (d == nullptr || *d == '\0') return "";
   const std::string p = std::string(d) + "/" + rel;
   return std::filesystem::exists(p) ? p : "";
@@ -21,7 +21,7 @@ std::string DataFile(const std::string& rel) {
 
 #define REQUIRE_DATA(var, rel)                                               \
   const std::string var = DataFile(rel);                                     \
-  if (var.empty()) GTEST_SKIP() << "SYMSCAN_DATA_DIR lacks " << rel << " (run ./dev.sh data)"
+  if (var.empty()) GTEST_SKIP() << "SYMSCAN_TEST_DATA lacks " << rel << " (run ./dev.sh data)"
 
 TEST(RealDataTest, TableSceneBinaryCompressedPcd) {
   REQUIRE_DATA(path, "pcl-examples/pcldata/tutorials/table_scene_lms400.pcd");
