@@ -12,6 +12,7 @@ add_library(symscan_server_lib STATIC
   uploads/upload_files.cpp
   util/sha256.cpp
   util/paths.cpp
+  util/ids.cpp
   util/thread_pool.cpp
   jobs/job_events.cpp
   jobs/job_runner.cpp

@@ -219,63 +219,50 @@ absl::StatusOr<v1::UploadScanResponse> Client::Upload(const std::string& path,
   return FromGrpc(last);
 }
 
-absl::StatusOr<v1::QueryUploadResponse> Client::QueryUpload(const std::string& upload_id) {
+// One unary call with the client's deadline and token.
+template <typename Response, typename Request, typename Method>
+absl::StatusOr<Response> Client::Unary(Method method, const Request& request) const {
   grpc::ClientContext ctx;
   Prepare(ctx, true);
+  Response response;
+  if (grpc::Status s = (stub_.get()->*method)(&ctx, request, &response); !s.ok()) return FromGrpc(s);
+  return response;
+}
+
+absl::StatusOr<v1::QueryUploadResponse> Client::QueryUpload(const std::string& upload_id) {
   v1::QueryUploadRequest req;
   req.set_upload_id(upload_id);
-  v1::QueryUploadResponse resp;
-  if (grpc::Status s = stub_->QueryUpload(&ctx, req, &resp); !s.ok()) return FromGrpc(s);
-  return resp;
+  return Unary<v1::QueryUploadResponse>(&v1::Symscan::Stub::QueryUpload, req);
 }
 
 absl::StatusOr<v1::Job> Client::Submit(const v1::SubmitJobRequest& request) {
-  grpc::ClientContext ctx;
-  Prepare(ctx, true);
-  v1::Job job;
-  if (grpc::Status s = stub_->SubmitJob(&ctx, request, &job); !s.ok()) return FromGrpc(s);
-  return job;
+  return Unary<v1::Job>(&v1::Symscan::Stub::SubmitJob, request);
 }
 
 absl::StatusOr<v1::Job> Client::GetJob(const std::string& id) {
-  grpc::ClientContext ctx;
-  Prepare(ctx, true);
   v1::GetJobRequest req;
   req.set_id(id);
-  v1::Job job;
-  if (grpc::Status s = stub_->GetJob(&ctx, req, &job); !s.ok()) return FromGrpc(s);
-  return job;
+  return Unary<v1::Job>(&v1::Symscan::Stub::GetJob, req);
 }
 
 absl::StatusOr<v1::ListJobsResponse> Client::ListJobs(v1::JobState state, int page_size, const std::string& page_token) {
-  grpc::ClientContext ctx;
-  Prepare(ctx, true);
   v1::ListJobsRequest req;
   req.set_state(state);
   req.set_page_size(page_size);
   req.set_page_token(page_token);
-  v1::ListJobsResponse resp;
-  if (grpc::Status s = stub_->ListJobs(&ctx, req, &resp); !s.ok()) return FromGrpc(s);
-  return resp;
+  return Unary<v1::ListJobsResponse>(&v1::Symscan::Stub::ListJobs, req);
 }
 
 absl::StatusOr<v1::Job> Client::Cancel(const std::string& id) {
-  grpc::ClientContext ctx;
-  Prepare(ctx, true);
   v1::CancelJobRequest req;
   req.set_id(id);
-  v1::Job job;
-  if (grpc::Status s = stub_->CancelJob(&ctx, req, &job); !s.ok()) return FromGrpc(s);
-  return job;
+  return Unary<v1::Job>(&v1::Symscan::Stub::CancelJob, req);
 }
 
 absl::Status Client::Delete(const std::string& id) {
-  grpc::ClientContext ctx;
-  Prepare(ctx, true);
   v1::DeleteJobRequest req;
   req.set_id(id);
-  v1::DeleteJobResponse resp;
-  return FromGrpc(stub_->DeleteJob(&ctx, req, &resp));
+  return Unary<v1::DeleteJobResponse>(&v1::Symscan::Stub::DeleteJob, req).status();
 }
 
 absl::StatusOr<v1::Job> Client::Watch(const std::string& id, const std::function<void(const v1::JobEvent&)>& on_event) {

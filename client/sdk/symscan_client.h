@@ -77,6 +77,8 @@ class Client {
  private:
   explicit Client(ClientOptions options, std::shared_ptr<grpc::Channel> channel);
   void Prepare(grpc::ClientContext& ctx, bool unary) const;
+  template <typename Response, typename Request, typename Method>
+  absl::StatusOr<Response> Unary(Method method, const Request& request) const;
 
   const ClientOptions options_;
   std::shared_ptr<grpc::Channel> channel_;

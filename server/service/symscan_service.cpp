@@ -3,13 +3,13 @@
 #include <atomic>
 #include <deque>
 #include <mutex>
-#include <random>
 
 #include <spdlog/spdlog.h>
 
 #include "server/convert/parameters.h"
 #include "server/convert/status.h"
 #include "server/service/result_plan.h"
+#include "server/util/ids.h"
 #include "server/util/paths.h"
 
 namespace symscan::server {
@@ -28,15 +28,6 @@ Status Guarded(const std::function<Status()>& body) {
   } catch (...) {
     return InternalError("internal error");
   }
-}
-
-std::string NewJobId() {
-  static std::mutex mu;
-  static std::mt19937_64 rng{std::random_device{}()};
-  std::lock_guard lock(mu);
-  char buf[24];
-  std::snprintf(buf, sizeof buf, "j-%016llx", static_cast<unsigned long long>(rng()));
-  return buf;
 }
 
 bool IsFinished(v1::JobState s) {
@@ -429,7 +420,7 @@ Status SymscanService::DoSubmit(const v1::SubmitJobRequest& req, v1::Job& job) {
       return InvalidArgumentError("input: set upload_id or server_path");
   }
   SYMSCAN_RETURN_IF_ERROR(ToJobSpec(req.kind(), req.parameters(), options_.per_job_threads, options_.max_points).status());
-  j.set_id(NewJobId());
+  j.set_id(NewId("j-"));
   j.set_kind(req.kind() == v1::JOB_KIND_UNSPECIFIED ? v1::JOB_KIND_DETECT : req.kind());
   j.set_priority(req.priority());
   *j.mutable_parameters() = req.parameters();

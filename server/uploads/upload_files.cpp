@@ -6,21 +6,13 @@
 #include <cctype>
 #include <cerrno>
 #include <cstring>
-#include <random>
 
 #include <spdlog/spdlog.h>
 
+#include "server/util/ids.h"
+
 namespace symscan::server {
 namespace {
-
-std::string NewUploadId() {
-  static std::mutex mu;
-  static std::mt19937_64 rng{std::random_device{}()};
-  std::lock_guard lock(mu);
-  char buf[24];
-  std::snprintf(buf, sizeof buf, "u-%016llx", static_cast<unsigned long long>(rng()));
-  return buf;
-}
 
 Status Errno(const std::string& what, const std::string& path) {
   const int e = errno;
@@ -61,7 +53,7 @@ StatusOr<std::unique_ptr<UploadSession>> UploadFiles::Start(const std::string& i
     return ResourceExhaustedError("start.total_size " + std::to_string(total_size) + " bytes exceeds the server's upload limit of " +
                                   std::to_string(max_size_) + " bytes");
   UploadRecord u;
-  u.id = id.empty() ? NewUploadId() : id;
+  u.id = id.empty() ? NewId("u-") : id;
   u.file_name = file_name;
   u.total_size = total_size;
   u.create_time_ms = now_ms;
