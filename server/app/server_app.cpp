@@ -1,5 +1,6 @@
 #include "server/app/server_app.h"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 
@@ -87,7 +88,10 @@ void ServerApp::JanitorLoop() {
       spdlog::error("event=retention_failed error=\"{}\"", expired.status().ToString());
     }
     lock.lock();
-    cv_.wait_for(lock, std::chrono::seconds(60), [this] { return stopping_; });
+    // Check four times per retention period, at most once a second and at least once a minute.
+    const auto period = std::chrono::milliseconds(
+        std::clamp(static_cast<std::int64_t>(config_.retention_hours * 3600e3 / 4), std::int64_t{1000}, std::int64_t{60000}));
+    cv_.wait_for(lock, period, [this] { return stopping_; });
   }
 }
 

@@ -364,14 +364,52 @@ TEST_F(ServiceTest, SigtermLetsAShortJobFinishWithinTheGracePeriod) {
   auto job = SubmitUpload(id);
   ASSERT_TRUE(job.ok());
   ASSERT_EQ(WaitFor(job->id(), v1::JOB_STATE_RUNNING).state(), v1::JOB_STATE_RUNNING);
-  EXPECT_EQ(server_->Terminate(60000), 0);
-  server_ = ServerProcess::Start(SYMSCAN_SERVER_PATH, dir_.path() + "/data");
+  server_->Signal(SIGTERM);
+  // While it drains: health says NOT_SERVING, and a job submitted now is queued, not claimed.
+  std::string health;
+  for (int i = 0; i < 500 && health != "NOT_SERVING"; ++i) {
+    auto h = client_->Health();
+    health = h.ok() ? *h : "error";
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  EXPECT_EQ(health, "NOT_SERVING");
+  auto late = SubmitUpload(id);
+  ASSERT_TRUE(late.ok()) << late.status();
+  EXPECT_EQ(server_->Wait(60000), 0);
+  server_ = ServerProcess::Start(SYMSCAN_SERVER_PATH, dir_.path() + "/data", {"--workers", "0"});
   ASSERT_NE(server_, nullptr);
   Connect();
   auto j = client_->GetJob(job->id());
   ASSERT_TRUE(j.ok());
   EXPECT_EQ(j->state(), v1::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(j->attempts(), 1);
+  EXPECT_EQ(client_->GetJob(late->id())->state(), v1::JOB_STATE_QUEUED);
+}
+
+TEST_F(ServiceTest, FinishedJobsExpireAfterTheRetentionPeriodAndDeleteRemovesResults) {
+  StartServer({"--retention-hours", "0.002"});  // 7.2 s; the janitor checks every 1.8 s
+  const std::string id = Upload(Small());
+  v1::SubmitJobRequest r;
+  r.set_upload_id(id);
+  r.set_kind(v1::JOB_KIND_FEATURES);
+  auto a = client_->Submit(r);
+  auto b = client_->Submit(r);
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_EQ(client_->Watch(a->id())->state(), v1::JOB_STATE_SUCCEEDED);
+  ASSERT_EQ(client_->Watch(b->id())->state(), v1::JOB_STATE_SUCCEEDED);
+  const std::string result_a = dir_.path() + "/data/results/" + a->id();
+  ASSERT_TRUE(fs::exists(result_a + "/out/lines.ply"));
+  ASSERT_TRUE(client_->Delete(a->id()).ok());
+  EXPECT_FALSE(fs::exists(result_a));
+  EXPECT_EQ(client_->GetJob(a->id()).status().code(), absl::StatusCode::kNotFound);
+  absl::StatusCode code = absl::StatusCode::kOk;
+  for (int i = 0; i < 600 && code != absl::StatusCode::kNotFound; ++i) {
+    code = client_->GetJob(b->id()).status().code();
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_EQ(code, absl::StatusCode::kNotFound);
+  EXPECT_FALSE(fs::exists(dir_.path() + "/data/results/" + b->id()));
+  EXPECT_NE(server_->Log().find("job=" + b->id() + " event=expired"), std::string::npos);
 }
 
 TEST_F(ServiceTest, MalformedEmptyAndNanScansFailTheJobWithAClearStatus) {

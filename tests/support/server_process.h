@@ -25,6 +25,9 @@ class ServerProcess {
   // SIGTERM, then wait up to `timeout_ms`; returns the exit status, or -1 after a timeout
   // (the process is then killed).
   int Terminate(int timeout_ms);
+  // Sends `signal` without waiting; Wait() then reaps like Terminate.
+  void Signal(int signal);
+  int Wait(int timeout_ms);
   bool running() const { return pid_ > 0; }
   int pid() const { return pid_; }
   std::string Log() const;
