@@ -212,5 +212,17 @@ TEST(DependencyRuleTest, EngineNeverIncludesGrpcOrProtobuf) {
   EXPECT_GT(files, 20u);
 }
 
+// STYLE.md 1: the client SDK depends on proto/ only.
+TEST(DependencyRuleTest, SdkNeverIncludesTheEngineOrTheServer) {
+  const std::regex bad(R"(#include\s*"(engine|server)/)");
+  std::size_t files = 0;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(std::filesystem::path(SYMSCAN_SOURCE_DIR) / "client/sdk")) {
+    if (!e.is_regular_file()) continue;
+    EXPECT_FALSE(std::regex_search(testing::ReadFile(e.path().string()), bad)) << e.path();
+    ++files;
+  }
+  EXPECT_GE(files, 2u);
+}
+
 }  // namespace
 }  // namespace symscan
