@@ -69,7 +69,7 @@ fuzz() {
     -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
   cmake --build "$fb" -j "$JOBS"
   local failed=0
-  for r in ply pcd las xyz obj off stl; do
+  for r in ply pcd las xyz obj off stl config; do
     local work="$fb/corpus-$r"
     mkdir -p "$work" "$fb/crashes"
     cp -n "$ROOT/tests/fuzz/corpus/$r/"* "$work/" 2>/dev/null || true

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fstream>
 #include <functional>
+#include <sstream>
 
 namespace symscan::server {
 namespace {
@@ -87,8 +88,17 @@ std::string Trim(const std::string& s) {
 }
 
 Status ApplyFile(ServerConfig& c, const std::string& path) {
-  std::ifstream in(path);
+  std::ifstream in(path, std::ios::binary);
   if (!in) return NotFoundError("--config: cannot read " + path);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return ApplyServerConfigText(text.str(), path, c);
+}
+
+}  // namespace
+
+Status ApplyServerConfigText(std::string_view text, const std::string& source, ServerConfig& c) {
+  std::istringstream in{std::string(text)};
   std::string line;
   int n = 0;
   while (std::getline(in, line)) {
@@ -96,19 +106,18 @@ Status ApplyFile(ServerConfig& c, const std::string& path) {
     line = Trim(line.substr(0, line.find('#')));
     if (line.empty()) continue;
     const auto eq = line.find('=');
-    if (eq == std::string::npos) return InvalidArgumentError(path + ":" + std::to_string(n) + ": expected 'name = value'");
+    if (eq == std::string::npos) return InvalidArgumentError(source + ":" + std::to_string(n) + ": expected 'name = value'");
     std::string name = Trim(line.substr(0, eq));
     for (char& ch : name)
       if (ch == '_') ch = '-';
     const Option* o = Find(name);
-    if (o == nullptr || name == "config") return InvalidArgumentError(path + ":" + std::to_string(n) + ": unknown setting '" + name + "'");
+    if (o == nullptr || name == "config")
+      return InvalidArgumentError(source + ":" + std::to_string(n) + ": unknown setting '" + name + "'");
     if (Status s = o->set(c, Trim(line.substr(eq + 1))); !s.ok())
-      return InvalidArgumentError(path + ":" + std::to_string(n) + ": " + s.message());
+      return InvalidArgumentError(source + ":" + std::to_string(n) + ": " + s.message());
   }
   return Status::Ok();
 }
-
-}  // namespace
 
 Status ServerConfig::Validate() const {
   if (listen.find(':') == std::string::npos) return InvalidArgumentError("listen: '" + listen + "' is not ADDR:PORT");

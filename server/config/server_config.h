@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "engine/core/status.h"
@@ -36,6 +37,9 @@ struct ServerConfig {
 
 // `args` are argv[1..]; `env` is the environment (name -> value).
 StatusOr<ServerConfig> LoadServerConfig(const std::vector<std::string>& args, const std::map<std::string, std::string>& env);
+// Applies config-file text ("name = value" lines, '#' comments) to `config`; errors name
+// `source` and the line.
+Status ApplyServerConfigText(std::string_view text, const std::string& source, ServerConfig& config);
 // The help text: every option, its default and meaning.
 std::string ServerConfigHelp();
 

@@ -24,3 +24,9 @@ foreach(reader ply pcd las xyz obj off stl)
   target_link_options(fuzz_${reader} PRIVATE ${FUZZ_FLAGS})
   target_link_libraries(fuzz_${reader} PRIVATE symscan_io_fuzzlib)
 endforeach()
+
+# symscan-server's config parsers (flags and config files).
+add_executable(fuzz_config fuzz_server_config.cpp ${CMAKE_SOURCE_DIR}/server/config/server_config.cpp
+               ${CMAKE_SOURCE_DIR}/engine/core/status.cpp)
+target_compile_options(fuzz_config PRIVATE ${FUZZ_FLAGS})
+target_link_options(fuzz_config PRIVATE ${FUZZ_FLAGS})
