@@ -80,6 +80,7 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadScanRequest
         } else {
           const Status s = Guarded([this] { return session_->Sync(); });
           FillResponse();
+          session_.reset();  // the upload is free for a resuming stream before we answer
           Finish(ToGrpcStatus(s));
         }
       } else {
@@ -88,11 +89,13 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadScanRequest
           if (session_) {
             spdlog::warn("upload={} event=refused error=\"{}\"", session_->record().id, s.ToString());
             (void)session_->Sync();
+            session_.reset();
           }
           Finish(ToGrpcStatus(s));
         } else if (finished_) {
           spdlog::info("upload={} event=complete bytes={} sha256={}", session_->record().id, session_->written(),
                        session_->record().sha256);
+          session_.reset();
           Finish(grpc::Status::OK);
         } else {
           StartRead(&request_);

@@ -255,6 +255,49 @@ TEST_F(ServiceTest, OversizedUploadIsRefusedWhileItStreams) {
   EXPECT_EQ(q->committed_offset(), 1u << 20);  // the first chunk fit
 }
 
+TEST_F(ServiceTest, AnUploaderThatVanishesKeepsWhatItSentAndCanResume) {
+  StartServer();
+  const std::string data = ReadBytes(Small());
+  auto channel = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
+  auto stub = v1::Symscan::NewStub(channel);
+  {
+    grpc::ClientContext ctx;
+    v1::UploadScanResponse resp;
+    auto w = stub->UploadScan(&ctx, &resp);
+    v1::UploadScanRequest start;
+    start.mutable_start()->set_upload_id("u-vanish");
+    start.mutable_start()->set_file_name("small.ply");
+    start.mutable_start()->set_total_size(data.size());
+    ASSERT_TRUE(w->Write(start));
+    v1::UploadScanRequest c;
+    c.mutable_chunk()->set_offset(0);
+    c.mutable_chunk()->set_data(data.substr(0, 1 << 20));
+    ASSERT_TRUE(w->Write(c));
+    // Let the chunk arrive, then drop the call without closing it.
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    ctx.TryCancel();
+    (void)w->Finish();
+  }
+  // The server syncs and commits what it received when the stream ends.
+  std::uint64_t committed = 0;
+  for (int i = 0; i < 500 && committed == 0; ++i) {
+    auto q = client_->QueryUpload("u-vanish");
+    ASSERT_TRUE(q.ok()) << q.status();
+    committed = q->committed_offset();
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_EQ(committed, 1u << 20);
+  // The dropped stream's session may still be winding down (ABORTED: retry).
+  auto rest = client_->UploadBytes("u-vanish", "small.ply", data, data.size(), client::BytesSha256(data));
+  for (int i = 0; i < 20 && rest.status().code() == absl::StatusCode::kAborted; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    rest = client_->UploadBytes("u-vanish", "small.ply", data, data.size(), client::BytesSha256(data));
+  }
+  ASSERT_TRUE(rest.ok()) << rest.status();
+  EXPECT_EQ(rest->sha256(), client::BytesSha256(data));
+  EXPECT_EQ(*client_->Health(), "SERVING");
+}
+
 TEST_F(ServiceTest, IdempotentResubmissionReturnsTheSameJob) {
   StartServer({"--workers", "0"});
   const std::string id = Upload(Small());
