@@ -135,7 +135,12 @@ void JobRunner::RunOne(v1::Job job) {
     e.mutable_stage()->set_percent(percent);
     Publish(id, e);
     const auto now = std::chrono::steady_clock::now();
-    if (stage != *last_stage || now - *last_store > std::chrono::milliseconds(options_.progress_store_interval_ms)) {
+    // The store copy is what GetJob shows; live progress goes through JobEvents. Stage
+    // changes are stored at most every 0.5 s, percents every progress_store_interval_ms, so a
+    // job of many short stages does not queue fsyncs in front of SubmitJob.
+    const auto since = now - *last_store;
+    if ((stage != *last_stage && since > std::chrono::milliseconds(500)) ||
+        since > std::chrono::milliseconds(options_.progress_store_interval_ms)) {
       *last_stage = stage;
       *last_store = now;
       if (Status s = store_.UpdateProgress(id, stage, percent); !s.ok())
