@@ -64,6 +64,7 @@ if(SYMSCAN_BUILD_BENCH)
 endif()
 
 symscan_test(integration_test integration/real_data_test.cpp)
+symscan_test(support_test support/facade_scene_test.cpp)
 
 add_executable(proto_test proto/symscan_proto_test.cpp)
 target_link_libraries(proto_test PRIVATE symscan_proto GTest::gtest_main)

@@ -39,6 +39,27 @@ void PrintRun(const char* name, const DetectResult& r, double read_s) {
               Total(r, read_s), r.detection.symmetries.size(), instances, r.detection.relations.size(), PeakMemoryMb());
 }
 
+// Instance recall and precision against per-input-point ground-truth labels (-1 = none):
+// a detected instance counts for the labelled element most of its points lie on.
+void PrintRecall(const DetectResult& r, const std::vector<int>& truth, const char* what) {
+  std::map<std::pair<int, int>, std::map<int, std::size_t>> hist;
+  std::size_t relevant = 0;
+  for (std::size_t i = 0; i < r.features.cloud.size(); ++i) {
+    const int g = truth[r.features.input_index[i]];
+    if (g < 0) continue;
+    ++relevant;
+    if (r.detection.point_symmetry[i] >= 0) ++hist[{r.detection.point_symmetry[i], r.detection.point_instance[i]}][g];
+  }
+  std::size_t labelled = 0, pure = 0;
+  for (const auto& [k, h] : hist) {
+    std::size_t best = 0;
+    for (const auto& [g, c] : h) labelled += c, best = std::max(best, c);
+    pure += best;
+  }
+  std::printf("    recall %.4f, precision %.4f (%s)\n", relevant ? static_cast<double>(pure) / relevant : 0.0,
+              labelled ? static_cast<double>(pure) / labelled : 0.0, what);
+}
+
 }  // namespace
 
 int RunDetectBench(const std::vector<std::string>& args) {
@@ -77,22 +98,7 @@ int RunDetectBench(const std::vector<std::string>& args) {
       return 1;
     }
     PrintRun("glyph plate (noise 0.5 eps_res)", *r, gen);
-    std::map<std::pair<int, int>, std::map<int, std::size_t>> hist;
-    std::size_t glyph = 0;
-    for (std::size_t i = 0; i < r->features.cloud.size(); ++i) {
-      const int g = plate.label[r->features.input_index[i]];
-      if (g < 0) continue;
-      ++glyph;
-      if (r->detection.point_symmetry[i] >= 0) ++hist[{r->detection.point_symmetry[i], r->detection.point_instance[i]}][g];
-    }
-    std::size_t labelled = 0, pure = 0;
-    for (const auto& [k, h] : hist) {
-      std::size_t best = 0;
-      for (const auto& [g, c] : h) labelled += c, best = std::max(best, c);
-      pure += best;
-    }
-    std::printf("    recall %.4f, precision %.4f (glyph points; see tests/engine/symmetry/detect_symmetries_test.cpp)\n",
-                static_cast<double>(pure) / glyph, labelled ? static_cast<double>(pure) / labelled : 0.0);
+    PrintRecall(*r, plate.label, "glyph points; see tests/engine/symmetry/detect_symmetries_test.cpp");
   }
   std::vector<double> totals;
   for (std::size_t n : sizes) {
@@ -100,8 +106,9 @@ int RunDetectBench(const std::vector<std::string>& args) {
     ScanData in;
     // Larger scans cover a larger facade (a city block at 8M) at the same density.
     const double grow = std::sqrt(static_cast<double>(n) / 1.0e6);
-    in.cloud = testing::GenerateFacade({.points = n, .floors = std::max(4, static_cast<int>(4 * grow)),
-                                        .windows_per_floor = std::max(6, static_cast<int>(6 * grow))});
+    testing::FacadeScene scene = testing::GenerateFacadeScene({.points = n, .floors = std::max(4, static_cast<int>(4 * grow)),
+                                                               .windows_per_floor = std::max(6, static_cast<int>(6 * grow))});
+    in.cloud = std::move(scene.cloud);
     const double gen = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     auto r = RunDetect(std::move(in), o);
     if (!r.ok()) {
@@ -110,6 +117,7 @@ int RunDetectBench(const std::vector<std::string>& args) {
     }
     const std::string name = "facade " + std::to_string(n) + " points";
     PrintRun(name.c_str(), *r, gen);
+    PrintRecall(*r, scene.label, "points of windows, doors and balconies; tests/support/facade_scene.h");
     totals.push_back(Total(*r, 0));  // generation is not part of the measured pipeline
   }
   if (sizes.size() >= 2) {

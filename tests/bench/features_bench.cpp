@@ -191,11 +191,14 @@ int RunGenerate(const std::vector<std::string>& args) {
   if (*pts) fo.points = static_cast<std::size_t>(**pts);
   if (*noise) fo.noise = **noise;
   if (*seed) fo.seed = static_cast<std::uint64_t>(**seed);
-  const PointCloud c = testing::GenerateFacade(fo);
+  const testing::FacadeScene scene = testing::GenerateFacadeScene(fo);
+  const PointCloud& c = scene.cloud;
   const Eigen::Vector3d s = *c.scanner_position;
   char comment[160];
   std::snprintf(comment, sizeof comment, "scanner %.6f %.6f %.6f", s.x(), s.y(), s.z());
-  if (Status st = WritePly(*flags->Get("out"), c, {}, {.comments = {comment}}); !st.ok()) {
+  // Ground truth as a scalar field: the element (window, door, ...) index, -1 for the wall.
+  std::vector<std::int32_t> label(scene.label.begin(), scene.label.end());
+  if (Status st = WritePly(*flags->Get("out"), c, {{"element", label}}, {.comments = {comment}}); !st.ok()) {
     std::fprintf(stderr, "symscan-bench: %s\n", st.ToString().c_str());
     return 1;
   }

@@ -1,10 +1,20 @@
-// GenerateFacade: a synthetic building facade sampled like a terrestrial laser scanner, for
-// benchmarks and (later) symmetry ground truth. A wall with a grid of recessed windows, each
-// with a protruding frame and a sill; the scanner stands in front of the wall. Density falls
-// off with range squared and with the incidence angle; noise is Gaussian along the ray.
+// GenerateFacadeScene: a synthetic building facade sampled like a terrestrial laser scanner,
+// with ground truth for symmetry detection (issue 3's facade scene).
+//
+// The wall (plane y = 0, facing -y; x along the facade, z up) carries:
+//  - a grid of recessed windows (reveals, pane, a protruding frame with lintel, a sill);
+//  - a second window type on the ground floor (narrower and taller, no sill);
+//  - a door (recessed, with a frame) in the middle ground-floor bay;
+//  - balconies (a slab with a front parapet) under some upper-floor windows;
+//  - a cornice along the top.
+// The scanner stands in front of the wall. Density falls off with range squared and with the
+// incidence angle; noise is Gaussian along the ray. Occlusion is real: trees (vertical
+// cylinders) between scanner and wall and the facade's own protrusions (frames, sills,
+// balconies, cornice) cast shadows, i.e. holes in the scan.
 #pragma once
 
 #include <cstdint>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -22,13 +32,38 @@ struct FacadeOptions {
   double recess_depth = 0.25;      // window pane behind the wall plane
   double frame_width = 0.08, frame_depth = 0.06;
   double sill_height = 0.08, sill_depth = 0.15, sill_overhang = 0.1;
+  bool second_type = true;         // ground-floor windows of a second type (and a door)
+  double balcony_fraction = 0.25;  // of upper-floor windows; [0, 1]
+  bool cornice = true;
+  int trees = 2;                   // occluding trunks between scanner and wall
   double scanner_distance = 12;    // metres in front of the wall
   double scanner_height = 1.7;
   double noise = 0.003;            // range noise std. dev. (metres)
   std::uint64_t seed = 1;
 };
 
-// The cloud has `scanner_position` set and no normals (as a raw scan).
+enum class FacadeElementType { kWindow = 0, kGroundWindow = 1, kDoor = 2, kBalconyWindow = 3 };
+
+struct FacadeElement {
+  FacadeElementType type = FacadeElementType::kWindow;
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();  // translation from the type's first instance
+  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();  // bounding box
+};
+
+struct Trunk {
+  double x = 0, y = 0, radius = 0;     // vertical cylinder (infinite height) at (x, y)
+};
+
+struct FacadeScene {
+  PointCloud cloud;                    // scanner_position set, no normals (a raw scan)
+  std::vector<Trunk> trunks;
+  std::vector<FacadeElement> elements;
+  std::vector<int> label;              // per point: element index, or -1 (wall, cornice)
+  std::size_t occluded = 0;            // samples dropped because something blocked the ray
+};
+
+FacadeScene GenerateFacadeScene(const FacadeOptions& options);
+// The cloud only.
 PointCloud GenerateFacade(const FacadeOptions& options);
 
 }  // namespace symscan::testing
