@@ -87,6 +87,19 @@ void ServerApp::JanitorLoop() {
     } else {
       spdlog::error("event=retention_failed error=\"{}\"", expired.status().ToString());
     }
+    // Uploads expire too, unless a queued or running job still needs them.
+    if (auto uploads = store_->ListUploadsBefore(cutoff); uploads.ok()) {
+      for (const std::string& id : *uploads) {
+        auto record = store_->GetUpload(id);
+        if (!record.ok()) continue;
+        auto deleted = store_->DeleteUploadIfUnused(id, cutoff);
+        if (deleted.ok() && *deleted) {
+          std::error_code ec;
+          std::filesystem::remove(uploads_->DataPath(*record), ec);
+          spdlog::info("upload={} event=expired retention_hours={}", id, config_.retention_hours);
+        }
+      }
+    }
     lock.lock();
     // Check four times per retention period, at most once a second and at least once a minute.
     const auto period = std::chrono::milliseconds(

@@ -47,7 +47,7 @@ const std::vector<Option>& Options() {
        [](ServerConfig& c, const std::string& v) { return ParseNumber("max-upload-bytes", v, c.max_upload_bytes); }},
       {"max-points", "most points a scan may declare (default 2000000000)",
        [](ServerConfig& c, const std::string& v) { return ParseNumber("max-points", v, c.max_points); }},
-      {"retention-hours", "finished jobs and their results are deleted after this long (default 168)",
+      {"retention-hours", "finished jobs, their results and unused uploads are deleted after this long (default 168)",
        [](ServerConfig& c, const std::string& v) { return ParseDouble("retention-hours", v, c.retention_hours); }},
       {"token", "bearer token clients must send (authorization: Bearer TOKEN); empty = none (default empty)",
        [](ServerConfig& c, const std::string& v) { c.token = v; return Status::Ok(); }},

@@ -22,7 +22,7 @@ struct ServerConfig {
   std::size_t queue_bound = 1000;               // --queue-bound: queued jobs before RESOURCE_EXHAUSTED; >= 1
   std::uint64_t max_upload_bytes = 16ull << 30; // --max-upload-bytes (16 GiB)
   std::uint64_t max_points = 2'000'000'000;     // --max-points: per scan
-  double retention_hours = 168;                 // --retention-hours: finished jobs and results kept (7 days); > 0
+  double retention_hours = 168;                 // --retention-hours: finished jobs, results, unused uploads kept (7 days); > 0
   std::string token = "";                       // --token: bearer token required from clients; empty = none
   int workers = 1;                              // --workers: jobs run at once; [0, 256]; 0 = queue only (another replica runs them)
   int threads_per_job = 0;                      // --threads-per-job: engine threads per job; 0 = cores / workers

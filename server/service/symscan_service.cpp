@@ -440,6 +440,14 @@ Status SymscanService::DoSubmit(const v1::SubmitJobRequest& req, v1::Job& job) {
     events_.Publish(job.id(), e);
     runner_.Notify();
   } else {
+    // The key names one request: reusing it for a different one is refused, not merged.
+    const bool same = job.upload_id() == req.upload_id() && job.server_path() == req.server_path() &&
+                      job.kind() == (req.kind() == v1::JOB_KIND_UNSPECIFIED ? v1::JOB_KIND_DETECT : req.kind()) &&
+                      job.priority() == req.priority() &&
+                      job.parameters().SerializeAsString() == req.parameters().SerializeAsString();
+    if (!same)
+      return FailedPreconditionError("idempotency_key '" + req.idempotency_key() + "' was used for a different request (job " +
+                                     job.id() + ")");
     spdlog::info("job={} event=resubmitted idempotency_key={}", job.id(), job.idempotency_key());
   }
   return Status::Ok();

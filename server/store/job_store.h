@@ -69,6 +69,11 @@ class JobStore {
   virtual StatusOr<UploadRecord> GetUpload(const std::string& id) = 0;
   virtual Status SetUploadCommitted(const std::string& id, std::uint64_t committed) = 0;
   virtual Status CompleteUpload(const std::string& id, const std::string& sha256) = 0;
+  // Atomically deletes the upload's record if it was created before `before_ms` and no
+  // QUEUED or RUNNING job uses it; returns whether it did (retention).
+  virtual StatusOr<bool> DeleteUploadIfUnused(const std::string& id, std::int64_t before_ms) = 0;
+  // Ids of uploads created before `before_ms`.
+  virtual StatusOr<std::vector<std::string>> ListUploadsBefore(std::int64_t before_ms) = 0;
 };
 
 }  // namespace symscan::server

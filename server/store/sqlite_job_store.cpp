@@ -15,7 +15,8 @@ CREATE TABLE IF NOT EXISTS jobs(
   priority INTEGER NOT NULL,
   idempotency_key TEXT UNIQUE,
   end_ms INTEGER NOT NULL DEFAULT 0,
-  body BLOB NOT NULL);
+  body BLOB NOT NULL,
+  upload_id TEXT);
 CREATE INDEX IF NOT EXISTS jobs_by_state ON jobs(state, priority DESC, seq);
 CREATE TABLE IF NOT EXISTS uploads(
   id TEXT PRIMARY KEY,
@@ -25,8 +26,10 @@ CREATE TABLE IF NOT EXISTS uploads(
   complete INTEGER NOT NULL,
   sha256 TEXT NOT NULL,
   create_ms INTEGER NOT NULL);
-PRAGMA user_version = 1;
 )sql";
+
+// Schema versions: 1 = first release; 2 = jobs.upload_id (upload retention).
+constexpr int kSchemaVersion = 2;
 
 // A prepared statement; binds are 1-based as in SQLite.
 class Stmt {
@@ -106,7 +109,39 @@ StatusOr<std::unique_ptr<SqliteJobStore>> SqliteJobStore::Open(const std::string
   for (const char* pragma : {"PRAGMA journal_mode=WAL", "PRAGMA synchronous=FULL", "PRAGMA foreign_keys=ON"})
     SYMSCAN_RETURN_IF_ERROR(store->Exec(pragma));
   SYMSCAN_RETURN_IF_ERROR(store->Exec(kSchema));
+  SYMSCAN_RETURN_IF_ERROR(store->Migrate());
   return store;
+}
+
+Status SqliteJobStore::Migrate() {
+  Stmt v(db_, "PRAGMA user_version");
+  if (v.Step() != SQLITE_ROW) return SqlError(db_, v.rc(), "read user_version");
+  const int version = static_cast<int>(v.Int(0));
+  if (version > kSchemaVersion)
+    return FailedPreconditionError("SqliteJobStore: " + path_ + " has schema version " + std::to_string(version) +
+                                   ", newer than this server's " + std::to_string(kSchemaVersion));
+  Tx tx(db_);
+  SYMSCAN_RETURN_IF_ERROR(tx.status());
+  if (version == 1) {
+    // Version 1 lacked jobs.upload_id: add it and fill it from the job records.
+    SYMSCAN_RETURN_IF_ERROR(Exec("ALTER TABLE jobs ADD COLUMN upload_id TEXT"));
+    std::vector<std::pair<std::string, std::string>> ids;
+    {
+      Stmt s(db_, "SELECT id, body FROM jobs");
+      while (s.Step() == SQLITE_ROW) {
+        v1::Job j;
+        if (j.ParseFromString(s.Blob(1))) ids.emplace_back(s.Text(0), j.upload_id());
+      }
+    }
+    for (const auto& [id, upload] : ids) {
+      Stmt u(db_, "UPDATE jobs SET upload_id = ? WHERE id = ?");
+      u.Bind(1, upload).Bind(2, id);
+      if (u.Step() != SQLITE_DONE) return SqlError(db_, u.rc(), "migrate job " + id);
+    }
+  }
+  SYMSCAN_RETURN_IF_ERROR(Exec("CREATE INDEX IF NOT EXISTS jobs_by_upload ON jobs(upload_id)"));
+  SYMSCAN_RETURN_IF_ERROR(Exec(("PRAGMA user_version = " + std::to_string(kSchemaVersion)).c_str()));
+  return tx.Commit();
 }
 
 SqliteJobStore::~SqliteJobStore() { sqlite3_close(db_); }
@@ -167,11 +202,12 @@ StatusOr<CreateJobResult> SqliteJobStore::CreateJob(v1::Job job, std::size_t max
       return ResourceExhaustedError("the queue is full (" + std::to_string(max_queued) + " jobs queued); retry later");
   }
   job.set_state(v1::JOB_STATE_QUEUED);
-  Stmt s(db_, "INSERT INTO jobs(id, state, priority, idempotency_key, end_ms, body) VALUES(?, ?, ?, ?, 0, ?)");
+  Stmt s(db_, "INSERT INTO jobs(id, state, priority, idempotency_key, end_ms, body, upload_id) VALUES(?, ?, ?, ?, 0, ?, ?)");
   s.Bind(1, job.id()).Bind(2, static_cast<std::int64_t>(job.state())).Bind(3, job.priority());
   if (job.idempotency_key().empty()) s.BindNull(4);
   else s.Bind(4, job.idempotency_key());
   s.BindBlob(5, job.SerializeAsString());
+  s.Bind(6, job.upload_id());
   if (const int rc = s.Step(); rc != SQLITE_DONE) return SqlError(db_, rc, "insert job " + job.id());
   SYMSCAN_RETURN_IF_ERROR(tx.Commit());
   return CreateJobResult{std::move(job), true};
@@ -404,6 +440,31 @@ Status SqliteJobStore::CompleteUpload(const std::string& id, const std::string& 
   s.Bind(1, sha256).Bind(2, id);
   if (const int rc = s.Step(); rc != SQLITE_DONE) return SqlError(db_, rc, "complete upload " + id);
   return Status::Ok();
+}
+
+StatusOr<bool> SqliteJobStore::DeleteUploadIfUnused(const std::string& id, std::int64_t before_ms) {
+  std::lock_guard lock(mu_);
+  Tx tx(db_);
+  SYMSCAN_RETURN_IF_ERROR(tx.status());
+  Stmt s(db_,
+         "DELETE FROM uploads WHERE id = ? AND create_ms < ? AND NOT EXISTS "
+         "(SELECT 1 FROM jobs WHERE jobs.upload_id = uploads.id AND jobs.state IN (1, 2))");
+  s.Bind(1, id).Bind(2, before_ms);
+  if (const int rc = s.Step(); rc != SQLITE_DONE) return SqlError(db_, rc, "delete upload " + id);
+  const bool deleted = sqlite3_changes(db_) == 1;
+  SYMSCAN_RETURN_IF_ERROR(tx.Commit());
+  return deleted;
+}
+
+StatusOr<std::vector<std::string>> SqliteJobStore::ListUploadsBefore(std::int64_t before_ms) {
+  std::lock_guard lock(mu_);
+  Stmt s(db_, "SELECT id FROM uploads WHERE create_ms < ? ORDER BY create_ms");
+  s.Bind(1, before_ms);
+  std::vector<std::string> ids;
+  int rc;
+  while ((rc = s.Step()) == SQLITE_ROW) ids.push_back(s.Text(0));
+  if (rc != SQLITE_DONE) return SqlError(db_, rc, "list uploads");
+  return ids;
 }
 
 }  // namespace symscan::server

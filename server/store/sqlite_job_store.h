@@ -37,6 +37,8 @@ class SqliteJobStore final : public JobStore {
   StatusOr<UploadRecord> GetUpload(const std::string& id) override;
   Status SetUploadCommitted(const std::string& id, std::uint64_t committed) override;
   Status CompleteUpload(const std::string& id, const std::string& sha256) override;
+  StatusOr<bool> DeleteUploadIfUnused(const std::string& id, std::int64_t before_ms) override;
+  StatusOr<std::vector<std::string>> ListUploadsBefore(std::int64_t before_ms) override;
 
  private:
   explicit SqliteJobStore(sqlite3* db, std::string path) : db_(db), path_(std::move(path)) {}
@@ -44,6 +46,7 @@ class SqliteJobStore final : public JobStore {
   StatusOr<v1::Job> LoadJob(const std::string& id);    // requires mu_
   Status SaveJob(const v1::Job& job);                  // requires mu_
   Status Exec(const char* sql);                        // requires mu_
+  Status Migrate();                                    // requires mu_ (called by Open)
 
   std::mutex mu_;  // guards db_ (one connection, one transaction at a time)
   sqlite3* db_;

@@ -308,6 +308,10 @@ TEST_F(ServiceTest, IdempotentResubmissionReturnsTheSameJob) {
   auto c = SubmitUpload(id, "pipeline-43");
   ASSERT_TRUE(c.ok());
   EXPECT_NE(c->id(), a->id());
+  // The same key for a different request is refused, naming the job that owns the key.
+  auto clash = SubmitUpload(id, "pipeline-42", /*priority=*/5);
+  EXPECT_EQ(clash.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_NE(clash.status().message().find(a->id()), std::string::npos) << clash.status();
   auto list = client_->ListJobs(v1::JOB_STATE_UNSPECIFIED, 100, "");
   ASSERT_TRUE(list.ok());
   EXPECT_EQ(list->jobs_size(), 2);
@@ -453,6 +457,14 @@ TEST_F(ServiceTest, FinishedJobsExpireAfterTheRetentionPeriodAndDeleteRemovesRes
   EXPECT_EQ(code, absl::StatusCode::kNotFound);
   EXPECT_FALSE(fs::exists(dir_.path() + "/data/results/" + b->id()));
   EXPECT_NE(server_->Log().find("job=" + b->id() + " event=expired"), std::string::npos);
+  // The upload expires as well once no queued or running job needs it.
+  code = absl::StatusCode::kOk;
+  for (int i = 0; i < 600 && code != absl::StatusCode::kNotFound; ++i) {
+    code = client_->QueryUpload(id).status().code();
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_EQ(code, absl::StatusCode::kNotFound);
+  EXPECT_FALSE(fs::exists(dir_.path() + "/data/uploads/" + id + ".ply"));
 }
 
 TEST_F(ServiceTest, MalformedEmptyAndNanScansFailTheJobWithAClearStatus) {

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <sqlite3.h>
+
 #include <filesystem>
 
 namespace symscan::server {
@@ -163,6 +165,67 @@ TEST_F(SqliteJobStoreTest, UploadOffsetsAreDurable) {
   EXPECT_TRUE(store_->GetUpload("u-x")->complete);
   EXPECT_EQ(store_->SetUploadCommitted("u-x", 70).code(), StatusCode::kFailedPrecondition);
   EXPECT_EQ(store_->GetUpload("nope").status().code(), StatusCode::kNotFound);
+}
+
+TEST_F(SqliteJobStoreTest, UploadsInUseByAQueuedOrRunningJobAreNotExpired) {
+  for (const char* id : {"u-used", "u-free", "u-young"}) {
+    UploadRecord u;
+    u.id = id;
+    u.file_name = "scan.ply";
+    u.create_time_ms = std::string(id) == "u-young" ? 5000 : 100;
+    ASSERT_TRUE(store_->CreateUpload(u).ok());
+  }
+  v1::Job j = NewJob("a");
+  j.set_upload_id("u-used");
+  ASSERT_TRUE(store_->CreateJob(j, 10).ok());
+  EXPECT_EQ(store_->ListUploadsBefore(1000)->size(), 2u);
+  EXPECT_FALSE(*store_->DeleteUploadIfUnused("u-used", 1000));
+  EXPECT_TRUE(*store_->DeleteUploadIfUnused("u-free", 1000));
+  EXPECT_FALSE(*store_->DeleteUploadIfUnused("u-young", 1000));
+  // Once its job has finished, the upload may go.
+  ASSERT_TRUE(store_->ClaimNextJob(1).ok());
+  ASSERT_TRUE(store_->FinishJob("a", v1::JOB_STATE_SUCCEEDED, v1::JobError(), 2).ok());
+  EXPECT_TRUE(*store_->DeleteUploadIfUnused("u-used", 1000));
+  EXPECT_EQ(store_->GetUpload("u-used").status().code(), StatusCode::kNotFound);
+}
+
+TEST(SqliteJobStoreMigrationTest, SchemaVersion1IsUpgradedInPlace) {
+  const auto path = std::filesystem::temp_directory_path() / ("symscan_v1_" + std::to_string(::getpid()) + ".db");
+  std::filesystem::remove(path);
+  {
+    // A version-1 database as the first release wrote it: jobs without the upload_id column.
+    auto s = SqliteJobStore::Open(path.string());
+    ASSERT_TRUE(s.ok());
+  }
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+    v1::Job j;
+    j.set_id("old");
+    j.set_upload_id("u-old");
+    const std::string body = j.SerializeAsString();
+    ASSERT_EQ(sqlite3_exec(db, "DROP TABLE jobs; CREATE TABLE jobs(seq INTEGER PRIMARY KEY AUTOINCREMENT, id TEXT NOT NULL UNIQUE, "
+                               "state INTEGER NOT NULL, priority INTEGER NOT NULL, idempotency_key TEXT UNIQUE, "
+                               "end_ms INTEGER NOT NULL DEFAULT 0, body BLOB NOT NULL); PRAGMA user_version = 1;",
+                           nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_stmt* st = nullptr;
+    sqlite3_prepare_v2(db, "INSERT INTO jobs(id, state, priority, body) VALUES('old', 1, 0, ?)", -1, &st, nullptr);
+    sqlite3_bind_blob(st, 1, body.data(), static_cast<int>(body.size()), SQLITE_TRANSIENT);
+    ASSERT_EQ(sqlite3_step(st), SQLITE_DONE);
+    sqlite3_finalize(st);
+    sqlite3_close(db);
+  }
+  auto s = SqliteJobStore::Open(path.string());
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  EXPECT_EQ((*s)->GetJob("old")->upload_id(), "u-old");
+  UploadRecord u;
+  u.id = "u-old";
+  u.file_name = "a.ply";
+  ASSERT_TRUE((*s)->CreateUpload(u).ok());
+  EXPECT_FALSE(*(*s)->DeleteUploadIfUnused("u-old", 1));  // its queued job still needs it
+  s->reset();
+  std::filesystem::remove(path);
 }
 
 TEST(SqliteJobStoreOpenTest, UnwritableLocationIsANamedError) {
