@@ -108,6 +108,21 @@ void Client::Prepare(grpc::ClientContext& ctx, bool unary) const {
   if (!unary) ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::hours(24 * 365));
 }
 
+std::unique_ptr<grpc::ClientWriter<v1::UploadScanRequest>> Client::OpenUpload(grpc::ClientContext& ctx,
+                                                                            v1::UploadScanResponse& response,
+                                                                            const std::string& upload_id,
+                                                                            const std::string& file_name,
+                                                                            std::uint64_t total_size, bool& ok) const {
+  Prepare(ctx, false);
+  auto w = stub_->UploadScan(&ctx, &response);
+  v1::UploadScanRequest req;
+  req.mutable_start()->set_upload_id(upload_id);
+  req.mutable_start()->set_file_name(file_name);
+  req.mutable_start()->set_total_size(total_size);
+  ok = w->Write(req);
+  return w;
+}
+
 absl::StatusOr<v1::UploadScanResponse> Client::UploadBytes(const std::string& upload_id, const std::string& file_name,
                                                            const std::string& data, std::uint64_t max_bytes,
                                                            const std::string& sha256) {
@@ -118,14 +133,9 @@ absl::StatusOr<v1::UploadScanResponse> Client::UploadBytes(const std::string& up
     else if (q.status().code() != absl::StatusCode::kNotFound) return q.status();
   }
   grpc::ClientContext ctx;
-  Prepare(ctx, false);
   v1::UploadScanResponse resp;
-  auto w = stub_->UploadScan(&ctx, &resp);
-  v1::UploadScanRequest req;
-  req.mutable_start()->set_upload_id(upload_id);
-  req.mutable_start()->set_file_name(file_name);
-  req.mutable_start()->set_total_size(data.size());
-  bool ok = w->Write(req);
+  bool ok = false;
+  auto w = OpenUpload(ctx, resp, upload_id, file_name, data.size(), ok);
   std::uint64_t sent = 0;
   for (std::uint64_t off = committed; ok && off < data.size() && sent < max_bytes;) {
     const std::uint64_t n = std::min<std::uint64_t>({options_.chunk_bytes, data.size() - off, max_bytes - sent});
@@ -175,14 +185,9 @@ absl::StatusOr<v1::UploadScanResponse> Client::Upload(const std::string& path,
       }
     }
     grpc::ClientContext ctx;
-    Prepare(ctx, false);
     v1::UploadScanResponse resp;
-    auto w = stub_->UploadScan(&ctx, &resp);
-    v1::UploadScanRequest req;
-    req.mutable_start()->set_upload_id(upload_id);
-    req.mutable_start()->set_file_name(name);
-    req.mutable_start()->set_total_size(size);
-    bool ok = w->Write(req);
+    bool ok = false;
+    auto w = OpenUpload(ctx, resp, upload_id, name, size, ok);
     in.clear();
     in.seekg(static_cast<std::streamoff>(committed));
     // One message reused for every chunk: the file is read straight into its buffer.

@@ -79,6 +79,12 @@ class Client {
   void Prepare(grpc::ClientContext& ctx, bool unary) const;
   template <typename Response, typename Request, typename Method>
   absl::StatusOr<Response> Unary(Method method, const Request& request) const;
+  // Opens an UploadScan stream and sends its start message; `ok` = the write went through.
+  std::unique_ptr<grpc::ClientWriter<v1::UploadScanRequest>> OpenUpload(grpc::ClientContext& ctx,
+                                                                      v1::UploadScanResponse& response,
+                                                                      const std::string& upload_id,
+                                                                      const std::string& file_name,
+                                                                      std::uint64_t total_size, bool& ok) const;
 
   const ClientOptions options_;
   std::shared_ptr<grpc::Channel> channel_;
