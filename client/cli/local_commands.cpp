@@ -143,7 +143,8 @@ int RunFeaturesCommand(const std::vector<std::string>& args) {
 }
 
 int RunDetectCommand(const std::vector<std::string>& args) {
-  auto flags = Flags::Parse(args, With(kFeatureFlags, {"out", "max-outer", "min-points", "trials", "candidates", "min-match-score"}),
+  auto flags = Flags::Parse(args, With(kFeatureFlags, {"out", "max-outer", "min-points", "trials", "candidates", "min-match-score",
+                                                       "max-failed-rounds"}),
                             {"mls", "quiet", "reconstruct"});
   if (!flags.ok()) return Fail(flags.status(), false);
   const Flags& f = *flags;
@@ -161,8 +162,10 @@ int RunDetectCommand(const std::vector<std::string>& args) {
   auto trials = f.GetInt("trials", 0, 100000);
   auto cands = f.GetInt("candidates", 0, 1000);
   auto score = f.GetDouble("min-match-score");
-  for (const Status& s : {outer.status(), minp.status(), trials.status(), cands.status(), score.status()})
+  auto failed = f.GetInt("max-failed-rounds", 1, 1000);
+  for (const Status& s : {outer.status(), minp.status(), trials.status(), cands.status(), score.status(), failed.status()})
     if (!s.ok()) return Fail(s, false);
+  if (*failed) o.symmetry.max_failed_rounds = static_cast<int>(**failed);
   if (*outer) o.symmetry.max_outer = static_cast<int>(**outer);
   if (*minp) o.symmetry.min_points = static_cast<std::size_t>(**minp);
   if (*trials) o.symmetry.inner.trials = static_cast<int>(**trials);

@@ -12,6 +12,7 @@ Status SymmetryDetectionOptions::Validate() const {
   SYMSCAN_RETURN_IF_ERROR(refinement.Validate());
   if (max_outer < 1) return InvalidArgumentError("max_outer must be >= 1");
   if (min_points < 1) return InvalidArgumentError("min_points must be >= 1");
+  if (max_failed_rounds < 1) return InvalidArgumentError("max_failed_rounds must be >= 1");
   return Status::Ok();
 }
 
@@ -51,6 +52,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   const LineMatcher matcher(features, options.inner);
   const Bounds b = ComputeBounds(cloud.positions);
   const Eigen::Vector3d centre = (0.5f * (b.min + b.max)).cast<double>();
+  int failed_rounds = 0;
   for (int round = 0; round < options.max_outer; ++round) {
     out.outer_rounds = round + 1;
     if (std::count(usable.begin(), usable.end(), 1) < 2) break;
@@ -66,7 +68,15 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     const int id = covered >= options.min_points ? static_cast<int>(out.symmetries.size()) : -1;
     for (const auto& c : loop.all) AddRelations(c, -1, centre, 2 * features.epsilon_feat, out.relations);
     AddRelations(best, id, centre, 2 * features.epsilon_feat, out.relations);
-    if (id < 0) break;  // nothing left that covers enough points
+    if (id < 0) {
+      // One RanSaC round can be unlucky: only `max_failed_rounds` in a row end the loop. The
+      // failed candidate's bases are visited so the next round samples elsewhere.
+      if (++failed_rounds >= options.max_failed_rounds) break;  // nothing left that covers enough points
+      usable[best.lines.base0] = 0;
+      for (const auto& m : best.lines.matches) usable[m.base] = 0;
+      continue;
+    }
+    failed_rounds = 0;
     DetectedSymmetry s;
     s.base0 = best.lines.base0;
     s.reference = best.reference;

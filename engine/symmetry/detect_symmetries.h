@@ -23,6 +23,10 @@ struct SymmetryDetectionOptions {
   RefinementOptions refinement = {};
   int max_outer = 20;              // outer rounds; >= 1
   std::size_t min_points = 1000;   // thesis 4.5.1; a symmetry must cover this many points; >= 1
+  // The outer loop stops after this many rounds in a row whose best candidate covers fewer
+  // than min_points (thesis 4.5: after the first; one unlucky RanSaC round then ended the
+  // search with whole regions unexplained). >= 1.
+  int max_failed_rounds = 5;
   std::uint64_t seed = 1;
   Status Validate() const;
 };

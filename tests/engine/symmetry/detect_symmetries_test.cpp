@@ -119,7 +119,7 @@ TEST_P(DetectSymmetriesTest, GlyphPlateRecallPrecisionTransformsAndMirrors) {
   EXPECT_GE(e.precision, 0.98);
   // Issue targets are 0.95 (noise-free) and 0.85 (noise 0.5 eps_res); see the closing notes for
   // what is measured. These bounds guard against regressions.
-  EXPECT_GE(e.recall, 0.7);
+  EXPECT_GE(e.recall, 0.8);
   ASSERT_GT(e.transforms_checked, 4u);
   EXPECT_LT(e.median_angle_deg, 0.5 * 0.009 + noise);
   EXPECT_GE(static_cast<double>(e.reflections_correct) / e.transforms_checked, 0.85);
