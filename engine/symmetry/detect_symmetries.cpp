@@ -59,7 +59,11 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     const std::uint64_t seed = options.seed * 7919ull + static_cast<std::uint64_t>(round);
     SYMSCAN_ASSIGN_OR_RETURN(auto loop, RunCandidateLoop(cloud, tree, out.point_symmetry, features, usable, options.inner,
                                                          options.validation, options.candidates, seed, progress));
-    if (!loop.best) break;
+    if (!loop.best) {
+      // No validated candidate this round: another round samples other bases and trials.
+      if (++failed_rounds >= options.max_failed_rounds) break;
+      continue;
+    }
     SymmetryCandidate best = *loop.best;
     SYMSCAN_ASSIGN_OR_RETURN(auto stats, RefineSymmetry(cloud, tree, out.point_symmetry, features, matcher, usable, options.inner,
                                                         options.validation, options.refinement, seed, best, progress));
