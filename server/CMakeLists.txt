@@ -13,6 +13,7 @@ add_library(symscan_server_lib STATIC
   util/sha256.cpp
   util/paths.cpp
   util/ids.cpp
+  util/log_context.cpp
   util/thread_pool.cpp
   jobs/job_events.cpp
   jobs/job_runner.cpp

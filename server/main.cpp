@@ -9,6 +9,7 @@
 #include <spdlog/spdlog.h>
 
 #include "server/app/server_app.h"
+#include "server/util/log_context.h"
 
 extern char** environ;
 
@@ -30,7 +31,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   spdlog::set_level(spdlog::level::from_str(config->log_level));
-  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %l %v");
+  symscan::server::InstallLogPattern();
   // Signals are taken synchronously by this thread; every thread started later inherits the mask.
   sigset_t signals;
   sigemptyset(&signals);

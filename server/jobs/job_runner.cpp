@@ -14,6 +14,7 @@
 #include "server/convert/job_result.h"
 #include "server/convert/parameters.h"
 #include "server/convert/status.h"
+#include "server/util/log_context.h"
 #include "server/util/paths.h"
 
 namespace symscan::server {
@@ -127,6 +128,7 @@ void JobRunner::WorkerLoop(int index) {
 
 void JobRunner::RunOne(v1::Job job) {
   const std::string id = job.id();
+  const ScopedLogJob log_job(id);
   auto last_store = std::make_shared<std::chrono::steady_clock::time_point>();
   auto last_stage = std::make_shared<std::string>();
   auto progress = std::make_shared<Progress>([this, id, last_store, last_stage](const std::string& stage, int percent) {

@@ -174,8 +174,17 @@ TEST_F(ServiceTest, UploadSubmitWatchResultsEqualsLocalDetect) {
   ASSERT_TRUE(client_->Watch(job->id(), [&](const v1::JobEvent& e) { replay.push_back(e); }).ok());
   ASSERT_EQ(replay.size(), 1u);
   EXPECT_EQ(replay[0].finished().state(), v1::JOB_STATE_SUCCEEDED);
-  // Every server log line about the job names it.
-  EXPECT_NE(server_->Log().find("job=" + job->id() + " event=succeeded"), std::string::npos);
+  // Every server log line about the job names it, the engine's own lines included.
+  const std::string log = server_->Log();
+  EXPECT_NE(log.find("job=" + job->id() + " event=succeeded"), std::string::npos);
+  std::istringstream lines(log);
+  std::size_t engine_lines = 0;
+  for (std::string line; std::getline(lines, line);)
+    if (line.find("detect: ") != std::string::npos || line.find("features: ") != std::string::npos) {
+      ++engine_lines;
+      EXPECT_NE(line.find("job=" + job->id()), std::string::npos) << line;
+    }
+  EXPECT_GT(engine_lines, 0u);
 }
 
 TEST_F(ServiceTest, InterruptedUploadResumesAfterAServerCrash) {
