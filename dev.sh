@@ -90,7 +90,7 @@ demo() {
   deps
   build
   local out="$ROOT/out/demo"
-  rm -rf "$out/server-data" "$out/detect"
+  rm -rf "$out/server-data" "$out/detect" "$out/server.port"
   mkdir -p "$out"
   log "starting symscan-server (embedded SQLite store in $out/server-data)"
   "$BUILD/server/symscan-server" --listen 127.0.0.1:0 --data-dir "$out/server-data" --port-file "$out/server.port" \
