@@ -122,6 +122,17 @@ class ServiceTest : public ::testing::Test {
     return last;
   }
 
+  // Starts a server with `args`, uploads `scene`, submits it and returns once it runs.
+  v1::Job StartServerWithRunningJob(const std::vector<std::string>& args, const std::string& scene) {
+    StartServer(args);
+    auto job = SubmitUpload(Upload(scene));
+    EXPECT_TRUE(job.ok()) << job.status();
+    if (!job.ok()) return {};
+    const v1::Job running = WaitFor(job->id(), v1::JOB_STATE_RUNNING);
+    EXPECT_EQ(running.state(), v1::JOB_STATE_RUNNING);
+    return running;
+  }
+
   static TempDir* scenes_;
   TempDir dir_{"service"};
   std::unique_ptr<ServerProcess> server_;
@@ -362,39 +373,33 @@ TEST_F(ServiceTest, CancelWorksWhileQueuedAndWhileRunning) {
 }
 
 TEST_F(ServiceTest, KillMinus9MidJobThenRestartCompletesTheJob) {
-  StartServer();
-  const std::string id = Upload(Large());
-  auto job = SubmitUpload(id);
-  ASSERT_TRUE(job.ok());
-  ASSERT_EQ(WaitFor(job->id(), v1::JOB_STATE_RUNNING).state(), v1::JOB_STATE_RUNNING);
+  const v1::Job job = StartServerWithRunningJob({}, Large());
+  ASSERT_EQ(job.state(), v1::JOB_STATE_RUNNING);
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   server_->Kill();
   server_ = ServerProcess::Start(SYMSCAN_SERVER_PATH, dir_.path() + "/data");
   ASSERT_NE(server_, nullptr);
   Connect();
-  auto end = client_->Watch(job->id());
+  auto end = client_->Watch(job.id());
   ASSERT_TRUE(end.ok()) << end.status();
   EXPECT_EQ(end->state(), v1::JOB_STATE_SUCCEEDED) << end->error().message();
   EXPECT_EQ(end->attempts(), 2);
-  EXPECT_NE(server_->Log().find("job=" + job->id() + " event=recovered"), std::string::npos);
-  auto m = client_->FetchResults(job->id(), dir_.path() + "/out");
+  EXPECT_NE(server_->Log().find("job=" + job.id() + " event=recovered"), std::string::npos);
+  auto m = client_->FetchResults(job.id(), dir_.path() + "/out");
   ASSERT_TRUE(m.ok()) << m.status();
   EXPECT_GT(m->files_size(), 1);
 }
 
 TEST_F(ServiceTest, SigtermRequeuesARunningJobAndShutsDownInTime) {
-  StartServer({"--grace-seconds", "0.2"});
-  const std::string id = Upload(Large());
-  auto job = SubmitUpload(id);
-  ASSERT_TRUE(job.ok());
-  ASSERT_EQ(WaitFor(job->id(), v1::JOB_STATE_RUNNING).state(), v1::JOB_STATE_RUNNING);
+  const v1::Job job = StartServerWithRunningJob({"--grace-seconds", "0.2"}, Large());
+  ASSERT_EQ(job.state(), v1::JOB_STATE_RUNNING);
   // A watcher attached during shutdown is ended by the server, not left hanging.
   std::thread watcher([&] {
     client::ClientOptions o;
     o.server = server_->address();
     o.max_retries = 0;
     auto c = Client::Connect(o);
-    (void)(*c)->Watch(job->id());
+    (void)(*c)->Watch(job.id());
   });
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   EXPECT_EQ(server_->Terminate(30000), 0) << server_->Log();
@@ -404,22 +409,20 @@ TEST_F(ServiceTest, SigtermRequeuesARunningJobAndShutsDownInTime) {
   ASSERT_NE(not_serving, std::string::npos);
   EXPECT_LT(not_serving, drain);
   EXPECT_LT(drain, done);
-  EXPECT_NE(log.find("job=" + job->id() + " event=requeued"), std::string::npos);
+  EXPECT_NE(log.find("job=" + job.id() + " event=requeued"), std::string::npos);
   server_ = ServerProcess::Start(SYMSCAN_SERVER_PATH, dir_.path() + "/data");
   ASSERT_NE(server_, nullptr);
   Connect();
-  auto end = client_->Watch(job->id());
+  auto end = client_->Watch(job.id());
   ASSERT_TRUE(end.ok());
   EXPECT_EQ(end->state(), v1::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(end->attempts(), 2);
 }
 
 TEST_F(ServiceTest, SigtermLetsAShortJobFinishWithinTheGracePeriod) {
-  StartServer({"--grace-seconds", "60"});
-  const std::string id = Upload(Small());
-  auto job = SubmitUpload(id);
-  ASSERT_TRUE(job.ok());
-  ASSERT_EQ(WaitFor(job->id(), v1::JOB_STATE_RUNNING).state(), v1::JOB_STATE_RUNNING);
+  const v1::Job job = StartServerWithRunningJob({"--grace-seconds", "60"}, Small());
+  ASSERT_EQ(job.state(), v1::JOB_STATE_RUNNING);
+  const std::string id = job.upload_id();
   server_->Signal(SIGTERM);
   // While it drains: health says NOT_SERVING, and a job submitted now is queued, not claimed.
   std::string health;
@@ -435,7 +438,7 @@ TEST_F(ServiceTest, SigtermLetsAShortJobFinishWithinTheGracePeriod) {
   server_ = ServerProcess::Start(SYMSCAN_SERVER_PATH, dir_.path() + "/data", {"--workers", "0"});
   ASSERT_NE(server_, nullptr);
   Connect();
-  auto j = client_->GetJob(job->id());
+  auto j = client_->GetJob(job.id());
   ASSERT_TRUE(j.ok());
   EXPECT_EQ(j->state(), v1::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(j->attempts(), 1);
