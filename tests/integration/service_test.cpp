@@ -57,6 +57,30 @@ std::string Comparable(const std::string& json) {
   return out;
 }
 
+// A raw UploadScan stream (no SDK), its start message sent: for clients that misbehave.
+struct RawUpload {
+  RawUpload(const std::string& address, const std::string& id, const std::string& name, std::uint64_t size)
+      : stub(v1::Symscan::NewStub(grpc::CreateChannel(address, grpc::InsecureChannelCredentials()))),
+        writer(stub->UploadScan(&ctx, &response)) {
+    v1::UploadScanRequest start;
+    start.mutable_start()->set_upload_id(id);
+    start.mutable_start()->set_file_name(name);
+    start.mutable_start()->set_total_size(size);
+    started = writer->Write(start);
+  }
+  bool Chunk(std::uint64_t offset, std::string data) {
+    v1::UploadScanRequest c;
+    c.mutable_chunk()->set_offset(offset);
+    c.mutable_chunk()->set_data(std::move(data));
+    return writer->Write(c);
+  }
+  std::unique_ptr<v1::Symscan::Stub> stub;
+  grpc::ClientContext ctx;
+  v1::UploadScanResponse response;
+  std::unique_ptr<grpc::ClientWriter<v1::UploadScanRequest>> writer;
+  bool started = false;
+};
+
 class ServiceTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -249,26 +273,12 @@ TEST_F(ServiceTest, OversizedUploadIsRefusedWhileItStreams) {
   auto declared = client_->UploadBytes("u-big", "big.ply", big, big.size(), client::BytesSha256(big));
   EXPECT_EQ(declared.status().code(), absl::StatusCode::kResourceExhausted);
   // Declared small, then more bytes than declared: refused at the chunk that passes.
-  auto channel = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
-  auto stub = v1::Symscan::NewStub(channel);
-  grpc::ClientContext ctx;
-  v1::UploadScanResponse resp;
-  auto w = stub->UploadScan(&ctx, &resp);
-  v1::UploadScanRequest start;
-  start.mutable_start()->set_upload_id("u-liar");
-  start.mutable_start()->set_file_name("liar.ply");
-  start.mutable_start()->set_total_size(1'500'000);
-  ASSERT_TRUE(w->Write(start));
-  std::uint64_t off = 0;
-  for (int i = 0; i < 4; ++i) {
-    v1::UploadScanRequest c;
-    c.mutable_chunk()->set_offset(off);
-    c.mutable_chunk()->set_data(std::string(1 << 20, 'y'));
-    off += 1 << 20;
-    if (!w->Write(c)) break;
-  }
-  w->WritesDone();
-  const grpc::Status s = w->Finish();
+  RawUpload liar(server_->address(), "u-liar", "liar.ply", 1'500'000);
+  ASSERT_TRUE(liar.started);
+  for (std::uint64_t i = 0; i < 4; ++i)
+    if (!liar.Chunk(i << 20, std::string(1 << 20, 'y'))) break;
+  liar.writer->WritesDone();
+  const grpc::Status s = liar.writer->Finish();
   EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << s.error_message();
   auto q = client_->QueryUpload("u-liar");
   ASSERT_TRUE(q.ok());
@@ -278,25 +288,14 @@ TEST_F(ServiceTest, OversizedUploadIsRefusedWhileItStreams) {
 TEST_F(ServiceTest, AnUploaderThatVanishesKeepsWhatItSentAndCanResume) {
   StartServer();
   const std::string data = ReadBytes(Small());
-  auto channel = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
-  auto stub = v1::Symscan::NewStub(channel);
   {
-    grpc::ClientContext ctx;
-    v1::UploadScanResponse resp;
-    auto w = stub->UploadScan(&ctx, &resp);
-    v1::UploadScanRequest start;
-    start.mutable_start()->set_upload_id("u-vanish");
-    start.mutable_start()->set_file_name("small.ply");
-    start.mutable_start()->set_total_size(data.size());
-    ASSERT_TRUE(w->Write(start));
-    v1::UploadScanRequest c;
-    c.mutable_chunk()->set_offset(0);
-    c.mutable_chunk()->set_data(data.substr(0, 1 << 20));
-    ASSERT_TRUE(w->Write(c));
+    RawUpload up(server_->address(), "u-vanish", "small.ply", data.size());
+    ASSERT_TRUE(up.started);
+    ASSERT_TRUE(up.Chunk(0, data.substr(0, 1 << 20)));
     // Let the chunk arrive, then drop the call without closing it.
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
-    ctx.TryCancel();
-    (void)w->Finish();
+    up.ctx.TryCancel();
+    (void)up.writer->Finish();
   }
   // The server syncs and commits what it received when the stream ends.
   std::uint64_t committed = 0;
