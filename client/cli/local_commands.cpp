@@ -83,7 +83,8 @@ StatusOr<FeaturesOptions> FeaturesOptionsFromFlags(const Flags& f) {
   if (auto v = f.Get("spacing")) {
     if (*v == "median") fo.spacing_statistic = SpacingStatistic::kMedian;
     else if (*v == "area-weighted") fo.spacing_statistic = SpacingStatistic::kAreaWeightedMedian;
-    else return InvalidArgumentError("--spacing must be 'median' or 'area-weighted'");
+    else if (*v == "density") fo.spacing_statistic = SpacingStatistic::kDensity;
+    else return InvalidArgumentError("--spacing must be 'median', 'area-weighted' or 'density'");
   }
   if (auto v = f.Get("mesh-lines")) {
     if (*v == "exact") fo.mesh_lines = MeshLinesMode::kExact;

@@ -17,6 +17,7 @@ Status FeatureGraphOptions::Validate() const {
   if (!(angle_tolerance_deg > 0 && angle_tolerance_deg < 90)) return InvalidArgumentError("FeatureGraphOptions.angle_tolerance_deg must be in (0, 90)");
   if (!(curvature_tolerance > 0)) return InvalidArgumentError("FeatureGraphOptions.curvature_tolerance must be > 0");
   if (!(max_cluster_gap >= 0)) return InvalidArgumentError("FeatureGraphOptions.max_cluster_gap must be >= 0");
+  if (own_arc_links < 1 || own_arc_links > 10) return InvalidArgumentError("FeatureGraphOptions.own_arc_links must be in [1, 10]");
   if (!(straight_model_curvature >= 0)) return InvalidArgumentError("FeatureGraphOptions.straight_model_curvature must be >= 0");
   return Status::Ok();
 }
@@ -85,14 +86,14 @@ StatusOr<FeatureGraph> BuildFeatureGraph(const std::vector<LineSample>& samples,
     std::vector<Neighbor> nb;
     for (std::size_t i = r.begin(); i != r.end(); ++i) {
       tree.Knn(pos[i], static_cast<std::size_t>(options.k_neighbors) + 1, nb);
-      bool own_side[2] = {false, false};
+      int own_side[2] = {0, 0};
       std::vector<std::uint32_t>& out = adj[i];
       for (const auto& [j, d2] : nb) {
         if (j == i) continue;
         if (OnSameArc(samples[i], samples[j], options)) {
           const int side = samples[i].tangent.dot(pos[j] - pos[i]) >= 0 ? 1 : 0;
-          if (own_side[side]) continue;
-          own_side[side] = true;
+          if (own_side[side] >= options.own_arc_links) continue;
+          ++own_side[side];
           out.push_back(j);
           continue;
         }

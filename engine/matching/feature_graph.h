@@ -2,7 +2,7 @@
 // (thesis 4.2.2).
 //
 // Every sample connects to its k nearest samples (k = 100), but to at most one sample per
-// circular arc (on its own arc: one on each side), so different lines connect even when
+// circular arc (on its own arc: `own_arc_links` on each side), so different lines connect even when
 // farther away while samples of one line form a chain. Line clusters are the connected runs of
 // samples lying on the same circular arc (straight lines are arcs of curvature 0); "same arc"
 // uses eps_res as the distance tolerance (thesis 4.7.5).
@@ -23,6 +23,10 @@ struct FeatureGraphOptions {
   int k_neighbors = 100;          // thesis 4.2.2; [2, 1000]
   double distance_tolerance = 0;  // same-arc distance tolerance (input units); > 0; eps_res
   double angle_tolerance_deg = 20;// same-arc tangent tolerance; (0, 90)
+  // Connections to samples on a sample's own arc, per side. The thesis' chain (1) breaks a
+  // line into pieces at every sample whose normal or curvature is off (on scans, one in five
+  // at creases); 2 lets the chain step over a single such sample. [1, 10].
+  int own_arc_links = 2;
   double curvature_tolerance = 0; // same-arc |kappa_a - kappa_b| tolerance (1/length); > 0; 0.1/eps_feat
   // Samples both flatter than this (1/length) are compared as straight lines: on scans, noise
   // gives straight edges small spurious curvatures that would otherwise split them into

@@ -24,6 +24,7 @@ Json FeaturesStatsJson(const FeaturesResult& r, const FeaturesOutputInfo& info) 
   s["points"] = r.cloud.size();
   s["spacing"] = r.sampling.spacing;
   s["spacing_area_weighted"] = r.sampling.spacing_area_weighted;
+  s["spacing_density"] = r.sampling.spacing_density;
   s["noise"] = r.sampling.noise;
   s["epsilon_res"] = r.epsilon_res.value;
   s["epsilon_res_estimated"] = r.epsilon_res.estimated;

@@ -35,7 +35,7 @@ StatusOr<SamplingEstimate> EstimateSampling(const PointCloud& cloud, const KdTre
     ids.resize(options.max_samples);
     for (auto& i : ids) i = pick(rng);
   }
-  std::vector<double> spacing(ids.size(), -1.0), noise(ids.size(), -1.0);
+  std::vector<double> spacing(ids.size(), -1.0), noise(ids.size(), -1.0), density(ids.size(), -1.0);
   const int k = options.k_neighbors;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, ids.size(), 256), [&](const tbb::blocked_range<std::size_t>& range) {
     std::vector<Neighbor> nb;
@@ -56,15 +56,20 @@ StatusOr<SamplingEstimate> EstimateSampling(const PointCloud& cloud, const KdTre
       const Eigen::Vector3d normal = es.eigenvectors().col(0);
       const double dof = static_cast<double>(nb.size()) - 3.0;
       noise[s] = std::sqrt(std::max(0.0, es.eigenvalues()(0)) / dof);
-      double best = 1e300;
+      double best = 1e300, far = 0;
+      int others = 0;
       for (const auto& [j, d] : nb) {
         if (j == ids[s]) continue;
         Eigen::Vector3d v = (cloud.positions[j] - p).cast<double>();
         v -= normal * normal.dot(v);
         const double t = v.norm();
+        ++others;
+        far = std::max(far, t);
         if (t > 0.0) best = std::min(best, t);
       }
       if (best < 1e300) spacing[s] = best;
+      // The m-th neighbour's disc: E[(m - 1) / (pi r_m^2)] = density for a Poisson sampling.
+      if (others >= 3 && far > 0) density[s] = std::sqrt(M_PI * far * far / (others - 1));
     }
   });
   auto median = [](std::vector<double>& v) {
@@ -95,6 +100,7 @@ StatusOr<SamplingEstimate> EstimateSampling(const PointCloud& cloud, const KdTre
     }
   }
   out.spacing = median(spacing);
+  out.spacing_density = median(density);
   const double m = median(noise);
   if (out.spacing <= 0 || m < 0) {
     return FailedPreconditionError("EstimateSampling: all points coincide; no spacing can be measured");
@@ -120,9 +126,10 @@ StatusOr<EpsilonResChoice> ChooseEpsilonRes(const SamplingEstimate& estimate, st
     s << "user-supplied (estimates were spacing=" << estimate.spacing << ", noise=" << estimate.noise << ")";
   } else {
     const bool area = statistic == SpacingStatistic::kAreaWeightedMedian && estimate.spacing_area_weighted > 0;
-    const double sp = area ? estimate.spacing_area_weighted : estimate.spacing;
+    const bool dens = statistic == SpacingStatistic::kDensity && estimate.spacing_density > 0;
+    const double sp = area ? estimate.spacing_area_weighted : dens ? estimate.spacing_density : estimate.spacing;
     c.value = std::max(sp, estimate.noise);
-    s << "max(spacing=" << sp << (area ? " (area-weighted median)" : " (median)") << ", noise=" << estimate.noise
+    s << "max(spacing=" << sp << (area ? " (area-weighted median)" : dens ? " (density)" : " (median)") << ", noise=" << estimate.noise
       << ") = " << (sp >= estimate.noise ? "spacing" : "noise");
   }
   c.derivation = s.str();

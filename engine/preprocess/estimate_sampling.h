@@ -4,7 +4,12 @@
 //
 // Spacing: median over random sample points of the nearest-neighbour distance measured in the
 // local PCA tangent plane (so normal-direction noise does not inflate it), also as an
-// area-weighted median (beyond the thesis: robust to density fall-off; --spacing area-weighted).
+// area-weighted median (beyond the thesis: robust to density fall-off; --spacing area-weighted),
+// and from the local density (--spacing density): sqrt(pi r_m^2 / (m - 1)) with r_m the
+// tangent-plane distance to the m-th of the k-1 neighbours, i.e. one over the square root of
+// an unbiased density estimate. On a regular grid all three agree; on a random (Poisson-like)
+// sampling the nearest-neighbour median is only ~0.47 of the mean spacing 1/sqrt(density),
+// so the density statistic is the one that keeps eps_feat's window populated.
 // Noise: median over sample points of the RMS residual of a PCA plane fit to k neighbours,
 // corrected for the 3 fitted degrees of freedom and for the median's bias.
 #pragma once
@@ -31,6 +36,8 @@ struct SamplingEstimate {
   // The same distance, median weighted by the surface area each point stands for (spacing^2):
   // equals `spacing` on uniform samplings, larger where a scanner's density falls off.
   double spacing_area_weighted = 0;
+  // Median of 1/sqrt(local density): the mean spacing, for grid and random samplings alike.
+  double spacing_density = 0;
   double noise = 0;    // estimated std. dev. of normal-direction noise (input units)
   std::size_t samples_used = 0;
 };
@@ -49,6 +56,7 @@ struct EpsilonResChoice {
 enum class SpacingStatistic {
   kMedian,              // median nearest-neighbour distance (the and thesis' definition)
   kAreaWeightedMedian,  // for scans whose density falls off strongly with range
+  kDensity,             // median of 1 / sqrt(local density); unbiased on random samplings
 };
 
 // epsilon_res = max(spacing statistic, noise) unless `user_value` is set (which must be > 0).

@@ -63,7 +63,7 @@ void PrintRecall(const DetectResult& r, const std::vector<int>& truth, const cha
 }  // namespace
 
 int RunDetectBench(const std::vector<std::string>& args) {
-  auto flags = cli::Flags::Parse(args, {"sizes", "threads", "min-match-score"}, {});
+  auto flags = cli::Flags::Parse(args, {"sizes", "threads", "min-match-score", "spacing", "epsilon-res", "seed"}, {"no-glyphs"});
   if (!flags.ok()) {
     std::fprintf(stderr, "symscan-bench: %s\n", flags.status().ToString().c_str());
     return 2;
@@ -82,9 +82,20 @@ int RunDetectBench(const std::vector<std::string>& args) {
   DetectOptions o;
   if (auto t = flags->GetInt("threads", 0, 1024); t.ok() && *t) o.features.threads = static_cast<int>(**t);
   if (auto m = flags->GetDouble("min-match-score"); m.ok() && *m) o.symmetry.inner.min_match_score = **m;
+  if (auto e = flags->GetDouble("epsilon-res"); e.ok() && *e) o.features.epsilon_res = **e;
+  if (auto sd = flags->GetInt("seed", 0, 1ll << 62); sd.ok() && *sd) o.features.seed = o.symmetry.seed = static_cast<std::uint64_t>(**sd);
+  if (auto sp = flags->Get("spacing")) {
+    if (*sp == "median") o.features.spacing_statistic = SpacingStatistic::kMedian;
+    else if (*sp == "area-weighted") o.features.spacing_statistic = SpacingStatistic::kAreaWeightedMedian;
+    else if (*sp == "density") o.features.spacing_statistic = SpacingStatistic::kDensity;
+    else {
+      std::fprintf(stderr, "symscan-bench: --spacing must be median, area-weighted or density\n");
+      return 2;
+    }
+  }
 
   // Glyph plate with ground truth.
-  {
+  if (!flags->Has("no-glyphs")) {
     const auto t0 = std::chrono::steady_clock::now();
     const auto plate = testing::GenerateGlyphPlate({.noise = 0.0045, .seed = 5});
     const double gen = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

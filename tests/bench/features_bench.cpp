@@ -158,10 +158,10 @@ int RunFeaturesBench(const std::vector<std::string>& args) {
 }
 
 int RunGenerate(const std::vector<std::string>& args) {
-  auto flags = cli::Flags::Parse(args, {"points", "noise", "seed", "out"}, {});
+  auto flags = cli::Flags::Parse(args, {"points", "noise", "seed", "out", "stations"}, {});
   if (!flags.ok() || flags->positional().size() != 1 || !flags->Get("out") ||
       (flags->positional()[0] != "facade" && flags->positional()[0] != "glyphs")) {
-    std::fprintf(stderr, "usage: symscan-bench generate facade|glyphs --out FILE.ply [--points N] [--noise M] [--seed S]\n");
+    std::fprintf(stderr, "usage: symscan-bench generate facade|glyphs --out FILE.ply [--points N] [--noise M] [--seed S] [--stations K]\n");
     return 2;
   }
   if (flags->positional()[0] == "glyphs") {
@@ -184,21 +184,27 @@ int RunGenerate(const std::vector<std::string>& args) {
   auto pts = flags->GetInt("points", 1000, 200'000'000);
   auto noise = flags->GetDouble("noise");
   auto seed = flags->GetInt("seed", 0, INT64_MAX);
-  if (!pts.ok() || !noise.ok() || !seed.ok()) {
+  auto stations = flags->GetInt("stations", 1, 64);
+  if (!pts.ok() || !noise.ok() || !seed.ok() || !stations.ok()) {
     std::fprintf(stderr, "symscan-bench: bad numeric option\n");
     return 2;
   }
   if (*pts) fo.points = static_cast<std::size_t>(**pts);
   if (*noise) fo.noise = **noise;
   if (*seed) fo.seed = static_cast<std::uint64_t>(**seed);
+  if (*stations) fo.stations = static_cast<int>(**stations);
   const testing::FacadeScene scene = testing::GenerateFacadeScene(fo);
   const PointCloud& c = scene.cloud;
-  const Eigen::Vector3d s = *c.scanner_position;
-  char comment[160];
-  std::snprintf(comment, sizeof comment, "scanner %.6f %.6f %.6f", s.x(), s.y(), s.z());
+  std::vector<std::string> comments;
+  if (c.scanner_position) {
+    const Eigen::Vector3d s = *c.scanner_position;
+    char comment[160];
+    std::snprintf(comment, sizeof comment, "scanner %.6f %.6f %.6f", s.x(), s.y(), s.z());
+    comments.push_back(comment);
+  }
   // Ground truth as a scalar field: the element (window, door, ...) index, -1 for the wall.
   std::vector<std::int32_t> label(scene.label.begin(), scene.label.end());
-  if (Status st = WritePly(*flags->Get("out"), c, {{"element", label}}, {.comments = {comment}}); !st.ok()) {
+  if (Status st = WritePly(*flags->Get("out"), c, {{"element", label}}, {.comments = comments}); !st.ok()) {
     std::fprintf(stderr, "symscan-bench: %s\n", st.ToString().c_str());
     return 1;
   }

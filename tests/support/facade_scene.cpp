@@ -136,11 +136,17 @@ FacadeScene GenerateFacadeScene(const FacadeOptions& o) {
     }
   }
 
-  const Eigen::Vector3d scanner(W / 2, -o.scanner_distance, o.scanner_height);
+  // Scanner stations, evenly spread along the facade at the same distance and height.
+  std::vector<Eigen::Vector3d> stations;
+  for (int s = 0; s < o.stations; ++s) stations.emplace_back(W * (s + 0.5) / o.stations, -o.scanner_distance, o.scanner_height);
+  auto faces = [](const Quad& q, const Eigen::Vector3d& station) {
+    return q.n.dot(station - (q.o + 0.5 * (q.u + q.v))) > 0;
+  };
   std::vector<Quad> visible, occluders;
   for (const auto& q : quads) {
-    const Eigen::Vector3d c = q.o + 0.5 * (q.u + q.v);
-    if (q.n.dot(scanner - c) > 0 && q.area() > 0) visible.push_back(q);
+    bool seen = false;
+    for (const auto& st : stations) seen = seen || faces(q, st);
+    if (seen && q.area() > 0) visible.push_back(q);
     if (q.occluder) occluders.push_back(q);
   }
   // Occluders binned by x (a ray crosses the protrusion zone, y in [-1, 0], within a small
@@ -164,13 +170,17 @@ FacadeScene GenerateFacadeScene(const FacadeOptions& o) {
   std::normal_distribution<double> noise(0, o.noise);
   scene.cloud.positions.reserve(o.points);
   scene.label.reserve(o.points);
-  scene.cloud.scanner_position = scanner;
+  // A registered multi-station scan keeps no per-point scanner position.
+  if (stations.size() == 1) scene.cloud.scanner_position = stations[0];
   const double r_ref = o.scanner_distance;
+  std::uniform_int_distribution<int> pick_station(0, o.stations - 1);
   while (scene.cloud.positions.size() < o.points) {
+    const Eigen::Vector3d& scanner = stations[static_cast<std::size_t>(pick_station(rng))];
     const double r = u01(rng) * total;
     const auto qi = static_cast<std::size_t>(std::lower_bound(cdf.begin(), cdf.end(), r) - cdf.begin());
     const Quad& q = visible[std::min(qi, visible.size() - 1)];
     const Eigen::Vector3d p = q.o + u01(rng) * q.u + u01(rng) * q.v;
+    if (!faces(q, scanner)) continue;
     Eigen::Vector3d ray = p - scanner;
     const double range = ray.norm();
     ray /= range;

@@ -7,7 +7,7 @@
 //  - a door (recessed, with a frame) in the middle ground-floor bay;
 //  - balconies (a slab with a front parapet) under some upper-floor windows;
 //  - a cornice along the top.
-// The scanner stands in front of the wall. Density falls off with range squared and with the
+// The scanner stands in front of the wall (or several stations along it). Density falls off with range squared and with the
 // incidence angle; noise is Gaussian along the ray. Occlusion is real: trees (vertical
 // cylinders) between scanner and wall and the facade's own protrusions (frames, sills,
 // balconies, cornice) cast shadows, i.e. holes in the scan.
@@ -36,6 +36,10 @@ struct FacadeOptions {
   double balcony_fraction = 0.25;  // of upper-floor windows; [0, 1]
   bool cornice = true;
   int trees = 2;                   // occluding trunks between scanner and wall
+  // Scanner stations spread evenly along the facade (a registered multi-station scan; each
+  // sample comes from one station, which also decides occlusion). With more than one, the
+  // cloud carries no scanner position. >= 1.
+  int stations = 1;
   double scanner_distance = 12;    // metres in front of the wall
   double scanner_height = 1.7;
   double noise = 0.003;            // range noise std. dev. (metres)

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <random>
+
 #include "tests/support/synthetic_shapes.h"
 
 namespace symscan {
@@ -36,6 +39,33 @@ TEST(EstimateSamplingTest, AreaWeightedSpacingFollowsTheSurfaceNotThePointCount)
   auto area = ChooseEpsilonRes(*e, std::nullopt, SpacingStatistic::kAreaWeightedMedian);
   ASSERT_TRUE(area.ok());
   EXPECT_NEAR(area->value, 0.02, 0.002);
+}
+
+TEST(EstimateSamplingTest, DensitySpacingIsTheMeanSpacingForGridAndRandomSamplings) {
+  // Same density (one point per 1 cm^2) once as a near-regular grid and once uniformly at
+  // random, as an unstructured scan would be: the nearest-neighbour median drops to about
+  // sqrt(ln 2 / pi) = 0.47 cm on the random one, the density statistic stays at 1 cm.
+  const double h = 0.01;
+  const PointCloud grid = testing::SamplePlane(2, 2, {.spacing = h, .jitter = 0.02, .seed = 3});
+  PointCloud random;
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<float> u(0.0f, 2.0f);
+  for (std::size_t i = 0; i < grid.size(); ++i) random.positions.emplace_back(u(rng), u(rng), 0.0f);
+  for (const PointCloud* c : {&grid, static_cast<const PointCloud*>(&random)}) {
+    KdTree tree(c->positions);
+    auto e = EstimateSampling(*c, tree);
+    ASSERT_TRUE(e.ok()) << e.status().ToString();
+    EXPECT_NEAR(e->spacing_density, h, 0.08 * h) << (c == &grid ? "grid" : "random");
+    auto choice = ChooseEpsilonRes(*e, std::nullopt, SpacingStatistic::kDensity);
+    ASSERT_TRUE(choice.ok());
+    EXPECT_DOUBLE_EQ(choice->value, e->spacing_density);
+    EXPECT_NE(choice->derivation.find("density"), std::string::npos) << choice->derivation;
+    if (c == &random) {
+      EXPECT_NEAR(e->spacing, std::sqrt(std::log(2.0) / M_PI) * h, 0.08 * h);
+    } else {
+      EXPECT_NEAR(e->spacing, h, 0.08 * h);
+    }
+  }
 }
 
 TEST(EstimateSamplingTest, EpsilonResIsTheLargerOrTheUsersValue) {
