@@ -84,7 +84,8 @@ StatusOr<FeaturesOptions> FeaturesOptionsFromFlags(const Flags& f) {
     if (*v == "median") fo.spacing_statistic = SpacingStatistic::kMedian;
     else if (*v == "area-weighted") fo.spacing_statistic = SpacingStatistic::kAreaWeightedMedian;
     else if (*v == "density") fo.spacing_statistic = SpacingStatistic::kDensity;
-    else return InvalidArgumentError("--spacing must be 'median', 'area-weighted' or 'density'");
+    else if (*v == "auto") fo.spacing_statistic = SpacingStatistic::kAuto;
+    else return InvalidArgumentError("--spacing must be 'auto', 'median', 'area-weighted' or 'density'");
   }
   if (auto v = f.Get("mesh-lines")) {
     if (*v == "exact") fo.mesh_lines = MeshLinesMode::kExact;

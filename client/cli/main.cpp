@@ -20,7 +20,7 @@ void Usage() {
                "                             [--color-by PROPERTY]   render points/lines to a PNG\n\n"
                "features options:\n"
                "  --epsilon-res E     resolution (input units); default: max(spacing, noise), estimated\n"
-               "  --spacing S         median|area-weighted|density: spacing statistic for epsilon_res (default median)\n"
+               "  --spacing S         auto|median|area-weighted|density: spacing statistic for epsilon_res (default auto)\n"
                "  --threads N         worker threads for TBB and OpenMP (0 = all cores)\n"
                "  --seed S            seed for randomized sampling orders (default 1)\n"
                "  --non-finite P      drop|reject points with NaN/Inf coordinates (default drop)\n"

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <set>
 
 namespace symscan {
 
@@ -10,6 +11,8 @@ Status BaseOptions::Validate() const {
   if (min_cluster_segments < 1) return InvalidArgumentError("BaseOptions.min_cluster_segments must be >= 1");
   if (!(min_motion_angle_deg > 0 && min_motion_angle_deg <= 90)) return InvalidArgumentError("BaseOptions.min_motion_angle_deg must be in (0, 90]");
   if (max_pair_distance && !(*max_pair_distance > 0)) return InvalidArgumentError("BaseOptions.max_pair_distance must be > 0");
+  if (far_pair_distance && !(*far_pair_distance > 0)) return InvalidArgumentError("BaseOptions.far_pair_distance must be > 0");
+  if (far_partners < 0) return InvalidArgumentError("BaseOptions.far_partners must be >= 0");
   return Status::Ok();
 }
 
@@ -34,6 +37,9 @@ Eigen::Matrix<double, 6, 1> Twist(const LineSample& s, const Eigen::Vector3d& re
 StatusOr<std::vector<Base>> ExtractBases(const std::vector<LineSample>& samples, const FeatureGraph& graph,
                                          const BaseOptions& options) {
   SYMSCAN_RETURN_IF_ERROR(options.Validate());
+  const bool far = options.far_pair_distance && options.far_partners > 0 &&
+                   (!options.max_pair_distance || *options.far_pair_distance > *options.max_pair_distance);
+  const std::optional<double> limit = far ? options.far_pair_distance : options.max_pair_distance;
   // Closest connecting edge per unordered cluster pair.
   std::map<std::pair<std::uint32_t, std::uint32_t>, std::pair<float, std::pair<std::uint32_t, std::uint32_t>>> best;
   for (const auto& [a, b] : graph.edges) {
@@ -42,13 +48,52 @@ StatusOr<std::vector<Base>> ExtractBases(const std::vector<LineSample>& samples,
     if (graph.clusters[ca].members.size() < options.min_cluster_segments ||
         graph.clusters[cb].members.size() < options.min_cluster_segments) continue;
     const float d = (samples[a].position - samples[b].position).squaredNorm();
-    if (options.max_pair_distance && d > *options.max_pair_distance * *options.max_pair_distance) continue;
+    if (limit && d > *limit * *limit) continue;
     const auto key = std::make_pair(std::min(ca, cb), std::max(ca, cb));
     const auto e = ca < cb ? std::make_pair(a, b) : std::make_pair(b, a);
     auto it = best.find(key);
     if (it == best.end() || d < it->second.first) best[key] = {d, e};
   }
   const double cos_min = std::cos(options.min_motion_angle_deg * M_PI / 180.0);
+  auto union_slippable = [&](std::uint32_t ia, std::uint32_t ib) {
+    const Eigen::Vector3d pa = samples[ia].position.cast<double>(), pb = samples[ib].position.cast<double>();
+    const Eigen::Vector3d ref = 0.5 * (pa + pb);
+    const double length = std::max((pa - pb).norm(), 1e-9);
+    return std::fabs(Twist(samples[ia], ref, length).dot(Twist(samples[ib], ref, length))) > cos_min;
+  };
+  for (auto it = best.begin(); it != best.end();) {
+    if (union_slippable(it->second.second.first, it->second.second.second)) it = best.erase(it);
+    else ++it;
+  }
+  if (far) {
+    // Pairs beyond max_pair_distance survive only as one of the nearest `far_partners` of a
+    // cluster that lacks near partners.
+    const double near2 = options.max_pair_distance ? *options.max_pair_distance * *options.max_pair_distance : 1e300;
+    std::map<std::uint32_t, std::vector<std::pair<float, std::uint32_t>>> partners;  // cluster -> (d2, other)
+    std::map<std::uint32_t, int> near_count;
+    for (const auto& [key, val] : best) {
+      partners[key.first].emplace_back(val.first, key.second);
+      partners[key.second].emplace_back(val.first, key.first);
+      if (val.first <= near2) ++near_count[key.first], ++near_count[key.second];
+    }
+    std::set<std::pair<std::uint32_t, std::uint32_t>> keep;
+    for (auto& [c, list] : partners) {
+      const int have = near_count[c];
+      if (have >= options.far_partners) continue;
+      std::sort(list.begin(), list.end());
+      int added = 0;
+      for (const auto& [d2, other] : list) {
+        if (d2 <= near2) continue;
+        if (have + added >= options.far_partners) break;
+        keep.insert({std::min(c, other), std::max(c, other)});
+        ++added;
+      }
+    }
+    for (auto it = best.begin(); it != best.end();) {
+      if (it->second.first > near2 && !keep.count(it->first)) it = best.erase(it);
+      else ++it;
+    }
+  }
   std::vector<Base> bases;
   for (const auto& [key, val] : best) {
     const auto [ia, ib] = val.second;
@@ -57,7 +102,6 @@ StatusOr<std::vector<Base>> ExtractBases(const std::vector<LineSample>& samples,
     const Eigen::Vector3d pa = sa.position.cast<double>(), pb = sb.position.cast<double>();
     const Eigen::Vector3d ref = 0.5 * (pa + pb);
     const double length = std::max((pa - pb).norm(), 1e-9);
-    if (std::fabs(Twist(sa, ref, length).dot(Twist(sb, ref, length))) > cos_min) continue;  // union slippable
     // Implicit corner: closest points of the two tangent lines.
     const Eigen::Vector3d ta = sa.tangent.cast<double>(), tb = sb.tangent.cast<double>();
     const Eigen::Vector3d w0 = pa - pb;

@@ -27,6 +27,12 @@ struct BaseOptions {
   // Bases are corners of *nearby* lines (thesis 4.2.2): graph edges longer than this (input
   // units) form no base. Unset = no limit; the pipeline sets 6 eps_feat.
   std::optional<double> max_pair_distance = std::nullopt;
+  // Beyond the thesis: a cluster with fewer than `far_partners` non-parallel partners within
+  // max_pair_distance also pairs with its nearest ones up to `far_pair_distance` (on scans
+  // the samples near a window's corners are often missing, which leaves its edges without a
+  // nearby partner). Unset or far_partners = 0: off; the pipeline sets 2 x max_pair_distance.
+  std::optional<double> far_pair_distance = std::nullopt;
+  int far_partners = 2;  // >= 0
   Status Validate() const;
 };
 

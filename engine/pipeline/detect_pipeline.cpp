@@ -31,6 +31,7 @@ StatusOr<DetectResult> RunDetectCapped(ScanData input, const DetectOptions& opti
                             r.features.epsilon_feat, b.diagonal()};
     SymmetryDetectionOptions so = options.symmetry;
     so.seed = options.features.seed;
+    so.validation.noise = r.features.sampling.noise;
     SYMSCAN_ASSIGN_OR_RETURN(r.detection, DetectSymmetries(r.features.cloud, tree, view, so, progress));
     progress.end();
     r.timings.push_back({"symmetry_detection", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()});

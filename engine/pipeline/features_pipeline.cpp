@@ -191,6 +191,7 @@ StatusOr<FeaturesResult> RunFeaturesCapped(ScanData input, const FeaturesOptions
     clock.Begin("bases");
     BaseOptions bo = options.bases;
     if (!bo.max_pair_distance) bo.max_pair_distance = options.base_pair_distance * r.epsilon_feat;
+    if (!bo.far_pair_distance) bo.far_pair_distance = 2 * *bo.max_pair_distance;
     SYMSCAN_ASSIGN_OR_RETURN(r.bases, ExtractBases(r.lines, r.graph, bo));
     clock.End();
   } catch (const std::bad_alloc&) {

@@ -36,7 +36,7 @@ enum class MeshLinesMode {
 
 struct FeaturesOptions {
   std::optional<double> epsilon_res = std::nullopt;  // --epsilon-res; unset = max(spacing, noise) (estimated)
-  SpacingStatistic spacing_statistic = SpacingStatistic::kMedian;  // --spacing median|area-weighted|density
+  SpacingStatistic spacing_statistic = SpacingStatistic::kAuto;  // --spacing auto|median|area-weighted|density
   double epsilon_feat_factor = 5.0;   // eps_feat = factor x eps_res (thesis 4.7.5); [1, 50]
   NormalsMode normals = NormalsMode::kAuto;
   int normal_k_neighbors = 16;        // PCA neighbourhood (thesis 3.1 uses a Gaussian, sigma below)

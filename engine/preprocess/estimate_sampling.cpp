@@ -125,8 +125,13 @@ StatusOr<EpsilonResChoice> ChooseEpsilonRes(const SamplingEstimate& estimate, st
     c.estimated = false;
     s << "user-supplied (estimates were spacing=" << estimate.spacing << ", noise=" << estimate.noise << ")";
   } else {
+    const double regularity = estimate.spacing_density > 0 ? estimate.spacing / estimate.spacing_density : 1.0;
     const bool area = statistic == SpacingStatistic::kAreaWeightedMedian && estimate.spacing_area_weighted > 0;
-    const bool dens = statistic == SpacingStatistic::kDensity && estimate.spacing_density > 0;
+    const bool dens = estimate.spacing_density > 0 && (statistic == SpacingStatistic::kDensity ||
+                                                       (statistic == SpacingStatistic::kAuto && regularity < kAutoRegularity));
+    if (statistic == SpacingStatistic::kAuto) {
+      s << "auto (regularity " << regularity << (dens ? " < " : " >= ") << kAutoRegularity << "): ";
+    }
     const double sp = area ? estimate.spacing_area_weighted : dens ? estimate.spacing_density : estimate.spacing;
     c.value = std::max(sp, estimate.noise);
     s << "max(spacing=" << sp << (area ? " (area-weighted median)" : dens ? " (density)" : " (median)") << ", noise=" << estimate.noise

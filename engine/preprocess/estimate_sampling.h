@@ -57,7 +57,12 @@ enum class SpacingStatistic {
   kMedian,              // median nearest-neighbour distance (the and thesis' definition)
   kAreaWeightedMedian,  // for scans whose density falls off strongly with range
   kDensity,             // median of 1 / sqrt(local density); unbiased on random samplings
+  // kMedian on structured samplings (grids, jittered grids, meshes), kDensity on unstructured
+  // ones, told apart by the regularity ratio median NN distance / density spacing (about 0.47
+  // for a random sampling, 0.85-1 for grids): below `kAutoRegularity`, kDensity.
+  kAuto,
 };
+inline constexpr double kAutoRegularity = 0.7;
 
 // epsilon_res = max(spacing statistic, noise) unless `user_value` is set (which must be > 0).
 StatusOr<EpsilonResChoice> ChooseEpsilonRes(const SamplingEstimate& estimate, std::optional<double> user_value,

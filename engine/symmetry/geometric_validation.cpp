@@ -19,6 +19,10 @@ Status ValidationOptions::Validate() const {
   if (min_points < 3) return InvalidArgumentError("ValidationOptions.min_points must be >= 3");
   if (max_voxels < 1) return InvalidArgumentError("ValidationOptions.max_voxels must be >= 1");
   if (!(flat_variation > 0 && flat_variation < 1.0 / 3.0)) return InvalidArgumentError("ValidationOptions.flat_variation must be in (0, 1/3)");
+  if (!(flat_radius_comp > 0 && flat_radius_comp <= 1)) return InvalidArgumentError("ValidationOptions.flat_radius_comp must be in (0, 1]");
+  if (!(flat_noise_factor >= 0)) return InvalidArgumentError("ValidationOptions.flat_noise_factor must be >= 0");
+  if (!(noise >= 0) || !std::isfinite(noise)) return InvalidArgumentError("ValidationOptions.noise must be >= 0");
+  if (!(fill_max_ratio >= 0) || !std::isfinite(fill_max_ratio)) return InvalidArgumentError("ValidationOptions.fill_max_ratio must be >= 0");
   return Status::Ok();
 }
 
@@ -26,6 +30,7 @@ namespace {
 
 struct Plane {
   bool hole = true;
+  int claimed = 0;       // points in the sphere owned by an earlier symmetry (not used)
   double variation = 0;  // lambda_min / sum(lambda)
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
@@ -62,13 +67,17 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const PointCloud& cloud, const KdTr
   auto is_free = [&](std::uint32_t j) { return claimed.empty() || claimed[j] < 0; };
 
   std::vector<Neighbor> nb;
-  auto fit = [&](const Eigen::Vector3d& centre, int inst) {
+  auto fit_radius = [&](const Eigen::Vector3d& centre, int inst, double radius) {
     Plane pl;
-    tree.Radius(centre.cast<float>(), static_cast<float>(r_comp), nb);
+    tree.Radius(centre.cast<float>(), static_cast<float>(radius), nb);
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
     int n = 0;
     for (const auto& [j, d2] : nb) {
-      if (!is_free(j) || (out.point_instance[j] >= 0 && out.point_instance[j] != inst)) continue;
+      if (!is_free(j)) {
+        ++pl.claimed;
+        continue;
+      }
+      if (out.point_instance[j] >= 0 && out.point_instance[j] != inst) continue;
       mean += cloud.positions[j].cast<double>();
       ++n;
     }
@@ -89,35 +98,37 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const PointCloud& cloud, const KdTr
     pl.variation = sum > 0 ? std::max(0.0, es.eigenvalues()(0)) / sum : 0.0;
     return pl;
   };
+  auto fit = [&](const Eigen::Vector3d& centre, int inst) { return fit_radius(centre, inst, r_comp); };
 
-  using Item = std::pair<double, Eigen::Vector3i>;
-  auto cmp = [](const Item& a, const Item& b) {
-    if (a.first != b.first) return a.first > b.first;
-    return std::lexicographical_compare(b.second.data(), b.second.data() + 3, a.second.data(), a.second.data() + 3);
+  // Flatness of the urshape's own geometry around c, in a smaller sphere than r_comp.
+  const double r_flat = o.flat_radius_comp * r_comp;
+  const double flat_threshold = std::max(o.flat_variation, o.flat_noise_factor * 2.0 * o.noise * o.noise / (r_flat * r_flat));
+  auto is_flat = [&](const Eigen::Vector3d& c, const Plane& comp) {
+    const Plane small = fit_radius(c, 0, r_flat);
+    return (small.hole ? comp.variation : small.variation) < flat_threshold;
   };
-  std::priority_queue<Item, std::vector<Item>, decltype(cmp)> queue(cmp);
-  const Eigen::Vector3i start = urshape.IndexOf(reference);
-  queue.push({0.0, start});
-  urshape.Set(start, 0);
-  std::size_t processed = 0;
+
+  // kClaimed: no free geometry because an earlier symmetry owns it.
+  enum class Verdict { kAccept, kCollision, kNoGeometry, kClaimed, kMismatch };
   std::vector<Plane> planes(static_cast<std::size_t>(k));
-  while (!queue.empty()) {
-    const Eigen::Vector3i v = queue.top().second;
-    queue.pop();
-    if ((++processed & 1023) == 0 && progress.was_interrupted()) return CancelledError("ValidateSymmetry: cancelled");
+  // Compares the instances at voxel v (thesis 4.4.1-4.4.3); `flat` is set unless kCollision /
+  // kNoGeometry.
+  int collided[2] = {0, 0};  // the instance and the owner of the last kCollision
+  auto evaluate = [&](const Eigen::Vector3i& v, bool& flat) {
     const Eigen::Vector3d c = urshape.CenterOf(v);
     // Occupancy: no instance may land on a scan voxel owned by another instance.
-    bool collision = false;
-    for (int i = 0; i < k && !collision; ++i) {
+    for (int i = 0; i < k; ++i) {
       const std::int32_t owner = occupancy.Get(occupancy.IndexOf(out.instances[i].Apply(c)));
-      collision = owner >= 0 && owner != i;
+      if (owner >= 0 && owner != i) {
+        collided[0] = i, collided[1] = owner;
+        return Verdict::kCollision;
+      }
     }
-    if (collision) continue;
     for (int i = 0; i < k; ++i) planes[i] = fit(out.instances[i].Apply(c), i);
-    if (planes[0].hole) continue;  // the urshape itself needs geometry here
-    const bool flat = planes[0].variation < o.flat_variation;
-    const int steps = flat ? flat_steps.Get(v) + 1 : 0;
-    if (flat && o.max_flat_steps >= 0 && steps > o.max_flat_steps) continue;
+    if (planes[0].hole) {  // the urshape itself needs geometry here
+      return planes[0].claimed >= o.min_points ? Verdict::kClaimed : Verdict::kNoGeometry;
+    }
+    flat = is_flat(c, planes[0]);
     // Compare each instance's plane, mapped back into the urshape, with the urshape's.
     const Eigen::Vector3d n0 = planes[0].normal;
     const double off0 = n0.dot(c - planes[0].centroid);
@@ -135,9 +146,13 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const PointCloud& cloud, const KdTr
       if (std::fabs(dot) < cos_max || std::fabs(offi - off0) > max_offset) ++mismatches;
     }
     // Fractions are of all instances, the urshape's own included (thesis 4.4.1, 4.4.3).
-    if (holes > o.max_hole_fraction * k) continue;
-    if (compared == 0 || mismatches > o.max_outlier_fraction * (compared + 1)) continue;
-    // Accept: the voxel joins the urshape; each instance claims its image.
+    if (holes > o.max_hole_fraction * k) return Verdict::kMismatch;
+    if (compared == 0 || mismatches > o.max_outlier_fraction * (compared + 1)) return Verdict::kMismatch;
+    return Verdict::kAccept;
+  };
+  // The voxel joins the urshape; each instance claims its image.
+  auto accept = [&](const Eigen::Vector3i& v) -> Status {
+    const Eigen::Vector3d c = urshape.CenterOf(v);
     urshape.Set(v, 1);
     ++out.urshape_voxels;
     if (out.urshape_voxels > o.max_voxels) {
@@ -155,6 +170,34 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const PointCloud& cloud, const KdTr
         if (i == 0) out.urshape_points.push_back(j);
       }
     }
+    return Status::Ok();
+  };
+
+  using Item = std::pair<double, Eigen::Vector3i>;
+  auto cmp = [](const Item& a, const Item& b) {
+    if (a.first != b.first) return a.first > b.first;
+    return std::lexicographical_compare(b.second.data(), b.second.data() + 3, a.second.data(), a.second.data() + 3);
+  };
+  std::priority_queue<Item, std::vector<Item>, decltype(cmp)> queue(cmp);
+  const Eigen::Vector3i start = urshape.IndexOf(reference);
+  queue.push({0.0, start});
+  urshape.Set(start, 0);
+  std::size_t processed = 0;
+  std::vector<Eigen::Vector3i> fill_seeds;  // flat voxels that matched but were too far from non-flat geometry
+  while (!queue.empty()) {
+    const Eigen::Vector3i v = queue.top().second;
+    queue.pop();
+    if ((++processed & 1023) == 0 && progress.was_interrupted()) return CancelledError("ValidateSymmetry: cancelled");
+    bool flat = false;
+    const Verdict verdict = evaluate(v, flat);
+    if (verdict == Verdict::kCollision || verdict == Verdict::kNoGeometry || verdict == Verdict::kClaimed) continue;
+    const int steps = flat ? flat_steps.Get(v) + 1 : 0;
+    if (flat && o.max_flat_steps >= 0 && steps > o.max_flat_steps) {
+      if (verdict == Verdict::kAccept) fill_seeds.push_back(v);
+      continue;
+    }
+    if (verdict != Verdict::kAccept) continue;
+    SYMSCAN_RETURN_IF_ERROR(accept(v));
     for (int dx = -1; dx <= 1; ++dx)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dz = -1; dz <= 1; ++dz) {
@@ -168,6 +211,85 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const PointCloud& cloud, const KdTr
           flat_steps.Set(w, steps);
           queue.push({(urshape.CenterOf(w) - reference).norm(), w});
         }
+  }
+
+  // Enclosed flat regions (ValidationOptions::fill_max_ratio): a 6-connected flood from each
+  // seed over flat voxels that match; it is "open" (and dropped) when it reaches non-flat
+  // geometry outside the urshape, another instance's voxels, a region already found open, or
+  // grows beyond the size limit.
+  if (o.fill_max_ratio > 0 && !fill_seeds.empty()) {
+    const auto max_region = static_cast<std::size_t>(o.fill_max_ratio * static_cast<double>(out.urshape_voxels));
+    enum : std::int32_t { kUnseen = 0, kMember = 1, kOpen = 2, kBoundary = 3 };
+    SparseVoxelGrid fill(cell, kUnseen);
+    // Where each instance sits: meeting an instance that sits where the colliding one does
+    // (a window and its own mirror image) bounds a region; meeting one elsewhere (the next
+    // window along the wall) means the region is the open surroundings between instances.
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+    for (auto j : out.urshape_points) centroid += cloud.positions[j].cast<double>();
+    centroid /= static_cast<double>(std::max<std::size_t>(1, out.urshape_points.size()));
+    double extent = 0;
+    for (auto j : out.urshape_points) extent = std::max(extent, (cloud.positions[j].cast<double>() - centroid).norm());
+    std::vector<Eigen::Vector3d> centre(static_cast<std::size_t>(k));
+    for (int i = 0; i < k; ++i) centre[i] = out.instances[i].Apply(centroid);
+    static const int kSteps[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    std::vector<Eigen::Vector3i> region, frontier;
+    for (const Eigen::Vector3i& seed : fill_seeds) {
+      if (urshape.Get(seed) == 1 || fill.Get(seed) != kUnseen) continue;
+      region.clear();
+      frontier.assign(1, seed);
+      fill.Set(seed, kMember);
+      bool open = false;
+      for (std::size_t head = 0; head < frontier.size() && !open; ++head) {
+        if ((++processed & 1023) == 0 && progress.was_interrupted()) return CancelledError("ValidateSymmetry: cancelled");
+        const Eigen::Vector3i v = frontier[head];
+        bool flat = false;
+        const Verdict verdict = evaluate(v, flat);
+        if (verdict == Verdict::kClaimed ||
+            (verdict == Verdict::kCollision && (centre[collided[0]] - centre[collided[1]]).norm() > extent)) {
+          open = true;
+          break;
+        }
+        if (verdict == Verdict::kCollision || verdict == Verdict::kNoGeometry || verdict == Verdict::kMismatch || !flat) {
+          fill.Set(v, kBoundary);
+          continue;
+        }
+        region.push_back(v);
+        if (region.size() > max_region) {
+          open = true;
+          break;
+        }
+        for (const auto& st : kSteps) {
+          const Eigen::Vector3i w = v + Eigen::Vector3i(st[0], st[1], st[2]);
+          if (urshape.Get(w) == 1) continue;
+          const std::int32_t state = fill.Get(w);
+          if (state == kOpen) {
+            open = true;
+            break;
+          }
+          if (state != kUnseen) continue;
+          fill.Set(w, kMember);
+          frontier.push_back(w);
+        }
+      }
+      if (open) {
+        for (const auto& v : frontier)
+          if (fill.Get(v) == kMember) fill.Set(v, kOpen);
+        continue;
+      }
+      // In flood order, so where instances meet inside the region (a pane shared by a window
+      // and its mirror image) each keeps the part nearer its own urshape.
+      for (const auto& v : region) {
+        const Eigen::Vector3d c = urshape.CenterOf(v);
+        bool collision = false;
+        for (int i = 0; i < k && !collision; ++i) {
+          const std::int32_t owner = occupancy.Get(occupancy.IndexOf(out.instances[i].Apply(c)));
+          collision = owner >= 0 && owner != i;
+        }
+        if (collision) continue;
+        SYMSCAN_RETURN_IF_ERROR(accept(v));
+        ++out.filled_voxels;
+      }
+    }
   }
   const double n_inst = static_cast<double>(k);
   out.score = static_cast<double>(out.urshape_voxels) * n_inst * n_inst;

@@ -9,7 +9,8 @@
 // within 25 deg, offset within the distance threshold). The voxel joins the urshape when at
 // most 20 % of the non-hole instances mismatch and at most 30 % are holes, and when no
 // instance's target region is claimed by another instance (occupancy keeps instances
-// disjoint). Growing stops when no neighbour can join, so the urshape is maximal.
+// disjoint). Growing stops when no neighbour can join, so the urshape is maximal. Flat
+// regions the urshape encloses are then filled (see ValidationOptions::fill_max_ratio).
 //
 // OpenVDB grids hold the urshape mask (urshape frame) and the instance occupancy (scan frame).
 #pragma once
@@ -40,6 +41,22 @@ struct ValidationOptions {
   // geometry that carries evidence. Negative = unlimited (the thesis' behaviour).
   int max_flat_steps = 3;
   double flat_variation = 0.01;       // lambda_min / sum(lambda) of the sphere's points; (0, 1/3)
+  // Flatness is judged in a sphere of this many r_comp (smaller than r_comp, so the band of
+  // "non-flat" voxels around an edge stays narrow); a plane with noise sigma shows a variation
+  // of about 2 sigma^2 / r^2, so the threshold is at least `flat_noise_factor` times that.
+  // (0, 1].
+  double flat_radius_comp = 0.5;
+  double flat_noise_factor = 4.0;     // >= 0
+  double noise = 0;                   // scan noise std. dev. (input units), from the estimate; >= 0
+  // Beyond the thesis: a flat region that the urshape encloses (a window pane inside its
+  // frame, the top of a raised glyph) is filled after growing, although it lies further than
+  // max_flat_steps from non-flat geometry. A 6-connected flood over flat voxels that pass the
+  // instance comparison; it may be bounded by accepted urshape voxels, non-flat geometry,
+  // holes, voxels that fail the comparison and instances sitting where the region's own does
+  // (a window's mirror image). It is open surroundings (the wall, the plate) and dropped when
+  // it reaches geometry an earlier symmetry owns or an instance sitting elsewhere (the next
+  // window), or holds more than `fill_max_ratio` x the urshape's voxels. 0 = off. >= 0.
+  double fill_max_ratio = 2.0;
   Status Validate() const;
 };
 
@@ -49,6 +66,7 @@ struct ValidatedSymmetry {
   std::vector<std::int32_t> point_instance;    // per scan point: instance index or -1
   std::vector<std::size_t> instance_points;    // points claimed per instance
   std::size_t urshape_voxels = 0;              // voxel-quantised urshape size
+  std::size_t filled_voxels = 0;               // of which filled as enclosed flat regions
   double score = 0;                            // urshape_voxels x instances^2 (thesis 4.5.1)
 };
 

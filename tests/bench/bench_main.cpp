@@ -19,7 +19,7 @@ int main(int argc, char** argv) {
   std::fprintf(stderr,
                "usage: symscan-bench generate facade|glyphs --out FILE.ply [--points N] [--noise M] [--seed S] [--stations K]\n"
                "       symscan-bench detect [--sizes 1000000,8000000] [--threads N] [--min-match-score S] [--seed S]\n"
-               "                            [--spacing median|area-weighted|density] [--epsilon-res E] [--no-glyphs] [FILE...]\n"
+               "                            [--spacing median|area-weighted|density] [--epsilon-res E] [--stations K] [--no-glyphs] [FILE...]\n"
                "       symscan-bench features [--points N] [--threads N] [--k K] [--repeat R] [--out DIR] [FILE...]\n"
                "       symscan-bench service [--upload-mb N] [--clients N] [--fetch-repeat R]\n"
                "  service: upload and result-stream MB/s vs raw loopback copies; N concurrent clients\n"

@@ -43,10 +43,14 @@ void PrintRun(const char* name, const DetectResult& r, double read_s) {
 // a detected instance counts for the labelled element most of its points lie on.
 void PrintRecall(const DetectResult& r, const std::vector<int>& truth, const char* what) {
   std::map<std::pair<int, int>, std::map<int, std::size_t>> hist;
-  std::size_t relevant = 0;
+  std::size_t relevant = 0, background = 0, background_labelled = 0;
   for (std::size_t i = 0; i < r.features.cloud.size(); ++i) {
     const int g = truth[r.features.input_index[i]];
-    if (g < 0) continue;
+    if (g < 0) {
+      ++background;
+      background_labelled += r.detection.point_symmetry[i] >= 0 ? 1 : 0;
+      continue;
+    }
     ++relevant;
     if (r.detection.point_symmetry[i] >= 0) ++hist[{r.detection.point_symmetry[i], r.detection.point_instance[i]}][g];
   }
@@ -56,14 +60,15 @@ void PrintRecall(const DetectResult& r, const std::vector<int>& truth, const cha
     for (const auto& [g, c] : h) labelled += c, best = std::max(best, c);
     pure += best;
   }
-  std::printf("    recall %.4f, precision %.4f (%s)\n", relevant ? static_cast<double>(pure) / relevant : 0.0,
-              labelled ? static_cast<double>(pure) / labelled : 0.0, what);
+  std::printf("    recall %.4f, precision %.4f (%s); background (wall/plate) points labelled: %.4f\n",
+              relevant ? static_cast<double>(pure) / relevant : 0.0, labelled ? static_cast<double>(pure) / labelled : 0.0, what,
+              background ? static_cast<double>(background_labelled) / background : 0.0);
 }
 
 }  // namespace
 
 int RunDetectBench(const std::vector<std::string>& args) {
-  auto flags = cli::Flags::Parse(args, {"sizes", "threads", "min-match-score", "spacing", "epsilon-res", "seed"}, {"no-glyphs"});
+  auto flags = cli::Flags::Parse(args, {"sizes", "threads", "min-match-score", "spacing", "epsilon-res", "seed", "stations"}, {"no-glyphs"});
   if (!flags.ok()) {
     std::fprintf(stderr, "symscan-bench: %s\n", flags.status().ToString().c_str());
     return 2;
@@ -83,11 +88,14 @@ int RunDetectBench(const std::vector<std::string>& args) {
   if (auto t = flags->GetInt("threads", 0, 1024); t.ok() && *t) o.features.threads = static_cast<int>(**t);
   if (auto m = flags->GetDouble("min-match-score"); m.ok() && *m) o.symmetry.inner.min_match_score = **m;
   if (auto e = flags->GetDouble("epsilon-res"); e.ok() && *e) o.features.epsilon_res = **e;
+  int stations = 3;
+  if (auto st = flags->GetInt("stations", 1, 64); st.ok() && *st) stations = static_cast<int>(**st);
   if (auto sd = flags->GetInt("seed", 0, 1ll << 62); sd.ok() && *sd) o.features.seed = o.symmetry.seed = static_cast<std::uint64_t>(**sd);
   if (auto sp = flags->Get("spacing")) {
     if (*sp == "median") o.features.spacing_statistic = SpacingStatistic::kMedian;
     else if (*sp == "area-weighted") o.features.spacing_statistic = SpacingStatistic::kAreaWeightedMedian;
     else if (*sp == "density") o.features.spacing_statistic = SpacingStatistic::kDensity;
+    else if (*sp == "auto") o.features.spacing_statistic = SpacingStatistic::kAuto;
     else {
       std::fprintf(stderr, "symscan-bench: --spacing must be median, area-weighted or density\n");
       return 2;
@@ -117,8 +125,10 @@ int RunDetectBench(const std::vector<std::string>& args) {
     ScanData in;
     // Larger scans cover a larger facade (a city block at 8M) at the same density.
     const double grow = std::sqrt(static_cast<double>(n) / 1.0e6);
+    // Three scanner stations along the facade (a registered terrestrial campaign).
     testing::FacadeScene scene = testing::GenerateFacadeScene({.points = n, .floors = std::max(4, static_cast<int>(4 * grow)),
-                                                               .windows_per_floor = std::max(6, static_cast<int>(6 * grow))});
+                                                               .windows_per_floor = std::max(6, static_cast<int>(6 * grow)),
+                                                               .stations = stations});
     in.cloud = std::move(scene.cloud);
     const double gen = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     auto r = RunDetect(std::move(in), o);
@@ -126,7 +136,7 @@ int RunDetectBench(const std::vector<std::string>& args) {
       std::fprintf(stderr, "facade %zu: %s\n", n, r.status().ToString().c_str());
       return 1;
     }
-    const std::string name = "facade " + std::to_string(n) + " points";
+    const std::string name = "facade " + std::to_string(n) + " points, " + std::to_string(stations) + " station(s)";
     PrintRun(name.c_str(), *r, gen);
     PrintRecall(*r, scene.label, "points of windows, doors and balconies; tests/support/facade_scene.h");
     totals.push_back(Total(*r, 0));  // generation is not part of the measured pipeline

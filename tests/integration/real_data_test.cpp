@@ -67,7 +67,9 @@ TEST(RealDataTest, BuildingFacadeGivesLinesAndBases) {
   ASSERT_TRUE(scan->cloud.has_normals());
   auto r = RunFeatures(std::move(scan).value(), {});
   ASSERT_TRUE(r.ok()) << r.status().ToString();
-  EXPECT_GT(r->lines.size(), 300u);
+  // Samples are about eps_feat apart along a line: their count times eps_feat is the length of
+  // feature line found (the building is 55 x 16 x 18 m), independent of the chosen scale.
+  EXPECT_GT(static_cast<double>(r->lines.size()) * r->epsilon_feat, 150.0) << r->lines.size() << " samples";
   EXPECT_GT(r->bases.size(), 20u);
 }
 

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/facade_scene.h"
 #include "tests/support/glyph_plate.h"
 
 namespace symscan {
@@ -107,6 +108,59 @@ TEST_F(ValidationTest, BadArguments) {
   o.max_outlier_fraction = 1.5;
   EXPECT_EQ(ValidateSymmetry(plate_.cloud, *tree_, {}, Reference(), TrueTransforms(), 0.009, o).status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(ValidateSymmetry(plate_.cloud, *tree_, {1, 2}, Reference(), TrueTransforms(), 0.009, {}).status().code(), StatusCode::kInvalidArgument);
+}
+
+// Enclosed flat regions: a window pane lies further from the frame than max_flat_steps allows,
+// so growing alone leaves it out; the fill adds it because the window's own urshape voxels
+// (reveal creases, frame) bound it, while the wall around the windows, connected to every
+// other window, stays out.
+TEST(ValidationFillTest, WindowPanesAreFilledTheWallIsNot) {
+  const testing::FacadeScene scene = testing::GenerateFacadeScene(
+      {.points = 400'000, .floors = 3, .windows_per_floor = 3, .second_type = false, .balcony_fraction = 0, .cornice = false,
+       .trees = 0, .stations = 3, .noise = 0.002, .seed = 3});
+  const KdTree tree(scene.cloud.positions);
+  std::vector<int> windows;
+  for (std::size_t e = 0; e < scene.elements.size(); ++e)
+    if (scene.elements[e].type == testing::FacadeElementType::kWindow) windows.push_back(static_cast<int>(e));
+  ASSERT_EQ(windows.size(), 9u);
+  std::vector<RigidTransform> transforms;
+  for (std::size_t i = 1; i < windows.size(); ++i)
+    transforms.push_back(RigidTransform::Translation(scene.elements[windows[i]].offset - scene.elements[windows[0]].offset));
+  // Top-left corner of the first window's frame (the opening is 1.2 x 1.6 m, 0.9 m above the floor).
+  const testing::FacadeElement& w0 = scene.elements[windows[0]];
+  const double cx = 0.5 * (w0.lo.x() + w0.hi.x());
+  const Eigen::Vector3d reference(cx - 0.64, -0.03, 0.9 + 1.6 + 0.04);
+  struct Counts {
+    double pane = 0, wall = 0;
+  };
+  auto run = [&](double fill) {
+    ValidationOptions o;
+    o.fill_max_ratio = fill;
+    o.noise = 0.002;
+    auto v = ValidateSymmetry(scene.cloud, tree, {}, reference, transforms, 0.012, o);
+    EXPECT_TRUE(v.ok()) << v.status().ToString();
+    Counts c;
+    if (!v.ok()) return c;
+    std::size_t pane = 0, pane_hit = 0, wall = 0, wall_hit = 0;
+    for (std::size_t p = 0; p < scene.cloud.size(); ++p) {
+      const bool hit = v->point_instance[p] >= 0;
+      if (scene.label[p] < 0) {
+        ++wall, wall_hit += hit;
+      } else if (scene.cloud.positions[p].y() > 0.2f) {  // pane at y = 0.25 (recess depth)
+        ++pane, pane_hit += hit;
+      }
+    }
+    c.pane = static_cast<double>(pane_hit) / pane;
+    c.wall = static_cast<double>(wall_hit) / wall;
+    std::printf("fill_max_ratio %.1f: %zu urshape voxels (%zu filled), pane points labelled %.3f, wall points %.3f\n", fill,
+                v->urshape_voxels, v->filled_voxels, c.pane, c.wall);
+    return c;
+  };
+  const Counts without = run(0.0);
+  const Counts with = run(2.0);
+  EXPECT_GT(with.pane, 0.9);
+  EXPECT_GT(with.pane, without.pane + 0.1);
+  EXPECT_LT(with.wall, without.wall + 0.02);
 }
 
 }  // namespace
