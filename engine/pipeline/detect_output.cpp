@@ -40,6 +40,11 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["max_outlier_fraction"] = o.symmetry.validation.max_outlier_fraction;
   p["max_hole_fraction"] = o.symmetry.validation.max_hole_fraction;
   p["max_flat_steps"] = o.symmetry.validation.max_flat_steps;
+  p["flat_radius_comp"] = o.symmetry.validation.flat_radius_comp;
+  p["fill_max_ratio"] = o.symmetry.validation.fill_max_ratio;
+  p["noise"] = f.sampling.noise;
+  p["base_pair_distance"] = o.features.base_pair_distance * f.epsilon_feat;
+  p["base_far_partners"] = o.features.bases.far_partners;
   p["reconstruct"] = o.reconstruct;
   Json syms = Json::MakeArray();
   for (std::size_t s = 0; s < r.detection.symmetries.size(); ++s) {
@@ -50,6 +55,7 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
     js["urshape_file"] = "urshape_" + std::to_string(s) + ".ply";
     js["urshape_points"] = d.urshape_points.size();
     js["urshape_voxels"] = d.urshape_voxels;
+    js["filled_voxels"] = d.filled_voxels;
     Json inst = Json::MakeArray();
     for (std::size_t i = 0; i < d.instances.size(); ++i) {
       Json ji = Json::MakeObject();

@@ -1,6 +1,10 @@
 #include "engine/symmetry/candidate_loop.h"
 
 #include <algorithm>
+#include <optional>
+
+#include <spdlog/spdlog.h>
+#include <tbb/parallel_for.h>
 
 namespace symscan {
 
@@ -10,7 +14,7 @@ Status CandidateLoopOptions::Validate() const {
   return Status::Ok();
 }
 
-StatusOr<SymmetryCandidate> ValidateLineCandidate(const PointCloud& cloud, const KdTree& tree,
+StatusOr<SymmetryCandidate> ValidateLineCandidate(const ValidationIndex& index,
                                                   const std::vector<std::int32_t>& claimed, const LineFeatures& features,
                                                   const LineSymmetryCandidate& lines, const ValidationOptions& validation,
                                                   double min_instance_fraction, Progress& progress) {
@@ -33,7 +37,7 @@ StatusOr<SymmetryCandidate> ValidateLineCandidate(const PointCloud& cloud, const
   }
   if (transforms.empty()) return FailedPreconditionError("ValidateLineCandidate: no transform left to validate");
   for (int pass = 0; pass < 2; ++pass) {
-    SYMSCAN_ASSIGN_OR_RETURN(out.validated, ValidateSymmetry(cloud, tree, claimed, out.reference, transforms,
+    SYMSCAN_ASSIGN_OR_RETURN(out.validated, ValidateSymmetry(index, claimed, out.reference, transforms,
                                                              features.epsilon_res, validation, progress));
     const double floor = min_instance_fraction * static_cast<double>(out.validated.instance_points[0]);
     std::vector<RigidTransform> kept;
@@ -46,24 +50,41 @@ StatusOr<SymmetryCandidate> ValidateLineCandidate(const PointCloud& cloud, const
   return out;
 }
 
-StatusOr<CandidateLoopResult> RunCandidateLoop(const PointCloud& cloud, const KdTree& tree,
+StatusOr<CandidateLoopResult> RunCandidateLoop(const ValidationIndex& index,
                                                const std::vector<std::int32_t>& claimed, const LineFeatures& features,
                                                const std::vector<char>& usable_bases, const InnerLoopOptions& inner,
                                                const ValidationOptions& validation, const CandidateLoopOptions& options,
                                                std::uint64_t seed, Progress& progress) {
   SYMSCAN_RETURN_IF_ERROR(options.Validate());
   CandidateLoopResult result;
-  for (int c = 0; c < options.candidates; ++c) {
+  // Inner loops one after another (each runs its trials in parallel), then every candidate's
+  // validation at once: candidates are independent, so the result does not depend on the
+  // schedule.
+  const auto n = static_cast<std::size_t>(options.candidates);
+  std::vector<LineSymmetryCandidate> lines(n);
+  for (std::size_t c = 0; c < n; ++c) {
     InnerLoopOptions io = inner;
     io.seed = seed * 1000003ull + static_cast<std::uint64_t>(c) + 1;
-    SYMSCAN_ASSIGN_OR_RETURN(auto lines, RunInnerLoop(features, io, usable_bases, progress));
-    if (lines.matches.empty()) continue;
-    auto cand = ValidateLineCandidate(cloud, tree, claimed, features, lines, validation, options.min_instance_fraction, progress);
+    SYMSCAN_ASSIGN_OR_RETURN(lines[c], RunInnerLoop(features, io, usable_bases, progress));
+  }
+  std::vector<std::optional<StatusOr<SymmetryCandidate>>> validated(n);
+  tbb::parallel_for(std::size_t{0}, n, [&](std::size_t c) {
+    if (lines[c].matches.empty()) return;
+    validated[c] = ValidateLineCandidate(index, claimed, features, lines[c], validation, options.min_instance_fraction, progress);
+  });
+  for (std::size_t c = 0; c < n; ++c) {
+    if (!validated[c]) continue;
+    auto& cand = *validated[c];
     if (!cand.ok()) {
       if (cand.status().code() == StatusCode::kCancelled) return cand.status();
+      spdlog::debug("candidate {} ({} line matches, score {:.1f}): {}", c, lines[c].matches.size(), lines[c].score, cand.status().ToString());
       continue;
     }
-    if (cand->validated.instances.size() < 2) continue;
+    if (cand->validated.instances.size() < 2 || cand->validated.urshape_voxels == 0) {
+      spdlog::debug("candidate {} ({} line matches): {} instances, {} urshape voxels", c, lines[c].matches.size(),
+                    cand->validated.instances.size(), cand->validated.urshape_voxels);
+      continue;
+    }
     if (!result.best || cand->validated.score > result.best->validated.score) result.best = *cand;
     result.all.push_back(std::move(cand).value());
   }

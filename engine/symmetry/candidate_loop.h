@@ -31,7 +31,7 @@ struct SymmetryCandidate {
 
 // Validates the line candidate: transforms landing on the same place are reduced to the best
 // scoring one, weak instances are pruned (one revalidation).
-StatusOr<SymmetryCandidate> ValidateLineCandidate(const PointCloud& cloud, const KdTree& tree,
+StatusOr<SymmetryCandidate> ValidateLineCandidate(const ValidationIndex& index,
                                                   const std::vector<std::int32_t>& claimed, const LineFeatures& features,
                                                   const LineSymmetryCandidate& lines, const ValidationOptions& validation,
                                                   double min_instance_fraction, Progress& progress);
@@ -41,7 +41,7 @@ struct CandidateLoopResult {
   std::vector<SymmetryCandidate> all;  // every validated candidate (for the relations list)
 };
 
-StatusOr<CandidateLoopResult> RunCandidateLoop(const PointCloud& cloud, const KdTree& tree,
+StatusOr<CandidateLoopResult> RunCandidateLoop(const ValidationIndex& index,
                                                const std::vector<std::int32_t>& claimed, const LineFeatures& features,
                                                const std::vector<char>& usable_bases, const InnerLoopOptions& inner,
                                                const ValidationOptions& validation, const CandidateLoopOptions& options,

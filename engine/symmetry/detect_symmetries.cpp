@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <spdlog/spdlog.h>
+
 namespace symscan {
 
 Status SymmetryDetectionOptions::Validate() const {
@@ -50,6 +52,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   out.point_instance.assign(cloud.size(), -1);
   std::vector<char> usable(features.bases.size(), 1);
   const LineMatcher matcher(features, options.inner);
+  SYMSCAN_ASSIGN_OR_RETURN(const auto index, BuildValidationIndex(cloud, tree, options.validation.fit_fraction, options.seed + 17));
   const Bounds b = ComputeBounds(cloud.positions);
   const Eigen::Vector3d centre = (0.5f * (b.min + b.max)).cast<double>();
   int failed_rounds = 0;
@@ -57,19 +60,25 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     out.outer_rounds = round + 1;
     if (std::count(usable.begin(), usable.end(), 1) < 2) break;
     const std::uint64_t seed = options.seed * 7919ull + static_cast<std::uint64_t>(round);
-    SYMSCAN_ASSIGN_OR_RETURN(auto loop, RunCandidateLoop(cloud, tree, out.point_symmetry, features, usable, options.inner,
+    SYMSCAN_ASSIGN_OR_RETURN(auto loop, RunCandidateLoop(*index, out.point_symmetry, features, usable, options.inner,
                                                          options.validation, options.candidates, seed, progress));
     if (!loop.best) {
       // No validated candidate this round: another round samples other bases and trials.
+      spdlog::debug("detect: round {}: no validated candidate ({} usable bases, {} candidates validated)", round,
+                    std::count(usable.begin(), usable.end(), 1), loop.all.size());
       if (++failed_rounds >= options.max_failed_rounds) break;
       continue;
     }
     SymmetryCandidate best = *loop.best;
-    SYMSCAN_ASSIGN_OR_RETURN(auto stats, RefineSymmetry(cloud, tree, out.point_symmetry, features, matcher, usable, options.inner,
+    SYMSCAN_ASSIGN_OR_RETURN(auto stats, RefineSymmetry(*index, out.point_symmetry, features, matcher, usable, options.inner,
                                                         options.validation, options.refinement, seed, best, progress));
     std::size_t covered = 0;
     for (auto n : best.validated.instance_points) covered += n;
     const int id = covered >= options.min_points ? static_cast<int>(out.symmetries.size()) : -1;
+    spdlog::debug("detect: round {}: best of {} candidates has {} instances covering {} points ({}), urshape {} voxels "
+                  "({} filled), {} added by refinement", round, loop.all.size(), best.validated.instances.size(), covered,
+                  id >= 0 ? "kept" : "below min_points", best.validated.urshape_voxels, best.validated.filled_voxels,
+                  stats.added_by_bases + stats.added_by_prediction);
     for (const auto& c : loop.all) AddRelations(c, -1, centre, 2 * features.epsilon_feat, out.relations);
     AddRelations(best, id, centre, 2 * features.epsilon_feat, out.relations);
     if (id < 0) {
@@ -88,6 +97,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     s.instance_points = best.validated.instance_points;
     s.urshape_points = best.validated.urshape_points;
     s.urshape_voxels = best.validated.urshape_voxels;
+    s.filled_voxels = best.validated.filled_voxels;
     s.score = best.validated.score;
     s.line_score = best.lines.score;
     s.refinement = stats;

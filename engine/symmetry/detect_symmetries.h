@@ -38,6 +38,7 @@ struct DetectedSymmetry {
   std::vector<std::size_t> instance_points;
   std::vector<std::uint32_t> urshape_points;  // scan indices (urshape frame = instance 0 = scan frame)
   std::size_t urshape_voxels = 0;
+  std::size_t filled_voxels = 0;              // of which enclosed flat regions (ValidationOptions::fill_max_ratio)
   double score = 0;
   double line_score = 0;                      // eq. 4.3 of the winning line candidate
   RefinementStats refinement;

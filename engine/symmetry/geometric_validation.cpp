@@ -23,6 +23,7 @@ Status ValidationOptions::Validate() const {
   if (!(flat_noise_factor >= 0)) return InvalidArgumentError("ValidationOptions.flat_noise_factor must be >= 0");
   if (!(noise >= 0) || !std::isfinite(noise)) return InvalidArgumentError("ValidationOptions.noise must be >= 0");
   if (!(fill_max_ratio >= 0) || !std::isfinite(fill_max_ratio)) return InvalidArgumentError("ValidationOptions.fill_max_ratio must be >= 0");
+  if (!(fit_fraction > 0 && fit_fraction <= 1)) return InvalidArgumentError("ValidationOptions.fit_fraction must be in (0, 1]");
   return Status::Ok();
 }
 
@@ -38,12 +39,43 @@ struct Plane {
 
 }  // namespace
 
+StatusOr<std::unique_ptr<ValidationIndex>> BuildValidationIndex(const PointCloud& cloud, const KdTree& tree, double fit_fraction,
+                                                                std::uint64_t seed) {
+  if (!(fit_fraction > 0)) return InvalidArgumentError("BuildValidationIndex: fit_fraction must be > 0");
+  auto index = std::unique_ptr<ValidationIndex>(new ValidationIndex{cloud, tree, {}, {}, nullptr});
+  if (fit_fraction >= 1 || cloud.empty()) return index;
+  // A hash of (seed, index) decides membership: the same subset for any thread count.
+  const auto threshold = static_cast<std::uint64_t>(fit_fraction * 18446744073709551615.0);
+  for (std::uint32_t j = 0; j < cloud.size(); ++j) {
+    std::uint64_t h = (seed + 0x9E3779B97F4A7C15ull) ^ (static_cast<std::uint64_t>(j) * 0xBF58476D1CE4E5B9ull);
+    h ^= h >> 31;
+    h *= 0x94D049BB133111EBull;
+    h ^= h >> 29;
+    if (h <= threshold) index->fit_points.push_back(j);
+  }
+  index->fit_positions.reserve(index->fit_points.size());
+  for (auto j : index->fit_points) index->fit_positions.push_back(cloud.positions[j]);
+  index->fit_tree = std::make_unique<KdTree>(index->fit_positions);
+  return index;
+}
+
 StatusOr<ValidatedSymmetry> ValidateSymmetry(const PointCloud& cloud, const KdTree& tree,
                                              const std::vector<std::int32_t>& claimed,
                                              const Eigen::Vector3d& reference,
                                              const std::vector<RigidTransform>& transforms, double epsilon_res,
                                              const ValidationOptions& o, Progress& progress) {
+  const ValidationIndex index{cloud, tree, {}, {}, nullptr};
+  return ValidateSymmetry(index, claimed, reference, transforms, epsilon_res, o, progress);
+}
+
+StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
+                                             const std::vector<std::int32_t>& claimed,
+                                             const Eigen::Vector3d& reference,
+                                             const std::vector<RigidTransform>& transforms, double epsilon_res,
+                                             const ValidationOptions& o, Progress& progress) {
   SYMSCAN_RETURN_IF_ERROR(o.Validate());
+  const PointCloud& cloud = index.cloud;
+  const KdTree& tree = index.tree;
   if (!(epsilon_res > 0)) return InvalidArgumentError("ValidateSymmetry: epsilon_res must be > 0");
   if (!claimed.empty() && claimed.size() != cloud.size()) return InvalidArgumentError("ValidateSymmetry: claimed must have one entry per point");
   if (transforms.empty()) return InvalidArgumentError("ValidateSymmetry: needs at least one transform besides the identity");
@@ -67,12 +99,16 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const PointCloud& cloud, const KdTr
   auto is_free = [&](std::uint32_t j) { return claimed.empty() || claimed[j] < 0; };
 
   std::vector<Neighbor> nb;
-  auto fit_radius = [&](const Eigen::Vector3d& centre, int inst, double radius) {
+  // Plane of the free points (and instance `inst`'s own) within `radius` of `centre`: from the
+  // thinned copy when it holds enough, otherwise from every point (holes are judged at full
+  // resolution).
+  std::vector<Neighbor> fit_nb;
+  auto fit_points = [&](const std::vector<Neighbor>& found, const std::uint32_t* map, int inst) {
     Plane pl;
-    tree.Radius(centre.cast<float>(), static_cast<float>(radius), nb);
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
     int n = 0;
-    for (const auto& [j, d2] : nb) {
+    for (const auto& [jj, d2] : found) {
+      const std::uint32_t j = map ? map[jj] : jj;
       if (!is_free(j)) {
         ++pl.claimed;
         continue;
@@ -84,7 +120,8 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const PointCloud& cloud, const KdTr
     if (n < o.min_points) return pl;
     mean /= n;
     Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    for (const auto& [j, d2] : nb) {
+    for (const auto& [jj, d2] : found) {
+      const std::uint32_t j = map ? map[jj] : jj;
       if (!is_free(j) || (out.point_instance[j] >= 0 && out.point_instance[j] != inst)) continue;
       const Eigen::Vector3d q = cloud.positions[j].cast<double>() - mean;
       cov += q * q.transpose();
@@ -97,6 +134,15 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const PointCloud& cloud, const KdTr
     const double sum = es.eigenvalues().sum();
     pl.variation = sum > 0 ? std::max(0.0, es.eigenvalues()(0)) / sum : 0.0;
     return pl;
+  };
+  auto fit_radius = [&](const Eigen::Vector3d& centre, int inst, double radius) {
+    if (index.fit_tree) {
+      index.fit_tree->Radius(centre.cast<float>(), static_cast<float>(radius), fit_nb);
+      Plane pl = fit_points(fit_nb, index.fit_points.data(), inst);
+      if (!pl.hole) return pl;
+    }
+    tree.Radius(centre.cast<float>(), static_cast<float>(radius), nb);
+    return fit_points(nb, nullptr, inst);
   };
   auto fit = [&](const Eigen::Vector3d& centre, int inst) { return fit_radius(centre, inst, r_comp); };
 
@@ -179,9 +225,21 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const PointCloud& cloud, const KdTr
     return std::lexicographical_compare(b.second.data(), b.second.data() + 3, a.second.data(), a.second.data() + 3);
   };
   std::priority_queue<Item, std::vector<Item>, decltype(cmp)> queue(cmp);
-  const Eigen::Vector3i start = urshape.IndexOf(reference);
-  queue.push({0.0, start});
-  urshape.Set(start, 0);
+  // A base's corner is the implicit corner of two lines and may lie off the surface (in front
+  // of a window, inside its recess): growing starts at the scan point nearest to it.
+  Eigen::Vector3d seed_point = reference;
+  tree.Knn(reference.cast<float>(), 1, nb);
+  if (!nb.empty()) seed_point = cloud.positions[nb[0].first].cast<double>();
+  const Eigen::Vector3i start = urshape.IndexOf(seed_point);
+  // The seed's neighbourhood (two voxels around) is queued too, so one unlucky voxel at a
+  // crease -- noisy planes, a grazing face -- does not end the growth before it starts.
+  for (int dx = -2; dx <= 2; ++dx)
+    for (int dy = -2; dy <= 2; ++dy)
+      for (int dz = -2; dz <= 2; ++dz) {
+        const Eigen::Vector3i w = start + Eigen::Vector3i(dx, dy, dz);
+        urshape.Set(w, 0);
+        queue.push({(urshape.CenterOf(w) - reference).norm(), w});
+      }
   std::size_t processed = 0;
   std::vector<Eigen::Vector3i> fill_seeds;  // flat voxels that matched but were too far from non-flat geometry
   while (!queue.empty()) {

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "engine/core/point_cloud.h"
@@ -57,6 +58,9 @@ struct ValidationOptions {
   // it reaches geometry an earlier symmetry owns or an instance sitting elsewhere (the next
   // window), or holds more than `fill_max_ratio` x the urshape's voxels. 0 = off. >= 0.
   double fill_max_ratio = 2.0;
+  // Fraction of the scan (a seeded random subset, so relative densities stay as scanned) the
+  // plane fits use (ValidationIndex); the detection pipeline builds it; 1 = every point. (0, 1].
+  double fit_fraction = 0.15;
   Status Validate() const;
 };
 
@@ -70,8 +74,32 @@ struct ValidatedSymmetry {
   double score = 0;                            // urshape_voxels x instances^2 (thesis 4.5.1)
 };
 
+// The scan as validation queries it: the full-resolution k-d tree (holes, point assignment)
+// and, beyond the thesis, a random subset for the plane fits, which need tens of points where a
+// comparison sphere of r_comp = 17 eps_res holds ~900. A random subset (not a Poisson disc)
+// keeps the scan's relative densities, so each plane is the same estimate with more variance.
+// A sphere with fewer than `min_points` subset points is fitted from the full cloud, so the
+// hole rule is unchanged.
+// Built once per scan; references `cloud` and `tree`, which must outlive it.
+struct ValidationIndex {
+  const PointCloud& cloud;
+  const KdTree& tree;
+  std::vector<std::uint32_t> fit_points;   // random subset (scan indices, ascending); empty = none
+  std::vector<Eigen::Vector3f> fit_positions;
+  std::unique_ptr<KdTree> fit_tree;
+};
+// `fit_fraction` >= 1: no subset.
+StatusOr<std::unique_ptr<ValidationIndex>> BuildValidationIndex(const PointCloud& cloud, const KdTree& tree, double fit_fraction,
+                                                                std::uint64_t seed = 1);
+
 // `claimed`: per scan point, -1 if free, otherwise already owned by an earlier symmetry (the
 // outer loop's "visited" marks); such points are never compared or assigned. May be empty.
+StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
+                                             const std::vector<std::int32_t>& claimed,
+                                             const Eigen::Vector3d& reference,
+                                             const std::vector<RigidTransform>& transforms, double epsilon_res,
+                                             const ValidationOptions& options, Progress& progress = NullProgress());
+// The same without thinning.
 StatusOr<ValidatedSymmetry> ValidateSymmetry(const PointCloud& cloud, const KdTree& tree,
                                              const std::vector<std::int32_t>& claimed,
                                              const Eigen::Vector3d& reference,

@@ -25,7 +25,7 @@ int InstanceAt(const KdTree& tree, const std::vector<std::int32_t>& point_instan
 
 }  // namespace
 
-StatusOr<RefinementStats> RefineSymmetry(const PointCloud& cloud, const KdTree& tree,
+StatusOr<RefinementStats> RefineSymmetry(const ValidationIndex& index,
                                          const std::vector<std::int32_t>& claimed, const LineFeatures& features,
                                          const LineMatcher& matcher, const std::vector<char>& usable_bases,
                                          const InnerLoopOptions& inner, const ValidationOptions& validation,
@@ -57,7 +57,7 @@ StatusOr<RefinementStats> RefineSymmetry(const PointCloud& cloud, const KdTree& 
   for (std::uint32_t b : usable) {
     if (b == symmetry.lines.base0) continue;
     const Eigen::Vector3d c = features.bases[b].corner.cast<double>();
-    const int i = InstanceAt(tree, symmetry.validated.point_instance, c, near);
+    const int i = InstanceAt(index.tree, symmetry.validated.point_instance, c, near);
     if (i < 0) continue;
     const Eigen::Vector3d u = inst[static_cast<std::size_t>(i)].Inverse().Apply(c) / features.epsilon_feat;
     Vote& v = votes[{static_cast<int>(std::floor(u.x())), static_cast<int>(std::floor(u.y())), static_cast<int>(std::floor(u.z()))}];
@@ -78,7 +78,7 @@ StatusOr<RefinementStats> RefineSymmetry(const PointCloud& cloud, const KdTree& 
     for (const LineMatch& m : c.matches) {
       // m maps the neighbourhood of b (inside instance 0) onto a new place: an instance
       // transform of the urshape, unless it lands on a known instance.
-      if (InstanceAt(tree, symmetry.validated.point_instance, m.transform.Apply(features.bases[b].corner.cast<double>()), near) >= 0) continue;
+      if (InstanceAt(index.tree, symmetry.validated.point_instance, m.transform.Apply(features.bases[b].corner.cast<double>()), near) >= 0) continue;
       if (transforms.size() + 1 >= options.max_instances || !is_new(m.transform)) continue;
       transforms.push_back(m.transform);
       ++stats.added_by_bases;
@@ -120,7 +120,7 @@ StatusOr<RefinementStats> RefineSymmetry(const PointCloud& cloud, const KdTree& 
     if (progress.was_interrupted()) return CancelledError("RefineSymmetry: cancelled");
   }
   if (stats.added_by_bases + stats.added_by_prediction == 0) return stats;
-  SYMSCAN_ASSIGN_OR_RETURN(auto revalidated, ValidateSymmetry(cloud, tree, claimed, symmetry.reference, transforms,
+  SYMSCAN_ASSIGN_OR_RETURN(auto revalidated, ValidateSymmetry(index, claimed, symmetry.reference, transforms,
                                                               features.epsilon_res, validation, progress));
   if (revalidated.score > symmetry.validated.score) symmetry.validated = std::move(revalidated);
   return stats;

@@ -29,7 +29,7 @@ struct RefinementStats {
 
 // Refines `symmetry` in place. `matcher` must be built over `features` (same options as the
 // inner loop).
-StatusOr<RefinementStats> RefineSymmetry(const PointCloud& cloud, const KdTree& tree,
+StatusOr<RefinementStats> RefineSymmetry(const ValidationIndex& index,
                                          const std::vector<std::int32_t>& claimed, const LineFeatures& features,
                                          const LineMatcher& matcher, const std::vector<char>& usable_bases,
                                          const InnerLoopOptions& inner, const ValidationOptions& validation,
