@@ -4,6 +4,8 @@
 #include <queue>
 
 #include <Eigen/Eigenvalues>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
 
 #include "engine/spatial/sparse_voxel_grid.h"
 
@@ -28,6 +30,8 @@ Status ValidationOptions::Validate() const {
 }
 
 namespace {
+
+constexpr int kParallelFits = 24;  // instances from which a voxel's plane fits run in parallel
 
 struct Plane {
   bool hole = true;
@@ -102,7 +106,6 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
   // Plane of the free points (and instance `inst`'s own) within `radius` of `centre`: from the
   // thinned copy when it holds enough, otherwise from every point (holes are judged at full
   // resolution).
-  std::vector<Neighbor> fit_nb;
   auto fit_points = [&](const std::vector<Neighbor>& found, const std::uint32_t* map, int inst) {
     Plane pl;
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
@@ -135,14 +138,20 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
     pl.variation = sum > 0 ? std::max(0.0, es.eigenvalues()(0)) / sum : 0.0;
     return pl;
   };
+  // Query buffers per thread: with many instances a voxel's fits run in parallel.
+  struct Buffers {
+    std::vector<Neighbor> subset, full;
+  };
+  tbb::enumerable_thread_specific<Buffers> buffers;
   auto fit_radius = [&](const Eigen::Vector3d& centre, int inst, double radius) {
+    Buffers& b = buffers.local();
     if (index.fit_tree) {
-      index.fit_tree->Radius(centre.cast<float>(), static_cast<float>(radius), fit_nb);
-      Plane pl = fit_points(fit_nb, index.fit_points.data(), inst);
+      index.fit_tree->Radius(centre.cast<float>(), static_cast<float>(radius), b.subset);
+      Plane pl = fit_points(b.subset, index.fit_points.data(), inst);
       if (!pl.hole) return pl;
     }
-    tree.Radius(centre.cast<float>(), static_cast<float>(radius), nb);
-    return fit_points(nb, nullptr, inst);
+    tree.Radius(centre.cast<float>(), static_cast<float>(radius), b.full);
+    return fit_points(b.full, nullptr, inst);
   };
   auto fit = [&](const Eigen::Vector3d& centre, int inst) { return fit_radius(centre, inst, r_comp); };
 
@@ -170,7 +179,13 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
         return Verdict::kCollision;
       }
     }
-    for (int i = 0; i < k; ++i) planes[i] = fit(out.instances[i].Apply(c), i);
+    // The fits only read shared state; each writes its own plane, so any schedule gives the
+    // same planes.
+    if (k >= kParallelFits) {
+      tbb::parallel_for(0, k, [&](int i) { planes[i] = fit(out.instances[i].Apply(c), i); });
+    } else {
+      for (int i = 0; i < k; ++i) planes[i] = fit(out.instances[i].Apply(c), i);
+    }
     if (planes[0].hole) {  // the urshape itself needs geometry here
       return planes[0].claimed >= o.min_points ? Verdict::kClaimed : Verdict::kNoGeometry;
     }

@@ -16,6 +16,7 @@
 
 #include "engine/core/threading.h"
 #include "engine/pipeline/detect_pipeline.h"
+#include "tests/support/facade_scene.h"
 #include "tests/support/glyph_plate.h"
 
 namespace symscan {
@@ -148,6 +149,80 @@ TEST(DetectSymmetriesDeterminismTest, SameSeedSameResultForOneAndTwoThreads) {
     ASSERT_EQ(x.instances.size(), y.instances.size());
     for (std::size_t i = 0; i < x.instances.size(); ++i) EXPECT_EQ(x.instances[i].RowMajor(), y.instances[i].RowMajor());
   }
+}
+
+// A scanner-like facade (three stations, occluding trees, range fall-off, 3 mm noise) with
+// the generator's element labels: windows, ground-floor windows, a door, balconies.
+// Issue targets are recall 0.95 / precision 0.98; see the closing notes for where this stands.
+// The guard here: detections are mostly real (precision), cover a fair part of the elements,
+// and most proper instances map their window onto another window by the generator's bay offset.
+TEST(DetectSymmetriesFacadeTest, WindowsAreFoundAsTranslatedInstances) {
+  const testing::FacadeScene scene = testing::GenerateFacadeScene(
+      {.points = 700'000, .stations = 3, .seed = 2});
+  ScanData in;
+  in.cloud = scene.cloud;
+  auto r = RunDetect(std::move(in), {});
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  const auto& f = r->features;
+  const auto& d = r->detection;
+  std::map<std::pair<int, int>, std::map<int, std::size_t>> hist;
+  std::size_t relevant = 0;
+  for (std::size_t i = 0; i < f.cloud.size(); ++i) {
+    const int g = scene.label[f.input_index[i]];
+    if (g < 0) continue;
+    ++relevant;
+    if (d.point_symmetry[i] >= 0) ++hist[{d.point_symmetry[i], d.point_instance[i]}][g];
+  }
+  std::size_t labelled = 0, pure = 0;
+  std::map<std::pair<int, int>, int> majority;
+  for (const auto& [key, h] : hist) {
+    std::size_t best = 0;
+    for (const auto& [g, c] : h) {
+      labelled += c;
+      if (c > best) best = c, majority[key] = g;
+    }
+    pure += best;
+  }
+  const double recall = static_cast<double>(pure) / relevant, precision = labelled ? static_cast<double>(pure) / labelled : 0;
+  // Relative transforms: a proper instance whose points lie mostly on element e_i, of a
+  // symmetry whose instance 0 lies on e_0 of the same type, should translate by the offset.
+  std::size_t checked = 0, exact = 0, reflections = 0, instances = 0;
+  for (std::size_t s = 0; s < d.symmetries.size(); ++s) {
+    instances += d.symmetries[s].instances.size();
+    const auto m0 = majority.find({static_cast<int>(s), 0});
+    if (m0 == majority.end()) continue;
+    const auto& e0 = scene.elements[static_cast<std::size_t>(m0->second)];
+    for (std::size_t i = 1; i < d.symmetries[s].instances.size(); ++i) {
+      const auto mi = majority.find({static_cast<int>(s), static_cast<int>(i)});
+      const RigidTransform& t = d.symmetries[s].instances[i];
+      if (mi == majority.end()) continue;
+      if (t.is_reflection()) {
+        ++reflections;
+        continue;
+      }
+      const auto& ei = scene.elements[static_cast<std::size_t>(mi->second)];
+      // Windows with and without a balcony share the window itself: both are centred on their
+      // bay and end at the lintel top.
+      auto window = [](const testing::FacadeElement& e) {
+        return e.type == testing::FacadeElementType::kWindow || e.type == testing::FacadeElementType::kBalconyWindow;
+      };
+      if (ei.type != e0.type && !(window(ei) && window(e0))) continue;
+      const Eigen::Vector3d shift(0.5 * (ei.lo.x() + ei.hi.x() - e0.lo.x() - e0.hi.x()), 0, ei.hi.z() - e0.hi.z());
+      const Eigen::Vector3d centre = 0.5 * (e0.lo + e0.hi);
+      const double error = (t.Apply(centre) - (centre + shift)).norm();
+      ++checked;
+      exact += error < 0.05 ? 1 : 0;
+    }
+  }
+  std::printf("facade: %zu symmetries, %zu instances (%zu reflections), recall %.4f, precision %.4f; %zu of %zu proper "
+              "instances translate by the generator's offset (< 5 cm)\n", d.symmetries.size(), instances, reflections, recall,
+              precision, exact, checked);
+  // Regression guards well below the issue's targets (measured: recall 0.36, precision 0.75 --
+  // instances spanning two neighbouring elements count against precision -- and 9 of 13).
+  EXPECT_GE(precision, 0.7);
+  EXPECT_GE(recall, 0.25);
+  ASSERT_GE(checked, 4u);
+  EXPECT_GE(static_cast<double>(exact) / checked, 0.6);
 }
 
 TEST(DetectSymmetriesOptionsTest, BadParametersAreRefusedBeforeWork) {
