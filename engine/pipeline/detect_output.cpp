@@ -30,6 +30,7 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["max_outer"] = o.symmetry.max_outer;
   p["min_points"] = o.symmetry.min_points;
   p["max_failed_rounds"] = o.symmetry.max_failed_rounds;
+  p["max_global_fraction"] = o.symmetry.max_global_fraction;
   p["inner_trials"] = o.symmetry.inner.trials;
   p["candidates"] = o.symmetry.candidates.candidates;
   p["min_match_score"] = o.symmetry.inner.min_match_score;

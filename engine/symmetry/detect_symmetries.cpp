@@ -15,6 +15,7 @@ Status SymmetryDetectionOptions::Validate() const {
   if (max_outer < 1) return InvalidArgumentError("max_outer must be >= 1");
   if (min_points < 1) return InvalidArgumentError("min_points must be >= 1");
   if (max_failed_rounds < 1) return InvalidArgumentError("max_failed_rounds must be >= 1");
+  if (!(max_global_fraction > 0 && max_global_fraction <= 1)) return InvalidArgumentError("max_global_fraction must be in (0, 1]");
   return Status::Ok();
 }
 
@@ -74,7 +75,10 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
                                                         options.validation, options.refinement, seed, best, progress));
     std::size_t covered = 0;
     for (auto n : best.validated.instance_points) covered += n;
-    const int id = covered >= options.min_points ? static_cast<int>(out.symmetries.size()) : -1;
+    const bool global = best.validated.instances.size() <= 2 && options.max_global_fraction < 1 &&
+                        static_cast<double>(covered) > options.max_global_fraction * static_cast<double>(cloud.size());
+    const int id = covered >= options.min_points && !global ? static_cast<int>(out.symmetries.size()) : -1;
+    if (global) spdlog::debug("detect: round {}: a 2-instance symmetry covering {} of {} points is kept as a relation only", round, covered, cloud.size());
     spdlog::debug("detect: round {}: best of {} candidates has {} instances covering {} points ({}), urshape {} voxels "
                   "({} filled), {} added by refinement", round, loop.all.size(), best.validated.instances.size(), covered,
                   id >= 0 ? "kept" : "below min_points", best.validated.urshape_voxels, best.validated.filled_voxels,

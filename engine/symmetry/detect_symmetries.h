@@ -27,6 +27,11 @@ struct SymmetryDetectionOptions {
   // than min_points (thesis 4.5: after the first; one unlucky RanSaC round then ended the
   // search with whole regions unexplained). >= 1.
   int max_failed_rounds = 5;
+  // Beyond the thesis: a symmetry with only two instances that covers more than this fraction
+  // of the scan (the global reflection of a facade found before its windows) is kept as a
+  // relation only, and the search goes on, so the decomposition keeps the recurring elements
+  // (issue: "keep the decomposition as the main output"). 1 = off. (0, 1].
+  double max_global_fraction = 0.5;
   std::uint64_t seed = 1;
   Status Validate() const;
 };

@@ -235,6 +235,11 @@ TEST(DetectSymmetriesOptionsTest, BadParametersAreRefusedBeforeWork) {
   o = {};
   o.features.epsilon_res = -0.1;
   EXPECT_EQ(o.Validate().code(), StatusCode::kInvalidArgument);
+  o = {};
+  o.symmetry.max_global_fraction = 0;
+  EXPECT_EQ(o.Validate().code(), StatusCode::kInvalidArgument);
+  o.symmetry.max_global_fraction = 1.5;
+  EXPECT_EQ(o.Validate().code(), StatusCode::kInvalidArgument);
 }
 
 }  // namespace
