@@ -81,11 +81,9 @@ StatusOr<FeaturesOptions> FeaturesOptionsFromFlags(const Flags& f) {
     else return InvalidArgumentError("--normals must be 'auto' or 'estimate'");
   }
   if (auto v = f.Get("spacing")) {
-    if (*v == "median") fo.spacing_statistic = SpacingStatistic::kMedian;
-    else if (*v == "area-weighted") fo.spacing_statistic = SpacingStatistic::kAreaWeightedMedian;
-    else if (*v == "density") fo.spacing_statistic = SpacingStatistic::kDensity;
-    else if (*v == "auto") fo.spacing_statistic = SpacingStatistic::kAuto;
-    else return InvalidArgumentError("--spacing must be 'auto', 'median', 'area-weighted' or 'density'");
+    auto statistic = ParseSpacingStatistic(*v);
+    if (!statistic.ok()) return InvalidArgumentError("--spacing " + statistic.status().message());
+    fo.spacing_statistic = *statistic;
   }
   if (auto v = f.Get("mesh-lines")) {
     if (*v == "exact") fo.mesh_lines = MeshLinesMode::kExact;

@@ -112,6 +112,14 @@ StatusOr<SamplingEstimate> EstimateSampling(const PointCloud& cloud, const KdTre
   return out;
 }
 
+StatusOr<SpacingStatistic> ParseSpacingStatistic(const std::string& name) {
+  if (name == "auto") return SpacingStatistic::kAuto;
+  if (name == "median") return SpacingStatistic::kMedian;
+  if (name == "area-weighted") return SpacingStatistic::kAreaWeightedMedian;
+  if (name == "density") return SpacingStatistic::kDensity;
+  return InvalidArgumentError("must be 'auto', 'median', 'area-weighted' or 'density', got '" + name + "'");
+}
+
 StatusOr<EpsilonResChoice> ChooseEpsilonRes(const SamplingEstimate& estimate, std::optional<double> user_value,
                                             SpacingStatistic statistic) {
   EpsilonResChoice c;

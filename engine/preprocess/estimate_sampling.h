@@ -63,6 +63,9 @@ enum class SpacingStatistic {
   kAuto,
 };
 inline constexpr double kAutoRegularity = 0.7;
+// "auto" | "median" | "area-weighted" | "density" (the CLI's --spacing, the API's
+// parameters.spacing); anything else is INVALID_ARGUMENT naming the accepted values.
+StatusOr<SpacingStatistic> ParseSpacingStatistic(const std::string& name);
 
 // epsilon_res = max(spacing statistic, noise) unless `user_value` is set (which must be > 0).
 StatusOr<EpsilonResChoice> ChooseEpsilonRes(const SamplingEstimate& estimate, std::optional<double> user_value,

@@ -73,10 +73,11 @@ StatusOr<JobSpec> ToJobSpec(v1::JobKind kind, const v1::Parameters& p, int max_t
   }
   if (p.normals() == "estimate") fo.normals = NormalsMode::kEstimate;
   else if (!p.normals().empty() && p.normals() != "auto") return Field("normals", "must be 'auto' or 'estimate'");
-  if (p.spacing() == "area-weighted") fo.spacing_statistic = SpacingStatistic::kAreaWeightedMedian;
-  else if (p.spacing() == "density") fo.spacing_statistic = SpacingStatistic::kDensity;
-  else if (p.spacing() == "median") fo.spacing_statistic = SpacingStatistic::kMedian;
-  else if (!p.spacing().empty() && p.spacing() != "auto") return Field("spacing", "must be 'auto', 'median', 'area-weighted' or 'density'");
+  if (!p.spacing().empty()) {
+    auto statistic = ParseSpacingStatistic(p.spacing());
+    if (!statistic.ok()) return Field("spacing", statistic.status().message());
+    fo.spacing_statistic = *statistic;
+  }
   if (p.mesh_lines() == "mls") fo.mesh_lines = MeshLinesMode::kMls;
   else if (!p.mesh_lines().empty() && p.mesh_lines() != "exact") return Field("mesh_lines", "must be 'exact' or 'mls'");
   fo.mls_projection = p.mls();

@@ -92,15 +92,14 @@ int RunDetectBench(const std::vector<std::string>& args) {
   if (auto st = flags->GetInt("stations", 1, 64); st.ok() && *st) stations = static_cast<int>(**st);
   if (auto sd = flags->GetInt("seed", 0, 1ll << 62); sd.ok() && *sd) o.features.seed = o.symmetry.seed = static_cast<std::uint64_t>(**sd);
   if (auto sp = flags->Get("spacing")) {
-    if (*sp == "median") o.features.spacing_statistic = SpacingStatistic::kMedian;
-    else if (*sp == "area-weighted") o.features.spacing_statistic = SpacingStatistic::kAreaWeightedMedian;
-    else if (*sp == "density") o.features.spacing_statistic = SpacingStatistic::kDensity;
-    else if (*sp == "auto") o.features.spacing_statistic = SpacingStatistic::kAuto;
-    else {
-      std::fprintf(stderr, "symscan-bench: --spacing must be median, area-weighted or density\n");
+    auto statistic = ParseSpacingStatistic(*sp);
+    if (!statistic.ok()) {
+      std::fprintf(stderr, "symscan-bench: --spacing %s\n", statistic.status().message().c_str());
       return 2;
     }
+    o.features.spacing_statistic = *statistic;
   }
+
 
   // Glyph plate with ground truth.
   if (!flags->Has("no-glyphs")) {

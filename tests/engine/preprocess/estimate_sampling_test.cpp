@@ -68,6 +68,17 @@ TEST(EstimateSamplingTest, DensitySpacingIsTheMeanSpacingForGridAndRandomSamplin
   }
 }
 
+TEST(EstimateSamplingTest, SpacingStatisticNames) {
+  EXPECT_EQ(*ParseSpacingStatistic("auto"), SpacingStatistic::kAuto);
+  EXPECT_EQ(*ParseSpacingStatistic("median"), SpacingStatistic::kMedian);
+  EXPECT_EQ(*ParseSpacingStatistic("area-weighted"), SpacingStatistic::kAreaWeightedMedian);
+  EXPECT_EQ(*ParseSpacingStatistic("density"), SpacingStatistic::kDensity);
+  auto bad = ParseSpacingStatistic("Median");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(bad.status().message().find("'Median'"), std::string::npos);
+}
+
 TEST(EstimateSamplingTest, EpsilonResIsTheLargerOrTheUsersValue) {
   SamplingEstimate e{.spacing = 0.01, .noise = 0.03};
   auto auto_eps = ChooseEpsilonRes(e, std::nullopt);
