@@ -168,17 +168,21 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
   std::vector<Plane> planes(static_cast<std::size_t>(k));
   // Compares the instances at voxel v (thesis 4.4.1-4.4.3); `flat` is set unless kCollision /
   // kNoGeometry.
-  int collided[2] = {0, 0};  // the instance and the owner of the last kCollision
-  auto evaluate = [&](const Eigen::Vector3i& v, bool& flat) {
-    const Eigen::Vector3d c = urshape.CenterOf(v);
-    // Occupancy: no instance may land on a scan voxel owned by another instance.
+  int collided[2] = {0, 0};  // the instance and the owner of the last collision
+  // Occupancy: no instance may land on a scan voxel owned by another instance.
+  auto collides = [&](const Eigen::Vector3d& c) {
     for (int i = 0; i < k; ++i) {
       const std::int32_t owner = occupancy.Get(occupancy.IndexOf(out.instances[i].Apply(c)));
       if (owner >= 0 && owner != i) {
         collided[0] = i, collided[1] = owner;
-        return Verdict::kCollision;
+        return true;
       }
     }
+    return false;
+  };
+  auto evaluate = [&](const Eigen::Vector3i& v, bool& flat) {
+    const Eigen::Vector3d c = urshape.CenterOf(v);
+    if (collides(c)) return Verdict::kCollision;
     // The fits only read shared state; each writes its own plane, so any schedule gives the
     // same planes.
     if (k >= kParallelFits) {
@@ -352,13 +356,7 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
       // In flood order, so where instances meet inside the region (a pane shared by a window
       // and its mirror image) each keeps the part nearer its own urshape.
       for (const auto& v : region) {
-        const Eigen::Vector3d c = urshape.CenterOf(v);
-        bool collision = false;
-        for (int i = 0; i < k && !collision; ++i) {
-          const std::int32_t owner = occupancy.Get(occupancy.IndexOf(out.instances[i].Apply(c)));
-          collision = owner >= 0 && owner != i;
-        }
-        if (collision) continue;
+        if (collides(urshape.CenterOf(v))) continue;
         SYMSCAN_RETURN_IF_ERROR(accept(v));
         ++out.filled_voxels;
       }
