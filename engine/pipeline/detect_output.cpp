@@ -39,6 +39,8 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["voxel_size"] = o.symmetry.validation.voxel_size_res * f.epsilon_res.value;
   p["max_normal_angle_deg"] = o.symmetry.validation.max_normal_angle_deg;
   p["max_outlier_fraction"] = o.symmetry.validation.max_outlier_fraction;
+  p["offset_spread"] = o.symmetry.validation.offset_spread;
+  p["fit_spacing"] = o.symmetry.validation.fit_spacing_res * f.epsilon_res.value;
   p["max_hole_fraction"] = o.symmetry.validation.max_hole_fraction;
   p["max_flat_steps"] = o.symmetry.validation.max_flat_steps;
   p["flat_radius_comp"] = o.symmetry.validation.flat_radius_comp;

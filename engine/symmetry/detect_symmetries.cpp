@@ -53,7 +53,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   out.point_instance.assign(cloud.size(), -1);
   std::vector<char> usable(features.bases.size(), 1);
   const LineMatcher matcher(features, options.inner);
-  SYMSCAN_ASSIGN_OR_RETURN(const auto index, BuildValidationIndex(cloud, tree, options.validation.fit_fraction, options.seed + 17));
+  SYMSCAN_ASSIGN_OR_RETURN(const auto index, BuildValidationIndex(cloud, tree, options.validation, features.epsilon_res, options.seed + 17));
   const Bounds b = ComputeBounds(cloud.positions);
   const Eigen::Vector3d centre = (0.5f * (b.min + b.max)).cast<double>();
   int failed_rounds = 0;

@@ -7,6 +7,7 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#include "engine/preprocess/poisson_disc_subsample.h"
 #include "engine/spatial/sparse_voxel_grid.h"
 
 namespace symscan {
@@ -16,6 +17,7 @@ Status ValidationOptions::Validate() const {
   if (!(comparison_radius_cells > 0)) return InvalidArgumentError("ValidationOptions.comparison_radius_cells must be > 0");
   if (!(max_normal_angle_deg > 0 && max_normal_angle_deg <= 90)) return InvalidArgumentError("ValidationOptions.max_normal_angle_deg must be in (0, 90]");
   if (!(max_offset_res > 0)) return InvalidArgumentError("ValidationOptions.max_offset_res must be > 0");
+  if (!(offset_spread >= 0) || !std::isfinite(offset_spread)) return InvalidArgumentError("ValidationOptions.offset_spread must be >= 0");
   if (!(max_outlier_fraction >= 0 && max_outlier_fraction < 1)) return InvalidArgumentError("ValidationOptions.max_outlier_fraction must be in [0, 1)");
   if (!(max_hole_fraction >= 0 && max_hole_fraction < 1)) return InvalidArgumentError("ValidationOptions.max_hole_fraction must be in [0, 1)");
   if (min_points < 3) return InvalidArgumentError("ValidationOptions.min_points must be >= 3");
@@ -25,6 +27,7 @@ Status ValidationOptions::Validate() const {
   if (!(flat_noise_factor >= 0)) return InvalidArgumentError("ValidationOptions.flat_noise_factor must be >= 0");
   if (!(noise >= 0) || !std::isfinite(noise)) return InvalidArgumentError("ValidationOptions.noise must be >= 0");
   if (!(fill_max_ratio >= 0) || !std::isfinite(fill_max_ratio)) return InvalidArgumentError("ValidationOptions.fill_max_ratio must be >= 0");
+  if (!(fit_spacing_res >= 0) || !std::isfinite(fit_spacing_res)) return InvalidArgumentError("ValidationOptions.fit_spacing_res must be >= 0");
   if (!(fit_fraction > 0 && fit_fraction <= 1)) return InvalidArgumentError("ValidationOptions.fit_fraction must be in (0, 1]");
   return Status::Ok();
 }
@@ -32,30 +35,40 @@ Status ValidationOptions::Validate() const {
 namespace {
 
 constexpr int kParallelFits = 24;  // instances from which a voxel's plane fits run in parallel
+constexpr int kReferenceCandidates = 5;  // instances tried as the reference plane per voxel
 
 struct Plane {
   bool hole = true;
   int claimed = 0;       // points in the sphere owned by an earlier symmetry (not used)
   double variation = 0;  // lambda_min / sum(lambda)
+  double spread = 0;     // sqrt(lambda_min / n): the points' spread along the normal
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
 };
 
 }  // namespace
 
-StatusOr<std::unique_ptr<ValidationIndex>> BuildValidationIndex(const PointCloud& cloud, const KdTree& tree, double fit_fraction,
+StatusOr<std::unique_ptr<ValidationIndex>> BuildValidationIndex(const PointCloud& cloud, const KdTree& tree,
+                                                                const ValidationOptions& o, double epsilon_res,
                                                                 std::uint64_t seed) {
-  if (!(fit_fraction > 0)) return InvalidArgumentError("BuildValidationIndex: fit_fraction must be > 0");
+  SYMSCAN_RETURN_IF_ERROR(o.Validate());
+  if (!(epsilon_res > 0)) return InvalidArgumentError("BuildValidationIndex: epsilon_res must be > 0");
   auto index = std::unique_ptr<ValidationIndex>(new ValidationIndex{cloud, tree, {}, {}, nullptr});
-  if (fit_fraction >= 1 || cloud.empty()) return index;
-  // A hash of (seed, index) decides membership: the same subset for any thread count.
-  const auto threshold = static_cast<std::uint64_t>(fit_fraction * 18446744073709551615.0);
-  for (std::uint32_t j = 0; j < cloud.size(); ++j) {
-    std::uint64_t h = (seed + 0x9E3779B97F4A7C15ull) ^ (static_cast<std::uint64_t>(j) * 0xBF58476D1CE4E5B9ull);
-    h ^= h >> 31;
-    h *= 0x94D049BB133111EBull;
-    h ^= h >> 29;
-    if (h <= threshold) index->fit_points.push_back(j);
+  if (cloud.empty()) return index;
+  if (o.fit_spacing_res > 0) {
+    SYMSCAN_ASSIGN_OR_RETURN(index->fit_points,
+                             PoissonDiscSubsample(cloud.positions, {.radius = o.fit_spacing_res * epsilon_res, .seed = seed}));
+  } else {
+    if (o.fit_fraction >= 1) return index;
+    // A hash of (seed, index) decides membership: the same subset for any thread count.
+    const auto threshold = static_cast<std::uint64_t>(o.fit_fraction * 18446744073709551615.0);
+    for (std::uint32_t j = 0; j < cloud.size(); ++j) {
+      std::uint64_t h = (seed + 0x9E3779B97F4A7C15ull) ^ (static_cast<std::uint64_t>(j) * 0xBF58476D1CE4E5B9ull);
+      h ^= h >> 31;
+      h *= 0x94D049BB133111EBull;
+      h ^= h >> 29;
+      if (h <= threshold) index->fit_points.push_back(j);
+    }
   }
   index->fit_positions.reserve(index->fit_points.size());
   for (auto j : index->fit_points) index->fit_positions.push_back(cloud.positions[j]);
@@ -136,6 +149,7 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
     pl.normal = es.eigenvectors().col(0);
     const double sum = es.eigenvalues().sum();
     pl.variation = sum > 0 ? std::max(0.0, es.eigenvalues()(0)) / sum : 0.0;
+    pl.spread = std::sqrt(std::max(0.0, es.eigenvalues()(0)) / n);
     return pl;
   };
   // Query buffers per thread: with many instances a voxel's fits run in parallel.
@@ -166,6 +180,9 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
   // kClaimed: no free geometry because an earlier symmetry owns it.
   enum class Verdict { kAccept, kCollision, kNoGeometry, kClaimed, kMismatch };
   std::vector<Plane> planes(static_cast<std::size_t>(k));
+  std::vector<Eigen::Vector3d> normal(static_cast<std::size_t>(k));
+  std::vector<double> offset(static_cast<std::size_t>(k));
+  std::vector<char> agree(static_cast<std::size_t>(k), 1);  // per instance, at the last voxel evaluated
   // Compares the instances at voxel v (thesis 4.4.1-4.4.3); `flat` is set unless kCollision /
   // kNoGeometry.
   int collided[2] = {0, 0};  // the instance and the owner of the last collision
@@ -194,28 +211,41 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
       return planes[0].claimed >= o.min_points ? Verdict::kClaimed : Verdict::kNoGeometry;
     }
     flat = is_flat(c, planes[0]);
-    // Compare each instance's plane, mapped back into the urshape, with the urshape's.
-    const Eigen::Vector3d n0 = planes[0].normal;
-    const double off0 = n0.dot(c - planes[0].centroid);
-    int holes = 0, mismatches = 0, compared = 0;
-    for (int i = 1; i < k; ++i) {
+    // Each instance's plane, mapped back into the urshape, against a reference plane: the one
+    // of the first kReferenceCandidates instances that most others agree with (the thesis
+    // compares all pairs; an urshape whose own sphere is cut by occlusion would otherwise make
+    // every other instance an outlier).
+    int holes = 0, compared = 0;
+    for (int i = 0; i < k; ++i) {
       if (planes[i].hole) {
         ++holes;
         continue;
       }
       ++compared;
-      const Eigen::Vector3d ni = inverse[i].ApplyToVector(planes[i].normal);
-      const Eigen::Vector3d ci = inverse[i].Apply(planes[i].centroid);
-      const double dot = n0.dot(ni);
-      const double offi = (dot >= 0 ? 1.0 : -1.0) * ni.dot(c - ci);
-      if (std::fabs(dot) < cos_max || std::fabs(offi - off0) > max_offset) ++mismatches;
+      normal[i] = inverse[i].ApplyToVector(planes[i].normal);
+      offset[i] = normal[i].dot(c - inverse[i].Apply(planes[i].centroid));
     }
+    auto agrees = [&](int r, int i) {
+      const double dot = normal[r].dot(normal[i]);
+      const double tolerance = max_offset + o.offset_spread * std::max(planes[r].spread, planes[i].spread);
+      return std::fabs(dot) >= cos_max && std::fabs((dot >= 0 ? offset[i] : -offset[i]) - offset[r]) <= tolerance;
+    };
+    int best = 0, best_agree = -1;
+    for (int r = 0, tried = 0; r < k && tried < kReferenceCandidates; ++r) {
+      if (planes[r].hole) continue;
+      ++tried;
+      int n = 0;
+      for (int i = 0; i < k; ++i) n += !planes[i].hole && agrees(r, i);
+      if (n > best_agree) best = r, best_agree = n;
+    }
+    for (int i = 0; i < k; ++i) agree[i] = planes[i].hole || agrees(best, i);
     // Fractions are of all instances, the urshape's own included (thesis 4.4.1, 4.4.3).
     if (holes > o.max_hole_fraction * k) return Verdict::kMismatch;
-    if (compared == 0 || mismatches > o.max_outlier_fraction * (compared + 1)) return Verdict::kMismatch;
+    if (compared < 2 || compared - best_agree > o.max_outlier_fraction * compared) return Verdict::kMismatch;
     return Verdict::kAccept;
   };
-  // The voxel joins the urshape; each instance claims its image.
+  // The voxel joins the urshape; each instance that agreed at it (`agree`, from the evaluation
+  // just made) claims its image. An outlier instance leaves its geometry there free.
   auto accept = [&](const Eigen::Vector3i& v) -> Status {
     const Eigen::Vector3d c = urshape.CenterOf(v);
     urshape.Set(v, 1);
@@ -224,6 +254,7 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
       return ResourceExhaustedError("ValidateSymmetry: urshape exceeds max_voxels = " + std::to_string(o.max_voxels));
     }
     for (int i = 0; i < k; ++i) {
+      if (!agree[i]) continue;
       const Eigen::Vector3d ci = out.instances[i].Apply(c);
       occupancy.Set(occupancy.IndexOf(ci), i);
       tree.Radius(ci.cast<float>(), static_cast<float>(0.5 * std::sqrt(3.0) * cell), nb);
@@ -356,7 +387,8 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
       // In flood order, so where instances meet inside the region (a pane shared by a window
       // and its mirror image) each keeps the part nearer its own urshape.
       for (const auto& v : region) {
-        if (collides(urshape.CenterOf(v))) continue;
+        bool flat = false;
+        if (evaluate(v, flat) != Verdict::kAccept) continue;  // a collision with the region's own mirror image
         SYMSCAN_RETURN_IF_ERROR(accept(v));
         ++out.filled_voxels;
       }

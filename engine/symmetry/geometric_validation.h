@@ -32,6 +32,12 @@ struct ValidationOptions {
   double comparison_radius_cells = 2; // r_comp in cell diagonals (thesis 4.4.2); > 0
   double max_normal_angle_deg = 25;   // thesis 4.4.1; (0, 90]
   double max_offset_res = 2.0;        // plane offset threshold in eps_res (thesis 4.7.5); > 0
+  // Beyond the thesis: the offset tolerance widens by this many times the larger spread of the
+  // two spheres' points along their planes' normals (sqrt(lambda_min / n)). Where a sphere mixes
+  // surfaces (a frame's crease, a reveal), the fitted plane's offset follows how the scan sampled
+  // each surface, which differs from instance to instance with range and occlusion; on a flat
+  // patch the spread is the noise and the tolerance stays max_offset_res. >= 0; 0 = thesis.
+  double offset_spread = 1.0;
   double max_outlier_fraction = 0.2;  // thesis 4.4.1; [0, 1)
   double max_hole_fraction = 0.3;     // thesis 4.4.3 (terrestrial scans); [0, 1)
   int min_points = 6;                 // fewer points in a sphere = hole (thesis 4.4.3); >= 3
@@ -58,9 +64,15 @@ struct ValidationOptions {
   // it reaches geometry an earlier symmetry owns or an instance sitting elsewhere (the next
   // window), or holds more than `fill_max_ratio` x the urshape's voxels. 0 = off. >= 0.
   double fill_max_ratio = 2.0;
-  // Fraction of the scan (a seeded random subset, so relative densities stay as scanned) the
-  // plane fits use (ValidationIndex); the detection pipeline builds it; 1 = every point. (0, 1].
-  double fit_fraction = 0.15;
+  // The plane fits use a subset of the scan (ValidationIndex; the detection pipeline builds it).
+  // Beyond the thesis: by default a Poisson disc of radius fit_spacing_res x eps_res, which
+  // equalises the sampling density. A fitted plane then weighs each surface in the sphere by its
+  // area, not by how densely the scanner happened to sample it: a window's down-facing reveal is
+  // sampled 2x more densely three floors up than one floor up, which tilts a count-weighted fit
+  // differently in every instance. 0 = a seeded random `fit_fraction` of the points instead
+  // (keeps the scan's relative densities; the estimate the thesis' full-cloud fit makes).
+  double fit_spacing_res = 2.0;       // >= 0
+  double fit_fraction = 0.15;         // (0, 1]; 1 = every point (with fit_spacing_res = 0)
   Status Validate() const;
 };
 
@@ -75,21 +87,20 @@ struct ValidatedSymmetry {
 };
 
 // The scan as validation queries it: the full-resolution k-d tree (holes, point assignment)
-// and, beyond the thesis, a random subset for the plane fits, which need tens of points where a
-// comparison sphere of r_comp = 17 eps_res holds ~900. A random subset (not a Poisson disc)
-// keeps the scan's relative densities, so each plane is the same estimate with more variance.
-// A sphere with fewer than `min_points` subset points is fitted from the full cloud, so the
-// hole rule is unchanged.
+// and, beyond the thesis, a subset for the plane fits (ValidationOptions::fit_spacing_res,
+// fit_fraction), which need tens of points where a comparison sphere of r_comp = 17 eps_res
+// holds ~900. A sphere with fewer than `min_points` subset points is fitted from the full cloud,
+// so the hole rule is unchanged.
 // Built once per scan; references `cloud` and `tree`, which must outlive it.
 struct ValidationIndex {
   const PointCloud& cloud;
   const KdTree& tree;
-  std::vector<std::uint32_t> fit_points;   // random subset (scan indices, ascending); empty = none
+  std::vector<std::uint32_t> fit_points;   // the subset (scan indices, ascending); empty = none
   std::vector<Eigen::Vector3f> fit_positions;
   std::unique_ptr<KdTree> fit_tree;
 };
-// `fit_fraction` >= 1: no subset.
-StatusOr<std::unique_ptr<ValidationIndex>> BuildValidationIndex(const PointCloud& cloud, const KdTree& tree, double fit_fraction,
+StatusOr<std::unique_ptr<ValidationIndex>> BuildValidationIndex(const PointCloud& cloud, const KdTree& tree,
+                                                                const ValidationOptions& options, double epsilon_res,
                                                                 std::uint64_t seed = 1);
 
 // `claimed`: per scan point, -1 if free, otherwise already owned by an earlier symmetry (the

@@ -24,7 +24,7 @@ namespace {
 
 struct Evaluation {
   double precision = 0, recall = 0;
-  double median_angle_deg = 0, max_angle_deg = 0, max_offset = 0;  // median / max RMS residual (m)
+  double median_residual = 0, max_offset = 0;  // median / max RMS residual (m)
   std::size_t transforms_checked = 0;
   std::size_t reflections_correct = 0;   // instances whose image lands on their own glyph
   std::size_t reflections_expected = 0;  // instances that are reflections
@@ -61,7 +61,7 @@ Evaluation Evaluate(const testing::GlyphPlate& plate, const DetectResult& r) {
   // Transforms of partial symmetries need not be whole-glyph transforms (a corner of one copy
   // may map onto another corner of another copy), so each is checked geometrically: instance
   // 0's glyph points, mapped by T_i, must land on the scan (RMS nearest distance) -- and on the
-  // glyph the instance was assigned to.
+  // glyph the instance was assigned to. Residuals are point-to-plane (the nearest sample's normal).
   KdTree tree(f.cloud.positions);
   std::vector<Neighbor> nb;
   std::vector<double> residuals;
@@ -76,7 +76,12 @@ Evaluation Evaluate(const testing::GlyphPlate& plate, const DetectResult& r) {
         if (d.point_symmetry[p] != static_cast<int>(s) || d.point_instance[p] != 0 || gt[p] < 0) continue;
         const Eigen::Vector3d q = sym.instances[i].Apply(f.cloud.positions[p].cast<double>());
         tree.Knn(q.cast<float>(), 1, nb);
-        sq += nb[0].second;
+        // Point-to-plane: the sampling's own spacing (a mapped point falls between samples) is
+        // not transform error.
+        const double d = f.cloud.normals.empty() ? std::sqrt(nb[0].second)
+                                                 : f.cloud.normals[nb[0].first].cast<double>().dot(
+                                                       q - f.cloud.positions[nb[0].first].cast<double>());
+        sq += d * d;
         on_glyph += gt[nb[0].first] == it->second ? 1 : 0;
         ++n;
       }
@@ -90,7 +95,7 @@ Evaluation Evaluate(const testing::GlyphPlate& plate, const DetectResult& r) {
   }
   if (!residuals.empty()) {
     std::sort(residuals.begin(), residuals.end());
-    e.median_angle_deg = residuals[residuals.size() / 2];  // reused as the median residual (m)
+    e.median_residual = residuals[residuals.size() / 2];
   }
   return e;
 }
@@ -115,14 +120,14 @@ TEST_P(DetectSymmetriesTest, GlyphPlateRecallPrecisionTransformsAndMirrors) {
   const Evaluation e = Evaluate(plate, *r);
   std::printf("glyph plate, noise %.4f: %zu symmetries, precision %.4f, recall %.4f; %zu instance transforms: "
               "median RMS residual %.4f m, max %.4f m, %zu land on their own glyph, %zu are reflections\n",
-              noise, r->detection.symmetries.size(), e.precision, e.recall, e.transforms_checked, e.median_angle_deg,
+              noise, r->detection.symmetries.size(), e.precision, e.recall, e.transforms_checked, e.median_residual,
               e.max_offset, e.reflections_correct, e.reflections_expected);
   EXPECT_GE(e.precision, 0.98);
   // Issue targets are 0.95 (noise-free) and 0.85 (noise 0.5 eps_res); see the closing notes for
   // what is measured. These bounds guard against regressions.
   EXPECT_GE(e.recall, 0.8);
   ASSERT_GT(e.transforms_checked, 4u);
-  EXPECT_LT(e.median_angle_deg, 0.5 * 0.009 + noise);
+  EXPECT_LT(e.median_residual, 0.5 * 0.009 + noise);
   EXPECT_GE(static_cast<double>(e.reflections_correct) / e.transforms_checked, 0.85);
   EXPECT_GT(e.reflections_expected, 0u);  // mirrored copies are found as reflections
   // Symmetries come out in order of importance.

@@ -1,5 +1,8 @@
-// Geometric validation (thesis 4.4) on the glyph plate with the generator's true transforms.
+// Geometric validation (thesis 4.4) with the generators' true transforms: the glyph plate and a facade.
 #include "engine/symmetry/geometric_validation.h"
+
+#include <array>
+#include <cstdio>
 
 #include <gtest/gtest.h>
 
@@ -161,6 +164,63 @@ TEST(ValidationFillTest, WindowPanesAreFilledTheWallIsNot) {
   EXPECT_GT(with.pane, 0.9);
   EXPECT_GT(with.pane, without.pane + 0.1);
   EXPECT_LT(with.wall, without.wall + 0.02);
+}
+
+// The generator's true window transforms on a 3-station facade: which parts of the windows does
+// validation keep? Frames and reveals are where the plane fits mix surfaces, and where range and
+// occlusion sample each surface differently per instance. Thesis settings against ours.
+TEST(ValidationFacadeTest, TrueTransformsKeepFramesAndRevealsNotOnlyPanes) {
+  const testing::FacadeScene scene = testing::GenerateFacadeScene({.points = 1'000'000, .stations = 3, .seed = 2});
+  const KdTree tree(scene.cloud.positions);
+  std::vector<int> windows;
+  std::vector<char> is_window(scene.elements.size(), 0);
+  for (std::size_t e = 0; e < scene.elements.size(); ++e)
+    if (scene.elements[e].type == testing::FacadeElementType::kWindow) windows.push_back(static_cast<int>(e)), is_window[e] = 1;
+  ASSERT_GE(windows.size(), 8u);
+  std::vector<RigidTransform> transforms;
+  for (std::size_t i = 1; i < windows.size(); ++i)
+    transforms.push_back(RigidTransform::Translation(scene.elements[windows[i]].offset - scene.elements[windows[0]].offset));
+  // Inside the top-left corner of the first window's frame (bounding box: sill to lintel top).
+  const testing::FacadeElement& w0 = scene.elements[windows[0]];
+  const Eigen::Vector3d reference(0.5 * (w0.lo.x() + w0.hi.x()) - 0.64, -0.03, w0.hi.z() - 0.04);
+  const double epsilon_res = 0.0138;  // the pipeline's estimate on this scene
+  enum Part { kFrame, kReveal, kPane, kWall, kParts };
+  auto part_of = [&](std::size_t p) {
+    const int e = scene.label[p];
+    if (e < 0) return kWall;
+    if (!is_window[e]) return kParts;
+    const float y = scene.cloud.positions[p].y();  // wall plane y = 0, pane at y = 0.25
+    return y < -0.003f ? kFrame : (y > 0.24f ? kPane : kReveal);
+  };
+  auto run = [&](const ValidationOptions& o, const char* name) {
+    std::array<double, kParts> total{}, hit{};
+    auto index = BuildValidationIndex(scene.cloud, tree, o, epsilon_res, 18);
+    EXPECT_TRUE(index.ok()) << index.status().ToString();
+    if (!index.ok()) return hit;
+    auto v = ValidateSymmetry(**index, {}, reference, transforms, epsilon_res, o);
+    EXPECT_TRUE(v.ok()) << v.status().ToString();
+    if (!v.ok()) return hit;
+    for (std::size_t p = 0; p < scene.cloud.size(); ++p) {
+      const int part = part_of(p);
+      if (part == kParts) continue;
+      total[part] += 1;
+      hit[part] += v->point_instance[p] >= 0 ? 1 : 0;
+    }
+    for (int i = 0; i < kParts; ++i) hit[i] /= std::max(1.0, total[i]);
+    std::printf("%s: frame %.3f, reveal %.3f, pane %.3f of their points labelled; wall %.3f\n", name, hit[kFrame],
+                hit[kReveal], hit[kPane], hit[kWall]);
+    return hit;
+  };
+  ValidationOptions thesis;
+  thesis.fit_spacing_res = 0;  // count-weighted fits (a random subset keeps the scan's densities)
+  thesis.offset_spread = 0;
+  const auto before = run(thesis, "thesis plane comparison");
+  const auto after = run({}, "density-equalised fits, spread-aware offsets, reference by consensus");
+  EXPECT_GT(after[kFrame], 0.7);
+  EXPECT_GT(after[kReveal], 0.9);
+  EXPECT_GT(after[kPane], 0.95);
+  EXPECT_GT(after[kFrame], before[kFrame] + 0.15);
+  EXPECT_LT(after[kWall], 0.4);  // the wall is background; a band around each window is expected
 }
 
 }  // namespace
