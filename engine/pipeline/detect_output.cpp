@@ -36,6 +36,7 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["min_match_score"] = o.symmetry.inner.min_match_score;
   p["min_segment_weight"] = o.symmetry.inner.min_segment_weight;
   p["max_growth"] = o.symmetry.inner.max_growth;
+  p["max_growth_segments"] = o.symmetry.inner.max_growth_segments;
   p["voxel_size"] = o.symmetry.validation.voxel_size_res * f.epsilon_res.value;
   p["max_normal_angle_deg"] = o.symmetry.validation.max_normal_angle_deg;
   p["max_outlier_fraction"] = o.symmetry.validation.max_outlier_fraction;

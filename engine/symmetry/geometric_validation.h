@@ -71,7 +71,7 @@ struct ValidationOptions {
   // sampled 2x more densely three floors up than one floor up, which tilts a count-weighted fit
   // differently in every instance. 0 = a seeded random `fit_fraction` of the points instead
   // (keeps the scan's relative densities; the estimate the thesis' full-cloud fit makes).
-  double fit_spacing_res = 2.0;       // >= 0
+  double fit_spacing_res = 3.0;       // >= 0
   double fit_fraction = 0.15;         // (0, 1]; 1 = every point (with fit_spacing_res = 0)
   Status Validate() const;
 };

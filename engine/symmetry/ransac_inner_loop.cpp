@@ -20,6 +20,7 @@ Status InnerLoopOptions::Validate() const {
   if (!(icl_sigma_res > 0)) return InvalidArgumentError("InnerLoopOptions.icl_sigma_res must be > 0");
   if (!(min_segment_weight > 0 && min_segment_weight < 1)) return InvalidArgumentError("InnerLoopOptions.min_segment_weight must be in (0, 1)");
   if (!(max_growth > 0 && max_growth <= 1)) return InvalidArgumentError("InnerLoopOptions.max_growth must be in (0, 1]");
+  if (max_growth_segments != 0 && max_growth_segments < 3) return InvalidArgumentError("InnerLoopOptions.max_growth_segments must be 0 or >= 3");
   if (!(min_match_score >= 0)) return InvalidArgumentError("InnerLoopOptions.min_match_score must be >= 0");
   if (!(duplicate_distance > 0)) return InvalidArgumentError("InnerLoopOptions.duplicate_distance must be > 0");
   if (!(descriptor_tolerance > 0)) return InvalidArgumentError("InnerLoopOptions.descriptor_tolerance must be > 0");
@@ -105,10 +106,15 @@ class MatchContext {
     matched.clear();
     using Item = std::pair<float, std::uint32_t>;
     std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
-    std::vector<char> seen(f_.lines.size(), 0);
+    // Per-thread marks, reset after use: a growth touches a small part of the lines.
+    static thread_local std::vector<char> seen;
+    static thread_local std::vector<std::uint32_t> touched;
+    if (seen.size() < f_.lines.size()) seen.assign(f_.lines.size(), 0);
+    touched.clear();
     auto push = [&](std::uint32_t s) {
       if (seen[s]) return;
       seen[s] = 1;
+      touched.push_back(s);
       const float d = (f_.lines[s].position - base.corner).norm();
       if (d <= GrowthRadius()) queue.push({d, s});
     };
@@ -142,8 +148,10 @@ class MatchContext {
       if (w < o_.min_segment_weight) continue;
       score += w;
       matched.push_back(s);
+      if (o_.max_growth_segments != 0 && matched.size() >= o_.max_growth_segments) break;
       for (std::uint32_t n : adj_[s]) push(n);
     }
+    for (std::uint32_t t : touched) seen[t] = 0;
     std::sort(matched.begin(), matched.end());
     return score;
   }

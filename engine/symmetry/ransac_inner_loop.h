@@ -30,6 +30,12 @@ struct InnerLoopOptions {
   double icl_sigma_res = 1.0;        // ICL / growth Gaussian sigma in eps_res (thesis 4.7.5); > 0
   double min_segment_weight = 0.02;  // thesis 4.3.3; (0, 1)
   double max_growth = 0.1;           // growth radius as a fraction of the model size (thesis); (0, 1]
+  // Beyond the thesis: growth also stops after this many matched segments (the nearest to the
+  // base, as growth goes by distance). 10 % of a city block holds hundreds of windows; a match
+  // that chains along a whole row would cost time in proportion to the scan for each of the
+  // trial's up to max_candidates_per_trial matches (quadratic overall), and a longer chain adds
+  // no evidence that the base pair corresponds. >= 3; 0 = no cap.
+  std::size_t max_growth_segments = 256;
   // Sum of matched segment weights a base pair needs (thesis 4.3.3 uses 50 at its line density;
   // our line samples are about one per eps_feat, so a 10-segment match is comparable). >= 0.
   double min_match_score = 10;

@@ -158,10 +158,10 @@ int RunFeaturesBench(const std::vector<std::string>& args) {
 }
 
 int RunGenerate(const std::vector<std::string>& args) {
-  auto flags = cli::Flags::Parse(args, {"points", "noise", "seed", "out", "stations"}, {});
+  auto flags = cli::Flags::Parse(args, {"points", "noise", "seed", "out", "stations", "floors", "bays"}, {});
   if (!flags.ok() || flags->positional().size() != 1 || !flags->Get("out") ||
       (flags->positional()[0] != "facade" && flags->positional()[0] != "glyphs")) {
-    std::fprintf(stderr, "usage: symscan-bench generate facade|glyphs --out FILE.ply [--points N] [--noise M] [--seed S] [--stations K]\n");
+    std::fprintf(stderr, "usage: symscan-bench generate facade|glyphs --out FILE.ply [--points N] [--noise M] [--seed S] [--stations K] [--floors F] [--bays B]\n");
     return 2;
   }
   if (flags->positional()[0] == "glyphs") {
@@ -185,7 +185,9 @@ int RunGenerate(const std::vector<std::string>& args) {
   auto noise = flags->GetDouble("noise");
   auto seed = flags->GetInt("seed", 0, INT64_MAX);
   auto stations = flags->GetInt("stations", 1, 64);
-  if (!pts.ok() || !noise.ok() || !seed.ok() || !stations.ok()) {
+  auto floors = flags->GetInt("floors", 1, 200);
+  auto bays = flags->GetInt("bays", 1, 1000);
+  if (!pts.ok() || !noise.ok() || !seed.ok() || !stations.ok() || !floors.ok() || !bays.ok()) {
     std::fprintf(stderr, "symscan-bench: bad numeric option\n");
     return 2;
   }
@@ -193,6 +195,8 @@ int RunGenerate(const std::vector<std::string>& args) {
   if (*noise) fo.noise = **noise;
   if (*seed) fo.seed = static_cast<std::uint64_t>(**seed);
   if (*stations) fo.stations = static_cast<int>(**stations);
+  if (*floors) fo.floors = static_cast<int>(**floors);
+  if (*bays) fo.windows_per_floor = static_cast<int>(**bays);
   const testing::FacadeScene scene = testing::GenerateFacadeScene(fo);
   const PointCloud& c = scene.cloud;
   std::vector<std::string> comments;

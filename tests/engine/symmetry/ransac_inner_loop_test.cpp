@@ -170,6 +170,37 @@ TEST_F(InnerLoopTest, RejectsBadOptions) {
   o = {};
   o.min_segment_weight = 1.5;
   EXPECT_EQ(RunInnerLoop(View(), o).status().code(), StatusCode::kInvalidArgument);
+  o = {};
+  o.max_growth_segments = 2;
+  EXPECT_EQ(RunInnerLoop(View(), o).status().code(), StatusCode::kInvalidArgument);
+}
+
+// The growth cap: a capped growth scores at most the cap (each segment weighs <= 1), less than
+// the uncapped one where that matched more segments, and still finds the match.
+TEST_F(InnerLoopTest, GrowthCapBoundsTheMatchedSegments) {
+  InnerLoopOptions uncapped;
+  uncapped.min_match_score = 8;
+  uncapped.max_growth_segments = 0;
+  InnerLoopOptions capped = uncapped;
+  capped.max_growth_segments = 12;
+  const LineFeatures view = View();
+  const LineMatcher a(view, uncapped), b(view, capped);
+  std::vector<std::uint32_t> all(features_.bases.size());
+  for (std::uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+  std::size_t checked = 0;
+  for (std::uint32_t b0 = 0; b0 < features_.bases.size() && checked < 5; ++b0) {
+    const LineSymmetryCandidate full = a.MatchAll(b0, all, 1);
+    if (full.matches.empty()) continue;
+    const LineMatch& m = full.matches.front();
+    const double capped_score = b.Score(b0, m.transform);
+    const double full_score = a.Score(b0, m.transform);
+    if (m.segments.size() <= 12) continue;
+    ++checked;
+    EXPECT_LT(capped_score, full_score);
+    EXPECT_LE(capped_score, 12.0 + 1e-9);  // each segment weighs at most 1
+    EXPECT_GT(capped_score, 0.0);
+  }
+  EXPECT_GT(checked, 0u);
 }
 
 }  // namespace
