@@ -78,11 +78,13 @@ StatusOr<CandidateLoopResult> RunCandidateLoop(const ValidationIndex& index,
     if (!cand.ok()) {
       if (cand.status().code() == StatusCode::kCancelled) return cand.status();
       spdlog::debug("candidate {} ({} line matches, score {:.1f}): {}", c, lines[c].matches.size(), lines[c].score, cand.status().ToString());
+      result.failed_bases.push_back(lines[c].base0);
       continue;
     }
     if (cand->validated.instances.size() < 2 || cand->validated.urshape_voxels == 0) {
       spdlog::debug("candidate {} ({} line matches): {} instances, {} urshape voxels", c, lines[c].matches.size(),
                     cand->validated.instances.size(), cand->validated.urshape_voxels);
+      result.failed_bases.push_back(lines[c].base0);
       continue;
     }
     if (!result.best || cand->validated.score > result.best->validated.score) result.best = *cand;

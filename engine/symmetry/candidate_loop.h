@@ -39,6 +39,9 @@ StatusOr<SymmetryCandidate> ValidateLineCandidate(const ValidationIndex& index,
 struct CandidateLoopResult {
   std::optional<SymmetryCandidate> best;
   std::vector<SymmetryCandidate> all;  // every validated candidate (for the relations list)
+  // B0 of each candidate whose validation grew nothing (no urshape voxel, no second instance):
+  // growth from that base fails the same way next round, so the outer loop visits it.
+  std::vector<std::uint32_t> failed_bases;
 };
 
 StatusOr<CandidateLoopResult> RunCandidateLoop(const ValidationIndex& index,

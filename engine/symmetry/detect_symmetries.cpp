@@ -63,6 +63,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     const std::uint64_t seed = options.seed * 7919ull + static_cast<std::uint64_t>(round);
     SYMSCAN_ASSIGN_OR_RETURN(auto loop, RunCandidateLoop(*index, out.point_symmetry, features, usable, options.inner,
                                                          options.validation, options.candidates, seed, progress));
+    for (std::uint32_t b : loop.failed_bases) usable[b] = 0;
     if (!loop.best) {
       // No validated candidate this round: another round samples other bases and trials.
       spdlog::debug("detect: round {}: no validated candidate ({} usable bases, {} candidates validated)", round,
