@@ -33,6 +33,8 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["max_global_fraction"] = o.symmetry.max_global_fraction;
   p["inner_trials"] = o.symmetry.inner.trials;
   p["candidates"] = o.symmetry.candidates.candidates;
+  p["max_block_fraction"] = o.symmetry.candidates.max_block_fraction;
+  p["min_growth_gain"] = o.symmetry.candidates.min_growth_gain;
   p["min_match_score"] = o.symmetry.inner.min_match_score;
   p["min_segment_weight"] = o.symmetry.inner.min_segment_weight;
   p["max_growth"] = o.symmetry.inner.max_growth;

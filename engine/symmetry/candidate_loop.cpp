@@ -1,6 +1,7 @@
 #include "engine/symmetry/candidate_loop.h"
 
 #include <algorithm>
+#include <cmath>
 #include <optional>
 
 #include <spdlog/spdlog.h>
@@ -11,13 +12,15 @@ namespace symscan {
 Status CandidateLoopOptions::Validate() const {
   if (candidates < 1) return InvalidArgumentError("CandidateLoopOptions.candidates must be >= 1");
   if (!(min_instance_fraction >= 0 && min_instance_fraction < 1)) return InvalidArgumentError("CandidateLoopOptions.min_instance_fraction must be in [0, 1)");
+  if (!(max_block_fraction >= 0 && max_block_fraction <= 1)) return InvalidArgumentError("CandidateLoopOptions.max_block_fraction must be in [0, 1]");
+  if (!(min_growth_gain >= 1) || !std::isfinite(min_growth_gain)) return InvalidArgumentError("CandidateLoopOptions.min_growth_gain must be >= 1");
   return Status::Ok();
 }
 
 StatusOr<SymmetryCandidate> ValidateLineCandidate(const ValidationIndex& index,
                                                   const std::vector<std::int32_t>& claimed, const LineFeatures& features,
                                                   const LineSymmetryCandidate& lines, const ValidationOptions& validation,
-                                                  double min_instance_fraction, Progress& progress) {
+                                                  const CandidateLoopOptions& options, Progress& progress) {
   SymmetryCandidate out;
   out.lines = lines;
   out.reference = features.bases[lines.base0].corner.cast<double>();
@@ -39,13 +42,32 @@ StatusOr<SymmetryCandidate> ValidateLineCandidate(const ValidationIndex& index,
   for (int pass = 0; pass < 2; ++pass) {
     SYMSCAN_ASSIGN_OR_RETURN(out.validated, ValidateSymmetry(index, claimed, out.reference, transforms,
                                                              features.epsilon_res, validation, progress));
-    const double floor = min_instance_fraction * static_cast<double>(out.validated.instance_points[0]);
+    const double floor = options.min_instance_fraction * static_cast<double>(out.validated.instance_points[0]);
     std::vector<RigidTransform> kept;
     for (std::size_t i = 1; i < out.validated.instances.size(); ++i)
       if (static_cast<double>(out.validated.instance_points[i]) >= floor) kept.push_back(out.validated.instances[i]);
     if (kept.empty()) return FailedPreconditionError("ValidateLineCandidate: no instance claims enough points");
     if (kept.size() == transforms.size() || pass == 1) break;
     transforms = std::move(kept);
+  }
+  // Instances that stopped the growth: drop them when that lets the rest grow clearly further.
+  const ValidatedSymmetry& v = out.validated;
+  if (options.max_block_fraction < 1 && v.mismatch_voxels >= 8 && v.instances.size() > 3) {
+    std::vector<RigidTransform> kept;
+    for (std::size_t i = 1; i < v.instances.size(); ++i)
+      if (static_cast<double>(v.instance_blocks[i]) <= options.max_block_fraction * static_cast<double>(v.mismatch_voxels))
+        kept.push_back(v.instances[i]);
+    const bool urshape_blocks =
+        static_cast<double>(v.instance_blocks[0]) > options.max_block_fraction * static_cast<double>(v.mismatch_voxels);
+    if (!urshape_blocks && kept.size() >= 2 && kept.size() + 1 < v.instances.size()) {
+      SYMSCAN_ASSIGN_OR_RETURN(auto pruned, ValidateSymmetry(index, claimed, out.reference, kept, features.epsilon_res,
+                                                             validation, progress));
+      if (static_cast<double>(pruned.urshape_voxels) >= options.min_growth_gain * static_cast<double>(v.urshape_voxels)) {
+        spdlog::debug("candidate from base {}: {} blocking instances dropped, urshape {} -> {} voxels", lines.base0,
+                      v.instances.size() - 1 - kept.size(), v.urshape_voxels, pruned.urshape_voxels);
+        out.validated = std::move(pruned);
+      }
+    }
   }
   return out;
 }
@@ -70,7 +92,7 @@ StatusOr<CandidateLoopResult> RunCandidateLoop(const ValidationIndex& index,
   std::vector<std::optional<StatusOr<SymmetryCandidate>>> validated(n);
   tbb::parallel_for(std::size_t{0}, n, [&](std::size_t c) {
     if (lines[c].matches.empty()) return;
-    validated[c] = ValidateLineCandidate(index, claimed, features, lines[c], validation, options.min_instance_fraction, progress);
+    validated[c] = ValidateLineCandidate(index, claimed, features, lines[c], validation, options, progress);
   });
   for (std::size_t c = 0; c < n; ++c) {
     if (!validated[c]) continue;

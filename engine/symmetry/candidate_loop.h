@@ -19,6 +19,13 @@ struct CandidateLoopOptions {
   // Instances that claim fewer points than this fraction of the urshape's are dropped and the
   // rest validated again. [0, 1).
   double min_instance_fraction = 0.25;
+  // Beyond the thesis: instances that disagreed at more than this fraction of the voxels where
+  // growth stopped on a mismatch are dropped and the rest validated again; the result is kept
+  // when the urshape grows by `min_growth_gain` (the dropped instances stay free for a later
+  // round: the balcony windows become their own symmetry instead of cutting every window's
+  // urshape at the sill). [0, 1]; 1 = off.
+  double max_block_fraction = 0.3;
+  double min_growth_gain = 1.25;  // >= 1
   Status Validate() const;
 };
 
@@ -30,11 +37,11 @@ struct SymmetryCandidate {
 };
 
 // Validates the line candidate: transforms landing on the same place are reduced to the best
-// scoring one, weak instances are pruned (one revalidation).
+// scoring one, weak instances are pruned (one revalidation), then blocking ones (one more).
 StatusOr<SymmetryCandidate> ValidateLineCandidate(const ValidationIndex& index,
                                                   const std::vector<std::int32_t>& claimed, const LineFeatures& features,
                                                   const LineSymmetryCandidate& lines, const ValidationOptions& validation,
-                                                  double min_instance_fraction, Progress& progress);
+                                                  const CandidateLoopOptions& options, Progress& progress);
 
 struct CandidateLoopResult {
   std::optional<SymmetryCandidate> best;

@@ -113,6 +113,7 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
   SparseVoxelGrid flat_steps(cell, 0);  // urshape frame: steps from non-flat accepted geometry
   out.point_instance.assign(cloud.size(), -1);
   out.instance_points.assign(static_cast<std::size_t>(k), 0);
+  out.instance_blocks.assign(static_cast<std::size_t>(k), 0);
   auto is_free = [&](std::uint32_t j) { return claimed.empty() || claimed[j] < 0; };
 
   std::vector<Neighbor> nb;
@@ -299,6 +300,10 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
     bool flat = false;
     const Verdict verdict = evaluate(v, flat);
     if (verdict == Verdict::kCollision || verdict == Verdict::kNoGeometry || verdict == Verdict::kClaimed) continue;
+    if (verdict == Verdict::kMismatch) {
+      ++out.mismatch_voxels;
+      for (int i = 0; i < k; ++i) out.instance_blocks[i] += agree[i] ? 0 : 1;
+    }
     const int steps = flat ? flat_steps.Get(v) + 1 : 0;
     if (flat && o.max_flat_steps >= 0 && steps > o.max_flat_steps) {
       if (verdict == Verdict::kAccept) fill_seeds.push_back(v);

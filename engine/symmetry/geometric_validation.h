@@ -83,6 +83,11 @@ struct ValidatedSymmetry {
   std::vector<std::size_t> instance_points;    // points claimed per instance
   std::size_t urshape_voxels = 0;              // voxel-quantised urshape size
   std::size_t filled_voxels = 0;               // of which filled as enclosed flat regions
+  // Growth voxels rejected because too many instances disagreed, and per instance how many of
+  // those it disagreed at: an instance that differs from the rest (a balcony window among plain
+  // ones) stops the urshape wherever it differs.
+  std::size_t mismatch_voxels = 0;
+  std::vector<std::size_t> instance_blocks;
   double score = 0;                            // urshape_voxels x instances^2 (thesis 4.5.1)
 };
 

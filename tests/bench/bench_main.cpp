@@ -17,9 +17,9 @@ int main(int argc, char** argv) {
   if (cmd == "service") return symscan::bench::RunServiceBench(std::vector<std::string>(argv + 2, argv + argc));
   if (cmd == "features") return symscan::bench::RunFeaturesBench(std::vector<std::string>(argv + 2, argv + argc));
   std::fprintf(stderr,
-               "usage: symscan-bench generate facade|glyphs --out FILE.ply [--points N] [--noise M] [--seed S] [--stations K] [--floors F] [--bays B]\n"
+               "usage: symscan-bench generate facade|street|glyphs --out FILE.ply [--points N] [--noise M] [--seed S] [--stations K] [--floors F] [--bays B] [--buildings N]\n"
                "       symscan-bench detect [--sizes 1000000,8000000] [--threads N] [--min-match-score S] [--seed S]\n"
-               "                            [--spacing median|area-weighted|density] [--epsilon-res E] [--stations K] [--no-glyphs] [FILE...]\n"
+               "                            [--spacing median|area-weighted|density] [--epsilon-res E] [--stations K] [--scenes facade,street] [--no-glyphs] [FILE...]\n"
                "       symscan-bench features [--points N] [--threads N] [--k K] [--repeat R] [--out DIR] [FILE...]\n"
                "       symscan-bench service [--upload-mb N] [--clients N] [--fetch-repeat R]\n"
                "  service: upload and result-stream MB/s vs raw loopback copies; N concurrent clients\n"

@@ -1,7 +1,7 @@
-// Benchmark of `detect` end to end (reading, features, detection) on generated facades of
-// several sizes, the glyph plate (with ground truth) and real scans given as files. Prints
-// seconds per stage, peak memory, recall/precision where ground truth exists, and the
-// scaling exponent between the two largest facade sizes.
+// Benchmark of `detect` end to end (reading, features, detection) on generated facades and
+// city blocks (a street of buildings) of several sizes, the glyph plate (with ground truth) and
+// real scans given as files. Prints seconds per stage, peak memory, recall/precision where
+// ground truth exists, and the scaling exponent between the two largest sizes per scene.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -68,7 +68,8 @@ void PrintRecall(const DetectResult& r, const std::vector<int>& truth, const cha
 }  // namespace
 
 int RunDetectBench(const std::vector<std::string>& args) {
-  auto flags = cli::Flags::Parse(args, {"sizes", "threads", "min-match-score", "spacing", "epsilon-res", "seed", "stations"}, {"no-glyphs"});
+  auto flags = cli::Flags::Parse(args, {"sizes", "threads", "min-match-score", "spacing", "epsilon-res", "seed", "stations", "scenes"},
+                                 {"no-glyphs"});
   if (!flags.ok()) {
     std::fprintf(stderr, "symscan-bench: %s\n", flags.status().ToString().c_str());
     return 2;
@@ -118,33 +119,60 @@ int RunDetectBench(const std::vector<std::string>& args) {
     PrintRun("glyph plate (noise 0.5 eps_res)", *r, gen);
     PrintRecall(*r, plate.label, "glyph points; see tests/engine/symmetry/detect_symmetries_test.cpp");
   }
-  std::vector<double> totals;
-  for (std::size_t n : sizes) {
-    const auto t0 = std::chrono::steady_clock::now();
-    ScanData in;
-    // Larger scans cover a larger facade (a city block at 8M) at the same density.
-    const double grow = std::sqrt(static_cast<double>(n) / 1.0e6);
-    // Three scanner stations along the facade (a registered terrestrial campaign).
-    testing::FacadeScene scene = testing::GenerateFacadeScene({.points = n, .floors = std::max(4, static_cast<int>(4 * grow)),
-                                                               .windows_per_floor = std::max(6, static_cast<int>(6 * grow)),
-                                                               .stations = stations});
-    in.cloud = std::move(scene.cloud);
-    const double gen = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    auto r = RunDetect(std::move(in), o);
-    if (!r.ok()) {
-      std::fprintf(stderr, "facade %zu: %s\n", n, r.status().ToString().c_str());
-      return 1;
+  std::vector<std::string> scenes = {"facade", "street"};
+  if (auto sc = flags->Get("scenes")) {
+    scenes.clear();
+    std::size_t pos = 0;
+    while (pos <= sc->size()) {
+      const std::size_t comma = sc->find(',', pos);
+      scenes.push_back(sc->substr(pos, comma == std::string::npos ? std::string::npos : comma - pos));
+      if (scenes.back() != "facade" && scenes.back() != "street") {
+        std::fprintf(stderr, "symscan-bench: --scenes takes facade and/or street, not '%s'\n", scenes.back().c_str());
+        return 2;
+      }
+      if (comma == std::string::npos) break;
+      pos = comma + 1;
     }
-    const std::string name = "facade " + std::to_string(n) + " points, " + std::to_string(stations) + " station(s)";
-    PrintRun(name.c_str(), *r, gen);
-    PrintRecall(*r, scene.label, "points of windows, doors and balconies; tests/support/facade_scene.h");
-    totals.push_back(Total(*r, 0));  // generation is not part of the measured pipeline
   }
-  if (sizes.size() >= 2) {
-    const double e = std::log(totals.back() / totals[totals.size() - 2]) /
-                     std::log(static_cast<double>(sizes.back()) / static_cast<double>(sizes[sizes.size() - 2]));
-    std::printf("== scaling exponent between %zu and %zu points (features + detection): %.2f (1 = linear)\n",
-                sizes[sizes.size() - 2], sizes.back(), e);
+  for (const std::string& kind : scenes) {
+    std::vector<double> totals;
+    for (std::size_t n : sizes) {
+      const auto t0 = std::chrono::steady_clock::now();
+      testing::FacadeScene scene;
+      std::string name;
+      if (kind == "facade") {
+        // Larger scans cover a larger facade at the same density; three scanner stations
+        // along it (a registered terrestrial campaign).
+        const double grow = std::sqrt(static_cast<double>(n) / 1.0e6);
+        scene = testing::GenerateFacadeScene({.points = n, .floors = std::max(4, static_cast<int>(4 * grow)),
+                                              .windows_per_floor = std::max(6, static_cast<int>(6 * grow)),
+                                              .stations = stations});
+        name = "facade " + std::to_string(n) + " points, " + std::to_string(stations) + " station(s)";
+      } else {
+        // A city block: a street of buildings of three designs, one per 500k points (2 at 1M,
+        // 16 at 8M, so the density stays the same), two scanner stations per building.
+        const int buildings = std::max(2, static_cast<int>(std::lround(static_cast<double>(n) / 5e5)));
+        scene = testing::GenerateStreetScene({.points = n, .buildings = buildings, .stations = 2 * buildings});
+        name = "city block " + std::to_string(n) + " points, " + std::to_string(buildings) + " buildings";
+      }
+      ScanData in;
+      in.cloud = std::move(scene.cloud);
+      const double gen = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      auto r = RunDetect(std::move(in), o);
+      if (!r.ok()) {
+        std::fprintf(stderr, "%s: %s\n", name.c_str(), r.status().ToString().c_str());
+        return 1;
+      }
+      PrintRun(name.c_str(), *r, gen);
+      PrintRecall(*r, scene.label, "points of windows, doors and balconies; tests/support/facade_scene.h");
+      totals.push_back(Total(*r, 0));  // generation is not part of the measured pipeline
+    }
+    if (sizes.size() >= 2) {
+      const double e = std::log(totals.back() / totals[totals.size() - 2]) /
+                       std::log(static_cast<double>(sizes.back()) / static_cast<double>(sizes[sizes.size() - 2]));
+      std::printf("== %s: scaling exponent between %zu and %zu points (features + detection): %.2f (1 = linear)\n",
+                  kind.c_str(), sizes[sizes.size() - 2], sizes.back(), e);
+    }
   }
   for (const std::string& file : flags->positional()) {
     const auto t0 = std::chrono::steady_clock::now();

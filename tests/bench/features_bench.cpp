@@ -158,10 +158,10 @@ int RunFeaturesBench(const std::vector<std::string>& args) {
 }
 
 int RunGenerate(const std::vector<std::string>& args) {
-  auto flags = cli::Flags::Parse(args, {"points", "noise", "seed", "out", "stations", "floors", "bays"}, {});
+  auto flags = cli::Flags::Parse(args, {"points", "noise", "seed", "out", "stations", "floors", "bays", "buildings"}, {});
   if (!flags.ok() || flags->positional().size() != 1 || !flags->Get("out") ||
-      (flags->positional()[0] != "facade" && flags->positional()[0] != "glyphs")) {
-    std::fprintf(stderr, "usage: symscan-bench generate facade|glyphs --out FILE.ply [--points N] [--noise M] [--seed S] [--stations K] [--floors F] [--bays B]\n");
+      (flags->positional()[0] != "facade" && flags->positional()[0] != "glyphs" && flags->positional()[0] != "street")) {
+    std::fprintf(stderr, "usage: symscan-bench generate facade|street|glyphs --out FILE.ply [--points N] [--noise M] [--seed S] [--stations K] [--floors F] [--bays B] [--buildings N]\n");
     return 2;
   }
   if (flags->positional()[0] == "glyphs") {
@@ -197,7 +197,23 @@ int RunGenerate(const std::vector<std::string>& args) {
   if (*stations) fo.stations = static_cast<int>(**stations);
   if (*floors) fo.floors = static_cast<int>(**floors);
   if (*bays) fo.windows_per_floor = static_cast<int>(**bays);
-  const testing::FacadeScene scene = testing::GenerateFacadeScene(fo);
+  auto buildings = flags->GetInt("buildings", 1, 1000);
+  if (!buildings.ok()) {
+    std::fprintf(stderr, "symscan-bench: bad --buildings\n");
+    return 2;
+  }
+  testing::FacadeScene scene;
+  if (flags->positional()[0] == "street") {
+    testing::StreetOptions so;
+    so.points = fo.points;
+    so.noise = fo.noise;
+    so.seed = fo.seed;
+    if (*buildings) so.buildings = static_cast<int>(**buildings);
+    so.stations = *stations ? static_cast<int>(**stations) : 2 * so.buildings;
+    scene = testing::GenerateStreetScene(so);
+  } else {
+    scene = testing::GenerateFacadeScene(fo);
+  }
   const PointCloud& c = scene.cloud;
   std::vector<std::string> comments;
   if (c.scanner_position) {

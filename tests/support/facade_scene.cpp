@@ -44,27 +44,27 @@ struct Opening {
   bool sill;
 };
 
-}  // namespace
-
-FacadeScene GenerateFacadeScene(const FacadeOptions& o) {
-  FacadeScene scene;
-  std::mt19937_64 rng(o.seed);
+// One building's quads (wall, openings, frames, sills, balconies, cornice) with its left edge at
+// x = x_offset; appends its elements to `scene` (offsets from the first instance of the same
+// design and type, `first`: one slot per design x type).
+void AddFacadeQuads(const FacadeOptions& o, double x_offset, int design, std::mt19937_64& rng, FacadeScene& scene,
+                    std::vector<Quad>& quads, std::vector<Eigen::Vector3d>& first) {
   std::uniform_real_distribution<double> u01(0, 1);
-  std::vector<Quad> quads;
   const double W = o.windows_per_floor * o.bay_width, H = o.floors * o.floor_height;
   const double fw = o.frame_width, fd = o.frame_depth;
   std::vector<Opening> openings;
-  std::vector<Eigen::Vector3d> first_of_type(4, Eigen::Vector3d::Constant(NAN));
+  const std::size_t first_element = scene.elements.size();
+  if (first.size() < 4 * static_cast<std::size_t>(design + 1)) first.resize(4 * static_cast<std::size_t>(design + 1), Eigen::Vector3d::Constant(NAN));
   auto add_element = [&](FacadeElementType type, const Eigen::Vector3d& anchor) {
-    auto& first = first_of_type[static_cast<int>(type)];
-    if (std::isnan(first.x())) first = anchor;
-    scene.elements.push_back({type, anchor - first, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()});
+    auto& f = first[4 * static_cast<std::size_t>(design) + static_cast<std::size_t>(type)];
+    if (std::isnan(f.x())) f = anchor;
+    scene.elements.push_back({type, anchor - f, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), design});
     return static_cast<int>(scene.elements.size()) - 1;
   };
   const int door_bay = o.windows_per_floor / 2;
   for (int f = 0; f < o.floors; ++f)
     for (int w = 0; w < o.windows_per_floor; ++w) {
-      const double cx = (w + 0.5) * o.bay_width, base = f * o.floor_height;
+      const double cx = x_offset + (w + 0.5) * o.bay_width, base = f * o.floor_height;
       if (f == 0 && o.second_type) {
         if (w == door_bay) {
           const int e = add_element(FacadeElementType::kDoor, {cx, 0, base});
@@ -88,7 +88,7 @@ FacadeScene GenerateFacadeScene(const FacadeOptions& o) {
       }
     }
   // Wall: the plane minus the openings, as a grid of quads on the openings' coordinates.
-  std::vector<double> xs = {0.0, W}, zs = {0.0, H};
+  std::vector<double> xs = {x_offset, x_offset + W}, zs = {0.0, H};
   for (const auto& op : openings) xs.push_back(op.x0), xs.push_back(op.x1), zs.push_back(op.z0), zs.push_back(op.z1);
   std::sort(xs.begin(), xs.end());
   xs.erase(std::unique(xs.begin(), xs.end()), xs.end());
@@ -120,14 +120,14 @@ FacadeScene GenerateFacadeScene(const FacadeOptions& o) {
       AddBox(quads, {op.x0 - o.sill_overhang, -o.sill_depth, op.z0 - fw - o.sill_height},
              {op.x1 + o.sill_overhang, 0, op.z0 - fw}, e, true);
   }
-  if (o.cornice) AddBox(quads, {-0.1, -0.35, H - 0.45}, {W + 0.1, 0, H - 0.15}, -1, true);
+  if (o.cornice) AddBox(quads, {x_offset - 0.1, -0.35, H - 0.45}, {x_offset + W + 0.1, 0, H - 0.15}, -1, true);
   // Element bounding boxes (the generator's ground truth for "which points belong to it").
-  for (auto& el : scene.elements) {
-    el.lo = Eigen::Vector3d::Constant(1e30);
-    el.hi = Eigen::Vector3d::Constant(-1e30);
+  for (std::size_t i = first_element; i < scene.elements.size(); ++i) {
+    scene.elements[i].lo = Eigen::Vector3d::Constant(1e30);
+    scene.elements[i].hi = Eigen::Vector3d::Constant(-1e30);
   }
   for (const Quad& q : quads) {
-    if (q.element < 0) continue;
+    if (q.element < static_cast<int>(first_element)) continue;
     auto& el = scene.elements[static_cast<std::size_t>(q.element)];
     const Eigen::Vector3d corners[4] = {q.o, q.o + q.u, q.o + q.v, q.o + q.u + q.v};
     for (const Eigen::Vector3d& c : corners) {
@@ -135,10 +135,21 @@ FacadeScene GenerateFacadeScene(const FacadeOptions& o) {
       el.hi = el.hi.cwiseMax(c);
     }
   }
+}
 
-  // Scanner stations, evenly spread along the facade at the same distance and height.
+struct ScanSetup {
+  std::size_t points = 0;
   std::vector<Eigen::Vector3d> stations;
-  for (int s = 0; s < o.stations; ++s) stations.emplace_back(W * (s + 0.5) / o.stations, -o.scanner_distance, o.scanner_height);
+  double x_min = 0, x_max = 0;  // extent of the facades along the street
+  double reference_range = 12;  // range at which the density falls off from 1
+  double noise = 0;
+};
+
+// Samples `quads` from the stations (density ~ cos(incidence) / range^2, occlusion by the
+// scene's trunks and by occluder quads, Gaussian range noise) into scene.cloud / scene.label.
+void SampleScan(const std::vector<Quad>& quads, const ScanSetup& setup, std::mt19937_64& rng, FacadeScene& scene) {
+  std::uniform_real_distribution<double> u01(0, 1);
+  const auto& stations = setup.stations;
   auto faces = [](const Quad& q, const Eigen::Vector3d& station) {
     return q.n.dot(station - (q.o + 0.5 * (q.u + q.v))) > 0;
   };
@@ -151,30 +162,27 @@ FacadeScene GenerateFacadeScene(const FacadeOptions& o) {
   }
   // Occluders binned by x (a ray crosses the protrusion zone, y in [-1, 0], within a small
   // x range near its target point).
-  const double bin = 0.5;
-  const int nbins = static_cast<int>(std::ceil((W + 2) / bin)) + 1;
+  const double bin = 0.5, x_lo = setup.x_min - 1;
+  const int nbins = static_cast<int>(std::ceil((setup.x_max - setup.x_min + 2) / bin)) + 1;
   std::vector<std::vector<std::uint32_t>> bins(static_cast<std::size_t>(nbins));
-  auto bin_of = [&](double x) { return std::clamp(static_cast<int>(std::floor((x + 1) / bin)), 0, nbins - 1); };
+  auto bin_of = [&](double x) { return std::clamp(static_cast<int>(std::floor((x - x_lo) / bin)), 0, nbins - 1); };
   for (std::uint32_t i = 0; i < occluders.size(); ++i) {
     const Quad& q = occluders[i];
     const double x0 = std::min({q.o.x(), q.o.x() + q.u.x(), q.o.x() + q.v.x()});
     const double x1 = std::max({q.o.x(), q.o.x() + q.u.x() + q.v.x(), q.o.x() + q.u.x(), q.o.x() + q.v.x()});
     for (int b = bin_of(x0); b <= bin_of(x1); ++b) bins[static_cast<std::size_t>(b)].push_back(i);
   }
-  for (int t = 0; t < o.trees; ++t)
-    scene.trunks.push_back({W * (t + 0.7) / (o.trees + 0.4), -3.0 - 2.0 * u01(rng), 0.25 + 0.1 * u01(rng)});
-
   std::vector<double> cdf(visible.size());
   double total = 0;
   for (std::size_t i = 0; i < visible.size(); ++i) cdf[i] = total += visible[i].area();
-  std::normal_distribution<double> noise(0, o.noise);
-  scene.cloud.positions.reserve(o.points);
-  scene.label.reserve(o.points);
+  std::normal_distribution<double> noise(0, setup.noise);
+  scene.cloud.positions.reserve(setup.points);
+  scene.label.reserve(setup.points);
   // A registered multi-station scan keeps no per-point scanner position.
   if (stations.size() == 1) scene.cloud.scanner_position = stations[0];
-  const double r_ref = o.scanner_distance;
-  std::uniform_int_distribution<int> pick_station(0, o.stations - 1);
-  while (scene.cloud.positions.size() < o.points) {
+  const double r_ref = setup.reference_range;
+  std::uniform_int_distribution<int> pick_station(0, static_cast<int>(stations.size()) - 1);
+  while (scene.cloud.positions.size() < setup.points) {
     const Eigen::Vector3d& scanner = stations[static_cast<std::size_t>(pick_station(rng))];
     const double r = u01(rng) * total;
     const auto qi = static_cast<std::size_t>(std::lower_bound(cdf.begin(), cdf.end(), r) - cdf.begin());
@@ -214,6 +222,56 @@ FacadeScene GenerateFacadeScene(const FacadeOptions& o) {
     scene.cloud.positions.push_back((p + noise(rng) * ray).cast<float>());
     scene.label.push_back(q.element);
   }
+}
+
+// Stations evenly spread along x in [0, length] at the same distance and height, trees between
+// them and the wall, then the scan.
+void ScanAlong(const std::vector<Quad>& quads, double length, std::size_t points, int stations, int trees, double distance,
+               double height, double noise, std::mt19937_64& rng, FacadeScene& scene) {
+  std::uniform_real_distribution<double> u01(0, 1);
+  ScanSetup setup{.points = points, .stations = {}, .x_min = 0, .x_max = length, .reference_range = distance, .noise = noise};
+  for (int s = 0; s < stations; ++s) setup.stations.emplace_back(length * (s + 0.5) / stations, -distance, height);
+  for (int t = 0; t < trees; ++t)
+    scene.trunks.push_back({length * (t + 0.7) / (trees + 0.4), -3.0 - 2.0 * u01(rng), 0.25 + 0.1 * u01(rng)});
+  SampleScan(quads, setup, rng, scene);
+}
+
+}  // namespace
+
+FacadeScene GenerateFacadeScene(const FacadeOptions& o) {
+  FacadeScene scene;
+  std::mt19937_64 rng(o.seed);
+  std::vector<Quad> quads;
+  std::vector<Eigen::Vector3d> first;
+  AddFacadeQuads(o, 0, 0, rng, scene, quads, first);
+  const double W = o.windows_per_floor * o.bay_width;
+  ScanAlong(quads, W, o.points, o.stations, o.trees, o.scanner_distance, o.scanner_height, o.noise, rng, scene);
+  return scene;
+}
+
+FacadeScene GenerateStreetScene(const StreetOptions& o) {
+  FacadeScene scene;
+  std::mt19937_64 rng(o.seed);
+  std::uniform_real_distribution<double> u01(0, 1);
+  // Three building designs: the facade scene's, a taller one with wide bays and big windows
+  // (no balconies), and a narrow-bay one without shops (no door, more balconies).
+  FacadeOptions designs[3];
+  designs[1].floor_height = 3.4, designs[1].bay_width = 3.0, designs[1].window_width = 1.4, designs[1].window_height = 2.0;
+  designs[1].recess_depth = 0.2, designs[1].balcony_fraction = 0;
+  designs[2].floor_height = 2.8, designs[2].bay_width = 2.0, designs[2].window_width = 1.0, designs[2].window_height = 1.4;
+  designs[2].recess_depth = 0.3, designs[2].balcony_fraction = 0.4, designs[2].second_type = false;
+  std::vector<Quad> quads;
+  std::vector<Eigen::Vector3d> first;
+  double x = 0;
+  for (int b = 0; b < o.buildings; ++b) {
+    const int design = b % 3;
+    FacadeOptions fo = designs[design];
+    fo.floors = o.min_floors + static_cast<int>(u01(rng) * (o.max_floors - o.min_floors + 1));
+    fo.windows_per_floor = o.min_bays + static_cast<int>(u01(rng) * (o.max_bays - o.min_bays + 1));
+    AddFacadeQuads(fo, x, design, rng, scene, quads, first);
+    x += fo.windows_per_floor * fo.bay_width + 0.5 + 1.5 * u01(rng);  // a gap to the next building
+  }
+  ScanAlong(quads, x, o.points, o.stations, o.trees, o.scanner_distance, o.scanner_height, o.noise, rng, scene);
   return scene;
 }
 

@@ -52,6 +52,7 @@ struct FacadeElement {
   FacadeElementType type = FacadeElementType::kWindow;
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();  // translation from the type's first instance
   Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();  // bounding box
+  int design = 0;  // building design (GenerateStreetScene); offsets are within one design and type
 };
 
 struct Trunk {
@@ -67,6 +68,26 @@ struct FacadeScene {
 };
 
 FacadeScene GenerateFacadeScene(const FacadeOptions& options);
+
+// GenerateStreetScene: issue 3's city-block scene. `buildings` facades side by side along one
+// street (all in the plane y = 0, with 0.5-2 m gaps), cycling through three designs (the
+// facade scene's; tall floors with wide bays and large windows; narrow bays, no shops, more
+// balconies), each with a seeded number of floors and bays; scanned from `stations` evenly
+// spread along the street. Elements carry their design; the same window type in two buildings
+// of one design is the same element type (offsets from the design's first instance).
+struct StreetOptions {
+  std::size_t points = 8'000'000;
+  int buildings = 5;
+  int min_floors = 3, max_floors = 6;
+  int min_bays = 4, max_bays = 8;
+  int stations = 6;
+  int trees = 5;
+  double scanner_distance = 12;
+  double scanner_height = 1.7;
+  double noise = 0.003;
+  std::uint64_t seed = 1;
+};
+FacadeScene GenerateStreetScene(const StreetOptions& options);
 // The cloud only.
 PointCloud GenerateFacade(const FacadeOptions& options);
 

@@ -1,4 +1,4 @@
-// The facade generator's ground truth: every element is scanned, labels match the element
+// The facade and street generators' ground truth: every element is scanned, labels match the element
 // boxes, occlusion makes holes where the geometry says it must, and density falls with range.
 #include "tests/support/facade_scene.h"
 
@@ -8,6 +8,21 @@
 
 namespace symscan::testing {
 namespace {
+
+// Every labelled point lies in its element's box (2 cm tolerance: noise); every element holds
+// more than `min_points` samples.
+void ExpectLabelsInsideBoxes(const FacadeScene& s, int min_points) {
+  std::vector<int> count(s.elements.size(), 0);
+  for (std::size_t i = 0; i < s.cloud.size(); ++i) {
+    const int l = s.label[i];
+    if (l < 0) continue;
+    ++count[static_cast<std::size_t>(l)];
+    const auto& e = s.elements[static_cast<std::size_t>(l)];
+    const Eigen::Vector3d p = s.cloud.positions[i].cast<double>();
+    EXPECT_TRUE((p.array() >= e.lo.array() - 0.02).all() && (p.array() <= e.hi.array() + 0.02).all()) << i;
+  }
+  for (std::size_t e = 0; e < count.size(); ++e) EXPECT_GT(count[e], min_points) << "element " << e;
+}
 
 TEST(FacadeSceneTest, ElementsAreLabelledAndTypedAsDesigned) {
   const FacadeScene s = GenerateFacadeScene({.points = 400'000, .seed = 3});
@@ -19,16 +34,7 @@ TEST(FacadeSceneTest, ElementsAreLabelledAndTypedAsDesigned) {
   EXPECT_EQ(types[FacadeElementType::kGroundWindow], 5);
   EXPECT_EQ(types[FacadeElementType::kWindow] + types[FacadeElementType::kBalconyWindow], 18);
   EXPECT_GT(types[FacadeElementType::kBalconyWindow], 0);
-  std::vector<int> count(s.elements.size(), 0);
-  for (std::size_t i = 0; i < s.cloud.size(); ++i) {
-    const int l = s.label[i];
-    if (l < 0) continue;
-    ++count[static_cast<std::size_t>(l)];
-    const auto& e = s.elements[static_cast<std::size_t>(l)];
-    const Eigen::Vector3d p = s.cloud.positions[i].cast<double>();
-    EXPECT_TRUE((p.array() >= e.lo.array() - 0.02).all() && (p.array() <= e.hi.array() + 0.02).all()) << i;
-  }
-  for (std::size_t e = 0; e < count.size(); ++e) EXPECT_GT(count[e], 300) << "element " << e;
+  ExpectLabelsInsideBoxes(s, 300);
   // Offsets are relative to the type's first instance.
   EXPECT_TRUE(s.elements[0].offset.isZero());
 }
@@ -67,6 +73,31 @@ TEST(FacadeSceneTest, DensityFallsWithRange) {
     if (dx > 6.0 && dx < 7.0 && p.z() > 4 && p.z() < 5) ++far;
   }
   EXPECT_GT(near, far * 1.2) << near << " vs " << far;
+}
+
+// The city-block scene: buildings of three designs along one street, each element labelled
+// inside its box, offsets within one design and type, every building scanned.
+TEST(StreetSceneTest, BuildingsOfThreeDesignsAreLabelledAlongTheStreet) {
+  const FacadeScene s = GenerateStreetScene({.points = 600'000, .buildings = 4, .seed = 2});
+  ASSERT_EQ(s.cloud.size(), 600'000u);
+  ASSERT_EQ(s.label.size(), s.cloud.size());
+  std::map<int, int> per_design;
+  std::map<std::pair<int, FacadeElementType>, int> first;
+  for (std::size_t e = 0; e < s.elements.size(); ++e) {
+    const auto& el = s.elements[e];
+    ++per_design[el.design];
+    // The first element of each design and type is its reference (offset zero).
+    if (first.emplace(std::make_pair(el.design, el.type), static_cast<int>(e)).second) {
+      EXPECT_TRUE(el.offset.isZero()) << e;
+    }
+  }
+  EXPECT_EQ(per_design.size(), 3u);  // designs 0, 1, 2, 0
+  ExpectLabelsInsideBoxes(s, 100);
+  float x_max = -1e30f;
+  for (const auto& p : s.cloud.positions) x_max = std::max(x_max, p.x());
+  // Four buildings of 4-8 bays (2-3 m) with gaps: the street is longer than one facade.
+  EXPECT_GT(x_max, 30.0f);
+  EXPECT_FALSE(s.cloud.scanner_position.has_value());  // several stations
 }
 
 }  // namespace

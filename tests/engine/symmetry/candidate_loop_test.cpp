@@ -1,0 +1,88 @@
+// ValidateLineCandidate (thesis 4.5.1 plus pruning): on a facade, a window symmetry whose
+// transforms include the balcony windows is cut at every sill; dropping the instances that
+// blocked the growth lets the plain windows' urshape grow to the whole window. The generator's
+// true transforms stand in for the line matches.
+#include "engine/symmetry/candidate_loop.h"
+
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "tests/support/facade_scene.h"
+
+namespace symscan {
+namespace {
+
+TEST(ValidateLineCandidateTest, BlockingInstancesAreDroppedWhenTheRestGrowFurther) {
+  const testing::FacadeScene scene = testing::GenerateFacadeScene({.points = 1'000'000, .stations = 3, .seed = 2});
+  const KdTree tree(scene.cloud.positions);
+  // Plain windows first (window 0 is the urshape), then the balcony windows: same opening,
+  // different surroundings (a slab and parapet where the others have a sill).
+  std::vector<int> plain, balcony;
+  for (std::size_t e = 0; e < scene.elements.size(); ++e) {
+    if (scene.elements[e].type == testing::FacadeElementType::kWindow) plain.push_back(static_cast<int>(e));
+    if (scene.elements[e].type == testing::FacadeElementType::kBalconyWindow) balcony.push_back(static_cast<int>(e));
+  }
+  ASSERT_GE(plain.size(), 8u);
+  ASSERT_GE(balcony.size(), 3u);
+  const testing::FacadeElement& w0 = scene.elements[plain[0]];
+  // Balcony windows share the opening geometry: their offset from window 0 is the difference
+  // of the bounding boxes' top-left corners (lintel top, frame left edge).
+  auto anchor = [&](int e) {
+    const auto& el = scene.elements[e];
+    return Eigen::Vector3d(0.5 * (el.lo.x() + el.hi.x()), 0, el.hi.z());
+  };
+  LineSymmetryCandidate lines;
+  lines.base0 = 0;
+  for (std::size_t i = 1; i < plain.size(); ++i) lines.matches.push_back({.transform = RigidTransform::Translation(anchor(plain[i]) - anchor(plain[0])), .score = 20});
+  for (int b : balcony) lines.matches.push_back({.transform = RigidTransform::Translation(anchor(b) - anchor(plain[0])), .score = 20});
+  // One base at the top-left corner inside window 0's frame: the growth seed.
+  std::vector<LineSample> samples;
+  FeatureGraph graph;
+  std::vector<Base> bases(1);
+  bases[0].corner = Eigen::Vector3f(static_cast<float>(0.5 * (w0.lo.x() + w0.hi.x()) - 0.64), -0.03f, static_cast<float>(w0.hi.z() - 0.04));
+  const LineFeatures features{samples, graph, bases, 0.0138, 6 * 0.0138, 20};
+  ValidationOptions vo;
+  auto index = BuildValidationIndex(scene.cloud, tree, vo, features.epsilon_res, 18);
+  ASSERT_TRUE(index.ok());
+  CandidateLoopOptions off;
+  off.max_block_fraction = 1;
+  auto all = ValidateLineCandidate(**index, {}, features, lines, vo, off, NullProgress());
+  auto pruned = ValidateLineCandidate(**index, {}, features, lines, vo, {}, NullProgress());
+  ASSERT_TRUE(all.ok()) << all.status().ToString();
+  ASSERT_TRUE(pruned.ok()) << pruned.status().ToString();
+  std::printf("all %zu instances: urshape %zu voxels; pruned to %zu instances: %zu voxels\n", all->validated.instances.size(),
+              all->validated.urshape_voxels, pruned->validated.instances.size(), pruned->validated.urshape_voxels);
+  EXPECT_GE(all->validated.instances.size(), plain.size() + balcony.size() - 2);
+  // Every balcony window went; plain windows may go too where they differ from the rest (the
+  // top floor's lintels meet the cornice), but most stay.
+  std::size_t kept_plain = 0;
+  for (std::size_t i = 1; i < pruned->validated.instances.size(); ++i) {
+    const Eigen::Vector3d t = pruned->validated.instances[i].translation();
+    bool is_plain = false;
+    for (std::size_t j = 1; j < plain.size(); ++j) is_plain = is_plain || (t - (anchor(plain[j]) - anchor(plain[0]))).norm() < 1e-6;
+    EXPECT_TRUE(is_plain) << "instance " << i << " at " << t.transpose();
+    kept_plain += is_plain ? 1 : 0;
+  }
+  EXPECT_GE(kept_plain + 1, plain.size() / 2);
+  EXPECT_GT(pruned->validated.urshape_voxels, 1.25 * all->validated.urshape_voxels);
+  // The balcony windows' points stay free for a later round.
+  for (std::size_t p = 0; p < scene.cloud.size(); ++p) {
+    const int e = scene.label[p];
+    if (e >= 0 && scene.elements[e].type == testing::FacadeElementType::kBalconyWindow) {
+      ASSERT_EQ(pruned->validated.point_instance[p], -1) << p;
+    }
+  }
+}
+
+TEST(CandidateLoopOptionsTest, BadOptionsAreRefused) {
+  CandidateLoopOptions o;
+  o.max_block_fraction = 1.5;
+  EXPECT_EQ(o.Validate().code(), StatusCode::kInvalidArgument);
+  o = {};
+  o.min_growth_gain = 0.5;
+  EXPECT_EQ(o.Validate().code(), StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace symscan
