@@ -50,26 +50,27 @@ StatusOr<SymmetryCandidate> ValidateLineCandidate(const ValidationIndex& index,
     if (kept.size() == transforms.size() || pass == 1) break;
     transforms = std::move(kept);
   }
-  // Instances that stopped the growth: drop them when that lets the rest grow clearly further.
-  const ValidatedSymmetry& v = out.validated;
-  if (options.max_block_fraction < 1 && v.mismatch_voxels >= 8 && v.instances.size() > 3) {
-    std::vector<RigidTransform> kept;
-    for (std::size_t i = 1; i < v.instances.size(); ++i)
-      if (static_cast<double>(v.instance_blocks[i]) <= options.max_block_fraction * static_cast<double>(v.mismatch_voxels))
-        kept.push_back(v.instances[i]);
-    const bool urshape_blocks =
-        static_cast<double>(v.instance_blocks[0]) > options.max_block_fraction * static_cast<double>(v.mismatch_voxels);
-    if (!urshape_blocks && kept.size() >= 2 && kept.size() + 1 < v.instances.size()) {
-      SYMSCAN_ASSIGN_OR_RETURN(auto pruned, ValidateSymmetry(index, claimed, out.reference, kept, features.epsilon_res,
-                                                             validation, progress));
-      if (static_cast<double>(pruned.urshape_voxels) >= options.min_growth_gain * static_cast<double>(v.urshape_voxels)) {
-        spdlog::debug("candidate from base {}: {} blocking instances dropped, urshape {} -> {} voxels", lines.base0,
-                      v.instances.size() - 1 - kept.size(), v.urshape_voxels, pruned.urshape_voxels);
-        out.validated = std::move(pruned);
-      }
-    }
-  }
   return out;
+}
+
+Status PruneBlockingInstances(const ValidationIndex& index, const std::vector<std::int32_t>& claimed,
+                              const LineFeatures& features, const ValidationOptions& validation,
+                              const CandidateLoopOptions& options, SymmetryCandidate& candidate, Progress& progress) {
+  const ValidatedSymmetry& v = candidate.validated;
+  if (options.max_block_fraction >= 1 || v.mismatch_voxels < 8 || v.instances.size() <= 3) return Status::Ok();
+  const double limit = options.max_block_fraction * static_cast<double>(v.mismatch_voxels);
+  if (static_cast<double>(v.instance_blocks[0]) > limit) return Status::Ok();  // the urshape itself is the odd one
+  std::vector<RigidTransform> kept;
+  for (std::size_t i = 1; i < v.instances.size(); ++i)
+    if (static_cast<double>(v.instance_blocks[i]) <= limit) kept.push_back(v.instances[i]);
+  if (kept.size() < 2 || kept.size() + 1 == v.instances.size()) return Status::Ok();
+  SYMSCAN_ASSIGN_OR_RETURN(auto pruned, ValidateSymmetry(index, claimed, candidate.reference, kept, features.epsilon_res,
+                                                         validation, progress));
+  if (static_cast<double>(pruned.urshape_voxels) < options.min_growth_gain * static_cast<double>(v.urshape_voxels)) return Status::Ok();
+  spdlog::debug("candidate from base {}: {} blocking instances dropped, urshape {} -> {} voxels", candidate.lines.base0,
+                v.instances.size() - 1 - kept.size(), v.urshape_voxels, pruned.urshape_voxels);
+  candidate.validated = std::move(pruned);
+  return Status::Ok();
 }
 
 StatusOr<CandidateLoopResult> RunCandidateLoop(const ValidationIndex& index,
@@ -112,6 +113,8 @@ StatusOr<CandidateLoopResult> RunCandidateLoop(const ValidationIndex& index,
     if (!result.best || cand->validated.score > result.best->validated.score) result.best = *cand;
     result.all.push_back(std::move(cand).value());
   }
+  // Only the winner is pruned (one more validation per round, not one per candidate).
+  if (result.best) SYMSCAN_RETURN_IF_ERROR(PruneBlockingInstances(index, claimed, features, validation, options, *result.best, progress));
   return result;
 }
 

@@ -37,11 +37,19 @@ struct SymmetryCandidate {
 };
 
 // Validates the line candidate: transforms landing on the same place are reduced to the best
-// scoring one, weak instances are pruned (one revalidation), then blocking ones (one more).
+// scoring one, weak instances are pruned (one revalidation).
 StatusOr<SymmetryCandidate> ValidateLineCandidate(const ValidationIndex& index,
                                                   const std::vector<std::int32_t>& claimed, const LineFeatures& features,
                                                   const LineSymmetryCandidate& lines, const ValidationOptions& validation,
                                                   const CandidateLoopOptions& options, Progress& progress);
+
+// Drops the instances that blocked the candidate's growth (CandidateLoopOptions::
+// max_block_fraction) and validates the rest again; keeps that when the urshape grows by
+// min_growth_gain. The candidate loop applies it to each round's winner.
+Status PruneBlockingInstances(const ValidationIndex& index, const std::vector<std::int32_t>& claimed,
+                              const LineFeatures& features, const ValidationOptions& validation,
+                              const CandidateLoopOptions& options, SymmetryCandidate& candidate,
+                              Progress& progress = NullProgress());
 
 struct CandidateLoopResult {
   std::optional<SymmetryCandidate> best;

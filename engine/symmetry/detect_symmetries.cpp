@@ -57,6 +57,26 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   const Bounds b = ComputeBounds(cloud.positions);
   const Eigen::Vector3d centre = (0.5f * (b.min + b.max)).cast<double>();
   int failed_rounds = 0;
+  auto keep = [&](const SymmetryCandidate& best, const RefinementStats& stats, int id) {
+    DetectedSymmetry s;
+    s.base0 = best.lines.base0;
+    s.reference = best.reference;
+    s.instances = best.validated.instances;
+    s.instance_points = best.validated.instance_points;
+    s.urshape_points = best.validated.urshape_points;
+    s.urshape_voxels = best.validated.urshape_voxels;
+    s.filled_voxels = best.validated.filled_voxels;
+    s.score = best.validated.score;
+    s.line_score = best.lines.score;
+    s.refinement = stats;
+    for (std::size_t p = 0; p < cloud.size(); ++p) {
+      if (best.validated.point_instance[p] < 0) continue;
+      out.point_symmetry[p] = id;
+      out.point_instance[p] = best.validated.point_instance[p];
+    }
+    out.symmetries.push_back(std::move(s));
+  };
+  std::vector<SymmetryCandidate> deferred;  // global symmetries, revisited after the search
   for (int round = 0; round < options.max_outer; ++round) {
     out.outer_rounds = round + 1;
     if (std::count(usable.begin(), usable.end(), 1) < 2) break;
@@ -79,7 +99,10 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     const bool global = best.validated.instances.size() <= 2 && options.max_global_fraction < 1 &&
                         static_cast<double>(covered) > options.max_global_fraction * static_cast<double>(cloud.size());
     const int id = covered >= options.min_points && !global ? static_cast<int>(out.symmetries.size()) : -1;
-    if (global) spdlog::debug("detect: round {}: a 2-instance symmetry covering {} of {} points is kept as a relation only", round, covered, cloud.size());
+    if (global) {
+      spdlog::debug("detect: round {}: a 2-instance symmetry covering {} of {} points is kept as a relation only", round, covered, cloud.size());
+      deferred.push_back(best);
+    }
     spdlog::debug("detect: round {}: best of {} candidates has {} instances covering {} points ({}), urshape {} voxels "
                   "({} filled), {} added by refinement", round, loop.all.size(), best.validated.instances.size(), covered,
                   id >= 0 ? "kept" : "below min_points", best.validated.urshape_voxels, best.validated.filled_voxels,
@@ -95,23 +118,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
       continue;
     }
     failed_rounds = 0;
-    DetectedSymmetry s;
-    s.base0 = best.lines.base0;
-    s.reference = best.reference;
-    s.instances = best.validated.instances;
-    s.instance_points = best.validated.instance_points;
-    s.urshape_points = best.validated.urshape_points;
-    s.urshape_voxels = best.validated.urshape_voxels;
-    s.filled_voxels = best.validated.filled_voxels;
-    s.score = best.validated.score;
-    s.line_score = best.lines.score;
-    s.refinement = stats;
-    for (std::size_t p = 0; p < cloud.size(); ++p) {
-      if (best.validated.point_instance[p] < 0) continue;
-      out.point_symmetry[p] = id;
-      out.point_instance[p] = best.validated.point_instance[p];
-    }
-    out.symmetries.push_back(std::move(s));
+    keep(best, stats, id);
     // Bases on claimed geometry are visited.
     std::vector<Neighbor> nb;
     for (std::size_t i = 0; i < features.bases.size(); ++i) {
@@ -121,6 +128,21 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     }
     usable[best.lines.base0] = 0;
     if (progress.was_interrupted()) return CancelledError("DetectSymmetries: cancelled");
+  }
+  // Deferred global symmetries, on what the decomposition left unclaimed.
+  for (SymmetryCandidate& g : deferred) {
+    if (static_cast<int>(out.symmetries.size()) >= options.max_outer) break;
+    std::vector<RigidTransform> transforms(g.validated.instances.begin() + 1, g.validated.instances.end());
+    SYMSCAN_ASSIGN_OR_RETURN(g.validated, ValidateSymmetry(*index, out.point_symmetry, g.reference, transforms,
+                                                           features.epsilon_res, options.validation, progress));
+    std::size_t covered = 0;
+    for (auto n : g.validated.instance_points) covered += n;
+    if (g.validated.instances.size() < 2 || covered < options.min_points) continue;
+    const int id = static_cast<int>(out.symmetries.size());
+    spdlog::debug("detect: a deferred 2-instance symmetry covers {} unclaimed points: kept as symmetry {}", covered, id);
+    for (auto& r : out.relations)
+      if (r.symmetry < 0 && (r.transform.matrix() - g.validated.instances[1].matrix()).norm() < 1e-6) r.symmetry = id;
+    keep(g, RefinementStats{}, id);
   }
   // Most important first (refinement can reorder scores found round by round).
   std::vector<int> order(out.symmetries.size());

@@ -30,7 +30,10 @@ struct SymmetryDetectionOptions {
   // Beyond the thesis: a symmetry with only two instances that covers more than this fraction
   // of the scan (the global reflection of a facade found before its windows) is kept as a
   // relation only, and the search goes on, so the decomposition keeps the recurring elements
-  // (issue: "keep the decomposition as the main output"). 1 = off. (0, 1].
+  // (issue: "keep the decomposition as the main output"). When the search ends, each such
+  // symmetry is validated again on what is still unclaimed and kept if it covers min_points
+  // (a building with no recurring element below its reflection still gets its two halves).
+  // 1 = off. (0, 1].
   double max_global_fraction = 0.5;
   std::uint64_t seed = 1;
   Status Validate() const;

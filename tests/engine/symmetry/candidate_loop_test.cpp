@@ -1,4 +1,4 @@
-// ValidateLineCandidate (thesis 4.5.1 plus pruning): on a facade, a window symmetry whose
+// ValidateLineCandidate (thesis 4.5.1) and PruneBlockingInstances: on a facade, a window symmetry whose
 // transforms include the balcony windows is cut at every sill; dropping the instances that
 // blocked the growth lets the plain windows' urshape grow to the whole window. The generator's
 // true transforms stand in for the line matches.
@@ -13,7 +13,7 @@
 namespace symscan {
 namespace {
 
-TEST(ValidateLineCandidateTest, BlockingInstancesAreDroppedWhenTheRestGrowFurther) {
+TEST(PruneBlockingInstancesTest, BlockingInstancesAreDroppedWhenTheRestGrowFurther) {
   const testing::FacadeScene scene = testing::GenerateFacadeScene({.points = 1'000'000, .stations = 3, .seed = 2});
   const KdTree tree(scene.cloud.positions);
   // Plain windows first (window 0 is the urshape), then the balcony windows: same opening,
@@ -45,12 +45,10 @@ TEST(ValidateLineCandidateTest, BlockingInstancesAreDroppedWhenTheRestGrowFurthe
   ValidationOptions vo;
   auto index = BuildValidationIndex(scene.cloud, tree, vo, features.epsilon_res, 18);
   ASSERT_TRUE(index.ok());
-  CandidateLoopOptions off;
-  off.max_block_fraction = 1;
-  auto all = ValidateLineCandidate(**index, {}, features, lines, vo, off, NullProgress());
-  auto pruned = ValidateLineCandidate(**index, {}, features, lines, vo, {}, NullProgress());
+  auto all = ValidateLineCandidate(**index, {}, features, lines, vo, {}, NullProgress());
   ASSERT_TRUE(all.ok()) << all.status().ToString();
-  ASSERT_TRUE(pruned.ok()) << pruned.status().ToString();
+  auto pruned = all;
+  ASSERT_TRUE(PruneBlockingInstances(**index, {}, features, vo, {}, *pruned).ok());
   std::printf("all %zu instances: urshape %zu voxels; pruned to %zu instances: %zu voxels\n", all->validated.instances.size(),
               all->validated.urshape_voxels, pruned->validated.instances.size(), pruned->validated.urshape_voxels);
   EXPECT_GE(all->validated.instances.size(), plain.size() + balcony.size() - 2);
