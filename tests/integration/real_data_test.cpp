@@ -2,11 +2,13 @@
 // path comes from $SYMSCAN_TEST_DATA). Skipped, with a message, when the data is absent.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 
 #include "engine/io/read_scan.h"
 #include "engine/matching/iterative_closest_lines.h"
+#include "engine/pipeline/detect_pipeline.h"
 #include "engine/pipeline/features_pipeline.h"
 
 namespace symscan {
@@ -124,6 +126,30 @@ TEST(RealDataTest, FandiskMeshGivesExactCreaseLines) {
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   EXPECT_GT(r->mesh_line_stats.crease_edges, 100u);
   EXPECT_GT(r->bases.size(), 10u);
+}
+
+// building.ply end to end: its one verified symmetry is a reflection covering more than half
+// the scan, so the outer loop defers it (max_global_fraction) and, nothing recurring being
+// found below it, keeps it at the end: the decomposition is not empty.
+TEST(RealDataTest, BuildingDetectionKeepsItsDeferredReflection) {
+  REQUIRE_DATA(path, "cgal/data/points_3/building.ply");
+  auto scan = ReadScan(path);
+  ASSERT_TRUE(scan.ok()) << scan.status().ToString();
+  auto r = RunDetect(std::move(scan).value(), {});
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  ASSERT_FALSE(r->detection.symmetries.empty());
+  const DetectedSymmetry& s = r->detection.symmetries[0];
+  std::size_t covered = 0;
+  for (auto n : s.instance_points) covered += n;
+  std::printf("building.ply: %zu symmetries; the first has %zu instances covering %zu points\n", r->detection.symmetries.size(),
+              s.instances.size(), covered);
+  EXPECT_GE(covered, 1000u);
+  bool reflection = false;
+  for (const auto& t : s.instances) reflection = reflection || t.is_reflection();
+  EXPECT_TRUE(reflection);
+  bool related = false;
+  for (const auto& rel : r->detection.relations) related = related || rel.symmetry == 0;
+  EXPECT_TRUE(related);  // its relation points at it
 }
 
 }  // namespace
