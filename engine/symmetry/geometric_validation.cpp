@@ -203,13 +203,13 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
     if (collides(c)) return Verdict::kCollision;
     // The fits only read shared state; each writes its own plane, so any schedule gives the
     // same planes.
+    // The urshape itself needs geometry here: its plane first, the others only then.
+    planes[0] = fit(out.instances[0].Apply(c), 0);
+    if (planes[0].hole) return planes[0].claimed >= o.min_points ? Verdict::kClaimed : Verdict::kNoGeometry;
     if (k >= kParallelFits) {
-      tbb::parallel_for(0, k, [&](int i) { planes[i] = fit(out.instances[i].Apply(c), i); });
+      tbb::parallel_for(1, k, [&](int i) { planes[i] = fit(out.instances[i].Apply(c), i); });
     } else {
-      for (int i = 0; i < k; ++i) planes[i] = fit(out.instances[i].Apply(c), i);
-    }
-    if (planes[0].hole) {  // the urshape itself needs geometry here
-      return planes[0].claimed >= o.min_points ? Verdict::kClaimed : Verdict::kNoGeometry;
+      for (int i = 1; i < k; ++i) planes[i] = fit(out.instances[i].Apply(c), i);
     }
     flat = is_flat(c, planes[0]);
     // Each instance's plane, mapped back into the urshape, against a reference plane: the one
