@@ -43,6 +43,13 @@ void AddRelations(const SymmetryCandidate& c, int symmetry, const Eigen::Vector3
   }
 }
 
+// Points a validated symmetry claims over all its instances.
+std::size_t Covered(const ValidatedSymmetry& v) {
+  std::size_t n = 0;
+  for (auto c : v.instance_points) n += c;
+  return n;
+}
+
 }  // namespace
 
 StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTree& tree, const LineFeatures& features,
@@ -94,8 +101,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     SymmetryCandidate best = *loop.best;
     SYMSCAN_ASSIGN_OR_RETURN(auto stats, RefineSymmetry(*index, out.point_symmetry, features, matcher, usable, options.inner,
                                                         options.validation, options.refinement, seed, best, progress));
-    std::size_t covered = 0;
-    for (auto n : best.validated.instance_points) covered += n;
+    const std::size_t covered = Covered(best.validated);
     const bool global = best.validated.instances.size() <= 2 && options.max_global_fraction < 1 &&
                         static_cast<double>(covered) > options.max_global_fraction * static_cast<double>(cloud.size());
     const int id = covered >= options.min_points && !global ? static_cast<int>(out.symmetries.size()) : -1;
@@ -105,7 +111,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     }
     spdlog::debug("detect: round {}: best of {} candidates has {} instances covering {} points ({}), urshape {} voxels "
                   "({} filled), {} added by refinement", round, loop.all.size(), best.validated.instances.size(), covered,
-                  id >= 0 ? "kept" : "below min_points", best.validated.urshape_voxels, best.validated.filled_voxels,
+                  id >= 0 ? "kept" : (global ? "deferred as global" : "below min_points"), best.validated.urshape_voxels, best.validated.filled_voxels,
                   stats.added_by_bases + stats.added_by_prediction);
     for (const auto& c : loop.all) AddRelations(c, -1, centre, 2 * features.epsilon_feat, out.relations);
     AddRelations(best, id, centre, 2 * features.epsilon_feat, out.relations);
@@ -135,13 +141,11 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     std::vector<RigidTransform> transforms(g.validated.instances.begin() + 1, g.validated.instances.end());
     SYMSCAN_ASSIGN_OR_RETURN(g.validated, ValidateSymmetry(*index, out.point_symmetry, g.reference, transforms,
                                                            features.epsilon_res, options.validation, progress));
-    std::size_t covered = 0;
-    for (auto n : g.validated.instance_points) covered += n;
-    if (g.validated.instances.size() < 2 || covered < options.min_points) continue;
+    const std::size_t covered = Covered(g.validated);
+    if (covered < options.min_points) continue;
     const int id = static_cast<int>(out.symmetries.size());
     spdlog::debug("detect: a deferred 2-instance symmetry covers {} unclaimed points: kept as symmetry {}", covered, id);
-    for (auto& r : out.relations)
-      if (r.symmetry < 0 && (r.transform.matrix() - g.validated.instances[1].matrix()).norm() < 1e-6) r.symmetry = id;
+    AddRelations(g, id, centre, 2 * features.epsilon_feat, out.relations);  // its relation now points at it
     keep(g, RefinementStats{}, id);
   }
   // Most important first (refinement can reorder scores found round by round).
