@@ -105,8 +105,10 @@ StatusOr<CandidateLoopResult> RunCandidateLoop(const ValidationIndex& index,
       continue;
     }
     if (cand->validated.instances.size() < 2 || cand->validated.urshape_voxels == 0) {
-      spdlog::debug("candidate {} ({} line matches): {} instances, {} urshape voxels", c, lines[c].matches.size(),
-                    cand->validated.instances.size(), cand->validated.urshape_voxels);
+      const auto& v = cand->validated;
+      spdlog::debug("candidate {} ({} line matches): {} instances, {} urshape voxels (rejected: {} mismatch, {} collision, "
+                    "{} claimed, {} empty)", c, lines[c].matches.size(), v.instances.size(), v.urshape_voxels,
+                    v.mismatch_voxels, v.collision_voxels, v.claimed_voxels, v.empty_voxels);
       result.failed_bases.push_back(lines[c].base0);
       continue;
     }

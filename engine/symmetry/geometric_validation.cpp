@@ -29,6 +29,7 @@ Status ValidationOptions::Validate() const {
   if (!(fill_max_ratio >= 0) || !std::isfinite(fill_max_ratio)) return InvalidArgumentError("ValidationOptions.fill_max_ratio must be >= 0");
   if (!(fit_spacing_res >= 0) || !std::isfinite(fit_spacing_res)) return InvalidArgumentError("ValidationOptions.fit_spacing_res must be >= 0");
   if (!(fit_fraction > 0 && fit_fraction <= 1)) return InvalidArgumentError("ValidationOptions.fit_fraction must be in (0, 1]");
+  if (!(seed_screen_fraction > 0 && seed_screen_fraction <= 1)) return InvalidArgumentError("ValidationOptions.seed_screen_fraction must be in (0, 1]");
   return Status::Ok();
 }
 
@@ -36,6 +37,7 @@ namespace {
 
 constexpr int kParallelFits = 24;  // instances from which a voxel's plane fits run in parallel
 constexpr int kReferenceCandidates = 5;  // instances tried as the reference plane per voxel
+constexpr int kMinScreenVoxels = 8;  // seed voxels with urshape geometry needed to screen instances
 
 struct Plane {
   bool hole = true;
@@ -184,6 +186,7 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
   std::vector<Eigen::Vector3d> normal(static_cast<std::size_t>(k));
   std::vector<double> offset(static_cast<std::size_t>(k));
   std::vector<char> agree(static_cast<std::size_t>(k), 1);  // per instance, at the last voxel evaluated
+  std::vector<char> agree_urshape(static_cast<std::size_t>(k), 0);  // with instance 0's own plane, ditto
   // Compares the instances at voxel v (thesis 4.4.1-4.4.3); `flat` is set unless kCollision /
   // kNoGeometry.
   int collided[2] = {0, 0};  // the instance and the owner of the last collision
@@ -240,6 +243,7 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
       if (n > best_agree) best = r, best_agree = n;
     }
     for (int i = 0; i < k; ++i) agree[i] = planes[i].hole || agrees(best, i);
+    for (int i = 0; i < k; ++i) agree_urshape[i] = !planes[i].hole && agrees(0, i);
     // Fractions are of all instances, the urshape's own included (thesis 4.4.1, 4.4.3).
     if (holes > o.max_hole_fraction * k) return Verdict::kMismatch;
     if (compared < 2 || compared - best_agree > o.max_outlier_fraction * compared) return Verdict::kMismatch;
@@ -282,6 +286,31 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
   tree.Knn(reference.cast<float>(), 1, nb);
   if (!nb.empty()) seed_point = cloud.positions[nb[0].first].cast<double>();
   const Eigen::Vector3i start = urshape.IndexOf(seed_point);
+  // Seed screening (ValidationOptions::seed_screen_fraction): nothing is accepted yet, so the
+  // evaluation has no side effects.
+  if (o.seed_screen_fraction < 1 && k > 2) {
+    std::vector<int> against(static_cast<std::size_t>(k), 0);
+    int compared = 0, accepted = 0;
+    for (int dx = -2; dx <= 2; ++dx)
+      for (int dy = -2; dy <= 2; ++dy)
+        for (int dz = -2; dz <= 2; ++dz) {
+          bool flat = false;
+          const Verdict verdict = evaluate(start + Eigen::Vector3i(dx, dy, dz), flat);
+          if (verdict != Verdict::kAccept && verdict != Verdict::kMismatch) continue;
+          ++compared;
+          accepted += verdict == Verdict::kAccept;
+          for (int i = 1; i < k; ++i)
+            against[i] += planes[i].hole ? (planes[i].claimed >= o.min_points ? 1 : 0) : (agree_urshape[i] ? 0 : 1);
+        }
+    std::vector<RigidTransform> kept;
+    for (int i = 1; i < k; ++i)
+      if (static_cast<double>(against[i]) <= o.seed_screen_fraction * compared) kept.push_back(out.instances[i]);
+    if (accepted == 0 && compared >= kMinScreenVoxels && !kept.empty() && kept.size() + 1 < out.instances.size()) {
+      ValidationOptions unscreened = o;
+      unscreened.seed_screen_fraction = 1;
+      return ValidateSymmetry(index, claimed, reference, kept, epsilon_res, unscreened, progress);
+    }
+  }
   // The seed's neighbourhood (two voxels around) is queued too, so one unlucky voxel at a
   // crease -- noisy planes, a grazing face -- does not end the growth before it starts.
   for (int dx = -2; dx <= 2; ++dx)
@@ -299,6 +328,9 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
     if ((++processed & 1023) == 0 && progress.was_interrupted()) return CancelledError("ValidateSymmetry: cancelled");
     bool flat = false;
     const Verdict verdict = evaluate(v, flat);
+    out.collision_voxels += verdict == Verdict::kCollision;
+    out.claimed_voxels += verdict == Verdict::kClaimed;
+    out.empty_voxels += verdict == Verdict::kNoGeometry;
     if (verdict == Verdict::kCollision || verdict == Verdict::kNoGeometry || verdict == Verdict::kClaimed) continue;
     if (verdict == Verdict::kMismatch) {
       ++out.mismatch_voxels;

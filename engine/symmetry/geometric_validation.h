@@ -73,6 +73,14 @@ struct ValidationOptions {
   // (keeps the scan's relative densities; the estimate the thesis' full-cloud fit makes).
   double fit_spacing_res = 3.0;       // >= 0
   double fit_fraction = 0.15;         // (0, 1]; 1 = every point (with fit_spacing_res = 0)
+  // Beyond the thesis: seed screening. Where no voxel of the seed (the 5x5x5 block around the
+  // reference point) passes the comparison, every instance is compared with the urshape itself
+  // at the seed voxels where the urshape has free geometry. An instance that disagrees there,
+  // or lands on geometry an earlier symmetry owns, at more than this fraction of them is
+  // dropped and the rest are validated. Line matching across a city block pairs a window with windows of other designs
+  // and with windows already claimed; with them in, more than 20 % of the instances mismatch at
+  // every seed voxel and the urshape stays empty. (0, 1]; 1 = off.
+  double seed_screen_fraction = 0.5;
   Status Validate() const;
 };
 
@@ -88,6 +96,8 @@ struct ValidatedSymmetry {
   // ones) stops the urshape wherever it differs.
   std::size_t mismatch_voxels = 0;
   std::vector<std::size_t> instance_blocks;
+  // Growth voxels evaluated, by outcome (diagnostics: why an urshape stayed small).
+  std::size_t collision_voxels = 0, claimed_voxels = 0, empty_voxels = 0;
   double score = 0;                            // urshape_voxels x instances^2 (thesis 4.5.1)
 };
 

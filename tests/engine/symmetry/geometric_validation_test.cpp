@@ -91,6 +91,40 @@ TEST_F(ValidationTest, WrongTransformsDoNotValidate) {
   EXPECT_LT(static_cast<double>(labelled) / glyph_points, 0.3);
 }
 
+// A line-matching candidate that also maps the glyph onto every copy of the other glyph type,
+// which an earlier symmetry already owns (a city block: a window matched with windows already
+// claimed). Those instances are holes at every seed voxel, more than 30 % of all, so without
+// screening the urshape stays empty; seed screening drops exactly them.
+TEST_F(ValidationTest, SeedScreeningDropsInstancesOnClaimedGeometry) {
+  std::vector<RigidTransform> mixed = TrueTransforms();
+  const RigidTransform inv0 = plate_.instances[copies_[0]].transform.Inverse();
+  std::size_t other = 0;
+  for (const auto& g : plate_.instances)
+    if (g.type == 1) mixed.push_back(g.transform * inv0), ++other;
+  std::vector<std::int32_t> claimed(plate_.cloud.size(), -1);
+  for (std::size_t p = 0; p < claimed.size(); ++p)
+    if (plate_.label[p] >= 0 && plate_.instances[plate_.label[p]].type == 1) claimed[p] = 7;
+  ASSERT_GT(static_cast<double>(other), 0.3 * static_cast<double>(mixed.size() + 1));
+  ValidationOptions off;
+  off.seed_screen_fraction = 1;
+  auto unscreened = ValidateSymmetry(plate_.cloud, *tree_, claimed, Reference(), mixed, 0.009, off);
+  ASSERT_TRUE(unscreened.ok()) << unscreened.status().ToString();
+  auto screened = ValidateSymmetry(plate_.cloud, *tree_, claimed, Reference(), mixed, 0.009, {});
+  ASSERT_TRUE(screened.ok()) << screened.status().ToString();
+  auto truth = ValidateSymmetry(plate_.cloud, *tree_, claimed, Reference(), TrueTransforms(), 0.009, {});
+  ASSERT_TRUE(truth.ok()) << truth.status().ToString();
+  std::printf("seed screening: %zu instances (%zu on claimed geometry): %zu urshape voxels unscreened, %zu screened "
+              "(%zu instances), %zu with the true transforms only\n", mixed.size() + 1, other, unscreened->urshape_voxels,
+              screened->urshape_voxels, screened->instances.size(), truth->urshape_voxels);
+  EXPECT_EQ(unscreened->urshape_voxels, 0u);
+  ASSERT_EQ(screened->instances.size(), copies_.size());
+  for (std::size_t i = 1; i < copies_.size(); ++i) {
+    EXPECT_LT((screened->instances[i].Apply(Reference()) - truth->instances[i].Apply(Reference())).norm(), 1e-9);
+  }
+  EXPECT_EQ(screened->urshape_voxels, truth->urshape_voxels);
+  EXPECT_EQ(screened->instance_points, truth->instance_points);
+}
+
 TEST_F(ValidationTest, ClaimedPointsAreNeverReassigned) {
   std::vector<std::int32_t> claimed(plate_.cloud.size(), -1);
   for (std::size_t p = 0; p < claimed.size(); ++p)
