@@ -29,6 +29,13 @@ StatusOr<IclResult> AlignLines(const std::vector<LineSample>& source, const std:
   const double inv2s2 = 1.0 / (2.0 * o.sigma * o.sigma);
   RigidTransform T = initial;
   IclResult result;
+  // The source's bounding sphere, in the current (moving) frame: the update is linearised about
+  // the origin, so a sample's displacement is w x q + t.
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const LineSample& s : source) centre += s.position.cast<double>();
+  if (!source.empty()) centre /= static_cast<double>(source.size());
+  double radius = 0;
+  for (const LineSample& s : source) radius = std::max(radius, (s.position.cast<double>() - centre).norm());
   std::vector<Neighbor> nb;
   for (int it = 0; it < o.max_iterations; ++it) {
     Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
@@ -85,8 +92,9 @@ StatusOr<IclResult> AlignLines(const std::vector<LineSample>& source, const std:
     const double angle = w.norm();
     const Eigen::Matrix3d Rd = angle > 0 ? Eigen::AngleAxisd(angle, w / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
     const RigidTransform delta = RigidTransform::Orthonormalized(Rd, x.tail<3>());
+    const Eigen::Vector3d c = T.Apply(centre);
     T = delta * T;
-    if (angle < o.convergence && x.tail<3>().norm() < o.convergence * o.sigma) break;
+    if ((w.cross(c) + x.tail<3>()).norm() + angle * radius < o.convergence * o.sigma) break;
   }
   result.transform = RigidTransform::Orthonormalized(T.linear(), T.translation());
   return result;

@@ -26,7 +26,9 @@ struct IclOptions {
   double max_normal_angle_deg = 60;    // surface-normal mismatch rejection; (0, 180]
   std::optional<double> curvature_tolerance = std::nullopt;  // |kappa_x - kappa_y| rejection (1/length); unset = off
   int max_iterations = 30;             // >= 1
-  double convergence = 1e-7;           // stop when the update's rotation (rad) and translation / sigma fall below
+  // Stop when an update moves no source sample by more than convergence x sigma (bounded by the
+  // samples' bounding sphere: |w x c + t| + |w| r). > 0.
+  double convergence = 1e-7;
   Status Validate() const;
 };
 

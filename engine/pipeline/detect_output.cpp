@@ -95,6 +95,10 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   for (const auto& st : f.timings) t[st.stage] = st.seconds, total += st.seconds;
   for (const auto& st : r.timings) t[st.stage] = st.seconds, total += st.seconds;
   t["total"] = total;
+  // Parts of symmetry_detection (already in the total).
+  t["symmetry_detection.inner_loop"] = r.detection.inner_loop_s;
+  t["symmetry_detection.validation"] = r.detection.validation_s;
+  t["symmetry_detection.refinement"] = r.detection.refinement_s;
   j["peak_memory_mb"] = r.peak_memory_mb;
   return j;
 }

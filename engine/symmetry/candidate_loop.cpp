@@ -1,6 +1,7 @@
 #include "engine/symmetry/candidate_loop.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <optional>
 
@@ -78,18 +79,30 @@ StatusOr<CandidateLoopResult> RunCandidateLoop(const ValidationIndex& index,
                                                const std::vector<char>& usable_bases, const InnerLoopOptions& inner,
                                                const ValidationOptions& validation, const CandidateLoopOptions& options,
                                                std::uint64_t seed, Progress& progress) {
+  SYMSCAN_RETURN_IF_ERROR(inner.Validate());
+  const LineMatcher matcher(features, inner);
+  return RunCandidateLoop(index, claimed, matcher, usable_bases, validation, options, seed, progress);
+}
+
+StatusOr<CandidateLoopResult> RunCandidateLoop(const ValidationIndex& index, const std::vector<std::int32_t>& claimed,
+                                               const LineMatcher& matcher, const std::vector<char>& usable_bases,
+                                               const ValidationOptions& validation, const CandidateLoopOptions& options,
+                                               std::uint64_t seed, Progress& progress) {
   SYMSCAN_RETURN_IF_ERROR(options.Validate());
+  const LineFeatures& features = matcher.features();
   CandidateLoopResult result;
   // Inner loops one after another (each runs its trials in parallel), then every candidate's
   // validation at once: candidates are independent, so the result does not depend on the
   // schedule.
   const auto n = static_cast<std::size_t>(options.candidates);
   std::vector<LineSymmetryCandidate> lines(n);
+  const auto t0 = std::chrono::steady_clock::now();
   for (std::size_t c = 0; c < n; ++c) {
-    InnerLoopOptions io = inner;
-    io.seed = seed * 1000003ull + static_cast<std::uint64_t>(c) + 1;
-    SYMSCAN_ASSIGN_OR_RETURN(lines[c], RunInnerLoop(features, io, usable_bases, progress));
+    const std::uint64_t trials_seed = seed * 1000003ull + static_cast<std::uint64_t>(c) + 1;
+    SYMSCAN_ASSIGN_OR_RETURN(lines[c], RunInnerLoop(matcher, trials_seed, usable_bases, progress));
   }
+  const auto t1 = std::chrono::steady_clock::now();
+  result.inner_loop_s = std::chrono::duration<double>(t1 - t0).count();
   std::vector<std::optional<StatusOr<SymmetryCandidate>>> validated(n);
   tbb::parallel_for(std::size_t{0}, n, [&](std::size_t c) {
     if (lines[c].matches.empty()) return;
@@ -117,6 +130,7 @@ StatusOr<CandidateLoopResult> RunCandidateLoop(const ValidationIndex& index,
   }
   // Only the winner is pruned (one more validation per round, not one per candidate).
   if (result.best) SYMSCAN_RETURN_IF_ERROR(PruneBlockingInstances(index, claimed, features, validation, options, *result.best, progress));
+  result.validation_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
   return result;
 }
 

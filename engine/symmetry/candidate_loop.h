@@ -57,11 +57,18 @@ struct CandidateLoopResult {
   // B0 of each candidate whose validation grew nothing (no urshape voxel, no second instance):
   // growth from that base fails the same way next round, so the outer loop visits it.
   std::vector<std::uint32_t> failed_bases;
+  double inner_loop_s = 0, validation_s = 0;  // wall-clock seconds of this round's two stages
 };
 
 StatusOr<CandidateLoopResult> RunCandidateLoop(const ValidationIndex& index,
                                                const std::vector<std::int32_t>& claimed, const LineFeatures& features,
                                                const std::vector<char>& usable_bases, const InnerLoopOptions& inner,
+                                               const ValidationOptions& validation, const CandidateLoopOptions& options,
+                                               std::uint64_t seed, Progress& progress = NullProgress());
+// The same on a matcher shared by every round (its per-B0 matches are reused; the inner-loop
+// options are the matcher's).
+StatusOr<CandidateLoopResult> RunCandidateLoop(const ValidationIndex& index, const std::vector<std::int32_t>& claimed,
+                                               const LineMatcher& matcher, const std::vector<char>& usable_bases,
                                                const ValidationOptions& validation, const CandidateLoopOptions& options,
                                                std::uint64_t seed, Progress& progress = NullProgress());
 

@@ -1,6 +1,7 @@
 #include "engine/symmetry/detect_symmetries.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include <spdlog/spdlog.h>
@@ -59,7 +60,9 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   out.point_symmetry.assign(cloud.size(), -1);
   out.point_instance.assign(cloud.size(), -1);
   std::vector<char> usable(features.bases.size(), 1);
-  const LineMatcher matcher(features, options.inner);
+  InnerLoopOptions inner = options.inner;  // the matcher keeps a reference
+  inner.seed = options.seed;
+  const LineMatcher matcher(features, inner);
   SYMSCAN_ASSIGN_OR_RETURN(const auto index, BuildValidationIndex(cloud, tree, options.validation, features.epsilon_res, options.seed + 17));
   const Bounds b = ComputeBounds(cloud.positions);
   const Eigen::Vector3d centre = (0.5f * (b.min + b.max)).cast<double>();
@@ -88,8 +91,10 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     out.outer_rounds = round + 1;
     if (std::count(usable.begin(), usable.end(), 1) < 2) break;
     const std::uint64_t seed = options.seed * 7919ull + static_cast<std::uint64_t>(round);
-    SYMSCAN_ASSIGN_OR_RETURN(auto loop, RunCandidateLoop(*index, out.point_symmetry, features, usable, options.inner,
-                                                         options.validation, options.candidates, seed, progress));
+    SYMSCAN_ASSIGN_OR_RETURN(auto loop, RunCandidateLoop(*index, out.point_symmetry, matcher, usable, options.validation,
+                                                         options.candidates, seed, progress));
+    out.inner_loop_s += loop.inner_loop_s;
+    out.validation_s += loop.validation_s;
     for (std::uint32_t b : loop.failed_bases) usable[b] = 0;
     if (!loop.best) {
       // No validated candidate this round: another round samples other bases and trials.
@@ -99,8 +104,11 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
       continue;
     }
     SymmetryCandidate best = *loop.best;
+    const auto t_refine = std::chrono::steady_clock::now();
     SYMSCAN_ASSIGN_OR_RETURN(auto stats, RefineSymmetry(*index, out.point_symmetry, features, matcher, usable, options.inner,
                                                         options.validation, options.refinement, seed, best, progress));
+    const double refine_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_refine).count();
+    out.refinement_s += refine_s;
     const std::size_t covered = Covered(best.validated);
     const bool global = best.validated.instances.size() <= 2 && options.max_global_fraction < 1 &&
                         static_cast<double>(covered) > options.max_global_fraction * static_cast<double>(cloud.size());
@@ -110,9 +118,10 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
       deferred.push_back(best);
     }
     spdlog::debug("detect: round {}: best of {} candidates has {} instances covering {} points ({}), urshape {} voxels "
-                  "({} filled), {} added by refinement", round, loop.all.size(), best.validated.instances.size(), covered,
+                  "({} filled), {} added by refinement; inner loops {:.2f} s, validation {:.2f} s, refinement {:.2f} s",
+                  round, loop.all.size(), best.validated.instances.size(), covered,
                   id >= 0 ? "kept" : (global ? "deferred as global" : "below min_points"), best.validated.urshape_voxels, best.validated.filled_voxels,
-                  stats.added_by_bases + stats.added_by_prediction);
+                  stats.added_by_bases + stats.added_by_prediction, loop.inner_loop_s, loop.validation_s, refine_s);
     for (const auto& c : loop.all) AddRelations(c, -1, centre, 2 * features.epsilon_feat, out.relations);
     AddRelations(best, id, centre, 2 * features.epsilon_feat, out.relations);
     if (id < 0) {

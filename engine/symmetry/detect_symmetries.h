@@ -64,6 +64,9 @@ struct SymmetryDetection {
   std::vector<std::int32_t> point_instance;  // per scan point, or -1
   std::vector<SymmetryRelation> relations;
   int outer_rounds = 0;
+  // Wall-clock seconds over all rounds: inner loops, candidate validation (with pruning),
+  // refinement (with its validation).
+  double inner_loop_s = 0, validation_s = 0, refinement_s = 0;
 };
 
 StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTree& tree, const LineFeatures& features,

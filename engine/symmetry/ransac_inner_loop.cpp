@@ -5,6 +5,7 @@
 #include <cmath>
 #include <memory>
 #include <queue>
+#include <mutex>
 #include <random>
 
 #include <tbb/parallel_for.h>
@@ -56,8 +57,8 @@ class MatchContext {
     LineMatch m;
     m.base = bi;
     m.transform = AlignBases(f_.bases[b0], f_.bases[bi]);
-    IclOptions icl{.sigma = sigma_, .max_distance_sigmas = 3, .curvature_tolerance = kappa_tol_,
-                   .max_iterations = o_.icl_iterations};
+    const IclOptions icl{.sigma = sigma_, .max_distance_sigmas = 3, .curvature_tolerance = kappa_tol_,
+                         .max_iterations = o_.icl_iterations};
     // Thesis order: analytic alignment, ICL on the base lines, growth, ICL, growth, final ICL.
     if (auto r = AlignLines(BaseSegments(b0), f_.lines, *tree_, m.transform, icl); r.ok()) m.transform = r->transform;
     for (int round = 0; round < 2; ++round) {
@@ -166,6 +167,16 @@ class MatchContext {
   std::unique_ptr<KdTree> tree_;
 };
 
+void ScoreCandidate(LineSymmetryCandidate& cand) {
+  cand.mean_score = cand.score = 0;
+  if (cand.matches.empty()) return;
+  double sum = 0;
+  for (const auto& m : cand.matches) sum += m.score;
+  cand.mean_score = sum / static_cast<double>(cand.matches.size());
+  const double instances = static_cast<double>(cand.matches.size() + 1);
+  cand.score = cand.mean_score * instances * instances;  // eq. 4.3
+}
+
 LineSymmetryCandidate MatchAllFrom(const MatchContext& ctx, const LineFeatures& f, const InnerLoopOptions& o,
                                    std::uint32_t base0, const std::vector<std::uint32_t>& usable, std::mt19937_64& rng) {
   LineSymmetryCandidate cand;
@@ -198,13 +209,7 @@ LineSymmetryCandidate MatchAllFrom(const MatchContext& ctx, const LineFeatures& 
     }
     if (!replaced && !dominated) cand.matches.push_back(std::move(m));
   }
-  if (!cand.matches.empty()) {
-    double sum = 0;
-    for (const auto& m : cand.matches) sum += m.score;
-    cand.mean_score = sum / static_cast<double>(cand.matches.size());
-    const double instances = static_cast<double>(cand.matches.size() + 1);
-    cand.score = cand.mean_score * instances * instances;  // eq. 4.3
-  }
+  ScoreCandidate(cand);
   return cand;
 }
 
@@ -215,10 +220,18 @@ std::mt19937_64 TrialRng(std::uint64_t seed, std::uint64_t trial) {
 }  // namespace
 
 struct LineMatcher::Impl {
-  Impl(const LineFeatures& f, const InnerLoopOptions& o) : features(f), options(o), ctx(f, o) {}
+  Impl(const LineFeatures& f, const InnerLoopOptions& o)
+      : features(f), options(o), ctx(f, o), cache(std::make_unique<CacheEntry[]>(f.bases.size())) {}
   const LineFeatures& features;
   const InnerLoopOptions& options;
   MatchContext ctx;
+  // MatchAllCached: one entry per B0, filled once (by whichever thread asks first; the value
+  // does not depend on which).
+  struct CacheEntry {
+    std::once_flag once;
+    LineSymmetryCandidate candidate;
+  };
+  std::unique_ptr<CacheEntry[]> cache;
 };
 
 LineMatcher::LineMatcher(const LineFeatures& features, const InnerLoopOptions& options)
@@ -233,6 +246,25 @@ LineSymmetryCandidate LineMatcher::MatchAll(std::uint32_t base0, const std::vect
   return MatchAllFrom(impl_->ctx, impl_->features, impl_->options, base0, usable, rng);
 }
 
+LineSymmetryCandidate LineMatcher::MatchAllCached(std::uint32_t base0, const std::vector<std::uint32_t>& usable,
+                                                  const std::vector<char>& usable_flags) const {
+  Impl::CacheEntry& e = impl_->cache[base0];
+  std::call_once(e.once, [&] {
+    std::mt19937_64 rng = TrialRng(impl_->options.seed, base0);
+    e.candidate = MatchAllFrom(impl_->ctx, impl_->features, impl_->options, base0, usable, rng);
+    for (auto& m : e.candidate.matches) m.segments = {};
+  });
+  LineSymmetryCandidate c = e.candidate;
+  if (!usable_flags.empty()) {
+    std::erase_if(c.matches, [&](const LineMatch& m) { return !usable_flags[m.base]; });
+    ScoreCandidate(c);
+  }
+  return c;
+}
+
+const InnerLoopOptions& LineMatcher::options() const { return impl_->options; }
+const LineFeatures& LineMatcher::features() const { return impl_->features; }
+
 double LineMatcher::Score(std::uint32_t base0, const RigidTransform& transform) const {
   return impl_->ctx.Score(base0, transform);
 }
@@ -241,8 +273,10 @@ double LineMatcher::Separation(std::uint32_t base0, const RigidTransform& a, con
   return impl_->ctx.Separation(base0, a, b);
 }
 
-StatusOr<LineSymmetryCandidate> RunInnerLoop(const LineFeatures& features, const InnerLoopOptions& options,
+StatusOr<LineSymmetryCandidate> RunInnerLoop(const LineMatcher& matcher, std::uint64_t seed,
                                              const std::vector<char>& usable_bases, Progress& progress) {
+  const LineFeatures& features = matcher.features();
+  const InnerLoopOptions& options = matcher.options();
   SYMSCAN_RETURN_IF_ERROR(options.Validate());
   SYMSCAN_RETURN_IF_ERROR(CheckFeatures(features));
   if (!usable_bases.empty() && usable_bases.size() != features.bases.size())
@@ -251,15 +285,14 @@ StatusOr<LineSymmetryCandidate> RunInnerLoop(const LineFeatures& features, const
   for (std::uint32_t i = 0; i < features.bases.size(); ++i)
     if (usable_bases.empty() || usable_bases[i]) usable.push_back(i);
   if (usable.size() < 2) return LineSymmetryCandidate{};
-  MatchContext ctx(features, options);
   std::vector<LineSymmetryCandidate> results(static_cast<std::size_t>(options.trials));
   std::atomic<int> done{0};
   std::atomic<bool> stopped{false};
   tbb::parallel_for(0, options.trials, [&](int t) {
     if (stopped) return;
-    std::mt19937_64 rng = TrialRng(options.seed, static_cast<std::uint64_t>(t));
+    std::mt19937_64 rng = TrialRng(seed, static_cast<std::uint64_t>(t));
     const std::uint32_t base0 = usable[std::uniform_int_distribution<std::size_t>(0, usable.size() - 1)(rng)];
-    LineSymmetryCandidate c = MatchAllFrom(ctx, features, options, base0, usable, rng);
+    LineSymmetryCandidate c = matcher.MatchAllCached(base0, usable, usable_bases);
     c.trial = t;
     results[static_cast<std::size_t>(t)] = std::move(c);
     if (progress.was_interrupted(100 * (done.fetch_add(1) + 1) / options.trials)) stopped = true;
@@ -269,6 +302,14 @@ StatusOr<LineSymmetryCandidate> RunInnerLoop(const LineFeatures& features, const
   for (auto& r : results)
     if (r.score > best.score) best = std::move(r);  // strict: ties keep the earliest trial
   return best;
+}
+
+StatusOr<LineSymmetryCandidate> RunInnerLoop(const LineFeatures& features, const InnerLoopOptions& options,
+                                             const std::vector<char>& usable_bases, Progress& progress) {
+  SYMSCAN_RETURN_IF_ERROR(options.Validate());
+  SYMSCAN_RETURN_IF_ERROR(CheckFeatures(features));
+  const LineMatcher matcher(features, options);
+  return RunInnerLoop(matcher, options.seed, usable_bases, progress);
 }
 
 }  // namespace symscan

@@ -75,6 +75,14 @@ class LineMatcher {
   // All matches of `base0` against the usable bases with matching descriptors (one trial with
   // a fixed B0); `rng_seed` picks the subset when there are more than the cap.
   LineSymmetryCandidate MatchAll(std::uint32_t base0, const std::vector<std::uint32_t>& usable, std::uint64_t rng_seed) const;
+  // MatchAll, computed once per B0 for the matcher's lifetime (the outer loop's rounds draw the
+  // same B0 again): the first call fixes the subset (from the options' seed and B0) and the
+  // usable bases; later calls return the matches whose Bi is still in `usable_flags` (empty =
+  // all), rescored. Thread-safe; the result does not depend on which thread called first.
+  LineSymmetryCandidate MatchAllCached(std::uint32_t base0, const std::vector<std::uint32_t>& usable,
+                                       const std::vector<char>& usable_flags) const;
+  const InnerLoopOptions& options() const;
+  const LineFeatures& features() const;
   // Line-matching score of B0's neighbourhood under a given transform (growth only, no ICL).
   double Score(std::uint32_t base0, const RigidTransform& transform) const;
   // Max displacement between two placements of B0's segments.
@@ -88,6 +96,12 @@ class LineMatcher {
 // Runs all trials and returns the best candidate (no matches when nothing scored).
 // `usable_bases` (optional, empty = all) restricts B0 and B1..Bn, e.g. to unvisited bases.
 StatusOr<LineSymmetryCandidate> RunInnerLoop(const LineFeatures& features, const InnerLoopOptions& options,
+                                             const std::vector<char>& usable_bases = {},
+                                             Progress& progress = NullProgress());
+// The same on a matcher whose per-B0 matches (MatchAllCached) outlive the call: the outer loop
+// runs 5 inner loops of 100 trials per round, and rounds draw the same B0s again. `seed` draws
+// the trials' B0s.
+StatusOr<LineSymmetryCandidate> RunInnerLoop(const LineMatcher& matcher, std::uint64_t seed,
                                              const std::vector<char>& usable_bases = {},
                                              Progress& progress = NullProgress());
 

@@ -74,7 +74,7 @@ StatusOr<RefinementStats> RefineSymmetry(const ValidationIndex& index,
     const std::size_t pick = std::discrete_distribution<std::size_t>(w.begin(), w.end())(rng);
     const std::uint32_t b = weighted[pick].second;
     weighted.erase(weighted.begin() + static_cast<std::ptrdiff_t>(pick));
-    const LineSymmetryCandidate c = matcher.MatchAll(b, usable, rng());
+    const LineSymmetryCandidate c = matcher.MatchAllCached(b, usable, usable_bases);
     for (const LineMatch& m : c.matches) {
       // m maps the neighbourhood of b (inside instance 0) onto a new place: an instance
       // transform of the urshape, unless it lands on a known instance.

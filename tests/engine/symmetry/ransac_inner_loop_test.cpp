@@ -3,6 +3,7 @@
 #include "engine/symmetry/ransac_inner_loop.h"
 
 #include <gtest/gtest.h>
+#include <tbb/parallel_for.h>
 
 #include <map>
 #include <tuple>
@@ -201,6 +202,50 @@ TEST_F(InnerLoopTest, GrowthCapBoundsTheMatchedSegments) {
     EXPECT_GT(capped_score, 0.0);
   }
   EXPECT_GT(checked, 0u);
+}
+
+// The per-B0 cache: with every base usable it returns what MatchAll computes (no cap is
+// reached on the plate); once some bases are visited it returns the same matches without
+// theirs, rescored (eq. 4.3); and the result is the same whichever thread asked first.
+TEST_F(InnerLoopTest, CachedMatchesAreMatchAllFilteredByUsableBases) {
+  const LineFeatures view = View();
+  std::vector<std::uint32_t> all(features_.bases.size());
+  for (std::uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+  InnerLoopOptions o;
+  o.min_match_score = 8;
+  o.max_candidates_per_trial = all.size();  // no subset: the rng plays no part
+  const LineMatcher plain(view, o);
+  std::uint32_t b0 = 0;
+  LineSymmetryCandidate direct;
+  for (; b0 < all.size(); ++b0) {
+    direct = plain.MatchAll(b0, all, 1);
+    if (direct.matches.size() >= 3) break;
+  }
+  ASSERT_GE(direct.matches.size(), 3u) << "no base with 3 matches";
+  std::vector<LineSymmetryCandidate> first(4);
+  const LineMatcher cached(view, o);
+  ThreadLimit(2).Run([&] {
+    tbb::parallel_for(0, 4, [&](int t) { first[t] = cached.MatchAllCached(b0, all, {}); });
+  });
+  for (const auto& c : first) {
+    ASSERT_EQ(c.matches.size(), direct.matches.size());
+    for (std::size_t i = 0; i < c.matches.size(); ++i) {
+      EXPECT_EQ(c.matches[i].base, direct.matches[i].base);
+      EXPECT_TRUE(c.matches[i].transform.matrix().isApprox(direct.matches[i].transform.matrix(), 1e-12));
+    }
+    EXPECT_DOUBLE_EQ(c.score, direct.score);
+  }
+  std::vector<char> usable(all.size(), 1);
+  usable[direct.matches[0].base] = 0;  // visited since
+  const LineSymmetryCandidate later = cached.MatchAllCached(b0, all, usable);
+  ASSERT_EQ(later.matches.size(), direct.matches.size() - 1);
+  double sum = 0;
+  for (std::size_t i = 0; i < later.matches.size(); ++i) {
+    EXPECT_EQ(later.matches[i].base, direct.matches[i + 1].base);
+    sum += later.matches[i].score;
+  }
+  const double n = static_cast<double>(later.matches.size() + 1);
+  EXPECT_NEAR(later.score, sum / static_cast<double>(later.matches.size()) * n * n, 1e-9);
 }
 
 }  // namespace
