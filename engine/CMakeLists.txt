@@ -52,6 +52,7 @@ add_library(symscan_engine STATIC
   symmetry/geometric_validation.cpp
   symmetry/candidate_loop.cpp
   symmetry/refine_symmetry.cpp
+  symmetry/lattice_search.cpp
   symmetry/detect_symmetries.cpp
   reconstruction/symmetry_reconstruction.cpp
   pipeline/features_pipeline.cpp

@@ -47,6 +47,7 @@ symscan_test(symmetry_test
   engine/symmetry/ransac_inner_loop_test.cpp
   engine/symmetry/geometric_validation_test.cpp
   engine/symmetry/candidate_loop_test.cpp
+  engine/symmetry/lattice_search_test.cpp
   engine/symmetry/detect_symmetries_test.cpp
 )
 symscan_test(reconstruction_test

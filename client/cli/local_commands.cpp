@@ -144,7 +144,7 @@ int RunFeaturesCommand(const std::vector<std::string>& args) {
 
 int RunDetectCommand(const std::vector<std::string>& args) {
   auto flags = Flags::Parse(args, With(kFeatureFlags, {"out", "max-outer", "min-points", "trials", "candidates", "min-match-score",
-                                                       "max-failed-rounds"}),
+                                                       "max-failed-rounds", "lattice-rounds"}),
                             {"mls", "quiet", "reconstruct"});
   if (!flags.ok()) return Fail(flags.status(), false);
   const Flags& f = *flags;
@@ -163,8 +163,11 @@ int RunDetectCommand(const std::vector<std::string>& args) {
   auto cands = f.GetInt("candidates", 0, 1000);
   auto score = f.GetDouble("min-match-score");
   auto failed = f.GetInt("max-failed-rounds", 1, 1000);
-  for (const Status& s : {outer.status(), minp.status(), trials.status(), cands.status(), score.status(), failed.status()})
+  auto lattice = f.GetInt("lattice-rounds", 0, 1000);
+  for (const Status& s : {outer.status(), minp.status(), trials.status(), cands.status(), score.status(), failed.status(),
+                          lattice.status()})
     if (!s.ok()) return Fail(s, false);
+  if (*lattice) o.symmetry.lattice.rounds = static_cast<int>(**lattice);
   if (*failed) o.symmetry.max_failed_rounds = static_cast<int>(**failed);
   if (*outer) o.symmetry.max_outer = static_cast<int>(**outer);
   if (*minp) o.symmetry.min_points = static_cast<std::size_t>(**minp);

@@ -45,6 +45,9 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["offset_spread"] = o.symmetry.validation.offset_spread;
   p["fit_spacing"] = o.symmetry.validation.fit_spacing_res * f.epsilon_res.value;
   p["seed_screen_fraction"] = o.symmetry.validation.seed_screen_fraction;
+  p["lattice_rounds"] = o.symmetry.lattice.rounds;
+  p["lattice_seeds"] = o.symmetry.lattice.seeds;
+  p["lattice_steps"] = o.symmetry.lattice.steps;
   p["max_hole_fraction"] = o.symmetry.validation.max_hole_fraction;
   p["max_flat_steps"] = o.symmetry.validation.max_flat_steps;
   p["flat_radius_comp"] = o.symmetry.validation.flat_radius_comp;

@@ -18,6 +18,19 @@ Status CandidateLoopOptions::Validate() const {
   return Status::Ok();
 }
 
+StatusOr<ValidatedSymmetry> ValidateDroppingWeakInstances(const ValidationIndex& index, const std::vector<std::int32_t>& claimed,
+                                                          const Eigen::Vector3d& reference, const std::vector<RigidTransform>& transforms,
+                                                          double epsilon_res, const ValidationOptions& validation, double fraction,
+                                                          Progress& progress) {
+  SYMSCAN_ASSIGN_OR_RETURN(auto v, ValidateSymmetry(index, claimed, reference, transforms, epsilon_res, validation, progress));
+  const double floor = fraction * static_cast<double>(v.instance_points[0]);
+  std::vector<RigidTransform> kept;
+  for (std::size_t i = 1; i < v.instances.size(); ++i)
+    if (static_cast<double>(v.instance_points[i]) >= floor) kept.push_back(v.instances[i]);
+  if (kept.empty() || kept.size() + 1 == v.instances.size()) return v;
+  return ValidateSymmetry(index, claimed, reference, kept, epsilon_res, validation, progress);
+}
+
 StatusOr<SymmetryCandidate> ValidateLineCandidate(const ValidationIndex& index,
                                                   const std::vector<std::int32_t>& claimed, const LineFeatures& features,
                                                   const LineSymmetryCandidate& lines, const ValidationOptions& validation,

@@ -36,6 +36,13 @@ struct SymmetryCandidate {
   ValidatedSymmetry validated;
 };
 
+// ValidateSymmetry, then once more without the instances that claim fewer than `fraction` of
+// the urshape's points (when any do and some remain).
+StatusOr<ValidatedSymmetry> ValidateDroppingWeakInstances(const ValidationIndex& index, const std::vector<std::int32_t>& claimed,
+                                                          const Eigen::Vector3d& reference, const std::vector<RigidTransform>& transforms,
+                                                          double epsilon_res, const ValidationOptions& validation, double fraction,
+                                                          Progress& progress);
+
 // Validates the line candidate: transforms landing on the same place are reduced to the best
 // scoring one, weak instances are pruned (one revalidation).
 StatusOr<SymmetryCandidate> ValidateLineCandidate(const ValidationIndex& index,

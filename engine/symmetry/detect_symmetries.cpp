@@ -13,6 +13,7 @@ Status SymmetryDetectionOptions::Validate() const {
   SYMSCAN_RETURN_IF_ERROR(validation.Validate());
   SYMSCAN_RETURN_IF_ERROR(candidates.Validate());
   SYMSCAN_RETURN_IF_ERROR(refinement.Validate());
+  SYMSCAN_RETURN_IF_ERROR(lattice.Validate());
   if (max_outer < 1) return InvalidArgumentError("max_outer must be >= 1");
   if (min_points < 1) return InvalidArgumentError("min_points must be >= 1");
   if (max_failed_rounds < 1) return InvalidArgumentError("max_failed_rounds must be >= 1");
@@ -41,6 +42,35 @@ void AddRelations(const SymmetryCandidate& c, int symmetry, const Eigen::Vector3
       break;
     }
     if (!merged) out.push_back({t, support, symmetry});
+  }
+}
+
+constexpr std::size_t kLatticeSteps = 6;  // most common steps handed to refinement
+
+// Translations between neighbouring instances (each instance and its nearest), merged within
+// `tolerance` at `reference` and counted, into `steps`.
+void CollectLatticeSteps(const ValidatedSymmetry& v, const Eigen::Vector3d& reference, double tolerance,
+                         std::vector<std::pair<RigidTransform, int>>& steps) {
+  const auto& t = v.instances;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    std::size_t j_best = i;
+    double d_best = 1e300;
+    const Eigen::Vector3d pi = t[i].Apply(reference);
+    for (std::size_t j = 0; j < t.size(); ++j) {
+      const double d = (t[j].Apply(reference) - pi).norm();
+      if (j != i && d < d_best) d_best = d, j_best = j;
+    }
+    if (j_best == i) continue;
+    const RigidTransform step = t[j_best] * t[i].Inverse();
+    if (step.is_reflection() || step.RotationAngleTo(RigidTransform()) > 2.0 * M_PI / 180.0) continue;
+    bool merged = false;
+    for (auto& [s, n] : steps) {
+      if ((s.translation() - step.translation()).norm() > tolerance) continue;
+      ++n;
+      merged = true;
+      break;
+    }
+    if (!merged) steps.emplace_back(RigidTransform::Translation(step.translation()), 1);
   }
 }
 
@@ -87,6 +117,14 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     out.symmetries.push_back(std::move(s));
   };
   std::vector<SymmetryCandidate> deferred;  // global symmetries, revisited after the search
+  std::vector<std::pair<RigidTransform, int>> lattice;  // steps of the kept symmetries, counted
+  auto top_steps = [&] {
+    auto sorted = lattice;
+    std::stable_sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+    std::vector<RigidTransform> out;
+    for (std::size_t i = 0; i < sorted.size() && i < kLatticeSteps; ++i) out.push_back(sorted[i].first);
+    return out;
+  };
   for (int round = 0; round < options.max_outer; ++round) {
     out.outer_rounds = round + 1;
     if (std::count(usable.begin(), usable.end(), 1) < 2) break;
@@ -106,7 +144,8 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     SymmetryCandidate best = *loop.best;
     const auto t_refine = std::chrono::steady_clock::now();
     SYMSCAN_ASSIGN_OR_RETURN(auto stats, RefineSymmetry(*index, out.point_symmetry, features, matcher, usable, options.inner,
-                                                        options.validation, options.refinement, seed, best, progress));
+                                                        options.validation, options.refinement, seed, best, progress,
+                                                        top_steps()));
     const double refine_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_refine).count();
     out.refinement_s += refine_s;
     const std::size_t covered = Covered(best.validated);
@@ -121,7 +160,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
                   "({} filled), {} added by refinement; inner loops {:.2f} s, validation {:.2f} s, refinement {:.2f} s",
                   round, loop.all.size(), best.validated.instances.size(), covered,
                   id >= 0 ? "kept" : (global ? "deferred as global" : "below min_points"), best.validated.urshape_voxels, best.validated.filled_voxels,
-                  stats.added_by_bases + stats.added_by_prediction, loop.inner_loop_s, loop.validation_s, refine_s);
+                  stats.added_by_bases + stats.added_by_prediction + stats.added_by_lattice, loop.inner_loop_s, loop.validation_s, refine_s);
     for (const auto& c : loop.all) AddRelations(c, -1, centre, 2 * features.epsilon_feat, out.relations);
     AddRelations(best, id, centre, 2 * features.epsilon_feat, out.relations);
     if (id < 0) {
@@ -134,6 +173,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     }
     failed_rounds = 0;
     keep(best, stats, id);
+    CollectLatticeSteps(best.validated, best.reference, options.validation.voxel_size_res * features.epsilon_res, lattice);
     // Bases on claimed geometry are visited.
     std::vector<Neighbor> nb;
     for (std::size_t i = 0; i < features.bases.size(); ++i) {
@@ -143,6 +183,25 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     }
     usable[best.lines.base0] = 0;
     if (progress.was_interrupted()) return CancelledError("DetectSymmetries: cancelled");
+  }
+  // Lattice search (beyond the thesis): element types without bases, under the steps of the
+  // symmetries found.
+  for (int round = 0; round < options.lattice.rounds && !lattice.empty(); ++round) {
+    if (static_cast<int>(out.symmetries.size()) >= options.max_outer) break;
+    const auto t0 = std::chrono::steady_clock::now();
+    SYMSCAN_ASSIGN_OR_RETURN(auto found, FindLatticeCandidate(*index, out.point_symmetry, features, top_steps(), options.validation,
+                                                              options.lattice, options.seed * 7919ull + 104729ull + static_cast<std::uint64_t>(round),
+                                                              progress));
+    out.validation_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!found) break;
+    const std::size_t covered = Covered(found->validated);
+    spdlog::debug("detect: lattice search {}: {} instances covering {} points{}", round, found->validated.instances.size(), covered,
+                  covered >= options.min_points ? " (kept)" : " (below min_points: search ends)");
+    if (covered < options.min_points) break;
+    const int id = static_cast<int>(out.symmetries.size());
+    AddRelations(*found, id, centre, 2 * features.epsilon_feat, out.relations);
+    keep(*found, RefinementStats{}, id);
+    CollectLatticeSteps(found->validated, found->reference, options.validation.voxel_size_res * features.epsilon_res, lattice);
   }
   // Deferred global symmetries, on what the decomposition left unclaimed.
   for (SymmetryCandidate& g : deferred) {

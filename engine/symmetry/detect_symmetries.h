@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "engine/symmetry/candidate_loop.h"
+#include "engine/symmetry/lattice_search.h"
 #include "engine/symmetry/refine_symmetry.h"
 
 namespace symscan {
@@ -21,6 +22,7 @@ struct SymmetryDetectionOptions {
   ValidationOptions validation = {};
   CandidateLoopOptions candidates = {};
   RefinementOptions refinement = {};
+  LatticeSearchOptions lattice = {};  // after the outer loop (engine/symmetry/lattice_search.h)
   int max_outer = 20;              // outer rounds; >= 1
   std::size_t min_points = 1000;   // thesis 4.5.1; a symmetry must cover this many points; >= 1
   // The outer loop stops after this many rounds in a row whose best candidate covers fewer

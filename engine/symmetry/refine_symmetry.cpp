@@ -9,6 +9,7 @@ Status RefinementOptions::Validate() const {
   if (sampled_bases < 0) return InvalidArgumentError("RefinementOptions.sampled_bases must be >= 0");
   if (prediction_rounds < 0) return InvalidArgumentError("RefinementOptions.prediction_rounds must be >= 0");
   if (max_instances < 2) return InvalidArgumentError("RefinementOptions.max_instances must be >= 2");
+  if (!(min_instance_fraction >= 0 && min_instance_fraction < 1)) return InvalidArgumentError("RefinementOptions.min_instance_fraction must be in [0, 1)");
   return Status::Ok();
 }
 
@@ -23,6 +24,14 @@ int InstanceAt(const KdTree& tree, const std::vector<std::int32_t>& point_instan
   return point_instance[nb[0].first];
 }
 
+// Whether the scan point nearest to `p` (within `radius`) belongs to an earlier symmetry.
+bool OnClaimed(const KdTree& tree, const std::vector<std::int32_t>& claimed, const Eigen::Vector3d& p, double radius) {
+  if (claimed.empty()) return false;
+  std::vector<Neighbor> nb;
+  tree.Knn(p.cast<float>(), 1, nb);
+  return !nb.empty() && nb[0].second <= radius * radius && claimed[nb[0].first] >= 0;
+}
+
 }  // namespace
 
 StatusOr<RefinementStats> RefineSymmetry(const ValidationIndex& index,
@@ -30,7 +39,7 @@ StatusOr<RefinementStats> RefineSymmetry(const ValidationIndex& index,
                                          const LineMatcher& matcher, const std::vector<char>& usable_bases,
                                          const InnerLoopOptions& inner, const ValidationOptions& validation,
                                          const RefinementOptions& options, std::uint64_t seed, SymmetryCandidate& symmetry,
-                                         Progress& progress) {
+                                         Progress& progress, const std::vector<RigidTransform>& lattice_steps) {
   SYMSCAN_RETURN_IF_ERROR(options.Validate());
   RefinementStats stats;
   std::vector<RigidTransform> transforms(symmetry.validated.instances.begin() + 1, symmetry.validated.instances.end());
@@ -111,17 +120,31 @@ StatusOr<RefinementStats> RefineSymmetry(const ValidationIndex& index,
       if (matcher.Score(symmetry.lines.base0, predicted) < inner.min_match_score) continue;
       found.push_back(predicted);
     }
+    const std::size_t by_neighbours = found.size();
+    for (const RigidTransform& step : lattice_steps) {
+      for (const RigidTransform& t : all) {
+        const RigidTransform predicted = step * t;
+        if (!is_new(predicted)) continue;
+        const Eigen::Vector3d at = predicted.Apply(symmetry.reference);
+        bool dup = false;
+        for (const auto& f : found) dup = dup || (f.Apply(symmetry.reference) - at).norm() < same_place;
+        if (dup || OnClaimed(index.tree, claimed, at, near)) continue;
+        if (matcher.Score(symmetry.lines.base0, predicted) < inner.min_match_score) continue;
+        found.push_back(predicted);
+      }
+    }
     if (found.empty()) break;
-    for (auto& f : found) {
+    for (std::size_t f = 0; f < found.size(); ++f) {
       if (transforms.size() + 1 >= options.max_instances) break;
-      transforms.push_back(f);
-      ++stats.added_by_prediction;
+      transforms.push_back(found[f]);
+      ++(f < by_neighbours ? stats.added_by_prediction : stats.added_by_lattice);
     }
     if (progress.was_interrupted()) return CancelledError("RefineSymmetry: cancelled");
   }
-  if (stats.added_by_bases + stats.added_by_prediction == 0) return stats;
-  SYMSCAN_ASSIGN_OR_RETURN(auto revalidated, ValidateSymmetry(index, claimed, symmetry.reference, transforms,
-                                                              features.epsilon_res, validation, progress));
+  if (stats.added_by_bases + stats.added_by_prediction + stats.added_by_lattice == 0) return stats;
+  SYMSCAN_ASSIGN_OR_RETURN(auto revalidated, ValidateDroppingWeakInstances(index, claimed, symmetry.reference, transforms,
+                                                                           features.epsilon_res, validation,
+                                                                           options.min_instance_fraction, progress));
   if (revalidated.score > symmetry.validated.score) symmetry.validated = std::move(revalidated);
   return stats;
 }

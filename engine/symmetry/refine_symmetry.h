@@ -19,21 +19,29 @@ struct RefinementOptions {
   int sampled_bases = 5;       // thesis 4.5.2: "typically 5"; >= 0
   int prediction_rounds = 8;   // prediction passes (each may add instances); >= 0
   std::size_t max_instances = 2000;
+  // After revalidation, instances claiming fewer than this fraction of the urshape's points are
+  // dropped and the rest validated once more (as in the candidate loop). [0, 1)
+  double min_instance_fraction = 0.25;
   Status Validate() const;
 };
 
 struct RefinementStats {
   std::size_t added_by_bases = 0;
   std::size_t added_by_prediction = 0;
+  std::size_t added_by_lattice = 0;
 };
 
-// Refines `symmetry` in place. `matcher` must be built over `features` (same options as the
+// Refines `symmetry` in place. Beyond the thesis, prediction also tries `lattice_steps`:
+// translations between neighbouring instances of symmetries found earlier (a facade's bay and
+// floor steps). A building repeats its grid across element types: the ground floor's windows,
+// whose scan shows too few feature lines for bases, sit one bay step from each other. `matcher` must be built over `features` (same options as the
 // inner loop).
 StatusOr<RefinementStats> RefineSymmetry(const ValidationIndex& index,
                                          const std::vector<std::int32_t>& claimed, const LineFeatures& features,
                                          const LineMatcher& matcher, const std::vector<char>& usable_bases,
                                          const InnerLoopOptions& inner, const ValidationOptions& validation,
                                          const RefinementOptions& options, std::uint64_t seed, SymmetryCandidate& symmetry,
-                                         Progress& progress = NullProgress());
+                                         Progress& progress = NullProgress(),
+                                         const std::vector<RigidTransform>& lattice_steps = {});
 
 }  // namespace symscan

@@ -1,0 +1,98 @@
+#include "engine/symmetry/lattice_search.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include <tbb/parallel_for.h>
+
+namespace symscan {
+
+Status LatticeSearchOptions::Validate() const {
+  if (rounds < 0) return InvalidArgumentError("LatticeSearchOptions.rounds must be >= 0");
+  if (seeds < 1) return InvalidArgumentError("LatticeSearchOptions.seeds must be >= 1");
+  if (steps < 1) return InvalidArgumentError("LatticeSearchOptions.steps must be >= 1");
+  if (max_multiple < 1) return InvalidArgumentError("LatticeSearchOptions.max_multiple must be >= 1");
+  if (!(min_instance_fraction >= 0 && min_instance_fraction < 1)) return InvalidArgumentError("LatticeSearchOptions.min_instance_fraction must be in [0, 1)");
+  return Status::Ok();
+}
+
+
+StatusOr<std::optional<SymmetryCandidate>> FindLatticeCandidate(const ValidationIndex& index,
+                                                                const std::vector<std::int32_t>& claimed,
+                                                                const LineFeatures& features,
+                                                                const std::vector<RigidTransform>& steps,
+                                                                const ValidationOptions& validation,
+                                                                const LatticeSearchOptions& options, std::uint64_t seed,
+                                                                Progress& progress) {
+  SYMSCAN_RETURN_IF_ERROR(options.Validate());
+  if (!claimed.empty() && claimed.size() != index.cloud.size())
+    return InvalidArgumentError("FindLatticeCandidate: claimed must have one entry per point");
+  // Steps up to sign (k runs over both signs), most common first as given.
+  std::vector<Eigen::Vector3d> dirs;
+  const double tolerance = validation.voxel_size_res * features.epsilon_res;
+  for (const RigidTransform& s : steps) {
+    if (dirs.size() >= options.steps) break;
+    const Eigen::Vector3d t = s.translation();
+    if (t.norm() < tolerance) continue;
+    bool known = false;
+    for (const auto& d : dirs) known = known || (d - t).norm() < tolerance || (d + t).norm() < tolerance;
+    if (!known) dirs.push_back(t);
+  }
+  if (dirs.empty() || index.cloud.size() == 0) return std::optional<SymmetryCandidate>{};
+  // Seeds: feature-line samples on unclaimed geometry.
+  std::vector<std::uint32_t> free_lines;
+  std::vector<Neighbor> nb;
+  for (std::uint32_t i = 0; i < features.lines.size(); ++i) {
+    index.tree.Knn(features.lines[i].position, 1, nb);
+    if (nb.empty() || (!claimed.empty() && claimed[nb[0].first] >= 0)) continue;
+    free_lines.push_back(i);
+  }
+  if (free_lines.empty()) return std::optional<SymmetryCandidate>{};
+  std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ull + 0x51ED);
+  std::shuffle(free_lines.begin(), free_lines.end(), rng);
+  free_lines.resize(std::min<std::size_t>(free_lines.size(), static_cast<std::size_t>(options.seeds)));
+  const Bounds b = ComputeBounds(index.cloud.positions);
+  const Eigen::Vector3d lo = b.min.cast<double>() - Eigen::Vector3d::Constant(tolerance);
+  const Eigen::Vector3d hi = b.max.cast<double>() + Eigen::Vector3d::Constant(tolerance);
+  struct Job {
+    Eigen::Vector3d reference;
+    std::vector<RigidTransform> transforms;
+  };
+  std::vector<Job> jobs;
+  for (std::uint32_t l : free_lines) {
+    const Eigen::Vector3d p = features.lines[l].position.cast<double>();
+    for (const auto& d : dirs) {
+      Job job{p, {}};
+      for (int k = -options.max_multiple; k <= options.max_multiple; ++k) {
+        const Eigen::Vector3d q = p + static_cast<double>(k) * d;
+        if (k == 0 || (q.array() < lo.array()).any() || (q.array() > hi.array()).any()) continue;
+        job.transforms.push_back(RigidTransform::Translation(static_cast<double>(k) * d));
+      }
+      if (!job.transforms.empty()) jobs.push_back(std::move(job));
+    }
+  }
+  std::vector<std::optional<StatusOr<ValidatedSymmetry>>> results(jobs.size());
+  tbb::parallel_for(std::size_t{0}, jobs.size(), [&](std::size_t j) {
+    results[j] = ValidateDroppingWeakInstances(index, claimed, jobs[j].reference, jobs[j].transforms, features.epsilon_res, validation,
+                                  options.min_instance_fraction, progress);
+  });
+  std::optional<SymmetryCandidate> best;
+  for (std::size_t j = 0; j < jobs.size(); ++j) {
+    auto& r = *results[j];
+    if (!r.ok()) {
+      if (r.status().code() == StatusCode::kCancelled) return r.status();
+      continue;  // e.g. no instance claims enough points
+    }
+    if (r->instances.size() < 2 || r->urshape_voxels == 0) continue;
+    if (best && r->score <= best->validated.score) continue;
+    SymmetryCandidate c;
+    c.lines.base0 = UINT32_MAX;  // no base: found from the lattice
+    c.reference = jobs[j].reference;
+    c.validated = std::move(r).value();
+    best = std::move(c);
+  }
+  return best;
+}
+
+}  // namespace symscan

@@ -1,0 +1,45 @@
+// Lattice search: symmetry candidates without bases (beyond the thesis).
+//
+// A building repeats one grid across its element types. Once symmetries have been found, the
+// translations between their neighbouring instances (a facade's bay and floor steps) are known;
+// an element type whose scan shows too few feature lines to form bases (ground-floor windows
+// seen from a scanner at head height: only their vertical reveals) can still be validated
+// under those steps. A candidate is a seed on an unclaimed feature line and the transforms
+// k x step (k = +-1, +-2, ... within the scan's extent) for one step; geometric validation
+// (with seed screening) decides which of them are instances.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "engine/core/progress.h"
+#include "engine/core/rigid_transform.h"
+#include "engine/core/status.h"
+#include "engine/symmetry/candidate_loop.h"
+#include "engine/symmetry/geometric_validation.h"
+#include "engine/symmetry/line_features.h"
+
+namespace symscan {
+
+struct LatticeSearchOptions {
+  int rounds = 8;            // searches after the outer loop (DetectSymmetries); 0 = off; >= 0
+  int seeds = 8;             // unclaimed feature-line samples tried per search; >= 1
+  std::size_t steps = 2;     // most common steps tried per seed; >= 1
+  int max_multiple = 12;     // largest k in k x step; >= 1
+  double min_instance_fraction = 0.25;  // as in the candidate loop; [0, 1)
+  Status Validate() const;
+};
+
+// The best (voxels x instances^2) validated candidate over `seeds` seeds x `steps`, or none.
+// `steps` are pure translations. Candidates are validated in parallel; the result does not
+// depend on the thread count.
+StatusOr<std::optional<SymmetryCandidate>> FindLatticeCandidate(const ValidationIndex& index,
+                                                                const std::vector<std::int32_t>& claimed,
+                                                                const LineFeatures& features,
+                                                                const std::vector<RigidTransform>& steps,
+                                                                const ValidationOptions& validation,
+                                                                const LatticeSearchOptions& options, std::uint64_t seed,
+                                                                Progress& progress = NullProgress());
+
+}  // namespace symscan

@@ -1,0 +1,90 @@
+// Lattice search: the ground-floor windows of a facade, whose scan from head height shows too
+// few feature lines to form bases, are found under the bay step of the windows above them.
+#include "engine/symmetry/lattice_search.h"
+
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "tests/support/facade_scene.h"
+
+namespace symscan {
+namespace {
+
+TEST(LatticeSearchTest, GroundFloorWindowsFollowTheBayStep) {
+  const testing::FacadeOptions fo{.points = 1'000'000, .stations = 3, .seed = 2};
+  const testing::FacadeScene scene = testing::GenerateFacadeScene(fo);
+  const KdTree tree(scene.cloud.positions);
+  std::vector<int> ground;
+  for (std::size_t e = 0; e < scene.elements.size(); ++e)
+    if (scene.elements[e].type == testing::FacadeElementType::kGroundWindow) ground.push_back(static_cast<int>(e));
+  ASSERT_GE(ground.size(), 4u);
+  // An earlier symmetry owns the upper floors (their windows and the wall between them).
+  const double first_floor = fo.floor_height;
+  std::vector<std::int32_t> claimed(scene.cloud.size(), -1);
+  for (std::size_t p = 0; p < claimed.size(); ++p)
+    if (scene.cloud.positions[p].z() > first_floor + 0.2) claimed[p] = 0;
+  // One unclaimed feature-line sample: the top-left corner of the first ground window.
+  const testing::FacadeElement& g0 = scene.elements[ground[0]];
+  std::vector<LineSample> samples(1);
+  samples[0].position = Eigen::Vector3f(static_cast<float>(g0.lo.x() + 0.05), 0.0f, static_cast<float>(g0.hi.z() - 0.05));
+  FeatureGraph graph;
+  std::vector<Base> bases;
+  const double epsilon_res = 0.0138;  // the pipeline's estimate on this scene
+  const LineFeatures features{samples, graph, bases, epsilon_res, 6 * epsilon_res, 20};
+  ValidationOptions vo;
+  auto index = BuildValidationIndex(scene.cloud, tree, vo, epsilon_res, 18);
+  ASSERT_TRUE(index.ok());
+  const std::vector<RigidTransform> steps = {RigidTransform::Translation({fo.bay_width, 0, 0}),
+                                             RigidTransform::Translation({-fo.bay_width, 0, 0})};
+  auto found = FindLatticeCandidate(**index, claimed, features, steps, vo, {}, 7);
+  ASSERT_TRUE(found.ok()) << found.status().ToString();
+  ASSERT_TRUE(found->has_value());
+  const ValidatedSymmetry& v = (*found)->validated;
+  // Each ground window's points labelled with one instance (its majority), over all of them.
+  std::size_t points = 0, recalled = 0, on_upper = 0;
+  for (int e : ground) {
+    std::vector<std::size_t> count(v.instances.size(), 0);
+    std::size_t n = 0;
+    for (std::size_t p = 0; p < scene.cloud.size(); ++p) {
+      if (scene.label[p] != e) continue;
+      ++n;
+      if (v.point_instance[p] >= 0) ++count[static_cast<std::size_t>(v.point_instance[p])];
+    }
+    points += n;
+    recalled += *std::max_element(count.begin(), count.end());
+  }
+  for (std::size_t p = 0; p < claimed.size(); ++p) on_upper += claimed[p] >= 0 && v.point_instance[p] >= 0;
+  const double recall = static_cast<double>(recalled) / static_cast<double>(points);
+  std::printf("lattice search: %zu instances, urshape %zu voxels; ground-window recall %.3f over %zu windows\n",
+              v.instances.size(), v.urshape_voxels, recall, ground.size());
+  EXPECT_GE(v.instances.size(), ground.size() - 1);  // the door's bay may or may not join
+  EXPECT_GE(recall, 0.7);
+  EXPECT_EQ(on_upper, 0u);
+  for (const auto& t : v.instances) {
+    EXPECT_FALSE(t.is_reflection());
+    EXPECT_LT(std::fabs(t.translation().x() / fo.bay_width - std::round(t.translation().x() / fo.bay_width)), 1e-9);
+  }
+}
+
+TEST(LatticeSearchTest, BadOptionsAndNoStepsAreClear) {
+  PointCloud cloud;
+  cloud.positions = {Eigen::Vector3f(0, 0, 0), Eigen::Vector3f(1, 0, 0)};
+  const KdTree tree(cloud.positions);
+  std::vector<LineSample> samples(1);
+  FeatureGraph graph;
+  std::vector<Base> bases;
+  const LineFeatures features{samples, graph, bases, 0.01, 0.06, 1};
+  auto index = BuildValidationIndex(cloud, tree, {}, 0.01, 1);
+  ASSERT_TRUE(index.ok());
+  LatticeSearchOptions bad;
+  bad.seeds = 0;
+  EXPECT_EQ(FindLatticeCandidate(**index, {}, features, {}, {}, bad, 1).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(FindLatticeCandidate(**index, {1}, features, {}, {}, {}, 1).status().code(), StatusCode::kInvalidArgument);
+  auto none = FindLatticeCandidate(**index, {}, features, {}, {}, {}, 1);
+  ASSERT_TRUE(none.ok());
+  EXPECT_FALSE(none->has_value());
+}
+
+}  // namespace
+}  // namespace symscan
