@@ -186,18 +186,21 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   }
   // Lattice search (beyond the thesis): element types without bases, under the steps of the
   // symmetries found.
-  for (int round = 0; round < options.lattice.rounds && !lattice.empty(); ++round) {
-    if (static_cast<int>(out.symmetries.size()) >= options.max_outer) break;
+  for (int round = 0, lattice_failed = 0; round < options.lattice.rounds && !lattice.empty(); ++round) {
     const auto t0 = std::chrono::steady_clock::now();
     SYMSCAN_ASSIGN_OR_RETURN(auto found, FindLatticeCandidate(*index, out.point_symmetry, features, top_steps(), options.validation,
                                                               options.lattice, options.seed * 7919ull + 104729ull + static_cast<std::uint64_t>(round),
                                                               progress));
     out.validation_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (!found) break;
-    const std::size_t covered = Covered(found->validated);
-    spdlog::debug("detect: lattice search {}: {} instances covering {} points{}", round, found->validated.instances.size(), covered,
-                  covered >= options.min_points ? " (kept)" : " (below min_points: search ends)");
-    if (covered < options.min_points) break;
+    const std::size_t covered = found ? Covered(found->validated) : 0;
+    spdlog::debug("detect: lattice search {}: {} instances covering {} points{}", round, found ? found->validated.instances.size() : 0,
+                  covered, covered >= options.min_points ? " (kept)" : " (below min_points)");
+    if (covered < options.min_points) {
+      // Seeds are random: like the outer loop, only max_failed_rounds in a row end the search.
+      if (++lattice_failed >= options.max_failed_rounds) break;
+      continue;
+    }
+    lattice_failed = 0;
     const int id = static_cast<int>(out.symmetries.size());
     AddRelations(*found, id, centre, 2 * features.epsilon_feat, out.relations);
     keep(*found, RefinementStats{}, id);
@@ -205,7 +208,6 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   }
   // Deferred global symmetries, on what the decomposition left unclaimed.
   for (SymmetryCandidate& g : deferred) {
-    if (static_cast<int>(out.symmetries.size()) >= options.max_outer) break;
     std::vector<RigidTransform> transforms(g.validated.instances.begin() + 1, g.validated.instances.end());
     SYMSCAN_ASSIGN_OR_RETURN(g.validated, ValidateSymmetry(*index, out.point_symmetry, g.reference, transforms,
                                                            features.epsilon_res, options.validation, progress));

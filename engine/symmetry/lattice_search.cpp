@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <random>
 
 #include <tbb/parallel_for.h>
@@ -72,26 +73,30 @@ StatusOr<std::optional<SymmetryCandidate>> FindLatticeCandidate(const Validation
       if (!job.transforms.empty()) jobs.push_back(std::move(job));
     }
   }
-  std::vector<std::optional<StatusOr<ValidatedSymmetry>>> results(jobs.size());
-  tbb::parallel_for(std::size_t{0}, jobs.size(), [&](std::size_t j) {
-    results[j] = ValidateDroppingWeakInstances(index, claimed, jobs[j].reference, jobs[j].transforms, features.epsilon_res, validation,
-                                  options.min_instance_fraction, progress);
-  });
+  // Only the best result is kept as validations finish (each holds a label per scan point); the
+  // best is the highest score, ties to the lowest job, so any schedule picks the same one.
   std::optional<SymmetryCandidate> best;
-  for (std::size_t j = 0; j < jobs.size(); ++j) {
-    auto& r = *results[j];
+  std::size_t best_job = jobs.size();
+  Status error = Status::Ok();
+  std::mutex mu;
+  tbb::parallel_for(std::size_t{0}, jobs.size(), [&](std::size_t j) {
+    auto r = ValidateDroppingWeakInstances(index, claimed, jobs[j].reference, jobs[j].transforms, features.epsilon_res,
+                                           validation, options.min_instance_fraction, progress);
+    std::lock_guard<std::mutex> lock(mu);
     if (!r.ok()) {
-      if (r.status().code() == StatusCode::kCancelled) return r.status();
-      continue;  // e.g. no instance claims enough points
+      if (r.status().code() == StatusCode::kCancelled) error = r.status();
+      return;  // otherwise e.g. no instance claims enough points
     }
-    if (r->instances.size() < 2 || r->urshape_voxels == 0) continue;
-    if (best && r->score <= best->validated.score) continue;
+    if (r->instances.size() < 2 || r->urshape_voxels == 0) return;
+    if (best && (r->score < best->validated.score || (r->score == best->validated.score && j > best_job))) return;
     SymmetryCandidate c;
     c.lines.base0 = UINT32_MAX;  // no base: found from the lattice
     c.reference = jobs[j].reference;
     c.validated = std::move(r).value();
     best = std::move(c);
-  }
+    best_job = j;
+  });
+  if (!error.ok()) return error;
   return best;
 }
 
