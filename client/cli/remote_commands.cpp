@@ -90,7 +90,7 @@ absl::StatusOr<std::unique_ptr<client::Client>> ConnectFromFlags(const Flags& f)
 // Engine options as Parameters (the server validates them and names a bad field).
 const std::set<std::string> kParameterFlags = {"epsilon-res", "seed", "threads", "max-outer", "min-points", "trials",
                                                "candidates", "min-match-score", "non-finite", "max-points", "normals",
-                                               "spacing", "mesh-lines", "max-failed-rounds"};
+                                               "spacing", "mesh-lines", "max-failed-rounds", "lattice-rounds"};
 
 StatusOr<v1::Parameters> ParametersFromFlags(const Flags& f) {
   v1::Parameters p;
@@ -112,6 +112,8 @@ StatusOr<v1::Parameters> ParametersFromFlags(const Flags& f) {
   if (score) p.set_min_match_score(*score);
   SYMSCAN_ASSIGN_OR_RETURN(auto failed, f.GetInt("max-failed-rounds", 1, 1000));
   if (failed) p.set_max_failed_rounds(static_cast<int>(*failed));
+  SYMSCAN_ASSIGN_OR_RETURN(auto lattice, f.GetInt("lattice-rounds", 0, 1000));
+  if (lattice) p.set_lattice_rounds(static_cast<int>(*lattice));
   SYMSCAN_ASSIGN_OR_RETURN(auto maxp, f.GetInt("max-points", 1, 4'000'000'000LL));
   if (maxp) p.set_max_points(static_cast<std::uint64_t>(*maxp));
   if (auto v = f.Get("non-finite")) {

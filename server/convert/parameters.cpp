@@ -45,6 +45,10 @@ StatusOr<JobSpec> ToJobSpec(v1::JobKind kind, const v1::Parameters& p, int max_t
     if (p.max_failed_rounds() < 1 || p.max_failed_rounds() > 1000) return Field("max_failed_rounds", "must be in [1, 1000]");
     so.max_failed_rounds = p.max_failed_rounds();
   }
+  if (p.has_lattice_rounds()) {
+    if (p.lattice_rounds() < 0 || p.lattice_rounds() > 1000) return Field("lattice_rounds", "must be in [0, 1000]");
+    so.lattice.rounds = p.lattice_rounds();
+  }
   if (p.has_trials()) {
     if (p.trials() < 1 || p.trials() > 100000) return Field("trials", "must be in [1, 100000]");
     so.inner.trials = p.trials();

@@ -25,6 +25,7 @@ TEST(ParametersTest, FieldsReachTheEngineOptions) {
   p.set_seed(9);
   p.set_threads(8);
   p.set_max_outer(3);
+  p.set_lattice_rounds(0);
   p.set_normals("estimate");
   p.set_non_finite(v1::NON_FINITE_POLICY_REJECT);
   p.set_reconstruct(true);
@@ -35,6 +36,7 @@ TEST(ParametersTest, FieldsReachTheEngineOptions) {
   EXPECT_EQ(spec->detect.features.seed, 9u);
   EXPECT_EQ(spec->detect.features.threads, 2);  // capped
   EXPECT_EQ(spec->detect.symmetry.max_outer, 3);
+  EXPECT_EQ(spec->detect.symmetry.lattice.rounds, 0);  // 0 is a value (off), not "unset"
   EXPECT_EQ(spec->detect.features.normals, NormalsMode::kEstimate);
   EXPECT_EQ(spec->read.non_finite, NonFinitePolicy::kReject);
   EXPECT_TRUE(spec->detect.reconstruct);
@@ -50,6 +52,7 @@ TEST(ParametersTest, BadFieldsAreRefusedByName) {
       {"parameters.epsilon_res", [](v1::Parameters& p) { p.set_epsilon_res(std::nan("")); }},
       {"parameters.threads", [](v1::Parameters& p) { p.set_threads(-2); }},
       {"parameters.max_outer", [](v1::Parameters& p) { p.set_max_outer(0); }},
+      {"parameters.lattice_rounds", [](v1::Parameters& p) { p.set_lattice_rounds(-1); }},
       {"parameters.trials", [](v1::Parameters& p) { p.set_trials(0); }},
       {"parameters.candidates", [](v1::Parameters& p) { p.set_candidates(5000); }},
       {"parameters.min_match_score", [](v1::Parameters& p) { p.set_min_match_score(-3); }},
