@@ -52,14 +52,9 @@ constexpr std::size_t kLatticeSteps = 6;  // most common steps handed to refinem
 void CollectLatticeSteps(const ValidatedSymmetry& v, const Eigen::Vector3d& reference, double tolerance,
                          std::vector<std::pair<RigidTransform, int>>& steps) {
   const auto& t = v.instances;
+  const std::vector<std::size_t> nearest = NearestInstances(t, reference);
   for (std::size_t i = 0; i < t.size(); ++i) {
-    std::size_t j_best = i;
-    double d_best = 1e300;
-    const Eigen::Vector3d pi = t[i].Apply(reference);
-    for (std::size_t j = 0; j < t.size(); ++j) {
-      const double d = (t[j].Apply(reference) - pi).norm();
-      if (j != i && d < d_best) d_best = d, j_best = j;
-    }
+    const std::size_t j_best = nearest[i];
     if (j_best == i) continue;
     const RigidTransform step = t[j_best] * t[i].Inverse();
     if (step.is_reflection() || step.RotationAngleTo(RigidTransform()) > 2.0 * M_PI / 180.0) continue;

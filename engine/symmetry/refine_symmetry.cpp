@@ -34,6 +34,22 @@ bool OnClaimed(const KdTree& tree, const std::vector<std::int32_t>& claimed, con
 
 }  // namespace
 
+std::vector<std::size_t> NearestInstances(const std::vector<RigidTransform>& instances, const Eigen::Vector3d& reference) {
+  std::vector<Eigen::Vector3d> at;
+  at.reserve(instances.size());
+  for (const auto& t : instances) at.push_back(t.Apply(reference));
+  std::vector<std::size_t> nearest(instances.size());
+  for (std::size_t i = 0; i < at.size(); ++i) {
+    nearest[i] = i;
+    double d_best = 1e300;
+    for (std::size_t j = 0; j < at.size(); ++j) {
+      const double d = (at[j] - at[i]).norm();
+      if (j != i && d < d_best) d_best = d, nearest[i] = j;
+    }
+  }
+  return nearest;
+}
+
 StatusOr<RefinementStats> RefineSymmetry(const ValidationIndex& index,
                                          const std::vector<std::int32_t>& claimed, const LineFeatures& features,
                                          const LineMatcher& matcher, const std::vector<char>& usable_bases,
@@ -100,16 +116,10 @@ StatusOr<RefinementStats> RefineSymmetry(const ValidationIndex& index,
     std::vector<RigidTransform> all = {RigidTransform()};
     all.insert(all.end(), transforms.begin(), transforms.end());
     std::vector<RigidTransform> found;
+    const std::vector<std::size_t> nearest = NearestInstances(all, symmetry.reference);
     for (std::size_t i = 0; i < all.size(); ++i) {
       // The nearest other instance defines the step.
-      std::size_t j_best = i;
-      double d_best = 1e300;
-      const Eigen::Vector3d pi = all[i].Apply(symmetry.reference);
-      for (std::size_t j = 0; j < all.size(); ++j) {
-        if (j == i) continue;
-        const double d = (all[j].Apply(symmetry.reference) - pi).norm();
-        if (d < d_best) d_best = d, j_best = j;
-      }
+      const std::size_t j_best = nearest[i];
       if (j_best == i) continue;
       const RigidTransform step = all[j_best] * all[i].Inverse();
       const RigidTransform predicted = step * all[j_best];

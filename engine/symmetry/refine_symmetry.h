@@ -31,6 +31,11 @@ struct RefinementStats {
   std::size_t added_by_lattice = 0;
 };
 
+// For each instance, the index of the instance nearest to it (by where each maps `reference`),
+// or the instance itself when there is no other. The step from instance i to its neighbour is
+// instances[neighbour[i]] * instances[i].Inverse().
+std::vector<std::size_t> NearestInstances(const std::vector<RigidTransform>& instances, const Eigen::Vector3d& reference);
+
 // Refines `symmetry` in place. Beyond the thesis, prediction also tries `lattice_steps`:
 // translations between neighbouring instances of symmetries found earlier (a facade's bay and
 // floor steps). A building repeats its grid across element types: the ground floor's windows,
