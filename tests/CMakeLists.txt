@@ -26,6 +26,9 @@ symscan_test(io_test
   engine/io/malformed_input_test.cpp
   engine/io/fuzz_regression_test.cpp
 )
+symscan_test(spatial_test
+  engine/spatial/kd_tree_test.cpp
+)
 symscan_test(preprocess_test
   engine/preprocess/estimate_sampling_test.cpp
   engine/preprocess/poisson_disc_subsample_test.cpp

@@ -1,6 +1,7 @@
 #include "engine/matching/iterative_closest_lines.h"
 
 #include <cmath>
+#include <limits>
 #include <memory>
 
 #include <Eigen/Cholesky>
@@ -15,6 +16,7 @@ Status IclOptions::Validate() const {
   if (!(max_normal_angle_deg > 0 && max_normal_angle_deg <= 180)) return InvalidArgumentError("IclOptions.max_normal_angle_deg must be in (0, 180]");
   if (curvature_tolerance && !(*curvature_tolerance > 0)) return InvalidArgumentError("IclOptions.curvature_tolerance must be > 0");
   if (max_iterations < 1) return InvalidArgumentError("IclOptions.max_iterations must be >= 1");
+  if (!(candidate_radius >= 0)) return InvalidArgumentError("IclOptions.candidate_radius must be >= 0");
   if (!(convergence > 0)) return InvalidArgumentError("IclOptions.convergence must be > 0");
   return Status::Ok();
 }
@@ -36,6 +38,7 @@ StatusOr<IclResult> AlignLines(const std::vector<LineSample>& source, const std:
   if (!source.empty()) centre /= static_cast<double>(source.size());
   double radius = 0;
   for (const LineSample& s : source) radius = std::max(radius, (s.position.cast<double>() - centre).norm());
+  const float search_radius = o.candidate_radius > 0 ? static_cast<float>(o.candidate_radius) : std::numeric_limits<float>::infinity();
   std::vector<Neighbor> nb;
   for (int it = 0; it < o.max_iterations; ++it) {
     Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
@@ -45,7 +48,7 @@ StatusOr<IclResult> AlignLines(const std::vector<LineSample>& source, const std:
     for (const LineSample& s : source) {
       const Eigen::Vector3d q = T.Apply(s.position.cast<double>());
       // A few nearest candidates: the closest by Euclidean distance may be a different line.
-      target_tree.Knn(q.cast<float>(), 4, nb);
+      target_tree.Knn(q.cast<float>(), 4, nb, search_radius);
       const Eigen::Vector3d ty = T.ApplyToVector(s.tangent.cast<double>());
       const Eigen::Vector3d ny = T.ApplyToVector(s.normal.cast<double>());
       double best = max_d;

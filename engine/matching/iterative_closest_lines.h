@@ -26,6 +26,10 @@ struct IclOptions {
   double max_normal_angle_deg = 60;    // surface-normal mismatch rejection; (0, 180]
   std::optional<double> curvature_tolerance = std::nullopt;  // |kappa_x - kappa_y| rejection (1/length); unset = off
   int max_iterations = 30;             // >= 1
+  // Candidate targets are a source sample's 4 nearest; with a radius > 0, only those within it
+  // (a sample far from every line stops searching early). Lines are sampled about every eps_feat,
+  // so max_distance + eps_feat loses no correspondence within max_distance. >= 0; 0 = unbounded.
+  double candidate_radius = 0;
   // Stop when an update moves no source sample by more than convergence x sigma (bounded by the
   // samples' bounding sphere: |w x c + t| + |w| r). > 0.
   double convergence = 1e-7;

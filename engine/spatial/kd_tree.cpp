@@ -1,5 +1,7 @@
 #include "engine/spatial/kd_tree.h"
 
+#include <cmath>
+
 #include <nanoflann.hpp>
 
 namespace symscan {
@@ -11,6 +13,35 @@ struct Adaptor {
   float kdtree_get_pt(std::size_t i, std::size_t d) const { return pts[i][static_cast<int>(d)]; }
   template <class Box>
   bool kdtree_get_bbox(Box&) const { return false; }
+};
+
+// nanoflann's KNNResultSet with the worst distance starting at r^2 instead of +inf: the search
+// only adds (and only descends towards) points closer than r.
+class BoundedKnnResultSet {
+ public:
+  using DistanceType = float;
+  using IndexType = std::uint32_t;
+  BoundedKnnResultSet(std::size_t capacity, float r2, std::uint32_t* idx, float* d2)
+      : idx_(idx), d2_(d2), capacity_(capacity) {
+    d2_[capacity_ - 1] = r2;
+  }
+  std::size_t size() const { return count_; }
+  bool full() const { return count_ == capacity_; }
+  bool addPoint(float dist, std::uint32_t index) {
+    std::size_t i = count_;
+    for (; i > 0 && d2_[i - 1] > dist; --i) {
+      if (i < capacity_) d2_[i] = d2_[i - 1], idx_[i] = idx_[i - 1];
+    }
+    if (i < capacity_) d2_[i] = dist, idx_[i] = index;
+    if (count_ < capacity_) ++count_;
+    return true;
+  }
+  float worstDist() const { return d2_[capacity_ - 1]; }
+
+ private:
+  std::uint32_t* idx_;
+  float* d2_;
+  std::size_t capacity_, count_ = 0;
 };
 
 using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Adaptor>, Adaptor, 3, std::uint32_t>;
@@ -30,7 +61,7 @@ KdTree::~KdTree() = default;
 
 std::size_t KdTree::size() const { return points_.size(); }
 
-void KdTree::Knn(const Eigen::Vector3f& q, std::size_t k, std::vector<Neighbor>& out) const {
+void KdTree::Knn(const Eigen::Vector3f& q, std::size_t k, std::vector<Neighbor>& out, float max_radius) const {
   k = std::min(k, points_.size());
   out.resize(k);
   if (k == 0) return;
@@ -38,10 +69,17 @@ void KdTree::Knn(const Eigen::Vector3f& q, std::size_t k, std::vector<Neighbor>&
   thread_local std::vector<float> d2;
   idx.resize(k);
   d2.resize(k);
-  nanoflann::KNNResultSet<float, std::uint32_t> rs(k);
-  rs.init(idx.data(), d2.data());
-  impl_->tree.findNeighbors(rs, q.data(), nanoflann::SearchParams());
-  const std::size_t found = rs.size();
+  std::size_t found = 0;
+  if (std::isfinite(max_radius)) {
+    BoundedKnnResultSet rs(k, max_radius * max_radius, idx.data(), d2.data());
+    impl_->tree.findNeighbors(rs, q.data(), nanoflann::SearchParams());
+    found = rs.size();
+  } else {
+    nanoflann::KNNResultSet<float, std::uint32_t> rs(k);
+    rs.init(idx.data(), d2.data());
+    impl_->tree.findNeighbors(rs, q.data(), nanoflann::SearchParams());
+    found = rs.size();
+  }
   out.resize(found);
   for (std::size_t i = 0; i < found; ++i) out[i] = {idx[i], d2[i]};
 }

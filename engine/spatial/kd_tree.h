@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <utility>
 #include <vector>
@@ -25,8 +26,11 @@ class KdTree {
   std::size_t size() const;
   const std::vector<Eigen::Vector3f>& points() const { return points_; }
 
-  // The k nearest points to q (including q itself if it is in the set), nearest first.
-  void Knn(const Eigen::Vector3f& q, std::size_t k, std::vector<Neighbor>& out) const;
+  // The k nearest points to q (including q itself if it is in the set), nearest first. With a
+  // finite `max_radius`, only points closer than it: fewer than k when there are not enough,
+  // and a query far from every point returns early instead of searching the whole tree.
+  void Knn(const Eigen::Vector3f& q, std::size_t k, std::vector<Neighbor>& out,
+           float max_radius = std::numeric_limits<float>::infinity()) const;
   // All points within `radius` of q; sorted by distance when `sorted`.
   void Radius(const Eigen::Vector3f& q, float radius, std::vector<Neighbor>& out, bool sorted = false) const;
 

@@ -26,6 +26,7 @@ Status InnerLoopOptions::Validate() const {
   if (!(duplicate_distance > 0)) return InvalidArgumentError("InnerLoopOptions.duplicate_distance must be > 0");
   if (!(descriptor_tolerance > 0)) return InvalidArgumentError("InnerLoopOptions.descriptor_tolerance must be > 0");
   if (icl_iterations < 1) return InvalidArgumentError("InnerLoopOptions.icl_iterations must be >= 1");
+  if (icl_max_samples != 0 && icl_max_samples < 6) return InvalidArgumentError("InnerLoopOptions.icl_max_samples must be 0 or >= 6");
   if (max_candidates_per_trial < 1) return InvalidArgumentError("InnerLoopOptions.max_candidates_per_trial must be >= 1");
   return Status::Ok();
 }
@@ -44,7 +45,7 @@ class MatchContext {
  public:
   MatchContext(const LineFeatures& f, const InnerLoopOptions& o)
       : f_(f), adj_storage_(GraphAdjacency(f.graph, f.lines.size())), adj_(adj_storage_), o_(o),
-        sigma_(o.icl_sigma_res * f.epsilon_res) {
+        sigma_(o.icl_sigma_res * f.epsilon_res), search_radius_(static_cast<float>(3 * sigma_ + f.epsilon_feat)) {
     positions_.reserve(f.lines.size());
     for (const auto& s : f.lines) positions_.push_back(s.position);
     tree_ = std::make_unique<KdTree>(positions_);
@@ -58,15 +59,19 @@ class MatchContext {
     m.base = bi;
     m.transform = AlignBases(f_.bases[b0], f_.bases[bi]);
     const IclOptions icl{.sigma = sigma_, .max_distance_sigmas = 3, .curvature_tolerance = kappa_tol_,
-                         .max_iterations = o_.icl_iterations};
+                         .max_iterations = o_.icl_iterations, .candidate_radius = search_radius_};
     // Thesis order: analytic alignment, ICL on the base lines, growth, ICL, growth, final ICL.
     if (auto r = AlignLines(BaseSegments(b0), f_.lines, *tree_, m.transform, icl); r.ok()) m.transform = r->transform;
     for (int round = 0; round < 2; ++round) {
       m.score = Grow(b0, m.transform, m.segments);
       if (m.segments.size() < 3) break;
+      // Matched segments are in index order (the features' spatial order): a stride spreads the
+      // subset over the whole match.
+      const std::size_t n = m.segments.size();
+      const std::size_t take = o_.icl_max_samples == 0 ? n : std::min(n, o_.icl_max_samples);
       std::vector<LineSample> src;
-      src.reserve(m.segments.size());
-      for (auto seg : m.segments) src.push_back(f_.lines[seg]);
+      src.reserve(take);
+      for (std::size_t k = 0; k < take; ++k) src.push_back(f_.lines[m.segments[k * n / take]]);
       if (auto r = AlignLines(src, f_.lines, *tree_, m.transform, icl); r.ok()) m.transform = r->transform;
     }
     return m;
@@ -131,7 +136,7 @@ class MatchContext {
       const Eigen::Vector3d q = T.Apply(ls.position.cast<double>());
       const Eigen::Vector3d tq = T.ApplyToVector(ls.tangent.cast<double>());
       const Eigen::Vector3d nq = T.ApplyToVector(ls.normal.cast<double>());
-      tree_->Knn(q.cast<float>(), 4, nb);
+      tree_->Knn(q.cast<float>(), 4, nb, search_radius_);
       double best = 3 * sigma_;
       bool found = false;
       for (const auto& [j, d2] : nb) {
@@ -162,6 +167,7 @@ class MatchContext {
   const std::vector<std::vector<std::uint32_t>>& adj_;
   const InnerLoopOptions& o_;
   double sigma_;
+  float search_radius_;  // candidate targets: the 4 nearest within 3 sigma + eps_feat (see IclOptions)
   double cos_t_ = 0, cos_n_ = 0, kappa_tol_ = 0;
   std::vector<Eigen::Vector3f> positions_;
   std::unique_ptr<KdTree> tree_;

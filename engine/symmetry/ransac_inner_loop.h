@@ -42,6 +42,11 @@ struct InnerLoopOptions {
   double duplicate_distance = 0.5;   // in eps_feat (thesis 4.3.3); > 0
   double descriptor_tolerance = 0.1; // in 1/eps_feat (thesis 4.3.1); > 0
   int icl_iterations = 10;           // per ICL call in the inner loop; >= 1
+  // Beyond the thesis: the ICL passes after each growth align an evenly strided subset of at most
+  // this many matched segments (a grown match holds up to max_growth_segments; a rigid transform
+  // needs few well-spread line samples, and ICL's cost is iterations x samples x a k-d query).
+  // >= 6; 0 = all matched segments.
+  std::size_t icl_max_samples = 64;
   std::size_t max_candidates_per_trial = 400;  // cap on B1..Bn (descriptor matches) per trial
   std::uint64_t seed = 1;
   Status Validate() const;

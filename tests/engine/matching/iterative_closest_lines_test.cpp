@@ -70,6 +70,11 @@ TEST(IterativeClosestLinesTest, AlignsTwoIndependentScansWithinThesisAccuracy) {
   EXPECT_LT(err, 0.006) << "max error " << 100 * err << " % of the longest side";
   EXPECT_GT(r->correspondences, b.size() / 2);
   EXPECT_FALSE(r->transform.is_reflection());
+  // Candidates bounded to max_distance + eps_feat (0.05 here; the inner loop's rule): same accuracy.
+  auto bounded = solver.Align(moved, RigidTransform(), {.sigma = 0.01, .max_distance_sigmas = 8, .candidate_radius = 0.08 + 0.05});
+  ASSERT_TRUE(bounded.ok()) << bounded.status().ToString();
+  EXPECT_LT(RelativeMaxError(bounded->transform * truth, RigidTransform(), lo, hi), 0.006);
+  EXPECT_EQ(solver.Align(moved, RigidTransform(), {.sigma = 0.01, .candidate_radius = -1}).status().code(), StatusCode::kInvalidArgument);
 }
 
 TEST(IterativeClosestLinesTest, RefinesAReflectionAndKeepsIt) {

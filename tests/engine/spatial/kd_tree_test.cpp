@@ -1,0 +1,63 @@
+#include "engine/spatial/kd_tree.h"
+
+#include <algorithm>
+#include <random>
+
+#include <gtest/gtest.h>
+
+namespace symscan {
+namespace {
+
+std::vector<Eigen::Vector3f> RandomPoints(std::size_t n, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> u(0, 1);
+  std::vector<Eigen::Vector3f> p(n);
+  for (auto& x : p) x = {u(rng), u(rng), u(rng)};
+  return p;
+}
+
+// Brute force: the k nearest within r (r = inf: the k nearest).
+std::vector<Neighbor> BruteKnn(const std::vector<Eigen::Vector3f>& p, const Eigen::Vector3f& q, std::size_t k, float r) {
+  std::vector<Neighbor> all;
+  for (std::uint32_t i = 0; i < p.size(); ++i) {
+    const float d2 = (p[i] - q).squaredNorm();
+    if (d2 < r * r) all.emplace_back(i, d2);
+  }
+  std::sort(all.begin(), all.end(), [](const Neighbor& a, const Neighbor& b) { return a.second < b.second; });
+  if (all.size() > k) all.resize(k);
+  return all;
+}
+
+TEST(KdTreeTest, KnnMatchesBruteForceWithAndWithoutARadius) {
+  const auto pts = RandomPoints(5000, 1);
+  const KdTree tree(pts);
+  const auto queries = RandomPoints(200, 2);
+  std::vector<Neighbor> nb;
+  std::size_t partial = 0;
+  for (const auto& q : queries) {
+    for (float r : {std::numeric_limits<float>::infinity(), 0.05f, 0.02f}) {
+      tree.Knn(q, 4, nb, r);
+      const auto truth = BruteKnn(pts, q, 4, r);
+      ASSERT_EQ(nb.size(), truth.size()) << "radius " << r;
+      for (std::size_t i = 0; i < nb.size(); ++i) {
+        EXPECT_FLOAT_EQ(nb[i].second, truth[i].second);
+        EXPECT_LT(nb[i].second, r * r);
+      }
+      partial += nb.size() < 4 ? 1 : 0;
+    }
+  }
+  EXPECT_GT(partial, 0u);  // some bounded queries found fewer than k: the bound is exercised
+}
+
+TEST(KdTreeTest, BoundedKnnFarFromEveryPointFindsNothing) {
+  const auto pts = RandomPoints(1000, 3);
+  const KdTree tree(pts);
+  std::vector<Neighbor> nb;
+  tree.Knn({5, 5, 5}, 4, nb, 1.0f);
+  EXPECT_TRUE(nb.empty());
+  tree.Knn({5, 5, 5}, 4, nb);
+  EXPECT_EQ(nb.size(), 4u);
+}
+
+}  // namespace
+}  // namespace symscan
