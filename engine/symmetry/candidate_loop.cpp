@@ -18,6 +18,12 @@ Status CandidateLoopOptions::Validate() const {
   return Status::Ok();
 }
 
+bool RanksAbove(const ValidatedSymmetry& a, const ValidatedSymmetry& b, std::size_t min_points) {
+  const bool a_covers = CoveredPoints(a) >= min_points, b_covers = CoveredPoints(b) >= min_points;
+  if (a_covers != b_covers) return a_covers;
+  return a.score > b.score;
+}
+
 StatusOr<ValidatedSymmetry> ValidateDroppingWeakInstances(const ValidationIndex& index, const std::vector<std::int32_t>& claimed,
                                                           const Eigen::Vector3d& reference, const std::vector<RigidTransform>& transforms,
                                                           double epsilon_res, const ValidationOptions& validation, double fraction,
@@ -138,7 +144,7 @@ StatusOr<CandidateLoopResult> RunCandidateLoop(const ValidationIndex& index, con
       result.failed_bases.push_back(lines[c].base0);
       continue;
     }
-    if (!result.best || cand->validated.score > result.best->validated.score) result.best = *cand;
+    if (!result.best || RanksAbove(cand->validated, result.best->validated, options.min_points)) result.best = *cand;
     result.all.push_back(std::move(cand).value());
   }
   // Only the winner is pruned (one more validation per round, not one per candidate).

@@ -26,6 +26,12 @@ struct CandidateLoopOptions {
   // urshape at the sill). [0, 1]; 1 = off.
   double max_block_fraction = 0.3;
   double min_growth_gain = 1.25;  // >= 1
+  // Beyond the thesis: a candidate whose instances together cover fewer points than this only
+  // wins the round when no candidate covers that many. The thesis' score (urshape voxels x
+  // instances^2) otherwise lets a one-voxel urshape repeated on 2,000 window corners of a city
+  // block beat every window, and the round is lost (the detection drops symmetries below its
+  // min_points after refinement). DetectSymmetries sets it to its min_points. 0 = off.
+  std::size_t min_points = 0;
   Status Validate() const;
 };
 
@@ -35,6 +41,11 @@ struct SymmetryCandidate {
   Eigen::Vector3d reference = Eigen::Vector3d::Zero();  // urshape growth seed (B0's corner)
   ValidatedSymmetry validated;
 };
+
+// The candidate loop's order (thesis 4.5.1, with CandidateLoopOptions::min_points): whether `a`
+// wins over `b`. A candidate covering min_points beats one that does not; otherwise the higher
+// score (urshape voxels x instances^2) wins, and a tie keeps `b` (the earlier candidate).
+bool RanksAbove(const ValidatedSymmetry& a, const ValidatedSymmetry& b, std::size_t min_points);
 
 // ValidateSymmetry, then once more without the instances that claim fewer than `fraction` of
 // the urshape's points (when any do and some remain).

@@ -69,13 +69,6 @@ void CollectLatticeSteps(const ValidatedSymmetry& v, const Eigen::Vector3d& refe
   }
 }
 
-// Points a validated symmetry claims over all its instances.
-std::size_t Covered(const ValidatedSymmetry& v) {
-  std::size_t n = 0;
-  for (auto c : v.instance_points) n += c;
-  return n;
-}
-
 }  // namespace
 
 StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTree& tree, const LineFeatures& features,
@@ -87,6 +80,8 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   std::vector<char> usable(features.bases.size(), 1);
   InnerLoopOptions inner = options.inner;  // the matcher keeps a reference
   inner.seed = options.seed;
+  CandidateLoopOptions candidates = options.candidates;
+  candidates.min_points = options.min_points;
   const LineMatcher matcher(features, inner);
   SYMSCAN_ASSIGN_OR_RETURN(const auto index, BuildValidationIndex(cloud, tree, options.validation, features.epsilon_res, options.seed + 17));
   const Bounds b = ComputeBounds(cloud.positions);
@@ -125,7 +120,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     if (std::count(usable.begin(), usable.end(), 1) < 2) break;
     const std::uint64_t seed = options.seed * 7919ull + static_cast<std::uint64_t>(round);
     SYMSCAN_ASSIGN_OR_RETURN(auto loop, RunCandidateLoop(*index, out.point_symmetry, matcher, usable, options.validation,
-                                                         options.candidates, seed, progress));
+                                                         candidates, seed, progress));
     out.inner_loop_s += loop.inner_loop_s;
     out.validation_s += loop.validation_s;
     for (std::uint32_t b : loop.failed_bases) usable[b] = 0;
@@ -143,7 +138,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
                                                         top_steps()));
     const double refine_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_refine).count();
     out.refinement_s += refine_s;
-    const std::size_t covered = Covered(best.validated);
+    const std::size_t covered = CoveredPoints(best.validated);
     const bool global = best.validated.instances.size() <= 2 && options.max_global_fraction < 1 &&
                         static_cast<double>(covered) > options.max_global_fraction * static_cast<double>(cloud.size());
     const int id = covered >= options.min_points && !global ? static_cast<int>(out.symmetries.size()) : -1;
@@ -187,7 +182,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
                                                               options.lattice, options.seed * 7919ull + 104729ull + static_cast<std::uint64_t>(round),
                                                               progress));
     out.validation_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const std::size_t covered = found ? Covered(found->validated) : 0;
+    const std::size_t covered = found ? CoveredPoints(found->validated) : 0;
     spdlog::debug("detect: lattice search {}: {} instances covering {} points{}", round, found ? found->validated.instances.size() : 0,
                   covered, covered >= options.min_points ? " (kept)" : " (below min_points)");
     if (covered < options.min_points) {
@@ -206,7 +201,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     std::vector<RigidTransform> transforms(g.validated.instances.begin() + 1, g.validated.instances.end());
     SYMSCAN_ASSIGN_OR_RETURN(g.validated, ValidateSymmetry(*index, out.point_symmetry, g.reference, transforms,
                                                            features.epsilon_res, options.validation, progress));
-    const std::size_t covered = Covered(g.validated);
+    const std::size_t covered = CoveredPoints(g.validated);
     if (covered < options.min_points) continue;
     const int id = static_cast<int>(out.symmetries.size());
     spdlog::debug("detect: a deferred 2-instance symmetry covers {} unclaimed points: kept as symmetry {}", covered, id);

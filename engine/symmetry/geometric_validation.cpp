@@ -437,4 +437,10 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
   return out;
 }
 
+std::size_t CoveredPoints(const ValidatedSymmetry& v) {
+  std::size_t n = 0;
+  for (auto c : v.instance_points) n += c;
+  return n;
+}
+
 }  // namespace symscan

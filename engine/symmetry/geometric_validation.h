@@ -101,6 +101,9 @@ struct ValidatedSymmetry {
   double score = 0;                            // urshape_voxels x instances^2 (thesis 4.5.1)
 };
 
+// Points a validated symmetry claims over all its instances.
+std::size_t CoveredPoints(const ValidatedSymmetry& v);
+
 // The scan as validation queries it: the full-resolution k-d tree (holes, point assignment)
 // and, beyond the thesis, a subset for the plane fits (ValidationOptions::fit_spacing_res,
 // fit_fraction), which need tens of points where a comparison sphere of r_comp = 17 eps_res

@@ -155,7 +155,11 @@ StatusOr<RefinementStats> RefineSymmetry(const ValidationIndex& index,
   SYMSCAN_ASSIGN_OR_RETURN(auto revalidated, ValidateDroppingWeakInstances(index, claimed, symmetry.reference, transforms,
                                                                            features.epsilon_res, validation,
                                                                            options.min_instance_fraction, progress));
-  if (revalidated.score > symmetry.validated.score) symmetry.validated = std::move(revalidated);
+  // Beyond the thesis' score test: the extension must also cover more points. Otherwise, with
+  // instances^2 in the score, a thousand added instances that shrink the urshape to a voxel
+  // (more instances, more disagreement) would replace the symmetry found.
+  if (revalidated.score > symmetry.validated.score && CoveredPoints(revalidated) >= CoveredPoints(symmetry.validated))
+    symmetry.validated = std::move(revalidated);
   return stats;
 }
 

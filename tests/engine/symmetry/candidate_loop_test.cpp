@@ -73,6 +73,29 @@ TEST(PruneBlockingInstancesTest, BlockingInstancesAreDroppedWhenTheRestGrowFurth
   }
 }
 
+// The round's winner: a one-voxel urshape on 2,000 window corners (score 1 x 2001^2) against a
+// window on 40 windows (300 voxels x 41^2, 200 points each). By the thesis' score alone the
+// corners win; they cover 700 points, below a min_points of 1,000, so the windows do.
+TEST(CandidateRankTest, CandidatesCoveringMinPointsWinOverHigherScores) {
+  ValidatedSymmetry corners, windows;
+  corners.urshape_voxels = 1;
+  corners.instance_points.assign(2001, 0);
+  for (std::size_t i = 0; i < 700; ++i) corners.instance_points[i] = 1;
+  corners.score = 1.0 * 2001 * 2001;
+  windows.urshape_voxels = 300;
+  windows.instance_points.assign(41, 200);
+  windows.score = 300.0 * 41 * 41;
+  ASSERT_EQ(CoveredPoints(corners), 700u);
+  ASSERT_EQ(CoveredPoints(windows), 8200u);
+  EXPECT_TRUE(RanksAbove(corners, windows, 0));  // min_points off: the thesis' order
+  EXPECT_FALSE(RanksAbove(windows, corners, 0));
+  EXPECT_TRUE(RanksAbove(windows, corners, 1000));
+  EXPECT_FALSE(RanksAbove(corners, windows, 1000));
+  // Neither covers min_points: the score decides again; ties keep the earlier candidate.
+  EXPECT_TRUE(RanksAbove(corners, windows, 100000));
+  EXPECT_FALSE(RanksAbove(windows, windows, 1000));
+}
+
 TEST(CandidateLoopOptionsTest, BadOptionsAreRefused) {
   CandidateLoopOptions o;
   o.max_block_fraction = 1.5;
