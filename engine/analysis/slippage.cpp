@@ -16,7 +16,11 @@ class HessianBuilder {
     Eigen::Matrix<double, 6, 1> row;
     row.head<3>() = x.cross(n);
     row.tail<3>() = n;
-    m_.noalias() += w * row * row.transpose();
+    // Lower triangle only (the eigen solver reads no more): half the work, the same sums.
+    for (int a = 0; a < 6; ++a) {
+      const double wa = w * row(a);
+      for (int b = 0; b <= a; ++b) m_(a, b) += wa * row(b);
+    }
     weight_ += w;
     ++count_;
   }

@@ -24,7 +24,12 @@ LocalQuadric FitLocalQuadric(const std::vector<Eigen::Vector3f>& points, const s
     const double x = q.dot(u) * inv_s, y = q.dot(v) * inv_s, h = q.dot(n) * inv_s;
     Eigen::Matrix<double, 6, 1> row;
     row << x * x, x * y, y * y, x, y, 1.0;
-    ata.noalias() += w * row * row.transpose();
+    // Lower triangle only (LDLT reads no more): half the work of the full outer product, and
+    // the same sums as (w * row) * row^T there.
+    for (int a = 0; a < 6; ++a) {
+      const double wa = w * row(a);
+      for (int b = 0; b <= a; ++b) ata(a, b) += wa * row(b);
+    }
     atb.noalias() += w * h * row;
     out.total_weight += w;
   }

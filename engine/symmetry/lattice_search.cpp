@@ -41,18 +41,20 @@ StatusOr<std::optional<SymmetryCandidate>> FindLatticeCandidate(const Validation
     if (!known) dirs.push_back(t);
   }
   if (dirs.empty() || index.cloud.size() == 0) return std::optional<SymmetryCandidate>{};
-  // Seeds: feature-line samples on unclaimed geometry.
-  std::vector<std::uint32_t> free_lines;
+  // Seeds: feature-line samples on unclaimed geometry, the first `seeds` of a seeded shuffle
+  // (only those are looked up: a city block has a million line samples).
+  std::vector<std::uint32_t> order(features.lines.size()), free_lines;
+  for (std::uint32_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ull + 0x51ED);
+  std::shuffle(order.begin(), order.end(), rng);
   std::vector<Neighbor> nb;
-  for (std::uint32_t i = 0; i < features.lines.size(); ++i) {
+  for (std::uint32_t i : order) {
+    if (free_lines.size() >= static_cast<std::size_t>(options.seeds)) break;
     index.tree.Knn(features.lines[i].position, 1, nb);
     if (nb.empty() || (!claimed.empty() && claimed[nb[0].first] >= 0)) continue;
     free_lines.push_back(i);
   }
   if (free_lines.empty()) return std::optional<SymmetryCandidate>{};
-  std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ull + 0x51ED);
-  std::shuffle(free_lines.begin(), free_lines.end(), rng);
-  free_lines.resize(std::min<std::size_t>(free_lines.size(), static_cast<std::size_t>(options.seeds)));
   const Bounds b = ComputeBounds(index.cloud.positions);
   const Eigen::Vector3d lo = b.min.cast<double>() - Eigen::Vector3d::Constant(tolerance);
   const Eigen::Vector3d hi = b.max.cast<double>() + Eigen::Vector3d::Constant(tolerance);
