@@ -39,6 +39,11 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["min_segment_weight"] = o.symmetry.inner.min_segment_weight;
   p["max_growth"] = o.symmetry.inner.max_growth;
   p["max_growth_segments"] = o.symmetry.inner.max_growth_segments;
+  p["max_candidates_per_trial"] = o.symmetry.inner.max_candidates_per_trial;
+  p["icl_iterations"] = o.symmetry.inner.icl_iterations;
+  p["icl_max_samples"] = o.symmetry.inner.icl_max_samples;
+  // Line queries consider the 4 nearest samples within 3 sigma + eps_feat (IclOptions::candidate_radius).
+  p["line_candidate_radius"] = 3 * o.symmetry.inner.icl_sigma_res * f.epsilon_res.value + f.epsilon_feat;
   p["voxel_size"] = o.symmetry.validation.voxel_size_res * f.epsilon_res.value;
   p["max_normal_angle_deg"] = o.symmetry.validation.max_normal_angle_deg;
   p["max_outlier_fraction"] = o.symmetry.validation.max_outlier_fraction;

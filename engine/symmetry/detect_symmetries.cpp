@@ -48,7 +48,7 @@ void AddRelations(const SymmetryCandidate& c, int symmetry, const Eigen::Vector3
 constexpr std::size_t kLatticeSteps = 6;  // most common steps handed to refinement
 
 // Translations between neighbouring instances (each instance and its nearest), merged within
-// `tolerance` at `reference` and counted, into `steps`.
+// `tolerance` at `reference` into their mean and counted, into `steps`.
 void CollectLatticeSteps(const ValidatedSymmetry& v, const Eigen::Vector3d& reference, double tolerance,
                          std::vector<std::pair<RigidTransform, int>>& steps) {
   const auto& t = v.instances;
@@ -61,6 +61,9 @@ void CollectLatticeSteps(const ValidatedSymmetry& v, const Eigen::Vector3d& refe
     bool merged = false;
     for (auto& [s, n] : steps) {
       if ((s.translation() - step.translation()).norm() > tolerance) continue;
+      // The running mean: lattice search multiplies a step by up to max_multiple, so a 2 cm
+      // error of one pair's step would put the 5th instance 10 cm off.
+      s = RigidTransform::Translation((s.translation() * n + step.translation()) / (n + 1.0));
       ++n;
       merged = true;
       break;

@@ -25,8 +25,8 @@ namespace symscan {
 struct LatticeSearchOptions {
   // Searches after the outer loop (DetectSymmetries; max_failed_rounds in a row that find
   // nothing covering min_points end them); 0 = off; >= 0.
-  int rounds = 8;
-  int seeds = 16;            // unclaimed feature-line samples tried per search; >= 1
+  int rounds = 24;
+  int seeds = 8;             // unclaimed feature-line samples tried per search; >= 1
   std::size_t steps = 2;     // most common steps tried per seed; >= 1
   int max_multiple = 16;     // largest k in k x step; >= 1
   double min_instance_fraction = 0.25;  // as in the candidate loop; [0, 1)

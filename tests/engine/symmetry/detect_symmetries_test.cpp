@@ -222,10 +222,10 @@ TEST(DetectSymmetriesFacadeTest, WindowsAreFoundAsTranslatedInstances) {
   std::printf("facade: %zu symmetries, %zu instances (%zu reflections), recall %.4f, precision %.4f; %zu of %zu proper "
               "instances translate by the generator's offset (< 5 cm)\n", d.symmetries.size(), instances, reflections, recall,
               precision, exact, checked);
-  // Regression guards well below the targets (measured: recall 0.36, precision 0.75 --
-  // instances spanning two neighbouring elements count against precision -- and 9 of 13).
-  EXPECT_GE(precision, 0.7);
-  EXPECT_GE(recall, 0.25);
+  // Regression guards below the targets (measured: recall 0.81, precision 0.97 --
+  // instances spanning two neighbouring elements count against precision -- and 15 of 19).
+  EXPECT_GE(precision, 0.9);
+  EXPECT_GE(recall, 0.6);
   ASSERT_GE(checked, 4u);
   EXPECT_GE(static_cast<double>(exact) / checked, 0.6);
 }
