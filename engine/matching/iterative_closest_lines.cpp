@@ -65,15 +65,24 @@ StatusOr<IclResult> AlignLines(const std::vector<LineSample>& source, const std:
       }
       if (match == nullptr) continue;
       const Eigen::Vector3d t = match->tangent.cast<double>();
-      const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - t * t.transpose();
       const Eigen::Vector3d r = match->position.cast<double>() - q;
       const double w = std::exp(-best * best * inv2s2);
-      // Model: q' = q + w x q + dt  =>  J = [ -[q]x , I ].
-      Eigen::Matrix<double, 3, 6> J;
-      J.leftCols<3>() << 0, q.z(), -q.y(), -q.z(), 0, q.x(), q.y(), -q.x(), 0;
-      J.rightCols<3>().setIdentity();
-      A.noalias() += w * J.transpose() * P * J;
-      b.noalias() += w * J.transpose() * P * r;
+      // Model: q' = q + w x q + dt  =>  J = [ -[q]x , I ], and with P = I - t t^T the normal
+      // equations gain w J^T P J and w J^T P r. In closed form (J^T v = [q x v; v]):
+      // J^T P J = J^T J - u u^T with u = J^T t = [q x t; t], and
+      // J^T J = [ |q|^2 I - q q^T, [q]x ; -[q]x, I ]. Lower triangle only (LDLT reads no more).
+      const Eigen::Vector3d pr = r - t * t.dot(r);
+      Eigen::Matrix<double, 6, 1> u;
+      u << q.cross(t), t;
+      Eigen::Matrix<double, 6, 6> jtj;
+      const double qq = q.squaredNorm();
+      jtj.topLeftCorner<3, 3>() = qq * Eigen::Matrix3d::Identity() - q * q.transpose();
+      jtj.bottomLeftCorner<3, 3>() << 0, q.z(), -q.y(), -q.z(), 0, q.x(), q.y(), -q.x(), 0;
+      jtj.bottomRightCorner<3, 3>().setIdentity();
+      for (int i = 0; i < 6; ++i)
+        for (int j = 0; j <= i; ++j) A(i, j) += w * (jtj(i, j) - u(i) * u(j));
+      b.head<3>() += w * q.cross(pr);
+      b.tail<3>() += w * pr;
       score += w;
       sq += best * best;
       ++count;
