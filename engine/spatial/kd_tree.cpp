@@ -1,7 +1,5 @@
 #include "engine/spatial/kd_tree.h"
 
-#include <cmath>
-
 #include <nanoflann.hpp>
 
 namespace symscan {
@@ -15,8 +13,8 @@ struct Adaptor {
   bool kdtree_get_bbox(Box&) const { return false; }
 };
 
-// nanoflann's KNNResultSet with the worst distance starting at r^2 instead of +inf: the search
-// only adds (and only descends towards) points closer than r.
+// nanoflann's KNNResultSet with the worst distance starting at r^2 (nanoflann's starts at the
+// largest float): the search only adds, and only descends towards, points closer than r.
 class BoundedKnnResultSet {
  public:
   using DistanceType = float;
@@ -69,17 +67,10 @@ void KdTree::Knn(const Eigen::Vector3f& q, std::size_t k, std::vector<Neighbor>&
   thread_local std::vector<float> d2;
   idx.resize(k);
   d2.resize(k);
-  std::size_t found = 0;
-  if (std::isfinite(max_radius)) {
-    BoundedKnnResultSet rs(k, max_radius * max_radius, idx.data(), d2.data());
-    impl_->tree.findNeighbors(rs, q.data(), nanoflann::SearchParams());
-    found = rs.size();
-  } else {
-    nanoflann::KNNResultSet<float, std::uint32_t> rs(k);
-    rs.init(idx.data(), d2.data());
-    impl_->tree.findNeighbors(rs, q.data(), nanoflann::SearchParams());
-    found = rs.size();
-  }
+  // An infinite radius is the plain k nearest (every distance is below +inf).
+  BoundedKnnResultSet rs(k, max_radius * max_radius, idx.data(), d2.data());
+  impl_->tree.findNeighbors(rs, q.data(), nanoflann::SearchParams());
+  const std::size_t found = rs.size();
   out.resize(found);
   for (std::size_t i = 0; i < found; ++i) out[i] = {idx[i], d2[i]};
 }
