@@ -50,6 +50,10 @@ std::vector<std::size_t> NearestInstances(const std::vector<RigidTransform>& ins
   return nearest;
 }
 
+bool KeepsExtension(const ValidatedSymmetry& current, const ValidatedSymmetry& extended) {
+  return extended.score > current.score && CoveredPoints(extended) >= CoveredPoints(current);
+}
+
 StatusOr<RefinementStats> RefineSymmetry(const ValidationIndex& index,
                                          const std::vector<std::int32_t>& claimed, const LineFeatures& features,
                                          const LineMatcher& matcher, const std::vector<char>& usable_bases,
@@ -155,11 +159,7 @@ StatusOr<RefinementStats> RefineSymmetry(const ValidationIndex& index,
   SYMSCAN_ASSIGN_OR_RETURN(auto revalidated, ValidateDroppingWeakInstances(index, claimed, symmetry.reference, transforms,
                                                                            features.epsilon_res, validation,
                                                                            options.min_instance_fraction, progress));
-  // Beyond the thesis' score test: the extension must also cover more points. Otherwise, with
-  // instances^2 in the score, a thousand added instances that shrink the urshape to a voxel
-  // (more instances, more disagreement) would replace the symmetry found.
-  if (revalidated.score > symmetry.validated.score && CoveredPoints(revalidated) >= CoveredPoints(symmetry.validated))
-    symmetry.validated = std::move(revalidated);
+  if (KeepsExtension(symmetry.validated, revalidated)) symmetry.validated = std::move(revalidated);
   return stats;
 }
 

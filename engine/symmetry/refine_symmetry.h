@@ -36,6 +36,12 @@ struct RefinementStats {
 // instances[neighbour[i]] * instances[i].Inverse().
 std::vector<std::size_t> NearestInstances(const std::vector<RigidTransform>& instances, const Eigen::Vector3d& reference);
 
+// Whether refinement replaces `current` by `extended` (the symmetry validated again with the
+// instances refinement added): the thesis' score (voxels x instances^2) must rise and, beyond
+// the thesis, the points covered over all instances too. With instances^2 in the score, a
+// thousand added instances that shrink the urshape to a voxel would otherwise win.
+bool KeepsExtension(const ValidatedSymmetry& current, const ValidatedSymmetry& extended);
+
 // Refines `symmetry` in place. Beyond the thesis, prediction also tries `lattice_steps`:
 // translations between neighbouring instances of symmetries found earlier (a facade's bay and
 // floor steps). A building repeats its grid across element types: the ground floor's windows,
