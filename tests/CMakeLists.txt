@@ -33,6 +33,7 @@ symscan_test(preprocess_test
   engine/preprocess/estimate_sampling_test.cpp
   engine/preprocess/poisson_disc_subsample_test.cpp
   engine/preprocess/estimate_normals_test.cpp
+  engine/preprocess/orient_normals_test.cpp
   engine/preprocess/mean_curvature_test.cpp
   engine/preprocess/sample_mesh_test.cpp
 )

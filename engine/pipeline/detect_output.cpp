@@ -53,6 +53,7 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["lattice_rounds"] = o.symmetry.lattice.rounds;
   p["lattice_seeds"] = o.symmetry.lattice.seeds;
   p["lattice_steps"] = o.symmetry.lattice.steps;
+  p["max_relation_predictions"] = o.symmetry.refinement.max_relation_predictions;
   p["max_hole_fraction"] = o.symmetry.validation.max_hole_fraction;
   p["max_flat_steps"] = o.symmetry.validation.max_flat_steps;
   p["flat_radius_comp"] = o.symmetry.validation.flat_radius_comp;
@@ -83,6 +84,8 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
     js["instances"] = std::move(inst);
     js["refinement"]["added_by_bases"] = d.refinement.added_by_bases;
     js["refinement"]["added_by_prediction"] = d.refinement.added_by_prediction;
+    js["refinement"]["added_by_lattice_steps"] = d.refinement.added_by_lattice;
+    js["refinement"]["added_by_relations"] = d.refinement.added_by_relations;
     syms.push_back(std::move(js));
   }
   j["symmetries"] = std::move(syms);

@@ -3,6 +3,13 @@
 // (Hoppe et al. 1992): a maximum-spanning-tree walk preferring nearly parallel neighbours,
 // seeded in each connected component at its highest point with the normal pointing up
 // (+z), which is right for scans of buildings and objects standing on the ground.
+//
+// Beyond Hoppe et al.: the walk runs in parallel on blocks of consecutive points (a spatially
+// sorted cloud makes them compact), each block's components ("pieces") oriented on their own.
+// The pieces are then joined by the same walk on a graph of pieces, whose edge between two
+// pieces sums the signed normal agreement of every k-NN edge between them: the sign of the sum
+// decides a flip, and the strongest sums are followed first. Blocks depend on the point count
+// only, so the result is the same for every thread count.
 #pragma once
 
 #include <optional>
@@ -21,6 +28,7 @@ struct NormalOrientationOptions {
   // Scanner position in the cloud's relative frame; overrides propagation when set.
   std::optional<Eigen::Vector3d> scanner_position;
   int k_neighbors = 8;  // propagation graph degree; [2, 64]
+  std::size_t block_points = 65536;  // points per parallel block; >= 16
   Status Validate() const;
 };
 

@@ -111,6 +111,21 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   };
   std::vector<SymmetryCandidate> deferred;  // global symmetries, revisited after the search
   std::vector<std::pair<RigidTransform, int>> lattice;  // steps of the kept symmetries, counted
+  // Maps between instances of the kept symmetries, for refinement's prediction; most seen first.
+  constexpr std::size_t kRelationNeighbours = 8;
+  std::vector<std::pair<RigidTransform, int>> instance_relations;
+  auto collect_relations = [&](const SymmetryCandidate& c) {
+    RelationsBetweenInstances(c.validated.instances, c.reference, centre, options.validation.voxel_size_res * features.epsilon_res,
+                              kRelationNeighbours, instance_relations);
+    std::stable_sort(instance_relations.begin(), instance_relations.end(),
+                     [](const auto& a, const auto& b) { return a.second > b.second; });
+  };
+  auto relations_for_refinement = [&] {
+    std::vector<RigidTransform> r;
+    r.reserve(instance_relations.size());
+    for (const auto& [t, n] : instance_relations) r.push_back(t);
+    return r;
+  };
   auto top_steps = [&] {
     auto sorted = lattice;
     std::stable_sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
@@ -138,7 +153,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     const auto t_refine = std::chrono::steady_clock::now();
     SYMSCAN_ASSIGN_OR_RETURN(auto stats, RefineSymmetry(*index, out.point_symmetry, features, matcher, usable, options.inner,
                                                         options.validation, options.refinement, seed, best, progress,
-                                                        top_steps()));
+                                                        top_steps(), relations_for_refinement()));
     const double refine_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_refine).count();
     out.refinement_s += refine_s;
     const std::size_t covered = CoveredPoints(best.validated);
@@ -153,7 +168,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
                   "({} filled), {} added by refinement; inner loops {:.2f} s, validation {:.2f} s, refinement {:.2f} s",
                   round, loop.all.size(), best.validated.instances.size(), covered,
                   id >= 0 ? "kept" : (global ? "deferred as global" : "below min_points"), best.validated.urshape_voxels, best.validated.filled_voxels,
-                  stats.added_by_bases + stats.added_by_prediction + stats.added_by_lattice, loop.inner_loop_s, loop.validation_s, refine_s);
+                  stats.added_by_bases + stats.added_by_prediction + stats.added_by_lattice + stats.added_by_relations, loop.inner_loop_s, loop.validation_s, refine_s);
     for (const auto& c : loop.all) AddRelations(c, -1, centre, 2 * features.epsilon_feat, out.relations);
     AddRelations(best, id, centre, 2 * features.epsilon_feat, out.relations);
     if (id < 0) {
@@ -167,6 +182,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     failed_rounds = 0;
     keep(best, stats, id);
     CollectLatticeSteps(best.validated, best.reference, options.validation.voxel_size_res * features.epsilon_res, lattice);
+    collect_relations(best);
     // Bases on claimed geometry are visited.
     std::vector<Neighbor> nb;
     for (std::size_t i = 0; i < features.bases.size(); ++i) {
@@ -198,6 +214,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     AddRelations(*found, id, centre, 2 * features.epsilon_feat, out.relations);
     keep(*found, RefinementStats{}, id);
     CollectLatticeSteps(found->validated, found->reference, options.validation.voxel_size_res * features.epsilon_res, lattice);
+    collect_relations(*found);
   }
   // Deferred global symmetries, on what the decomposition left unclaimed.
   for (SymmetryCandidate& g : deferred) {

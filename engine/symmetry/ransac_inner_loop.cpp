@@ -27,6 +27,7 @@ Status InnerLoopOptions::Validate() const {
   if (!(descriptor_tolerance > 0)) return InvalidArgumentError("InnerLoopOptions.descriptor_tolerance must be > 0");
   if (icl_iterations < 1) return InvalidArgumentError("InnerLoopOptions.icl_iterations must be >= 1");
   if (icl_max_samples != 0 && icl_max_samples < 6) return InvalidArgumentError("InnerLoopOptions.icl_max_samples must be 0 or >= 6");
+  if (icl_base_samples != 0 && icl_base_samples < 6) return InvalidArgumentError("InnerLoopOptions.icl_base_samples must be 0 or >= 6");
   if (max_candidates_per_trial < 1) return InvalidArgumentError("InnerLoopOptions.max_candidates_per_trial must be >= 1");
   return Status::Ok();
 }
@@ -54,14 +55,17 @@ class MatchContext {
     kappa_tol_ = o.descriptor_tolerance / f.epsilon_feat;
   }
 
-  LineMatch Match(std::uint32_t b0, std::uint32_t bi) const {
+  LineMatch Match(std::uint32_t b0, std::uint32_t bi) const { return Match(b0, bi, IclBaseSegments(b0)); }
+
+  // `base_segments`: IclBaseSegments(b0), computed once for all of B0's candidates.
+  LineMatch Match(std::uint32_t b0, std::uint32_t bi, const std::vector<LineSample>& base_segments) const {
     LineMatch m;
     m.base = bi;
     m.transform = AlignBases(f_.bases[b0], f_.bases[bi]);
     const IclOptions icl{.sigma = sigma_, .max_distance_sigmas = 3, .curvature_tolerance = kappa_tol_,
                          .max_iterations = o_.icl_iterations, .candidate_radius = search_radius_};
     // Thesis order: analytic alignment, ICL on the base lines, growth, ICL, growth, final ICL.
-    if (auto r = AlignLines(BaseSegments(b0), f_.lines, *tree_, m.transform, icl); r.ok()) m.transform = r->transform;
+    if (auto r = AlignLines(base_segments, f_.lines, *tree_, m.transform, icl); r.ok()) m.transform = r->transform;
     for (int round = 0; round < 2; ++round) {
       m.score = Grow(b0, m.transform, m.segments);
       if (m.segments.size() < 3) break;
@@ -79,8 +83,11 @@ class MatchContext {
 
   // Max displacement between two placements of B0's segments.
   double Separation(std::uint32_t b0, const RigidTransform& a, const RigidTransform& b) const {
+    return Separation(BaseSegments(b0), a, b);
+  }
+  static double Separation(const std::vector<LineSample>& base_segments, const RigidTransform& a, const RigidTransform& b) {
     double d = 0;
-    for (const auto& s : BaseSegments(b0)) {
+    for (const auto& s : base_segments) {
       const Eigen::Vector3d p = s.position.cast<double>();
       d = std::max(d, (a.Apply(p) - b.Apply(p)).norm());
     }
@@ -90,6 +97,28 @@ class MatchContext {
   double Score(std::uint32_t b0, const RigidTransform& t) const {
     std::vector<std::uint32_t> matched;
     return Grow(b0, t, matched);
+  }
+
+  // The base's segments nearest its corner, at most icl_base_samples (0 = all): the base lines
+  // themselves, for the first ICL. A base on a cornice would otherwise align the whole
+  // cornice (hundreds of samples within the growth radius) for each of its candidates; growth
+  // is what extends the match.
+  std::vector<LineSample> IclBaseSegments(std::uint32_t b0) const {
+    std::vector<LineSample> all = BaseSegments(b0);
+    const std::size_t cap = o_.icl_base_samples;
+    if (cap == 0 || all.size() <= cap) return all;
+    const Eigen::Vector3f corner = f_.bases[b0].corner;
+    std::vector<std::pair<float, std::size_t>> by_distance;
+    by_distance.reserve(all.size());
+    for (std::size_t i = 0; i < all.size(); ++i) by_distance.emplace_back((all[i].position - corner).squaredNorm(), i);
+    std::partial_sort(by_distance.begin(), by_distance.begin() + static_cast<std::ptrdiff_t>(cap), by_distance.end());
+    std::vector<std::size_t> keep;
+    for (std::size_t k = 0; k < cap; ++k) keep.push_back(by_distance[k].second);
+    std::sort(keep.begin(), keep.end());
+    std::vector<LineSample> out;
+    out.reserve(cap);
+    for (std::size_t i : keep) out.push_back(all[i]);
+    return out;
   }
 
   std::vector<LineSample> BaseSegments(std::uint32_t b0) const {
@@ -198,13 +227,15 @@ LineSymmetryCandidate MatchAllFrom(const MatchContext& ctx, const LineFeatures& 
     std::sort(others.begin(), others.end());
   }
   const double dup = o.duplicate_distance * f.epsilon_feat;
+  const std::vector<LineSample> base_segments = ctx.BaseSegments(cand.base0);
+  const std::vector<LineSample> icl_base = ctx.IclBaseSegments(cand.base0);
   for (std::uint32_t bi : others) {
-    LineMatch m = ctx.Match(cand.base0, bi);
+    LineMatch m = ctx.Match(cand.base0, bi, icl_base);
     if (m.score < o.min_match_score) continue;
-    if (ctx.Separation(cand.base0, m.transform, RigidTransform()) < dup) continue;  // the trivial self-match
+    if (MatchContext::Separation(base_segments, m.transform, RigidTransform()) < dup) continue;  // the trivial self-match
     bool replaced = false, dominated = false;
     for (auto& e : cand.matches) {
-      if (ctx.Separation(cand.base0, e.transform, m.transform) >= dup) continue;
+      if (MatchContext::Separation(base_segments, e.transform, m.transform) >= dup) continue;
       if (m.score > e.score) {
         e = m;
         replaced = true;

@@ -47,6 +47,10 @@ struct InnerLoopOptions {
   // needs few well-spread line samples, and ICL's cost is iterations x samples x a k-d query).
   // >= 6; 0 = all matched segments.
   std::size_t icl_max_samples = 64;
+  // Beyond the thesis: the first ICL (before growth) aligns at most this many of the base's
+  // segments, the nearest to its corner (a base on a cornice has hundreds within the growth
+  // radius). >= 6; 0 = all.
+  std::size_t icl_base_samples = 32;
   std::size_t max_candidates_per_trial = 400;  // cap on B1..Bn (descriptor matches) per trial
   std::uint64_t seed = 1;
   Status Validate() const;

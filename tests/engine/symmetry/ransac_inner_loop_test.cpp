@@ -177,6 +177,9 @@ TEST_F(InnerLoopTest, RejectsBadOptions) {
   o = {};
   o.icl_max_samples = 3;
   EXPECT_EQ(RunInnerLoop(View(), o).status().code(), StatusCode::kInvalidArgument);
+  o = {};
+  o.icl_base_samples = 5;
+  EXPECT_EQ(RunInnerLoop(View(), o).status().code(), StatusCode::kInvalidArgument);
 }
 
 // The growth cap: a capped growth scores at most the cap (each segment weighs <= 1), less than
