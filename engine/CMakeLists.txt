@@ -30,6 +30,7 @@ target_link_libraries(symscan_io PUBLIC symscan_core PRIVATE ZLIB::ZLIB)
 add_library(symscan_engine STATIC
   spatial/kd_tree.cpp
   spatial/morton_order.cpp
+  spatial/neighbor_table.cpp
   spatial/sparse_voxel_grid.cpp
   preprocess/estimate_sampling.cpp
   preprocess/poisson_disc_subsample.cpp

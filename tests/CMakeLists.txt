@@ -28,6 +28,7 @@ symscan_test(io_test
 )
 symscan_test(spatial_test
   engine/spatial/kd_tree_test.cpp
+  engine/spatial/neighbor_table_test.cpp
 )
 symscan_test(preprocess_test
   engine/preprocess/estimate_sampling_test.cpp

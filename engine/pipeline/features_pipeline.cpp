@@ -1,8 +1,9 @@
 #include "engine/pipeline/features_pipeline.h"
 
-#include <optional>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include <spdlog/spdlog.h>
 
@@ -125,16 +126,28 @@ StatusOr<FeaturesResult> RunFeaturesCapped(ScanData input, const FeaturesOptions
                  r.epsilon_res.derivation);
     if (progress.was_interrupted()) return CancelledError("RunFeatures: cancelled");
 
+    // One k-NN pass for normals, their orientation and mean curvature (each asks for the same
+    // nearest neighbours of every point).
+    const NormalOrientationOptions orientation{.scanner_position = r.cloud.scanner_position};
+    clock.Begin("neighbors");
+    std::optional<NeighborTable> neighbors;
+    {
+      const std::size_t k = std::max({static_cast<std::size_t>(options.normal_k_neighbors),
+                                      static_cast<std::size_t>(options.curvature_k_neighbors),
+                                      static_cast<std::size_t>(orientation.k_neighbors) + 1});
+      SYMSCAN_ASSIGN_OR_RETURN(auto table, NeighborTable::Build(*tree, k, progress));
+      neighbors.emplace(std::move(table));
+    }
+    clock.End();
     if (!r.cloud.has_normals() || options.normals == NormalsMode::kEstimate) {
       clock.Begin("normals");
-      SYMSCAN_ASSIGN_OR_RETURN(auto normals, EstimateNormals(r.cloud, *tree,
+      SYMSCAN_ASSIGN_OR_RETURN(auto normals, EstimateNormals(r.cloud, *neighbors,
                                                              {.k_neighbors = options.normal_k_neighbors,
                                                               .sigma = options.normal_sigma_spacings * r.sampling.spacing},
                                                              progress));
       clock.End();
       clock.Begin("orient_normals");
-      SYMSCAN_ASSIGN_OR_RETURN(r.cloud.normals, OrientNormals(r.cloud, *tree, std::move(normals),
-                                                              {.scanner_position = r.cloud.scanner_position}, progress));
+      SYMSCAN_ASSIGN_OR_RETURN(r.cloud.normals, OrientNormals(r.cloud, *neighbors, std::move(normals), orientation, progress));
       r.normals_estimated = true;
       clock.End();
     }
@@ -142,13 +155,18 @@ StatusOr<FeaturesResult> RunFeaturesCapped(ScanData input, const FeaturesOptions
       clock.Begin("mls_projection");
       SYMSCAN_ASSIGN_OR_RETURN(r.cloud, MlsProject(r.cloud, *tree, {.sigma = 2.0 * r.sampling.spacing}, progress));
       tree = std::make_unique<KdTree>(r.cloud.positions);
+      neighbors.reset();  // the points moved
       clock.End();
     }
     clock.Begin("mean_curvature");
-    SYMSCAN_ASSIGN_OR_RETURN(r.mean_curvature, EstimateMeanCurvature(r.cloud, *tree,
-                                                                     {.k_neighbors = options.curvature_k_neighbors,
-                                                                      .sigma = options.normal_sigma_spacings * r.sampling.spacing},
-                                                                     progress));
+    const MeanCurvatureOptions curvature{.k_neighbors = options.curvature_k_neighbors,
+                                         .sigma = options.normal_sigma_spacings * r.sampling.spacing};
+    if (neighbors) {
+      SYMSCAN_ASSIGN_OR_RETURN(r.mean_curvature, EstimateMeanCurvature(r.cloud, *neighbors, curvature, progress));
+    } else {
+      SYMSCAN_ASSIGN_OR_RETURN(r.mean_curvature, EstimateMeanCurvature(r.cloud, *tree, curvature, progress));
+    }
+    neighbors.reset();
     clock.End();
 
     if (r.from_mesh && options.mesh_lines == MeshLinesMode::kExact) {

@@ -14,8 +14,12 @@ Status NormalEstimationOptions::Validate() const {
   return Status::Ok();
 }
 
-StatusOr<std::vector<Eigen::Vector3f>> EstimateNormals(const PointCloud& cloud, const KdTree& tree,
-                                                       const NormalEstimationOptions& options, Progress& progress) {
+namespace {
+
+// `neighbours(i, k, out)`: the k nearest of point i, nearest first.
+template <class Neighbours>
+StatusOr<std::vector<Eigen::Vector3f>> Estimate(const PointCloud& cloud, Neighbours&& neighbours,
+                                                const NormalEstimationOptions& options, Progress& progress) {
   SYMSCAN_RETURN_IF_ERROR(options.Validate());
   const std::size_t n = cloud.size();
   std::vector<Eigen::Vector3f> normals(n, Eigen::Vector3f::Zero());
@@ -27,7 +31,7 @@ StatusOr<std::vector<Eigen::Vector3f>> EstimateNormals(const PointCloud& cloud, 
     std::vector<Neighbor> nb;
     for (std::size_t i = range.begin(); i != range.end(); ++i) {
       const Eigen::Vector3f& p = cloud.positions[i];
-      tree.Knn(p, static_cast<std::size_t>(options.k_neighbors), nb);
+      neighbours(i, static_cast<std::size_t>(options.k_neighbors), nb);
       // Weighted covariance around the weighted mean, in coordinates relative to p
       // (float is accurate enough relative to p and much faster).
       float wsum = 0;
@@ -55,6 +59,21 @@ StatusOr<std::vector<Eigen::Vector3f>> EstimateNormals(const PointCloud& cloud, 
   });
   if (stopped) return CancelledError("EstimateNormals: cancelled");
   return normals;
+}
+
+}  // namespace
+
+StatusOr<std::vector<Eigen::Vector3f>> EstimateNormals(const PointCloud& cloud, const KdTree& tree,
+                                                       const NormalEstimationOptions& options, Progress& progress) {
+  return Estimate(cloud, [&](std::size_t i, std::size_t k, std::vector<Neighbor>& nb) { tree.Knn(cloud.positions[i], k, nb); },
+                  options, progress);
+}
+
+StatusOr<std::vector<Eigen::Vector3f>> EstimateNormals(const PointCloud& cloud, const NeighborTable& table,
+                                                       const NormalEstimationOptions& options, Progress& progress) {
+  if (table.size() != cloud.size()) return InvalidArgumentError("EstimateNormals: the neighbour table is not the cloud's");
+  if (table.k() < static_cast<std::size_t>(options.k_neighbors)) return InvalidArgumentError("EstimateNormals: the neighbour table has fewer than k_neighbors");
+  return Estimate(cloud, [&](std::size_t i, std::size_t k, std::vector<Neighbor>& nb) { table.Get(i, k, nb); }, options, progress);
 }
 
 }  // namespace symscan

@@ -11,6 +11,7 @@
 #include "engine/core/progress.h"
 #include "engine/core/status.h"
 #include "engine/spatial/kd_tree.h"
+#include "engine/spatial/neighbor_table.h"
 
 namespace symscan {
 
@@ -22,6 +23,11 @@ struct NormalEstimationOptions {
 
 // One unit normal per point (zero where fewer than 3 distinct neighbours exist).
 StatusOr<std::vector<Eigen::Vector3f>> EstimateNormals(const PointCloud& cloud, const KdTree& tree,
+                                                       const NormalEstimationOptions& options,
+                                                       Progress& progress = NullProgress());
+// The same from a table of at least k_neighbors neighbours per point (the same neighbours;
+// distances are recomputed, so results agree to float rounding).
+StatusOr<std::vector<Eigen::Vector3f>> EstimateNormals(const PointCloud& cloud, const NeighborTable& table,
                                                        const NormalEstimationOptions& options,
                                                        Progress& progress = NullProgress());
 

@@ -15,8 +15,11 @@ Status MeanCurvatureOptions::Validate() const {
   return Status::Ok();
 }
 
-StatusOr<std::vector<float>> EstimateMeanCurvature(const PointCloud& cloud, const KdTree& tree,
-                                                   const MeanCurvatureOptions& options, Progress& progress) {
+namespace {
+
+template <class Neighbours>
+StatusOr<std::vector<float>> Estimate(const PointCloud& cloud, Neighbours&& neighbours, const MeanCurvatureOptions& options,
+                                      Progress& progress) {
   SYMSCAN_RETURN_IF_ERROR(options.Validate());
   if (!cloud.has_normals()) return FailedPreconditionError("EstimateMeanCurvature: the cloud has no normals");
   const std::size_t n = cloud.size();
@@ -27,7 +30,7 @@ StatusOr<std::vector<float>> EstimateMeanCurvature(const PointCloud& cloud, cons
     if (stopped) return;
     std::vector<Neighbor> nb;
     for (std::size_t i = r.begin(); i != r.end(); ++i) {
-      tree.Knn(cloud.positions[i], static_cast<std::size_t>(options.k_neighbors), nb);
+      neighbours(i, static_cast<std::size_t>(options.k_neighbors), nb);
       const LocalQuadric q = FitLocalQuadric(cloud.positions, nb, cloud.positions[i].cast<double>(),
                                              cloud.normals[i].cast<double>(), options.sigma);
       if (q.ok) h[i] = static_cast<float>(q.mean_curvature);
@@ -37,6 +40,21 @@ StatusOr<std::vector<float>> EstimateMeanCurvature(const PointCloud& cloud, cons
   });
   if (stopped) return CancelledError("EstimateMeanCurvature: cancelled");
   return h;
+}
+
+}  // namespace
+
+StatusOr<std::vector<float>> EstimateMeanCurvature(const PointCloud& cloud, const KdTree& tree,
+                                                   const MeanCurvatureOptions& options, Progress& progress) {
+  return Estimate(cloud, [&](std::size_t i, std::size_t k, std::vector<Neighbor>& nb) { tree.Knn(cloud.positions[i], k, nb); },
+                  options, progress);
+}
+
+StatusOr<std::vector<float>> EstimateMeanCurvature(const PointCloud& cloud, const NeighborTable& table,
+                                                   const MeanCurvatureOptions& options, Progress& progress) {
+  if (table.size() != cloud.size()) return InvalidArgumentError("EstimateMeanCurvature: the neighbour table is not the cloud's");
+  if (table.k() < static_cast<std::size_t>(options.k_neighbors)) return InvalidArgumentError("EstimateMeanCurvature: the neighbour table has fewer than k_neighbors");
+  return Estimate(cloud, [&](std::size_t i, std::size_t k, std::vector<Neighbor>& nb) { table.Get(i, k, nb); }, options, progress);
 }
 
 }  // namespace symscan

@@ -11,6 +11,7 @@
 #include "engine/core/progress.h"
 #include "engine/core/status.h"
 #include "engine/spatial/kd_tree.h"
+#include "engine/spatial/neighbor_table.h"
 
 namespace symscan {
 
@@ -22,6 +23,11 @@ struct MeanCurvatureOptions {
 
 // `cloud` must have normals. Returns one value per point (0 where the fit failed).
 StatusOr<std::vector<float>> EstimateMeanCurvature(const PointCloud& cloud, const KdTree& tree,
+                                                   const MeanCurvatureOptions& options,
+                                                   Progress& progress = NullProgress());
+// The same from a table of at least k_neighbors neighbours per point (the same neighbours;
+// distances are recomputed, so results agree to float rounding).
+StatusOr<std::vector<float>> EstimateMeanCurvature(const PointCloud& cloud, const NeighborTable& table,
                                                    const MeanCurvatureOptions& options,
                                                    Progress& progress = NullProgress());
 

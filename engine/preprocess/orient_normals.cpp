@@ -62,9 +62,13 @@ Status NormalOrientationOptions::Validate() const {
   return Status::Ok();
 }
 
-StatusOr<std::vector<Eigen::Vector3f>> OrientNormals(const PointCloud& cloud, const KdTree& tree,
-                                                     std::vector<Eigen::Vector3f> normals,
-                                                     const NormalOrientationOptions& options, Progress& progress) {
+namespace {
+
+// `neighbours(i, k, out)`: the k nearest of point i (itself included), nearest first.
+template <class Neighbours>
+StatusOr<std::vector<Eigen::Vector3f>> Orient(const PointCloud& cloud, Neighbours&& neighbours,
+                                              std::vector<Eigen::Vector3f> normals,
+                                              const NormalOrientationOptions& options, Progress& progress) {
   SYMSCAN_RETURN_IF_ERROR(options.Validate());
   const std::size_t n = cloud.size();
   if (normals.size() != n) return InvalidArgumentError("OrientNormals: normals and cloud differ in size");
@@ -81,7 +85,7 @@ StatusOr<std::vector<Eigen::Vector3f>> OrientNormals(const PointCloud& cloud, co
     if (stopped) return;
     std::vector<Neighbor> nb;
     for (std::size_t i = r.begin(); i != r.end(); ++i) {
-      tree.Knn(cloud.positions[i], static_cast<std::size_t>(k + 1), nb);
+      neighbours(i, static_cast<std::size_t>(k + 1), nb);
       int c = 0;
       for (const auto& [j, d] : nb)
         if (j != i && c < k) graph[i * k + c++] = j;
@@ -189,6 +193,25 @@ StatusOr<std::vector<Eigen::Vector3f>> OrientNormals(const PointCloud& cloud, co
     if (piece_sign[piece[i]] < 0) normals[i] = -normals[i];
   });
   return normals;
+}
+
+}  // namespace
+
+StatusOr<std::vector<Eigen::Vector3f>> OrientNormals(const PointCloud& cloud, const KdTree& tree,
+                                                     std::vector<Eigen::Vector3f> normals,
+                                                     const NormalOrientationOptions& options, Progress& progress) {
+  return Orient(cloud, [&](std::size_t i, std::size_t k, std::vector<Neighbor>& nb) { tree.Knn(cloud.positions[i], k, nb); },
+                std::move(normals), options, progress);
+}
+
+StatusOr<std::vector<Eigen::Vector3f>> OrientNormals(const PointCloud& cloud, const NeighborTable& table,
+                                                     std::vector<Eigen::Vector3f> normals,
+                                                     const NormalOrientationOptions& options, Progress& progress) {
+  if (table.size() != cloud.size()) return InvalidArgumentError("OrientNormals: the neighbour table is not the cloud's");
+  if (!options.scanner_position && table.k() < static_cast<std::size_t>(options.k_neighbors) + 1)
+    return InvalidArgumentError("OrientNormals: the neighbour table has fewer than k_neighbors + 1");
+  return Orient(cloud, [&](std::size_t i, std::size_t k, std::vector<Neighbor>& nb) { table.Get(i, k, nb); },
+                std::move(normals), options, progress);
 }
 
 }  // namespace symscan

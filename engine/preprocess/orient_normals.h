@@ -21,6 +21,7 @@
 #include "engine/core/progress.h"
 #include "engine/core/status.h"
 #include "engine/spatial/kd_tree.h"
+#include "engine/spatial/neighbor_table.h"
 
 namespace symscan {
 
@@ -34,6 +35,11 @@ struct NormalOrientationOptions {
 
 // Returns `normals` with signs flipped as needed (same size as the cloud).
 StatusOr<std::vector<Eigen::Vector3f>> OrientNormals(const PointCloud& cloud, const KdTree& tree,
+                                                     std::vector<Eigen::Vector3f> normals,
+                                                     const NormalOrientationOptions& options,
+                                                     Progress& progress = NullProgress());
+// The same from a table of at least k_neighbors + 1 neighbours per point (the same graph).
+StatusOr<std::vector<Eigen::Vector3f>> OrientNormals(const PointCloud& cloud, const NeighborTable& table,
                                                      std::vector<Eigen::Vector3f> normals,
                                                      const NormalOrientationOptions& options,
                                                      Progress& progress = NullProgress());
