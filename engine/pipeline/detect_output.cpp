@@ -54,6 +54,8 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["lattice_seeds"] = o.symmetry.lattice.seeds;
   p["lattice_steps"] = o.symmetry.lattice.steps;
   p["max_relation_predictions"] = o.symmetry.refinement.max_relation_predictions;
+  p["completion_line_scores"] = o.symmetry.completion.max_line_scores;
+  p["completion_min_support"] = o.symmetry.completion.min_support;
   p["max_hole_fraction"] = o.symmetry.validation.max_hole_fraction;
   p["max_flat_steps"] = o.symmetry.validation.max_flat_steps;
   p["flat_radius_comp"] = o.symmetry.validation.flat_radius_comp;
@@ -86,6 +88,7 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
     js["refinement"]["added_by_prediction"] = d.refinement.added_by_prediction;
     js["refinement"]["added_by_lattice_steps"] = d.refinement.added_by_lattice;
     js["refinement"]["added_by_relations"] = d.refinement.added_by_relations;
+    js["added_by_completion"] = d.added_by_completion;
     syms.push_back(std::move(js));
   }
   j["symmetries"] = std::move(syms);
@@ -110,6 +113,7 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   t["symmetry_detection.inner_loop"] = r.detection.inner_loop_s;
   t["symmetry_detection.validation"] = r.detection.validation_s;
   t["symmetry_detection.refinement"] = r.detection.refinement_s;
+  t["symmetry_detection.completion"] = r.detection.completion_s;
   j["peak_memory_mb"] = r.peak_memory_mb;
   return j;
 }

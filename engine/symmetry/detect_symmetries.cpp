@@ -14,6 +14,7 @@ Status SymmetryDetectionOptions::Validate() const {
   SYMSCAN_RETURN_IF_ERROR(candidates.Validate());
   SYMSCAN_RETURN_IF_ERROR(refinement.Validate());
   SYMSCAN_RETURN_IF_ERROR(lattice.Validate());
+  SYMSCAN_RETURN_IF_ERROR(completion.Validate());
   if (max_outer < 1) return InvalidArgumentError("max_outer must be >= 1");
   if (min_points < 1) return InvalidArgumentError("min_points must be >= 1");
   if (max_failed_rounds < 1) return InvalidArgumentError("max_failed_rounds must be >= 1");
@@ -227,6 +228,27 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     spdlog::debug("detect: a deferred 2-instance symmetry covers {} unclaimed points: kept as symmetry {}", covered, id);
     AddRelations(g, id, centre, 2 * features.epsilon_feat, out.relations);  // its relation now points at it
     keep(g, RefinementStats{}, id);
+  }
+  // Completion: every symmetry's urshape under the maps between instances, on what is left.
+  {
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::vector<RigidTransform> maps = relations_for_refinement();
+    for (std::size_t id = 0; id < out.symmetries.size(); ++id) {
+      DetectedSymmetry& d = out.symmetries[id];
+      SYMSCAN_ASSIGN_OR_RETURN(d.added_by_completion,
+                               CompleteInstances(cloud, tree, matcher, maps, options.validation.voxel_size_res * features.epsilon_res,
+                                                 options.validation.max_normal_angle_deg, 2 * features.epsilon_feat, options.completion,
+                                                 {.id = static_cast<int>(id), .base0 = d.base0, .reference = d.reference,
+                                                  .urshape_points = &d.urshape_points, .instances = &d.instances,
+                                                  .instance_points = &d.instance_points},
+                                                 out.point_symmetry, out.point_instance, progress));
+      if (d.added_by_completion > 0) {
+        const double n = static_cast<double>(d.instances.size());
+        d.score = static_cast<double>(d.urshape_voxels) * n * n;
+        spdlog::debug("detect: completion added {} instances to symmetry {} (now {})", d.added_by_completion, id, d.instances.size());
+      }
+    }
+    out.completion_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
   // Most important first (refinement can reorder scores found round by round).
   std::vector<int> order(out.symmetries.size());

@@ -13,6 +13,7 @@
 
 #include "engine/symmetry/candidate_loop.h"
 #include "engine/symmetry/lattice_search.h"
+#include "engine/symmetry/complete_instances.h"
 #include "engine/symmetry/refine_symmetry.h"
 
 namespace symscan {
@@ -23,6 +24,7 @@ struct SymmetryDetectionOptions {
   CandidateLoopOptions candidates = {};
   RefinementOptions refinement = {};
   LatticeSearchOptions lattice = {};  // after the outer loop (engine/symmetry/lattice_search.h)
+  CompletionOptions completion = {};  // last (engine/symmetry/complete_instances.h)
   int max_outer = 20;              // outer rounds; >= 1
   std::size_t min_points = 1000;   // thesis 4.5.1; a symmetry must cover this many points; >= 1
   // The outer loop stops after this many rounds in a row whose best candidate covers fewer
@@ -52,6 +54,7 @@ struct DetectedSymmetry {
   double score = 0;
   double line_score = 0;                      // eq. 4.3 of the winning line candidate
   RefinementStats refinement;
+  std::size_t added_by_completion = 0;        // instances CompleteInstances added
 };
 
 struct SymmetryRelation {
@@ -69,6 +72,7 @@ struct SymmetryDetection {
   // Wall-clock seconds over all rounds: inner loops, candidate validation (with pruning),
   // refinement (with its validation).
   double inner_loop_s = 0, validation_s = 0, refinement_s = 0;
+  double completion_s = 0;  // CompleteInstances over all symmetries
 };
 
 StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTree& tree, const LineFeatures& features,

@@ -33,8 +33,8 @@ void PrintRun(const char* name, const DetectResult& r, double read_s) {
   if (read_s > 0) std::printf("    %-20s %8.3f s\n", "read/generate", read_s);
   for (const auto& s : r.features.timings) std::printf("    %-20s %8.3f s\n", s.stage.c_str(), s.seconds);
   for (const auto& s : r.timings) std::printf("    %-20s %8.3f s\n", s.stage.c_str(), s.seconds);
-  std::printf("      (inner loops %.3f s, validation %.3f s, refinement %.3f s)\n", r.detection.inner_loop_s,
-              r.detection.validation_s, r.detection.refinement_s);
+  std::printf("      (inner loops %.3f s, validation %.3f s, refinement %.3f s, completion %.3f s)\n", r.detection.inner_loop_s,
+              r.detection.validation_s, r.detection.refinement_s, r.detection.completion_s);
   std::size_t instances = 0;
   for (const auto& s : r.detection.symmetries) instances += s.instances.size();
   std::printf("    %-20s %8.3f s   (%zu symmetries, %zu instances, %zu relations; peak RSS %.0f MiB)\n", "TOTAL",

@@ -1,0 +1,180 @@
+#include "engine/symmetry/complete_instances.h"
+
+#include <cmath>
+#include <unordered_map>
+#include <unordered_set>
+
+namespace symscan {
+
+Status CompletionOptions::Validate() const {
+  if (!(min_support > 0 && min_support <= 1)) return InvalidArgumentError("CompletionOptions.min_support must be in (0, 1]");
+  if (!(max_claimed >= 0 && max_claimed <= 1)) return InvalidArgumentError("CompletionOptions.max_claimed must be in [0, 1]");
+  if (!(min_instance_fraction >= 0 && min_instance_fraction < 1)) return InvalidArgumentError("CompletionOptions.min_instance_fraction must be in [0, 1)");
+  return Status::Ok();
+}
+
+namespace {
+
+struct Voxel {
+  Eigen::Vector3i key;
+  Eigen::Vector3d centroid;
+  Eigen::Vector3d normal;  // unit mean normal
+  bool flat = true;
+};
+
+Eigen::Vector3i KeyOf(const Eigen::Vector3d& p, double h) {
+  return {static_cast<int>(std::floor(p.x() / h)), static_cast<int>(std::floor(p.y() / h)), static_cast<int>(std::floor(p.z() / h))};
+}
+
+std::uint64_t Pack(const Eigen::Vector3i& k) {
+  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(k.x()) & 0x1fffff) << 42) |
+         (static_cast<std::uint64_t>(static_cast<std::uint32_t>(k.y()) & 0x1fffff) << 21) |
+         (static_cast<std::uint64_t>(static_cast<std::uint32_t>(k.z()) & 0x1fffff));
+}
+
+// The urshape's voxels, in the order their first point appears (deterministic).
+std::vector<Voxel> UrshapeVoxels(const PointCloud& cloud, const std::vector<std::uint32_t>& points, double h) {
+  struct Sum {
+    std::size_t order;
+    Eigen::Vector3i key;
+    Eigen::Vector3d position = Eigen::Vector3d::Zero(), normal = Eigen::Vector3d::Zero();
+    std::size_t count = 0;
+  };
+  std::unordered_map<std::uint64_t, Sum> sums;
+  for (std::uint32_t i : points) {
+    const Eigen::Vector3d p = cloud.positions[i].cast<double>();
+    const Eigen::Vector3i k = KeyOf(p, h);
+    auto [it, added] = sums.try_emplace(Pack(k), Sum{sums.size(), k});
+    it->second.position += p;
+    if (cloud.has_normals()) it->second.normal += cloud.normals[i].cast<double>();
+    ++it->second.count;
+  }
+  std::vector<Voxel> out(sums.size());
+  for (const auto& [packed, s] : sums) {
+    Voxel& v = out[s.order];
+    v.key = s.key;
+    v.centroid = s.position / static_cast<double>(s.count);
+    const double len = s.normal.norm();
+    v.normal = len > 0 ? Eigen::Vector3d(s.normal / len) : Eigen::Vector3d::UnitZ();
+    v.flat = len >= 0.95 * static_cast<double>(s.count);
+  }
+  return out;
+}
+
+}  // namespace
+
+StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& tree, const LineMatcher& matcher,
+                                        const std::vector<RigidTransform>& maps, double voxel_size,
+                                        double max_normal_angle_deg, double near, const CompletionOptions& options,
+                                        CompletableSymmetry s, std::vector<std::int32_t>& point_symmetry,
+                                        std::vector<std::int32_t>& point_instance, Progress& progress) {
+  SYMSCAN_RETURN_IF_ERROR(options.Validate());
+  if (!s.urshape_points || !s.instances || !s.instance_points || s.instances->empty() ||
+      s.instance_points->size() != s.instances->size() || s.id < 0)
+    return InvalidArgumentError("CompleteInstances: the symmetry is incomplete");
+  if (point_symmetry.size() != cloud.size() || point_instance.size() != cloud.size())
+    return InvalidArgumentError("CompleteInstances: the labels do not match the cloud");
+  if (!(voxel_size > 0) || !(near > 0)) return InvalidArgumentError("CompleteInstances: voxel_size and near must be > 0");
+  if (options.max_line_scores == 0 || maps.empty() || !cloud.has_normals()) return std::size_t{0};
+  const double h = voxel_size;
+  const std::vector<Voxel> voxels = UrshapeVoxels(cloud, *s.urshape_points, h);
+  if (voxels.empty()) return std::size_t{0};
+  std::size_t non_flat = 0;
+  for (const Voxel& v : voxels) non_flat += v.flat ? 0 : 1;
+  const double cos_max = std::cos(max_normal_angle_deg * M_PI / 180.0);
+  const double min_score = matcher.options().min_match_score;
+  const bool has_base = s.base0 < matcher.features().bases.size();
+  std::vector<RigidTransform>& instances = *s.instances;
+  std::vector<Eigen::Vector3d> taken;  // where the reference lands: instances and tried targets
+  for (const auto& t : instances) taken.push_back(t.Apply(s.reference));
+  auto is_taken = [&](const Eigen::Vector3d& at) {
+    for (const auto& x : taken)
+      if ((x - at).squaredNorm() < h * h) return true;
+    return false;
+  };
+  std::vector<Neighbor> nb;
+  auto nearest_free = [&](const Eigen::Vector3d& at, double radius, bool& claimed) {
+    tree.Knn(at.cast<float>(), 1, nb, static_cast<float>(radius));
+    claimed = !nb.empty() && point_symmetry[nb[0].first] >= 0;
+    return !nb.empty() && !claimed;
+  };
+  // Whether the scan reproduces the urshape under T.
+  auto supported = [&](const RigidTransform& T) {
+    std::size_t support = 0, support_non_flat = 0, claimed = 0;
+    for (const Voxel& v : voxels) {
+      tree.Knn(T.Apply(v.centroid).cast<float>(), 4, nb, static_cast<float>(h));
+      Eigen::Vector3d n = Eigen::Vector3d::Zero();
+      std::size_t free = 0;
+      for (const auto& [j, d2] : nb) {
+        if (point_symmetry[j] >= 0) continue;
+        n += cloud.normals[j].cast<double>();
+        ++free;
+      }
+      if (!nb.empty() && free == 0) ++claimed;
+      if (free == 0 || n.norm() == 0) continue;
+      if (n.normalized().dot(T.ApplyToVector(v.normal)) < cos_max) continue;
+      ++support;
+      support_non_flat += v.flat ? 0 : 1;
+    }
+    const double all = static_cast<double>(voxels.size());
+    if (static_cast<double>(claimed) > options.max_claimed * all) return false;
+    if (static_cast<double>(support) < options.min_support * all) return false;
+    return non_flat == 0 || static_cast<double>(support_non_flat) >= options.min_support * static_cast<double>(non_flat);
+  };
+  // Claims the free points that map back into (or within 0.1 voxel of) an urshape voxel; undone
+  // when too few. The margin keeps points on a voxel face, which round either way.
+  std::unordered_set<std::uint64_t> cells;
+  for (const Voxel& v : voxels) cells.insert(Pack(v.key));
+  const double margin = 0.1 * h;
+  const double reach = (0.5 * std::sqrt(3.0) + 0.2) * h;
+  auto inside = [&](const Eigen::Vector3d& u) {
+    for (int c = 0; c < 8; ++c) {
+      const Eigen::Vector3d o((c & 1) ? margin : -margin, (c & 2) ? margin : -margin, (c & 4) ? margin : -margin);
+      if (cells.count(Pack(KeyOf(u + o, h)))) return true;
+    }
+    return false;
+  };
+  auto claim = [&](const RigidTransform& T, std::int32_t instance) {
+    const RigidTransform back = T.Inverse();
+    std::vector<std::uint32_t> claimed;
+    for (const Voxel& v : voxels) {
+      const Eigen::Vector3d centre = (v.key.cast<double>() + Eigen::Vector3d::Constant(0.5)) * h;
+      tree.Radius(T.Apply(centre).cast<float>(), static_cast<float>(reach), nb);
+      for (const auto& [j, d2] : nb) {
+        if (point_symmetry[j] >= 0 || !inside(back.Apply(cloud.positions[j].cast<double>()))) continue;
+        point_symmetry[j] = s.id;
+        point_instance[j] = instance;
+        claimed.push_back(j);
+      }
+    }
+    const double need = options.min_instance_fraction * static_cast<double>((*s.instance_points)[0]);
+    if (claimed.empty() || static_cast<double>(claimed.size()) < need) {
+      for (std::uint32_t j : claimed) point_symmetry[j] = point_instance[j] = -1;
+      return std::size_t{0};
+    }
+    return claimed.size();
+  };
+  std::size_t scores = 0, added = 0;
+  for (std::size_t r = 0; r < maps.size() && scores < options.max_line_scores; ++r) {
+    for (std::size_t i = 0; i < instances.size() && scores < options.max_line_scores; ++i) {
+      const RigidTransform T = maps[r] * instances[i];
+      const Eigen::Vector3d at = T.Apply(s.reference);
+      bool on_claimed = false;
+      if (is_taken(at) || !nearest_free(at, near, on_claimed)) continue;
+      taken.push_back(at);
+      ++scores;
+      // Symmetries from the lattice search have no base: the scan's support decides alone.
+      if (has_base && matcher.Score(s.base0, T) < min_score) continue;
+      if (!supported(T)) continue;
+      const std::size_t points = claim(T, static_cast<std::int32_t>(instances.size()));
+      if (points == 0) continue;
+      instances.push_back(T);
+      s.instance_points->push_back(points);
+      ++added;
+    }
+    if (progress.was_interrupted()) return CancelledError("CompleteInstances: cancelled");
+  }
+  return added;
+}
+
+}  // namespace symscan

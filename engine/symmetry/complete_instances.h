@@ -1,0 +1,62 @@
+// CompleteInstances (beyond the thesis): after the decomposition, each symmetry's urshape is
+// tried under the maps between instances of every symmetry found (relations, reflections
+// included, and lattice steps), applied to each of its instances. A facade repeats one grid
+// across element types, but balconies sit on some bays only: a balcony two bays and a floor
+// away from every balcony found is reached by no step of the balcony symmetry, while the
+// window symmetry relates the two bays.
+//
+// A mapped instance T is added where
+//  - the urshape's reference lands on unclaimed scan geometry away from the known instances,
+//  - B0's lines match there (the inner loop's line score, at least its min_match_score; a
+//    symmetry from the lattice search has no B0 and skips this), and
+//  - the scan reproduces the urshape: of the urshape's voxels (voxel = the validation's), at
+//    least `min_support` have an unclaimed scan point within a voxel of T(voxel centroid)
+//    whose normal is within the validation's angle of T(voxel normal), counted over all voxels
+//    and over the non-flat ones (frames, reveals: a flat wall matches any flat urshape part),
+//    and at most `max_claimed` land on claimed points.
+// It then claims the unclaimed points that map back into (or within 0.1 voxel of) an urshape
+// voxel, and keeps them if they are at least `min_instance_fraction` of the first instance's
+// points. Runs after the greedy decomposition, so it only adds instances on what no symmetry
+// explains.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "engine/core/point_cloud.h"
+#include "engine/core/progress.h"
+#include "engine/core/rigid_transform.h"
+#include "engine/core/status.h"
+#include "engine/spatial/kd_tree.h"
+#include "engine/symmetry/ransac_inner_loop.h"
+
+namespace symscan {
+
+struct CompletionOptions {
+  std::size_t max_line_scores = 512;  // line scores tried per symmetry; 0 = off
+  double min_support = 0.6;           // (0, 1]
+  double max_claimed = 0.1;           // [0, 1]
+  double min_instance_fraction = 0.25;  // [0, 1)
+  Status Validate() const;
+};
+
+// One symmetry of the decomposition, as completion reads and extends it.
+struct CompletableSymmetry {
+  int id = -1;                                         // its label in point_symmetry
+  std::uint32_t base0 = 0;                             // UINT32_MAX: none (lattice search)
+  Eigen::Vector3d reference = Eigen::Vector3d::Zero();
+  const std::vector<std::uint32_t>* urshape_points = nullptr;  // scan indices (instance 0)
+  std::vector<RigidTransform>* instances = nullptr;    // extended in place
+  std::vector<std::size_t>* instance_points = nullptr;  // extended in place
+};
+
+// Returns the number of instances added; `point_symmetry` / `point_instance` get their points.
+// `voxel_size` and `max_normal_angle_deg` are the validation's; `near` is the distance within
+// which the reference must find a scan point (2 eps_feat in the detection).
+StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& tree, const LineMatcher& matcher,
+                                        const std::vector<RigidTransform>& maps, double voxel_size,
+                                        double max_normal_angle_deg, double near, const CompletionOptions& options,
+                                        CompletableSymmetry symmetry, std::vector<std::int32_t>& point_symmetry,
+                                        std::vector<std::int32_t>& point_instance, Progress& progress = NullProgress());
+
+}  // namespace symscan

@@ -1,0 +1,124 @@
+// CompleteInstances on a plate with raised blocks at x = 0, 1, 2, 3 and none at x = 4: a
+// symmetry that knows the blocks at 0 and 1 gets 2 and 3 from the unit step, and nothing where
+// the plate is flat.
+#include "engine/symmetry/complete_instances.h"
+
+#include <gtest/gtest.h>
+
+#include "tests/support/synthetic_shapes.h"
+
+namespace symscan {
+namespace {
+
+class CompleteInstancesTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const testing::SampleOptions o{.spacing = 0.01};
+    PointCloud plate = testing::SamplePlane(5.5, 1.0, o);  // z = 0, normals +z (centred)
+    for (auto& p : plate.positions) p += Eigen::Vector3f(2.25f, 0.f, 0.f);
+    Append(plate, -1);
+    for (int b = 0; b < 4; ++b) {
+      PointCloud box = testing::SampleBox({0.3, 0.3, 0.1}, o);
+      for (std::size_t i = 0; i < box.size(); ++i) {
+        if (box.normals[i].z() < -0.5f) continue;  // the bottom face lies on the plate
+        box.positions[i] += Eigen::Vector3f(static_cast<float>(b) - 0.15f, -0.15f, 0.f);
+      }
+      Append(box, b);
+    }
+    tree_ = std::make_unique<KdTree>(cloud_.positions);
+    features_ = std::make_unique<LineFeatures>(LineFeatures{lines_, graph_, bases_, 0.01, 0.05, 5.6});
+    matcher_ = std::make_unique<LineMatcher>(*features_, inner_);
+  }
+  void Append(const PointCloud& c, int block) {
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      if (block >= 0 && c.normals[i].z() < -0.5f) continue;
+      cloud_.positions.push_back(c.positions[i]);
+      cloud_.normals.push_back(c.normals[i]);
+      block_.push_back(block);
+    }
+  }
+  // Labels block 0 and 1 (and the plate within 0.1 of them) as instances 0 and 1 of symmetry 0.
+  void Known(std::vector<std::uint32_t>& urshape, std::vector<std::int32_t>& sym, std::vector<std::int32_t>& inst) {
+    sym.assign(cloud_.size(), -1);
+    inst.assign(cloud_.size(), -1);
+    for (std::uint32_t i = 0; i < cloud_.size(); ++i) {
+      const Eigen::Vector3f& p = cloud_.positions[i];
+      for (int b = 0; b < 2; ++b) {
+        if (std::fabs(p.x() - b) > 0.25f || std::fabs(p.y()) > 0.25f) continue;
+        sym[i] = 0;
+        inst[i] = b;
+        if (b == 0) urshape.push_back(i);
+      }
+    }
+  }
+
+  PointCloud cloud_;
+  std::vector<int> block_;
+  std::unique_ptr<KdTree> tree_;
+  std::vector<LineSample> lines_;
+  FeatureGraph graph_;
+  std::vector<Base> bases_;
+  InnerLoopOptions inner_;
+  std::unique_ptr<LineFeatures> features_;
+  std::unique_ptr<LineMatcher> matcher_;
+};
+
+TEST_F(CompleteInstancesTest, TheUnitStepAddsTheBlocksAndNotTheFlatPlate) {
+  std::vector<std::uint32_t> urshape;
+  std::vector<std::int32_t> sym, inst;
+  Known(urshape, sym, inst);
+  std::vector<RigidTransform> instances = {RigidTransform(), RigidTransform::Translation({1, 0, 0})};
+  std::vector<std::size_t> points = {urshape.size(), urshape.size()};
+  const std::vector<RigidTransform> maps = {RigidTransform::Translation({1, 0, 0})};
+  auto added = CompleteInstances(cloud_, *tree_, *matcher_, maps, 0.05, 25, 0.1, {},
+                                 {.id = 0, .base0 = UINT32_MAX, .reference = {0, 0, 0.05}, .urshape_points = &urshape,
+                                  .instances = &instances, .instance_points = &points},
+                                 sym, inst);
+  ASSERT_TRUE(added.ok()) << added.status().ToString();
+  EXPECT_EQ(*added, 2u);
+  ASSERT_EQ(instances.size(), 4u);
+  EXPECT_NEAR(instances[2].translation().x(), 2.0, 1e-12);
+  EXPECT_NEAR(instances[3].translation().x(), 3.0, 1e-12);
+  // Blocks 2 and 3 are labelled as instances 2 and 3; nothing near x = 4.
+  std::size_t on_block[4] = {0, 0, 0, 0}, near_four = 0;
+  for (std::size_t i = 0; i < cloud_.size(); ++i) {
+    if (block_[i] >= 2 && sym[i] == 0) on_block[block_[i]] += inst[i] == block_[i] ? 1 : 0;
+    if (std::fabs(cloud_.positions[i].x() - 4.f) < 0.4f && sym[i] >= 0) ++near_four;
+  }
+  for (int b = 2; b < 4; ++b) {
+    std::size_t total = 0;
+    for (std::size_t i = 0; i < cloud_.size(); ++i) total += block_[i] == b ? 1 : 0;
+    EXPECT_GT(static_cast<double>(on_block[b]) / static_cast<double>(total), 0.95) << "block " << b;
+  }
+  EXPECT_EQ(near_four, 0u);  // the reference lands 5 cm above the plate there: the support decides
+  EXPECT_EQ(points.size(), 4u);
+}
+
+TEST_F(CompleteInstancesTest, ClaimedTargetsAndBadInputs) {
+  std::vector<std::uint32_t> urshape;
+  std::vector<std::int32_t> sym, inst;
+  Known(urshape, sym, inst);
+  // Block 2 already belongs to another symmetry: the step cannot pass through it.
+  for (std::size_t i = 0; i < cloud_.size(); ++i)
+    if (std::fabs(cloud_.positions[i].x() - 2.f) < 0.3f) sym[i] = 1;
+  std::vector<RigidTransform> instances = {RigidTransform(), RigidTransform::Translation({1, 0, 0})};
+  std::vector<std::size_t> points = {urshape.size(), urshape.size()};
+  const std::vector<RigidTransform> maps = {RigidTransform::Translation({1, 0, 0})};
+  CompletableSymmetry s{.id = 0, .base0 = UINT32_MAX, .reference = {0, 0, 0.05}, .urshape_points = &urshape,
+                        .instances = &instances, .instance_points = &points};
+  auto added = CompleteInstances(cloud_, *tree_, *matcher_, maps, 0.05, 25, 0.1, {}, s, sym, inst);
+  ASSERT_TRUE(added.ok());
+  EXPECT_EQ(*added, 0u);
+  EXPECT_EQ(instances.size(), 2u);
+  EXPECT_EQ(CompleteInstances(cloud_, *tree_, *matcher_, maps, 0.05, 25, 0.1, {.min_support = 0}, s, sym, inst).status().code(),
+            StatusCode::kInvalidArgument);
+  std::vector<std::int32_t> short_labels(3, -1);
+  EXPECT_EQ(CompleteInstances(cloud_, *tree_, *matcher_, maps, 0.05, 25, 0.1, {}, s, short_labels, inst).status().code(),
+            StatusCode::kInvalidArgument);
+  s.instances = nullptr;
+  EXPECT_EQ(CompleteInstances(cloud_, *tree_, *matcher_, maps, 0.05, 25, 0.1, {}, s, sym, inst).status().code(),
+            StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace symscan
