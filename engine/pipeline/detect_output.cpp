@@ -53,7 +53,6 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["lattice_rounds"] = o.symmetry.lattice.rounds;
   p["lattice_seeds"] = o.symmetry.lattice.seeds;
   p["lattice_steps"] = o.symmetry.lattice.steps;
-  p["max_relation_predictions"] = o.symmetry.refinement.max_relation_predictions;
   p["completion_line_scores"] = o.symmetry.completion.max_line_scores;
   p["completion_min_support"] = o.symmetry.completion.min_support;
   p["max_hole_fraction"] = o.symmetry.validation.max_hole_fraction;
@@ -87,7 +86,6 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
     js["refinement"]["added_by_bases"] = d.refinement.added_by_bases;
     js["refinement"]["added_by_prediction"] = d.refinement.added_by_prediction;
     js["refinement"]["added_by_lattice_steps"] = d.refinement.added_by_lattice;
-    js["refinement"]["added_by_relations"] = d.refinement.added_by_relations;
     js["added_by_completion"] = d.added_by_completion;
     syms.push_back(std::move(js));
   }

@@ -1,5 +1,6 @@
 #include "engine/symmetry/complete_instances.h"
 
+#include <algorithm>
 #include <cmath>
 #include <unordered_map>
 #include <unordered_set>
@@ -11,6 +12,35 @@ Status CompletionOptions::Validate() const {
   if (!(max_claimed >= 0 && max_claimed <= 1)) return InvalidArgumentError("CompletionOptions.max_claimed must be in [0, 1]");
   if (!(min_instance_fraction >= 0 && min_instance_fraction < 1)) return InvalidArgumentError("CompletionOptions.min_instance_fraction must be in [0, 1)");
   return Status::Ok();
+}
+
+void RelationsBetweenInstances(const std::vector<RigidTransform>& instances, const Eigen::Vector3d& reference,
+                               const Eigen::Vector3d& centre, double tolerance, std::size_t neighbours,
+                               std::vector<std::pair<RigidTransform, int>>& relations) {
+  std::vector<Eigen::Vector3d> at;
+  at.reserve(instances.size());
+  for (const auto& t : instances) at.push_back(t.Apply(reference));
+  std::vector<std::pair<double, std::size_t>> by_distance;
+  for (std::size_t i = 0; i < instances.size(); ++i) {
+    by_distance.clear();
+    for (std::size_t j = 0; j < instances.size(); ++j)
+      if (j != i) by_distance.emplace_back((at[j] - at[i]).squaredNorm(), j);
+    const std::size_t k = std::min(neighbours, by_distance.size());
+    std::partial_sort(by_distance.begin(), by_distance.begin() + static_cast<std::ptrdiff_t>(k), by_distance.end());
+    for (std::size_t n = 0; n < k; ++n) {
+      const RigidTransform r = instances[by_distance[n].second] * instances[i].Inverse();
+      const Eigen::Vector3d moved = r.Apply(centre);
+      bool merged = false;
+      for (auto& [e, count] : relations) {
+        if (e.is_reflection() != r.is_reflection() || e.RotationAngleTo(r) > 2.0 * M_PI / 180.0) continue;
+        if ((e.Apply(centre) - moved).norm() > tolerance) continue;
+        ++count;
+        merged = true;
+        break;
+      }
+      if (!merged) relations.emplace_back(r, 1);
+    }
+  }
 }
 
 namespace {

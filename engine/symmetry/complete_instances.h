@@ -21,6 +21,7 @@
 #pragma once
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "engine/core/point_cloud.h"
@@ -49,6 +50,13 @@ struct CompletableSymmetry {
   std::vector<RigidTransform>* instances = nullptr;    // extended in place
   std::vector<std::size_t>* instance_points = nullptr;  // extended in place
 };
+
+// Rigid maps t_j * t_i^-1 from each instance i to its `neighbours` nearest others (by where
+// each maps `reference`), merged into `relations` when one already moves `centre` to within
+// `tolerance` (same handedness, rotation within 2 degrees). Counts how often each was seen.
+void RelationsBetweenInstances(const std::vector<RigidTransform>& instances, const Eigen::Vector3d& reference,
+                               const Eigen::Vector3d& centre, double tolerance, std::size_t neighbours,
+                               std::vector<std::pair<RigidTransform, int>>& relations);
 
 // Returns the number of instances added; `point_symmetry` / `point_instance` get their points.
 // `voxel_size` and `max_normal_angle_deg` are the validation's; `near` is the distance within

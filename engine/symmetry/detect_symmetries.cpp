@@ -112,7 +112,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   };
   std::vector<SymmetryCandidate> deferred;  // global symmetries, revisited after the search
   std::vector<std::pair<RigidTransform, int>> lattice;  // steps of the kept symmetries, counted
-  // Maps between instances of the kept symmetries, for refinement's prediction; most seen first.
+  // Maps between instances of the kept symmetries, for completion; most seen first.
   constexpr std::size_t kRelationNeighbours = 8;
   std::vector<std::pair<RigidTransform, int>> instance_relations;
   auto collect_relations = [&](const SymmetryCandidate& c) {
@@ -121,7 +121,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     std::stable_sort(instance_relations.begin(), instance_relations.end(),
                      [](const auto& a, const auto& b) { return a.second > b.second; });
   };
-  auto relations_for_refinement = [&] {
+  auto completion_maps = [&] {
     std::vector<RigidTransform> r;
     r.reserve(instance_relations.size());
     for (const auto& [t, n] : instance_relations) r.push_back(t);
@@ -154,7 +154,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     const auto t_refine = std::chrono::steady_clock::now();
     SYMSCAN_ASSIGN_OR_RETURN(auto stats, RefineSymmetry(*index, out.point_symmetry, features, matcher, usable, options.inner,
                                                         options.validation, options.refinement, seed, best, progress,
-                                                        top_steps(), relations_for_refinement()));
+                                                        top_steps()));
     const double refine_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_refine).count();
     out.refinement_s += refine_s;
     const std::size_t covered = CoveredPoints(best.validated);
@@ -169,7 +169,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
                   "({} filled), {} added by refinement; inner loops {:.2f} s, validation {:.2f} s, refinement {:.2f} s",
                   round, loop.all.size(), best.validated.instances.size(), covered,
                   id >= 0 ? "kept" : (global ? "deferred as global" : "below min_points"), best.validated.urshape_voxels, best.validated.filled_voxels,
-                  stats.added_by_bases + stats.added_by_prediction + stats.added_by_lattice + stats.added_by_relations, loop.inner_loop_s, loop.validation_s, refine_s);
+                  stats.added_by_bases + stats.added_by_prediction + stats.added_by_lattice, loop.inner_loop_s, loop.validation_s, refine_s);
     for (const auto& c : loop.all) AddRelations(c, -1, centre, 2 * features.epsilon_feat, out.relations);
     AddRelations(best, id, centre, 2 * features.epsilon_feat, out.relations);
     if (id < 0) {
@@ -232,7 +232,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   // Completion: every symmetry's urshape under the maps between instances, on what is left.
   {
     const auto t0 = std::chrono::steady_clock::now();
-    const std::vector<RigidTransform> maps = relations_for_refinement();
+    const std::vector<RigidTransform> maps = completion_maps();
     for (std::size_t id = 0; id < out.symmetries.size(); ++id) {
       DetectedSymmetry& d = out.symmetries[id];
       SYMSCAN_ASSIGN_OR_RETURN(d.added_by_completion,

@@ -1,6 +1,5 @@
 #include "engine/symmetry/refine_symmetry.h"
 
-#include <algorithm>
 #include <map>
 #include <random>
 
@@ -12,35 +11,6 @@ Status RefinementOptions::Validate() const {
   if (max_instances < 2) return InvalidArgumentError("RefinementOptions.max_instances must be >= 2");
   if (!(min_instance_fraction >= 0 && min_instance_fraction < 1)) return InvalidArgumentError("RefinementOptions.min_instance_fraction must be in [0, 1)");
   return Status::Ok();
-}
-
-void RelationsBetweenInstances(const std::vector<RigidTransform>& instances, const Eigen::Vector3d& reference,
-                               const Eigen::Vector3d& centre, double tolerance, std::size_t neighbours,
-                               std::vector<std::pair<RigidTransform, int>>& relations) {
-  std::vector<Eigen::Vector3d> at;
-  at.reserve(instances.size());
-  for (const auto& t : instances) at.push_back(t.Apply(reference));
-  std::vector<std::pair<double, std::size_t>> by_distance;
-  for (std::size_t i = 0; i < instances.size(); ++i) {
-    by_distance.clear();
-    for (std::size_t j = 0; j < instances.size(); ++j)
-      if (j != i) by_distance.emplace_back((at[j] - at[i]).squaredNorm(), j);
-    const std::size_t k = std::min(neighbours, by_distance.size());
-    std::partial_sort(by_distance.begin(), by_distance.begin() + static_cast<std::ptrdiff_t>(k), by_distance.end());
-    for (std::size_t n = 0; n < k; ++n) {
-      const RigidTransform r = instances[by_distance[n].second] * instances[i].Inverse();
-      const Eigen::Vector3d moved = r.Apply(centre);
-      bool merged = false;
-      for (auto& [e, count] : relations) {
-        if (e.is_reflection() != r.is_reflection() || e.RotationAngleTo(r) > 2.0 * M_PI / 180.0) continue;
-        if ((e.Apply(centre) - moved).norm() > tolerance) continue;
-        ++count;
-        merged = true;
-        break;
-      }
-      if (!merged) relations.emplace_back(r, 1);
-    }
-  }
 }
 
 namespace {
@@ -60,13 +30,6 @@ bool OnClaimed(const KdTree& tree, const std::vector<std::int32_t>& claimed, con
   std::vector<Neighbor> nb;
   tree.Knn(p.cast<float>(), 1, nb);
   return !nb.empty() && nb[0].second <= radius * radius && claimed[nb[0].first] >= 0;
-}
-
-// Whether a scan point lies within `radius` of `p`.
-bool OnScan(const KdTree& tree, const Eigen::Vector3d& p, double radius) {
-  std::vector<Neighbor> nb;
-  tree.Knn(p.cast<float>(), 1, nb);
-  return !nb.empty() && nb[0].second <= radius * radius;
 }
 
 }  // namespace
@@ -96,8 +59,7 @@ StatusOr<RefinementStats> RefineSymmetry(const ValidationIndex& index,
                                          const LineMatcher& matcher, const std::vector<char>& usable_bases,
                                          const InnerLoopOptions& inner, const ValidationOptions& validation,
                                          const RefinementOptions& options, std::uint64_t seed, SymmetryCandidate& symmetry,
-                                         Progress& progress, const std::vector<RigidTransform>& lattice_steps,
-                                         const std::vector<RigidTransform>& relations) {
+                                         Progress& progress, const std::vector<RigidTransform>& lattice_steps) {
   SYMSCAN_RETURN_IF_ERROR(options.Validate());
   RefinementStats stats;
   std::vector<RigidTransform> transforms(symmetry.validated.instances.begin() + 1, symmetry.validated.instances.end());
@@ -193,46 +155,11 @@ StatusOr<RefinementStats> RefineSymmetry(const ValidationIndex& index,
     }
     if (progress.was_interrupted()) return CancelledError("RefineSymmetry: cancelled");
   }
-  // 3. Relations of the earlier symmetries on every instance, validated as an alternative: a
-  //    wrong prediction that passes the line score shrinks the urshape for all instances.
-  std::vector<RigidTransform> related;
-  {
-    std::vector<RigidTransform> all = {RigidTransform()};
-    all.insert(all.end(), transforms.begin(), transforms.end());
-    std::size_t tried = 0;
-    for (std::size_t r = 0; r < relations.size() && tried < options.max_relation_predictions; ++r) {
-      for (std::size_t i = 0; i < all.size() && tried < options.max_relation_predictions; ++i) {
-        const RigidTransform predicted = relations[r] * all[i];
-        if (!is_new(predicted)) continue;
-        const Eigen::Vector3d at = predicted.Apply(symmetry.reference);
-        bool dup = false;
-        for (const auto& f : related) dup = dup || (f.Apply(symmetry.reference) - at).norm() < same_place;
-        if (dup || OnClaimed(index.tree, claimed, at, near) || !OnScan(index.tree, at, near)) continue;
-        ++tried;
-        if (matcher.Score(symmetry.lines.base0, predicted) < inner.min_match_score) continue;
-        related.push_back(predicted);
-      }
-    }
-  }
-  if (stats.added_by_bases + stats.added_by_prediction + stats.added_by_lattice > 0) {
-    SYMSCAN_ASSIGN_OR_RETURN(auto revalidated, ValidateDroppingWeakInstances(index, claimed, symmetry.reference, transforms,
-                                                                             features.epsilon_res, validation,
-                                                                             options.min_instance_fraction, progress));
-    if (KeepsExtension(symmetry.validated, revalidated)) symmetry.validated = std::move(revalidated);
-  }
-  if (!related.empty() && transforms.size() + 1 < options.max_instances) {
-    const std::size_t room = options.max_instances - 1 - transforms.size();
-    if (related.size() > room) related.resize(room);
-    std::vector<RigidTransform> with = transforms;
-    with.insert(with.end(), related.begin(), related.end());
-    SYMSCAN_ASSIGN_OR_RETURN(auto revalidated, ValidateDroppingWeakInstances(index, claimed, symmetry.reference, with,
-                                                                             features.epsilon_res, validation,
-                                                                             options.min_instance_fraction, progress));
-    if (KeepsExtension(symmetry.validated, revalidated)) {
-      symmetry.validated = std::move(revalidated);
-      stats.added_by_relations = related.size();
-    }
-  }
+  if (stats.added_by_bases + stats.added_by_prediction + stats.added_by_lattice == 0) return stats;
+  SYMSCAN_ASSIGN_OR_RETURN(auto revalidated, ValidateDroppingWeakInstances(index, claimed, symmetry.reference, transforms,
+                                                                           features.epsilon_res, validation,
+                                                                           options.min_instance_fraction, progress));
+  if (KeepsExtension(symmetry.validated, revalidated)) symmetry.validated = std::move(revalidated);
   return stats;
 }
 

@@ -22,9 +22,6 @@ struct RefinementOptions {
   // After revalidation, instances claiming fewer than this fraction of the urshape's points are
   // dropped and the rest validated once more (as in the candidate loop). [0, 1)
   double min_instance_fraction = 0.25;
-  // Beyond the thesis: line scores tried for `relations` predictions (see RefineSymmetry) per
-  // refinement, nearest relations first; 0 = none.
-  std::size_t max_relation_predictions = 2048;
   Status Validate() const;
 };
 
@@ -32,7 +29,6 @@ struct RefinementStats {
   std::size_t added_by_bases = 0;
   std::size_t added_by_prediction = 0;
   std::size_t added_by_lattice = 0;
-  std::size_t added_by_relations = 0;
 };
 
 // For each instance, the index of the instance nearest to it (by where each maps `reference`),
@@ -46,31 +42,18 @@ std::vector<std::size_t> NearestInstances(const std::vector<RigidTransform>& ins
 // thousand added instances that shrink the urshape to a voxel would otherwise win.
 bool KeepsExtension(const ValidatedSymmetry& current, const ValidatedSymmetry& extended);
 
-// Refines `symmetry` in place. Beyond the thesis, prediction also tries
-//  - `lattice_steps`: translations between neighbouring instances of symmetries found earlier
-//    (a facade's bay and floor steps), in every prediction pass. A building repeats its grid
-//    across element types: the ground floor's windows, whose scan shows too few feature lines
-//    for bases, sit one bay step from each other.
-//  - `relations`: rigid maps between instances of symmetries found earlier, reflections
-//    included (RelationsBetweenInstances), once on every instance. Balconies sit on some bays
-//    only: the one two bays and a floor away from every balcony found is reached by no single
-//    step, but the window symmetry relates the two bays.
-// Each prediction needs an unclaimed target and a line score of `inner.min_match_score`.
-// `matcher` must be built over `features` (same options as the inner loop).
+// Refines `symmetry` in place. Beyond the thesis, prediction also tries `lattice_steps`:
+// translations between neighbouring instances of symmetries found earlier (a facade's bay and
+// floor steps). A building repeats its grid across element types: the ground floor's windows,
+// whose scan shows too few feature lines for bases, sit one bay step from each other. Each
+// prediction needs an unclaimed target and a line score of `inner.min_match_score`. `matcher`
+// must be built over `features` (same options as the inner loop).
 StatusOr<RefinementStats> RefineSymmetry(const ValidationIndex& index,
                                          const std::vector<std::int32_t>& claimed, const LineFeatures& features,
                                          const LineMatcher& matcher, const std::vector<char>& usable_bases,
                                          const InnerLoopOptions& inner, const ValidationOptions& validation,
                                          const RefinementOptions& options, std::uint64_t seed, SymmetryCandidate& symmetry,
                                          Progress& progress = NullProgress(),
-                                         const std::vector<RigidTransform>& lattice_steps = {},
-                                         const std::vector<RigidTransform>& relations = {});
-
-// Rigid maps t_j * t_i^-1 from each instance i to its `neighbours` nearest others (by where
-// each maps `reference`), merged into `relations` when one already moves `centre` to within
-// `tolerance` (same handedness, rotation within 2 degrees). Counts how often each was seen.
-void RelationsBetweenInstances(const std::vector<RigidTransform>& instances, const Eigen::Vector3d& reference,
-                               const Eigen::Vector3d& centre, double tolerance, std::size_t neighbours,
-                               std::vector<std::pair<RigidTransform, int>>& relations);
+                                         const std::vector<RigidTransform>& lattice_steps = {});
 
 }  // namespace symscan

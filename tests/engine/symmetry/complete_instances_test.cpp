@@ -120,5 +120,35 @@ TEST_F(CompleteInstancesTest, ClaimedTargetsAndBadInputs) {
             StatusCode::kInvalidArgument);
 }
 
+// Three bays 2.5 apart, the last two mirrored about the plane between them: the relations are the
+// bay step both ways, the mirror, and the mirror composed with the step, each counted once per
+// ordered pair that shows it.
+TEST(RelationsBetweenInstancesTest, RepeatedMapsAreMergedAndCounted) {
+  const RigidTransform step = RigidTransform::Translation({2.5, 0, 0});
+  const RigidTransform mirror = RigidTransform::PlaneReflection({1, 0, 0}, 3.75);  // x -> 7.5 - x
+  const std::vector<RigidTransform> bays = {RigidTransform(), step, step * step};
+  std::vector<std::pair<RigidTransform, int>> relations;
+  const Eigen::Vector3d centre(1.25, 0, 0);
+  RelationsBetweenInstances(bays, Eigen::Vector3d::Zero(), centre, 0.1, 8, relations);
+  // 0->1 and 1->2 are +step, 1->0 and 2->1 are -step, 0->2 and 2->0 are +-2 steps.
+  ASSERT_EQ(relations.size(), 4u);
+  auto count_of = [&](const RigidTransform& t) {
+    for (const auto& [r, n] : relations)
+      if (r.is_reflection() == t.is_reflection() && (r.Apply(centre) - t.Apply(centre)).norm() < 1e-9) return n;
+    return 0;
+  };
+  EXPECT_EQ(count_of(step), 2);
+  EXPECT_EQ(count_of(step.Inverse()), 2);
+  EXPECT_EQ(count_of(step * step), 1);
+  // One neighbour each: the two-step maps are never formed.
+  std::vector<std::pair<RigidTransform, int>> nearest_only;
+  RelationsBetweenInstances(bays, Eigen::Vector3d::Zero(), centre, 0.1, 1, nearest_only);
+  for (const auto& [r, n] : nearest_only) EXPECT_LT((r.Apply(centre) - centre).norm(), 2.6);
+  // A mirrored instance: its maps to the others are reflections, merged with what is there.
+  RelationsBetweenInstances({RigidTransform(), mirror}, Eigen::Vector3d::Zero(), centre, 0.1, 8, relations);
+  EXPECT_EQ(count_of(mirror), 2);  // the mirror is its own inverse
+  EXPECT_EQ(relations.size(), 5u);
+}
+
 }  // namespace
 }  // namespace symscan
