@@ -5,6 +5,8 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include <tbb/parallel_for.h>
+
 namespace symscan {
 
 Status CompletionOptions::Validate() const {
@@ -130,7 +132,8 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
   };
   // Whether the scan reproduces the urshape under T.
   auto supported = [&](const RigidTransform& T) {
-    std::size_t support = 0, support_non_flat = 0, claimed = 0;
+    std::vector<Neighbor> nb;  // per call: candidates are judged in parallel
+    std::size_t support = 0, support_non_flat = 0, claimed = 0, claimed_non_flat = 0;
     for (const Voxel& v : voxels) {
       tree.Knn(T.Apply(v.centroid).cast<float>(), 4, nb, static_cast<float>(h));
       Eigen::Vector3d n = Eigen::Vector3d::Zero();
@@ -140,16 +143,22 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
         n += cloud.normals[j].cast<double>();
         ++free;
       }
-      if (!nb.empty() && free == 0) ++claimed;
+      if (!nb.empty() && free == 0) {
+        ++claimed;
+        claimed_non_flat += v.flat ? 0 : 1;
+      }
       if (free == 0 || n.norm() == 0) continue;
       if (n.normalized().dot(T.ApplyToVector(v.normal)) < cos_max) continue;
       ++support;
       support_non_flat += v.flat ? 0 : 1;
     }
+    // Voxels landing on claimed points (an urshape's margin reaches into the neighbours) are
+    // judged by the rest.
     const double all = static_cast<double>(voxels.size());
     if (static_cast<double>(claimed) > options.max_claimed * all) return false;
-    if (static_cast<double>(support) < options.min_support * all) return false;
-    return non_flat == 0 || static_cast<double>(support_non_flat) >= options.min_support * static_cast<double>(non_flat);
+    if (static_cast<double>(support) < options.min_support * static_cast<double>(voxels.size() - claimed)) return false;
+    const std::size_t free_non_flat = non_flat - claimed_non_flat;
+    return free_non_flat == 0 || static_cast<double>(support_non_flat) >= options.min_support * static_cast<double>(free_non_flat);
   };
   // Claims the free points that map back into (or within 0.1 voxel of) an urshape voxel; undone
   // when too few. The margin keeps points on a voxel face, which round either way.
@@ -184,25 +193,50 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
     }
     return claimed.size();
   };
-  std::size_t scores = 0, added = 0;
-  for (std::size_t r = 0; r < maps.size() && scores < options.max_line_scores; ++r) {
-    for (std::size_t i = 0; i < instances.size() && scores < options.max_line_scores; ++i) {
-      const RigidTransform T = maps[r] * instances[i];
-      const Eigen::Vector3d at = T.Apply(s.reference);
-      bool on_claimed = false;
-      if (is_taken(at) || !nearest_free(at, near, on_claimed)) continue;
-      taken.push_back(at);
-      ++scores;
+  // Rounds: every map on every instance not yet expanded (the instances a round adds are
+  // expanded by the next), the candidates aligned and judged in parallel against the labels as
+  // the round starts, then claimed one by one in order (a later one takes only what is left).
+  std::size_t scores = 0, added = 0, expanded = 0;
+  while (scores < options.max_line_scores && expanded < instances.size()) {
+    std::vector<RigidTransform> candidates;
+    const std::size_t sources = instances.size();
+    for (std::size_t r = 0; r < maps.size() && scores < options.max_line_scores; ++r) {
+      for (std::size_t i = expanded; i < sources && scores < options.max_line_scores; ++i) {
+        const RigidTransform T = maps[r] * instances[i];
+        const Eigen::Vector3d at = T.Apply(s.reference);
+        bool on_claimed = false;
+        if (is_taken(at) || !nearest_free(at, near, on_claimed)) continue;
+        taken.push_back(at);
+        ++scores;
+        candidates.push_back(T);
+      }
+    }
+    expanded = sources;
+    std::vector<char> ok(candidates.size(), 0);
+    tbb::parallel_for(std::size_t{0}, candidates.size(), [&](std::size_t c) {
+      RigidTransform& T = candidates[c];
       // Symmetries from the lattice search have no base: the scan's support decides alone.
-      if (has_base && matcher.Score(s.base0, T) < min_score) continue;
-      if (!supported(T)) continue;
-      const std::size_t points = claim(T, static_cast<std::int32_t>(instances.size()));
+      // Otherwise B0's lines align the prediction first (a composed map is a few cm off, which
+      // the non-flat voxels at edges notice), and must not slide it elsewhere.
+      if (has_base) {
+        const Eigen::Vector3d at = T.Apply(s.reference);
+        const LineMatch m = matcher.Align(s.base0, T);
+        if (m.score < min_score || (m.transform.Apply(s.reference) - at).norm() > h) return;
+        T = m.transform;
+      }
+      ok[c] = supported(T) ? 1 : 0;
+    });
+    const std::size_t before = added;
+    for (std::size_t c = 0; c < candidates.size(); ++c) {
+      if (!ok[c]) continue;
+      const std::size_t points = claim(candidates[c], static_cast<std::int32_t>(instances.size()));
       if (points == 0) continue;
-      instances.push_back(T);
+      instances.push_back(candidates[c]);
       s.instance_points->push_back(points);
       ++added;
     }
     if (progress.was_interrupted()) return CancelledError("CompleteInstances: cancelled");
+    if (added == before) break;
   }
   return added;
 }

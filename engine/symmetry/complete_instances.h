@@ -7,13 +7,18 @@
 //
 // A mapped instance T is added where
 //  - the urshape's reference lands on unclaimed scan geometry away from the known instances,
-//  - B0's lines match there (the inner loop's line score, at least its min_match_score; a
-//    symmetry from the lattice search has no B0 and skips this), and
-//  - the scan reproduces the urshape: of the urshape's voxels (voxel = the validation's), at
-//    least `min_support` have an unclaimed scan point within a voxel of T(voxel centroid)
-//    whose normal is within the validation's angle of T(voxel normal), counted over all voxels
-//    and over the non-flat ones (frames, reveals: a flat wall matches any flat urshape part),
-//    and at most `max_claimed` land on claimed points.
+//  - B0's lines match there: LineMatcher::Align from T (ICL, growth, ICL; a composed map is a
+//    few cm off) scores at least the inner loop's min_match_score and moves the reference by
+//    less than a voxel, and T becomes the aligned transform (a symmetry from the lattice search
+//    has no B0 and skips this), and
+//  - the scan reproduces the urshape: at most `max_claimed` of the urshape's voxels (voxel =
+//    the validation's) land on claimed points, and of the others at least `min_support` have
+//    an unclaimed scan point within a voxel of T(voxel centroid) whose normal is within the
+//    validation's angle of T(voxel normal), counted over all of them and over the non-flat ones
+//    (frames, reveals: a flat wall matches any flat urshape part). An urshape's margin often
+//    reaches into claimed neighbours.
+// Candidates are judged in parallel, round by round (a round's new instances are mapped in the
+// next); claims then go in candidate order, so the result does not depend on the thread count.
 // It then claims the unclaimed points that map back into (or within 0.1 voxel of) an urshape
 // voxel, and keeps them if they are at least `min_instance_fraction` of the first instance's
 // points. Runs after the greedy decomposition, so it only adds instances on what no symmetry
@@ -36,7 +41,7 @@ namespace symscan {
 struct CompletionOptions {
   std::size_t max_line_scores = 512;  // line scores tried per symmetry; 0 = off
   double min_support = 0.6;           // (0, 1]
-  double max_claimed = 0.1;           // [0, 1]
+  double max_claimed = 0.5;           // [0, 1]
   double min_instance_fraction = 0.25;  // [0, 1)
   Status Validate() const;
 };

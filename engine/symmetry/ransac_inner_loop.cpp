@@ -59,9 +59,15 @@ class MatchContext {
 
   // `base_segments`: IclBaseSegments(b0), computed once for all of B0's candidates.
   LineMatch Match(std::uint32_t b0, std::uint32_t bi, const std::vector<LineSample>& base_segments) const {
-    LineMatch m;
+    LineMatch m = MatchFrom(b0, AlignBases(f_.bases[b0], f_.bases[bi]), base_segments);
     m.base = bi;
-    m.transform = AlignBases(f_.bases[b0], f_.bases[bi]);
+    return m;
+  }
+
+  // The same from a given initial transform instead of the analytic alignment.
+  LineMatch MatchFrom(std::uint32_t b0, const RigidTransform& initial, const std::vector<LineSample>& base_segments) const {
+    LineMatch m;
+    m.transform = initial;
     const IclOptions icl{.sigma = sigma_, .max_distance_sigmas = 3, .curvature_tolerance = kappa_tol_,
                          .max_iterations = o_.icl_iterations, .candidate_radius = search_radius_};
     // Thesis order: analytic alignment, ICL on the base lines, growth, ICL, growth, final ICL.
@@ -276,6 +282,10 @@ LineMatcher::LineMatcher(const LineFeatures& features, const InnerLoopOptions& o
 LineMatcher::~LineMatcher() = default;
 
 LineMatch LineMatcher::Match(std::uint32_t base0, std::uint32_t base_i) const { return impl_->ctx.Match(base0, base_i); }
+
+LineMatch LineMatcher::Align(std::uint32_t base0, const RigidTransform& initial) const {
+  return impl_->ctx.MatchFrom(base0, initial, impl_->ctx.IclBaseSegments(base0));
+}
 
 LineSymmetryCandidate LineMatcher::MatchAll(std::uint32_t base0, const std::vector<std::uint32_t>& usable,
                                             std::uint64_t rng_seed) const {

@@ -210,6 +210,38 @@ TEST_F(InnerLoopTest, GrowthCapBoundsTheMatchedSegments) {
   EXPECT_GT(checked, 0u);
 }
 
+// Align: from a predicted placement a few eps_res and a degree off a true match, ICL and growth
+// return to the match (a predicted instance is aligned this way in CompleteInstances).
+TEST_F(InnerLoopTest, AlignReturnsAPerturbedMatchToItsPlace) {
+  InnerLoopOptions o;
+  o.min_match_score = 8;
+  const LineFeatures view = View();
+  const LineMatcher matcher(view, o);
+  std::vector<std::uint32_t> all(features_.bases.size());
+  for (std::uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+  const double eps = features_.epsilon_res.value;
+  std::size_t checked = 0;
+  for (std::uint32_t b0 = 0; b0 < features_.bases.size() && checked < 5; ++b0) {
+    const LineSymmetryCandidate c = matcher.MatchAll(b0, all, 1);
+    if (c.matches.empty() || c.matches.front().score < 20) continue;
+    const LineMatch& m = c.matches.front();
+    const Eigen::Vector3d corner = features_.bases[b0].corner.cast<double>();
+    const Eigen::Matrix3d tilt = Eigen::AngleAxisd(M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    // Rotate about the target corner and shift by 3 eps_res.
+    const Eigen::Vector3d at = m.transform.Apply(corner);
+    const RigidTransform off = RigidTransform::Translation(at + Eigen::Vector3d(3 * eps, -2 * eps, 0)) *
+                               RigidTransform::Orthonormalized(tilt, Eigen::Vector3d::Zero()) *
+                               RigidTransform::Translation(-at) * m.transform;
+    const LineMatch a = matcher.Align(b0, off);
+    ++checked;
+    EXPECT_LT((a.transform.Apply(corner) - at).norm(), eps) << "base " << b0;
+    EXPECT_LT(a.transform.RotationAngleTo(m.transform), 0.5 * M_PI / 180.0) << "base " << b0;
+    EXPECT_GT(a.score, 0.8 * m.score) << "base " << b0;
+    EXPECT_GT(a.score, matcher.Score(b0, off)) << "base " << b0;  // the perturbed placement scores less
+  }
+  EXPECT_EQ(checked, 5u);
+}
+
 // The per-B0 cache: with every base usable it returns what MatchAll computes (no cap is
 // reached on the plate); once some bases are visited it returns the same matches without
 // theirs, rescored (eq. 4.3); and the result is the same whichever thread asked first.
