@@ -2,10 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <unordered_map>
-#include <unordered_set>
 
 #include <tbb/parallel_for.h>
+
+#include "engine/spatial/sparse_voxel_grid.h"
 
 namespace symscan {
 
@@ -54,41 +54,36 @@ struct Voxel {
   bool flat = true;
 };
 
-Eigen::Vector3i KeyOf(const Eigen::Vector3d& p, double h) {
-  return {static_cast<int>(std::floor(p.x() / h)), static_cast<int>(std::floor(p.y() / h)), static_cast<int>(std::floor(p.z() / h))};
-}
-
-std::uint64_t Pack(const Eigen::Vector3i& k) {
-  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(k.x()) & 0x1fffff) << 42) |
-         (static_cast<std::uint64_t>(static_cast<std::uint32_t>(k.y()) & 0x1fffff) << 21) |
-         (static_cast<std::uint64_t>(static_cast<std::uint32_t>(k.z()) & 0x1fffff));
-}
-
-// The urshape's voxels, in the order their first point appears (deterministic).
-std::vector<Voxel> UrshapeVoxels(const PointCloud& cloud, const std::vector<std::uint32_t>& points, double h) {
+// The urshape's voxels, in the order their first point appears (deterministic); `grid` gets
+// each voxel's index in the result.
+std::vector<Voxel> UrshapeVoxels(const PointCloud& cloud, const std::vector<std::uint32_t>& points, SparseVoxelGrid& grid) {
   struct Sum {
-    std::size_t order;
-    Eigen::Vector3i key;
     Eigen::Vector3d position = Eigen::Vector3d::Zero(), normal = Eigen::Vector3d::Zero();
     std::size_t count = 0;
   };
-  std::unordered_map<std::uint64_t, Sum> sums;
+  std::vector<Voxel> out;
+  std::vector<Sum> sums;
   for (std::uint32_t i : points) {
     const Eigen::Vector3d p = cloud.positions[i].cast<double>();
-    const Eigen::Vector3i k = KeyOf(p, h);
-    auto [it, added] = sums.try_emplace(Pack(k), Sum{sums.size(), k});
-    it->second.position += p;
-    if (cloud.has_normals()) it->second.normal += cloud.normals[i].cast<double>();
-    ++it->second.count;
+    const Eigen::Vector3i k = grid.IndexOf(p);
+    std::int32_t slot = grid.Get(k);
+    if (slot < 0) {
+      slot = static_cast<std::int32_t>(out.size());
+      grid.Set(k, slot);
+      out.push_back({.key = k});
+      sums.emplace_back();
+    }
+    Sum& sum = sums[static_cast<std::size_t>(slot)];
+    sum.position += p;
+    if (cloud.has_normals()) sum.normal += cloud.normals[i].cast<double>();
+    ++sum.count;
   }
-  std::vector<Voxel> out(sums.size());
-  for (const auto& [packed, s] : sums) {
-    Voxel& v = out[s.order];
-    v.key = s.key;
-    v.centroid = s.position / static_cast<double>(s.count);
-    const double len = s.normal.norm();
-    v.normal = len > 0 ? Eigen::Vector3d(s.normal / len) : Eigen::Vector3d::UnitZ();
-    v.flat = len >= 0.95 * static_cast<double>(s.count);
+  for (std::size_t v = 0; v < out.size(); ++v) {
+    const Sum& sum = sums[v];
+    out[v].centroid = sum.position / static_cast<double>(sum.count);
+    const double len = sum.normal.norm();
+    out[v].normal = len > 0 ? Eigen::Vector3d(sum.normal / len) : Eigen::Vector3d::UnitZ();
+    out[v].flat = len >= 0.95 * static_cast<double>(sum.count);
   }
   return out;
 }
@@ -109,7 +104,8 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
   if (!(voxel_size > 0) || !(near > 0)) return InvalidArgumentError("CompleteInstances: voxel_size and near must be > 0");
   if (options.max_line_scores == 0 || maps.empty() || !cloud.has_normals()) return std::size_t{0};
   const double h = voxel_size;
-  const std::vector<Voxel> voxels = UrshapeVoxels(cloud, *s.urshape_points, h);
+  SparseVoxelGrid grid(h, -1);  // urshape voxel -> its index in `voxels`
+  const std::vector<Voxel> voxels = UrshapeVoxels(cloud, *s.urshape_points, grid);
   if (voxels.empty()) return std::size_t{0};
   std::size_t non_flat = 0;
   for (const Voxel& v : voxels) non_flat += v.flat ? 0 : 1;
@@ -162,14 +158,12 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
   };
   // Claims the free points that map back into (or within 0.1 voxel of) an urshape voxel; undone
   // when too few. The margin keeps points on a voxel face, which round either way.
-  std::unordered_set<std::uint64_t> cells;
-  for (const Voxel& v : voxels) cells.insert(Pack(v.key));
   const double margin = 0.1 * h;
   const double reach = (0.5 * std::sqrt(3.0) + 0.2) * h;
   auto inside = [&](const Eigen::Vector3d& u) {
     for (int c = 0; c < 8; ++c) {
       const Eigen::Vector3d o((c & 1) ? margin : -margin, (c & 2) ? margin : -margin, (c & 4) ? margin : -margin);
-      if (cells.count(Pack(KeyOf(u + o, h)))) return true;
+      if (grid.IsSet(grid.IndexOf(u + o))) return true;
     }
     return false;
   };
@@ -177,7 +171,7 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
     const RigidTransform back = T.Inverse();
     std::vector<std::uint32_t> claimed;
     for (const Voxel& v : voxels) {
-      const Eigen::Vector3d centre = (v.key.cast<double>() + Eigen::Vector3d::Constant(0.5)) * h;
+      const Eigen::Vector3d centre = grid.CenterOf(v.key);
       tree.Radius(T.Apply(centre).cast<float>(), static_cast<float>(reach), nb);
       for (const auto& [j, d2] : nb) {
         if (point_symmetry[j] >= 0 || !inside(back.Apply(cloud.positions[j].cast<double>()))) continue;

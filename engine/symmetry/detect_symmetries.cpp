@@ -118,10 +118,10 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   auto collect_relations = [&](const SymmetryCandidate& c) {
     RelationsBetweenInstances(c.validated.instances, c.reference, centre, options.validation.voxel_size_res * features.epsilon_res,
                               kRelationNeighbours, instance_relations);
-    std::stable_sort(instance_relations.begin(), instance_relations.end(),
-                     [](const auto& a, const auto& b) { return a.second > b.second; });
   };
   auto completion_maps = [&] {
+    std::stable_sort(instance_relations.begin(), instance_relations.end(),
+                     [](const auto& a, const auto& b) { return a.second > b.second; });
     std::vector<RigidTransform> r;
     r.reserve(instance_relations.size());
     for (const auto& [t, n] : instance_relations) r.push_back(t);
