@@ -40,6 +40,8 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["max_growth"] = o.symmetry.inner.max_growth;
   p["max_growth_segments"] = o.symmetry.inner.max_growth_segments;
   p["max_candidates_per_trial"] = o.symmetry.inner.max_candidates_per_trial;
+  p["preempt_sample"] = o.symmetry.inner.preempt_sample;
+  p["preempt_keep"] = o.symmetry.inner.preempt_keep;
   p["icl_iterations"] = o.symmetry.inner.icl_iterations;
   p["icl_max_samples"] = o.symmetry.inner.icl_max_samples;
   // Line queries consider the 4 nearest samples within 3 sigma + eps_feat (IclOptions::candidate_radius).

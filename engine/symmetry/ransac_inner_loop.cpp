@@ -29,6 +29,7 @@ Status InnerLoopOptions::Validate() const {
   if (icl_max_samples != 0 && icl_max_samples < 6) return InvalidArgumentError("InnerLoopOptions.icl_max_samples must be 0 or >= 6");
   if (icl_base_samples != 0 && icl_base_samples < 6) return InvalidArgumentError("InnerLoopOptions.icl_base_samples must be 0 or >= 6");
   if (max_candidates_per_trial < 1) return InvalidArgumentError("InnerLoopOptions.max_candidates_per_trial must be >= 1");
+  if (preempt_sample != 0 && preempt_keep < 1) return InvalidArgumentError("InnerLoopOptions.preempt_keep must be >= 1 when preempt_sample is set");
   return Status::Ok();
 }
 
@@ -218,27 +219,55 @@ void ScoreCandidate(LineSymmetryCandidate& cand) {
   cand.score = cand.mean_score * instances * instances;  // eq. 4.3
 }
 
-LineSymmetryCandidate MatchAllFrom(const MatchContext& ctx, const LineFeatures& f, const InnerLoopOptions& o,
-                                   std::uint32_t base0, const std::vector<std::uint32_t>& usable, std::mt19937_64& rng) {
-  LineSymmetryCandidate cand;
-  cand.base0 = base0;
-  const Base& b0 = f.bases[cand.base0];
+// B0's candidates B1..Bn: the usable bases with matching descriptors, in index order; a
+// seeded random subset when there are more than the cap.
+std::vector<std::uint32_t> CandidateBases(const LineFeatures& f, const InnerLoopOptions& o, std::uint32_t base0,
+                                          const std::vector<std::uint32_t>& usable, std::mt19937_64& rng) {
+  const Base& b0 = f.bases[base0];
   const BaseMatchOptions mo{.curvature_tolerance = o.descriptor_tolerance / f.epsilon_feat};
   std::vector<std::uint32_t> others;
   for (std::uint32_t i : usable)
-    if (i != cand.base0 && DescriptorsMatch(b0.descriptor, f.bases[i].descriptor, mo)) others.push_back(i);
+    if (i != base0 && DescriptorsMatch(b0.descriptor, f.bases[i].descriptor, mo)) others.push_back(i);
   if (others.size() > o.max_candidates_per_trial) {
     std::shuffle(others.begin(), others.end(), rng);
     others.resize(o.max_candidates_per_trial);
     std::sort(others.begin(), others.end());
   }
+  return others;
+}
+
+// A match of B0 against candidates[position] that scores and is not the trivial self-match.
+using RawMatch = std::pair<std::size_t, LineMatch>;
+
+// Matches B0 against candidates[k] for the given positions (ascending) and appends those that
+// score and are not the trivial self-match (before duplicate suppression).
+void MatchPositions(const MatchContext& ctx, const LineFeatures& f, const InnerLoopOptions& o, std::uint32_t base0,
+                    const std::vector<std::uint32_t>& candidates, const std::vector<std::size_t>& positions,
+                    std::vector<RawMatch>& raw) {
+  if (positions.empty()) return;
   const double dup = o.duplicate_distance * f.epsilon_feat;
-  const std::vector<LineSample> base_segments = ctx.BaseSegments(cand.base0);
-  const std::vector<LineSample> icl_base = ctx.IclBaseSegments(cand.base0);
-  for (std::uint32_t bi : others) {
-    LineMatch m = ctx.Match(cand.base0, bi, icl_base);
+  const std::vector<LineSample> base_segments = ctx.BaseSegments(base0);
+  const std::vector<LineSample> icl_base = ctx.IclBaseSegments(base0);
+  for (std::size_t k : positions) {
+    LineMatch m = ctx.Match(base0, candidates[k], icl_base);
     if (m.score < o.min_match_score) continue;
     if (MatchContext::Separation(base_segments, m.transform, RigidTransform()) < dup) continue;  // the trivial self-match
+    raw.emplace_back(k, std::move(m));
+  }
+}
+
+// Duplicate suppression in candidate order (thesis 4.3.3): a match within duplicate_distance of
+// a kept one replaces it if it scores higher and is dropped otherwise. `raw` is sorted by
+// position; `keep(m)` filters it.
+template <typename Keep>
+LineSymmetryCandidate Deduplicate(const MatchContext& ctx, const LineFeatures& f, const InnerLoopOptions& o,
+                                  std::uint32_t base0, const std::vector<RawMatch>& raw, Keep keep) {
+  LineSymmetryCandidate cand;
+  cand.base0 = base0;
+  const double dup = o.duplicate_distance * f.epsilon_feat;
+  const std::vector<LineSample> base_segments = ctx.BaseSegments(base0);
+  for (const auto& [k, m] : raw) {
+    if (!keep(m)) continue;
     bool replaced = false, dominated = false;
     for (auto& e : cand.matches) {
       if (MatchContext::Separation(base_segments, e.transform, m.transform) >= dup) continue;
@@ -250,10 +279,20 @@ LineSymmetryCandidate MatchAllFrom(const MatchContext& ctx, const LineFeatures& 
       }
       break;
     }
-    if (!replaced && !dominated) cand.matches.push_back(std::move(m));
+    if (!replaced && !dominated) cand.matches.push_back(m);
   }
   ScoreCandidate(cand);
   return cand;
+}
+
+LineSymmetryCandidate MatchAllFrom(const MatchContext& ctx, const LineFeatures& f, const InnerLoopOptions& o,
+                                   std::uint32_t base0, const std::vector<std::uint32_t>& usable, std::mt19937_64& rng) {
+  const std::vector<std::uint32_t> candidates = CandidateBases(f, o, base0, usable, rng);
+  std::vector<std::size_t> all(candidates.size());
+  for (std::size_t k = 0; k < all.size(); ++k) all[k] = k;
+  std::vector<RawMatch> raw;
+  MatchPositions(ctx, f, o, base0, candidates, all, raw);
+  return Deduplicate(ctx, f, o, base0, raw, [](const LineMatch&) { return true; });
 }
 
 std::mt19937_64 TrialRng(std::uint64_t seed, std::uint64_t trial) {
@@ -268,12 +307,55 @@ struct LineMatcher::Impl {
   const LineFeatures& features;
   const InnerLoopOptions& options;
   MatchContext ctx;
-  // MatchAllCached: one entry per B0, filled once (by whichever thread asks first; the value
-  // does not depend on which).
+  // The per-B0 cache: filled once (by whichever thread asks first; the values do not depend
+  // on which). The sample (for the pre-emptive estimate) first, then the rest.
   struct CacheEntry {
-    std::once_flag once;
-    LineSymmetryCandidate candidate;
+    std::once_flag sampled_once, full_once;
+    std::vector<std::uint32_t> candidates;  // B1..Bn
+    std::vector<std::size_t> sample;        // positions in `candidates` matched for the estimate
+    std::vector<RawMatch> sample_raw;       // their matches (no segment lists)
+    LineSymmetryCandidate candidate;        // all matches, deduplicated (no segment lists)
+    std::atomic<bool> full{false};
   };
+  CacheEntry& Sampled(std::uint32_t base0, const std::vector<std::uint32_t>& usable) {
+    CacheEntry& e = cache[base0];
+    std::call_once(e.sampled_once, [&] {
+      std::mt19937_64 rng = TrialRng(options.seed, base0);
+      e.candidates = CandidateBases(features, options, base0, usable, rng);
+      const std::size_t n = e.candidates.size(), s = options.preempt_sample;
+      std::vector<std::size_t> positions(n);
+      for (std::size_t k = 0; k < n; ++k) positions[k] = k;
+      if (s != 0 && n > s) {
+        std::shuffle(positions.begin(), positions.end(), rng);
+        positions.resize(s);
+        std::sort(positions.begin(), positions.end());
+      }
+      e.sample = positions;
+      MatchPositions(ctx, features, options, base0, e.candidates, e.sample, e.sample_raw);
+      for (auto& [k, m] : e.sample_raw) m.segments = {};
+    });
+    return e;
+  }
+  CacheEntry& Full(std::uint32_t base0, const std::vector<std::uint32_t>& usable) {
+    CacheEntry& e = Sampled(base0, usable);
+    std::call_once(e.full_once, [&] {
+      std::vector<std::size_t> rest;
+      for (std::size_t k = 0, j = 0; k < e.candidates.size(); ++k) {
+        if (j < e.sample.size() && e.sample[j] == k) {
+          ++j;
+          continue;
+        }
+        rest.push_back(k);
+      }
+      std::vector<RawMatch> raw = e.sample_raw;
+      MatchPositions(ctx, features, options, base0, e.candidates, rest, raw);
+      std::stable_sort(raw.begin(), raw.end(), [](const RawMatch& x, const RawMatch& y) { return x.first < y.first; });
+      e.candidate = Deduplicate(ctx, features, options, base0, raw, [](const LineMatch&) { return true; });
+      for (auto& m : e.candidate.matches) m.segments = {};
+      e.full.store(true, std::memory_order_release);
+    });
+    return e;
+  }
   std::unique_ptr<CacheEntry[]> cache;
 };
 
@@ -295,18 +377,29 @@ LineSymmetryCandidate LineMatcher::MatchAll(std::uint32_t base0, const std::vect
 
 LineSymmetryCandidate LineMatcher::MatchAllCached(std::uint32_t base0, const std::vector<std::uint32_t>& usable,
                                                   const std::vector<char>& usable_flags) const {
-  Impl::CacheEntry& e = impl_->cache[base0];
-  std::call_once(e.once, [&] {
-    std::mt19937_64 rng = TrialRng(impl_->options.seed, base0);
-    e.candidate = MatchAllFrom(impl_->ctx, impl_->features, impl_->options, base0, usable, rng);
-    for (auto& m : e.candidate.matches) m.segments = {};
-  });
-  LineSymmetryCandidate c = e.candidate;
+  LineSymmetryCandidate c = impl_->Full(base0, usable).candidate;
   if (!usable_flags.empty()) {
     std::erase_if(c.matches, [&](const LineMatch& m) { return !usable_flags[m.base]; });
     ScoreCandidate(c);
   }
   return c;
+}
+
+LineMatcher::Estimate LineMatcher::EstimateCached(std::uint32_t base0, const std::vector<std::uint32_t>& usable,
+                                                   const std::vector<char>& usable_flags) const {
+  auto is_usable = [&](std::uint32_t b) { return usable_flags.empty() || usable_flags[b] != 0; };
+  Impl::CacheEntry& e = impl_->Sampled(base0, usable);
+  if (e.full.load(std::memory_order_acquire) || e.sample.size() == e.candidates.size())
+    return {.score = MatchAllCached(base0, usable, usable_flags).score, .exact = true};
+  const LineSymmetryCandidate c =
+      Deduplicate(impl_->ctx, impl_->features, impl_->options, base0, e.sample_raw, [&](const LineMatch& m) { return is_usable(m.base); });
+  std::size_t n = 0, s = 0;
+  for (std::uint32_t b : e.candidates) n += is_usable(b) ? 1 : 0;
+  for (std::size_t k : e.sample) s += is_usable(e.candidates[k]) ? 1 : 0;
+  if (s == 0) return {.score = 0, .exact = false};
+  // Matches found in the sample, scaled to all candidates; eq. 4.3 on that count.
+  const double instances = 1.0 + static_cast<double>(c.matches.size()) * static_cast<double>(n) / static_cast<double>(s);
+  return {.score = c.mean_score * instances * instances, .exact = false};
 }
 
 const InnerLoopOptions& LineMatcher::options() const { return impl_->options; }
@@ -332,22 +425,56 @@ StatusOr<LineSymmetryCandidate> RunInnerLoop(const LineMatcher& matcher, std::ui
   for (std::uint32_t i = 0; i < features.bases.size(); ++i)
     if (usable_bases.empty() || usable_bases[i]) usable.push_back(i);
   if (usable.size() < 2) return LineSymmetryCandidate{};
-  std::vector<LineSymmetryCandidate> results(static_cast<std::size_t>(options.trials));
+  // Phase 1: every trial draws its B0 and estimates its score from a sample of its candidates
+  // (exact where the sample is all of them or B0 was matched in full before).
+  const auto trials = static_cast<std::size_t>(options.trials);
+  std::vector<std::uint32_t> base0(trials);
+  std::vector<LineMatcher::Estimate> estimate(trials);
   std::atomic<int> done{0};
   std::atomic<bool> stopped{false};
-  tbb::parallel_for(0, options.trials, [&](int t) {
+  const bool preempt = options.preempt_sample != 0;
+  const int steps = preempt ? 2 * options.trials : options.trials;  // progress: both phases
+  auto tick = [&] {
+    if (progress.was_interrupted(100 * (done.fetch_add(1) + 1) / steps)) stopped = true;
+  };
+  tbb::parallel_for(std::size_t{0}, trials, [&](std::size_t t) {
     if (stopped) return;
-    std::mt19937_64 rng = TrialRng(seed, static_cast<std::uint64_t>(t));
-    const std::uint32_t base0 = usable[std::uniform_int_distribution<std::size_t>(0, usable.size() - 1)(rng)];
-    LineSymmetryCandidate c = matcher.MatchAllCached(base0, usable, usable_bases);
-    c.trial = t;
-    results[static_cast<std::size_t>(t)] = std::move(c);
-    if (progress.was_interrupted(100 * (done.fetch_add(1) + 1) / options.trials)) stopped = true;
+    std::mt19937_64 rng = TrialRng(seed, t);
+    base0[t] = usable[std::uniform_int_distribution<std::size_t>(0, usable.size() - 1)(rng)];
+    if (preempt) {
+      estimate[t] = matcher.EstimateCached(base0[t], usable, usable_bases);
+    } else {
+      estimate[t] = {.score = matcher.MatchAllCached(base0[t], usable, usable_bases).score, .exact = true};
+    }
+    tick();
+  });
+  if (stopped) return CancelledError("RunInnerLoop: cancelled");
+  // Phase 2: the B0s of the best `preempt_keep` estimates are matched in full. The choice
+  // depends only on the estimates, so the result does not depend on the schedule.
+  std::vector<std::size_t> by_estimate(trials);
+  for (std::size_t t = 0; t < trials; ++t) by_estimate[t] = t;
+  std::stable_sort(by_estimate.begin(), by_estimate.end(),
+                   [&](std::size_t a, std::size_t b) { return estimate[a].score > estimate[b].score; });
+  std::vector<char> chosen(features.bases.size(), 0);
+  std::vector<std::uint32_t> full;
+  for (std::size_t t : by_estimate) {
+    if (estimate[t].exact || !(estimate[t].score > 0)) continue;
+    if (full.size() >= options.preempt_keep) break;
+    if (!chosen[base0[t]]) chosen[base0[t]] = 1, full.push_back(base0[t]);
+  }
+  tbb::parallel_for(std::size_t{0}, full.size(), [&](std::size_t i) {
+    if (stopped) return;
+    matcher.MatchAllCached(full[i], usable, usable_bases);
+    tick();
   });
   if (stopped) return CancelledError("RunInnerLoop: cancelled");
   LineSymmetryCandidate best;
-  for (auto& r : results)
-    if (r.score > best.score) best = std::move(r);  // strict: ties keep the earliest trial
+  for (std::size_t t = 0; t < trials; ++t) {
+    if (!estimate[t].exact && !chosen[base0[t]]) continue;
+    LineSymmetryCandidate c = matcher.MatchAllCached(base0[t], usable, usable_bases);
+    c.trial = static_cast<int>(t);
+    if (c.score > best.score) best = std::move(c);  // strict: ties keep the earliest trial
+  }
   return best;
 }
 

@@ -52,6 +52,14 @@ struct InnerLoopOptions {
   // radius). >= 6; 0 = all.
   std::size_t icl_base_samples = 32;
   std::size_t max_candidates_per_trial = 400;  // cap on B1..Bn (descriptor matches) per trial
+  // Beyond the thesis: pre-emptive trials. Each trial first matches B0 against a seeded sample
+  // of at most this many of its candidates and estimates eq. 4.3 from the sample (matches
+  // scaled to all candidates); only the B0s of the `preempt_keep` best estimates are matched
+  // against all their candidates, and the best of those (and of the trials whose sample was
+  // all their candidates) wins. A city block gives a window corner hundreds of candidates, and
+  // 500 trials a round matched them all. 0 = off (every trial matched in full).
+  std::size_t preempt_sample = 32;
+  std::size_t preempt_keep = 10;  // >= 1 when preempt_sample is set
   std::uint64_t seed = 1;
   Status Validate() const;
 };
@@ -93,6 +101,14 @@ class LineMatcher {
   // all), rescored. Thread-safe; the result does not depend on which thread called first.
   LineSymmetryCandidate MatchAllCached(std::uint32_t base0, const std::vector<std::uint32_t>& usable,
                                        const std::vector<char>& usable_flags) const;
+  // RunInnerLoop's phase 1: eq. 4.3 estimated from B0's cached sample of preempt_sample
+  // candidates; exact when the sample holds all of them or B0 is already matched in full.
+  struct Estimate {
+    double score = 0;
+    bool exact = false;
+  };
+  Estimate EstimateCached(std::uint32_t base0, const std::vector<std::uint32_t>& usable,
+                          const std::vector<char>& usable_flags) const;
   const InnerLoopOptions& options() const;
   const LineFeatures& features() const;
   // Line-matching score of B0's neighbourhood under a given transform (growth only, no ICL).

@@ -31,6 +31,12 @@ class InnerLoopTest : public ::testing::Test {
     tree_ = std::make_unique<KdTree>(features_.cloud.positions);
   }
 
+  std::vector<std::uint32_t> AllBases() const {
+    std::vector<std::uint32_t> all(features_.bases.size());
+    for (std::uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+    return all;
+  }
+
   LineFeatures View() const {
     const Bounds b = ComputeBounds(features_.cloud.positions);
     return {features_.lines, features_.graph, features_.bases, features_.epsilon_res.value, features_.epsilon_feat, b.diagonal()};
@@ -113,8 +119,7 @@ TEST_P(InnerLoopMatchTest, MatchingFromEachBaseFindsTheTrueTransforms) {
   o.min_match_score = 8;
   const LineFeatures view = View();
   LineMatcher matcher(view, o);
-  std::vector<std::uint32_t> all(features_.bases.size());
-  for (std::uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+  const std::vector<std::uint32_t> all = AllBases();
   const int src = 0;  // copy 0 is type 0 and mirrored
   int bases_on_src = 0, good_bases = 0;
   std::vector<int> histogram(4, 0);
@@ -180,6 +185,11 @@ TEST_F(InnerLoopTest, RejectsBadOptions) {
   o = {};
   o.icl_base_samples = 5;
   EXPECT_EQ(RunInnerLoop(View(), o).status().code(), StatusCode::kInvalidArgument);
+  o = {};
+  o.preempt_keep = 0;
+  EXPECT_EQ(RunInnerLoop(View(), o).status().code(), StatusCode::kInvalidArgument);
+  o.preempt_sample = 0;  // off: preempt_keep plays no part
+  EXPECT_TRUE(RunInnerLoop(View(), o).ok());
 }
 
 // The growth cap: a capped growth scores at most the cap (each segment weighs <= 1), less than
@@ -192,8 +202,7 @@ TEST_F(InnerLoopTest, GrowthCapBoundsTheMatchedSegments) {
   capped.max_growth_segments = 12;
   const LineFeatures view = View();
   const LineMatcher a(view, uncapped), b(view, capped);
-  std::vector<std::uint32_t> all(features_.bases.size());
-  for (std::uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+  const std::vector<std::uint32_t> all = AllBases();
   std::size_t checked = 0;
   for (std::uint32_t b0 = 0; b0 < features_.bases.size() && checked < 5; ++b0) {
     const LineSymmetryCandidate full = a.MatchAll(b0, all, 1);
@@ -217,8 +226,7 @@ TEST_F(InnerLoopTest, AlignReturnsAPerturbedMatchToItsPlace) {
   o.min_match_score = 8;
   const LineFeatures view = View();
   const LineMatcher matcher(view, o);
-  std::vector<std::uint32_t> all(features_.bases.size());
-  for (std::uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+  const std::vector<std::uint32_t> all = AllBases();
   const double eps = features_.epsilon_res.value;
   std::size_t checked = 0;
   for (std::uint32_t b0 = 0; b0 < features_.bases.size() && checked < 5; ++b0) {
@@ -247,8 +255,7 @@ TEST_F(InnerLoopTest, AlignReturnsAPerturbedMatchToItsPlace) {
 // theirs, rescored (eq. 4.3); and the result is the same whichever thread asked first.
 TEST_F(InnerLoopTest, CachedMatchesAreMatchAllFilteredByUsableBases) {
   const LineFeatures view = View();
-  std::vector<std::uint32_t> all(features_.bases.size());
-  for (std::uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+  const std::vector<std::uint32_t> all = AllBases();
   InnerLoopOptions o;
   o.min_match_score = 8;
   o.max_candidates_per_trial = all.size();  // no subset: the rng plays no part
@@ -284,6 +291,73 @@ TEST_F(InnerLoopTest, CachedMatchesAreMatchAllFilteredByUsableBases) {
   }
   const double n = static_cast<double>(later.matches.size() + 1);
   EXPECT_NEAR(later.score, sum / static_cast<double>(later.matches.size()) * n * n, 1e-9);
+}
+
+// Pre-emptive trials: the estimate from a sample of B0's candidates scales the sample's matches
+// to all candidates (eq. 4.3 on the scaled count), so it lands near the full score, not at the
+// sample's own (n/s times fewer instances); once B0 is matched in full it is exact.
+TEST_F(InnerLoopTest, EstimateFromASampleScalesToAllCandidates) {
+  const LineFeatures view = View();
+  const std::vector<std::uint32_t> all = AllBases();
+  InnerLoopOptions o;
+  o.min_match_score = 8;
+  o.preempt_sample = 6;
+  const LineMatcher matcher(view, o);
+  double log_ratio = 0;
+  std::size_t sampled = 0;
+  for (std::uint32_t b0 = 0; b0 < all.size() && sampled < 40; ++b0) {
+    const LineMatcher::Estimate e = matcher.EstimateCached(b0, all, {});
+    const LineSymmetryCandidate full = matcher.MatchAllCached(b0, all, {});
+    const LineMatcher::Estimate after = matcher.EstimateCached(b0, all, {});
+    EXPECT_TRUE(after.exact);
+    EXPECT_DOUBLE_EQ(after.score, full.score);
+    if (e.exact) {
+      EXPECT_DOUBLE_EQ(e.score, full.score) << "base " << b0;  // the sample was every candidate
+      continue;
+    }
+    if (full.matches.size() < 4 || !(e.score > 0)) continue;
+    log_ratio += std::log(e.score / full.score);
+    ++sampled;
+  }
+  ASSERT_GE(sampled, 10u) << "too few bases with more candidates than the sample";
+  const double ratio = std::exp(log_ratio / static_cast<double>(sampled));  // geometric mean
+  std::printf("estimate / full score, geometric mean over %zu bases: %.3f\n", sampled, ratio);
+  EXPECT_GT(ratio, 0.4);
+  EXPECT_LT(ratio, 2.5);
+}
+
+// The loop with pre-emption matches its winner in full (the same matches as MatchAll), scores
+// close to the loop without it, and gives the same result on 1 and 2 threads.
+TEST_F(InnerLoopTest, PreemptiveTrialsMatchTheWinnerInFull) {
+  const LineFeatures view = View();
+  const std::vector<std::uint32_t> all = AllBases();
+  InnerLoopOptions full_o;
+  full_o.min_match_score = 8;
+  full_o.preempt_sample = 0;
+  InnerLoopOptions pre_o = full_o;
+  pre_o.preempt_sample = 4;
+  pre_o.preempt_keep = 8;
+  auto full = RunInnerLoop(view, full_o);
+  ASSERT_TRUE(full.ok());
+  std::vector<LineSymmetryCandidate> pre(2);
+  for (int threads : {1, 2}) {
+    ThreadLimit(threads).Run([&] {
+      auto r = RunInnerLoop(view, pre_o);
+      ASSERT_TRUE(r.ok());
+      pre[threads - 1] = *r;
+    });
+  }
+  ASSERT_FALSE(pre[0].matches.empty());
+  EXPECT_EQ(pre[0].base0, pre[1].base0);
+  EXPECT_EQ(pre[0].trial, pre[1].trial);
+  EXPECT_DOUBLE_EQ(pre[0].score, pre[1].score);
+  const LineMatcher plain(view, pre_o);
+  const LineSymmetryCandidate direct = plain.MatchAll(pre[0].base0, all, 0);
+  EXPECT_EQ(pre[0].matches.size(), direct.matches.size());
+  EXPECT_DOUBLE_EQ(pre[0].score, direct.score);
+  std::printf("best score with pre-emption %.1f (%zu matches), without %.1f (%zu matches)\n", pre[0].score,
+              pre[0].matches.size(), full->score, full->matches.size());
+  EXPECT_GT(pre[0].score, 0.5 * full->score);
 }
 
 }  // namespace
