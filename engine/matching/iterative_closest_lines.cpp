@@ -93,7 +93,7 @@ StatusOr<IclResult> AlignLines(const std::vector<LineSample>& source, const std:
     result.iterations = it + 1;
     if (count < 3) {
       return FailedPreconditionError("AlignLines: only " + std::to_string(count) + " correspondences within " +
-                                     std::to_string(max_d) + " (need 3)");
+                                     std::to_string(max_d) + " at iteration " + std::to_string(it + 1) + " (need 3)");
     }
     // Directions no correspondence constrains (e.g. along parallel lines) get a tiny
     // regularisation instead of an arbitrary jump.

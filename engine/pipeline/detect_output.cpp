@@ -57,6 +57,9 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["lattice_steps"] = o.symmetry.lattice.steps;
   p["completion_line_scores"] = o.symmetry.completion.max_line_scores;
   p["completion_min_support"] = o.symmetry.completion.min_support;
+  p["completion_coarse_alignment"] = o.symmetry.completion.coarse_alignment;
+  p["completion_scan_alignment_iterations"] = o.symmetry.completion.scan_alignment_iterations;
+  p["completion_scan_alignment_voxels"] = o.symmetry.completion.scan_alignment_voxels;
   p["max_hole_fraction"] = o.symmetry.validation.max_hole_fraction;
   p["max_flat_steps"] = o.symmetry.validation.max_flat_steps;
   p["flat_radius_comp"] = o.symmetry.validation.flat_radius_comp;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include <tbb/parallel_for.h>
 
@@ -13,6 +14,9 @@ Status CompletionOptions::Validate() const {
   if (!(min_support > 0 && min_support <= 1)) return InvalidArgumentError("CompletionOptions.min_support must be in (0, 1]");
   if (!(max_claimed >= 0 && max_claimed <= 1)) return InvalidArgumentError("CompletionOptions.max_claimed must be in [0, 1]");
   if (!(min_instance_fraction >= 0 && min_instance_fraction < 1)) return InvalidArgumentError("CompletionOptions.min_instance_fraction must be in [0, 1)");
+  if (!(coarse_alignment >= 1)) return InvalidArgumentError("CompletionOptions.coarse_alignment must be >= 1");
+  if (scan_alignment_iterations < 0) return InvalidArgumentError("CompletionOptions.scan_alignment_iterations must be >= 0");
+  if (scan_alignment_voxels < 12) return InvalidArgumentError("CompletionOptions.scan_alignment_voxels must be >= 12");
   return Status::Ok();
 }
 
@@ -46,6 +50,9 @@ void RelationsBetweenInstances(const std::vector<RigidTransform>& instances, con
 }
 
 namespace {
+
+constexpr double kFlat = 0.95;  // a voxel is flat when its mean normal is this long (unit normals)
+constexpr double kSameTurn = 5.0 * M_PI / 180.0;  // two placements this close in rotation are one
 
 struct Voxel {
   Eigen::Vector3i key;
@@ -83,9 +90,66 @@ std::vector<Voxel> UrshapeVoxels(const PointCloud& cloud, const std::vector<std:
     out[v].centroid = sum.position / static_cast<double>(sum.count);
     const double len = sum.normal.norm();
     out[v].normal = len > 0 ? Eigen::Vector3d(sum.normal / len) : Eigen::Vector3d::UnitZ();
-    out[v].flat = len >= 0.95 * static_cast<double>(sum.count);
+    out[v].flat = len >= kFlat * static_cast<double>(sum.count);
   }
   return out;
+}
+
+// The voxels that steer the point-to-plane alignment: every non-flat one (edges and corners fix
+// the slide along a wall) up to `cap`, the rest strided over the flat ones.
+std::vector<std::size_t> AlignmentVoxels(const std::vector<Voxel>& voxels, std::size_t cap) {
+  std::vector<std::size_t> edges, flat;
+  for (std::size_t v = 0; v < voxels.size(); ++v) (voxels[v].flat ? flat : edges).push_back(v);
+  if (edges.size() > cap) {
+    std::vector<std::size_t> out;
+    for (std::size_t k = 0; k < cap; ++k) out.push_back(edges[k * edges.size() / cap]);
+    return out;
+  }
+  const std::size_t room = std::min(cap - edges.size(), flat.size());
+  for (std::size_t k = 0; k < room; ++k) edges.push_back(flat[k * flat.size() / room]);
+  return edges;
+}
+
+// Point-to-plane ICP of the urshape's voxel centroids onto the scan from T (a composed map, a
+// few cm off): each centroid pairs with its nearest scan point within `reach` whose normal
+// agrees, and the linearised update (about the centroids' centre) minimises the distances to
+// the points' tangent planes. Unset when fewer than 12 pairs remain.
+std::optional<RigidTransform> AlignOnScan(const PointCloud& cloud, const KdTree& tree, const std::vector<Voxel>& voxels,
+                                          const std::vector<std::size_t>& use, RigidTransform T, double reach,
+                                          double cos_max, int iterations) {
+  std::vector<Neighbor> nb;
+  for (int it = 0; it < iterations; ++it) {
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (std::size_t v : use) c += T.Apply(voxels[v].centroid);
+    c /= static_cast<double>(use.size());
+    Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+    std::size_t pairs = 0;
+    for (std::size_t v : use) {
+      const Eigen::Vector3d q = T.Apply(voxels[v].centroid);
+      const Eigen::Vector3d nq = T.ApplyToVector(voxels[v].normal);
+      tree.Knn(q.cast<float>(), 1, nb, static_cast<float>(reach));
+      if (nb.empty()) continue;
+      const Eigen::Vector3d n = cloud.normals[nb[0].first].cast<double>();
+      if (n.dot(nq) < cos_max) continue;
+      const double r = n.dot(cloud.positions[nb[0].first].cast<double>() - q);
+      Eigen::Matrix<double, 6, 1> j;
+      j << (q - c).cross(n), n;
+      A += j * j.transpose();
+      b += j * r;
+      ++pairs;
+    }
+    if (pairs < 12) return std::nullopt;
+    A += 1e-6 * std::max(A.trace(), 1e-30) * Eigen::Matrix<double, 6, 6>::Identity();
+    const Eigen::Matrix<double, 6, 1> x = A.ldlt().solve(b);
+    if (!x.allFinite()) return std::nullopt;
+    const Eigen::Vector3d w = x.head<3>();
+    const double angle = w.norm();
+    const Eigen::Matrix3d R = angle > 0 ? Eigen::AngleAxisd(angle, w / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
+    T = RigidTransform::Orthonormalized(R, c - R * c + x.tail<3>()) * T;  // x' = R (x - c) + c + t
+    if (x.tail<3>().norm() < 1e-4 * reach && angle < 1e-5) break;
+  }
+  return T;
 }
 
 }  // namespace
@@ -110,14 +174,20 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
   std::size_t non_flat = 0;
   for (const Voxel& v : voxels) non_flat += v.flat ? 0 : 1;
   const double cos_max = std::cos(max_normal_angle_deg * M_PI / 180.0);
+  const std::vector<std::size_t> alignment_voxels = AlignmentVoxels(voxels, options.scan_alignment_voxels);
   const double min_score = matcher.options().min_match_score;
   const bool has_base = s.base0 < matcher.features().bases.size();
   std::vector<RigidTransform>& instances = *s.instances;
-  std::vector<Eigen::Vector3d> taken;  // where the reference lands: instances and tried targets
-  for (const auto& t : instances) taken.push_back(t.Apply(s.reference));
-  auto is_taken = [&](const Eigen::Vector3d& at) {
+  // Placements already held or tried: where the reference lands and how the urshape is turned.
+  // A target is tried once per orientation: the most common map to reach a place can turn the
+  // urshape wrongly (a lintel's step applied to a balcony), and a later one right.
+  std::vector<RigidTransform> taken(instances.begin(), instances.end());
+  auto is_taken = [&](const RigidTransform& T) {
+    const Eigen::Vector3d at = T.Apply(s.reference);
     for (const auto& x : taken)
-      if ((x - at).squaredNorm() < h * h) return true;
+      if ((x.Apply(s.reference) - at).squaredNorm() < h * h && x.is_reflection() == T.is_reflection() &&
+          x.RotationAngleTo(T) < kSameTurn)
+        return true;
     return false;
   };
   std::vector<Neighbor> nb;
@@ -126,25 +196,40 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
     claimed = !nb.empty() && point_symmetry[nb[0].first] >= 0;
     return !nb.empty() && !claimed;
   };
+  // The sum of the unclaimed points' normals among the k nearest to q within radius, and their
+  // count (`nb` is the caller's: candidates are judged in parallel).
+  auto free_normals = [&](const Eigen::Vector3d& q, int k, double radius, std::vector<Neighbor>& nb, std::size_t& free) {
+    tree.Knn(q.cast<float>(), k, nb, static_cast<float>(radius));
+    Eigen::Vector3d n = Eigen::Vector3d::Zero();
+    free = 0;
+    for (const auto& [j, d2] : nb) {
+      if (point_symmetry[j] >= 0) continue;
+      n += cloud.normals[j].cast<double>();
+      ++free;
+    }
+    return n;
+  };
+  auto edge_at = [&](const Eigen::Vector3d& q, std::vector<Neighbor>& nb) {
+    std::size_t free = 0;
+    const Eigen::Vector3d n = free_normals(q, 16, 0.5 * h, nb, free);
+    return free >= 4 && n.norm() < kFlat * static_cast<double>(free);
+  };
   // Whether the scan reproduces the urshape under T.
   auto supported = [&](const RigidTransform& T) {
-    std::vector<Neighbor> nb;  // per call: candidates are judged in parallel
+    std::vector<Neighbor> nb;
     std::size_t support = 0, support_non_flat = 0, claimed = 0, claimed_non_flat = 0;
     for (const Voxel& v : voxels) {
-      tree.Knn(T.Apply(v.centroid).cast<float>(), 4, nb, static_cast<float>(h));
-      Eigen::Vector3d n = Eigen::Vector3d::Zero();
       std::size_t free = 0;
-      for (const auto& [j, d2] : nb) {
-        if (point_symmetry[j] >= 0) continue;
-        n += cloud.normals[j].cast<double>();
-        ++free;
-      }
+      const Eigen::Vector3d n = free_normals(T.Apply(v.centroid), 4, h, nb, free);
       if (!nb.empty() && free == 0) {
         ++claimed;
         claimed_non_flat += v.flat ? 0 : 1;
       }
       if (free == 0 || n.norm() == 0) continue;
-      if (n.normalized().dot(T.ApplyToVector(v.normal)) < cos_max) continue;
+      // A non-flat voxel's mean normal depends on which of its faces the scanner saw, which
+      // differs between instances seen from different stations: an edge also agrees with an edge
+      // (free points within half a voxel whose normals spread as much as a non-flat voxel's).
+      if (n.normalized().dot(T.ApplyToVector(v.normal)) < cos_max && (v.flat || !edge_at(T.Apply(v.centroid), nb))) continue;
       ++support;
       support_non_flat += v.flat ? 0 : 1;
     }
@@ -199,8 +284,8 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
         const RigidTransform T = maps[r] * instances[i];
         const Eigen::Vector3d at = T.Apply(s.reference);
         bool on_claimed = false;
-        if (is_taken(at) || !nearest_free(at, near, on_claimed)) continue;
-        taken.push_back(at);
+        if (is_taken(T) || !nearest_free(at, near, on_claimed)) continue;
+        taken.push_back(T);
         ++scores;
         candidates.push_back(T);
       }
@@ -212,12 +297,19 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
       // Symmetries from the lattice search have no base: the scan's support decides alone.
       // Otherwise B0's lines align the prediction first (a composed map is a few cm off, which
       // the non-flat voxels at edges notice), and must not slide it elsewhere.
+      const Eigen::Vector3d at = T.Apply(s.reference);
+      bool aligned = false;
       if (has_base) {
-        const Eigen::Vector3d at = T.Apply(s.reference);
-        const LineMatch m = matcher.Align(s.base0, T);
-        if (m.score < min_score || (m.transform.Apply(s.reference) - at).norm() > h) return;
-        T = m.transform;
+        const LineMatch m = matcher.Align(s.base0, T, options.coarse_alignment);
+        if (m.score >= min_score && (m.transform.Apply(s.reference) - at).norm() <= h) T = m.transform, aligned = true;
       }
+      // The scan itself aligns what B0's lines could not (their normals follow the faces a
+      // scanner saw, which differ between stations) and refines what they did.
+      if (options.scan_alignment_iterations > 0) {
+        const auto on_scan = AlignOnScan(cloud, tree, voxels, alignment_voxels, T, h, cos_max, options.scan_alignment_iterations);
+        if (on_scan && (on_scan->Apply(s.reference) - at).norm() <= h) T = *on_scan, aligned = true;
+      }
+      if (has_base && !aligned) return;
       ok[c] = supported(T) ? 1 : 0;
     });
     const std::size_t before = added;

@@ -43,6 +43,14 @@ struct CompletionOptions {
   double min_support = 0.6;           // (0, 1]
   double max_claimed = 0.5;           // [0, 1]
   double min_instance_fraction = 0.25;  // [0, 1)
+  // A composed map is a few cm off: a coarse ICL with this x the ICL sigma aligns B0's lines
+  // first (LineMatcher::Align). >= 1; 1 = none.
+  double coarse_alignment = 3;
+  // Then point-to-plane ICP of at most scan_alignment_voxels urshape voxel centroids onto the
+  // scan (non-flat voxels first), this many iterations; 0 = off. A placement neither the lines
+  // nor the scan align within a voxel is dropped. >= 0; voxels >= 12.
+  int scan_alignment_iterations = 8;
+  std::size_t scan_alignment_voxels = 256;
   Status Validate() const;
 };
 

@@ -65,6 +65,20 @@ class MatchContext {
     return m;
   }
 
+  // From a predicted placement (a map composed of measured relations, some cm off): a coarse ICL
+  // with `coarse` x sigma (and its candidate radius) on B0's segments brings it within reach,
+  // then MatchFrom as usual.
+  LineMatch AlignFrom(std::uint32_t b0, const RigidTransform& initial, double coarse) const {
+    RigidTransform t = initial;
+    const double sigma = coarse * sigma_;
+    const IclOptions icl{.sigma = sigma, .max_distance_sigmas = 3, .curvature_tolerance = kappa_tol_,
+                         .max_iterations = o_.icl_iterations,
+                         .candidate_radius = static_cast<float>(3 * sigma + f_.epsilon_feat)};
+    if (coarse > 1)
+      if (auto r = AlignLines(IclBaseSegments(b0), f_.lines, *tree_, t, icl); r.ok()) t = r->transform;
+    return MatchFrom(b0, t, IclBaseSegments(b0));
+  }
+
   // The same from a given initial transform instead of the analytic alignment.
   LineMatch MatchFrom(std::uint32_t b0, const RigidTransform& initial, const std::vector<LineSample>& base_segments) const {
     LineMatch m;
@@ -365,8 +379,8 @@ LineMatcher::~LineMatcher() = default;
 
 LineMatch LineMatcher::Match(std::uint32_t base0, std::uint32_t base_i) const { return impl_->ctx.Match(base0, base_i); }
 
-LineMatch LineMatcher::Align(std::uint32_t base0, const RigidTransform& initial) const {
-  return impl_->ctx.MatchFrom(base0, initial, impl_->ctx.IclBaseSegments(base0));
+LineMatch LineMatcher::Align(std::uint32_t base0, const RigidTransform& initial, double coarse) const {
+  return impl_->ctx.AlignFrom(base0, initial, coarse);
 }
 
 LineSymmetryCandidate LineMatcher::MatchAll(std::uint32_t base0, const std::vector<std::uint32_t>& usable,

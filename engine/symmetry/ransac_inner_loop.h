@@ -90,8 +90,10 @@ class LineMatcher {
   // Matches one base pair: analytic alignment, ICL, growth, ICL, growth, final ICL.
   LineMatch Match(std::uint32_t base0, std::uint32_t base_i) const;
   // The same from `initial` instead of the analytic alignment (a predicted placement); the
-  // returned match's `base` is 0.
-  LineMatch Align(std::uint32_t base0, const RigidTransform& initial) const;
+  // returned match's `base` is 0. With `coarse` > 1, a first ICL on B0's base segments with
+  // coarse x the ICL sigma (and candidate radius) reaches placements up to about 3 x coarse x
+  // sigma off.
+  LineMatch Align(std::uint32_t base0, const RigidTransform& initial, double coarse = 1) const;
   // All matches of `base0` against the usable bases with matching descriptors (one trial with
   // a fixed B0); `rng_seed` picks the subset when there are more than the cap.
   LineSymmetryCandidate MatchAll(std::uint32_t base0, const std::vector<std::uint32_t>& usable, std::uint64_t rng_seed) const;

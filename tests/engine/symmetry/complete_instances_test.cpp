@@ -77,8 +77,9 @@ TEST_F(CompleteInstancesTest, TheUnitStepAddsTheBlocksAndNotTheFlatPlate) {
   ASSERT_TRUE(added.ok()) << added.status().ToString();
   EXPECT_EQ(*added, 2u);
   ASSERT_EQ(instances.size(), 4u);
-  EXPECT_NEAR(instances[2].translation().x(), 2.0, 1e-12);
-  EXPECT_NEAR(instances[3].translation().x(), 3.0, 1e-12);
+  // The scan alignment refines the exact step only at float precision.
+  EXPECT_NEAR(instances[2].translation().x(), 2.0, 1e-4);
+  EXPECT_NEAR(instances[3].translation().x(), 3.0, 1e-4);
   // Blocks 2 and 3 are labelled as instances 2 and 3; nothing near x = 4.
   std::size_t on_block[4] = {0, 0, 0, 0}, near_four = 0;
   for (std::size_t i = 0; i < cloud_.size(); ++i) {
@@ -92,6 +93,38 @@ TEST_F(CompleteInstancesTest, TheUnitStepAddsTheBlocksAndNotTheFlatPlate) {
   }
   EXPECT_EQ(near_four, 0u);  // the reference lands 5 cm above the plate there: the support decides
   EXPECT_EQ(points.size(), 4u);
+}
+
+// A composed map is a few cm off: point-to-plane alignment of the urshape's voxels on the scan
+// brings the added blocks back to their place (without it they stay 2 cm and 1 degree off).
+TEST_F(CompleteInstancesTest, ScanAlignmentCorrectsAnOffMap) {
+  const RigidTransform off = RigidTransform::Translation({1.02, 0.01, 0}) *
+                             RigidTransform::Orthonormalized(Eigen::AngleAxisd(M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix(),
+                                                             Eigen::Vector3d::Zero());
+  for (int iterations : {8, 0}) {
+    std::vector<std::uint32_t> urshape;
+    std::vector<std::int32_t> sym, inst;
+    Known(urshape, sym, inst);
+    std::vector<RigidTransform> instances = {RigidTransform(), RigidTransform::Translation({1, 0, 0})};
+    std::vector<std::size_t> points = {urshape.size(), urshape.size()};
+    auto added = CompleteInstances(cloud_, *tree_, *matcher_, {off}, 0.05, 25, 0.1, {.scan_alignment_iterations = iterations},
+                                   {.id = 0, .base0 = UINT32_MAX, .reference = {0, 0, 0.05}, .urshape_points = &urshape,
+                                    .instances = &instances, .instance_points = &points},
+                                   sym, inst);
+    ASSERT_TRUE(added.ok()) << added.status().ToString();
+    ASSERT_GE(instances.size(), 3u) << iterations << " iterations";
+    // Block 2's centre, where instance 2 puts block 0's.
+    const double error = (instances[2].Apply(Eigen::Vector3d(0, 0, 0.05)) - Eigen::Vector3d(2, 0, 0.05)).norm();
+    if (iterations > 0) {
+      EXPECT_LT(error, 0.003);
+      EXPECT_LT(instances[2].RotationAngleTo(RigidTransform::Translation({2, 0, 0})), 0.1 * M_PI / 180.0);
+    } else {
+      EXPECT_GT(error, 0.01);
+    }
+  }
+  EXPECT_FALSE(CompletionOptions{.scan_alignment_iterations = -1}.Validate().ok());
+  EXPECT_FALSE(CompletionOptions{.scan_alignment_voxels = 4}.Validate().ok());
+  EXPECT_FALSE(CompletionOptions{.coarse_alignment = 0.5}.Validate().ok());
 }
 
 TEST_F(CompleteInstancesTest, ClaimedTargetsAndBadInputs) {
