@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <optional>
 
+#include <spdlog/spdlog.h>
 #include <tbb/parallel_for.h>
 
 #include "engine/spatial/sparse_voxel_grid.h"
@@ -59,6 +61,7 @@ struct Voxel {
   Eigen::Vector3d centroid;
   Eigen::Vector3d normal;  // unit mean normal
   bool flat = true;
+  std::uint32_t sample = 0;  // the voxel's point nearest its centroid (a face point, with its normal)
 };
 
 // The urshape's voxels, in the order their first point appears (deterministic); `grid` gets
@@ -92,6 +95,13 @@ std::vector<Voxel> UrshapeVoxels(const PointCloud& cloud, const std::vector<std:
     out[v].normal = len > 0 ? Eigen::Vector3d(sum.normal / len) : Eigen::Vector3d::UnitZ();
     out[v].flat = len >= kFlat * static_cast<double>(sum.count);
   }
+  std::vector<double> best(out.size(), std::numeric_limits<double>::infinity());
+  for (std::uint32_t i : points) {
+    const Eigen::Vector3d p = cloud.positions[i].cast<double>();
+    const auto v = static_cast<std::size_t>(grid.Get(grid.IndexOf(p)));
+    const double d = (p - out[v].centroid).squaredNorm();
+    if (d < best[v]) best[v] = d, out[v].sample = i;
+  }
   return out;
 }
 
@@ -110,24 +120,25 @@ std::vector<std::size_t> AlignmentVoxels(const std::vector<Voxel>& voxels, std::
   return edges;
 }
 
-// Point-to-plane ICP of the urshape's voxel centroids onto the scan from T (a composed map, a
-// few cm off): each centroid pairs with its nearest scan point within `reach` whose normal
-// agrees, and the linearised update (about the centroids' centre) minimises the distances to
-// the points' tangent planes. Unset when fewer than 12 pairs remain.
+// Point-to-plane ICP of the urshape's voxels (each by its sample point and that point's normal)
+// onto the scan from T (a composed map, a few cm off): each pairs with its nearest scan point
+// within `reach` whose normal agrees, and the linearised update (about the samples' centre)
+// minimises the distances to the points' tangent planes. Unset when fewer than 12 pairs remain
+// (the target is mostly occluded or elsewhere).
 std::optional<RigidTransform> AlignOnScan(const PointCloud& cloud, const KdTree& tree, const std::vector<Voxel>& voxels,
                                           const std::vector<std::size_t>& use, RigidTransform T, double reach,
                                           double cos_max, int iterations) {
   std::vector<Neighbor> nb;
   for (int it = 0; it < iterations; ++it) {
     Eigen::Vector3d c = Eigen::Vector3d::Zero();
-    for (std::size_t v : use) c += T.Apply(voxels[v].centroid);
+    for (std::size_t v : use) c += T.Apply(cloud.positions[voxels[v].sample].cast<double>());
     c /= static_cast<double>(use.size());
     Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
     Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
     std::size_t pairs = 0;
     for (std::size_t v : use) {
-      const Eigen::Vector3d q = T.Apply(voxels[v].centroid);
-      const Eigen::Vector3d nq = T.ApplyToVector(voxels[v].normal);
+      const Eigen::Vector3d q = T.Apply(cloud.positions[voxels[v].sample].cast<double>());
+      const Eigen::Vector3d nq = T.ApplyToVector(cloud.normals[voxels[v].sample].cast<double>());
       tree.Knn(q.cast<float>(), 1, nb, static_cast<float>(reach));
       if (nb.empty()) continue;
       const Eigen::Vector3d n = cloud.normals[nb[0].first].cast<double>();
@@ -236,6 +247,9 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
     // Voxels landing on claimed points (an urshape's margin reaches into the neighbours) are
     // judged by the rest.
     const double all = static_cast<double>(voxels.size());
+    spdlog::trace("completion: symmetry {} at ({:.3f}, {:.3f}, {:.3f}): {} voxels ({} non-flat), {} on claimed points ({} non-flat), "
+                 "{} reproduced ({} non-flat)", s.id, T.Apply(s.reference).x(), T.Apply(s.reference).y(), T.Apply(s.reference).z(),
+                 voxels.size(), non_flat, claimed, claimed_non_flat, support, support_non_flat);
     if (static_cast<double>(claimed) > options.max_claimed * all) return false;
     if (static_cast<double>(support) < options.min_support * static_cast<double>(voxels.size() - claimed)) return false;
     const std::size_t free_non_flat = non_flat - claimed_non_flat;
@@ -305,11 +319,17 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
       }
       // The scan itself aligns what B0's lines could not (their normals follow the faces a
       // scanner saw, which differ between stations) and refines what they did.
+      double scan_moved = -1;  // for the trace: how far the scan alignment moved the reference (-1: failed)
       if (options.scan_alignment_iterations > 0) {
         const auto on_scan = AlignOnScan(cloud, tree, voxels, alignment_voxels, T, h, cos_max, options.scan_alignment_iterations);
-        if (on_scan && (on_scan->Apply(s.reference) - at).norm() <= h) T = *on_scan, aligned = true;
+        if (on_scan) scan_moved = (on_scan->Apply(s.reference) - at).norm();
+        if (on_scan && scan_moved <= h) T = *on_scan, aligned = true;
       }
-      if (has_base && !aligned) return;
+      if (has_base && !aligned) {
+        spdlog::trace("completion: symmetry {} at ({:.3f}, {:.3f}, {:.3f}): neither B0's lines nor the scan align it (scan "
+                      "alignment moved it {:.3f})", s.id, at.x(), at.y(), at.z(), scan_moved);
+        return;
+      }
       ok[c] = supported(T) ? 1 : 0;
     });
     const std::size_t before = added;
