@@ -12,7 +12,12 @@ namespace {
 
 class CompleteInstancesTest : public ::testing::Test {
  protected:
-  void SetUp() override {
+  void SetUp() override { Build(false); }
+  // hide_sides: block 3's -x and -y faces are not sampled (a scanner at +x, +y sees only the
+  // others), so its edges there show one face.
+  void Build(bool hide_sides) {
+    cloud_ = {};
+    block_.clear();
     const testing::SampleOptions o{.spacing = 0.01};
     PointCloud plate = testing::SamplePlane(5.5, 1.0, o);  // z = 0, normals +z (centred)
     for (auto& p : plate.positions) p += Eigen::Vector3f(2.25f, 0.f, 0.f);
@@ -21,6 +26,8 @@ class CompleteInstancesTest : public ::testing::Test {
       PointCloud box = testing::SampleBox({0.3, 0.3, 0.1}, o);
       for (std::size_t i = 0; i < box.size(); ++i) {
         if (box.normals[i].z() < -0.5f) continue;  // the bottom face lies on the plate
+        // Hidden faces are dropped by Append, like the bottom face (marked by a downward normal).
+        if (hide_sides && b == 3 && (box.normals[i].x() < -0.5f || box.normals[i].y() < -0.5f)) box.normals[i].z() = -1.f;
         box.positions[i] += Eigen::Vector3f(static_cast<float>(b) - 0.15f, -0.15f, 0.f);
       }
       Append(box, b);
@@ -125,6 +132,28 @@ TEST_F(CompleteInstancesTest, ScanAlignmentCorrectsAnOffMap) {
   EXPECT_FALSE(CompletionOptions{.scan_alignment_iterations = -1}.Validate().ok());
   EXPECT_FALSE(CompletionOptions{.scan_alignment_voxels = 4}.Validate().ok());
   EXPECT_FALSE(CompletionOptions{.coarse_alignment = 0.5}.Validate().ok());
+}
+
+// A block whose -x and -y faces the scanner did not see: the edges there show one face (which
+// agrees with one of the urshape's faces at those edges), and the hidden faces' voxels are
+// holes; the block is still added.
+TEST_F(CompleteInstancesTest, AnEdgeSeenFromOneSideStillAgrees) {
+  Build(true);
+  std::vector<std::uint32_t> urshape;
+  std::vector<std::int32_t> sym, inst;
+  Known(urshape, sym, inst);
+  std::vector<RigidTransform> instances = {RigidTransform(), RigidTransform::Translation({1, 0, 0})};
+  std::vector<std::size_t> points = {urshape.size(), urshape.size()};
+  auto added = CompleteInstances(cloud_, *tree_, *matcher_, {RigidTransform::Translation({1, 0, 0})}, 0.05, 25, 0.1,
+                                 {},
+                                 {.id = 0, .base0 = UINT32_MAX, .reference = {0, 0, 0.05}, .urshape_points = &urshape,
+                                  .instances = &instances, .instance_points = &points},
+                                 sym, inst);
+  ASSERT_TRUE(added.ok()) << added.status().ToString();
+  EXPECT_EQ(*added, 2u);
+  std::size_t on_three = 0;
+  for (std::size_t i = 0; i < cloud_.size(); ++i) on_three += block_[i] == 3 && sym[i] == 0 && inst[i] == 3 ? 1 : 0;
+  EXPECT_GT(on_three, 0u);
 }
 
 TEST_F(CompleteInstancesTest, ClaimedTargetsAndBadInputs) {
