@@ -59,14 +59,14 @@ const double kSameFace = std::cos(25.0 * M_PI / 180.0);  // two normals this clo
 constexpr double kSameTurn = 5.0 * M_PI / 180.0;  // two placements this close in rotation are one
 
 struct Voxel {
-  Eigen::Vector3i key;
-  Eigen::Vector3d centroid;
-  Eigen::Vector3d normal;  // unit mean normal
+  Eigen::Vector3i key = Eigen::Vector3i::Zero();
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // unit mean normal
   bool flat = true;
   std::uint32_t sample = 0;  // the voxel's point nearest its centroid (a face point, with its normal)
   // A non-flat voxel's faces: its points' normals, one per direction (25 degrees apart), at most
   // kMaxFaces, in point order.
-  std::array<Eigen::Vector3d, 3> faces;
+  std::array<Eigen::Vector3d, 3> faces = {};
   std::size_t face_count = 0;
 };
 constexpr std::size_t kMaxFaces = 3;
@@ -87,7 +87,8 @@ std::vector<Voxel> UrshapeVoxels(const PointCloud& cloud, const std::vector<std:
     if (slot < 0) {
       slot = static_cast<std::int32_t>(out.size());
       grid.Set(k, slot);
-      out.push_back({.key = k});
+      out.emplace_back();
+      out.back().key = k;
       sums.emplace_back();
     }
     Sum& sum = sums[static_cast<std::size_t>(slot)];

@@ -34,8 +34,8 @@ TEST(PruneBlockingInstancesTest, BlockingInstancesAreDroppedWhenTheRestGrowFurth
   };
   LineSymmetryCandidate lines;
   lines.base0 = 0;
-  for (std::size_t i = 1; i < plain.size(); ++i) lines.matches.push_back({.transform = RigidTransform::Translation(anchor(plain[i]) - anchor(plain[0])), .score = 20});
-  for (int b : balcony) lines.matches.push_back({.transform = RigidTransform::Translation(anchor(b) - anchor(plain[0])), .score = 20});
+  for (std::size_t i = 1; i < plain.size(); ++i) lines.matches.push_back({.transform = RigidTransform::Translation(anchor(plain[i]) - anchor(plain[0])), .score = 20, .segments = {}});
+  for (int b : balcony) lines.matches.push_back({.transform = RigidTransform::Translation(anchor(b) - anchor(plain[0])), .score = 20, .segments = {}});
   // One base at the top-left corner inside window 0's frame: the growth seed.
   std::vector<LineSample> samples;
   FeatureGraph graph;
