@@ -1,7 +1,6 @@
 #include "engine/symmetry/complete_instances.h"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -55,7 +54,6 @@ void RelationsBetweenInstances(const std::vector<RigidTransform>& instances, con
 namespace {
 
 constexpr double kFlat = 0.95;  // a voxel is flat when its mean normal is this long (unit normals)
-const double kSameFace = std::cos(25.0 * M_PI / 180.0);  // two normals this close are one face
 constexpr double kSameTurn = 5.0 * M_PI / 180.0;  // two placements this close in rotation are one
 
 struct Voxel {
@@ -64,12 +62,7 @@ struct Voxel {
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // unit mean normal
   bool flat = true;
   std::uint32_t sample = 0;  // the voxel's point nearest its centroid (a face point, with its normal)
-  // A non-flat voxel's faces: its points' normals, one per direction (25 degrees apart), at most
-  // kMaxFaces, in point order.
-  std::array<Eigen::Vector3d, 3> faces = {};
-  std::size_t face_count = 0;
 };
-constexpr std::size_t kMaxFaces = 3;
 
 // The urshape's voxels, in the order their first point appears (deterministic); `grid` gets
 // each voxel's index in the result.
@@ -109,12 +102,6 @@ std::vector<Voxel> UrshapeVoxels(const PointCloud& cloud, const std::vector<std:
     const auto v = static_cast<std::size_t>(grid.Get(grid.IndexOf(p)));
     const double d = (p - out[v].centroid).squaredNorm();
     if (d < best[v]) best[v] = d, out[v].sample = i;
-    Voxel& x = out[v];
-    if (x.flat || x.face_count == kMaxFaces || !cloud.has_normals()) continue;
-    const Eigen::Vector3d n = cloud.normals[i].cast<double>();
-    bool known = false;
-    for (std::size_t f = 0; f < x.face_count && !known; ++f) known = x.faces[f].dot(n) >= kSameFace;
-    if (!known) x.faces[x.face_count++] = n;
   }
   return out;
 }
@@ -239,12 +226,6 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
     const Eigen::Vector3d n = free_normals(q, 16, 0.5 * h, nb, free);
     return free >= 4 && n.norm() < kFlat * static_cast<double>(free);
   };
-  // Or the scan shows one of a non-flat voxel's faces only (the other hidden from its stations).
-  auto one_face = [&](const Voxel& v, const RigidTransform& T, const Eigen::Vector3d& n) {
-    for (std::size_t f = 0; f < v.face_count; ++f)
-      if (n.dot(T.ApplyToVector(v.faces[f])) >= cos_max) return true;
-    return false;
-  };
   // Whether the scan reproduces the urshape under T.
   auto supported = [&](const RigidTransform& T) {
     std::vector<Neighbor> nb;
@@ -260,9 +241,7 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
       // A non-flat voxel's mean normal depends on which of its faces the scanner saw, which
       // differs between instances seen from different stations: an edge also agrees with an edge
       // (free points within half a voxel whose normals spread as much as a non-flat voxel's).
-      if (n.normalized().dot(T.ApplyToVector(v.normal)) < cos_max &&
-          (v.flat || (!edge_at(T.Apply(v.centroid), nb) && !one_face(v, T, n.normalized()))))
-        continue;
+      if (n.normalized().dot(T.ApplyToVector(v.normal)) < cos_max && (v.flat || !edge_at(T.Apply(v.centroid), nb))) continue;
       ++support;
       support_non_flat += v.flat ? 0 : 1;
     }

@@ -134,9 +134,8 @@ TEST_F(CompleteInstancesTest, ScanAlignmentCorrectsAnOffMap) {
   EXPECT_FALSE(CompletionOptions{.coarse_alignment = 0.5}.Validate().ok());
 }
 
-// A block whose -x and -y faces the scanner did not see: the edges there show one face (which
-// agrees with one of the urshape's faces at those edges), and the hidden faces' voxels are
-// holes; the block is still added.
+// A block whose -x and -y faces the scanner did not see: the hidden faces' voxels are holes and
+// the edges there show one face; the rest of the block is enough, and it is still added.
 TEST_F(CompleteInstancesTest, AnEdgeSeenFromOneSideStillAgrees) {
   Build(true);
   std::vector<std::uint32_t> urshape;
