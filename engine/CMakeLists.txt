@@ -53,6 +53,7 @@ add_library(symscan_engine STATIC
   symmetry/geometric_validation.cpp
   symmetry/candidate_loop.cpp
   symmetry/refine_symmetry.cpp
+  symmetry/align_on_scan.cpp
   symmetry/complete_instances.cpp
   symmetry/lattice_search.cpp
   symmetry/detect_symmetries.cpp

@@ -2,13 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
-#include <optional>
 
 #include <spdlog/spdlog.h>
 #include <tbb/parallel_for.h>
 
 #include "engine/spatial/sparse_voxel_grid.h"
+#include "engine/symmetry/align_on_scan.h"
 
 namespace symscan {
 
@@ -61,7 +60,6 @@ struct Voxel {
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // unit mean normal
   bool flat = true;
-  std::uint32_t sample = 0;  // the voxel's point nearest its centroid (a face point, with its normal)
 };
 
 // The urshape's voxels, in the order their first point appears (deterministic); `grid` gets
@@ -96,72 +94,7 @@ std::vector<Voxel> UrshapeVoxels(const PointCloud& cloud, const std::vector<std:
     out[v].normal = len > 0 ? Eigen::Vector3d(sum.normal / len) : Eigen::Vector3d::UnitZ();
     out[v].flat = len >= kFlat * static_cast<double>(sum.count);
   }
-  std::vector<double> best(out.size(), std::numeric_limits<double>::infinity());
-  for (std::uint32_t i : points) {
-    const Eigen::Vector3d p = cloud.positions[i].cast<double>();
-    const auto v = static_cast<std::size_t>(grid.Get(grid.IndexOf(p)));
-    const double d = (p - out[v].centroid).squaredNorm();
-    if (d < best[v]) best[v] = d, out[v].sample = i;
-  }
   return out;
-}
-
-// The voxels that steer the point-to-plane alignment: every non-flat one (edges and corners fix
-// the slide along a wall) up to `cap`, the rest strided over the flat ones.
-std::vector<std::size_t> AlignmentVoxels(const std::vector<Voxel>& voxels, std::size_t cap) {
-  std::vector<std::size_t> edges, flat;
-  for (std::size_t v = 0; v < voxels.size(); ++v) (voxels[v].flat ? flat : edges).push_back(v);
-  if (edges.size() > cap) {
-    std::vector<std::size_t> out;
-    for (std::size_t k = 0; k < cap; ++k) out.push_back(edges[k * edges.size() / cap]);
-    return out;
-  }
-  const std::size_t room = std::min(cap - edges.size(), flat.size());
-  for (std::size_t k = 0; k < room; ++k) edges.push_back(flat[k * flat.size() / room]);
-  return edges;
-}
-
-// Point-to-plane ICP of the urshape's voxels (each by its sample point and that point's normal)
-// onto the scan from T (a composed map, a few cm off): each pairs with its nearest scan point
-// within `reach` whose normal agrees, and the linearised update (about the samples' centre)
-// minimises the distances to the points' tangent planes. Unset when fewer than 12 pairs remain
-// (the target is mostly occluded or elsewhere).
-std::optional<RigidTransform> AlignOnScan(const PointCloud& cloud, const KdTree& tree, const std::vector<Voxel>& voxels,
-                                          const std::vector<std::size_t>& use, RigidTransform T, double reach,
-                                          double cos_max, int iterations) {
-  std::vector<Neighbor> nb;
-  for (int it = 0; it < iterations; ++it) {
-    Eigen::Vector3d c = Eigen::Vector3d::Zero();
-    for (std::size_t v : use) c += T.Apply(cloud.positions[voxels[v].sample].cast<double>());
-    c /= static_cast<double>(use.size());
-    Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-    std::size_t pairs = 0;
-    for (std::size_t v : use) {
-      const Eigen::Vector3d q = T.Apply(cloud.positions[voxels[v].sample].cast<double>());
-      const Eigen::Vector3d nq = T.ApplyToVector(cloud.normals[voxels[v].sample].cast<double>());
-      tree.Knn(q.cast<float>(), 1, nb, static_cast<float>(reach));
-      if (nb.empty()) continue;
-      const Eigen::Vector3d n = cloud.normals[nb[0].first].cast<double>();
-      if (n.dot(nq) < cos_max) continue;
-      const double r = n.dot(cloud.positions[nb[0].first].cast<double>() - q);
-      Eigen::Matrix<double, 6, 1> j;
-      j << (q - c).cross(n), n;
-      A += j * j.transpose();
-      b += j * r;
-      ++pairs;
-    }
-    if (pairs < 12) return std::nullopt;
-    A += 1e-6 * std::max(A.trace(), 1e-30) * Eigen::Matrix<double, 6, 6>::Identity();
-    const Eigen::Matrix<double, 6, 1> x = A.ldlt().solve(b);
-    if (!x.allFinite()) return std::nullopt;
-    const Eigen::Vector3d w = x.head<3>();
-    const double angle = w.norm();
-    const Eigen::Matrix3d R = angle > 0 ? Eigen::AngleAxisd(angle, w / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
-    T = RigidTransform::Orthonormalized(R, c - R * c + x.tail<3>()) * T;  // x' = R (x - c) + c + t
-    if (x.tail<3>().norm() < 1e-4 * reach && angle < 1e-5) break;
-  }
-  return T;
 }
 
 }  // namespace
@@ -186,7 +119,9 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
   std::size_t non_flat = 0;
   for (const Voxel& v : voxels) non_flat += v.flat ? 0 : 1;
   const double cos_max = std::cos(max_normal_angle_deg * M_PI / 180.0);
-  const std::vector<std::size_t> alignment_voxels = AlignmentVoxels(voxels, options.scan_alignment_voxels);
+  const std::vector<ScanSample> alignment_samples = AlignmentSamples(cloud, *s.urshape_points, h, options.scan_alignment_voxels);
+  const ScanAlignmentOptions scan_alignment{.iterations = std::max(options.scan_alignment_iterations, 1), .reach = h,
+                                            .max_normal_angle_deg = max_normal_angle_deg};
   const double min_score = matcher.options().min_match_score;
   const bool has_base = s.base0 < matcher.features().bases.size();
   std::vector<RigidTransform>& instances = *s.instances;
@@ -322,9 +257,9 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
       // scanner saw, which differ between stations) and refines what they did.
       double scan_moved = -1;  // for the trace: how far the scan alignment moved the reference (-1: failed)
       if (options.scan_alignment_iterations > 0) {
-        const auto on_scan = AlignOnScan(cloud, tree, voxels, alignment_voxels, T, h, cos_max, options.scan_alignment_iterations);
-        if (on_scan) scan_moved = (on_scan->Apply(s.reference) - at).norm();
-        if (on_scan && scan_moved <= h) T = *on_scan, aligned = true;
+        const auto on_scan = AlignOnScan(cloud, tree, alignment_samples, T, scan_alignment);
+        if (on_scan.ok() && *on_scan) scan_moved = ((*on_scan)->Apply(s.reference) - at).norm();
+        if (scan_moved >= 0 && scan_moved <= h) T = **on_scan, aligned = true;
       }
       if (has_base && !aligned) {
         spdlog::trace("completion: symmetry {} at ({:.3f}, {:.3f}, {:.3f}): neither B0's lines nor the scan align it (scan "

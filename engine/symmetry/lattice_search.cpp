@@ -7,7 +7,13 @@
 
 #include <tbb/parallel_for.h>
 
+#include "engine/symmetry/align_on_scan.h"
+
 namespace symscan {
+
+namespace {
+constexpr std::size_t kAlignmentSamples = 256;  // urshape points that align a lattice instance
+}  // namespace
 
 Status LatticeSearchOptions::Validate() const {
   if (rounds < 0) return InvalidArgumentError("LatticeSearchOptions.rounds must be >= 0");
@@ -15,6 +21,7 @@ Status LatticeSearchOptions::Validate() const {
   if (steps < 1) return InvalidArgumentError("LatticeSearchOptions.steps must be >= 1");
   if (max_multiple < 1) return InvalidArgumentError("LatticeSearchOptions.max_multiple must be >= 1");
   if (!(min_instance_fraction >= 0 && min_instance_fraction < 1)) return InvalidArgumentError("LatticeSearchOptions.min_instance_fraction must be in [0, 1)");
+  if (scan_alignment_iterations < 0) return InvalidArgumentError("LatticeSearchOptions.scan_alignment_iterations must be >= 0");
   return Status::Ok();
 }
 
@@ -99,6 +106,35 @@ StatusOr<std::optional<SymmetryCandidate>> FindLatticeCandidate(const Validation
     best_job = j;
   });
   if (!error.ok()) return error;
+  if (best && options.scan_alignment_iterations > 0 && index.cloud.has_normals()) {
+    // k x step is a few cm off at large k: each instance is aligned on the scan (the urshape's
+    // points, AlignOnScan) and the candidate validated again under the aligned transforms, kept
+    // when it scores at least as well.
+    std::vector<std::uint32_t> urshape;
+    for (std::uint32_t p = 0; p < best->validated.point_instance.size(); ++p)
+      if (best->validated.point_instance[p] == 0) urshape.push_back(p);
+    const std::vector<ScanSample> samples = AlignmentSamples(index.cloud, urshape, tolerance, kAlignmentSamples);
+    const ScanAlignmentOptions so{.iterations = options.scan_alignment_iterations, .reach = tolerance,
+                                  .max_normal_angle_deg = validation.max_normal_angle_deg};
+    const auto& instances = best->validated.instances;
+    std::vector<RigidTransform> aligned(instances.size() - 1);
+    std::vector<char> moved(aligned.size(), 0);
+    tbb::parallel_for(std::size_t{0}, aligned.size(), [&](std::size_t i) {
+      aligned[i] = instances[i + 1];
+      auto r = AlignOnScan(index.cloud, index.tree, samples, aligned[i], so);
+      if (!r.ok() || !*r) return;
+      if (((*r)->Apply(best->reference) - aligned[i].Apply(best->reference)).norm() > tolerance) return;
+      aligned[i] = **r;
+      moved[i] = 1;
+    });
+    if (std::count(moved.begin(), moved.end(), 1) > 0) {
+      auto r = ValidateDroppingWeakInstances(index, claimed, best->reference, aligned, features.epsilon_res, validation,
+                                             options.min_instance_fraction, progress);
+      if (!r.ok() && r.status().code() == StatusCode::kCancelled) return r.status();
+      if (r.ok() && r->instances.size() >= 2 && r->urshape_voxels > 0 && r->score >= best->validated.score)
+        best->validated = std::move(r).value();
+    }
+  }
   return best;
 }
 

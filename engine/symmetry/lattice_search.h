@@ -30,6 +30,9 @@ struct LatticeSearchOptions {
   std::size_t steps = 2;     // most common steps tried per seed; >= 1
   int max_multiple = 16;     // largest k in k x step; >= 1
   double min_instance_fraction = 0.25;  // as in the candidate loop; [0, 1)
+  // The winner's instances are aligned on the scan (engine/symmetry/align_on_scan.h, this many
+  // iterations) and validated again; 0 = off. >= 0.
+  int scan_alignment_iterations = 8;
   Status Validate() const;
 };
 

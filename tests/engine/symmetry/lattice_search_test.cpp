@@ -2,10 +2,12 @@
 // few feature lines to form bases, are found under the bay step of the windows above them.
 #include "engine/symmetry/lattice_search.h"
 
+#include <algorithm>
 #include <cstdio>
 
 #include <gtest/gtest.h>
 
+#include "engine/preprocess/estimate_normals.h"
 #include "tests/support/facade_scene.h"
 
 namespace symscan {
@@ -65,6 +67,61 @@ TEST(LatticeSearchTest, GroundFloorWindowsFollowTheBayStep) {
     EXPECT_FALSE(t.is_reflection());
     EXPECT_LT(std::fabs(t.translation().x() / fo.bay_width - std::round(t.translation().x() / fo.bay_width)), 1e-9);
   }
+}
+
+// A step 1 cm off (the mean of measured steps is a little off; k x step is k cm off): with
+// normals, the winner's instances are aligned on the scan and land within a few mm of k bays.
+TEST(LatticeSearchTest, InstancesOfAnOffStepAreAlignedOnTheScan) {
+  const testing::FacadeOptions fo{.points = 1'000'000, .stations = 3, .seed = 2};
+  testing::FacadeScene scene = testing::GenerateFacadeScene(fo);
+  const KdTree tree(scene.cloud.positions);
+  auto normals = EstimateNormals(scene.cloud, tree, {.k_neighbors = 16, .sigma = 0.02});
+  ASSERT_TRUE(normals.ok());
+  scene.cloud.normals = *normals;
+  const Eigen::Vector3d viewpoint(0.5 * fo.bay_width * fo.windows_per_floor, -10, 1.7);  // in front of the wall (-y)
+  for (std::size_t p = 0; p < scene.cloud.size(); ++p)  // towards the viewpoint
+    if (scene.cloud.normals[p].cast<double>().dot(viewpoint - scene.cloud.positions[p].cast<double>()) < 0)
+      scene.cloud.normals[p] = -scene.cloud.normals[p];
+  std::vector<std::int32_t> claimed(scene.cloud.size(), -1);
+  for (std::size_t p = 0; p < claimed.size(); ++p)
+    if (scene.cloud.positions[p].z() > fo.floor_height + 0.2) claimed[p] = 0;
+  const testing::FacadeElement* g0 = nullptr;
+  for (const auto& e : scene.elements)
+    if (e.type == testing::FacadeElementType::kGroundWindow && !g0) g0 = &e;
+  ASSERT_NE(g0, nullptr);
+  std::vector<LineSample> samples(1);
+  samples[0].position = Eigen::Vector3f(static_cast<float>(g0->lo.x() + 0.05), 0.0f, static_cast<float>(g0->hi.z() - 0.05));
+  FeatureGraph graph;
+  std::vector<Base> bases;
+  const double epsilon_res = 0.0138;
+  const LineFeatures features{samples, graph, bases, epsilon_res, 6 * epsilon_res, 20};
+  ValidationOptions vo;
+  auto index = BuildValidationIndex(scene.cloud, tree, vo, epsilon_res, 18);
+  ASSERT_TRUE(index.ok());
+  const std::vector<RigidTransform> steps = {RigidTransform::Translation({fo.bay_width + 0.01, 0, 0})};
+  for (int iterations : {8, 0}) {
+    auto found = FindLatticeCandidate(**index, claimed, features, steps, vo, {.scan_alignment_iterations = iterations}, 7);
+    ASSERT_TRUE(found.ok()) << found.status().ToString();
+    ASSERT_TRUE(found->has_value());
+    const auto& instances = (*found)->validated.instances;
+    const Eigen::Vector3d at = (*found)->reference;
+    std::vector<double> errors;  // where the reference lands, from a whole number of bays
+    for (std::size_t i = 1; i < instances.size(); ++i) {
+      const double k = std::round(instances[i].translation().x() / fo.bay_width);
+      if (std::fabs(k) >= 2) errors.push_back((instances[i].Apply(at) - at - Eigen::Vector3d(k * fo.bay_width, 0, 0)).norm());
+    }
+    ASSERT_GE(errors.size(), 2u) << iterations << " iterations";
+    std::sort(errors.begin(), errors.end());
+    const double median = errors[errors.size() / 2];
+    std::printf("lattice instances 2+ bays away, %d alignment iterations: median offset from k bays %.4f m over %zu\n",
+                iterations, median, errors.size());
+    if (iterations > 0) {
+      EXPECT_LT(median, 0.006);
+    } else {
+      EXPECT_GT(median, 0.015);
+    }
+  }
+  EXPECT_FALSE(LatticeSearchOptions{.scan_alignment_iterations = -1}.Validate().ok());
 }
 
 TEST(LatticeSearchTest, BadOptionsAndNoStepsAreClear) {
