@@ -92,14 +92,18 @@ StatusOr<std::optional<RigidTransform>> AlignOnScan(const PointCloud& cloud, con
       const Eigen::Vector3d q = T.Apply(s.position);
       // The nearest of a few scan points whose normal agrees: near an edge the nearest point
       // can lie on the other face.
-      tree.Knn(q.cast<float>(), kCandidates, nb, static_cast<float>(options.reach));
+      // (Usually the nearest agrees: the other candidates are looked up only when it does not.)
       const Eigen::Vector3d nq = T.ApplyToVector(s.normal);
       const Neighbor* pick = nullptr;
-      for (const Neighbor& x : nb)
-        if (cloud.normals[x.first].cast<double>().dot(nq) >= cos_max) {
-          pick = &x;
-          break;
-        }
+      for (int k : {1, kCandidates}) {
+        tree.Knn(q.cast<float>(), k, nb, static_cast<float>(options.reach));
+        for (const Neighbor& x : nb)
+          if (cloud.normals[x.first].cast<double>().dot(nq) >= cos_max) {
+            pick = &x;
+            break;
+          }
+        if (pick != nullptr || nb.empty()) break;
+      }
       if (pick == nullptr) continue;
       const Eigen::Vector3d n = cloud.normals[pick->first].cast<double>();
       const double r = n.dot(cloud.positions[pick->first].cast<double>() - q);
