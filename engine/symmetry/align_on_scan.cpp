@@ -52,10 +52,9 @@ std::vector<ScanSample> AlignmentSamples(const PointCloud& cloud, const std::vec
     const double d = (cloud.positions[i].cast<double>() - c.position / static_cast<double>(c.count)).squaredNorm();
     if (d < c.best) c.best = d, c.sample = i;
   }
-  // Non-flat: the unit normals' mean is shorter than 0.95.
   std::vector<std::size_t> edges, flat;
   for (std::size_t v = 0; v < cells.size(); ++v)
-    (cells[v].normal.norm() >= 0.95 * static_cast<double>(cells[v].count) ? flat : edges).push_back(v);
+    (cells[v].normal.norm() >= kFlatNormalLength * static_cast<double>(cells[v].count) ? flat : edges).push_back(v);
   std::vector<std::size_t> use;
   if (edges.size() > cap) {
     for (std::size_t k = 0; k < cap; ++k) use.push_back(edges[k * edges.size() / cap]);

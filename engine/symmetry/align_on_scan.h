@@ -21,6 +21,10 @@
 
 namespace symscan {
 
+// A voxel is flat when the mean of its points' unit normals is at least this long (shared by
+// the alignment's sample choice and completion's non-flat voxels).
+inline constexpr double kFlatNormalLength = 0.95;
+
 struct ScanSample {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  // urshape coordinates
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();

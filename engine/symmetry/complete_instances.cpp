@@ -52,7 +52,6 @@ void RelationsBetweenInstances(const std::vector<RigidTransform>& instances, con
 
 namespace {
 
-constexpr double kFlat = 0.95;  // a voxel is flat when its mean normal is this long (unit normals)
 constexpr double kSameTurn = 5.0 * M_PI / 180.0;  // two placements this close in rotation are one
 
 struct Voxel {
@@ -92,7 +91,7 @@ std::vector<Voxel> UrshapeVoxels(const PointCloud& cloud, const std::vector<std:
     out[v].centroid = sum.position / static_cast<double>(sum.count);
     const double len = sum.normal.norm();
     out[v].normal = len > 0 ? Eigen::Vector3d(sum.normal / len) : Eigen::Vector3d::UnitZ();
-    out[v].flat = len >= kFlat * static_cast<double>(sum.count);
+    out[v].flat = len >= kFlatNormalLength * static_cast<double>(sum.count);
   }
   return out;
 }
@@ -159,7 +158,7 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
   auto edge_at = [&](const Eigen::Vector3d& q, std::vector<Neighbor>& nb) {
     std::size_t free = 0;
     const Eigen::Vector3d n = free_normals(q, 16, 0.5 * h, nb, free);
-    return free >= 4 && n.norm() < kFlat * static_cast<double>(free);
+    return free >= 4 && n.norm() < kFlatNormalLength * static_cast<double>(free);
   };
   // Whether the scan reproduces the urshape under T.
   auto supported = [&](const RigidTransform& T) {
