@@ -121,18 +121,18 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
   std::vector<Neighbor> nb;
   // Plane of the free points (and instance `inst`'s own) within `radius` of `centre`: from the
   // thinned copy when it holds enough, otherwise from every point (holes are judged at full
-  // resolution).
-  auto fit_points = [&](const std::vector<Neighbor>& found, const std::uint32_t* map, int inst) {
+  // resolution). `every`: of all points, owned or not (the surface's own shape).
+  auto fit_points = [&](const std::vector<Neighbor>& found, const std::uint32_t* map, int inst, bool every) {
     Plane pl;
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
     int n = 0;
     for (const auto& [jj, d2] : found) {
       const std::uint32_t j = map ? map[jj] : jj;
-      if (!is_free(j)) {
+      if (!every && !is_free(j)) {
         ++pl.claimed;
         continue;
       }
-      if (out.point_instance[j] >= 0 && out.point_instance[j] != inst) continue;
+      if (!every && out.point_instance[j] >= 0 && out.point_instance[j] != inst) continue;
       mean += cloud.positions[j].cast<double>();
       ++n;
     }
@@ -141,7 +141,7 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
     Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
     for (const auto& [jj, d2] : found) {
       const std::uint32_t j = map ? map[jj] : jj;
-      if (!is_free(j) || (out.point_instance[j] >= 0 && out.point_instance[j] != inst)) continue;
+      if (!every && (!is_free(j) || (out.point_instance[j] >= 0 && out.point_instance[j] != inst))) continue;
       const Eigen::Vector3d q = cloud.positions[j].cast<double>() - mean;
       cov += q * q.transpose();
     }
@@ -160,24 +160,29 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
     std::vector<Neighbor> subset, full;
   };
   tbb::enumerable_thread_specific<Buffers> buffers;
-  auto fit_radius = [&](const Eigen::Vector3d& centre, int inst, double radius) {
+  auto fit_radius = [&](const Eigen::Vector3d& centre, int inst, double radius, bool every = false) {
     Buffers& b = buffers.local();
     if (index.fit_tree) {
       index.fit_tree->Radius(centre.cast<float>(), static_cast<float>(radius), b.subset);
-      Plane pl = fit_points(b.subset, index.fit_points.data(), inst);
+      Plane pl = fit_points(b.subset, index.fit_points.data(), inst, every);
       if (!pl.hole) return pl;
     }
     tree.Radius(centre.cast<float>(), static_cast<float>(radius), b.full);
-    return fit_points(b.full, nullptr, inst);
+    return fit_points(b.full, nullptr, inst, every);
   };
   auto fit = [&](const Eigen::Vector3d& centre, int inst) { return fit_radius(centre, inst, r_comp); };
 
   // Flatness of the urshape's own geometry around c, in a smaller sphere than r_comp.
   const double r_flat = o.flat_radius_comp * r_comp;
   const double flat_threshold = std::max(o.flat_variation, o.flat_noise_factor * 2.0 * o.noise * o.noise / (r_flat * r_flat));
+  // A sliver of free points beside owned geometry (a wall strip along a frame an earlier
+  // symmetry or another instance claimed) fits a plane poorly although the surface is flat: a
+  // voxel is also flat where all the points, owned or not, are.
   auto is_flat = [&](const Eigen::Vector3d& c, const Plane& comp) {
     const Plane small = fit_radius(c, 0, r_flat);
-    return (small.hole ? comp.variation : small.variation) < flat_threshold;
+    if ((small.hole ? comp.variation : small.variation) < flat_threshold) return true;
+    const Plane every = fit_radius(c, 0, r_flat, true);
+    return !every.hole && every.variation < flat_threshold;
   };
 
   // kClaimed: no free geometry because an earlier symmetry owns it.

@@ -43,7 +43,8 @@ struct ValidationOptions {
   int min_points = 6;                 // fewer points in a sphere = hole (thesis 4.4.3); >= 3
   std::size_t max_voxels = 20'000'000;// refuse to grow beyond this many urshape voxels
   // Beyond the thesis: flat voxels (surface variation below `flat_variation` in the urshape's
-  // sphere) join only within this many voxel steps of non-flat urshape geometry, so instances
+  // sphere, of its free points or, where those are a sliver beside owned geometry, of all
+  // points) join only within this many voxel steps of non-flat urshape geometry, so instances
   // do not claim unbounded featureless surroundings (a wall, the plate) and the score counts
   // geometry that carries evidence. Negative = unlimited (the thesis' behaviour).
   int max_flat_steps = 3;

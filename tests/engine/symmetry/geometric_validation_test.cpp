@@ -1,7 +1,9 @@
 // Geometric validation (thesis 4.4) with the generators' true transforms: the glyph plate and a facade.
 #include "engine/symmetry/geometric_validation.h"
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 
 #include <gtest/gtest.h>
@@ -147,22 +149,32 @@ TEST_F(ValidationTest, BadArguments) {
   EXPECT_EQ(ValidateSymmetry(plate_.cloud, *tree_, {1, 2}, Reference(), TrueTransforms(), 0.009, {}).status().code(), StatusCode::kInvalidArgument);
 }
 
+// A 3 x 3 grid of plain windows (3 stations, no trees) and the true maps from the first window
+// to the others.
+class WindowGrid : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    for (std::size_t e = 0; e < scene.elements.size(); ++e)
+      if (scene.elements[e].type == testing::FacadeElementType::kWindow) windows.push_back(static_cast<int>(e));
+    ASSERT_EQ(windows.size(), 9u);
+    for (std::size_t i = 1; i < windows.size(); ++i)
+      transforms.push_back(RigidTransform::Translation(scene.elements[windows[i]].offset - scene.elements[windows[0]].offset));
+  }
+  const testing::FacadeScene scene = testing::GenerateFacadeScene(
+      {.points = 400'000, .floors = 3, .windows_per_floor = 3, .second_type = false, .balcony_fraction = 0, .cornice = false,
+       .trees = 0, .stations = 3, .noise = 0.002, .seed = 3});
+  const KdTree tree{scene.cloud.positions};
+  std::vector<int> windows;
+  std::vector<RigidTransform> transforms;
+};
+using ValidationFillTest = WindowGrid;
+using ValidationFlatStepsTest = WindowGrid;
+
 // Enclosed flat regions: a window pane lies further from the frame than max_flat_steps allows,
 // so growing alone leaves it out; the fill adds it because the window's own urshape voxels
 // (reveal creases, frame) bound it, while the wall around the windows, connected to every
 // other window, stays out.
-TEST(ValidationFillTest, WindowPanesAreFilledTheWallIsNot) {
-  const testing::FacadeScene scene = testing::GenerateFacadeScene(
-      {.points = 400'000, .floors = 3, .windows_per_floor = 3, .second_type = false, .balcony_fraction = 0, .cornice = false,
-       .trees = 0, .stations = 3, .noise = 0.002, .seed = 3});
-  const KdTree tree(scene.cloud.positions);
-  std::vector<int> windows;
-  for (std::size_t e = 0; e < scene.elements.size(); ++e)
-    if (scene.elements[e].type == testing::FacadeElementType::kWindow) windows.push_back(static_cast<int>(e));
-  ASSERT_EQ(windows.size(), 9u);
-  std::vector<RigidTransform> transforms;
-  for (std::size_t i = 1; i < windows.size(); ++i)
-    transforms.push_back(RigidTransform::Translation(scene.elements[windows[i]].offset - scene.elements[windows[0]].offset));
+TEST_F(ValidationFillTest, WindowPanesAreFilledTheWallIsNot) {
   // Top-left corner of the first window's frame (the opening is 1.2 x 1.6 m, 0.9 m above the floor).
   const testing::FacadeElement& w0 = scene.elements[windows[0]];
   const double cx = 0.5 * (w0.lo.x() + w0.hi.x());
@@ -198,6 +210,59 @@ TEST(ValidationFillTest, WindowPanesAreFilledTheWallIsNot) {
   EXPECT_GT(with.pane, 0.9);
   EXPECT_GT(with.pane, without.pane + 0.1);
   EXPECT_LT(with.wall, without.wall + 0.02);
+}
+
+// Flat steps beside claimed geometry: an earlier symmetry owns a band of wall above every row of
+// windows. A wall voxel at the band's edge sees only a sliver of free points, which fits a plane
+// poorly; judged on those alone it counted as non-flat, the flat-step count restarted there,
+// and the urshape crept along the band's edge into the wall between the windows. Flatness is
+// the surface's: the labelled wall stays within a window's own flat margin.
+TEST_F(ValidationFlatStepsTest, AWallStripBesideClaimedGeometryIsStillFlat) {
+  const testing::FacadeElement& w0 = scene.elements[windows[0]];
+  const double top = w0.hi.z();  // lintel top of the first floor's windows
+  // The claimed band: wall from 0.05-0.25 m (a ragged edge, as claims quantised on another
+  // symmetry's voxels leave) to 0.8 m above each floor's lintels.
+  std::vector<std::int32_t> claimed(scene.cloud.size(), -1);
+  for (std::size_t p = 0; p < scene.cloud.size(); ++p) {
+    if (scene.label[p] >= 0) continue;
+    const Eigen::Vector3f& q = scene.cloud.positions[p];
+    const double above = std::fmod(q.z() - top + 3.0, 3.0);
+    if (above > 0.15 + 0.1 * std::sin(17.0 * q.x()) && above < 0.8) claimed[p] = 0;
+  }
+  const Eigen::Vector3d reference(0.5 * (w0.lo.x() + w0.hi.x()) - 0.64, -0.03, top - 0.04);
+  const double epsilon_res = 0.012;
+  ValidationOptions o;
+  o.noise = 0.002;
+  o.fill_max_ratio = 0;  // growth alone
+  auto v = ValidateSymmetry(scene.cloud, tree, claimed, reference, transforms, epsilon_res, o);
+  ASSERT_TRUE(v.ok()) << v.status().ToString();
+  // How far (in x and z) each labelled wall point lies from the nearest window's box.
+  double farthest = 0;
+  std::size_t wall_labelled = 0, between = 0;
+  for (std::size_t p = 0; p < scene.cloud.size(); ++p) {
+    if (scene.label[p] >= 0 || v->point_instance[p] < 0) continue;
+    ++wall_labelled;
+    const Eigen::Vector3f& q = scene.cloud.positions[p];
+    double nearest = 1e30, nearest_x = 1e30;
+    for (int w : windows) {
+      const auto& e = scene.elements[static_cast<std::size_t>(w)];
+      const double dx = std::max({e.lo.x() - q.x(), 0.0, q.x() - e.hi.x()});
+      nearest_x = std::min(nearest_x, dx);
+      const double dz = std::max({e.lo.z() - q.z(), 0.0, q.z() - e.hi.z()});
+      nearest = std::min(nearest, std::hypot(dx, dz));
+    }
+    farthest = std::max(farthest, nearest);
+    between += nearest_x > 0.4 ? 1 : 0;
+  }
+  const double voxel = o.voxel_size_res * epsilon_res;
+  std::printf("%zu urshape voxels (%zu filled); %zu wall points labelled, the farthest %.3f m (%.1f voxels) from a window, "
+              "%zu more than 0.4 m beside every window\n", v->urshape_voxels, v->filled_voxels, wall_labelled, farthest,
+              farthest / voxel, between);
+  EXPECT_GT(v->urshape_voxels, 500u);
+  // The gaps between windows are 1.14 m: beside every window by more than 0.4 m is where the
+  // creep along the band's edge went (3,025 points before; a window's own flat margin, 3
+  // diagonal voxel steps, reaches 0.31 m).
+  EXPECT_LT(between, wall_labelled / 200);
 }
 
 // The generator's true window transforms on a 3-station facade: which parts of the windows does
