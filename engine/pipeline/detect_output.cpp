@@ -31,6 +31,7 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["min_points"] = o.symmetry.min_points;
   p["max_failed_rounds"] = o.symmetry.max_failed_rounds;
   p["max_global_fraction"] = o.symmetry.max_global_fraction;
+  p["early_completion"] = o.symmetry.early_completion;
   p["inner_trials"] = o.symmetry.inner.trials;
   p["candidates"] = o.symmetry.candidates.candidates;
   p["max_block_fraction"] = o.symmetry.candidates.max_block_fraction;

@@ -46,6 +46,27 @@ void AddRelations(const SymmetryCandidate& c, int symmetry, const Eigen::Vector3
   }
 }
 
+constexpr double kSameAngle = 2.0 * M_PI / 180.0;
+
+bool IsTranslation(const RigidTransform& t) { return !t.is_reflection() && t.RotationAngleTo(RigidTransform()) < kSameAngle; }
+
+// Whether two pairs of instances are related by the same pure translation (within `tolerance`
+// at `reference`, up to sign): the instances sit on a lattice. Copies placed at random (a
+// glyph plate) relate two pairs by one step only by chance.
+bool RepeatsAStep(const std::vector<RigidTransform>& instances, const Eigen::Vector3d& reference, double tolerance) {
+  std::vector<Eigen::Vector3d> steps;
+  for (std::size_t i = 0; i < instances.size(); ++i)
+    for (std::size_t j = i + 1; j < instances.size(); ++j) {
+      const RigidTransform m = instances[j] * instances[i].Inverse();
+      if (!IsTranslation(m)) continue;
+      const Eigen::Vector3d d = m.Apply(reference) - reference;
+      for (const auto& e : steps)
+        if ((e - d).norm() < tolerance || (e + d).norm() < tolerance) return true;
+      steps.push_back(d);
+    }
+  return false;
+}
+
 constexpr std::size_t kLatticeSteps = 6;  // most common steps handed to refinement
 
 // Translations between neighbouring instances (each instance and its nearest), merged within
@@ -134,6 +155,33 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     for (std::size_t i = 0; i < sorted.size() && i < kLatticeSteps; ++i) out.push_back(sorted[i].first);
     return out;
   };
+  auto complete = [&](std::size_t id, const std::vector<RigidTransform>& maps) -> Status {
+    const auto t0 = std::chrono::steady_clock::now();
+    DetectedSymmetry& d = out.symmetries[id];
+    SYMSCAN_ASSIGN_OR_RETURN(const std::size_t added,
+                             CompleteInstances(cloud, tree, matcher, maps, options.validation.voxel_size_res * features.epsilon_res,
+                                               options.validation.max_normal_angle_deg, 2 * features.epsilon_feat, options.completion,
+                                               {.id = static_cast<int>(id), .base0 = d.base0, .reference = d.reference,
+                                                .urshape_points = &d.urshape_points, .instances = &d.instances,
+                                                .instance_points = &d.instance_points},
+                                               out.point_symmetry, out.point_instance, progress));
+    out.completion_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    d.added_by_completion += added;
+    if (added > 0) {
+      const double n = static_cast<double>(d.instances.size());
+      d.score = static_cast<double>(d.urshape_voxels) * n * n;
+      spdlog::debug("detect: completion added {} instances to symmetry {} (now {})", added, id, d.instances.size());
+    }
+    return Status::Ok();
+  };
+  // Early completion (SymmetryDetectionOptions::early_completion): a symmetry on a lattice is
+  // completed as soon as it is kept, with the maps known by then.
+  auto complete_early = [&](std::size_t id) -> Status {
+    const DetectedSymmetry& d = out.symmetries[id];
+    if (!options.early_completion || !RepeatsAStep(d.instances, d.reference, options.validation.voxel_size_res * features.epsilon_res))
+      return Status::Ok();
+    return complete(id, completion_maps());
+  };
   for (int round = 0; round < options.max_outer; ++round) {
     out.outer_rounds = round + 1;
     if (std::count(usable.begin(), usable.end(), 1) < 2) break;
@@ -184,6 +232,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     keep(best, stats, id);
     CollectLatticeSteps(best.validated, best.reference, options.validation.voxel_size_res * features.epsilon_res, lattice);
     collect_relations(best);
+    SYMSCAN_RETURN_IF_ERROR(complete_early(static_cast<std::size_t>(id)));
     // Bases on claimed geometry are visited.
     std::vector<Neighbor> nb;
     for (std::size_t i = 0; i < features.bases.size(); ++i) {
@@ -216,6 +265,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     keep(*found, RefinementStats{}, id);
     CollectLatticeSteps(found->validated, found->reference, options.validation.voxel_size_res * features.epsilon_res, lattice);
     collect_relations(*found);
+    SYMSCAN_RETURN_IF_ERROR(complete_early(static_cast<std::size_t>(id)));
   }
   // Deferred global symmetries, on what the decomposition left unclaimed.
   for (SymmetryCandidate& g : deferred) {
@@ -231,24 +281,8 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   }
   // Completion: every symmetry's urshape under the maps between instances, on what is left.
   {
-    const auto t0 = std::chrono::steady_clock::now();
     const std::vector<RigidTransform> maps = completion_maps();
-    for (std::size_t id = 0; id < out.symmetries.size(); ++id) {
-      DetectedSymmetry& d = out.symmetries[id];
-      SYMSCAN_ASSIGN_OR_RETURN(d.added_by_completion,
-                               CompleteInstances(cloud, tree, matcher, maps, options.validation.voxel_size_res * features.epsilon_res,
-                                                 options.validation.max_normal_angle_deg, 2 * features.epsilon_feat, options.completion,
-                                                 {.id = static_cast<int>(id), .base0 = d.base0, .reference = d.reference,
-                                                  .urshape_points = &d.urshape_points, .instances = &d.instances,
-                                                  .instance_points = &d.instance_points},
-                                                 out.point_symmetry, out.point_instance, progress));
-      if (d.added_by_completion > 0) {
-        const double n = static_cast<double>(d.instances.size());
-        d.score = static_cast<double>(d.urshape_voxels) * n * n;
-        spdlog::debug("detect: completion added {} instances to symmetry {} (now {})", d.added_by_completion, id, d.instances.size());
-      }
-    }
-    out.completion_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    for (std::size_t id = 0; id < out.symmetries.size(); ++id) SYMSCAN_RETURN_IF_ERROR(complete(id, maps));
   }
   // Most important first (refinement can reorder scores found round by round).
   std::vector<int> order(out.symmetries.size());

@@ -39,6 +39,15 @@ struct SymmetryDetectionOptions {
   // (a building with no recurring element below its reflection still gets its two halves).
   // 1 = off. (0, 1].
   double max_global_fraction = 0.5;
+  // Beyond the thesis: a symmetry whose instances sit on a lattice (two pairs of them related by
+  // the same translation: a facade's windows) is completed (CompletionOptions) as soon as it is
+  // kept, with the maps between instances known by then, before later rounds claim pieces of the
+  // elements it would reach: a ground-floor window symmetry found with 3 of its 5 windows gets
+  // the other 2 under the window symmetry's bay step before a fragment claims their sides.
+  // Completion still runs for every symmetry at the end. Copies at random places (a glyph
+  // plate) have no lattice and wait for the end: completed early, a piece that recurs inside
+  // its own copies claims the rest of them before their own symmetry is found.
+  bool early_completion = true;
   std::uint64_t seed = 1;
   Status Validate() const;
 };

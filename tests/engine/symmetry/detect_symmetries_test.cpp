@@ -158,18 +158,15 @@ TEST(DetectSymmetriesDeterminismTest, SameSeedSameResultForOneAndTwoThreads) {
 
 // A scanner-like facade (three stations, occluding trees, range fall-off, 3 mm noise) with
 // the generator's element labels: windows, ground-floor windows, a door, balconies.
-// Issue targets are recall 0.95 / precision 0.98; see the closing notes for where this stands.
-// The guard here: detections are mostly real (precision), cover a fair part of the elements,
-// and most proper instances map their window onto another window by the generator's bay offset.
-TEST(DetectSymmetriesFacadeTest, WindowsAreFoundAsTranslatedInstances) {
-  const testing::FacadeScene scene = testing::GenerateFacadeScene(
-      {.points = 700'000, .stations = 3, .seed = 2});
-  ScanData in;
-  in.cloud = scene.cloud;
-  auto r = RunDetect(std::move(in), {});
-  ASSERT_TRUE(r.ok()) << r.status().ToString();
-  const auto& f = r->features;
-  const auto& d = r->detection;
+struct FacadeEvaluation {
+  double recall = 0, precision = 0;
+  std::size_t instances = 0, reflections = 0;
+  std::size_t checked = 0, exact = 0;  // proper instances on an element of their type, and of those by its offset
+};
+
+FacadeEvaluation EvaluateFacade(const testing::FacadeScene& scene, const DetectResult& r) {
+  const auto& f = r.features;
+  const auto& d = r.detection;
   std::map<std::pair<int, int>, std::map<int, std::size_t>> hist;
   std::size_t relevant = 0;
   for (std::size_t i = 0; i < f.cloud.size(); ++i) {
@@ -188,12 +185,13 @@ TEST(DetectSymmetriesFacadeTest, WindowsAreFoundAsTranslatedInstances) {
     }
     pure += best;
   }
-  const double recall = static_cast<double>(pure) / relevant, precision = labelled ? static_cast<double>(pure) / labelled : 0;
+  FacadeEvaluation e;
+  e.recall = static_cast<double>(pure) / relevant;
+  e.precision = labelled ? static_cast<double>(pure) / labelled : 0;
   // Relative transforms: a proper instance whose points lie mostly on element e_i, of a
   // symmetry whose instance 0 lies on e_0 of the same type, should translate by the offset.
-  std::size_t checked = 0, exact = 0, reflections = 0, instances = 0;
   for (std::size_t s = 0; s < d.symmetries.size(); ++s) {
-    instances += d.symmetries[s].instances.size();
+    e.instances += d.symmetries[s].instances.size();
     const auto m0 = majority.find({static_cast<int>(s), 0});
     if (m0 == majority.end()) continue;
     const auto& e0 = scene.elements[static_cast<std::size_t>(m0->second)];
@@ -202,32 +200,86 @@ TEST(DetectSymmetriesFacadeTest, WindowsAreFoundAsTranslatedInstances) {
       const RigidTransform& t = d.symmetries[s].instances[i];
       if (mi == majority.end()) continue;
       if (t.is_reflection()) {
-        ++reflections;
+        ++e.reflections;
         continue;
       }
       const auto& ei = scene.elements[static_cast<std::size_t>(mi->second)];
       // Windows with and without a balcony share the window itself: both are centred on their
       // bay and end at the lintel top.
-      auto window = [](const testing::FacadeElement& e) {
-        return e.type == testing::FacadeElementType::kWindow || e.type == testing::FacadeElementType::kBalconyWindow;
+      auto window = [](const testing::FacadeElement& x) {
+        return x.type == testing::FacadeElementType::kWindow || x.type == testing::FacadeElementType::kBalconyWindow;
       };
       if (ei.type != e0.type && !(window(ei) && window(e0))) continue;
       const Eigen::Vector3d shift(0.5 * (ei.lo.x() + ei.hi.x() - e0.lo.x() - e0.hi.x()), 0, ei.hi.z() - e0.hi.z());
       const Eigen::Vector3d centre = 0.5 * (e0.lo + e0.hi);
       const double error = (t.Apply(centre) - (centre + shift)).norm();
-      ++checked;
-      exact += error < 0.05 ? 1 : 0;
+      ++e.checked;
+      e.exact += error < 0.05 ? 1 : 0;
     }
   }
   std::printf("facade: %zu symmetries, %zu instances (%zu reflections), recall %.4f, precision %.4f; %zu of %zu proper "
-              "instances translate by the generator's offset (< 5 cm)\n", d.symmetries.size(), instances, reflections, recall,
-              precision, exact, checked);
-  // Regression guards below the issue's targets (measured: recall 0.81, precision 0.97 --
-  // instances spanning two neighbouring elements count against precision -- and 15 of 19).
-  EXPECT_GE(precision, 0.9);
-  EXPECT_GE(recall, 0.6);
-  ASSERT_GE(checked, 4u);
-  EXPECT_GE(static_cast<double>(exact) / checked, 0.6);
+              "instances translate by the generator's offset (< 5 cm)\n", d.symmetries.size(), e.instances, e.reflections,
+              e.recall, e.precision, e.exact, e.checked);
+  return e;
+}
+
+testing::FacadeScene TestFacade() { return testing::GenerateFacadeScene({.points = 700'000, .stations = 3, .seed = 2}); }
+
+// Issue targets are recall 0.95 / precision 0.98; see the closing notes for where this stands.
+// The guard here: detections are mostly real (precision), cover a fair part of the elements,
+// and most proper instances map their window onto another window by the generator's bay offset.
+TEST(DetectSymmetriesFacadeTest, WindowsAreFoundAsTranslatedInstances) {
+  const testing::FacadeScene scene = TestFacade();
+  ScanData in;
+  in.cloud = scene.cloud;
+  auto r = RunDetect(std::move(in), {});
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  const FacadeEvaluation e = EvaluateFacade(scene, *r);
+  // Regression guards below the issue's targets (measured: recall 0.93, precision 0.997 --
+  // instances spanning two neighbouring elements count against precision -- and 15 of 17).
+  EXPECT_GE(e.precision, 0.95);
+  EXPECT_GE(e.recall, 0.8);
+  ASSERT_GE(e.checked, 4u);
+  EXPECT_GE(static_cast<double>(e.exact) / e.checked, 0.6);
+}
+
+// Early completion (SymmetryDetectionOptions::early_completion): the window symmetries sit on
+// the facade's lattice and are completed as soon as they are kept, before later rounds claim
+// pieces of the windows they would reach.
+TEST(DetectSymmetriesFacadeTest, EarlyCompletionOfLatticeSymmetriesFindsMoreOfTheElements) {
+  const testing::FacadeScene scene = TestFacade();
+  DetectOptions late;
+  late.symmetry.early_completion = false;
+  ScanData in;
+  in.cloud = scene.cloud;
+  auto r = RunDetect(std::move(in), late);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  std::printf("completion at the end only: ");
+  const FacadeEvaluation without = EvaluateFacade(scene, *r);
+  in.cloud = scene.cloud;
+  r = RunDetect(std::move(in), {});
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  std::printf("early completion: ");
+  const FacadeEvaluation with = EvaluateFacade(scene, *r);
+  EXPECT_GT(with.recall, without.recall + 0.03);
+  EXPECT_GE(with.precision, without.precision - 0.01);
+}
+
+// Glyph copies sit at random places: no symmetry repeats a step, so early completion leaves the
+// plate's decomposition exactly as completing at the end does.
+TEST(DetectSymmetriesGlyphTest, EarlyCompletionLeavesRandomPlacementsAlone) {
+  const auto plate = testing::GenerateGlyphPlate({.seed = 5});
+  DetectOptions late = Options(), early = Options();
+  late.symmetry.early_completion = false;
+  ScanData in;
+  in.cloud = plate.cloud;
+  auto a = RunDetect(std::move(in), late);
+  in.cloud = plate.cloud;
+  auto b = RunDetect(std::move(in), early);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(a->detection.point_symmetry, b->detection.point_symmetry);
+  EXPECT_EQ(a->detection.point_instance, b->detection.point_instance);
+  EXPECT_GT(a->detection.symmetries.size(), 0u);
 }
 
 TEST(DetectSymmetriesOptionsTest, BadParametersAreRefusedBeforeWork) {
