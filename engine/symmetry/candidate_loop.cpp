@@ -122,11 +122,29 @@ StatusOr<CandidateLoopResult> RunCandidateLoop(const ValidationIndex& index, con
   }
   const auto t1 = std::chrono::steady_clock::now();
   result.inner_loop_s = std::chrono::duration<double>(t1 - t0).count();
+  // The inner loops often return one candidate several times (pre-emption keeps the best B0s of
+  // the same usable set): each distinct one is validated once, its copies share the result.
+  auto same = [](const LineSymmetryCandidate& a, const LineSymmetryCandidate& b) {
+    if (a.base0 != b.base0 || a.score != b.score || a.matches.size() != b.matches.size()) return false;
+    for (std::size_t m = 0; m < a.matches.size(); ++m)
+      if (a.matches[m].base != b.matches[m].base || a.matches[m].transform.RowMajor() != b.matches[m].transform.RowMajor()) return false;
+    return true;
+  };
+  std::vector<std::size_t> first(n);
+  for (std::size_t c = 0; c < n; ++c) {
+    first[c] = c;
+    for (std::size_t e = 0; e < c && first[c] == c; ++e)
+      if (first[e] == e && same(lines[c], lines[e])) first[c] = e;
+  }
   std::vector<std::optional<StatusOr<SymmetryCandidate>>> validated(n);
   tbb::parallel_for(std::size_t{0}, n, [&](std::size_t c) {
-    if (lines[c].matches.empty()) return;
+    if (lines[c].matches.empty() || first[c] != c) return;
     validated[c] = ValidateLineCandidate(index, claimed, features, lines[c], validation, options, progress);
   });
+  for (std::size_t c = 0; c < n; ++c) {
+    if (first[c] != c) validated[c] = validated[first[c]];
+    else if (validated[c]) ++result.validations;
+  }
   for (std::size_t c = 0; c < n; ++c) {
     if (!validated[c]) continue;
     auto& cand = *validated[c];

@@ -75,6 +75,9 @@ struct CandidateLoopResult {
   // B0 of each candidate whose validation grew nothing (no urshape voxel, no second instance):
   // growth from that base fails the same way next round, so the outer loop visits it.
   std::vector<std::uint32_t> failed_bases;
+  // Distinct line candidates validated: the inner loops often return one candidate several
+  // times, and its copies share one validation.
+  std::size_t validations = 0;
   double inner_loop_s = 0, validation_s = 0;  // wall-clock seconds of this round's two stages
 };
 
