@@ -24,6 +24,10 @@ Status SymmetryDetectionOptions::Validate() const {
 
 namespace {
 
+constexpr double kSameAngle = 2.0 * M_PI / 180.0;  // two rotations this close are one
+
+bool IsTranslation(const RigidTransform& t) { return !t.is_reflection() && t.RotationAngleTo(RigidTransform()) <= kSameAngle; }
+
 void AddRelations(const SymmetryCandidate& c, int symmetry, const Eigen::Vector3d& centre, double tolerance,
                   std::vector<SymmetryRelation>& out) {
   const auto& v = c.validated;
@@ -35,7 +39,7 @@ void AddRelations(const SymmetryCandidate& c, int symmetry, const Eigen::Vector3
     bool merged = false;
     for (auto& r : out) {
       if (r.transform.is_reflection() != t.is_reflection()) continue;
-      if (r.transform.RotationAngleTo(t) > 2.0 * M_PI / 180.0) continue;
+      if (r.transform.RotationAngleTo(t) > kSameAngle) continue;
       if ((r.transform.Apply(centre) - t.Apply(centre)).norm() > tolerance) continue;
       if (support > r.support) r.support = support;
       if (symmetry >= 0) r.symmetry = symmetry;
@@ -45,10 +49,6 @@ void AddRelations(const SymmetryCandidate& c, int symmetry, const Eigen::Vector3
     if (!merged) out.push_back({t, support, symmetry});
   }
 }
-
-constexpr double kSameAngle = 2.0 * M_PI / 180.0;
-
-bool IsTranslation(const RigidTransform& t) { return !t.is_reflection() && t.RotationAngleTo(RigidTransform()) < kSameAngle; }
 
 // Whether two pairs of instances are related by the same pure translation (within `tolerance`
 // at `reference`, up to sign): the instances sit on a lattice. Copies placed at random (a
@@ -79,7 +79,7 @@ void CollectLatticeSteps(const ValidatedSymmetry& v, const Eigen::Vector3d& refe
     const std::size_t j_best = nearest[i];
     if (j_best == i) continue;
     const RigidTransform step = t[j_best] * t[i].Inverse();
-    if (step.is_reflection() || step.RotationAngleTo(RigidTransform()) > 2.0 * M_PI / 180.0) continue;
+    if (!IsTranslation(step)) continue;
     bool merged = false;
     for (auto& [s, n] : steps) {
       if ((s.translation() - step.translation()).norm() > tolerance) continue;
