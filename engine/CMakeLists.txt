@@ -56,6 +56,7 @@ add_library(symscan_engine STATIC
   symmetry/align_on_scan.cpp
   symmetry/complete_instances.cpp
   symmetry/lattice_search.cpp
+  symmetry/mirror_search.cpp
   symmetry/detect_symmetries.cpp
   reconstruction/symmetry_reconstruction.cpp
   pipeline/features_pipeline.cpp

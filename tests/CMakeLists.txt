@@ -53,6 +53,7 @@ symscan_test(symmetry_test
   engine/symmetry/geometric_validation_test.cpp
   engine/symmetry/candidate_loop_test.cpp
   engine/symmetry/lattice_search_test.cpp
+  engine/symmetry/mirror_search_test.cpp
   engine/symmetry/refine_symmetry_test.cpp
   engine/symmetry/align_on_scan_test.cpp
   engine/symmetry/complete_instances_test.cpp

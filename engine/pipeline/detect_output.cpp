@@ -57,6 +57,9 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["lattice_seeds"] = o.symmetry.lattice.seeds;
   p["lattice_steps"] = o.symmetry.lattice.steps;
   p["lattice_scan_alignment_iterations"] = o.symmetry.lattice.scan_alignment_iterations;
+  p["mirror_rounds"] = o.symmetry.mirror.rounds;
+  p["mirror_candidates"] = o.symmetry.mirror.candidates;
+  p["mirror_min_support"] = o.symmetry.mirror.min_support;
   p["completion_line_scores"] = o.symmetry.completion.max_line_scores;
   p["completion_min_support"] = o.symmetry.completion.min_support;
   p["completion_coarse_alignment"] = o.symmetry.completion.coarse_alignment;

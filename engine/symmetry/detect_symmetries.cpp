@@ -14,6 +14,7 @@ Status SymmetryDetectionOptions::Validate() const {
   SYMSCAN_RETURN_IF_ERROR(candidates.Validate());
   SYMSCAN_RETURN_IF_ERROR(refinement.Validate());
   SYMSCAN_RETURN_IF_ERROR(lattice.Validate());
+  SYMSCAN_RETURN_IF_ERROR(mirror.Validate());
   SYMSCAN_RETURN_IF_ERROR(completion.Validate());
   if (max_outer < 1) return InvalidArgumentError("max_outer must be >= 1");
   if (min_points < 1) return InvalidArgumentError("min_points must be >= 1");
@@ -42,7 +43,7 @@ void AddRelations(const SymmetryCandidate& c, int symmetry, const Eigen::Vector3
       if (r.transform.RotationAngleTo(t) > kSameAngle) continue;
       if ((r.transform.Apply(centre) - t.Apply(centre)).norm() > tolerance) continue;
       if (support > r.support) r.support = support;
-      if (symmetry >= 0) r.symmetry = symmetry;
+      if (symmetry >= 0 && r.symmetry < 0) r.symmetry = symmetry;  // the first symmetry it became part of
       merged = true;
       break;
     }
@@ -266,6 +267,34 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     CollectLatticeSteps(found->validated, found->reference, options.validation.voxel_size_res * features.epsilon_res, lattice);
     collect_relations(*found);
     SYMSCAN_RETURN_IF_ERROR(complete_early(static_cast<std::size_t>(id)));
+  }
+  // Mirror search (beyond the thesis): unique self-symmetric elements (a door) under the
+  // verified reflections, on what is still unclaimed.
+  {
+    std::vector<std::pair<RigidTransform, double>> verified;
+    for (const auto& r : out.relations) verified.emplace_back(r.transform, r.support);
+    const std::vector<RigidTransform> mirrors = VerifiedMirrors(verified, options.mirror);
+    for (int round = 0; round < options.mirror.rounds && !mirrors.empty(); ++round) {
+      const auto t0 = std::chrono::steady_clock::now();
+      SYMSCAN_ASSIGN_OR_RETURN(auto found, FindMirrorCandidate(*index, out.point_symmetry, features, mirrors, options.validation,
+                                                               options.mirror, options.seed * 31ull + static_cast<std::uint64_t>(round),
+                                                               progress));
+      out.validation_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const std::size_t covered = found ? CoveredPoints(found->validated) : 0;
+      spdlog::debug("detect: mirror search {} ({} mirrors): best covers {} points{}", round, mirrors.size(), covered,
+                    covered >= options.min_points ? " (kept)" : " (below min_points)");
+      if (covered < options.min_points) continue;
+      const int id = static_cast<int>(out.symmetries.size());
+      AddRelations(*found, id, centre, 2 * features.epsilon_feat, out.relations);
+      keep(*found, RefinementStats{}, id);
+      // A deferred global reflection found again here (a building's one mirror) is kept now.
+      const RigidTransform& m = found->validated.instances[1];
+      std::erase_if(deferred, [&](const SymmetryCandidate& g) {
+        const RigidTransform& t = g.validated.instances.back();
+        return g.validated.instances.size() == 2 && t.is_reflection() && t.RotationAngleTo(m) <= kSameAngle &&
+               (t.Apply(centre) - m.Apply(centre)).norm() <= 2 * features.epsilon_feat;
+      });
+    }
   }
   // Deferred global symmetries, on what the decomposition left unclaimed.
   for (SymmetryCandidate& g : deferred) {

@@ -13,6 +13,7 @@
 
 #include "engine/symmetry/candidate_loop.h"
 #include "engine/symmetry/lattice_search.h"
+#include "engine/symmetry/mirror_search.h"
 #include "engine/symmetry/complete_instances.h"
 #include "engine/symmetry/refine_symmetry.h"
 
@@ -24,6 +25,7 @@ struct SymmetryDetectionOptions {
   CandidateLoopOptions candidates = {};
   RefinementOptions refinement = {};
   LatticeSearchOptions lattice = {};  // after the outer loop (engine/symmetry/lattice_search.h)
+  MirrorSearchOptions mirror = {};    // after the lattice search (engine/symmetry/mirror_search.h)
   CompletionOptions completion = {};  // last (engine/symmetry/complete_instances.h)
   int max_outer = 20;              // outer rounds; >= 1
   std::size_t min_points = 1000;   // thesis 4.5.1; a symmetry must cover this many points; >= 1
@@ -69,7 +71,7 @@ struct DetectedSymmetry {
 struct SymmetryRelation {
   RigidTransform transform;  // scan -> scan
   double support = 0;        // fraction of the urshape's points the image covered, in [0, 1]
-  int symmetry = -1;         // the symmetry it became part of, or -1
+  int symmetry = -1;         // the first symmetry found that it became part of, or -1
 };
 
 struct SymmetryDetection {

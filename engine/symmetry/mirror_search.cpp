@@ -1,0 +1,89 @@
+#include "engine/symmetry/mirror_search.h"
+
+#include <algorithm>
+#include <mutex>
+#include <random>
+
+#include <tbb/parallel_for.h>
+
+namespace symscan {
+
+Status MirrorSearchOptions::Validate() const {
+  if (rounds < 0) return InvalidArgumentError("MirrorSearchOptions.rounds must be >= 0");
+  if (candidates < 1) return InvalidArgumentError("MirrorSearchOptions.candidates must be >= 1");
+  if (!(min_support >= 0 && min_support <= 1)) return InvalidArgumentError("MirrorSearchOptions.min_support must be in [0, 1]");
+  return Status::Ok();
+}
+
+std::vector<RigidTransform> VerifiedMirrors(const std::vector<std::pair<RigidTransform, double>>& relations,
+                                            const MirrorSearchOptions& options) {
+  std::vector<RigidTransform> out;
+  for (const auto& [t, support] : relations)
+    if (t.is_reflection() && support >= options.min_support) out.push_back(t);
+  return out;
+}
+
+StatusOr<std::optional<SymmetryCandidate>> FindMirrorCandidate(const ValidationIndex& index,
+                                                               const std::vector<std::int32_t>& claimed,
+                                                               const LineFeatures& features,
+                                                               const std::vector<RigidTransform>& mirrors,
+                                                               const ValidationOptions& validation,
+                                                               const MirrorSearchOptions& options, std::uint64_t seed,
+                                                               Progress& progress) {
+  SYMSCAN_RETURN_IF_ERROR(options.Validate());
+  if (!claimed.empty() && claimed.size() != index.cloud.size())
+    return InvalidArgumentError("FindMirrorCandidate: claimed must have one entry per point");
+  if (mirrors.empty() || index.cloud.size() == 0) return std::optional<SymmetryCandidate>{};
+  const double tolerance = validation.voxel_size_res * features.epsilon_res;
+  auto is_free = [&](std::uint32_t j) { return claimed.empty() || claimed[j] < 0; };
+  // Candidates: unclaimed feature-line samples in a seeded shuffle, each with the mirrors that
+  // move it by more than two voxels onto unclaimed scan geometry within a voxel.
+  struct Job {
+    Eigen::Vector3d reference;
+    RigidTransform mirror;
+  };
+  std::vector<Job> jobs;
+  std::vector<std::uint32_t> order(features.lines.size());
+  for (std::uint32_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::mt19937_64 rng(seed);
+  std::shuffle(order.begin(), order.end(), rng);
+  std::vector<Neighbor> nb;
+  for (std::uint32_t l : order) {
+    if (jobs.size() >= static_cast<std::size_t>(options.candidates)) break;
+    const Eigen::Vector3f p = features.lines[l].position;
+    index.tree.Knn(p, 1, nb);
+    if (nb.empty() || !is_free(nb[0].first)) continue;
+    for (const RigidTransform& m : mirrors) {
+      const Eigen::Vector3d q = m.Apply(p.cast<double>());
+      if ((q - p.cast<double>()).norm() < 2 * tolerance) continue;
+      index.tree.Knn(q.cast<float>(), 1, nb);
+      if (nb.empty() || !is_free(nb[0].first) || nb[0].second > tolerance * tolerance) continue;
+      jobs.push_back({p.cast<double>(), m});
+    }
+  }
+  // Only the best result is kept as validations finish (each holds a label per scan point).
+  std::optional<SymmetryCandidate> best;
+  std::size_t best_job = jobs.size();
+  Status error = Status::Ok();
+  std::mutex mu;
+  tbb::parallel_for(std::size_t{0}, jobs.size(), [&](std::size_t j) {
+    auto r = ValidateSymmetry(index, claimed, jobs[j].reference, {jobs[j].mirror}, features.epsilon_res, validation, progress);
+    std::lock_guard<std::mutex> lock(mu);
+    if (!r.ok()) {
+      if (r.status().code() == StatusCode::kCancelled) error = r.status();
+      return;
+    }
+    if (r->instances.size() < 2) return;
+    if (best && (r->score < best->validated.score || (r->score == best->validated.score && j > best_job))) return;
+    SymmetryCandidate c;
+    c.lines.base0 = UINT32_MAX;  // no base: found from a mirror
+    c.reference = jobs[j].reference;
+    c.validated = std::move(r).value();
+    best = std::move(c);
+    best_job = j;
+  });
+  if (!error.ok()) return error;
+  return best;
+}
+
+}  // namespace symscan

@@ -1,0 +1,53 @@
+// Mirror search: self-symmetric elements without a partner (beyond the thesis).
+//
+// A door is unique on its facade, but mirror-symmetric about its own axis, and that axis is one
+// of the mirror planes the facade's verified relations already hold (the bays are mirror images
+// of each other about the same planes). After the outer loop and the lattice search, the
+// geometry no symmetry explains is tried under those mirrors: a candidate is a seed on an
+// unclaimed feature line and one verified reflection that maps it onto unclaimed scan geometry;
+// geometric validation grows the urshape (the element's one half) and its mirror image (the
+// other half), which meet at the plane. The best candidate (voxels x instances^2) is returned.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "engine/core/progress.h"
+#include "engine/core/rigid_transform.h"
+#include "engine/core/status.h"
+#include "engine/spatial/kd_tree.h"
+#include "engine/symmetry/candidate_loop.h"
+#include "engine/symmetry/geometric_validation.h"
+#include "engine/symmetry/line_features.h"
+
+namespace symscan {
+
+struct MirrorSearchOptions {
+  // Searches after the lattice search (DetectSymmetries keeps each result that covers its
+  // min_points); 0 = off; >= 0.
+  int rounds = 4;
+  // Seed x mirror candidates validated per search: unclaimed feature-line samples, in a seeded
+  // shuffle, each with every mirror whose image of it lands on unclaimed scan geometry; >= 1.
+  int candidates = 24;
+  // Relations (reflections) verified with at least this support are the mirrors; [0, 1].
+  double min_support = 0.5;
+  Status Validate() const;
+};
+
+// The reflections among `relations` (scan -> scan transforms, with their support) that
+// FindMirrorCandidate tries: support >= options.min_support, in the order given.
+std::vector<RigidTransform> VerifiedMirrors(const std::vector<std::pair<RigidTransform, double>>& relations,
+                                            const MirrorSearchOptions& options);
+
+// The best (voxels x instances^2, ties to the earliest candidate) validated candidate, or none.
+// Candidates are validated in parallel; the result does not depend on the thread count.
+StatusOr<std::optional<SymmetryCandidate>> FindMirrorCandidate(const ValidationIndex& index,
+                                                               const std::vector<std::int32_t>& claimed,
+                                                               const LineFeatures& features,
+                                                               const std::vector<RigidTransform>& mirrors,
+                                                               const ValidationOptions& validation,
+                                                               const MirrorSearchOptions& options, std::uint64_t seed,
+                                                               Progress& progress = NullProgress());
+
+}  // namespace symscan

@@ -1,0 +1,98 @@
+// Mirror search on a facade whose door is the only element left unexplained: under the
+// reflection about the door's own axis (one of the facade's mirror planes), the door's halves are
+// found as the two instances; a plane half a bay off finds nothing there.
+#include "engine/symmetry/mirror_search.h"
+
+#include <cstdio>
+#include <map>
+
+#include <gtest/gtest.h>
+
+#include "engine/pipeline/features_pipeline.h"
+#include "tests/support/facade_scene.h"
+
+namespace symscan {
+namespace {
+
+TEST(MirrorSearchTest, TheDoorsHalvesAreFoundUnderItsOwnAxis) {
+  const testing::FacadeScene scene = testing::GenerateFacadeScene({.points = 500'000, .stations = 3, .seed = 2});
+  int door = -1;
+  for (std::size_t e = 0; e < scene.elements.size(); ++e)
+    if (scene.elements[e].type == testing::FacadeElementType::kDoor) door = static_cast<int>(e);
+  ASSERT_GE(door, 0);
+  ScanData in;
+  in.cloud = scene.cloud;
+  auto f = RunFeatures(std::move(in), {.seed = 3});
+  ASSERT_TRUE(f.ok()) << f.status().ToString();
+  const Bounds b = ComputeBounds(f->cloud.positions);
+  const LineFeatures features{f->lines, f->graph, f->bases, f->epsilon_res.value, f->epsilon_feat, b.diagonal()};
+  const KdTree tree(f->cloud.positions);
+  // Everything but the door and the wall within 0.3 m of it is claimed (earlier symmetries
+  // explain the windows, and their urshapes' margins the wall between them).
+  const auto& d = scene.elements[static_cast<std::size_t>(door)];
+  std::vector<int> label(f->cloud.size());
+  std::vector<std::int32_t> claimed(f->cloud.size(), -1);
+  std::size_t door_points = 0;
+  for (std::size_t i = 0; i < label.size(); ++i) {
+    label[i] = scene.label[f->input_index[i]];
+    const Eigen::Vector3f& q = f->cloud.positions[i];
+    const bool near_door = q.x() > d.lo.x() - 0.3 && q.x() < d.hi.x() + 0.3 && q.z() < d.hi.z() + 0.3;
+    if (label[i] != door && !(label[i] < 0 && near_door)) claimed[i] = 0;
+    door_points += label[i] == door ? 1 : 0;
+  }
+  const double axis = 0.5 * (d.lo.x() + d.hi.x());
+  ValidationOptions vo;
+  auto index = BuildValidationIndex(f->cloud, tree, vo, features.epsilon_res, 18);
+  ASSERT_TRUE(index.ok()) << index.status().ToString();
+  auto run = [&](double plane) {
+    const std::vector<RigidTransform> mirrors = {RigidTransform::PlaneReflection(Eigen::Vector3d::UnitX(), plane)};
+    // More candidates than the default: the door is a small part of the free feature lines.
+    return FindMirrorCandidate(**index, claimed, features, mirrors, vo, {.candidates = 64}, 5);
+  };
+  auto found = run(axis);
+  ASSERT_TRUE(found.ok()) << found.status().ToString();
+  ASSERT_TRUE(found->has_value());
+  const ValidatedSymmetry& v = (*found)->validated;
+  ASSERT_EQ(v.instances.size(), 2u);
+  EXPECT_TRUE(v.instances[1].is_reflection());
+  std::map<int, std::size_t> on[2];
+  std::size_t recalled = 0;
+  for (std::size_t i = 0; i < label.size(); ++i) {
+    if (v.point_instance[i] < 0) continue;
+    ++on[v.point_instance[i]][label[i]];
+    recalled += label[i] == door ? 1 : 0;
+  }
+  const double recall = static_cast<double>(recalled) / door_points;
+  std::printf("door axis x = %.3f: urshape %zu voxels, instances %zu and %zu points, door recall %.3f\n", axis,
+              v.urshape_voxels, v.instance_points[0], v.instance_points[1], recall);
+  EXPECT_GT(recall, 0.7);
+  for (int k = 0; k < 2; ++k) EXPECT_GT(on[k][door], on[k][-1] / 4) << "instance " << k << " lies on the door";
+  // Half a bay off, the mirror maps the door onto the wall and a window claimed already.
+  auto off = run(axis + 1.25);
+  ASSERT_TRUE(off.ok()) << off.status().ToString();
+  std::size_t off_door = 0;
+  if (off->has_value())
+    for (std::size_t i = 0; i < label.size(); ++i) off_door += (*off)->validated.point_instance[i] >= 0 && label[i] == door;
+  std::printf("half a bay off: door recall %.3f\n", static_cast<double>(off_door) / door_points);
+  EXPECT_LT(off_door, recalled / 2);
+}
+
+TEST(MirrorSearchTest, VerifiedMirrorsAndBadOptions) {
+  const RigidTransform m = RigidTransform::PlaneReflection(Eigen::Vector3d::UnitX(), 1.0);
+  const RigidTransform t = RigidTransform::Translation(Eigen::Vector3d(2, 0, 0));
+  const auto mirrors = VerifiedMirrors({{m, 0.9}, {t, 1.0}, {m, 0.2}}, {});
+  ASSERT_EQ(mirrors.size(), 1u);
+  EXPECT_TRUE(mirrors[0].is_reflection());
+  MirrorSearchOptions bad;
+  bad.candidates = 0;
+  EXPECT_EQ(bad.Validate().code(), StatusCode::kInvalidArgument);
+  bad = {};
+  bad.min_support = 1.5;
+  EXPECT_EQ(bad.Validate().code(), StatusCode::kInvalidArgument);
+  bad = {};
+  bad.rounds = -1;
+  EXPECT_EQ(bad.Validate().code(), StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace symscan
