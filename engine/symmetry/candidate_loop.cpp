@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <mutex>
 #include <cmath>
 #include <optional>
 
@@ -35,6 +36,36 @@ StatusOr<ValidatedSymmetry> ValidateDroppingWeakInstances(const ValidationIndex&
     if (static_cast<double>(v.instance_points[i]) >= floor) kept.push_back(v.instances[i]);
   if (kept.empty() || kept.size() + 1 == v.instances.size()) return v;
   return ValidateSymmetry(index, claimed, reference, kept, epsilon_res, validation, progress);
+}
+
+StatusOr<std::optional<SymmetryCandidate>> ValidateBestSeeded(const ValidationIndex& index,
+                                                              const std::vector<std::int32_t>& claimed,
+                                                              const std::vector<SeededTransforms>& jobs, double epsilon_res,
+                                                              const ValidationOptions& validation, double fraction,
+                                                              Progress& progress) {
+  std::optional<SymmetryCandidate> best;
+  std::size_t best_job = jobs.size();
+  Status error = Status::Ok();
+  std::mutex mu;
+  tbb::parallel_for(std::size_t{0}, jobs.size(), [&](std::size_t j) {
+    auto r = ValidateDroppingWeakInstances(index, claimed, jobs[j].reference, jobs[j].transforms, epsilon_res, validation,
+                                           fraction, progress);
+    std::lock_guard<std::mutex> lock(mu);
+    if (!r.ok()) {
+      if (r.status().code() == StatusCode::kCancelled) error = r.status();
+      return;  // otherwise e.g. no instance claims enough points
+    }
+    if (r->instances.size() < 2 || r->urshape_voxels == 0) return;
+    if (best && (r->score < best->validated.score || (r->score == best->validated.score && j > best_job))) return;
+    SymmetryCandidate c;
+    c.lines.base0 = UINT32_MAX;  // no base
+    c.reference = jobs[j].reference;
+    c.validated = std::move(r).value();
+    best = std::move(c);
+    best_job = j;
+  });
+  if (!error.ok()) return error;
+  return best;
 }
 
 StatusOr<SymmetryCandidate> ValidateLineCandidate(const ValidationIndex& index,

@@ -54,6 +54,22 @@ StatusOr<ValidatedSymmetry> ValidateDroppingWeakInstances(const ValidationIndex&
                                                           double epsilon_res, const ValidationOptions& validation, double fraction,
                                                           Progress& progress);
 
+// Candidates without a base (lattice search, mirror search): a growth seed and its transforms.
+struct SeededTransforms {
+  Eigen::Vector3d reference = Eigen::Vector3d::Zero();
+  std::vector<RigidTransform> transforms;
+};
+
+// Each job through ValidateDroppingWeakInstances, in parallel; the best (highest score, ties to
+// the earliest job) with a second instance and an urshape, or none. Only the best is kept as
+// validations finish (each holds a label per scan point), so any schedule picks the same one.
+// The result has no base (lines.base0 = UINT32_MAX).
+StatusOr<std::optional<SymmetryCandidate>> ValidateBestSeeded(const ValidationIndex& index,
+                                                              const std::vector<std::int32_t>& claimed,
+                                                              const std::vector<SeededTransforms>& jobs, double epsilon_res,
+                                                              const ValidationOptions& validation, double fraction,
+                                                              Progress& progress);
+
 // Validates the line candidate: transforms landing on the same place are reduced to the best
 // scoring one, weak instances are pruned (one revalidation).
 StatusOr<SymmetryCandidate> ValidateLineCandidate(const ValidationIndex& index,

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <mutex>
 #include <random>
 
 #include <tbb/parallel_for.h>
@@ -65,15 +64,11 @@ StatusOr<std::optional<SymmetryCandidate>> FindLatticeCandidate(const Validation
   const Bounds b = ComputeBounds(index.cloud.positions);
   const Eigen::Vector3d lo = b.min.cast<double>() - Eigen::Vector3d::Constant(tolerance);
   const Eigen::Vector3d hi = b.max.cast<double>() + Eigen::Vector3d::Constant(tolerance);
-  struct Job {
-    Eigen::Vector3d reference;
-    std::vector<RigidTransform> transforms;
-  };
-  std::vector<Job> jobs;
+  std::vector<SeededTransforms> jobs;
   for (std::uint32_t l : free_lines) {
     const Eigen::Vector3d p = features.lines[l].position.cast<double>();
     for (const auto& d : dirs) {
-      Job job{p, {}};
+      SeededTransforms job{p, {}};
       for (int k = -options.max_multiple; k <= options.max_multiple; ++k) {
         const Eigen::Vector3d q = p + static_cast<double>(k) * d;
         if (k == 0 || (q.array() < lo.array()).any() || (q.array() > hi.array()).any()) continue;
@@ -82,30 +77,9 @@ StatusOr<std::optional<SymmetryCandidate>> FindLatticeCandidate(const Validation
       if (!job.transforms.empty()) jobs.push_back(std::move(job));
     }
   }
-  // Only the best result is kept as validations finish (each holds a label per scan point); the
-  // best is the highest score, ties to the lowest job, so any schedule picks the same one.
-  std::optional<SymmetryCandidate> best;
-  std::size_t best_job = jobs.size();
-  Status error = Status::Ok();
-  std::mutex mu;
-  tbb::parallel_for(std::size_t{0}, jobs.size(), [&](std::size_t j) {
-    auto r = ValidateDroppingWeakInstances(index, claimed, jobs[j].reference, jobs[j].transforms, features.epsilon_res,
-                                           validation, options.min_instance_fraction, progress);
-    std::lock_guard<std::mutex> lock(mu);
-    if (!r.ok()) {
-      if (r.status().code() == StatusCode::kCancelled) error = r.status();
-      return;  // otherwise e.g. no instance claims enough points
-    }
-    if (r->instances.size() < 2 || r->urshape_voxels == 0) return;
-    if (best && (r->score < best->validated.score || (r->score == best->validated.score && j > best_job))) return;
-    SymmetryCandidate c;
-    c.lines.base0 = UINT32_MAX;  // no base: found from the lattice
-    c.reference = jobs[j].reference;
-    c.validated = std::move(r).value();
-    best = std::move(c);
-    best_job = j;
-  });
-  if (!error.ok()) return error;
+  SYMSCAN_ASSIGN_OR_RETURN(std::optional<SymmetryCandidate> best,
+                           ValidateBestSeeded(index, claimed, jobs, features.epsilon_res, validation, options.min_instance_fraction,
+                                              progress));
   if (best && options.scan_alignment_iterations > 0 && index.cloud.has_normals()) {
     // k x step is a few cm off at large k: each instance is aligned on the scan (the urshape's
     // points, AlignOnScan) and the candidate validated again under the aligned transforms, kept

@@ -1,10 +1,7 @@
 #include "engine/symmetry/mirror_search.h"
 
 #include <algorithm>
-#include <mutex>
 #include <random>
-
-#include <tbb/parallel_for.h>
 
 namespace symscan {
 
@@ -38,11 +35,7 @@ StatusOr<std::optional<SymmetryCandidate>> FindMirrorCandidate(const ValidationI
   auto is_free = [&](std::uint32_t j) { return claimed.empty() || claimed[j] < 0; };
   // Candidates: unclaimed feature-line samples in a seeded shuffle, each with the mirrors that
   // move it by more than two voxels onto unclaimed scan geometry within a voxel.
-  struct Job {
-    Eigen::Vector3d reference;
-    RigidTransform mirror;
-  };
-  std::vector<Job> jobs;
+  std::vector<SeededTransforms> jobs;
   std::vector<std::uint32_t> order(features.lines.size());
   for (std::uint32_t i = 0; i < order.size(); ++i) order[i] = i;
   std::mt19937_64 rng(seed);
@@ -58,32 +51,12 @@ StatusOr<std::optional<SymmetryCandidate>> FindMirrorCandidate(const ValidationI
       if ((q - p.cast<double>()).norm() < 2 * tolerance) continue;
       index.tree.Knn(q.cast<float>(), 1, nb);
       if (nb.empty() || !is_free(nb[0].first) || nb[0].second > tolerance * tolerance) continue;
-      jobs.push_back({p.cast<double>(), m});
+      jobs.push_back({p.cast<double>(), {m}});
     }
   }
-  // Only the best result is kept as validations finish (each holds a label per scan point).
-  std::optional<SymmetryCandidate> best;
-  std::size_t best_job = jobs.size();
-  Status error = Status::Ok();
-  std::mutex mu;
-  tbb::parallel_for(std::size_t{0}, jobs.size(), [&](std::size_t j) {
-    auto r = ValidateSymmetry(index, claimed, jobs[j].reference, {jobs[j].mirror}, features.epsilon_res, validation, progress);
-    std::lock_guard<std::mutex> lock(mu);
-    if (!r.ok()) {
-      if (r.status().code() == StatusCode::kCancelled) error = r.status();
-      return;
-    }
-    if (r->instances.size() < 2) return;
-    if (best && (r->score < best->validated.score || (r->score == best->validated.score && j > best_job))) return;
-    SymmetryCandidate c;
-    c.lines.base0 = UINT32_MAX;  // no base: found from a mirror
-    c.reference = jobs[j].reference;
-    c.validated = std::move(r).value();
-    best = std::move(c);
-    best_job = j;
-  });
-  if (!error.ok()) return error;
-  return best;
+  // Two instances: dropping weak ones never applies (ValidateDroppingWeakInstances keeps the
+  // last one).
+  return ValidateBestSeeded(index, claimed, jobs, features.epsilon_res, validation, 0.0, progress);
 }
 
 }  // namespace symscan
