@@ -5,10 +5,13 @@ add_library(symscan_testing STATIC
   support/facade_scene.cpp
 )
 target_link_libraries(symscan_testing PUBLIC symscan_core)
+# Helpers that run engine stages (features, validation index) for the stage tests.
+add_library(symscan_testing_scan STATIC support/scan_features.cpp)
+target_link_libraries(symscan_testing_scan PUBLIC symscan_engine symscan_testing)
 
 function(symscan_test name)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE symscan_engine symscan_testing GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE symscan_engine symscan_testing symscan_testing_scan GTest::gtest_main)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 

@@ -11,6 +11,7 @@
 #include "engine/pipeline/features_pipeline.h"
 #include "tests/support/facade_scene.h"
 #include "tests/support/glyph_plate.h"
+#include "tests/support/scan_features.h"
 
 namespace symscan {
 namespace {
@@ -103,25 +104,20 @@ TEST(CandidateRankTest, CandidatesCoveringMinPointsWinOverHigherScores) {
 // carry the same result as validating them one by one.
 TEST(CandidateLoopTest, RepeatedCandidatesAreValidatedOnce) {
   const auto plate = testing::GenerateGlyphPlate({.seed = 5});
-  ScanData in;
-  in.cloud = plate.cloud;
-  auto f = RunFeatures(std::move(in), {.seed = 3});
-  ASSERT_TRUE(f.ok()) << f.status().ToString();
-  const Bounds b = ComputeBounds(f->cloud.positions);
-  const LineFeatures features{f->lines, f->graph, f->bases, f->epsilon_res.value, f->epsilon_feat, b.diagonal()};
-  const KdTree tree(f->cloud.positions);
   ValidationOptions vo;
-  auto index = BuildValidationIndex(f->cloud, tree, vo, features.epsilon_res, 18);
-  ASSERT_TRUE(index.ok()) << index.status().ToString();
+  auto scan = testing::ComputeScanFeatures(plate.cloud, {.seed = 3}, vo);
+  ASSERT_TRUE(scan.ok()) << scan.status().ToString();
+  const LineFeatures& features = *(*scan)->features;
+  const auto& index = (*scan)->index;
   InnerLoopOptions io;
   io.min_match_score = 8;
-  auto loop = RunCandidateLoop(**index, {}, features, {}, io, vo, {}, 7);
+  auto loop = RunCandidateLoop(*index, {}, features, {}, io, vo, {}, 7);
   ASSERT_TRUE(loop.ok()) << loop.status().ToString();
   ASSERT_TRUE(loop->best.has_value());
   std::printf("%zu candidates, %zu validations\n", loop->all.size(), loop->validations);
   EXPECT_LT(loop->validations, loop->all.size());
   for (const SymmetryCandidate& c : loop->all) {
-    auto alone = ValidateLineCandidate(**index, {}, features, c.lines, vo, {}, NullProgress());
+    auto alone = ValidateLineCandidate(*index, {}, features, c.lines, vo, {}, NullProgress());
     ASSERT_TRUE(alone.ok()) << alone.status().ToString();
     EXPECT_EQ(alone->validated.point_instance, c.validated.point_instance);
     ASSERT_EQ(alone->validated.instances.size(), c.validated.instances.size());

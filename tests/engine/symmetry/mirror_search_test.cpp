@@ -10,6 +10,7 @@
 
 #include "engine/pipeline/features_pipeline.h"
 #include "tests/support/facade_scene.h"
+#include "tests/support/scan_features.h"
 
 namespace symscan {
 namespace {
@@ -20,13 +21,12 @@ TEST(MirrorSearchTest, TheDoorsHalvesAreFoundUnderItsOwnAxis) {
   for (std::size_t e = 0; e < scene.elements.size(); ++e)
     if (scene.elements[e].type == testing::FacadeElementType::kDoor) door = static_cast<int>(e);
   ASSERT_GE(door, 0);
-  ScanData in;
-  in.cloud = scene.cloud;
-  auto f = RunFeatures(std::move(in), {.seed = 3});
-  ASSERT_TRUE(f.ok()) << f.status().ToString();
-  const Bounds b = ComputeBounds(f->cloud.positions);
-  const LineFeatures features{f->lines, f->graph, f->bases, f->epsilon_res.value, f->epsilon_feat, b.diagonal()};
-  const KdTree tree(f->cloud.positions);
+  ValidationOptions vo;
+  auto scan = testing::ComputeScanFeatures(scene.cloud, {.seed = 3}, vo);
+  ASSERT_TRUE(scan.ok()) << scan.status().ToString();
+  const FeaturesResult* f = &(*scan)->result;
+  const LineFeatures& features = *(*scan)->features;
+  const auto& index = (*scan)->index;
   // Everything but the door and the wall within 0.3 m of it is claimed (earlier symmetries
   // explain the windows, and their urshapes' margins the wall between them).
   const auto& d = scene.elements[static_cast<std::size_t>(door)];
@@ -41,13 +41,10 @@ TEST(MirrorSearchTest, TheDoorsHalvesAreFoundUnderItsOwnAxis) {
     door_points += label[i] == door ? 1 : 0;
   }
   const double axis = 0.5 * (d.lo.x() + d.hi.x());
-  ValidationOptions vo;
-  auto index = BuildValidationIndex(f->cloud, tree, vo, features.epsilon_res, 18);
-  ASSERT_TRUE(index.ok()) << index.status().ToString();
   auto run = [&](double plane) {
     const std::vector<RigidTransform> mirrors = {RigidTransform::PlaneReflection(Eigen::Vector3d::UnitX(), plane)};
     // More candidates than the default: the door is a small part of the free feature lines.
-    return FindMirrorCandidate(**index, claimed, features, mirrors, vo, {.candidates = 64}, 5);
+    return FindMirrorCandidate(*index, claimed, features, mirrors, vo, {.candidates = 64}, 5);
   };
   auto found = run(axis);
   ASSERT_TRUE(found.ok()) << found.status().ToString();
