@@ -274,7 +274,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     std::vector<std::pair<RigidTransform, double>> verified;
     for (const auto& r : out.relations) verified.emplace_back(r.transform, r.support);
     const std::vector<RigidTransform> mirrors = VerifiedMirrors(verified, options.mirror);
-    for (int round = 0; round < options.mirror.rounds && !mirrors.empty(); ++round) {
+    for (int round = 0, mirror_failed = 0; round < options.mirror.rounds && !mirrors.empty(); ++round) {
       const auto t0 = std::chrono::steady_clock::now();
       SYMSCAN_ASSIGN_OR_RETURN(auto found, FindMirrorCandidate(*index, out.point_symmetry, features, mirrors, options.validation,
                                                                options.mirror, options.seed * 31ull + static_cast<std::uint64_t>(round),
@@ -283,7 +283,12 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
       const std::size_t covered = found ? CoveredPoints(found->validated) : 0;
       spdlog::debug("detect: mirror search {} ({} mirrors): best covers {} points{}", round, mirrors.size(), covered,
                     covered >= options.min_points ? " (kept)" : " (below min_points)");
-      if (covered < options.min_points) continue;
+      if (covered < options.min_points) {
+        // Seeds are random: like the lattice search, only max_failed_rounds in a row end it.
+        if (++mirror_failed >= options.max_failed_rounds) break;
+        continue;
+      }
+      mirror_failed = 0;
       const int id = static_cast<int>(out.symmetries.size());
       AddRelations(*found, id, centre, 2 * features.epsilon_feat, out.relations);
       keep(*found, RefinementStats{}, id);

@@ -24,12 +24,18 @@
 namespace symscan {
 
 struct MirrorSearchOptions {
-  // Searches after the lattice search (DetectSymmetries keeps each result that covers its
-  // min_points); 0 = off; >= 0.
-  int rounds = 4;
+  // At most this many searches after the lattice search (DetectSymmetries keeps each result that
+  // covers its min_points, and stops after its max_failed_rounds in a row that do not; a city
+  // block has a door per building); 0 = off; >= 0.
+  int rounds = 16;
   // Seed x mirror candidates validated per search: unclaimed feature-line samples, in a seeded
-  // shuffle, each with every mirror whose image of it lands on unclaimed scan geometry; >= 1.
+  // shuffle, each with the mirrors (mirrors_per_seed) whose image of it lands on unclaimed scan
+  // geometry; >= 1.
   int candidates = 24;
+  // Per seed, at most this many mirrors: the planes nearest the seed (an element's own axis
+  // runs through it; a city block verifies hundreds of planes between buildings, which would
+  // fill `candidates` from one or two seeds). 0 = every mirror; >= 0.
+  int mirrors_per_seed = 2;
   // Relations (reflections) verified with at least this support are the mirrors; [0, 1].
   double min_support = 0.5;
   Status Validate() const;
@@ -39,6 +45,15 @@ struct MirrorSearchOptions {
 // FindMirrorCandidate tries: support >= options.min_support, in the order given.
 std::vector<RigidTransform> VerifiedMirrors(const std::vector<std::pair<RigidTransform, double>>& relations,
                                             const MirrorSearchOptions& options);
+
+// The candidates FindMirrorCandidate validates: unclaimed feature-line samples in a shuffle
+// seeded by `seed`, each (as the job's reference) with at most options.mirrors_per_seed of
+// `mirrors`, nearest planes first, that move it by more than two validation voxels onto
+// unclaimed scan geometry within a voxel; at most options.candidates jobs of one mirror each.
+StatusOr<std::vector<SeededTransforms>> MirrorCandidates(const ValidationIndex& index, const std::vector<std::int32_t>& claimed,
+                                                         const LineFeatures& features, const std::vector<RigidTransform>& mirrors,
+                                                         const ValidationOptions& validation, const MirrorSearchOptions& options,
+                                                         std::uint64_t seed);
 
 // The best (voxels x instances^2, ties to the earliest candidate) validated candidate, or none.
 // Candidates are validated in parallel; the result does not depend on the thread count.

@@ -4,12 +4,14 @@
 #include "engine/symmetry/mirror_search.h"
 
 #include <cstdio>
+#include <array>
 #include <map>
 
 #include <gtest/gtest.h>
 
 #include "engine/pipeline/features_pipeline.h"
 #include "tests/support/facade_scene.h"
+#include "tests/support/glyph_plate.h"
 #include "tests/support/scan_features.h"
 
 namespace symscan {
@@ -89,6 +91,66 @@ TEST(MirrorSearchTest, VerifiedMirrorsAndBadOptions) {
   bad = {};
   bad.rounds = -1;
   EXPECT_EQ(bad.Validate().code(), StatusCode::kInvalidArgument);
+  bad = {};
+  bad.mirrors_per_seed = -1;
+  EXPECT_EQ(bad.Validate().code(), StatusCode::kInvalidArgument);
+}
+
+// A city block verifies hundreds of mirror planes. Each seed tries only its nearest planes (its
+// element's own axis runs through it), so the candidates come from many seeds; with every
+// plane per seed, one or two seeds fill them.
+TEST(MirrorSearchTest, EachSeedTriesItsNearestPlanes) {
+  const auto plate = testing::GenerateGlyphPlate({.seed = 5});
+  ValidationOptions vo;
+  auto scan = testing::ComputeScanFeatures(plate.cloud, {.seed = 3}, vo);
+  ASSERT_TRUE(scan.ok()) << scan.status().ToString();
+  const LineFeatures& features = *(*scan)->features;
+  const ValidationIndex& index = *(*scan)->index;
+  const Bounds b = ComputeBounds(index.cloud.positions);
+  // 40 vertical planes across the plate, in a scrambled order.
+  std::vector<RigidTransform> mirrors;
+  for (int k = 0; k < 40; ++k) {
+    const double x = b.min.x() + (b.max.x() - b.min.x()) * ((k * 17) % 40 + 0.5) / 40.0;
+    mirrors.push_back(RigidTransform::PlaneReflection(Eigen::Vector3d::UnitX(), x));
+  }
+  const double voxel = vo.voxel_size_res * features.epsilon_res;
+  auto lands = [&](const RigidTransform& m, const Eigen::Vector3d& p) {
+    const Eigen::Vector3d q = m.Apply(p);
+    if ((q - p).norm() < 2 * voxel) return false;
+    std::vector<Neighbor> nb;
+    index.tree.Knn(q.cast<float>(), 1, nb);
+    return !nb.empty() && nb[0].second <= voxel * voxel;
+  };
+  auto seeds_of = [](const std::vector<SeededTransforms>& jobs) {
+    std::map<std::array<double, 3>, int> per_seed;
+    for (const auto& j : jobs) ++per_seed[{j.reference.x(), j.reference.y(), j.reference.z()}];
+    return per_seed;
+  };
+  auto nearest = MirrorCandidates(index, {}, features, mirrors, vo, {}, 11);
+  ASSERT_TRUE(nearest.ok()) << nearest.status().ToString();
+  ASSERT_EQ(nearest->size(), 24u);
+  for (const auto& [seed, n] : seeds_of(*nearest)) EXPECT_LE(n, 2);
+  for (const SeededTransforms& j : *nearest) {
+    ASSERT_EQ(j.transforms.size(), 1u);
+    const double moved = (j.transforms[0].Apply(j.reference) - j.reference).norm();
+    int nearer = 0;  // planes nearer the seed that also land on the scan
+    for (const RigidTransform& m : mirrors)
+      nearer += lands(m, j.reference) && (m.Apply(j.reference) - j.reference).norm() < moved ? 1 : 0;
+    EXPECT_LE(nearer, 1);
+    EXPECT_TRUE(lands(j.transforms[0], j.reference));
+  }
+  MirrorSearchOptions every;
+  every.mirrors_per_seed = 0;
+  auto all = MirrorCandidates(index, {}, features, mirrors, vo, every, 11);
+  ASSERT_TRUE(all.ok()) << all.status().ToString();
+  ASSERT_EQ(all->size(), 24u);
+  std::printf("24 candidates from %zu seeds (2 nearest planes each), from %zu seeds (every plane)\n",
+              seeds_of(*nearest).size(), seeds_of(*all).size());
+  EXPECT_GE(seeds_of(*nearest).size(), 12u);
+  EXPECT_LT(seeds_of(*all).size(), seeds_of(*nearest).size());
+  // A claims vector of the wrong size is refused.
+  EXPECT_EQ(MirrorCandidates(index, std::vector<std::int32_t>(3, -1), features, mirrors, vo, {}, 11).status().code(),
+            StatusCode::kInvalidArgument);
 }
 
 }  // namespace
