@@ -60,6 +60,7 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["mirror_rounds"] = o.symmetry.mirror.rounds;
   p["mirror_candidates"] = o.symmetry.mirror.candidates;
   p["mirror_mirrors_per_seed"] = o.symmetry.mirror.mirrors_per_seed;
+  p["mirror_keep_disjoint"] = o.symmetry.mirror.keep_disjoint;
   p["mirror_min_support"] = o.symmetry.mirror.min_support;
   p["completion_line_scores"] = o.symmetry.completion.max_line_scores;
   p["completion_min_support"] = o.symmetry.completion.min_support;

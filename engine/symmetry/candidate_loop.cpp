@@ -42,20 +42,28 @@ StatusOr<std::optional<SymmetryCandidate>> ValidateBestSeeded(const ValidationIn
                                                               const std::vector<std::int32_t>& claimed,
                                                               const std::vector<SeededTransforms>& jobs, double epsilon_res,
                                                               const ValidationOptions& validation, double fraction,
-                                                              Progress& progress) {
+                                                              Progress& progress, std::vector<SeededResult>* runners_up) {
   std::optional<SymmetryCandidate> best;
+  std::vector<SeededResult> ranked;
   std::size_t best_job = jobs.size();
   Status error = Status::Ok();
   std::mutex mu;
   tbb::parallel_for(std::size_t{0}, jobs.size(), [&](std::size_t j) {
     auto r = ValidateDroppingWeakInstances(index, claimed, jobs[j].reference, jobs[j].transforms, epsilon_res, validation,
                                            fraction, progress);
+    SeededResult x{j, 0, {}};
+    if (runners_up != nullptr && r.ok()) {
+      x.score = r->score;
+      for (std::size_t p = 0; p < r->point_instance.size(); ++p)
+        if (r->point_instance[p] >= 0) x.points.push_back(static_cast<std::uint32_t>(p));
+    }
     std::lock_guard<std::mutex> lock(mu);
     if (!r.ok()) {
       if (r.status().code() == StatusCode::kCancelled) error = r.status();
       return;  // otherwise e.g. no instance claims enough points
     }
     if (r->instances.size() < 2 || r->urshape_voxels == 0) return;
+    if (runners_up != nullptr) ranked.push_back(std::move(x));
     if (best && (r->score < best->validated.score || (r->score == best->validated.score && j > best_job))) return;
     SymmetryCandidate c;
     c.lines.base0 = UINT32_MAX;  // no base
@@ -65,6 +73,13 @@ StatusOr<std::optional<SymmetryCandidate>> ValidateBestSeeded(const ValidationIn
     best_job = j;
   });
   if (!error.ok()) return error;
+  if (runners_up != nullptr) {
+    std::sort(ranked.begin(), ranked.end(), [](const SeededResult& a, const SeededResult& b) {
+      return a.score != b.score ? a.score > b.score : a.job < b.job;
+    });
+    if (!ranked.empty()) ranked.erase(ranked.begin());  // the best
+    *runners_up = std::move(ranked);
+  }
   return best;
 }
 

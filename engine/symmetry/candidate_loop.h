@@ -64,11 +64,19 @@ struct SeededTransforms {
 // the earliest job) with a second instance and an urshape, or none. Only the best is kept as
 // validations finish (each holds a label per scan point), so any schedule picks the same one.
 // The result has no base (lines.base0 = UINT32_MAX).
+// With `runners_up`, also the other jobs that validated, best first (score, then job order),
+// each with the scan points its instances claimed (ascending).
+struct SeededResult {
+  std::size_t job = 0;
+  double score = 0;
+  std::vector<std::uint32_t> points;
+};
 StatusOr<std::optional<SymmetryCandidate>> ValidateBestSeeded(const ValidationIndex& index,
                                                               const std::vector<std::int32_t>& claimed,
                                                               const std::vector<SeededTransforms>& jobs, double epsilon_res,
                                                               const ValidationOptions& validation, double fraction,
-                                                              Progress& progress);
+                                                              Progress& progress,
+                                                              std::vector<SeededResult>* runners_up = nullptr);
 
 // Validates the line candidate: transforms landing on the same place are reduced to the best
 // scoring one, weak instances are pruned (one revalidation).

@@ -274,11 +274,24 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     std::vector<std::pair<RigidTransform, double>> verified;
     for (const auto& r : out.relations) verified.emplace_back(r.transform, r.support);
     const std::vector<RigidTransform> mirrors = VerifiedMirrors(verified, options.mirror);
+    auto keep_mirror = [&](const SymmetryCandidate& found) {
+      const int id = static_cast<int>(out.symmetries.size());
+      AddRelations(found, id, centre, 2 * features.epsilon_feat, out.relations);
+      keep(found, RefinementStats{}, id);
+      // A deferred global reflection found again here (a building's one mirror) is kept now.
+      const RigidTransform& m = found.validated.instances[1];
+      std::erase_if(deferred, [&](const SymmetryCandidate& g) {
+        const RigidTransform& t = g.validated.instances.back();
+        return g.validated.instances.size() == 2 && t.is_reflection() && t.RotationAngleTo(m) <= kSameAngle &&
+               (t.Apply(centre) - m.Apply(centre)).norm() <= 2 * features.epsilon_feat;
+      });
+    };
     for (int round = 0, mirror_failed = 0; round < options.mirror.rounds && !mirrors.empty(); ++round) {
       const auto t0 = std::chrono::steady_clock::now();
+      std::vector<SeededTransforms> disjoint;
       SYMSCAN_ASSIGN_OR_RETURN(auto found, FindMirrorCandidate(*index, out.point_symmetry, features, mirrors, options.validation,
                                                                options.mirror, options.seed * 31ull + static_cast<std::uint64_t>(round),
-                                                               progress));
+                                                               progress, options.mirror.keep_disjoint ? &disjoint : nullptr));
       out.validation_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const std::size_t covered = found ? CoveredPoints(found->validated) : 0;
       spdlog::debug("detect: mirror search {} ({} mirrors): best covers {} points{}", round, mirrors.size(), covered,
@@ -289,16 +302,20 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
         continue;
       }
       mirror_failed = 0;
-      const int id = static_cast<int>(out.symmetries.size());
-      AddRelations(*found, id, centre, 2 * features.epsilon_feat, out.relations);
-      keep(*found, RefinementStats{}, id);
-      // A deferred global reflection found again here (a building's one mirror) is kept now.
-      const RigidTransform& m = found->validated.instances[1];
-      std::erase_if(deferred, [&](const SymmetryCandidate& g) {
-        const RigidTransform& t = g.validated.instances.back();
-        return g.validated.instances.size() == 2 && t.is_reflection() && t.RotationAngleTo(m) <= kSameAngle &&
-               (t.Apply(centre) - m.Apply(centre)).norm() <= 2 * features.epsilon_feat;
-      });
+      keep_mirror(*found);
+      // The other candidates on disjoint points, validated again on the claims now.
+      std::size_t extra = 0;
+      for (const SeededTransforms& job : disjoint) {
+        SymmetryCandidate c;
+        c.lines.base0 = UINT32_MAX;
+        c.reference = job.reference;
+        SYMSCAN_ASSIGN_OR_RETURN(c.validated, ValidateSymmetry(*index, out.point_symmetry, job.reference, job.transforms,
+                                                               features.epsilon_res, options.validation, progress));
+        if (c.validated.instances.size() < 2 || CoveredPoints(c.validated) < options.min_points) continue;
+        keep_mirror(c);
+        ++extra;
+      }
+      if (!disjoint.empty()) spdlog::debug("detect: mirror search {}: {} of {} disjoint runners-up kept", round, extra, disjoint.size());
     }
   }
   // Deferred global symmetries, on what the decomposition left unclaimed.

@@ -27,7 +27,12 @@ struct MirrorSearchOptions {
   // At most this many searches after the lattice search (DetectSymmetries keeps each result that
   // covers its min_points, and stops after its max_failed_rounds in a row that do not; a city
   // block has a door per building); 0 = off; >= 0.
-  int rounds = 16;
+  int rounds = 8;
+  // DetectSymmetries also keeps, per search, the other candidates that validated on points
+  // disjoint from the best's and from each other's (FindMirrorCandidate's `disjoint`), each
+  // validated again on the claims then and kept if it still covers min_points: one search of
+  // 24 candidates finds the doors of several buildings.
+  bool keep_disjoint = true;
   // Seed x mirror candidates validated per search: unclaimed feature-line samples, in a seeded
   // shuffle, each with the mirrors (mirrors_per_seed) whose image of it lands on unclaimed scan
   // geometry; >= 1.
@@ -56,6 +61,9 @@ StatusOr<std::vector<SeededTransforms>> MirrorCandidates(const ValidationIndex& 
                                                          std::uint64_t seed);
 
 // The best (voxels x instances^2, ties to the earliest candidate) validated candidate, or none.
+// With `disjoint`, also the other candidates that validated on points disjoint from the best's
+// and from each other's (greedily, best first): a city block's doors, found in one search. They
+// were validated without the best's claims; the caller validates them again before keeping.
 // Candidates are validated in parallel; the result does not depend on the thread count.
 StatusOr<std::optional<SymmetryCandidate>> FindMirrorCandidate(const ValidationIndex& index,
                                                                const std::vector<std::int32_t>& claimed,
@@ -63,6 +71,7 @@ StatusOr<std::optional<SymmetryCandidate>> FindMirrorCandidate(const ValidationI
                                                                const std::vector<RigidTransform>& mirrors,
                                                                const ValidationOptions& validation,
                                                                const MirrorSearchOptions& options, std::uint64_t seed,
-                                                               Progress& progress = NullProgress());
+                                                               Progress& progress = NullProgress(),
+                                                               std::vector<SeededTransforms>* disjoint = nullptr);
 
 }  // namespace symscan

@@ -74,6 +74,34 @@ TEST(MirrorSearchTest, TheDoorsHalvesAreFoundUnderItsOwnAxis) {
     for (std::size_t i = 0; i < label.size(); ++i) off_door += (*off)->validated.point_instance[i] >= 0 && label[i] == door;
   std::printf("half a bay off: door recall %.3f\n", static_cast<double>(off_door) / door_points);
   EXPECT_LT(off_door, recalled / 2);
+  // Nothing claimed, the axes of all six bays: one search returns the best find and the other
+  // candidates that validated on points disjoint from it and from each other (each bay's
+  // element under its own axis), which validate the same again.
+  std::vector<RigidTransform> bays;
+  for (int k = -3; k <= 3; ++k) bays.push_back(RigidTransform::PlaneReflection(Eigen::Vector3d::UnitX(), axis + 2.5 * k));
+  std::vector<SeededTransforms> disjoint;
+  auto many = FindMirrorCandidate(*index, {}, features, bays, vo, {}, 5, NullProgress(), &disjoint);
+  ASSERT_TRUE(many.ok()) << many.status().ToString();
+  ASSERT_TRUE(many->has_value());
+  std::printf("all bays free: the best covers %zu points; %zu disjoint runners-up\n", CoveredPoints((*many)->validated),
+              disjoint.size());
+  ASSERT_GE(disjoint.size(), 1u);
+  std::vector<int> owner(label.size(), -1);
+  for (std::size_t i = 0; i < label.size(); ++i)
+    if ((*many)->validated.point_instance[i] >= 0) owner[i] = 0;
+  for (std::size_t k = 0; k < disjoint.size(); ++k) {
+    auto again = ValidateSymmetry(*index, {}, disjoint[k].reference, disjoint[k].transforms, features.epsilon_res, vo);
+    ASSERT_TRUE(again.ok()) << again.status().ToString();
+    std::size_t overlap = 0, points = 0;
+    for (std::size_t i = 0; i < label.size(); ++i) {
+      if (again->point_instance[i] < 0) continue;
+      ++points;
+      overlap += owner[i] >= 0 ? 1 : 0;
+      owner[i] = static_cast<int>(k) + 1;
+    }
+    EXPECT_GT(points, 0u) << "runner-up " << k;
+    EXPECT_EQ(overlap, 0u) << "runner-up " << k;
+  }
 }
 
 TEST(MirrorSearchTest, VerifiedMirrorsAndBadOptions) {
