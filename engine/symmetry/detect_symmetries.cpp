@@ -29,8 +29,11 @@ constexpr double kSameAngle = 2.0 * M_PI / 180.0;  // two rotations this close a
 
 bool IsTranslation(const RigidTransform& t) { return !t.is_reflection() && t.RotationAngleTo(RigidTransform()) <= kSameAngle; }
 
+// `raise_support`: whether a relation already known takes this candidate's support when higher
+// (a mirror-search find re-finds a verified mirror on a small element: its support says how
+// much of that element, not of the scan, the mirror explains).
 void AddRelations(const SymmetryCandidate& c, int symmetry, const Eigen::Vector3d& centre, double tolerance,
-                  std::vector<SymmetryRelation>& out) {
+                  std::vector<SymmetryRelation>& out, bool raise_support = true) {
   const auto& v = c.validated;
   if (v.instance_points.empty() || v.instance_points[0] == 0) return;
   for (std::size_t i = 1; i < v.instances.size(); ++i) {
@@ -42,7 +45,7 @@ void AddRelations(const SymmetryCandidate& c, int symmetry, const Eigen::Vector3
       if (r.transform.is_reflection() != t.is_reflection()) continue;
       if (r.transform.RotationAngleTo(t) > kSameAngle) continue;
       if ((r.transform.Apply(centre) - t.Apply(centre)).norm() > tolerance) continue;
-      if (support > r.support) r.support = support;
+      if (raise_support && support > r.support) r.support = support;
       if (symmetry >= 0 && r.symmetry < 0) r.symmetry = symmetry;  // the first symmetry it became part of
       merged = true;
       break;
@@ -276,7 +279,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     const std::vector<RigidTransform> mirrors = VerifiedMirrors(verified, options.mirror);
     auto keep_mirror = [&](const SymmetryCandidate& found) {
       const int id = static_cast<int>(out.symmetries.size());
-      AddRelations(found, id, centre, 2 * features.epsilon_feat, out.relations);
+      AddRelations(found, id, centre, 2 * features.epsilon_feat, out.relations, /*raise_support=*/false);
       keep(found, RefinementStats{}, id);
       // A deferred global reflection found again here (a building's one mirror) is kept now.
       const RigidTransform& m = found.validated.instances[1];

@@ -2,6 +2,8 @@
 // path comes from $SYMSCAN_TEST_DATA). Skipped, with a message, when the data is absent.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -148,7 +150,17 @@ TEST(RealDataTest, BuildingDetectionKeepsItsDeferredReflection) {
   for (const auto& t : s.instances) reflection = reflection || t.is_reflection();
   EXPECT_TRUE(reflection);
   bool related = false;
-  for (const auto& rel : r->detection.relations) related = related || rel.symmetry == 0;
+  for (const auto& rel : r->detection.relations) {
+    if (rel.symmetry != 0) continue;
+    related = true;
+    // Its support is the reflection's own (the smaller half over the larger, 0.69): the mirror
+    // search's small re-finds under the same plane (two 2-instance strips, one of 439 and 1,481
+    // points) do not raise it to 1.
+    const double own = static_cast<double>(std::min(s.instance_points[0], s.instance_points[1])) /
+                       static_cast<double>(std::max(s.instance_points[0], s.instance_points[1]));
+    std::printf("its relation's support %.3f; the symmetry's own %.3f\n", rel.support, own);
+    EXPECT_LT(rel.support, 0.95);
+  }
   EXPECT_TRUE(related);  // its relation points at it
 }
 
