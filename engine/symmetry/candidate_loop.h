@@ -60,17 +60,19 @@ struct SeededTransforms {
   std::vector<RigidTransform> transforms;
 };
 
+// One validated job of ValidateBestSeeded's `runners_up`.
+struct SeededResult {
+  std::size_t job = 0;                // index into the jobs
+  double score = 0;                   // ValidatedSymmetry::score
+  std::vector<std::uint32_t> points;  // scan points its instances claimed, ascending
+};
+
 // Each job through ValidateDroppingWeakInstances, in parallel; the best (highest score, ties to
 // the earliest job) with a second instance and an urshape, or none. Only the best is kept as
 // validations finish (each holds a label per scan point), so any schedule picks the same one.
 // The result has no base (lines.base0 = UINT32_MAX).
 // With `runners_up`, also the other jobs that validated, best first (score, then job order),
 // each with the scan points its instances claimed (ascending).
-struct SeededResult {
-  std::size_t job = 0;
-  double score = 0;
-  std::vector<std::uint32_t> points;
-};
 StatusOr<std::optional<SymmetryCandidate>> ValidateBestSeeded(const ValidationIndex& index,
                                                               const std::vector<std::int32_t>& claimed,
                                                               const std::vector<SeededTransforms>& jobs, double epsilon_res,
