@@ -67,6 +67,8 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["completion_coarse_alignment"] = o.symmetry.completion.coarse_alignment;
   p["completion_scan_alignment_iterations"] = o.symmetry.completion.scan_alignment_iterations;
   p["completion_scan_alignment_voxels"] = o.symmetry.completion.scan_alignment_voxels;
+  p["completion_screen_voxels"] = o.symmetry.completion.screen_voxels;
+  p["completion_screen_relax"] = o.symmetry.completion.screen_relax;
   p["max_hole_fraction"] = o.symmetry.validation.max_hole_fraction;
   p["max_flat_steps"] = o.symmetry.validation.max_flat_steps;
   p["flat_radius_comp"] = o.symmetry.validation.flat_radius_comp;

@@ -17,6 +17,7 @@ Status CompletionOptions::Validate() const {
   if (!(min_instance_fraction >= 0 && min_instance_fraction < 1)) return InvalidArgumentError("CompletionOptions.min_instance_fraction must be in [0, 1)");
   if (!(coarse_alignment >= 1)) return InvalidArgumentError("CompletionOptions.coarse_alignment must be >= 1");
   if (scan_alignment_iterations < 0) return InvalidArgumentError("CompletionOptions.scan_alignment_iterations must be >= 0");
+  if (!(screen_relax > 0 && screen_relax <= 1)) return InvalidArgumentError("CompletionOptions.screen_relax must be in (0, 1]");
   if (scan_alignment_voxels < 12) return InvalidArgumentError("CompletionOptions.scan_alignment_voxels must be >= 12");
   return Status::Ok();
 }
@@ -102,7 +103,11 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
                                         const std::vector<RigidTransform>& maps, double voxel_size,
                                         double max_normal_angle_deg, double near, const CompletionOptions& options,
                                         CompletableSymmetry s, std::vector<std::int32_t>& point_symmetry,
-                                        std::vector<std::int32_t>& point_instance, Progress& progress) {
+                                        std::vector<std::int32_t>& point_instance, Progress& progress,
+                                        CompletionStats* stats) {
+  CompletionStats local;
+  CompletionStats& st = stats != nullptr ? *stats : local;
+  st = {};
   SYMSCAN_RETURN_IF_ERROR(options.Validate());
   if (!s.urshape_points || !s.instances || !s.instance_points || s.instances->empty() ||
       s.instance_points->size() != s.instances->size() || s.id < 0)
@@ -115,8 +120,6 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
   SparseVoxelGrid grid(h, -1);  // urshape voxel -> its index in `voxels`
   const std::vector<Voxel> voxels = UrshapeVoxels(cloud, *s.urshape_points, grid);
   if (voxels.empty()) return std::size_t{0};
-  std::size_t non_flat = 0;
-  for (const Voxel& v : voxels) non_flat += v.flat ? 0 : 1;
   const double cos_max = std::cos(max_normal_angle_deg * M_PI / 180.0);
   const std::vector<ScanSample> alignment_samples = AlignmentSamples(cloud, *s.urshape_points, h, options.scan_alignment_voxels);
   const ScanAlignmentOptions scan_alignment{.iterations = std::max(options.scan_alignment_iterations, 1), .reach = h,
@@ -160,11 +163,22 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
     const Eigen::Vector3d n = free_normals(q, 16, 0.5 * h, nb, free);
     return free >= 4 && n.norm() < kFlatNormalLength * static_cast<double>(free);
   };
-  // Whether the scan reproduces the urshape under T.
-  auto supported = [&](const RigidTransform& T) {
+  // The screen (CompletionOptions::screen_voxels): where a placement stands before alignment
+  // (a few cm off, under a voxel) already tells most of the misplaced ones.
+  const std::size_t screen_stride = std::max<std::size_t>(1, voxels.size() / std::max<std::size_t>(1, options.screen_voxels));
+  const double screen_support = options.screen_relax * options.min_support;
+  const double screen_claimed = 1 - options.screen_relax * (1 - options.max_claimed);
+  // Whether the scan reproduces the urshape under T: judged on every `stride`-th voxel, against
+  // `min_support` and `max_claimed` (the screen before alignment relaxes both). stride 0 = the
+  // screen: every max(1, voxels / screen_voxels)-th voxel, and not the non-flat ones on their own.
+  auto supported = [&](const RigidTransform& T, std::size_t stride, double min_support, double max_claimed) {
     std::vector<Neighbor> nb;
-    std::size_t support = 0, support_non_flat = 0, claimed = 0, claimed_non_flat = 0;
-    for (const Voxel& v : voxels) {
+    std::size_t support = 0, support_non_flat = 0, claimed = 0, claimed_non_flat = 0, all = 0, non_flat_seen = 0;
+    const bool screen = stride == 0;
+    for (std::size_t vi = 0; vi < voxels.size(); vi += screen ? screen_stride : stride) {
+      const Voxel& v = voxels[vi];
+      ++all;
+      non_flat_seen += v.flat ? 0 : 1;
       std::size_t free = 0;
       const Eigen::Vector3d n = free_normals(T.Apply(v.centroid), 4, h, nb, free);
       if (!nb.empty() && free == 0) {
@@ -181,14 +195,14 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
     }
     // Voxels landing on claimed points (an urshape's margin reaches into the neighbours) are
     // judged by the rest.
-    const double all = static_cast<double>(voxels.size());
-    spdlog::trace("completion: symmetry {} at ({:.3f}, {:.3f}, {:.3f}): {} voxels ({} non-flat), {} on claimed points ({} non-flat), "
-                 "{} reproduced ({} non-flat)", s.id, T.Apply(s.reference).x(), T.Apply(s.reference).y(), T.Apply(s.reference).z(),
-                 voxels.size(), non_flat, claimed, claimed_non_flat, support, support_non_flat);
-    if (static_cast<double>(claimed) > options.max_claimed * all) return false;
-    if (static_cast<double>(support) < options.min_support * static_cast<double>(voxels.size() - claimed)) return false;
-    const std::size_t free_non_flat = non_flat - claimed_non_flat;
-    return free_non_flat == 0 || static_cast<double>(support_non_flat) >= options.min_support * static_cast<double>(free_non_flat);
+    spdlog::trace("completion: symmetry {} at ({:.3f}, {:.3f}, {:.3f}), every {}: {} voxels ({} non-flat), {} on claimed points "
+                  "({} non-flat), {} reproduced ({} non-flat)", s.id, T.Apply(s.reference).x(), T.Apply(s.reference).y(),
+                  T.Apply(s.reference).z(), stride, all, non_flat_seen, claimed, claimed_non_flat, support, support_non_flat);
+    if (static_cast<double>(claimed) > max_claimed * static_cast<double>(all)) return false;
+    if (static_cast<double>(support) < min_support * static_cast<double>(all - claimed)) return false;
+    // The screen skips this: an edge is where a placement a few cm off shows most.
+    const std::size_t free_non_flat = non_flat_seen - claimed_non_flat;
+    return screen || free_non_flat == 0 || static_cast<double>(support_non_flat) >= min_support * static_cast<double>(free_non_flat);
   };
   // Claims the free points that map back into (or within 0.1 voxel of) an urshape voxel; undone
   // when too few. The margin keeps points on a voxel face, which round either way.
@@ -240,13 +254,17 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
       }
     }
     expanded = sources;
-    std::vector<char> ok(candidates.size(), 0);
+    st.tried += candidates.size();
+    enum Outcome : char { kScreenedOut, kUnaligned, kUnsupported, kSupported };
+    std::vector<char> ok(candidates.size(), kScreenedOut);
     tbb::parallel_for(std::size_t{0}, candidates.size(), [&](std::size_t c) {
       RigidTransform& T = candidates[c];
       // Symmetries from the lattice search have no base: the scan's support decides alone.
       // Otherwise B0's lines align the prediction first (a composed map is a few cm off, which
       // the non-flat voxels at edges notice), and must not slide it elsewhere.
       const Eigen::Vector3d at = T.Apply(s.reference);
+      if (options.screen_voxels > 0 && !supported(T, 0, screen_support, screen_claimed)) return;
+      ok[c] = kUnaligned;
       bool aligned = false;
       if (has_base) {
         const LineMatch m = matcher.Align(s.base0, T, options.coarse_alignment);
@@ -265,17 +283,24 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
                       "alignment moved it {:.3f})", s.id, at.x(), at.y(), at.z(), scan_moved);
         return;
       }
-      ok[c] = supported(T) ? 1 : 0;
+      ok[c] = supported(T, 1, options.min_support, options.max_claimed) ? kSupported : kUnsupported;
     });
     const std::size_t before = added;
     for (std::size_t c = 0; c < candidates.size(); ++c) {
-      if (!ok[c]) continue;
+      st.screened_out += ok[c] == kScreenedOut;
+      st.unaligned += ok[c] == kUnaligned;
+      st.unsupported += ok[c] == kUnsupported;
+      if (ok[c] != kSupported) continue;
       const std::size_t points = claim(candidates[c], static_cast<std::int32_t>(instances.size()));
-      if (points == 0) continue;
+      if (points == 0) {
+        ++st.too_small;
+        continue;
+      }
       instances.push_back(candidates[c]);
       s.instance_points->push_back(points);
       ++added;
     }
+    st.added = added;
     if (progress.was_interrupted()) return CancelledError("CompleteInstances: cancelled");
     if (added == before) break;
   }

@@ -51,6 +51,13 @@ struct CompletionOptions {
   // nor the scan align within a voxel is dropped. >= 0; voxels >= 12.
   int scan_alignment_iterations = 8;
   std::size_t scan_alignment_voxels = 256;
+  // Screen before the alignments: a placement is judged first where it stands, on about
+  // screen_voxels of the urshape's voxels, with both limits relaxed by screen_relax (support of
+  // at least screen_relax x min_support; at most 1 - screen_relax x (1 - max_claimed) claimed).
+  // Most composed maps land where the urshape is not (on another element type, a wall, or
+  // claimed geometry), and the alignments are most of completion's time. 0 = off.
+  std::size_t screen_voxels = 128;
+  double screen_relax = 0.5;  // (0, 1]
   Status Validate() const;
 };
 
@@ -71,6 +78,17 @@ void RelationsBetweenInstances(const std::vector<RigidTransform>& instances, con
                                const Eigen::Vector3d& centre, double tolerance, std::size_t neighbours,
                                std::vector<std::pair<RigidTransform, int>>& relations);
 
+// What became of the placements CompleteInstances tried (each is counted once, at the first
+// test it failed).
+struct CompletionStats {
+  std::size_t tried = 0;        // placements on free scan geometry, not held or tried before
+  std::size_t screened_out = 0; // failed the screen before alignment (CompletionOptions::screen_voxels)
+  std::size_t unaligned = 0;    // neither B0's lines nor the scan aligned them within a voxel
+  std::size_t unsupported = 0;  // the scan did not reproduce the urshape there
+  std::size_t too_small = 0;    // reproduced, but claimed fewer than min_instance_fraction points
+  std::size_t added = 0;
+};
+
 // Returns the number of instances added; `point_symmetry` / `point_instance` get their points.
 // `voxel_size` and `max_normal_angle_deg` are the validation's; `near` is the distance within
 // which the reference must find a scan point (2 eps_feat in the detection).
@@ -78,6 +96,7 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
                                         const std::vector<RigidTransform>& maps, double voxel_size,
                                         double max_normal_angle_deg, double near, const CompletionOptions& options,
                                         CompletableSymmetry symmetry, std::vector<std::int32_t>& point_symmetry,
-                                        std::vector<std::int32_t>& point_instance, Progress& progress = NullProgress());
+                                        std::vector<std::int32_t>& point_instance, Progress& progress = NullProgress(),
+                                        CompletionStats* stats = nullptr);
 
 }  // namespace symscan

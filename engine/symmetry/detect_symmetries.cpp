@@ -162,15 +162,19 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   auto complete = [&](std::size_t id, const std::vector<RigidTransform>& maps) -> Status {
     const auto t0 = std::chrono::steady_clock::now();
     DetectedSymmetry& d = out.symmetries[id];
+    CompletionStats stats;
     SYMSCAN_ASSIGN_OR_RETURN(const std::size_t added,
                              CompleteInstances(cloud, tree, matcher, maps, options.validation.voxel_size_res * features.epsilon_res,
                                                options.validation.max_normal_angle_deg, 2 * features.epsilon_feat, options.completion,
                                                {.id = static_cast<int>(id), .base0 = d.base0, .reference = d.reference,
                                                 .urshape_points = &d.urshape_points, .instances = &d.instances,
                                                 .instance_points = &d.instance_points},
-                                               out.point_symmetry, out.point_instance, progress));
+                                               out.point_symmetry, out.point_instance, progress, &stats));
     out.completion_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     d.added_by_completion += added;
+    spdlog::debug("detect: completion of symmetry {} tried {} placements: {} screened out, {} unaligned, {} unsupported, {} too "
+                  "small, {} added", id, stats.tried, stats.screened_out, stats.unaligned, stats.unsupported, stats.too_small,
+                  stats.added);
     if (added > 0) {
       const double n = static_cast<double>(d.instances.size());
       d.score = static_cast<double>(d.urshape_voxels) * n * n;

@@ -134,6 +134,46 @@ TEST_F(CompleteInstancesTest, ScanAlignmentCorrectsAnOffMap) {
   EXPECT_FALSE(CompletionOptions{.coarse_alignment = 0.5}.Validate().ok());
 }
 
+// The screen before alignment: a map 2 cm and 1 degree off still passes it (and is aligned and
+// added), while maps landing between the blocks (flat plate only) or beyond the plate (nothing)
+// are dropped before any alignment. With the screen off the same instances are added.
+TEST_F(CompleteInstancesTest, TheScreenDropsMisplacedMapsBeforeAligningThem) {
+  const RigidTransform off = RigidTransform::Translation({1.02, 0.01, 0}) *
+                             RigidTransform::Orthonormalized(Eigen::AngleAxisd(M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix(),
+                                                             Eigen::Vector3d::Zero());
+  const std::vector<RigidTransform> maps = {off, RigidTransform::Translation({0.5, 0, 0}), RigidTransform::Translation({0, 0.35, 0})};
+  std::vector<std::vector<RigidTransform>> found;
+  for (std::size_t screen : {std::size_t{128}, std::size_t{0}}) {
+    std::vector<std::uint32_t> urshape;
+    std::vector<std::int32_t> sym, inst;
+    Known(urshape, sym, inst);
+    std::vector<RigidTransform> instances = {RigidTransform(), RigidTransform::Translation({1, 0, 0})};
+    std::vector<std::size_t> points = {urshape.size(), urshape.size()};
+    CompletionStats stats;
+    auto added = CompleteInstances(cloud_, *tree_, *matcher_, maps, 0.05, 25, 0.1, {.screen_voxels = screen},
+                                   {.id = 0, .base0 = UINT32_MAX, .reference = {0, 0, 0.05}, .urshape_points = &urshape,
+                                    .instances = &instances, .instance_points = &points},
+                                   sym, inst, NullProgress(), &stats);
+    ASSERT_TRUE(added.ok()) << added.status().ToString();
+    EXPECT_EQ(*added, 2u) << "screen " << screen;  // blocks 2 and 3
+    EXPECT_EQ(stats.added, 2u);
+    EXPECT_EQ(stats.tried, stats.screened_out + stats.unaligned + stats.unsupported + stats.too_small + stats.added);
+    if (screen > 0) {
+      EXPECT_GE(stats.screened_out, 2u);
+      EXPECT_EQ(stats.unsupported, 0u);  // every misplaced map was screened out
+    } else {
+      EXPECT_EQ(stats.screened_out, 0u);
+      EXPECT_GE(stats.unsupported, 2u);
+    }
+    found.push_back(instances);
+  }
+  ASSERT_EQ(found[0].size(), found[1].size());
+  for (std::size_t i = 0; i < found[0].size(); ++i)
+    EXPECT_LT((found[0][i].Apply(Eigen::Vector3d(0, 0, 0.05)) - found[1][i].Apply(Eigen::Vector3d(0, 0, 0.05))).norm(), 1e-6);
+  EXPECT_FALSE(CompletionOptions{.screen_relax = 0}.Validate().ok());
+  EXPECT_FALSE(CompletionOptions{.screen_relax = 1.5}.Validate().ok());
+}
+
 // A block whose -x and -y faces the scanner did not see: the hidden faces' voxels are holes and
 // the edges there show one face; the rest of the block is enough, and it is still added.
 TEST_F(CompleteInstancesTest, AnEdgeSeenFromOneSideStillAgrees) {
