@@ -61,6 +61,8 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["mirror_candidates"] = o.symmetry.mirror.candidates;
   p["mirror_mirrors_per_seed"] = o.symmetry.mirror.mirrors_per_seed;
   p["mirror_keep_disjoint"] = o.symmetry.mirror.keep_disjoint;
+  p["mirror_merge_fraction"] = o.symmetry.mirror.merge_fraction;
+  p["mirror_merge_min_contact"] = o.symmetry.mirror.merge_min_contact;
   p["mirror_min_support"] = o.symmetry.mirror.min_support;
   p["completion_line_scores"] = o.symmetry.completion.max_line_scores;
   p["completion_min_support"] = o.symmetry.completion.min_support;
@@ -101,6 +103,7 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
     js["refinement"]["added_by_prediction"] = d.refinement.added_by_prediction;
     js["refinement"]["added_by_lattice_steps"] = d.refinement.added_by_lattice;
     js["added_by_completion"] = d.added_by_completion;
+    js["merged_mirror_finds"] = d.merged_mirror_finds;
     syms.push_back(std::move(js));
   }
   j["symmetries"] = std::move(syms);

@@ -168,9 +168,11 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
   const std::size_t screen_stride = std::max<std::size_t>(1, voxels.size() / std::max<std::size_t>(1, options.screen_voxels));
   const double screen_support = options.screen_relax * options.min_support;
   const double screen_claimed = 1 - options.screen_relax * (1 - options.max_claimed);
+  const double cos_screen = std::cos(std::min(90.0, 2 * max_normal_angle_deg) * M_PI / 180.0);
   // Whether the scan reproduces the urshape under T: judged on every `stride`-th voxel, against
   // `min_support` and `max_claimed` (the screen before alignment relaxes both). stride 0 = the
-  // screen: every max(1, voxels / screen_voxels)-th voxel, and not the non-flat ones on their own.
+  // screen: every max(1, voxels / screen_voxels)-th voxel, normals within twice the angle, and
+  // not the non-flat ones on their own.
   auto supported = [&](const RigidTransform& T, std::size_t stride, double min_support, double max_claimed) {
     std::vector<Neighbor> nb;
     std::size_t support = 0, support_non_flat = 0, claimed = 0, claimed_non_flat = 0, all = 0, non_flat_seen = 0;
@@ -189,7 +191,9 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
       // A non-flat voxel's mean normal depends on which of its faces the scanner saw, which
       // differs between instances seen from different stations: an edge also agrees with an edge
       // (free points within half a voxel whose normals spread as much as a non-flat voxel's).
-      if (n.normalized().dot(T.ApplyToVector(v.normal)) < cos_max && (v.flat || !edge_at(T.Apply(v.centroid), nb))) continue;
+      if (n.normalized().dot(T.ApplyToVector(v.normal)) < (screen ? cos_screen : cos_max) &&
+          (v.flat || !edge_at(T.Apply(v.centroid), nb)))
+        continue;
       ++support;
       support_non_flat += v.flat ? 0 : 1;
     }

@@ -53,9 +53,12 @@ struct CompletionOptions {
   std::size_t scan_alignment_voxels = 256;
   // Screen before the alignments: a placement is judged first where it stands, on about
   // screen_voxels of the urshape's voxels, with both limits relaxed by screen_relax (support of
-  // at least screen_relax x min_support; at most 1 - screen_relax x (1 - max_claimed) claimed).
-  // Most composed maps land where the urshape is not (on another element type, a wall, or
-  // claimed geometry), and the alignments are most of completion's time. 0 = off.
+  // at least screen_relax x min_support; at most 1 - screen_relax x (1 - max_claimed) claimed)
+  // and with what the alignment can still correct allowed for: a voxel is reproduced by free
+  // points whose normals are within twice the validation's angle (the alignment turns a
+  // placement too), and edges are not judged on their own. Most composed maps land where the urshape is not
+  // (another element type, a bare wall, claimed geometry), and the alignments are most of
+  // completion's time. 0 = off.
   std::size_t screen_voxels = 128;
   double screen_relax = 0.5;  // (0, 1]
   Status Validate() const;

@@ -281,10 +281,79 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     std::vector<std::pair<RigidTransform, double>> verified;
     for (const auto& r : out.relations) verified.emplace_back(r.transform, r.support);
     const std::vector<RigidTransform> mirrors = VerifiedMirrors(verified, options.mirror);
+    // The kept 2-instance reflection about the same plane as the find's that covers more than
+    // 1 / merge_fraction x its points and that it touches (merge_min_contact of its points
+    // within a validation voxel of that symmetry's), or -1. Other elements under the same plane
+    // (a facade's windows mirrored about its middle) stay symmetries of their own.
+    auto merge_target = [&](const SymmetryCandidate& found) {
+      const RigidTransform& m = found.validated.instances[1];
+      if (options.mirror.merge_fraction <= 0 || !m.is_reflection()) return -1;
+      const std::size_t covered = CoveredPoints(found.validated);
+      const float reach = static_cast<float>(options.validation.voxel_size_res * features.epsilon_res);
+      std::vector<Neighbor> nb;
+      for (std::size_t id = 0; id < out.symmetries.size(); ++id) {
+        const DetectedSymmetry& s = out.symmetries[id];
+        if (s.instances.size() != 2 || !s.instances[1].is_reflection()) continue;
+        const RigidTransform& t = s.instances[1];  // instance 0 is the identity
+        if (t.RotationAngleTo(m) > kSameAngle || (t.Apply(centre) - m.Apply(centre)).norm() > 2 * features.epsilon_feat) continue;
+        const double own = static_cast<double>(s.instance_points[0] + s.instance_points[1]);
+        if (static_cast<double>(covered) >= options.mirror.merge_fraction * own) continue;
+        std::size_t touching = 0;
+        for (std::size_t p = 0; p < cloud.size(); ++p) {
+          if (found.validated.point_instance[p] < 0) continue;
+          tree.Radius(cloud.positions[p], reach, nb);
+          touching += std::any_of(nb.begin(), nb.end(), [&](const Neighbor& x) { return out.point_symmetry[x.first] == static_cast<std::int32_t>(id); });
+        }
+        const double contact = static_cast<double>(touching) / static_cast<double>(std::max<std::size_t>(1, covered));
+        spdlog::debug("detect: a mirror-search find of {} points under symmetry {}'s mirror touches it with {:.2f} of its points",
+                      covered, id, contact);
+        if (contact >= options.mirror.merge_min_contact) return static_cast<int>(id);
+      }
+      return -1;
+    };
+    // The find's points join symmetry `id`'s instances: those on the side of the plane where
+    // its urshape lies go to instance 0.
+    auto merge_mirror = [&](const SymmetryCandidate& found, int id) {
+      DetectedSymmetry& s = out.symmetries[static_cast<std::size_t>(id)];
+      const RigidTransform& m = s.instances[1];
+      // m(x) = R x + t with R = I - 2 n n^T; 0 and m(0) = t are mirror images, so t / 2 is on the plane.
+      const Eigen::Matrix3d nn = 0.5 * (Eigen::Matrix3d::Identity() - m.linear());
+      Eigen::Index col = 0;
+      nn.colwise().norm().maxCoeff(&col);
+      const Eigen::Vector3d n = nn.col(col).normalized();
+      const Eigen::Vector3d on_plane = 0.5 * m.Apply(Eigen::Vector3d::Zero());
+      auto side = [&](const std::vector<std::uint32_t>& points) {
+        double sum = 0;
+        for (std::uint32_t p : points) sum += n.dot(cloud.positions[p].cast<double>() - on_plane);
+        return sum;
+      };
+      const bool swap = side(found.validated.urshape_points) * side(s.urshape_points) < 0;
+      for (std::size_t p = 0; p < cloud.size(); ++p) {
+        const std::int32_t i = found.validated.point_instance[p];
+        if (i < 0) continue;
+        const std::int32_t to = swap ? 1 - i : i;
+        out.point_symmetry[p] = id;
+        out.point_instance[p] = to;
+        ++s.instance_points[static_cast<std::size_t>(to)];
+        if (to == 0) s.urshape_points.push_back(static_cast<std::uint32_t>(p));
+      }
+      std::sort(s.urshape_points.begin(), s.urshape_points.end());
+      s.urshape_voxels += found.validated.urshape_voxels;
+      s.filled_voxels += found.validated.filled_voxels;
+      s.score = static_cast<double>(s.urshape_voxels) * 4.0;
+      ++s.merged_mirror_finds;
+      spdlog::debug("detect: a mirror-search find of {} points joins symmetry {} (the same mirror; now {} points)",
+                    CoveredPoints(found.validated), id, s.instance_points[0] + s.instance_points[1]);
+    };
     auto keep_mirror = [&](const SymmetryCandidate& found) {
-      const int id = static_cast<int>(out.symmetries.size());
+      const int target = merge_target(found);
+      const int id = target >= 0 ? target : static_cast<int>(out.symmetries.size());
       AddRelations(found, id, centre, 2 * features.epsilon_feat, out.relations, /*raise_support=*/false);
-      keep(found, RefinementStats{}, id);
+      if (target >= 0) {
+        merge_mirror(found, target);
+      } else {
+        keep(found, RefinementStats{}, id);
+      }
       // A deferred global reflection found again here (a building's one mirror) is kept now.
       const RigidTransform& m = found.validated.instances[1];
       std::erase_if(deferred, [&](const SymmetryCandidate& g) {

@@ -66,6 +66,7 @@ struct DetectedSymmetry {
   double line_score = 0;                      // eq. 4.3 of the winning line candidate
   RefinementStats refinement;
   std::size_t added_by_completion = 0;        // instances CompleteInstances added
+  std::size_t merged_mirror_finds = 0;        // mirror-search finds joined to it (MirrorSearchOptions::merge_fraction)
 };
 
 struct SymmetryRelation {

@@ -10,6 +10,8 @@ Status MirrorSearchOptions::Validate() const {
   if (candidates < 1) return InvalidArgumentError("MirrorSearchOptions.candidates must be >= 1");
   if (mirrors_per_seed < 0) return InvalidArgumentError("MirrorSearchOptions.mirrors_per_seed must be >= 0");
   if (!(min_support >= 0 && min_support <= 1)) return InvalidArgumentError("MirrorSearchOptions.min_support must be in [0, 1]");
+  if (!(merge_fraction >= 0 && merge_fraction < 1)) return InvalidArgumentError("MirrorSearchOptions.merge_fraction must be in [0, 1)");
+  if (!(merge_min_contact >= 0 && merge_min_contact <= 1)) return InvalidArgumentError("MirrorSearchOptions.merge_min_contact must be in [0, 1]");
   return Status::Ok();
 }
 

@@ -43,6 +43,15 @@ struct MirrorSearchOptions {
   int mirrors_per_seed = 2;
   // Relations (reflections) verified with at least this support are the mirrors; [0, 1].
   double min_support = 0.5;
+  // A find under the mirror of a kept 2-instance reflection that covers less than this fraction
+  // of that symmetry's points, and of whose points at least merge_min_contact lie within a
+  // validation voxel of that symmetry's, is a piece of the same mirror image its growth did not
+  // reach (a strip of window edges under a building's own mirror): DetectSymmetries adds its
+  // points to that symmetry's two instances (by side of the plane) instead of keeping a
+  // symmetry of its own. Finds elsewhere under the same plane (a facade's elements mirrored
+  // about its middle) stay symmetries of their own. [0, 1); 0 = off.
+  double merge_fraction = 0.25;
+  double merge_min_contact = 0.1;  // [0, 1]
   Status Validate() const;
 };
 

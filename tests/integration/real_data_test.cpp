@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include <cstdio>
 #include <cstdlib>
@@ -162,6 +163,21 @@ TEST(RealDataTest, BuildingDetectionKeepsItsDeferredReflection) {
     EXPECT_LT(rel.support, 0.95);
   }
   EXPECT_TRUE(related);  // its relation points at it
+  // The mirror search's pieces under the same plane (strips of window edges, 1,068 + 561 points
+  // and smaller) joined this symmetry instead of standing as three symmetries of their own.
+  std::size_t same_mirror = 0;
+  for (const DetectedSymmetry& o : r->detection.symmetries)
+    same_mirror += o.instances.size() == 2 && o.instances[1].is_reflection() &&
+                   o.instances[1].RotationAngleTo(s.instances[1]) < 2.0 * M_PI / 180.0;
+  std::printf("symmetries under its mirror: %zu (%zu mirror-search finds merged into it)\n", same_mirror, s.merged_mirror_finds);
+  EXPECT_EQ(same_mirror, 1u);
+  // The labels agree with the merged instances' point counts.
+  std::size_t labelled[2] = {0, 0};
+  for (std::size_t p = 0; p < r->detection.point_symmetry.size(); ++p)
+    if (r->detection.point_symmetry[p] == 0) ++labelled[r->detection.point_instance[p]];
+  EXPECT_EQ(labelled[0], s.instance_points[0]);
+  EXPECT_EQ(labelled[1], s.instance_points[1]);
+  EXPECT_EQ(s.urshape_points.size(), s.instance_points[0]);
 }
 
 }  // namespace

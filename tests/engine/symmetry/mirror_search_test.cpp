@@ -122,6 +122,14 @@ TEST(MirrorSearchTest, VerifiedMirrorsAndBadOptions) {
   bad = {};
   bad.mirrors_per_seed = -1;
   EXPECT_EQ(bad.Validate().code(), StatusCode::kInvalidArgument);
+  bad = {};
+  bad.merge_fraction = 1;
+  EXPECT_EQ(bad.Validate().code(), StatusCode::kInvalidArgument);
+  bad.merge_fraction = -0.1;
+  EXPECT_EQ(bad.Validate().code(), StatusCode::kInvalidArgument);
+  bad = {};
+  bad.merge_min_contact = 1.5;
+  EXPECT_EQ(bad.Validate().code(), StatusCode::kInvalidArgument);
 }
 
 // A city block verifies hundreds of mirror planes. Each seed tries only its nearest planes (its
