@@ -71,6 +71,7 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["completion_scan_alignment_voxels"] = o.symmetry.completion.scan_alignment_voxels;
   p["completion_screen_voxels"] = o.symmetry.completion.screen_voxels;
   p["completion_screen_relax"] = o.symmetry.completion.screen_relax;
+  p["completion_doubled_steps"] = o.symmetry.completion.doubled_steps;
   p["max_hole_fraction"] = o.symmetry.validation.max_hole_fraction;
   p["max_flat_steps"] = o.symmetry.validation.max_flat_steps;
   p["flat_radius_comp"] = o.symmetry.validation.flat_radius_comp;

@@ -60,6 +60,9 @@ struct CompletionOptions {
   // (another element type, a bare wall, claimed geometry), and the alignments are most of
   // completion's time. 0 = off.
   std::size_t screen_voxels = 128;
+  // DetectSymmetries also hands completion twice each of this many of the most common
+  // translations between instances, after all the others (CompletionMaps). 0 = off.
+  std::size_t doubled_steps = 8;
   double screen_relax = 0.5;  // (0, 1]
   Status Validate() const;
 };
@@ -91,6 +94,15 @@ struct CompletionStats {
   std::size_t too_small = 0;    // reproduced, but claimed fewer than min_instance_fraction points
   std::size_t added = 0;
 };
+
+// The maps completion tries, from `relations` (RelationsBetweenInstances' output, most seen
+// first): each map, then twice each of the first `doubled_steps` translations (rotation within
+// 2 degrees) seen at least 3 times -- a lattice's steps, not the offset between two copies at
+// random places -- unless a map already moves `centre` within `tolerance` of where it does. A
+// step over an element of another type (the door between two ground-floor windows) is none of
+// the maps between neighbouring instances.
+std::vector<RigidTransform> CompletionMaps(const std::vector<std::pair<RigidTransform, int>>& relations,
+                                           const Eigen::Vector3d& centre, double tolerance, std::size_t doubled_steps);
 
 // Returns the number of instances added; `point_symmetry` / `point_instance` get their points.
 // `voxel_size` and `max_normal_angle_deg` are the validation's; `near` is the distance within

@@ -147,10 +147,8 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   auto completion_maps = [&] {
     std::stable_sort(instance_relations.begin(), instance_relations.end(),
                      [](const auto& a, const auto& b) { return a.second > b.second; });
-    std::vector<RigidTransform> r;
-    r.reserve(instance_relations.size());
-    for (const auto& [t, n] : instance_relations) r.push_back(t);
-    return r;
+    return CompletionMaps(instance_relations, centre, options.validation.voxel_size_res * features.epsilon_res,
+                          options.completion.doubled_steps);
   };
   auto top_steps = [&] {
     auto sorted = lattice;

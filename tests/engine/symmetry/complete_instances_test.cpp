@@ -221,6 +221,58 @@ TEST_F(CompleteInstancesTest, ClaimedTargetsAndBadInputs) {
             StatusCode::kInvalidArgument);
 }
 
+// Block 2 belongs to another symmetry (a door between two windows): the unit step cannot reach
+// block 3, twice the step from block 1 can.
+TEST_F(CompleteInstancesTest, TwiceTheStepReachesOverAnotherElement) {
+  std::size_t added_with[2] = {0, 0};
+  for (int doubled : {0, 1}) {
+    std::vector<std::uint32_t> urshape;
+    std::vector<std::int32_t> sym, inst;
+    Known(urshape, sym, inst);
+    for (std::size_t i = 0; i < cloud_.size(); ++i)
+      if (std::fabs(cloud_.positions[i].x() - 2.f) < 0.3f) sym[i] = 1;
+    std::vector<RigidTransform> instances = {RigidTransform(), RigidTransform::Translation({1, 0, 0})};
+    std::vector<std::size_t> points = {urshape.size(), urshape.size()};
+    const auto maps = CompletionMaps({{RigidTransform::Translation({1, 0, 0}), 3}}, Eigen::Vector3d(2, 0, 0), 0.05,
+                                     static_cast<std::size_t>(doubled));
+    ASSERT_EQ(maps.size(), static_cast<std::size_t>(1 + doubled));
+    auto added = CompleteInstances(cloud_, *tree_, *matcher_, maps, 0.05, 25, 0.1, {},
+                                   {.id = 0, .base0 = UINT32_MAX, .reference = {0, 0, 0.05}, .urshape_points = &urshape,
+                                    .instances = &instances, .instance_points = &points},
+                                   sym, inst);
+    ASSERT_TRUE(added.ok()) << added.status().ToString();
+    added_with[doubled] = *added;
+    if (doubled == 1) {
+      ASSERT_EQ(instances.size(), 3u);
+      EXPECT_NEAR(instances[2].translation().x(), 3.0, 1e-3);
+      std::size_t on_three = 0;
+      for (std::size_t i = 0; i < cloud_.size(); ++i) on_three += block_[i] == 3 && sym[i] == 0 && inst[i] == 2 ? 1 : 0;
+      EXPECT_GT(on_three, 0u);
+    }
+  }
+  EXPECT_EQ(added_with[0], 0u);
+  EXPECT_EQ(added_with[1], 1u);
+}
+
+// Twice a lattice step is tried after every map; not twice an offset seen once or twice (copies
+// at random places), a reflection, a turn, or a step whose double is already a map.
+TEST(CompletionMapsTest, DoublesTheCommonStepsOnly) {
+  const RigidTransform bay = RigidTransform::Translation({2.5, 0, 0}), floor = RigidTransform::Translation({0, 0, 3});
+  const RigidTransform mirror = RigidTransform::PlaneReflection(Eigen::Vector3d::UnitX(), 1.0);
+  const RigidTransform turn = RigidTransform::Orthonormalized(
+      Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix(), Eigen::Vector3d::Zero());
+  const RigidTransform once = RigidTransform::Translation({0.7, 0.3, 0});
+  const std::vector<std::pair<RigidTransform, int>> relations = {
+      {bay, 9}, {mirror, 6}, {turn, 5}, {floor, 4}, {RigidTransform::Translation({0, 0, 6.01}), 2}, {once, 2}};
+  const Eigen::Vector3d centre(5, 0, 5);
+  const auto maps = CompletionMaps(relations, centre, 0.05, 8);
+  ASSERT_EQ(maps.size(), relations.size() + 1);  // twice the bay; twice the floor is there already
+  for (std::size_t i = 0; i < relations.size(); ++i)
+    EXPECT_LT((maps[i].Apply(centre) - relations[i].first.Apply(centre)).norm(), 1e-12);
+  EXPECT_LT((maps.back().translation() - Eigen::Vector3d(5, 0, 0)).norm(), 1e-12);
+  EXPECT_EQ(CompletionMaps(relations, centre, 0.05, 0).size(), relations.size());
+}
+
 // Three bays 2.5 apart, the last two mirrored about the plane between them: the relations are the
 // bay step both ways, the mirror, and the mirror composed with the step, each counted once per
 // ordered pair that shows it.
