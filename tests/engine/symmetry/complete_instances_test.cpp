@@ -59,6 +59,12 @@ class CompleteInstancesTest : public ::testing::Test {
     }
   }
 
+  // Block 2 already belongs to another symmetry (label 1).
+  void ClaimBlockTwo(std::vector<std::int32_t>& sym) const {
+    for (std::size_t i = 0; i < cloud_.size(); ++i)
+      if (std::fabs(cloud_.positions[i].x() - 2.f) < 0.3f) sym[i] = 1;
+  }
+
   PointCloud cloud_;
   std::vector<int> block_;
   std::unique_ptr<KdTree> tree_;
@@ -199,9 +205,7 @@ TEST_F(CompleteInstancesTest, ClaimedTargetsAndBadInputs) {
   std::vector<std::uint32_t> urshape;
   std::vector<std::int32_t> sym, inst;
   Known(urshape, sym, inst);
-  // Block 2 already belongs to another symmetry: the step cannot pass through it.
-  for (std::size_t i = 0; i < cloud_.size(); ++i)
-    if (std::fabs(cloud_.positions[i].x() - 2.f) < 0.3f) sym[i] = 1;
+  ClaimBlockTwo(sym);  // the step cannot pass through it
   std::vector<RigidTransform> instances = {RigidTransform(), RigidTransform::Translation({1, 0, 0})};
   std::vector<std::size_t> points = {urshape.size(), urshape.size()};
   const std::vector<RigidTransform> maps = {RigidTransform::Translation({1, 0, 0})};
@@ -229,8 +233,7 @@ TEST_F(CompleteInstancesTest, TwiceTheStepReachesOverAnotherElement) {
     std::vector<std::uint32_t> urshape;
     std::vector<std::int32_t> sym, inst;
     Known(urshape, sym, inst);
-    for (std::size_t i = 0; i < cloud_.size(); ++i)
-      if (std::fabs(cloud_.positions[i].x() - 2.f) < 0.3f) sym[i] = 1;
+    ClaimBlockTwo(sym);
     std::vector<RigidTransform> instances = {RigidTransform(), RigidTransform::Translation({1, 0, 0})};
     std::vector<std::size_t> points = {urshape.size(), urshape.size()};
     const auto maps = CompletionMaps({{RigidTransform::Translation({1, 0, 0}), 3}}, Eigen::Vector3d(2, 0, 0), 0.05,
