@@ -51,21 +51,24 @@ void RelationsBetweenInstances(const std::vector<RigidTransform>& instances, con
   }
 }
 
+bool IsTranslation(const RigidTransform& t) {
+  constexpr double kStraight = 2.0 * M_PI / 180.0;
+  return !t.is_reflection() && t.RotationAngleTo(RigidTransform()) <= kStraight;
+}
+
 std::vector<RigidTransform> CompletionMaps(const std::vector<std::pair<RigidTransform, int>>& relations,
                                            const Eigen::Vector3d& centre, double tolerance, std::size_t doubled_steps) {
   constexpr int kLatticeStepSeen = 3;
-  constexpr double kStraight = 2.0 * M_PI / 180.0;
-  auto is_translation = [](const RigidTransform& t) { return !t.is_reflection() && t.RotationAngleTo(RigidTransform()) <= kStraight; };
   std::vector<RigidTransform> out;
   out.reserve(relations.size() + doubled_steps);
   for (const auto& [t, n] : relations) out.push_back(t);
   for (std::size_t i = 0, doubled = 0; i < relations.size() && doubled < doubled_steps; ++i) {
     const auto& [t, n] = relations[i];
-    if (!is_translation(t) || n < kLatticeStepSeen) continue;
+    if (!IsTranslation(t) || n < kLatticeStepSeen) continue;
     ++doubled;
     const RigidTransform twice = RigidTransform::Translation(2 * t.translation());
     const bool known = std::any_of(out.begin(), out.end(), [&](const RigidTransform& e) {
-      return is_translation(e) && (e.Apply(centre) - twice.Apply(centre)).norm() <= tolerance;
+      return IsTranslation(e) && (e.Apply(centre) - twice.Apply(centre)).norm() <= tolerance;
     });
     if (!known) out.push_back(twice);
   }

@@ -95,6 +95,9 @@ struct CompletionStats {
   std::size_t added = 0;
 };
 
+// A proper rigid map whose rotation is within 2 degrees of none: a step.
+bool IsTranslation(const RigidTransform& t);
+
 // The maps completion tries, from `relations` (RelationsBetweenInstances' output, most seen
 // first): each map, then twice each of the first `doubled_steps` translations (rotation within
 // 2 degrees) seen at least 3 times -- a lattice's steps, not the offset between two copies at

@@ -27,8 +27,6 @@ namespace {
 
 constexpr double kSameAngle = 2.0 * M_PI / 180.0;  // two rotations this close are one
 
-bool IsTranslation(const RigidTransform& t) { return !t.is_reflection() && t.RotationAngleTo(RigidTransform()) <= kSameAngle; }
-
 // `raise_support`: whether a relation already known takes this candidate's support when higher
 // (a mirror-search find re-finds a verified mirror on a small element: its support says how
 // much of that element, not of the scan, the mirror explains).
