@@ -3,6 +3,7 @@ add_library(symscan_testing STATIC
   support/synthetic_shapes.cpp
   support/glyph_plate.cpp
   support/facade_scene.cpp
+  support/reference_poisson_disc.cpp
 )
 target_link_libraries(symscan_testing PUBLIC symscan_core)
 # Helpers that run engine stages (features, validation index) for the stage tests.

@@ -8,6 +8,7 @@ int RunFeaturesBench(const std::vector<std::string>& args);
 int RunGenerate(const std::vector<std::string>& args);
 int RunDetectBench(const std::vector<std::string>& args);
 int RunServiceBench(const std::vector<std::string>& args);
+int RunPoissonBench(const std::vector<std::string>& args);
 }
 
 int main(int argc, char** argv) {
@@ -15,6 +16,7 @@ int main(int argc, char** argv) {
   if (cmd == "generate") return symscan::bench::RunGenerate(std::vector<std::string>(argv + 2, argv + argc));
   if (cmd == "detect") return symscan::bench::RunDetectBench(std::vector<std::string>(argv + 2, argv + argc));
   if (cmd == "service") return symscan::bench::RunServiceBench(std::vector<std::string>(argv + 2, argv + argc));
+  if (cmd == "poisson") return symscan::bench::RunPoissonBench(std::vector<std::string>(argv + 2, argv + argc));
   if (cmd == "features") return symscan::bench::RunFeaturesBench(std::vector<std::string>(argv + 2, argv + argc));
   std::fprintf(stderr,
                "usage: symscan-bench generate facade|street|glyphs --out FILE.ply [--points N] [--noise M] [--seed S] [--stations K] [--floors F] [--bays B] [--buildings N]\n"
@@ -22,6 +24,9 @@ int main(int argc, char** argv) {
                "                            [--spacing median|area-weighted|density] [--epsilon-res E] [--stations K] [--scenes facade,street] [--no-glyphs] [FILE...]\n"
                "       symscan-bench features [--points N] [--threads N] [--k K] [--repeat R] [--out DIR] [FILE...]\n"
                "       symscan-bench service [--upload-mb N] [--clients N] [--fetch-repeat R]\n"
+               "       symscan-bench poisson [--points N] [--repeat R]\n"
+               "  poisson: the Poisson-disc subsample vs the plain 27-cell greedy on an N-point city block\n"
+               "  (default 8000000), at the validation and line-seed radii: medians, ratio, same-subset check.\n"
                "  service: upload and result-stream MB/s vs raw loopback copies; N concurrent clients\n"
                "  submitting and fetching a job each (exactly-once check, SubmitJob/GetJob p50/p99).\n"
                "  Generates an N-point facade scan (default 1000000) and prints, side by side,\n"

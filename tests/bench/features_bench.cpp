@@ -20,22 +20,12 @@
 #include "engine/spatial/kd_tree.h"
 #include "engine/spatial/morton_order.h"
 #include "tests/bench/pcl_baselines.h"
+#include "tests/bench/timing.h"
 #include "tests/support/facade_scene.h"
 #include "tests/support/glyph_plate.h"
 
 namespace symscan::bench {
 namespace {
-
-double Seconds(const std::function<void()>& f) {
-  const auto t0 = std::chrono::steady_clock::now();
-  f();
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
 
 void PrintStages(const FeaturesResult& r, double read_s) {
   double total = read_s;
