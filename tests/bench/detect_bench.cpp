@@ -71,7 +71,7 @@ void PrintRecall(const DetectResult& r, const std::vector<int>& truth, const cha
 
 int RunDetectBench(const std::vector<std::string>& args) {
   auto flags = cli::Flags::Parse(args, {"sizes", "threads", "min-match-score", "spacing", "epsilon-res", "seed", "stations", "scenes"},
-                                 {"no-glyphs"});
+                                 {"no-glyphs", "no-noisy-facade"});
   if (!flags.ok()) {
     std::fprintf(stderr, "symscan-bench: %s\n", flags.status().ToString().c_str());
     return 2;
@@ -120,6 +120,22 @@ int RunDetectBench(const std::vector<std::string>& args) {
     }
     PrintRun("glyph plate (noise 0.5 eps_res)", *r, gen);
     PrintRecall(*r, plate.label, "glyph points; see tests/engine/symmetry/detect_symmetries_test.cpp");
+  }
+  // The noise target on the facade too: 1M points, 3 stations, 7 mm range noise, i.e.
+  // 0.5 eps_res of this facade (eps_res = 0.014, its density spacing).
+  if (!flags->Has("no-noisy-facade")) {
+    const auto t0 = std::chrono::steady_clock::now();
+    testing::FacadeScene scene = testing::GenerateFacadeScene({.points = 1'000'000, .stations = 3, .noise = 0.007});
+    const double gen = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ScanData in;
+    in.cloud = std::move(scene.cloud);
+    auto r = RunDetect(std::move(in), o);
+    if (!r.ok()) {
+      std::fprintf(stderr, "noisy facade: %s\n", r.status().ToString().c_str());
+      return 1;
+    }
+    PrintRun("facade 1000000 points, 3 station(s), noise 0.5 eps_res", *r, gen);
+    PrintRecall(*r, scene.label, "points of windows, doors and balconies; tests/support/facade_scene.h");
   }
   std::vector<std::string> scenes = {"facade", "street"};
   if (auto sc = flags->Get("scenes")) {
