@@ -131,6 +131,7 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   t["symmetry_detection.refinement"] = r.detection.refinement_s;
   t["symmetry_detection.completion"] = r.detection.completion_s;
   j["peak_memory_mb"] = r.peak_memory_mb;
+  j["warnings"] = Json::ArrayOf(r.features.warnings);
   return j;
 }
 

@@ -62,6 +62,7 @@ Json FeaturesStatsJson(const FeaturesResult& r, const FeaturesOutputInfo& info) 
   }
   t["total"] = total;
   s["peak_memory_mb"] = r.peak_memory_mb;
+  s["warnings"] = Json::ArrayOf(r.warnings);
   return s;
 }
 

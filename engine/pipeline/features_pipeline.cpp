@@ -1,3 +1,4 @@
+#include <cstdio>
 #include "engine/pipeline/features_pipeline.h"
 
 #include <algorithm>
@@ -218,10 +219,34 @@ StatusOr<FeaturesResult> RunFeaturesCapped(ScanData input, const FeaturesOptions
     return InternalError(std::string("RunFeatures: ") + e.what());
   }
   r.peak_memory_mb = PeakMemoryMb();
+  r.warnings = FeatureWarnings(r);
+  for (const std::string& w : r.warnings) spdlog::warn("features: {}", w);
   return r;
 }
 
 }  // namespace
+
+std::vector<std::string> FeatureWarnings(const FeaturesResult& r) {
+  std::vector<std::string> out;
+  if (r.bases.size() >= kFewBases) return out;
+  std::string w = "only " + std::to_string(r.bases.size()) + " bases (pairs of feature-line clusters) from " +
+                  std::to_string(r.lines.size()) + " line samples in " + std::to_string(r.graph.clusters.size()) +
+                  " clusters: too few for symmetry detection to match";
+  const double ratio = r.epsilon_res.value > 0 ? r.sampling.noise / r.epsilon_res.value : 0;
+  char buf[256];
+  if (r.lines.empty()) {
+    std::snprintf(buf, sizeof buf, "; no sharp features at eps_feat = %.4g", r.epsilon_feat);
+    w += buf;
+  } else if (!r.from_mesh && ratio > kHighNoiseRes) {
+    std::snprintf(buf, sizeof buf,
+                  "; the scan's noise is estimated at %.2f eps_res (%.4g), and above about %.1f eps_res feature lines on "
+                  "thin features break into short pieces that form no bases",
+                  ratio, r.sampling.noise, kHighNoiseRes);
+    w += buf;
+  }
+  out.push_back(std::move(w));
+  return out;
+}
 
 StatusOr<FeaturesResult> RunFeatures(ScanData input, const FeaturesOptions& options, Progress& progress) {
   SYMSCAN_RETURN_IF_ERROR(options.Validate());

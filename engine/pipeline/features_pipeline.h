@@ -87,7 +87,21 @@ struct FeaturesResult {
   std::vector<Base> bases;
   std::vector<StageTiming> timings;
   double peak_memory_mb = 0;
+  // What a user should know about these features before trusting a detection on them (too few
+  // bases, and why); logged, and written to stats.json and result.json as "warnings".
+  std::vector<std::string> warnings;
 };
+
+// Fewer bases than this give the RanSaC loops too little to match (a glyph plate has hundreds,
+// a facade scan a hundred or more).
+inline constexpr std::size_t kFewBases = 8;
+// Noise above this fraction of eps_res fragments MLS feature lines on thin features (window
+// reveals 2 eps_feat deep): measured on the 3-station facade, 0.19 eps_res gives 180 bases,
+// 0.41 eps_res gives 2.
+inline constexpr double kHighNoiseRes = 0.3;
+
+// The warnings for a features result (FeaturesResult::warnings).
+std::vector<std::string> FeatureWarnings(const FeaturesResult& r);
 
 StatusOr<FeaturesResult> RunFeatures(ScanData input, const FeaturesOptions& options, Progress& progress = NullProgress());
 

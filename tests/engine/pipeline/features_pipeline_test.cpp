@@ -35,6 +35,7 @@ TEST(FeaturesPipelineTest, BoxWithEstimatedNormalsGivesTwelveLinesAndBases) {
   EXPECT_EQ(big, 12u);
   EXPECT_GE(r->bases.size(), 48u);  // 24 corner pairs, both orderings, at least
   EXPECT_EQ(r->bases.size() % 2, 0u);
+  EXPECT_TRUE(r->warnings.empty());
 }
 
 TEST(FeaturesPipelineTest, NoisyBoxStillGivesTwelveLines) {
@@ -80,6 +81,29 @@ TEST(FeaturesPipelineTest, PlaneGivesNoLines) {
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   EXPECT_EQ(r->lines.size(), 0u);
   EXPECT_EQ(r->bases.size(), 0u);
+  ASSERT_EQ(r->warnings.size(), 1u);  // the user is told why detection will find nothing
+  EXPECT_NE(r->warnings[0].find("only 0 bases"), std::string::npos) << r->warnings[0];
+  EXPECT_NE(r->warnings[0].find("no sharp features"), std::string::npos) << r->warnings[0];
+}
+
+TEST(FeaturesPipelineTest, FewBasesOnANoisyScanAreBlamedOnTheNoise) {
+  FeaturesResult r;
+  r.epsilon_res.value = 0.014;
+  r.sampling.noise = 0.0057;
+  r.lines.resize(599);
+  r.graph.clusters.resize(493);
+  r.bases.resize(2);
+  auto w = FeatureWarnings(r);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("only 2 bases"), std::string::npos) << w[0];
+  EXPECT_NE(w[0].find("599 line samples in 493 clusters"), std::string::npos) << w[0];
+  EXPECT_NE(w[0].find("noise is estimated at 0.41 eps_res"), std::string::npos) << w[0];
+  r.sampling.noise = 0.002;  // a clean scan with few features: no blame on the noise
+  w = FeatureWarnings(r);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_EQ(w[0].find("noise"), std::string::npos) << w[0];
+  r.bases.resize(kFewBases);
+  EXPECT_TRUE(FeatureWarnings(r).empty());
 }
 
 TEST(FeaturesPipelineTest, MeshInputUsesExactLines) {
@@ -139,7 +163,7 @@ TEST_F(FeaturesCliTest, WritesLinesBasesAndStats) {
   const std::string stats = testing::ReadFile(dir_.File("out/stats.json"));
   EXPECT_NE(stats.find("\"origin\": [412345, 5678901, 250]"), std::string::npos) << stats;
   for (const char* key : {"\"spacing\"", "\"noise\"", "\"epsilon_res\"", "\"epsilon_res_derivation\"", "\"line_samples\"",
-                          "\"bases\"", "\"timings_s\"", "\"peak_memory_mb\"", "\"normals\""}) {
+                          "\"bases\"", "\"timings_s\"", "\"peak_memory_mb\"", "\"normals\"", "\"warnings\": []"}) {
     EXPECT_NE(stats.find(key), std::string::npos) << key;
   }
   const std::string lines = testing::ReadFile(dir_.File("out/lines.ply"));
@@ -177,7 +201,8 @@ TEST_F(FeaturesCliTest, DetectWritesTheOutputContract) {
   const std::string json = testing::ReadFile(dir_.File("det/result.json"));
   for (const char* key : {"\"format\": \"symscan.result/1\"", "\"origin\": [300000, 5000000, 10]", "\"epsilon_res\"",
                           "\"epsilon_res_estimated\": true", "\"symmetries\"", "\"urshape_file\": \"urshape_0.ply\"",
-                          "\"transform\": [", "\"reflection\"", "\"relations\"", "\"timings_s\"", "\"peak_memory_mb\""})
+                          "\"transform\": [", "\"reflection\"", "\"relations\"", "\"timings_s\"", "\"peak_memory_mb\"",
+                          "\"warnings\": []"})
     EXPECT_NE(json.find(key), std::string::npos) << key;
   EXPECT_TRUE(std::filesystem::exists(dir_.File("det/urshape_0.ply")));
   EXPECT_TRUE(std::filesystem::exists(dir_.File("det/reconstructed.ply")));
