@@ -208,6 +208,13 @@ StatusOr<CandidateLoopResult> RunCandidateLoop(const ValidationIndex& index, con
       result.failed_bases.push_back(lines[c].base0);
       continue;
     }
+    {
+      const auto& v = cand->validated;
+      spdlog::debug("candidate {} from base {} ({} line matches): {} instances, {} urshape voxels ({} filled), score {:.0f}; "
+                    "growth stopped at {} mismatch, {} collision, {} claimed, {} empty voxels",
+                    c, lines[c].base0, lines[c].matches.size(), v.instances.size(), v.urshape_voxels, v.filled_voxels, v.score,
+                    v.mismatch_voxels, v.collision_voxels, v.claimed_voxels, v.empty_voxels);
+    }
     if (!result.best || RanksAbove(cand->validated, result.best->validated, options.min_points)) result.best = *cand;
     result.all.push_back(std::move(cand).value());
   }
