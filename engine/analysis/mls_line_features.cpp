@@ -25,6 +25,7 @@ Status MlsLineOptions::Validate() const {
   if (!(max_line_curvature > 0)) return InvalidArgumentError("MlsLineOptions.max_line_curvature must be > 0");
   if (!(seed_radius > 0 && seed_radius <= 2)) return InvalidArgumentError("MlsLineOptions.seed_radius must be in (0, 2]");
   if (!(merge_radius >= 0 && merge_radius <= 1)) return InvalidArgumentError("MlsLineOptions.merge_radius must be in [0, 1]");
+  if (!(normal_flip_cos >= -1 && normal_flip_cos <= 0)) return InvalidArgumentError("MlsLineOptions.normal_flip_cos must be in [-1, 0]");
   return Status::Ok();
 }
 
@@ -131,7 +132,7 @@ class Projector {
     for (const auto& [j, d] : nb_) {
       const Eigen::Vector3f& nj = cloud_.normals[j];
       const double w = std::exp(-(cloud_.positions[j].cast<double>() - p).squaredNorm() * inv2s2);
-      acc += (nj.dot(ref) < 0 ? -w : w) * nj.cast<double>();
+      acc += (nj.dot(ref) < o_.normal_flip_cos ? -w : w) * nj.cast<double>();
     }
     return acc.norm() > 0 ? Eigen::Vector3d(acc.normalized()) : ref.cast<double>();
   }

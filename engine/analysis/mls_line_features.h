@@ -41,6 +41,11 @@ struct MlsLineOptions {
   double straight_curvature = 0.1;
   double merge_radius = 0.3;         // samples closer than this x eps_feat are merged; [0, 1]
   double seed_radius = 1.0;          // Poisson-disc seed radius in eps_feat (thesis 4.2.1: 1); (0, 2]
+  // A sample's normal averages its neighbours' normals, each flipped when its dot product with
+  // the nearest point's normal is below this. 0 flips every one more than 90 deg away; at a
+  // 90 deg crease that dot product is about 0 and its sign is noise, so noisy scans use -0.7
+  // (FeaturesOptions::noisy). [-1, 0].
+  double normal_flip_cos = 0.0;
   std::uint64_t seed = 1;            // seed order for the Poisson-disc sampling
   Status Validate() const;
 };

@@ -25,6 +25,8 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["epsilon_res_estimated"] = f.epsilon_res.estimated;
   p["epsilon_res_derivation"] = f.epsilon_res.derivation;
   p["epsilon_feat"] = f.epsilon_feat;
+  p["noise_adapted_features"] = f.noise_adapted;
+  p["noisy_features_above_noise_res"] = o.features.noisy.above_noise_res;
   p["seed"] = o.features.seed;
   p["threads"] = o.features.threads;
   p["max_outer"] = o.symmetry.max_outer;

@@ -31,6 +31,7 @@ Json FeaturesStatsJson(const FeaturesResult& r, const FeaturesOutputInfo& info) 
   s["epsilon_res_derivation"] = r.epsilon_res.derivation;
   s["epsilon_feat"] = r.epsilon_feat;
   s["normals_estimated"] = r.normals_estimated;
+  s["noise_adapted_features"] = r.noise_adapted;
   s["line_samples"] = r.lines.size();
   s["line_clusters"] = r.graph.clusters.size();
   s["graph_edges"] = r.graph.edges.size();

@@ -31,6 +31,13 @@ Status FeaturesOptions::Validate() const {
   if (!(cluster_gap >= 0)) return InvalidArgumentError("cluster_gap must be >= 0");
   if (!(base_pair_distance > 0)) return InvalidArgumentError("base_pair_distance must be > 0");
   if (!(normal_smoothing > 0 && normal_smoothing <= 20)) return InvalidArgumentError("normal_smoothing must be in (0, 20]");
+  if (normal_smoothing_neighbors < 4 || normal_smoothing_neighbors > 1000) return InvalidArgumentError("normal_smoothing_neighbors must be in [4, 1000]");
+  if (!(noisy.above_noise_res > 0)) return InvalidArgumentError("noisy.above_noise_res must be > 0");
+  if (!(noisy.normal_smoothing > 0 && noisy.normal_smoothing <= 20)) return InvalidArgumentError("noisy.normal_smoothing must be in (0, 20]");
+  if (noisy.smoothing_neighbors < 4 || noisy.smoothing_neighbors > 1000) return InvalidArgumentError("noisy.smoothing_neighbors must be in [4, 1000]");
+  if (!(noisy.max_slippage_ratio > 0 && noisy.max_slippage_ratio <= 1)) return InvalidArgumentError("noisy.max_slippage_ratio must be in (0, 1]");
+  if (!(noisy.straight_curvature >= 0)) return InvalidArgumentError("noisy.straight_curvature must be >= 0");
+  if (!(noisy.normal_flip_cos >= -1 && noisy.normal_flip_cos <= 0)) return InvalidArgumentError("noisy.normal_flip_cos must be in [-1, 0]");
   if (!(graph_distance_tolerance > 0 && graph_distance_tolerance <= 10)) return InvalidArgumentError("graph_distance_tolerance must be in (0, 10]");
   if (threads < 0 || threads > 1024) return InvalidArgumentError("threads must be in [0, 1024]");
   SYMSCAN_RETURN_IF_ERROR(sampling.Validate());
@@ -170,6 +177,53 @@ StatusOr<FeaturesResult> RunFeaturesCapped(ScanData input, const FeaturesOptions
     neighbors.reset();
     clock.End();
 
+    // Lines are extracted on band-limited normals (thesis 3.1.1); the output keeps the
+    // unsmoothed ones.
+    auto extract_lines = [&](bool noisy) -> Status {
+      const std::string suffix = noisy ? "_noisy" : "";
+      MlsLineOptions lo = options.lines;
+      double smoothing = options.normal_smoothing;
+      int smoothing_neighbors = options.normal_smoothing_neighbors;
+      if (noisy) {
+        smoothing = options.noisy.normal_smoothing;
+        smoothing_neighbors = options.noisy.smoothing_neighbors;
+        lo.max_slippage_ratio = options.noisy.max_slippage_ratio;
+        lo.straight_curvature = options.noisy.straight_curvature;
+        lo.normal_flip_cos = options.noisy.normal_flip_cos;
+      }
+      clock.Begin("smooth_normals" + suffix);
+      PointCloud smoothed;
+      smoothed.origin = r.cloud.origin;
+      smoothed.positions = r.cloud.positions;
+      SYMSCAN_ASSIGN_OR_RETURN(smoothed.normals,
+                               SmoothNormals(r.cloud, *tree, {.sigma = smoothing * r.epsilon_res.value, .max_neighbors = smoothing_neighbors}, progress));
+      clock.End();
+      clock.Begin("line_features" + suffix);
+      lo.epsilon_feat = r.epsilon_feat;
+      lo.seed = options.seed;
+      SYMSCAN_ASSIGN_OR_RETURN(r.line_stats, ExtractMlsLineFeatures(smoothed, *tree, lo, progress));
+      r.lines = std::move(r.line_stats.samples);
+      r.line_stats.samples.clear();
+      clock.End();
+      return Status::Ok();
+    };
+    auto graph_and_bases = [&](const std::string& suffix) -> Status {
+      clock.Begin("feature_graph" + suffix);
+      FeatureGraphOptions go = options.graph;
+      go.distance_tolerance = options.graph_distance_tolerance * r.epsilon_res.value;
+      go.curvature_tolerance = 0.1 / r.epsilon_feat;
+      go.straight_model_curvature = options.straight_model_curvature / r.epsilon_feat;
+      go.max_cluster_gap = options.cluster_gap * r.epsilon_feat;
+      SYMSCAN_ASSIGN_OR_RETURN(r.graph, BuildFeatureGraph(r.lines, go, progress));
+      clock.End();
+      clock.Begin("bases" + suffix);
+      BaseOptions bo = options.bases;
+      if (!bo.max_pair_distance) bo.max_pair_distance = options.base_pair_distance * r.epsilon_feat;
+      if (!bo.far_pair_distance) bo.far_pair_distance = 2 * *bo.max_pair_distance;
+      SYMSCAN_ASSIGN_OR_RETURN(r.bases, ExtractBases(r.lines, r.graph, bo));
+      clock.End();
+      return Status::Ok();
+    };
     if (r.from_mesh && options.mesh_lines == MeshLinesMode::kExact) {
       clock.Begin("mesh_feature_lines");
       MeshFeatureLineOptions mo = options.mesh_feature_lines;
@@ -178,41 +232,23 @@ StatusOr<FeaturesResult> RunFeaturesCapped(ScanData input, const FeaturesOptions
       r.lines = std::move(r.mesh_line_stats.samples);
       r.mesh_line_stats.samples.clear();
       clock.End();
+      SYMSCAN_RETURN_IF_ERROR(graph_and_bases(""));
     } else {
-      // Lines are extracted on band-limited normals (thesis 3.1.1); the output keeps the
-      // unsmoothed ones.
-      clock.Begin("smooth_normals");
-      PointCloud smoothed;
-      smoothed.origin = r.cloud.origin;
-      smoothed.positions = r.cloud.positions;
-      SYMSCAN_ASSIGN_OR_RETURN(smoothed.normals,
-                               SmoothNormals(r.cloud, *tree, {.sigma = options.normal_smoothing * r.epsilon_res.value, .max_neighbors = 32}, progress));
-      clock.End();
-      clock.Begin("line_features");
-      MlsLineOptions lo = options.lines;
-      lo.epsilon_feat = r.epsilon_feat;
-      lo.seed = options.seed;
-      SYMSCAN_ASSIGN_OR_RETURN(r.line_stats, ExtractMlsLineFeatures(smoothed, *tree, lo, progress));
-      r.lines = std::move(r.line_stats.samples);
-      r.line_stats.samples.clear();
-      clock.End();
+      // Thesis settings first; a noisy scan whose lines came out in pieces (fewer than 2 samples
+      // per cluster) is extracted again with FeaturesOptions::noisy.
+      SYMSCAN_RETURN_IF_ERROR(extract_lines(false));
+      SYMSCAN_RETURN_IF_ERROR(graph_and_bases(""));
+      const bool noisy = r.sampling.noise > options.noisy.above_noise_res * r.epsilon_res.value;
+      const bool fragmented = r.lines.size() < 2 * r.graph.clusters.size();
+      if (noisy && fragmented) {
+        spdlog::info("features: noise {:.3g} is {:.2f} eps_res and the lines are in pieces ({} samples in {} clusters, {} bases): "
+                     "extracting them again with the noisy-scan settings",
+                     r.sampling.noise, r.sampling.noise / r.epsilon_res.value, r.lines.size(), r.graph.clusters.size(), r.bases.size());
+        r.noise_adapted = true;
+        SYMSCAN_RETURN_IF_ERROR(extract_lines(true));
+        SYMSCAN_RETURN_IF_ERROR(graph_and_bases("_noisy"));
+      }
     }
-
-    clock.Begin("feature_graph");
-    FeatureGraphOptions go = options.graph;
-    go.distance_tolerance = options.graph_distance_tolerance * r.epsilon_res.value;
-    go.curvature_tolerance = 0.1 / r.epsilon_feat;
-    go.straight_model_curvature = options.straight_model_curvature / r.epsilon_feat;
-    go.max_cluster_gap = options.cluster_gap * r.epsilon_feat;
-    SYMSCAN_ASSIGN_OR_RETURN(r.graph, BuildFeatureGraph(r.lines, go, progress));
-    clock.End();
-
-    clock.Begin("bases");
-    BaseOptions bo = options.bases;
-    if (!bo.max_pair_distance) bo.max_pair_distance = options.base_pair_distance * r.epsilon_feat;
-    if (!bo.far_pair_distance) bo.far_pair_distance = 2 * *bo.max_pair_distance;
-    SYMSCAN_ASSIGN_OR_RETURN(r.bases, ExtractBases(r.lines, r.graph, bo));
-    clock.End();
   } catch (const std::bad_alloc&) {
     return ResourceExhaustedError("RunFeatures: out of memory");
   } catch (const std::exception& e) {
@@ -240,8 +276,8 @@ std::vector<std::string> FeatureWarnings(const FeaturesResult& r) {
   } else if (!r.from_mesh && ratio > kHighNoiseRes) {
     std::snprintf(buf, sizeof buf,
                   "; the scan's noise is estimated at %.2f eps_res (%.4g), and above about %.1f eps_res feature lines on "
-                  "thin features break into short pieces that form no bases",
-                  ratio, r.sampling.noise, kHighNoiseRes);
+                  "thin features break into short pieces that form no bases%s",
+                  ratio, r.sampling.noise, kHighNoiseRes, r.noise_adapted ? " (the noisy-scan line settings were used)" : "");
     w += buf;
   }
   out.push_back(std::move(w));

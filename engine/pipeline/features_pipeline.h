@@ -34,6 +34,30 @@ enum class MeshLinesMode {
   kMls,       // meshes: MLS line features on the sampled points, as for scans
 };
 
+// Fewer bases than this give the RanSaC loops too little to match (a glyph plate has hundreds,
+// a facade scan a hundred or more).
+inline constexpr std::size_t kFewBases = 8;
+// Noise above this fraction of eps_res fragments MLS feature lines on thin features (window
+// reveals 2 eps_feat deep): measured on the 3-station facade, 0.19 eps_res gives 180 bases,
+// 0.41 eps_res gives 2.
+inline constexpr double kHighNoiseRes = 0.3;
+
+// Beyond the thesis: line extraction on noisy scans. Noise adds a floor to every slippage
+// eigenvalue (a window reveal's edge then looks slippable in two directions), spurious line
+// curvature, and random signs to the normals averaged across a 90 deg crease; on the 3-station
+// facade at 0.41 eps_res the lines broke into 493 clusters of 599 samples (2 bases). Where the
+// estimated noise exceeds `above_noise_res` x eps_res and the default settings' lines come out
+// in pieces (fewer than 2 samples per cluster), the lines are extracted again with these. Scans whose lines hold together keep the defaults: the noisy
+// glyph plates (0.47 eps_res) lose recall with these settings (0.97 -> 0.88).
+struct NoisyFeatureOptions {
+  double above_noise_res = kHighNoiseRes;  // > 0; a large value turns it off
+  double normal_smoothing = 5.0;       // replaces FeaturesOptions::normal_smoothing; (0, 20]
+  int smoothing_neighbors = 96;        // replaces normal_smoothing_neighbors; [4, 1000]
+  double max_slippage_ratio = 0.85;    // replaces lines.max_slippage_ratio; (0, 1]
+  double straight_curvature = 0.45;    // replaces lines.straight_curvature; >= 0
+  double normal_flip_cos = -0.7;       // replaces lines.normal_flip_cos; [-1, 0]
+};
+
 struct FeaturesOptions {
   std::optional<double> epsilon_res = std::nullopt;  // --epsilon-res; unset = max(spacing, noise) (estimated)
   SpacingStatistic spacing_statistic = SpacingStatistic::kAuto;  // --spacing auto|median|area-weighted|density
@@ -45,6 +69,8 @@ struct FeaturesOptions {
   // Gaussian sigma, in eps_res, of the normal smoothing applied before line extraction
   // (thesis 3.1.1 band-limits normals to the analysis scale). (0, 20].
   double normal_smoothing = 3.0;
+  int normal_smoothing_neighbors = 32;  // nearest neighbours the smoothing averages; [4, 1000]
+  NoisyFeatureOptions noisy = {};
   bool mls_projection = false;        // --mls: quadratic MLS smoothing before line extraction
   MeshLinesMode mesh_lines = MeshLinesMode::kExact;
   int threads = 0;                    // 0 = all cores; caps TBB and OpenMP
@@ -80,6 +106,7 @@ struct FeaturesResult {
   EpsilonResChoice epsilon_res;
   double epsilon_feat = 0;
   bool normals_estimated = false;
+  bool noise_adapted = false;         // lines extracted again with FeaturesOptions::noisy
   std::vector<LineSample> lines;
   MlsLineResult line_stats;           // samples moved into `lines`
   MeshFeatureLineResult mesh_line_stats;
@@ -92,13 +119,6 @@ struct FeaturesResult {
   std::vector<std::string> warnings;
 };
 
-// Fewer bases than this give the RanSaC loops too little to match (a glyph plate has hundreds,
-// a facade scan a hundred or more).
-inline constexpr std::size_t kFewBases = 8;
-// Noise above this fraction of eps_res fragments MLS feature lines on thin features (window
-// reveals 2 eps_feat deep): measured on the 3-station facade, 0.19 eps_res gives 180 bases,
-// 0.41 eps_res gives 2.
-inline constexpr double kHighNoiseRes = 0.3;
 
 // The warnings for a features result (FeaturesResult::warnings).
 std::vector<std::string> FeatureWarnings(const FeaturesResult& r);

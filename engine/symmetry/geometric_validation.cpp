@@ -174,15 +174,29 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
 
   // Flatness of the urshape's own geometry around c, in a smaller sphere than r_comp.
   const double r_flat = o.flat_radius_comp * r_comp;
+  // A plane with noise sigma shows a variation (lambda_min / sum) of about 2 sigma^2 / r^2 when
+  // the sphere holds a full disc of it: the threshold is at least flat_noise_factor times that.
   const double flat_threshold = std::max(o.flat_variation, o.flat_noise_factor * 2.0 * o.noise * o.noise / (r_flat * r_flat));
+  // Where that noise term dominates (noise above about 0.3 eps_res), a sphere holding less than
+  // a full disc -- a voxel just in front of or behind a wall sees a small cap of it -- shows a
+  // larger variation for the same noise, since the variation depends on the extent; judged by
+  // it, a noisy wall's off-surface voxels came out non-flat, each restarted the flat-step
+  // count, and urshapes grew across the wall into the next window. There a voxel is also flat
+  // where the points spread along the normal by less than sqrt(flat_noise_factor) x sigma,
+  // which does not depend on the extent. Below that noise level nothing changes.
+  const bool noise_dominates = flat_threshold > o.flat_variation;
+  const double noise_spread2 = o.flat_noise_factor * o.noise * o.noise;
+  auto flat_plane = [&](const Plane& p) {
+    return p.variation < flat_threshold || (noise_dominates && p.spread * p.spread < noise_spread2);
+  };
   // A sliver of free points beside owned geometry (a wall strip along a frame an earlier
   // symmetry or another instance claimed) fits a plane poorly although the surface is flat: a
   // voxel is also flat where all the points, owned or not, are.
   auto is_flat = [&](const Eigen::Vector3d& c, const Plane& comp) {
     const Plane small = fit_radius(c, 0, r_flat);
-    if ((small.hole ? comp.variation : small.variation) < flat_threshold) return true;
+    if (flat_plane(small.hole ? comp : small)) return true;
     const Plane every = fit_radius(c, 0, r_flat, true);
-    return !every.hole && every.variation < flat_threshold;
+    return !every.hole && flat_plane(every);
   };
 
   // kClaimed: no free geometry because an earlier symmetry owns it.

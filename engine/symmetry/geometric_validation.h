@@ -52,7 +52,10 @@ struct ValidationOptions {
   // Flatness is judged in a sphere of this many r_comp (smaller than r_comp, so the band of
   // "non-flat" voxels around an edge stays narrow); a plane with noise sigma shows a variation
   // of about 2 sigma^2 / r^2, so the threshold is at least `flat_noise_factor` times that.
-  // (0, 1].
+  // Where that term dominates (noise above about 0.3 eps_res), a voxel is also flat where its
+  // points spread along the fitted normal by less than sqrt(flat_noise_factor) x noise: a
+  // sphere holding only a small cap of a noisy wall (a voxel just off it) shows a large
+  // variation for the same noise. (0, 1].
   double flat_radius_comp = 0.5;
   double flat_noise_factor = 4.0;     // >= 0
   double noise = 0;                   // scan noise std. dev. (input units), from the estimate; >= 0

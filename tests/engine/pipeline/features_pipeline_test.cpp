@@ -10,6 +10,7 @@
 #include "engine/io/ply_writer.h"
 #include "engine/pipeline/features_output.h"
 #include "engine/io/read_scan.h"
+#include "tests/support/facade_scene.h"
 #include "tests/support/glyph_plate.h"
 #include "tests/support/synthetic_shapes.h"
 #include "tests/support/test_files.h"
@@ -104,6 +105,44 @@ TEST(FeaturesPipelineTest, FewBasesOnANoisyScanAreBlamedOnTheNoise) {
   EXPECT_EQ(w[0].find("noise"), std::string::npos) << w[0];
   r.bases.resize(kFewBases);
   EXPECT_TRUE(FeatureWarnings(r).empty());
+}
+
+// A facade at range noise 0.5 eps_res (6 mm; its estimate, the normal component, is about
+// 0.4 eps_res): with the thesis' settings its lines break into short pieces that form almost no
+// bases; the noisy-scan settings (FeaturesOptions::noisy) keep them together. A noise-free box
+// stays on the defaults.
+TEST(FeaturesPipelineTest, NoisyScansGetTheNoisyLineSettings) {
+  const testing::FacadeScene scene = testing::GenerateFacadeScene(
+      {.points = 400'000, .floors = 3, .windows_per_floor = 3, .trees = 0, .stations = 3, .noise = 0.006, .seed = 3});
+  auto run = [&](double above) {
+    ScanData in;
+    in.cloud = scene.cloud;
+    FeaturesOptions o;
+    o.noisy.above_noise_res = above;
+    auto r = RunFeatures(std::move(in), o);
+    EXPECT_TRUE(r.ok()) << r.status().ToString();
+    return r;
+  };
+  auto adapted = run(0.3);
+  auto thesis = run(1e9);
+  ASSERT_TRUE(adapted.ok() && thesis.ok());
+  std::printf("noise %.2f eps_res: noisy settings %zu samples, %zu clusters, %zu bases; defaults %zu, %zu, %zu\n",
+              adapted->sampling.noise / adapted->epsilon_res.value, adapted->lines.size(), adapted->graph.clusters.size(),
+              adapted->bases.size(), thesis->lines.size(), thesis->graph.clusters.size(), thesis->bases.size());
+  EXPECT_TRUE(adapted->noise_adapted);
+  EXPECT_FALSE(thesis->noise_adapted);
+  EXPECT_GT(adapted->sampling.noise, 0.3 * adapted->epsilon_res.value);
+  EXPECT_GT(adapted->lines.size(), 2 * thesis->lines.size());
+  EXPECT_GE(adapted->bases.size(), 4 * std::max<std::size_t>(thesis->bases.size(), 5));
+  auto box = RunFeatures(BoxScan(0), {});
+  ASSERT_TRUE(box.ok());
+  EXPECT_FALSE(box->noise_adapted);
+  FeaturesOptions bad;
+  bad.noisy.normal_flip_cos = 0.5;
+  EXPECT_EQ(bad.Validate().code(), StatusCode::kInvalidArgument);
+  bad = {};
+  bad.noisy.above_noise_res = 0;
+  EXPECT_EQ(bad.Validate().code(), StatusCode::kInvalidArgument);
 }
 
 TEST(FeaturesPipelineTest, MeshInputUsesExactLines) {

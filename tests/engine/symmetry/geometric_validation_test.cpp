@@ -265,6 +265,50 @@ TEST_F(ValidationFlatStepsTest, AWallStripBesideClaimedGeometryIsStillFlat) {
   EXPECT_LT(between, wall_labelled / 200);
 }
 
+// The same grid at noise 0.5 eps_res (6 mm). A voxel just in front of or behind the wall sees
+// only a small cap of it in its flatness sphere: judged by relative variation against the full
+// sphere's extent, that cap's noise made it non-flat, each such voxel restarted the flat-step
+// count, and the urshape crossed the wall into the next window (on the 3-station facade with the
+// noise-free scan's lines: recall 0.81 / 0.64 on seeds 1 / 2; 0.93 / 0.90 after). The spread
+// along the normal does not depend on the cap's size.
+TEST(ValidationNoisyWallTest, OffSurfaceVoxelsOfANoisyWallAreFlat) {
+  const testing::FacadeScene scene = testing::GenerateFacadeScene(
+      {.points = 400'000, .floors = 3, .windows_per_floor = 3, .second_type = false, .balcony_fraction = 0, .cornice = false,
+       .trees = 0, .stations = 3, .noise = 0.006, .seed = 3});
+  const KdTree tree{scene.cloud.positions};
+  std::vector<int> windows;
+  for (std::size_t e = 0; e < scene.elements.size(); ++e)
+    if (scene.elements[e].type == testing::FacadeElementType::kWindow) windows.push_back(static_cast<int>(e));
+  ASSERT_EQ(windows.size(), 9u);
+  std::vector<RigidTransform> transforms;
+  for (std::size_t i = 1; i < windows.size(); ++i)
+    transforms.push_back(RigidTransform::Translation(scene.elements[windows[i]].offset - scene.elements[windows[0]].offset));
+  const testing::FacadeElement& w0 = scene.elements[windows[0]];
+  const Eigen::Vector3d reference(0.5 * (w0.lo.x() + w0.hi.x()) - 0.64, -0.03, w0.hi.z() - 0.04);
+  ValidationOptions o;
+  o.noise = 0.006 * 0.8;  // the estimate sees the normal component of the range noise
+  o.fill_max_ratio = 0;   // growth alone
+  auto v = ValidateSymmetry(scene.cloud, tree, {}, reference, transforms, 0.012, o);
+  ASSERT_TRUE(v.ok()) << v.status().ToString();
+  std::size_t wall_labelled = 0, between = 0;
+  for (std::size_t p = 0; p < scene.cloud.size(); ++p) {
+    if (scene.label[p] >= 0 || v->point_instance[p] < 0) continue;
+    ++wall_labelled;
+    const Eigen::Vector3f& q = scene.cloud.positions[p];
+    double nearest_x = 1e30;
+    for (int w : windows) {
+      const auto& e = scene.elements[static_cast<std::size_t>(w)];
+      nearest_x = std::min(nearest_x, std::max({e.lo.x() - q.x(), 0.0, q.x() - e.hi.x()}));
+    }
+    between += nearest_x > 0.4 ? 1 : 0;
+  }
+  std::printf("%zu urshape voxels, %zu instances; %zu wall points labelled, %zu more than 0.4 m beside every window\n",
+              v->urshape_voxels, v->instances.size(), wall_labelled, between);
+  EXPECT_GT(v->urshape_voxels, 500u);
+  EXPECT_GE(v->instances.size(), 8u);
+  EXPECT_LT(between, wall_labelled / 200);
+}
+
 // The generator's true window transforms on a 3-station facade: which parts of the windows does
 // validation keep? Frames and reveals are where the plane fits mix surfaces, and where range and
 // occlusion sample each surface differently per instance. Thesis settings against ours.
