@@ -26,7 +26,14 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["epsilon_res_derivation"] = f.epsilon_res.derivation;
   p["epsilon_feat"] = f.epsilon_feat;
   p["noise_adapted_features"] = f.noise_adapted;
+  p["normal_smoothing"] = o.features.normal_smoothing;
+  p["normal_smoothing_neighbors"] = o.features.normal_smoothing_neighbors;
   p["noisy_features_above_noise_res"] = o.features.noisy.above_noise_res;
+  p["noisy_features_normal_smoothing"] = o.features.noisy.normal_smoothing;
+  p["noisy_features_smoothing_neighbors"] = o.features.noisy.smoothing_neighbors;
+  p["noisy_features_max_slippage_ratio"] = o.features.noisy.max_slippage_ratio;
+  p["noisy_features_straight_curvature"] = o.features.noisy.straight_curvature;
+  p["noisy_features_normal_flip_cos"] = o.features.noisy.normal_flip_cos;
   p["seed"] = o.features.seed;
   p["threads"] = o.features.threads;
   p["max_outer"] = o.symmetry.max_outer;

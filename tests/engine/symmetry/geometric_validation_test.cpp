@@ -149,20 +149,28 @@ TEST_F(ValidationTest, BadArguments) {
   EXPECT_EQ(ValidateSymmetry(plate_.cloud, *tree_, {1, 2}, Reference(), TrueTransforms(), 0.009, {}).status().code(), StatusCode::kInvalidArgument);
 }
 
-// A 3 x 3 grid of plain windows (3 stations, no trees) and the true maps from the first window
-// to the others.
+// A 3 x 3 grid of plain windows (3 stations, no trees) at range noise `noise`.
+testing::FacadeScene WindowGridScene(double noise) {
+  return testing::GenerateFacadeScene({.points = 400'000, .floors = 3, .windows_per_floor = 3, .second_type = false,
+                                       .balcony_fraction = 0, .cornice = false, .trees = 0, .stations = 3, .noise = noise,
+                                       .seed = 3});
+}
+
+// The scene's plain windows and the true maps from the first window to the others.
+void PlainWindows(const testing::FacadeScene& scene, std::vector<int>& windows, std::vector<RigidTransform>& transforms) {
+  for (std::size_t e = 0; e < scene.elements.size(); ++e)
+    if (scene.elements[e].type == testing::FacadeElementType::kWindow) windows.push_back(static_cast<int>(e));
+  for (std::size_t i = 1; i < windows.size(); ++i)
+    transforms.push_back(RigidTransform::Translation(scene.elements[windows[i]].offset - scene.elements[windows[0]].offset));
+}
+
 class WindowGrid : public ::testing::Test {
  protected:
   void SetUp() override {
-    for (std::size_t e = 0; e < scene.elements.size(); ++e)
-      if (scene.elements[e].type == testing::FacadeElementType::kWindow) windows.push_back(static_cast<int>(e));
+    PlainWindows(scene, windows, transforms);
     ASSERT_EQ(windows.size(), 9u);
-    for (std::size_t i = 1; i < windows.size(); ++i)
-      transforms.push_back(RigidTransform::Translation(scene.elements[windows[i]].offset - scene.elements[windows[0]].offset));
   }
-  const testing::FacadeScene scene = testing::GenerateFacadeScene(
-      {.points = 400'000, .floors = 3, .windows_per_floor = 3, .second_type = false, .balcony_fraction = 0, .cornice = false,
-       .trees = 0, .stations = 3, .noise = 0.002, .seed = 3});
+  const testing::FacadeScene scene = WindowGridScene(0.002);
   const KdTree tree{scene.cloud.positions};
   std::vector<int> windows;
   std::vector<RigidTransform> transforms;
@@ -272,17 +280,12 @@ TEST_F(ValidationFlatStepsTest, AWallStripBesideClaimedGeometryIsStillFlat) {
 // noise-free scan's lines: recall 0.81 / 0.64 on seeds 1 / 2; 0.93 / 0.90 after). The spread
 // along the normal does not depend on the cap's size.
 TEST(ValidationNoisyWallTest, OffSurfaceVoxelsOfANoisyWallAreFlat) {
-  const testing::FacadeScene scene = testing::GenerateFacadeScene(
-      {.points = 400'000, .floors = 3, .windows_per_floor = 3, .second_type = false, .balcony_fraction = 0, .cornice = false,
-       .trees = 0, .stations = 3, .noise = 0.006, .seed = 3});
+  const testing::FacadeScene scene = WindowGridScene(0.006);
   const KdTree tree{scene.cloud.positions};
   std::vector<int> windows;
-  for (std::size_t e = 0; e < scene.elements.size(); ++e)
-    if (scene.elements[e].type == testing::FacadeElementType::kWindow) windows.push_back(static_cast<int>(e));
-  ASSERT_EQ(windows.size(), 9u);
   std::vector<RigidTransform> transforms;
-  for (std::size_t i = 1; i < windows.size(); ++i)
-    transforms.push_back(RigidTransform::Translation(scene.elements[windows[i]].offset - scene.elements[windows[0]].offset));
+  PlainWindows(scene, windows, transforms);
+  ASSERT_EQ(windows.size(), 9u);
   const testing::FacadeElement& w0 = scene.elements[windows[0]];
   const Eigen::Vector3d reference(0.5 * (w0.lo.x() + w0.hi.x()) - 0.64, -0.03, w0.hi.z() - 0.04);
   ValidationOptions o;
