@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <map>
 #include <string>
 #include <vector>
@@ -67,6 +68,24 @@ void PrintRecall(const DetectResult& r, const std::vector<int>& truth, const cha
               background ? static_cast<double>(background_labelled) / background : 0.0);
 }
 
+constexpr const char* kFacadeTruth = "points of windows, doors and balconies; tests/support/facade_scene.h";
+
+// Detection on a generated scene (generated in `gen_s`): prints its stages and recall against
+// `truth`; on failure prints why and returns nothing.
+std::optional<DetectResult> RunScene(const std::string& name, PointCloud cloud, const std::vector<int>& truth,
+                                     const DetectOptions& o, double gen_s, const char* truth_note) {
+  ScanData in;
+  in.cloud = std::move(cloud);
+  auto r = RunDetect(std::move(in), o);
+  if (!r.ok()) {
+    std::fprintf(stderr, "%s: %s\n", name.c_str(), r.status().ToString().c_str());
+    return std::nullopt;
+  }
+  PrintRun(name.c_str(), *r, gen_s);
+  PrintRecall(*r, truth, truth_note);
+  return std::move(r).value();
+}
+
 }  // namespace
 
 int RunDetectBench(const std::vector<std::string>& args) {
@@ -109,17 +128,11 @@ int RunDetectBench(const std::vector<std::string>& args) {
     const auto t0 = std::chrono::steady_clock::now();
     const auto plate = testing::GenerateGlyphPlate({.noise = 0.0045, .seed = 5});
     const double gen = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    ScanData in;
-    in.cloud = plate.cloud;
     DetectOptions go = o;
     go.symmetry.inner.min_match_score = 8;
-    auto r = RunDetect(std::move(in), go);
-    if (!r.ok()) {
-      std::fprintf(stderr, "glyph plate: %s\n", r.status().ToString().c_str());
+    if (!RunScene("glyph plate (noise 0.5 eps_res)", plate.cloud, plate.label, go, gen,
+                  "glyph points; see tests/engine/symmetry/detect_symmetries_test.cpp"))
       return 1;
-    }
-    PrintRun("glyph plate (noise 0.5 eps_res)", *r, gen);
-    PrintRecall(*r, plate.label, "glyph points; see tests/engine/symmetry/detect_symmetries_test.cpp");
   }
   // The noise target on the facade too: 1M points, 3 stations, 7 mm range noise, i.e.
   // 0.5 eps_res of this facade (eps_res = 0.014, its density spacing).
@@ -127,15 +140,9 @@ int RunDetectBench(const std::vector<std::string>& args) {
     const auto t0 = std::chrono::steady_clock::now();
     testing::FacadeScene scene = testing::GenerateFacadeScene({.points = 1'000'000, .stations = 3, .noise = 0.007});
     const double gen = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    ScanData in;
-    in.cloud = std::move(scene.cloud);
-    auto r = RunDetect(std::move(in), o);
-    if (!r.ok()) {
-      std::fprintf(stderr, "noisy facade: %s\n", r.status().ToString().c_str());
+    if (!RunScene("facade 1000000 points, 3 station(s), noise 0.5 eps_res", std::move(scene.cloud), scene.label, o, gen,
+                  kFacadeTruth))
       return 1;
-    }
-    PrintRun("facade 1000000 points, 3 station(s), noise 0.5 eps_res", *r, gen);
-    PrintRecall(*r, scene.label, "points of windows, doors and balconies; tests/support/facade_scene.h");
   }
   std::vector<std::string> scenes = {"facade", "street"};
   if (auto sc = flags->Get("scenes")) {
@@ -173,16 +180,9 @@ int RunDetectBench(const std::vector<std::string>& args) {
         scene = testing::GenerateStreetScene({.points = n, .buildings = buildings, .stations = 2 * buildings});
         name = "city block " + std::to_string(n) + " points, " + std::to_string(buildings) + " buildings";
       }
-      ScanData in;
-      in.cloud = std::move(scene.cloud);
       const double gen = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      auto r = RunDetect(std::move(in), o);
-      if (!r.ok()) {
-        std::fprintf(stderr, "%s: %s\n", name.c_str(), r.status().ToString().c_str());
-        return 1;
-      }
-      PrintRun(name.c_str(), *r, gen);
-      PrintRecall(*r, scene.label, "points of windows, doors and balconies; tests/support/facade_scene.h");
+      auto r = RunScene(name, std::move(scene.cloud), scene.label, o, gen, kFacadeTruth);
+      if (!r) return 1;
       totals.push_back(Total(*r, 0));  // generation is not part of the measured pipeline
     }
     if (sizes.size() >= 2) {
