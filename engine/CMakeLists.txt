@@ -54,6 +54,7 @@ add_library(symscan_engine STATIC
   symmetry/candidate_loop.cpp
   symmetry/refine_symmetry.cpp
   symmetry/align_on_scan.cpp
+  symmetry/close_instance_gaps.cpp
   symmetry/complete_instances.cpp
   symmetry/lattice_search.cpp
   symmetry/mirror_search.cpp

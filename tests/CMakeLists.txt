@@ -60,6 +60,7 @@ symscan_test(symmetry_test
   engine/symmetry/mirror_search_test.cpp
   engine/symmetry/refine_symmetry_test.cpp
   engine/symmetry/align_on_scan_test.cpp
+  engine/symmetry/close_instance_gaps_test.cpp
   engine/symmetry/complete_instances_test.cpp
   engine/symmetry/detect_symmetries_test.cpp
 )

@@ -81,8 +81,12 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["completion_screen_voxels"] = o.symmetry.completion.screen_voxels;
   p["completion_screen_relax"] = o.symmetry.completion.screen_relax;
   p["completion_doubled_steps"] = o.symmetry.completion.doubled_steps;
+  p["gap_closing_reach_voxels"] = o.symmetry.gap_closing.reach_voxels;
+  p["gap_closing_max_offset_res"] = o.symmetry.gap_closing.max_offset_res;
+  p["gap_closing_max_normal_angle_deg"] = o.symmetry.gap_closing.max_normal_angle_deg;
   p["max_hole_fraction"] = o.symmetry.validation.max_hole_fraction;
   p["max_flat_steps"] = o.symmetry.validation.max_flat_steps;
+  p["max_flat_bridge"] = o.symmetry.validation.max_flat_bridge;
   p["flat_radius_comp"] = o.symmetry.validation.flat_radius_comp;
   p["fill_max_ratio"] = o.symmetry.validation.fill_max_ratio;
   p["noise"] = f.sampling.noise;
@@ -139,6 +143,7 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   t["symmetry_detection.validation"] = r.detection.validation_s;
   t["symmetry_detection.refinement"] = r.detection.refinement_s;
   t["symmetry_detection.completion"] = r.detection.completion_s;
+  t["symmetry_detection.gap_closing"] = r.detection.gap_closing_s;
   j["peak_memory_mb"] = r.peak_memory_mb;
   j["warnings"] = Json::ArrayOf(r.features.warnings);
   return j;

@@ -16,6 +16,7 @@ Status SymmetryDetectionOptions::Validate() const {
   SYMSCAN_RETURN_IF_ERROR(lattice.Validate());
   SYMSCAN_RETURN_IF_ERROR(mirror.Validate());
   SYMSCAN_RETURN_IF_ERROR(completion.Validate());
+  SYMSCAN_RETURN_IF_ERROR(gap_closing.Validate());
   if (max_outer < 1) return InvalidArgumentError("max_outer must be >= 1");
   if (min_points < 1) return InvalidArgumentError("min_points must be >= 1");
   if (max_failed_rounds < 1) return InvalidArgumentError("max_failed_rounds must be >= 1");
@@ -406,6 +407,18 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   {
     const std::vector<RigidTransform> maps = completion_maps();
     for (std::size_t id = 0; id < out.symmetries.size(); ++id) SYMSCAN_RETURN_IF_ERROR(complete(id, maps));
+  }
+  // The bands a voxel wide where instances stop short of their mirror image or a neighbour.
+  {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<GapClosingSymmetry> view;
+    for (auto& d : out.symmetries) view.push_back({&d.instances, &d.instance_points, &d.urshape_points});
+    SYMSCAN_ASSIGN_OR_RETURN(out.gap_closing, CloseInstanceGaps(cloud, tree, options.validation.voxel_size_res * features.epsilon_res,
+                                                                features.epsilon_res, options.gap_closing, view, out.point_symmetry,
+                                                                out.point_instance, progress));
+    out.gap_closing_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    spdlog::debug("detect: gap closing: {} of {} unclaimed points beside an instance joined it", out.gap_closing.added,
+                  out.gap_closing.candidates);
   }
   // Most important first (refinement can reorder scores found round by round).
   std::vector<int> order(out.symmetries.size());

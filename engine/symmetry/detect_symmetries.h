@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "engine/symmetry/candidate_loop.h"
+#include "engine/symmetry/close_instance_gaps.h"
 #include "engine/symmetry/lattice_search.h"
 #include "engine/symmetry/mirror_search.h"
 #include "engine/symmetry/complete_instances.h"
@@ -26,7 +27,8 @@ struct SymmetryDetectionOptions {
   RefinementOptions refinement = {};
   LatticeSearchOptions lattice = {};  // after the outer loop (engine/symmetry/lattice_search.h)
   MirrorSearchOptions mirror = {};    // after the lattice search (engine/symmetry/mirror_search.h)
-  CompletionOptions completion = {};  // last (engine/symmetry/complete_instances.h)
+  CompletionOptions completion = {};  // after the searches (engine/symmetry/complete_instances.h)
+  GapClosingOptions gap_closing = {};  // last (engine/symmetry/close_instance_gaps.h)
   int max_outer = 20;              // outer rounds; >= 1
   std::size_t min_points = 1000;   // thesis 4.5.1; a symmetry must cover this many points; >= 1
   // The outer loop stops after this many rounds in a row whose best candidate covers fewer
@@ -85,6 +87,8 @@ struct SymmetryDetection {
   // refinement (with its validation).
   double inner_loop_s = 0, validation_s = 0, refinement_s = 0;
   double completion_s = 0;  // CompleteInstances over all symmetries
+  double gap_closing_s = 0;  // CloseInstanceGaps
+  GapClosingStats gap_closing;
 };
 
 StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTree& tree, const LineFeatures& features,

@@ -22,6 +22,7 @@ Status ValidationOptions::Validate() const {
   if (!(max_hole_fraction >= 0 && max_hole_fraction < 1)) return InvalidArgumentError("ValidationOptions.max_hole_fraction must be in [0, 1)");
   if (min_points < 3) return InvalidArgumentError("ValidationOptions.min_points must be >= 3");
   if (max_voxels < 1) return InvalidArgumentError("ValidationOptions.max_voxels must be >= 1");
+  if (max_flat_bridge < 0) return InvalidArgumentError("ValidationOptions.max_flat_bridge must be >= 0");
   if (!(flat_variation > 0 && flat_variation < 1.0 / 3.0)) return InvalidArgumentError("ValidationOptions.flat_variation must be in (0, 1/3)");
   if (!(flat_radius_comp > 0 && flat_radius_comp <= 1)) return InvalidArgumentError("ValidationOptions.flat_radius_comp must be in (0, 1]");
   if (!(flat_noise_factor >= 0)) return InvalidArgumentError("ValidationOptions.flat_noise_factor must be >= 0");
@@ -355,9 +356,12 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
       ++out.mismatch_voxels;
       for (int i = 0; i < k; ++i) out.instance_blocks[i] += agree[i] ? 0 : 1;
     }
-    const int steps = flat ? flat_steps.Get(v) + 1 : 0;
-    if (flat && o.max_flat_steps >= 0 && steps > o.max_flat_steps) {
-      if (verdict == Verdict::kAccept) fill_seeds.push_back(v);
+    // A non-flat voxel restarts the count only next to non-flat urshape geometry, or across at
+    // most max_flat_bridge flat voxels (ValidationOptions::max_flat_bridge).
+    const int parent = flat_steps.Get(v);
+    const int steps = (flat || parent > o.max_flat_bridge) ? parent + 1 : 0;
+    if (steps > 0 && o.max_flat_steps >= 0 && steps > o.max_flat_steps) {
+      if (flat && verdict == Verdict::kAccept) fill_seeds.push_back(v);
       continue;
     }
     if (verdict != Verdict::kAccept) continue;

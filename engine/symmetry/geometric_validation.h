@@ -48,6 +48,14 @@ struct ValidationOptions {
   // do not claim unbounded featureless surroundings (a wall, the plate) and the score counts
   // geometry that carries evidence. Negative = unlimited (the thesis' behaviour).
   int max_flat_steps = 3;
+  // Beyond the thesis: non-flat geometry reached across a strip of flat voxels (the sill of the
+  // window above, beyond the wall between them) restarts the flat-step count only when the
+  // strip is at most this many voxels wide; beyond, it continues the count like a flat voxel.
+  // Otherwise an urshape hops from element to element over the wall between them wherever that
+  // wall is narrower than max_flat_steps plus two flatness radii: at a coarse resolution (a city
+  // block with eps_res = 3 cm) a window's urshape became its whole column. >= 0;
+  // >= max_flat_steps = unlimited (the behaviour before).
+  int max_flat_bridge = 0;
   double flat_variation = 0.01;       // lambda_min / sum(lambda) of the sphere's points; (0, 1/3)
   // Flatness is judged in a sphere of this many r_comp (smaller than r_comp, so the band of
   // "non-flat" voxels around an edge stays narrow); a plane with noise sigma shows a variation

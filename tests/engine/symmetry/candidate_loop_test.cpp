@@ -46,6 +46,10 @@ TEST(PruneBlockingInstancesTest, BlockingInstancesAreDroppedWhenTheRestGrowFurth
   bases[0].corner = Eigen::Vector3f(static_cast<float>(0.5 * (w0.lo.x() + w0.hi.x()) - 0.64), -0.03f, static_cast<float>(w0.hi.z() - 0.04));
   const LineFeatures features{samples, graph, bases, 0.0138, 6 * 0.0138, 20};
   ValidationOptions vo;
+  // Growth across flat gaps (ValidationOptions::max_flat_bridge) takes the plain windows' urshape
+  // down the wall to where the balcony windows' slabs differ; with the default the urshape stops
+  // at the sill, the balcony windows agree with it there and nothing blocks.
+  vo.max_flat_bridge = vo.max_flat_steps;
   auto index = BuildValidationIndex(scene.cloud, tree, vo, features.epsilon_res, 18);
   ASSERT_TRUE(index.ok());
   auto all = ValidateLineCandidate(**index, {}, features, lines, vo, {}, NullProgress());

@@ -147,6 +147,9 @@ TEST_F(ValidationTest, BadArguments) {
   o.max_outlier_fraction = 1.5;
   EXPECT_EQ(ValidateSymmetry(plate_.cloud, *tree_, {}, Reference(), TrueTransforms(), 0.009, o).status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(ValidateSymmetry(plate_.cloud, *tree_, {1, 2}, Reference(), TrueTransforms(), 0.009, {}).status().code(), StatusCode::kInvalidArgument);
+  o = {};
+  o.max_flat_bridge = -1;
+  EXPECT_EQ(ValidateSymmetry(plate_.cloud, *tree_, {}, Reference(), TrueTransforms(), 0.009, o).status().code(), StatusCode::kInvalidArgument);
 }
 
 // A 3 x 3 grid of plain windows (3 stations, no trees) at range noise `noise`.
@@ -271,6 +274,41 @@ TEST_F(ValidationFlatStepsTest, AWallStripBesideClaimedGeometryIsStillFlat) {
   // creep along the band's edge went (3,025 points before; a window's own flat margin, 3
   // diagonal voxel steps, reaches 0.31 m).
   EXPECT_LT(between, wall_labelled / 200);
+}
+
+// Flat gaps: at a coarse resolution (a 5-building city block at 1M points has eps_res = 3.2 cm)
+// the wall between a window and the one above it is only a few voxels wide. Under the maps to
+// the other windows of its floor, nothing stops the urshape's growth upwards: each instance's
+// column is its own. When the non-flat geometry beyond a strip of flat voxels (the next window's
+// sill) restarted the flat-step count, the urshape climbed the wall from window to window and
+// became the whole column (city block: recall 0.67, precision 0.72). A non-flat voxel reached
+// only across flat ones now continues the count (ValidationOptions::max_flat_bridge).
+TEST_F(ValidationFlatStepsTest, TheUrshapeDoesNotClimbTheWallToTheWindowAbove) {
+  const testing::FacadeElement& w0 = scene.elements[windows[0]];
+  std::vector<RigidTransform> same_floor;
+  for (std::size_t i = 1; i < windows.size(); ++i)
+    if (std::abs(scene.elements[windows[i]].offset.z() - w0.offset.z()) < 0.01) same_floor.push_back(transforms[i - 1]);
+  ASSERT_EQ(same_floor.size(), 2u);
+  const Eigen::Vector3d reference(0.5 * (w0.lo.x() + w0.hi.x()) - 0.64, -0.03, w0.hi.z() - 0.04);
+  auto above = [&](int bridge) {
+    ValidationOptions o;
+    o.noise = 0.002;
+    o.max_flat_bridge = bridge;
+    auto v = ValidateSymmetry(scene.cloud, tree, {}, reference, same_floor, 0.032, o);
+    EXPECT_TRUE(v.ok()) << v.status().ToString();
+    if (!v.ok()) return std::size_t{0};
+    std::size_t own = 0, other = 0;
+    for (std::uint32_t p : v->urshape_points) {
+      own += scene.label[p] == windows[0];
+      other += scene.label[p] >= 0 && scene.label[p] != windows[0];
+    }
+    std::printf("max_flat_bridge %d: %zu urshape voxels, %zu urshape points on its window, %zu on other windows\n", bridge,
+                v->urshape_voxels, own, other);
+    EXPECT_GT(own, 1000u);
+    return other;
+  };
+  EXPECT_GT(above(3), 1000u);  // the old rule: the window above is reached
+  EXPECT_EQ(above(0), 0u);
 }
 
 // The same grid at noise 0.5 eps_res (6 mm). A voxel just in front of or behind the wall sees
