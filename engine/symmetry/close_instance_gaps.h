@@ -32,7 +32,7 @@
 namespace symscan {
 
 struct GapClosingOptions {
-  double reach_voxels = 2.0;         // in validation voxels; 0 = off; [0, 4]
+  double reach_voxels = 3.0;         // in validation voxels; 0 = off; [0, 4]
   double max_offset_res = 2.0;       // > 0
   double max_normal_angle_deg = 25;  // (0, 90]
   Status Validate() const;
