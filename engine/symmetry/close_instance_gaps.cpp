@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <unordered_map>
 
 #include <tbb/parallel_for.h>
+
+#include "engine/spatial/kd_tree.h"
 
 namespace symscan {
 
@@ -16,7 +19,7 @@ Status GapClosingOptions::Validate() const {
   return Status::Ok();
 }
 
-StatusOr<GapClosingStats> CloseInstanceGaps(const PointCloud& cloud, const KdTree& tree, double voxel, double epsilon_res,
+StatusOr<GapClosingStats> CloseInstanceGaps(const PointCloud& cloud, double voxel, double epsilon_res,
                                             const GapClosingOptions& options, const std::vector<GapClosingSymmetry>& symmetries,
                                             std::vector<std::int32_t>& point_symmetry, std::vector<std::int32_t>& point_instance,
                                             Progress& progress) {
@@ -46,22 +49,40 @@ StatusOr<GapClosingStats> CloseInstanceGaps(const PointCloud& cloud, const KdTre
     if (!u.positions.empty()) u.tree = std::make_unique<KdTree>(u.positions);
     for (const auto& t : *symmetries[s].instances) u.inverse.push_back(t.Inverse());
   });
+  // The instances present per grid cell of side `reach`: a point's candidates are those in the
+  // 27 cells around it (within 2 reach; the pre-image test below decides).
+  const double cell = reach;
+  auto key_of = [&](const Eigen::Vector3f& q) {
+    const auto c = [&](float v) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / cell)) + (1 << 20)) & 0x1FFFFF; };
+    return (c(q.x()) << 42) | (c(q.y()) << 21) | c(q.z());
+  };
+  std::unordered_map<std::uint64_t, std::vector<std::pair<std::int32_t, std::int32_t>>> present;
+  for (std::size_t p = 0; p < cloud.size(); ++p) {
+    if (point_symmetry[p] < 0) continue;
+    auto& v = present[key_of(cloud.positions[p])];
+    const std::pair<std::int32_t, std::int32_t> key{point_symmetry[p], point_instance[p]};
+    if (std::find(v.begin(), v.end(), key) == v.end()) v.push_back(key);
+  }
   constexpr std::int32_t kNone = -1;
   std::vector<std::int32_t> join_symmetry(cloud.size(), kNone), join_instance(cloud.size(), kNone);
   std::vector<char> candidate(cloud.size(), 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cloud.size(), 4096), [&](const tbb::blocked_range<std::size_t>& range) {
     if (progress.was_interrupted()) return;
-    std::vector<Neighbor> nb, nearest;
+    std::vector<Neighbor> nearest;
     std::vector<std::pair<std::int32_t, std::int32_t>> seen;
     for (std::size_t p = range.begin(); p < range.end(); ++p) {
       if (point_symmetry[p] >= 0) continue;
-      tree.Radius(cloud.positions[p], reach, nb);
       seen.clear();
-      for (const auto& [j, d2] : nb) {
-        if (point_symmetry[j] < 0) continue;
-        const std::pair<std::int32_t, std::int32_t> key{point_symmetry[j], point_instance[j]};
-        if (std::find(seen.begin(), seen.end(), key) == seen.end()) seen.push_back(key);
-      }
+      const Eigen::Vector3f& x0 = cloud.positions[p];
+      for (int dx = -1; dx <= 1; ++dx)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dz = -1; dz <= 1; ++dz) {
+            const Eigen::Vector3f q = x0 + Eigen::Vector3f(dx, dy, dz) * static_cast<float>(cell);
+            const auto it = present.find(key_of(q));
+            if (it == present.end()) continue;
+            for (const auto& key : it->second)
+              if (std::find(seen.begin(), seen.end(), key) == seen.end()) seen.push_back(key);
+          }
       if (seen.empty()) continue;
       candidate[p] = 1;
       std::sort(seen.begin(), seen.end());

@@ -10,14 +10,14 @@
 // the element: on the 8M city block, points within 0.1 m of a window's axis were 0.29-0.41
 // unlabelled against 0.14 elsewhere.
 //
-// A point p still unclaimed with points of instance i of symmetry s within `reach_voxels`
-// validation voxels joins (s, i) when its pre-image T_i^-1(p) lies within reach of the
-// urshape's points, on the surface of the nearest of them (offset along that point's normal
-// within max_offset_res eps_res, normals within max_normal_angle_deg). Of several such
-// instances, the one whose urshape point is nearest to the pre-image wins (ties: the lower
-// symmetry, then instance). Decisions are made on the labels before the pass, so a band is
-// closed from its sides in one step without creeping further, and the result does not depend
-// on the thread count.
+// A point p still unclaimed with points of instance i of symmetry s nearby (in the grid cells
+// of side reach = `reach_voxels` validation voxels around it) joins (s, i) when its pre-image
+// T_i^-1(p) lies within reach of the urshape's points, on the surface of the nearest of them
+// (offset along that point's normal within max_offset_res eps_res, normals within
+// max_normal_angle_deg). Of several such instances, the one whose urshape point is nearest to
+// the pre-image wins (ties: the lower symmetry, then instance). Decisions are made on the
+// labels before the pass, so a band is closed from its sides in one step without creeping
+// further, and the result does not depend on the thread count.
 #pragma once
 
 #include <cstdint>
@@ -26,7 +26,6 @@
 #include "engine/core/point_cloud.h"
 #include "engine/core/progress.h"
 #include "engine/core/status.h"
-#include "engine/spatial/kd_tree.h"
 #include "engine/core/rigid_transform.h"
 
 namespace symscan {
@@ -53,7 +52,7 @@ struct GapClosingSymmetry {
 
 // Updates the symmetries' counts and urshape points and the per-point labels in place.
 // Needs the cloud's normals for the surface test; without them only the distances are judged.
-StatusOr<GapClosingStats> CloseInstanceGaps(const PointCloud& cloud, const KdTree& tree, double voxel, double epsilon_res,
+StatusOr<GapClosingStats> CloseInstanceGaps(const PointCloud& cloud, double voxel, double epsilon_res,
                                             const GapClosingOptions& options, const std::vector<GapClosingSymmetry>& symmetries,
                                             std::vector<std::int32_t>& point_symmetry, std::vector<std::int32_t>& point_instance,
                                             Progress& progress = NullProgress());

@@ -413,7 +413,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     const auto t0 = std::chrono::steady_clock::now();
     std::vector<GapClosingSymmetry> view;
     for (auto& d : out.symmetries) view.push_back({&d.instances, &d.instance_points, &d.urshape_points});
-    SYMSCAN_ASSIGN_OR_RETURN(out.gap_closing, CloseInstanceGaps(cloud, tree, options.validation.voxel_size_res * features.epsilon_res,
+    SYMSCAN_ASSIGN_OR_RETURN(out.gap_closing, CloseInstanceGaps(cloud, options.validation.voxel_size_res * features.epsilon_res,
                                                                 features.epsilon_res, options.gap_closing, view, out.point_symmetry,
                                                                 out.point_instance, progress));
     out.gap_closing_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

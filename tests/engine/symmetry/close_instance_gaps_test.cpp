@@ -65,7 +65,7 @@ TEST(CloseInstanceGapsTest, ClosesABandCutThroughEveryInstance) {
     if (!cut[p]) urshape.push_back(p);
   std::vector<RigidTransform> instances = v->instances;
   const std::vector<std::int32_t> before = instance;
-  auto stats = CloseInstanceGaps(cloud, *(*scan)->tree, voxel, epsilon_res, {}, {{&instances, &counts, &urshape}}, symmetry, instance);
+  auto stats = CloseInstanceGaps(cloud, voxel, epsilon_res, {}, {{&instances, &counts, &urshape}}, symmetry, instance);
   ASSERT_TRUE(stats.ok()) << stats.status().ToString();
   std::size_t restored = 0, same = 0, other_elements = 0;
   for (std::size_t p = 0; p < cloud.size(); ++p) {
@@ -104,20 +104,19 @@ TEST(CloseInstanceGapsTest, ClosesABandCutThroughEveryInstance) {
 TEST(CloseInstanceGapsTest, BadArguments) {
   PointCloud cloud;
   cloud.positions = {{0, 0, 0}, {1, 0, 0}};
-  const KdTree tree(cloud.positions);
   std::vector<std::int32_t> s(2, -1), i(2, -1);
   std::vector<RigidTransform> instances(2);
   std::vector<std::size_t> counts(2, 0);
   std::vector<std::uint32_t> urshape;
-  EXPECT_EQ(CloseInstanceGaps(cloud, tree, 0.1, 0.01, {.reach_voxels = -1}, {}, s, i).status().code(), StatusCode::kInvalidArgument);
-  EXPECT_EQ(CloseInstanceGaps(cloud, tree, 0, 0.01, {}, {}, s, i).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(CloseInstanceGaps(cloud, 0.1, 0.01, {.reach_voxels = -1}, {}, s, i).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(CloseInstanceGaps(cloud, 0, 0.01, {}, {}, s, i).status().code(), StatusCode::kInvalidArgument);
   std::vector<std::int32_t> short_labels(1, -1);
-  EXPECT_EQ(CloseInstanceGaps(cloud, tree, 0.1, 0.01, {}, {}, short_labels, i).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(CloseInstanceGaps(cloud, 0.1, 0.01, {}, {}, short_labels, i).status().code(), StatusCode::kInvalidArgument);
   std::vector<std::size_t> wrong_counts(3, 0);
-  EXPECT_EQ(CloseInstanceGaps(cloud, tree, 0.1, 0.01, {}, {{&instances, &wrong_counts, &urshape}}, s, i).status().code(),
+  EXPECT_EQ(CloseInstanceGaps(cloud, 0.1, 0.01, {}, {{&instances, &wrong_counts, &urshape}}, s, i).status().code(),
             StatusCode::kInvalidArgument);
   // Nothing labelled: nothing to close.
-  auto none = CloseInstanceGaps(cloud, tree, 0.1, 0.01, {}, {{&instances, &counts, &urshape}}, s, i);
+  auto none = CloseInstanceGaps(cloud, 0.1, 0.01, {}, {{&instances, &counts, &urshape}}, s, i);
   ASSERT_TRUE(none.ok());
   EXPECT_EQ(none->added, 0u);
 }
