@@ -61,6 +61,7 @@ add_library(symscan_engine STATIC
   symmetry/detect_symmetries.cpp
   reconstruction/symmetry_reconstruction.cpp
   pipeline/features_pipeline.cpp
+  pipeline/line_fragmentation_probe.cpp
   pipeline/detect_pipeline.cpp
   pipeline/detect_output.cpp
   pipeline/features_output.cpp

@@ -69,6 +69,7 @@ symscan_test(reconstruction_test
 )
 symscan_test(pipeline_test
   engine/pipeline/features_pipeline_test.cpp
+  engine/pipeline/line_fragmentation_probe_test.cpp
 )
 target_compile_definitions(pipeline_test PRIVATE SYMSCAN_CLI_PATH="$<TARGET_FILE:symscan>"
                                                  SYMSCAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -31,7 +31,7 @@ void Usage() {
                "  --quiet             no progress output\n"
                "  --log-level L       trace|debug|info|warn|error (default info)\n\n"
                "detect options (all of the above, plus):\n"
-               "  --max-outer N       outer-loop rounds (default 20); lattice search may add --lattice-rounds more\n"
+               "  --max-outer N       outer-loop rounds (default 200); lattice search may add --lattice-rounds more\n"
                "  --min-points N      a symmetry must cover N points (default 1000)\n"
                "  --trials N          inner RanSaC trials (default 100)\n"
                "  --candidates N      validated candidates per outer round (default 5)\n"

@@ -26,6 +26,7 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["epsilon_res_derivation"] = f.epsilon_res.derivation;
   p["epsilon_feat"] = f.epsilon_feat;
   p["noise_adapted_features"] = f.noise_adapted;
+  if (f.line_probe.probed_points > 0) p["line_probe"] = LineProbeJson(f);
   p["normal_smoothing"] = o.features.normal_smoothing;
   p["normal_smoothing_neighbors"] = o.features.normal_smoothing_neighbors;
   p["noisy_features_above_noise_res"] = o.features.noisy.above_noise_res;
@@ -34,6 +35,9 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["noisy_features_max_slippage_ratio"] = o.features.noisy.max_slippage_ratio;
   p["noisy_features_straight_curvature"] = o.features.noisy.straight_curvature;
   p["noisy_features_normal_flip_cos"] = o.features.noisy.normal_flip_cos;
+  p["noisy_features_probe_fraction"] = o.features.noisy.probe_fraction;
+  p["noisy_features_probe_block_feat"] = o.features.noisy.probe_block_feat;
+  p["noisy_features_probe_min_samples"] = o.features.noisy.probe_min_samples;
   p["seed"] = o.features.seed;
   p["threads"] = o.features.threads;
   p["max_outer"] = o.symmetry.max_outer;
@@ -70,6 +74,8 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["mirror_candidates"] = o.symmetry.mirror.candidates;
   p["mirror_mirrors_per_seed"] = o.symmetry.mirror.mirrors_per_seed;
   p["mirror_keep_disjoint"] = o.symmetry.mirror.keep_disjoint;
+  p["lattice_keep_disjoint"] = o.symmetry.lattice.keep_disjoint;
+  p["refinement_max_added_per_instance"] = o.symmetry.refinement.max_added_per_instance;
   p["mirror_merge_fraction"] = o.symmetry.mirror.merge_fraction;
   p["mirror_merge_min_contact"] = o.symmetry.mirror.merge_min_contact;
   p["mirror_min_support"] = o.symmetry.mirror.min_support;
@@ -116,6 +122,7 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
     js["refinement"]["added_by_bases"] = d.refinement.added_by_bases;
     js["refinement"]["added_by_prediction"] = d.refinement.added_by_prediction;
     js["refinement"]["added_by_lattice_steps"] = d.refinement.added_by_lattice;
+    js["refinement"]["not_validated"] = d.refinement.capped;
     js["added_by_completion"] = d.added_by_completion;
     js["merged_mirror_finds"] = d.merged_mirror_finds;
     syms.push_back(std::move(js));

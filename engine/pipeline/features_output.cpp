@@ -12,6 +12,15 @@ Json Vec(const Eigen::Vector3d& v) { return Json::ArrayOf(std::vector<double>{v.
 
 }  // namespace
 
+Json LineProbeJson(const FeaturesResult& r) {
+  Json probe = Json::MakeObject();
+  probe["probed_points"] = r.line_probe.probed_points;
+  probe["samples"] = r.line_probe.samples;
+  probe["clusters"] = r.line_probe.clusters;
+  probe["decided"] = r.line_probed;
+  return probe;
+}
+
 Json FeaturesStatsJson(const FeaturesResult& r, const FeaturesOutputInfo& info) {
   Json s = Json::MakeObject();
   s["format"] = "symscan.features_stats/1";
@@ -32,6 +41,7 @@ Json FeaturesStatsJson(const FeaturesResult& r, const FeaturesOutputInfo& info) 
   s["epsilon_feat"] = r.epsilon_feat;
   s["normals_estimated"] = r.normals_estimated;
   s["noise_adapted_features"] = r.noise_adapted;
+  if (r.line_probe.probed_points > 0) s["line_probe"] = LineProbeJson(r);
   s["line_samples"] = r.lines.size();
   s["line_clusters"] = r.graph.clusters.size();
   s["graph_edges"] = r.graph.edges.size();

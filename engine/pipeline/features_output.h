@@ -26,6 +26,10 @@ struct FeaturesOutputInfo {
 // stats.json as a Json value (also sent over the service).
 Json FeaturesStatsJson(const FeaturesResult& result, const FeaturesOutputInfo& info);
 
+// The line fragmentation probe's counts (FeaturesResult::line_probe), for stats.json and
+// result.json.
+Json LineProbeJson(const FeaturesResult& result);
+
 Status WriteFeaturesOutput(const std::string& dir, const FeaturesResult& result, const FeaturesOutputInfo& info);
 
 }  // namespace symscan

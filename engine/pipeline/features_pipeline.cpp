@@ -9,6 +9,7 @@
 #include <spdlog/spdlog.h>
 
 #include "engine/core/threading.h"
+#include "engine/pipeline/line_fragmentation_probe.h"
 #include "engine/pipeline/peak_memory.h"
 #include "engine/preprocess/estimate_normals.h"
 #include "engine/preprocess/mean_curvature.h"
@@ -38,6 +39,8 @@ Status FeaturesOptions::Validate() const {
   if (!(noisy.max_slippage_ratio > 0 && noisy.max_slippage_ratio <= 1)) return InvalidArgumentError("noisy.max_slippage_ratio must be in (0, 1]");
   if (!(noisy.straight_curvature >= 0)) return InvalidArgumentError("noisy.straight_curvature must be >= 0");
   if (!(noisy.normal_flip_cos >= -1 && noisy.normal_flip_cos <= 0)) return InvalidArgumentError("noisy.normal_flip_cos must be in [-1, 0]");
+  if (!(noisy.probe_fraction > 0 && noisy.probe_fraction <= 1)) return InvalidArgumentError("noisy.probe_fraction must be in (0, 1]");
+  if (!(noisy.probe_block_feat >= 5) || !std::isfinite(noisy.probe_block_feat)) return InvalidArgumentError("noisy.probe_block_feat must be >= 5");
   if (!(graph_distance_tolerance > 0 && graph_distance_tolerance <= 10)) return InvalidArgumentError("graph_distance_tolerance must be in (0, 10]");
   if (threads < 0 || threads > 1024) return InvalidArgumentError("threads must be in [0, 1024]");
   SYMSCAN_RETURN_IF_ERROR(sampling.Validate());
@@ -207,14 +210,17 @@ StatusOr<FeaturesResult> RunFeaturesCapped(ScanData input, const FeaturesOptions
       clock.End();
       return Status::Ok();
     };
-    auto graph_and_bases = [&](const std::string& suffix) -> Status {
-      clock.Begin("feature_graph" + suffix);
+    auto graph_options = [&] {
       FeatureGraphOptions go = options.graph;
       go.distance_tolerance = options.graph_distance_tolerance * r.epsilon_res.value;
       go.curvature_tolerance = 0.1 / r.epsilon_feat;
       go.straight_model_curvature = options.straight_model_curvature / r.epsilon_feat;
       go.max_cluster_gap = options.cluster_gap * r.epsilon_feat;
-      SYMSCAN_ASSIGN_OR_RETURN(r.graph, BuildFeatureGraph(r.lines, go, progress));
+      return go;
+    };
+    auto graph_and_bases = [&](const std::string& suffix) -> Status {
+      clock.Begin("feature_graph" + suffix);
+      SYMSCAN_ASSIGN_OR_RETURN(r.graph, BuildFeatureGraph(r.lines, graph_options(), progress));
       clock.End();
       clock.Begin("bases" + suffix);
       BaseOptions bo = options.bases;
@@ -235,12 +241,38 @@ StatusOr<FeaturesResult> RunFeaturesCapped(ScanData input, const FeaturesOptions
       SYMSCAN_RETURN_IF_ERROR(graph_and_bases(""));
     } else {
       // Thesis settings first; a noisy scan whose lines came out in pieces (fewer than 2 samples
-      // per cluster) is extracted again with FeaturesOptions::noisy.
-      SYMSCAN_RETURN_IF_ERROR(extract_lines(false));
-      SYMSCAN_RETURN_IF_ERROR(graph_and_bases(""));
+      // per cluster) is extracted again with FeaturesOptions::noisy. On a noisy scan a probe
+      // decides that first where it can (NoisyFeatureOptions::probe_fraction).
       const bool noisy = r.sampling.noise > options.noisy.above_noise_res * r.epsilon_res.value;
+      if (noisy && options.noisy.probe_fraction < 1) {
+        clock.Begin("line_probe");
+        LineProbeOptions po{.block_feat = options.noisy.probe_block_feat, .fraction = options.noisy.probe_fraction,
+                            .smoothing_sigma = options.normal_smoothing * r.epsilon_res.value,
+                            .smoothing_neighbors = options.normal_smoothing_neighbors, .lines = options.lines,
+                            .graph = graph_options(), .seed = options.seed};
+        po.lines.epsilon_feat = r.epsilon_feat;
+        po.lines.seed = options.seed;
+        SYMSCAN_ASSIGN_OR_RETURN(r.line_probe, ProbeLineFragmentation(r.cloud, po, progress));
+        clock.End();
+        r.line_probed = r.line_probe.samples >= options.noisy.probe_min_samples;
+        const bool pieces = r.line_probe.samples < 2 * r.line_probe.clusters;
+        spdlog::info("features: noise {:.3g} is {:.2f} eps_res; probe of {} points: {} line samples in {} clusters{}",
+                     r.sampling.noise, r.sampling.noise / r.epsilon_res.value, r.line_probe.probed_points,
+                     r.line_probe.samples, r.line_probe.clusters,
+                     !r.line_probed ? " (too few to decide: the default extraction decides)"
+                                    : (pieces ? ": the lines would come out in pieces, extracting them with the noisy-scan settings"
+                                              : ": the lines hold together"));
+        r.noise_adapted = r.line_probed && pieces;
+      }
+      if (r.noise_adapted) {
+        SYMSCAN_RETURN_IF_ERROR(extract_lines(true));
+        SYMSCAN_RETURN_IF_ERROR(graph_and_bases("_noisy"));
+      } else {
+        SYMSCAN_RETURN_IF_ERROR(extract_lines(false));
+        SYMSCAN_RETURN_IF_ERROR(graph_and_bases(""));
+      }
       const bool fragmented = r.lines.size() < 2 * r.graph.clusters.size();
-      if (noisy && fragmented) {
+      if (noisy && fragmented && !r.noise_adapted) {
         spdlog::info("features: noise {:.3g} is {:.2f} eps_res and the lines are in pieces ({} samples in {} clusters, {} bases): "
                      "extracting them again with the noisy-scan settings",
                      r.sampling.noise, r.sampling.noise / r.epsilon_res.value, r.lines.size(), r.graph.clusters.size(), r.bases.size());

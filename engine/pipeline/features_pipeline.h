@@ -19,6 +19,7 @@
 #include "engine/io/scan_data.h"
 #include "engine/matching/bases.h"
 #include "engine/matching/feature_graph.h"
+#include "engine/pipeline/line_fragmentation_probe.h"
 #include "engine/preprocess/estimate_sampling.h"
 #include "engine/preprocess/sample_mesh.h"
 
@@ -56,6 +57,14 @@ struct NoisyFeatureOptions {
   double max_slippage_ratio = 0.85;    // replaces lines.max_slippage_ratio; (0, 1]
   double straight_curvature = 0.45;    // replaces lines.straight_curvature; >= 0
   double normal_flip_cos = -0.7;       // replaces lines.normal_flip_cos; [-1, 0]
+  // Whether the default settings' lines would come out in pieces is first decided on a sample
+  // (engine/pipeline/line_fragmentation_probe.h): this share of cubic blocks probe_block_feat x
+  // eps_feat wide. When the probe finds at least probe_min_samples line samples, its verdict
+  // stands and a noisy scan's lines are extracted once, with these settings; otherwise the
+  // default extraction runs on the whole scan and decides. (0, 1]; 1 = no probe.
+  double probe_fraction = 0.2;
+  double probe_block_feat = 40;        // >= 5
+  std::size_t probe_min_samples = 30;
 };
 
 struct FeaturesOptions {
@@ -106,7 +115,9 @@ struct FeaturesResult {
   EpsilonResChoice epsilon_res;
   double epsilon_feat = 0;
   bool normals_estimated = false;
-  bool noise_adapted = false;         // lines extracted again with FeaturesOptions::noisy
+  bool noise_adapted = false;         // lines extracted with FeaturesOptions::noisy
+  LineProbeResult line_probe;         // the fragmentation probe on a noisy scan (if it ran)
+  bool line_probed = false;           // the probe found enough samples to decide
   std::vector<LineSample> lines;
   MlsLineResult line_stats;           // samples moved into `lines`
   MeshFeatureLineResult mesh_line_stats;

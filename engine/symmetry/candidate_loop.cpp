@@ -83,6 +83,19 @@ StatusOr<std::optional<SymmetryCandidate>> ValidateBestSeeded(const ValidationIn
   return best;
 }
 
+std::vector<SeededTransforms> DisjointRunnersUp(const ValidatedSymmetry& best, const std::vector<SeededResult>& runners_up,
+                                                const std::vector<SeededTransforms>& jobs) {
+  std::vector<SeededTransforms> out;
+  std::vector<char> taken(best.point_instance.size(), 0);
+  for (std::size_t p = 0; p < taken.size(); ++p) taken[p] = best.point_instance[p] >= 0 ? 1 : 0;
+  for (const SeededResult& r : runners_up) {
+    if (std::any_of(r.points.begin(), r.points.end(), [&](std::uint32_t p) { return taken[p] != 0; })) continue;
+    for (std::uint32_t p : r.points) taken[p] = 1;
+    out.push_back(jobs[r.job]);
+  }
+  return out;
+}
+
 StatusOr<SymmetryCandidate> ValidateLineCandidate(const ValidationIndex& index,
                                                   const std::vector<std::int32_t>& claimed, const LineFeatures& features,
                                                   const LineSymmetryCandidate& lines, const ValidationOptions& validation,

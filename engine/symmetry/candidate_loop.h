@@ -80,6 +80,12 @@ StatusOr<std::optional<SymmetryCandidate>> ValidateBestSeeded(const ValidationIn
                                                               Progress& progress,
                                                               std::vector<SeededResult>* runners_up = nullptr);
 
+// The jobs of `runners_up` (best first) whose points are disjoint from `best`'s and from those
+// of every job taken before them: the lattice and mirror searches validate these again on the
+// claims once `best` is kept (one search of many seeds finds the elements of several buildings).
+std::vector<SeededTransforms> DisjointRunnersUp(const ValidatedSymmetry& best, const std::vector<SeededResult>& runners_up,
+                                                const std::vector<SeededTransforms>& jobs);
+
 // Validates the line candidate: transforms landing on the same place are reduced to the best
 // scoring one, weak instances are pruned (one revalidation).
 StatusOr<SymmetryCandidate> ValidateLineCandidate(const ValidationIndex& index,

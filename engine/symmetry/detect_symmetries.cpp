@@ -252,9 +252,10 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   // symmetries found.
   for (int round = 0, lattice_failed = 0; round < options.lattice.rounds && !lattice.empty(); ++round) {
     const auto t0 = std::chrono::steady_clock::now();
+    std::vector<SeededTransforms> disjoint;
     SYMSCAN_ASSIGN_OR_RETURN(auto found, FindLatticeCandidate(*index, out.point_symmetry, features, top_steps(), options.validation,
                                                               options.lattice, options.seed * 7919ull + 104729ull + static_cast<std::uint64_t>(round),
-                                                              progress));
+                                                              progress, options.lattice.keep_disjoint ? &disjoint : nullptr));
     out.validation_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const std::size_t covered = found ? CoveredPoints(found->validated) : 0;
     spdlog::debug("detect: lattice search {}: {} instances covering {} points{}", round, found ? found->validated.instances.size() : 0,
@@ -265,12 +266,27 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
       continue;
     }
     lattice_failed = 0;
-    const int id = static_cast<int>(out.symmetries.size());
-    AddRelations(*found, id, centre, 2 * features.epsilon_feat, out.relations);
-    keep(*found, RefinementStats{}, id);
-    CollectLatticeSteps(found->validated, found->reference, options.validation.voxel_size_res * features.epsilon_res, lattice);
-    collect_relations(*found);
-    SYMSCAN_RETURN_IF_ERROR(complete_early(static_cast<std::size_t>(id)));
+    auto keep_lattice = [&](const SymmetryCandidate& c) -> Status {
+      const int id = static_cast<int>(out.symmetries.size());
+      AddRelations(c, id, centre, 2 * features.epsilon_feat, out.relations);
+      keep(c, RefinementStats{}, id);
+      CollectLatticeSteps(c.validated, c.reference, options.validation.voxel_size_res * features.epsilon_res, lattice);
+      collect_relations(c);
+      return complete_early(static_cast<std::size_t>(id));
+    };
+    SYMSCAN_RETURN_IF_ERROR(keep_lattice(*found));
+    // The other candidates on disjoint points, validated again on the claims now.
+    std::size_t extra = 0;
+    for (const SeededTransforms& job : disjoint) {
+      const auto t1 = std::chrono::steady_clock::now();
+      SYMSCAN_ASSIGN_OR_RETURN(auto c, ValidateLatticeJob(*index, out.point_symmetry, features, job, options.validation,
+                                                          options.lattice, progress));
+      out.validation_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+      if (!c || CoveredPoints(c->validated) < options.min_points) continue;
+      SYMSCAN_RETURN_IF_ERROR(keep_lattice(*c));
+      ++extra;
+    }
+    if (!disjoint.empty()) spdlog::debug("detect: lattice search {}: {} of {} disjoint runners-up kept", round, extra, disjoint.size());
   }
   // Mirror search (beyond the thesis): unique self-symmetric elements (a door) under the
   // verified reflections, on what is still unclaimed.

@@ -29,7 +29,11 @@ struct SymmetryDetectionOptions {
   MirrorSearchOptions mirror = {};    // after the lattice search (engine/symmetry/mirror_search.h)
   CompletionOptions completion = {};  // after the searches (engine/symmetry/complete_instances.h)
   GapClosingOptions gap_closing = {};  // last (engine/symmetry/close_instance_gaps.h)
-  int max_outer = 20;              // outer rounds; >= 1
+  // Outer rounds; >= 1. A safety cap: the loop ends on its own after max_failed_rounds
+  // rounds in a row find nothing covering min_points (the 1M-point scenes end after 9-14
+  // rounds). The thesis' scenes needed about 20; a 16-building city block needs about 120,
+  // and a cap of 20 left its recall at 0.89.
+  int max_outer = 200;
   std::size_t min_points = 1000;   // thesis 4.5.1; a symmetry must cover this many points; >= 1
   // The outer loop stops after this many rounds in a row whose best candidate covers fewer
   // than min_points (thesis 4.5: after the first; one unlucky RanSaC round then ended the

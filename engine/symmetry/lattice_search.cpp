@@ -12,6 +12,41 @@ namespace symscan {
 
 namespace {
 constexpr std::size_t kAlignmentSamples = 256;  // urshape points that align a lattice instance
+
+// k x step is a few cm off at large k: each instance is aligned on the scan (the urshape's
+// points, AlignOnScan) and the candidate validated again under the aligned transforms, kept
+// when it scores at least as well.
+Status AlignLatticeInstances(const ValidationIndex& index, const std::vector<std::int32_t>& claimed,
+                             const LineFeatures& features, const ValidationOptions& validation,
+                             const LatticeSearchOptions& options, SymmetryCandidate& best, Progress& progress) {
+  if (options.scan_alignment_iterations <= 0 || !index.cloud.has_normals()) return Status::Ok();
+  const double tolerance = validation.voxel_size_res * features.epsilon_res;
+  std::vector<std::uint32_t> urshape;
+  for (std::uint32_t p = 0; p < best.validated.point_instance.size(); ++p)
+    if (best.validated.point_instance[p] == 0) urshape.push_back(p);
+  const std::vector<ScanSample> samples = AlignmentSamples(index.cloud, urshape, tolerance, kAlignmentSamples);
+  const ScanAlignmentOptions so{.iterations = options.scan_alignment_iterations, .reach = tolerance,
+                                .max_normal_angle_deg = validation.max_normal_angle_deg};
+  const auto& instances = best.validated.instances;
+  std::vector<RigidTransform> aligned(instances.size() - 1);
+  std::vector<char> moved(aligned.size(), 0);
+  tbb::parallel_for(std::size_t{0}, aligned.size(), [&](std::size_t i) {
+    aligned[i] = instances[i + 1];
+    auto r = AlignOnScan(index.cloud, index.tree, samples, aligned[i], so);
+    if (!r.ok() || !*r) return;
+    if (((*r)->Apply(best.reference) - aligned[i].Apply(best.reference)).norm() > tolerance) return;
+    aligned[i] = **r;
+    moved[i] = 1;
+  });
+  if (std::count(moved.begin(), moved.end(), 1) == 0) return Status::Ok();
+  auto r = ValidateDroppingWeakInstances(index, claimed, best.reference, aligned, features.epsilon_res, validation,
+                                         options.min_instance_fraction, progress);
+  if (!r.ok() && r.status().code() == StatusCode::kCancelled) return r.status();
+  if (r.ok() && r->instances.size() >= 2 && r->urshape_voxels > 0 && r->score >= best.validated.score)
+    best.validated = std::move(r).value();
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status LatticeSearchOptions::Validate() const {
@@ -31,10 +66,12 @@ StatusOr<std::optional<SymmetryCandidate>> FindLatticeCandidate(const Validation
                                                                 const std::vector<RigidTransform>& steps,
                                                                 const ValidationOptions& validation,
                                                                 const LatticeSearchOptions& options, std::uint64_t seed,
-                                                                Progress& progress) {
+                                                                Progress& progress,
+                                                                std::vector<SeededTransforms>* disjoint) {
   SYMSCAN_RETURN_IF_ERROR(options.Validate());
   if (!claimed.empty() && claimed.size() != index.cloud.size())
     return InvalidArgumentError("FindLatticeCandidate: claimed must have one entry per point");
+  if (disjoint != nullptr) disjoint->clear();
   // Steps up to sign (k runs over both signs), most common first as given.
   std::vector<Eigen::Vector3d> dirs;
   const double tolerance = validation.voxel_size_res * features.epsilon_res;
@@ -77,39 +114,32 @@ StatusOr<std::optional<SymmetryCandidate>> FindLatticeCandidate(const Validation
       if (!job.transforms.empty()) jobs.push_back(std::move(job));
     }
   }
+  std::vector<SeededResult> runners_up;
   SYMSCAN_ASSIGN_OR_RETURN(std::optional<SymmetryCandidate> best,
                            ValidateBestSeeded(index, claimed, jobs, features.epsilon_res, validation, options.min_instance_fraction,
-                                              progress));
-  if (best && options.scan_alignment_iterations > 0 && index.cloud.has_normals()) {
-    // k x step is a few cm off at large k: each instance is aligned on the scan (the urshape's
-    // points, AlignOnScan) and the candidate validated again under the aligned transforms, kept
-    // when it scores at least as well.
-    std::vector<std::uint32_t> urshape;
-    for (std::uint32_t p = 0; p < best->validated.point_instance.size(); ++p)
-      if (best->validated.point_instance[p] == 0) urshape.push_back(p);
-    const std::vector<ScanSample> samples = AlignmentSamples(index.cloud, urshape, tolerance, kAlignmentSamples);
-    const ScanAlignmentOptions so{.iterations = options.scan_alignment_iterations, .reach = tolerance,
-                                  .max_normal_angle_deg = validation.max_normal_angle_deg};
-    const auto& instances = best->validated.instances;
-    std::vector<RigidTransform> aligned(instances.size() - 1);
-    std::vector<char> moved(aligned.size(), 0);
-    tbb::parallel_for(std::size_t{0}, aligned.size(), [&](std::size_t i) {
-      aligned[i] = instances[i + 1];
-      auto r = AlignOnScan(index.cloud, index.tree, samples, aligned[i], so);
-      if (!r.ok() || !*r) return;
-      if (((*r)->Apply(best->reference) - aligned[i].Apply(best->reference)).norm() > tolerance) return;
-      aligned[i] = **r;
-      moved[i] = 1;
-    });
-    if (std::count(moved.begin(), moved.end(), 1) > 0) {
-      auto r = ValidateDroppingWeakInstances(index, claimed, best->reference, aligned, features.epsilon_res, validation,
-                                             options.min_instance_fraction, progress);
-      if (!r.ok() && r.status().code() == StatusCode::kCancelled) return r.status();
-      if (r.ok() && r->instances.size() >= 2 && r->urshape_voxels > 0 && r->score >= best->validated.score)
-        best->validated = std::move(r).value();
-    }
-  }
+                                              progress, disjoint != nullptr ? &runners_up : nullptr));
+  if (!best) return best;
+  if (disjoint != nullptr) *disjoint = DisjointRunnersUp(best->validated, runners_up, jobs);
+  SYMSCAN_RETURN_IF_ERROR(AlignLatticeInstances(index, claimed, features, validation, options, *best, progress));
   return best;
+}
+
+StatusOr<std::optional<SymmetryCandidate>> ValidateLatticeJob(const ValidationIndex& index,
+                                                              const std::vector<std::int32_t>& claimed,
+                                                              const LineFeatures& features, const SeededTransforms& job,
+                                                              const ValidationOptions& validation,
+                                                              const LatticeSearchOptions& options, Progress& progress) {
+  SYMSCAN_RETURN_IF_ERROR(options.Validate());
+  if (job.transforms.empty()) return InvalidArgumentError("ValidateLatticeJob: the job has no transform");
+  SymmetryCandidate c;
+  c.lines.base0 = UINT32_MAX;  // no base
+  c.reference = job.reference;
+  SYMSCAN_ASSIGN_OR_RETURN(c.validated, ValidateDroppingWeakInstances(index, claimed, job.reference, job.transforms,
+                                                                      features.epsilon_res, validation,
+                                                                      options.min_instance_fraction, progress));
+  if (c.validated.instances.size() < 2 || c.validated.urshape_voxels == 0) return std::optional<SymmetryCandidate>{};
+  SYMSCAN_RETURN_IF_ERROR(AlignLatticeInstances(index, claimed, features, validation, options, c, progress));
+  return std::optional<SymmetryCandidate>{std::move(c)};
 }
 
 }  // namespace symscan

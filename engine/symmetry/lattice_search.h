@@ -33,18 +33,36 @@ struct LatticeSearchOptions {
   // The winner's instances are aligned on the scan (engine/symmetry/align_on_scan.h, this many
   // iterations) and validated again; 0 = off. >= 0.
   int scan_alignment_iterations = 8;
+  // DetectSymmetries also keeps, per search, the other candidates that validated on points
+  // disjoint from the best's and from each other's (FindLatticeCandidate's `disjoint`), each
+  // validated again on the claims then (ValidateLatticeJob) and kept if it still covers
+  // min_points.
+  bool keep_disjoint = true;
   Status Validate() const;
 };
 
 // The best (voxels x instances^2) validated candidate over `seeds` seeds x `steps`, or none.
 // `steps` are pure translations. Candidates are validated in parallel; the result does not
-// depend on the thread count.
+// depend on the thread count. With `disjoint`, also the other candidates that validated on
+// points disjoint from the best's and from each other's (DisjointRunnersUp): DetectSymmetries
+// validates each again with ValidateLatticeJob once the best is kept (a city block has one
+// element type per building that only the lattice search finds).
 StatusOr<std::optional<SymmetryCandidate>> FindLatticeCandidate(const ValidationIndex& index,
                                                                 const std::vector<std::int32_t>& claimed,
                                                                 const LineFeatures& features,
                                                                 const std::vector<RigidTransform>& steps,
                                                                 const ValidationOptions& validation,
                                                                 const LatticeSearchOptions& options, std::uint64_t seed,
-                                                                Progress& progress = NullProgress());
+                                                                Progress& progress = NullProgress(),
+                                                                std::vector<SeededTransforms>* disjoint = nullptr);
+
+// One lattice job validated on `claimed` (weak instances dropped), its instances then aligned on
+// the scan as FindLatticeCandidate's winner is; none when no second instance or urshape is left.
+StatusOr<std::optional<SymmetryCandidate>> ValidateLatticeJob(const ValidationIndex& index,
+                                                              const std::vector<std::int32_t>& claimed,
+                                                              const LineFeatures& features, const SeededTransforms& job,
+                                                              const ValidationOptions& validation,
+                                                              const LatticeSearchOptions& options,
+                                                              Progress& progress = NullProgress());
 
 }  // namespace symscan

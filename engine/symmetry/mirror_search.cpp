@@ -82,14 +82,7 @@ StatusOr<std::optional<SymmetryCandidate>> FindMirrorCandidate(const ValidationI
   SYMSCAN_ASSIGN_OR_RETURN(auto best, ValidateBestSeeded(index, claimed, jobs, features.epsilon_res, validation, 0.0, progress,
                                                          disjoint != nullptr ? &runners_up : nullptr));
   if (disjoint == nullptr || !best) return best;
-  disjoint->clear();
-  std::vector<char> taken(index.cloud.size(), 0);
-  for (std::size_t p = 0; p < taken.size(); ++p) taken[p] = best->validated.point_instance[p] >= 0 ? 1 : 0;
-  for (const SeededResult& r : runners_up) {
-    if (std::any_of(r.points.begin(), r.points.end(), [&](std::uint32_t p) { return taken[p] != 0; })) continue;
-    for (std::uint32_t p : r.points) taken[p] = 1;
-    disjoint->push_back(jobs[r.job]);
-  }
+  *disjoint = DisjointRunnersUp(best->validated, runners_up, jobs);
   return best;
 }
 

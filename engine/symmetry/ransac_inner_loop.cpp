@@ -4,11 +4,13 @@
 #include <atomic>
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <queue>
 #include <mutex>
 #include <random>
 
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include "engine/matching/base_matching.h"
 #include "engine/matching/iterative_closest_lines.h"
@@ -262,12 +264,23 @@ void MatchPositions(const MatchContext& ctx, const LineFeatures& f, const InnerL
   const double dup = o.duplicate_distance * f.epsilon_feat;
   const std::vector<LineSample> base_segments = ctx.BaseSegments(base0);
   const std::vector<LineSample> icl_base = ctx.IclBaseSegments(base0);
-  for (std::size_t k : positions) {
-    LineMatch m = ctx.Match(base0, candidates[k], icl_base);
-    if (m.score < o.min_match_score) continue;
-    if (MatchContext::Separation(base_segments, m.transform, RigidTransform()) < dup) continue;  // the trivial self-match
-    raw.emplace_back(k, std::move(m));
-  }
+  // The candidates are matched in parallel (a refinement or a trial's full match asks for
+  // hundreds from one thread) and kept in position order, for any schedule. Isolated: this
+  // runs inside a cache entry's call_once, and a thread waiting for its share must not pick up
+  // an outer task that asks for the same entry.
+  std::vector<std::optional<LineMatch>> found(positions.size());
+  tbb::this_task_arena::isolate([&] {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, positions.size(), 8), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t i = r.begin(); i != r.end(); ++i) {
+        LineMatch m = ctx.Match(base0, candidates[positions[i]], icl_base);
+        if (m.score < o.min_match_score) continue;
+        if (MatchContext::Separation(base_segments, m.transform, RigidTransform()) < dup) continue;  // the trivial self-match
+        found[i] = std::move(m);
+      }
+    });
+  });
+  for (std::size_t i = 0; i < positions.size(); ++i)
+    if (found[i]) raw.emplace_back(positions[i], std::move(*found[i]));
 }
 
 // Duplicate suppression in candidate order (thesis 4.3.3): a match within duplicate_distance of

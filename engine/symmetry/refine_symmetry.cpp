@@ -1,7 +1,10 @@
 #include "engine/symmetry/refine_symmetry.h"
 
+#include <algorithm>
 #include <map>
 #include <random>
+
+#include <tbb/parallel_for.h>
 
 namespace symscan {
 
@@ -50,6 +53,18 @@ std::vector<std::size_t> NearestInstances(const std::vector<RigidTransform>& ins
   return nearest;
 }
 
+std::vector<std::size_t> AdditionsToValidate(const std::vector<double>& scores, std::size_t instances,
+                                             std::size_t per_instance) {
+  std::vector<std::size_t> order(scores.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  const std::size_t cap = per_instance * std::max<std::size_t>(1, instances);
+  if (per_instance == 0 || scores.size() <= cap) return order;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return scores[a] > scores[b]; });
+  order.resize(cap);
+  std::sort(order.begin(), order.end());
+  return order;
+}
+
 bool KeepsExtension(const ValidatedSymmetry& current, const ValidatedSymmetry& extended) {
   return extended.score > current.score && CoveredPoints(extended) >= CoveredPoints(current);
 }
@@ -63,6 +78,8 @@ StatusOr<RefinementStats> RefineSymmetry(const ValidationIndex& index,
   SYMSCAN_RETURN_IF_ERROR(options.Validate());
   RefinementStats stats;
   std::vector<RigidTransform> transforms(symmetry.validated.instances.begin() + 1, symmetry.validated.instances.end());
+  const std::size_t known = transforms.size();
+  std::vector<double> added_score;  // line score of each transform added (transforms[known + i])
   const double same_place = validation.voxel_size_res * features.epsilon_res;
   const double near = 2.0 * features.epsilon_feat;
   auto is_new = [&](const RigidTransform& t) {
@@ -110,6 +127,7 @@ StatusOr<RefinementStats> RefineSymmetry(const ValidationIndex& index,
       if (InstanceAt(index.tree, symmetry.validated.point_instance, m.transform.Apply(features.bases[b].corner.cast<double>()), near) >= 0) continue;
       if (transforms.size() + 1 >= options.max_instances || !is_new(m.transform)) continue;
       transforms.push_back(m.transform);
+      added_score.push_back(m.score);
       ++stats.added_by_bases;
     }
     if (progress.was_interrupted()) return CancelledError("RefineSymmetry: cancelled");
@@ -119,7 +137,15 @@ StatusOr<RefinementStats> RefineSymmetry(const ValidationIndex& index,
   for (int round = 0; round < options.prediction_rounds; ++round) {
     std::vector<RigidTransform> all = {RigidTransform()};
     all.insert(all.end(), transforms.begin(), transforms.end());
-    std::vector<RigidTransform> found;
+    // Proposals in a fixed order, scored in parallel (thousands of growths on a city block),
+    // then kept in that order unless within a voxel of one kept before.
+    struct Proposal {
+      RigidTransform transform;
+      bool lattice = false;
+      bool ok = false;
+      double score = 0;
+    };
+    std::vector<Proposal> proposals;
     const std::vector<std::size_t> nearest = NearestInstances(all, symmetry.reference);
     for (std::size_t i = 0; i < all.size(); ++i) {
       // The nearest other instance defines the step.
@@ -127,35 +153,52 @@ StatusOr<RefinementStats> RefineSymmetry(const ValidationIndex& index,
       if (j_best == i) continue;
       const RigidTransform step = all[j_best] * all[i].Inverse();
       const RigidTransform predicted = step * all[j_best];
-      if (!is_new(predicted)) continue;
-      bool dup = false;
-      for (const auto& f : found) dup = dup || (f.Apply(symmetry.reference) - predicted.Apply(symmetry.reference)).norm() < same_place;
-      if (dup) continue;
-      if (matcher.Score(symmetry.lines.base0, predicted) < inner.min_match_score) continue;
-      found.push_back(predicted);
+      if (is_new(predicted)) proposals.push_back({predicted, false});
     }
-    const std::size_t by_neighbours = found.size();
-    for (const RigidTransform& step : lattice_steps) {
+    for (const RigidTransform& step : lattice_steps)
       for (const RigidTransform& t : all) {
         const RigidTransform predicted = step * t;
-        if (!is_new(predicted)) continue;
-        const Eigen::Vector3d at = predicted.Apply(symmetry.reference);
-        bool dup = false;
-        for (const auto& f : found) dup = dup || (f.Apply(symmetry.reference) - at).norm() < same_place;
-        if (dup || OnClaimed(index.tree, claimed, at, near)) continue;
-        if (matcher.Score(symmetry.lines.base0, predicted) < inner.min_match_score) continue;
-        found.push_back(predicted);
+        if (is_new(predicted)) proposals.push_back({predicted, true});
       }
+    tbb::parallel_for(std::size_t{0}, proposals.size(), [&](std::size_t p) {
+      Proposal& x = proposals[p];
+      if (x.lattice && OnClaimed(index.tree, claimed, x.transform.Apply(symmetry.reference), near)) return;
+      x.score = matcher.Score(symmetry.lines.base0, x.transform);
+      x.ok = x.score >= inner.min_match_score;
+    });
+    std::vector<RigidTransform> found;
+    std::vector<double> found_score;
+    std::size_t by_neighbours = 0;
+    for (const Proposal& x : proposals) {
+      if (!x.ok) continue;
+      const Eigen::Vector3d at = x.transform.Apply(symmetry.reference);
+      bool dup = false;
+      for (const auto& f : found) dup = dup || (f.Apply(symmetry.reference) - at).norm() < same_place;
+      if (dup) continue;
+      found.push_back(x.transform);
+      found_score.push_back(x.score);
+      by_neighbours += x.lattice ? 0 : 1;
     }
     if (found.empty()) break;
     for (std::size_t f = 0; f < found.size(); ++f) {
       if (transforms.size() + 1 >= options.max_instances) break;
       transforms.push_back(found[f]);
+      added_score.push_back(found_score[f]);
       ++(f < by_neighbours ? stats.added_by_prediction : stats.added_by_lattice);
     }
     if (progress.was_interrupted()) return CancelledError("RefineSymmetry: cancelled");
   }
   if (stats.added_by_bases + stats.added_by_prediction + stats.added_by_lattice == 0) return stats;
+  // The validation below costs a plane fit per instance and voxel: of thousands of additions on
+  // a city block (where other designs' windows match some of the urshape's lines), the best
+  // scoring max_added_per_instance per instance known are validated, ties in order found.
+  const std::vector<std::size_t> validated = AdditionsToValidate(added_score, known + 1, options.max_added_per_instance);
+  if (validated.size() < added_score.size()) {
+    std::vector<RigidTransform> kept(transforms.begin(), transforms.begin() + static_cast<std::ptrdiff_t>(known));
+    for (std::size_t i : validated) kept.push_back(transforms[known + i]);
+    stats.capped = added_score.size() - validated.size();
+    transforms = std::move(kept);
+  }
   SYMSCAN_ASSIGN_OR_RETURN(auto revalidated, ValidateDroppingWeakInstances(index, claimed, symmetry.reference, transforms,
                                                                            features.epsilon_res, validation,
                                                                            options.min_instance_fraction, progress));

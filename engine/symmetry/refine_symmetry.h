@@ -22,6 +22,10 @@ struct RefinementOptions {
   // After revalidation, instances claiming fewer than this fraction of the urshape's points are
   // dropped and the rest validated once more (as in the candidate loop). [0, 1)
   double min_instance_fraction = 0.25;
+  // Beyond the thesis: at most this many added transforms per instance already known (the
+  // urshape's included) are validated, the best line scores first; 0 = all. On the 8M-point
+  // city block a round added up to 1,981 to a symmetry of 19 that ended with 30.
+  std::size_t max_added_per_instance = 4;
   Status Validate() const;
 };
 
@@ -29,12 +33,19 @@ struct RefinementStats {
   std::size_t added_by_bases = 0;
   std::size_t added_by_prediction = 0;
   std::size_t added_by_lattice = 0;
+  std::size_t capped = 0;  // additions not validated (RefinementOptions::max_added_per_instance)
 };
 
 // For each instance, the index of the instance nearest to it (by where each maps `reference`),
 // or the instance itself when there is no other. The step from instance i to its neighbour is
 // instances[neighbour[i]] * instances[i].Inverse().
 std::vector<std::size_t> NearestInstances(const std::vector<RigidTransform>& instances, const Eigen::Vector3d& reference);
+
+// Of the transforms refinement added (their line scores), the ones validated: all, or with
+// per_instance > 0 at most per_instance x `instances` (the instances known before), the best
+// scores first and ties in order; indices ascending.
+std::vector<std::size_t> AdditionsToValidate(const std::vector<double>& scores, std::size_t instances,
+                                             std::size_t per_instance);
 
 // Whether refinement replaces `current` by `extended` (the symmetry validated again with the
 // instances refinement added): the thesis' score (voxels x instances^2) must rise and, beyond

@@ -3,12 +3,15 @@
 // real scans given as files. Prints seconds per stage, peak memory, recall/precision where
 // ground truth exists, and the scaling exponent between the two largest sizes per scene.
 #include <chrono>
+#include <filesystem>
 #include <cmath>
 #include <cstdio>
 #include <optional>
 #include <map>
 #include <string>
 #include <vector>
+
+#include <unistd.h>
 
 #include "client/cli/flags.h"
 #include "engine/io/ply_writer.h"
@@ -31,7 +34,7 @@ double Total(const DetectResult& r, double extra) {
 void PrintRun(const char* name, const DetectResult& r, double read_s) {
   std::printf("== %s: %zu points, eps_res %.4g, %zu lines, %zu bases\n", name, r.features.cloud.size(),
               r.features.epsilon_res.value, r.features.lines.size(), r.features.bases.size());
-  if (read_s > 0) std::printf("    %-20s %8.3f s\n", "read/generate", read_s);
+  if (read_s > 0) std::printf("    %-20s %8.3f s\n", "read", read_s);
   for (const auto& s : r.features.timings) std::printf("    %-20s %8.3f s\n", s.stage.c_str(), s.seconds);
   for (const auto& s : r.timings) std::printf("    %-20s %8.3f s\n", s.stage.c_str(), s.seconds);
   std::printf("      (inner loops %.3f s, validation %.3f s, refinement %.3f s, completion %.3f s)\n", r.detection.inner_loop_s,
@@ -70,18 +73,36 @@ void PrintRecall(const DetectResult& r, const std::vector<int>& truth, const cha
 
 constexpr const char* kFacadeTruth = "points of windows, doors and balconies; tests/support/facade_scene.h";
 
-// Detection on a generated scene (generated in `gen_s`): prints its stages and recall against
-// `truth`; on failure prints why and returns nothing.
+// Detection on a generated scene (generated in `gen_s`, not counted), as a user runs it: the
+// scene is written to a binary PLY in the temp directory and freed, then read back (counted)
+// and detected. Prints its stages and recall against `truth`; on failure prints why and
+// returns nothing. (Run on the in-memory scene instead, the 8M-point city block's detection
+// measured 1.5x slower than `symscan detect` on the same file: the generator's heap.)
 std::optional<DetectResult> RunScene(const std::string& name, PointCloud cloud, const std::vector<int>& truth,
                                      const DetectOptions& o, double gen_s, const char* truth_note) {
-  ScanData in;
-  in.cloud = std::move(cloud);
-  auto r = RunDetect(std::move(in), o);
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("symscan-bench-" + std::to_string(::getpid()) + ".ply")).string();
+  if (Status st = WritePly(path, cloud); !st.ok()) {
+    std::fprintf(stderr, "%s: %s\n", name.c_str(), st.ToString().c_str());
+    return std::nullopt;
+  }
+  cloud = PointCloud();  // free the generated copy before the run
+  const auto t0 = std::chrono::steady_clock::now();
+  auto in = ReadScan(path);
+  const double read_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::error_code ec;
+  std::filesystem::remove(path, ec);
+  if (!in.ok()) {
+    std::fprintf(stderr, "%s: %s\n", name.c_str(), in.status().ToString().c_str());
+    return std::nullopt;
+  }
+  auto r = RunDetect(std::move(in).value(), o);
   if (!r.ok()) {
     std::fprintf(stderr, "%s: %s\n", name.c_str(), r.status().ToString().c_str());
     return std::nullopt;
   }
-  PrintRun(name.c_str(), *r, gen_s);
+  std::printf("    (generated in %.3f s, not counted)\n", gen_s);
+  PrintRun(name.c_str(), *r, read_s);
   PrintRecall(*r, truth, truth_note);
   return std::move(r).value();
 }

@@ -3,6 +3,7 @@
 #include "engine/symmetry/lattice_search.h"
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 
 #include <gtest/gtest.h>
@@ -122,6 +123,85 @@ TEST(LatticeSearchTest, InstancesOfAnOffStepAreAlignedOnTheScan) {
     }
   }
   EXPECT_FALSE(LatticeSearchOptions{.scan_alignment_iterations = -1}.Validate().ok());
+}
+
+// Two rows of windows left unclaimed, one seed on each: the search keeps the better row and
+// returns the other as a disjoint runner-up, which validates again once the first is claimed.
+TEST(LatticeSearchTest, ADisjointRunnerUpIsTheOtherRow) {
+  const testing::FacadeOptions fo{.points = 1'000'000, .stations = 3, .seed = 2};
+  const testing::FacadeScene scene = testing::GenerateFacadeScene(fo);
+  const KdTree tree(scene.cloud.positions);
+  std::vector<char> in_row(scene.elements.size(), 0);  // 1 = ground windows, 2 = third-floor windows
+  const testing::FacadeElement *ground = nullptr, *third = nullptr;
+  for (std::size_t e = 0; e < scene.elements.size(); ++e) {
+    const testing::FacadeElement& el = scene.elements[e];
+    if (el.type == testing::FacadeElementType::kGroundWindow) {
+      in_row[e] = 1;
+      if (!ground) ground = &el;
+    } else if (el.type == testing::FacadeElementType::kWindow && el.lo.z() > 2 * fo.floor_height &&
+               el.lo.z() < 3 * fo.floor_height) {
+      in_row[e] = 2;
+      if (!third) third = &el;
+    }
+  }
+  ASSERT_TRUE(ground && third);
+  // Everything but the two rows' windows is owned by an earlier symmetry.
+  std::vector<std::int32_t> claimed(scene.cloud.size(), 0);
+  for (std::size_t p = 0; p < claimed.size(); ++p)
+    if (scene.label[p] >= 0 && in_row[static_cast<std::size_t>(scene.label[p])]) claimed[p] = -1;
+  // One feature-line sample per row: the scan point of its first window nearest the top-left
+  // corner.
+  std::vector<LineSample> samples(2);
+  for (int i = 0; i < 2; ++i) {
+    const testing::FacadeElement& el = i == 0 ? *ground : *third;
+    const auto e = static_cast<std::int32_t>(&el - scene.elements.data());
+    double best = 1e30;
+    for (std::size_t p = 0; p < scene.cloud.size(); ++p) {
+      if (scene.label[p] != e) continue;
+      const Eigen::Vector3f& x = scene.cloud.positions[p];
+      const double d = (x.x() - el.lo.x()) + (el.hi.z() - x.z());
+      if (d < best) best = d, samples[i].position = x;
+    }
+  }
+  FeatureGraph graph;
+  std::vector<Base> bases;
+  const double epsilon_res = 0.0138;
+  const LineFeatures features{samples, graph, bases, epsilon_res, 6 * epsilon_res, 20};
+  ValidationOptions vo;
+  auto index = BuildValidationIndex(scene.cloud, tree, vo, epsilon_res, 18);
+  ASSERT_TRUE(index.ok());
+  const std::vector<RigidTransform> steps = {RigidTransform::Translation({fo.bay_width, 0, 0})};
+  const LatticeSearchOptions lo{.scan_alignment_iterations = 0};
+  std::vector<SeededTransforms> disjoint;
+  auto found = FindLatticeCandidate(**index, claimed, features, steps, vo, lo, 7, NullProgress(), &disjoint);
+  ASSERT_TRUE(found.ok()) << found.status().ToString();
+  ASSERT_TRUE(found->has_value());
+  ASSERT_EQ(disjoint.size(), 1u);
+  // The row each result lies on: the majority of its points' elements.
+  auto rows = [&](const ValidatedSymmetry& v) {
+    std::size_t n[3] = {0, 0, 0};
+    for (std::size_t p = 0; p < scene.cloud.size(); ++p)
+      if (v.point_instance[p] >= 0) ++n[scene.label[p] >= 0 ? in_row[static_cast<std::size_t>(scene.label[p])] : 0];
+    return std::array<std::size_t, 3>{n[0], n[1], n[2]};
+  };
+  const auto best_rows = rows((*found)->validated);
+  const int best_row = best_rows[1] > best_rows[2] ? 1 : 2;
+  for (std::size_t p = 0; p < claimed.size(); ++p)
+    if ((*found)->validated.point_instance[p] >= 0) claimed[p] = 1;
+  auto other = ValidateLatticeJob(**index, claimed, features, disjoint[0], vo, lo);
+  ASSERT_TRUE(other.ok()) << other.status().ToString();
+  ASSERT_TRUE(other->has_value());
+  const auto other_rows = rows((*other)->validated);
+  const int row = 3 - best_row;
+  std::size_t row_points = 0;
+  for (std::size_t p = 0; p < scene.cloud.size(); ++p)
+    row_points += scene.label[p] >= 0 && in_row[static_cast<std::size_t>(scene.label[p])] == row;
+  std::printf("lattice search: best on row %d (%zu points), the disjoint runner-up on row %d: %zu of its %zu points, %zu elsewhere\n",
+              best_row, best_rows[best_row], row, other_rows[row], row_points, other_rows[0] + other_rows[best_row]);
+  EXPECT_GE(static_cast<double>(other_rows[row]), 0.6 * static_cast<double>(row_points));
+  EXPECT_EQ(other_rows[best_row], 0u);
+  EXPECT_EQ(ValidateLatticeJob(**index, claimed, features, SeededTransforms{}, vo, lo).status().code(),
+            StatusCode::kInvalidArgument);
 }
 
 TEST(LatticeSearchTest, BadOptionsAndNoStepsAreClear) {

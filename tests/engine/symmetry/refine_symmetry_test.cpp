@@ -26,6 +26,17 @@ TEST(RefineSymmetryTest, AnExtensionMustRaiseTheScoreAndTheCoverage) {
   EXPECT_FALSE(KeepsExtension(windows, windows));  // nothing gained
 }
 
+TEST(RefineSymmetryTest, OnlyTheBestScoringAdditionsAreValidated) {
+  const std::vector<double> scores = {12, 40, 11, 40, 25, 10, 39};
+  // 2 instances known, 2 each: the 4 best (40, 40, 39, 25), in the order they were added.
+  EXPECT_EQ(AdditionsToValidate(scores, 2, 2), (std::vector<std::size_t>{1, 3, 4, 6}));
+  // A tie at the cut goes to the earlier one.
+  EXPECT_EQ(AdditionsToValidate(scores, 1, 1), (std::vector<std::size_t>{1}));
+  EXPECT_EQ(AdditionsToValidate(scores, 2, 0).size(), scores.size());   // 0 = all
+  EXPECT_EQ(AdditionsToValidate(scores, 4, 2).size(), scores.size());   // under the cap
+  EXPECT_TRUE(AdditionsToValidate({}, 3, 4).empty());
+}
+
 TEST(RefineSymmetryTest, NearestInstancesByWhereTheyMapTheReference) {
   const std::vector<RigidTransform> t = {RigidTransform(), RigidTransform::Translation({1, 0, 0}),
                                          RigidTransform::Translation({5, 0, 0})};
