@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdio>
+#include <memory>
 
 #include <gtest/gtest.h>
 
@@ -13,6 +14,23 @@
 
 namespace symscan {
 namespace {
+
+constexpr double kEpsilonRes = 0.0138;  // the pipeline's estimate on these facades
+
+// Line features made of the given samples alone (no graph, no bases) and the validation index
+// over the scan, as the lattice search gets them.
+struct LatticeInputs {
+  LatticeInputs(std::vector<LineSample> s, const PointCloud& cloud, const KdTree& tree)
+      : samples(std::move(s)), features{samples, graph, bases, kEpsilonRes, 6 * kEpsilonRes, 20} {
+    if (auto r = BuildValidationIndex(cloud, tree, validation, kEpsilonRes, 18); r.ok()) index = std::move(r).value();
+  }
+  std::vector<LineSample> samples;
+  FeatureGraph graph;
+  std::vector<Base> bases;
+  const LineFeatures features;
+  const ValidationOptions validation;
+  std::unique_ptr<ValidationIndex> index;
+};
 
 TEST(LatticeSearchTest, GroundFloorWindowsFollowTheBayStep) {
   const testing::FacadeOptions fo{.points = 1'000'000, .stations = 3, .seed = 2};
@@ -31,16 +49,11 @@ TEST(LatticeSearchTest, GroundFloorWindowsFollowTheBayStep) {
   const testing::FacadeElement& g0 = scene.elements[ground[0]];
   std::vector<LineSample> samples(1);
   samples[0].position = Eigen::Vector3f(static_cast<float>(g0.lo.x() + 0.05), 0.0f, static_cast<float>(g0.hi.z() - 0.05));
-  FeatureGraph graph;
-  std::vector<Base> bases;
-  const double epsilon_res = 0.0138;  // the pipeline's estimate on this scene
-  const LineFeatures features{samples, graph, bases, epsilon_res, 6 * epsilon_res, 20};
-  ValidationOptions vo;
-  auto index = BuildValidationIndex(scene.cloud, tree, vo, epsilon_res, 18);
-  ASSERT_TRUE(index.ok());
+  const LatticeInputs in(std::move(samples), scene.cloud, tree);
+  ASSERT_NE(in.index, nullptr);
   const std::vector<RigidTransform> steps = {RigidTransform::Translation({fo.bay_width, 0, 0}),
                                              RigidTransform::Translation({-fo.bay_width, 0, 0})};
-  auto found = FindLatticeCandidate(**index, claimed, features, steps, vo, {}, 7);
+  auto found = FindLatticeCandidate(*in.index, claimed, in.features, steps, in.validation, {}, 7);
   ASSERT_TRUE(found.ok()) << found.status().ToString();
   ASSERT_TRUE(found->has_value());
   const ValidatedSymmetry& v = (*found)->validated;
@@ -92,16 +105,12 @@ TEST(LatticeSearchTest, InstancesOfAnOffStepAreAlignedOnTheScan) {
   ASSERT_NE(g0, nullptr);
   std::vector<LineSample> samples(1);
   samples[0].position = Eigen::Vector3f(static_cast<float>(g0->lo.x() + 0.05), 0.0f, static_cast<float>(g0->hi.z() - 0.05));
-  FeatureGraph graph;
-  std::vector<Base> bases;
-  const double epsilon_res = 0.0138;
-  const LineFeatures features{samples, graph, bases, epsilon_res, 6 * epsilon_res, 20};
-  ValidationOptions vo;
-  auto index = BuildValidationIndex(scene.cloud, tree, vo, epsilon_res, 18);
-  ASSERT_TRUE(index.ok());
+  const LatticeInputs in(std::move(samples), scene.cloud, tree);
+  ASSERT_NE(in.index, nullptr);
   const std::vector<RigidTransform> steps = {RigidTransform::Translation({fo.bay_width + 0.01, 0, 0})};
   for (int iterations : {8, 0}) {
-    auto found = FindLatticeCandidate(**index, claimed, features, steps, vo, {.scan_alignment_iterations = iterations}, 7);
+    auto found = FindLatticeCandidate(*in.index, claimed, in.features, steps, in.validation,
+                                      {.scan_alignment_iterations = iterations}, 7);
     ASSERT_TRUE(found.ok()) << found.status().ToString();
     ASSERT_TRUE(found->has_value());
     const auto& instances = (*found)->validated.instances;
@@ -163,17 +172,12 @@ TEST(LatticeSearchTest, ADisjointRunnerUpIsTheOtherRow) {
       if (d < best) best = d, samples[i].position = x;
     }
   }
-  FeatureGraph graph;
-  std::vector<Base> bases;
-  const double epsilon_res = 0.0138;
-  const LineFeatures features{samples, graph, bases, epsilon_res, 6 * epsilon_res, 20};
-  ValidationOptions vo;
-  auto index = BuildValidationIndex(scene.cloud, tree, vo, epsilon_res, 18);
-  ASSERT_TRUE(index.ok());
+  const LatticeInputs in(std::move(samples), scene.cloud, tree);
+  ASSERT_NE(in.index, nullptr);
   const std::vector<RigidTransform> steps = {RigidTransform::Translation({fo.bay_width, 0, 0})};
   const LatticeSearchOptions lo{.scan_alignment_iterations = 0};
   std::vector<SeededTransforms> disjoint;
-  auto found = FindLatticeCandidate(**index, claimed, features, steps, vo, lo, 7, NullProgress(), &disjoint);
+  auto found = FindLatticeCandidate(*in.index, claimed, in.features, steps, in.validation, lo, 7, NullProgress(), &disjoint);
   ASSERT_TRUE(found.ok()) << found.status().ToString();
   ASSERT_TRUE(found->has_value());
   ASSERT_EQ(disjoint.size(), 1u);
@@ -188,7 +192,7 @@ TEST(LatticeSearchTest, ADisjointRunnerUpIsTheOtherRow) {
   const int best_row = best_rows[1] > best_rows[2] ? 1 : 2;
   for (std::size_t p = 0; p < claimed.size(); ++p)
     if ((*found)->validated.point_instance[p] >= 0) claimed[p] = 1;
-  auto other = ValidateLatticeJob(**index, claimed, features, disjoint[0], vo, lo);
+  auto other = ValidateLatticeJob(*in.index, claimed, in.features, disjoint[0], in.validation, lo);
   ASSERT_TRUE(other.ok()) << other.status().ToString();
   ASSERT_TRUE(other->has_value());
   const auto other_rows = rows((*other)->validated);
@@ -200,7 +204,7 @@ TEST(LatticeSearchTest, ADisjointRunnerUpIsTheOtherRow) {
               best_row, best_rows[best_row], row, other_rows[row], row_points, other_rows[0] + other_rows[best_row]);
   EXPECT_GE(static_cast<double>(other_rows[row]), 0.6 * static_cast<double>(row_points));
   EXPECT_EQ(other_rows[best_row], 0u);
-  EXPECT_EQ(ValidateLatticeJob(**index, claimed, features, SeededTransforms{}, vo, lo).status().code(),
+  EXPECT_EQ(ValidateLatticeJob(*in.index, claimed, in.features, SeededTransforms{}, in.validation, lo).status().code(),
             StatusCode::kInvalidArgument);
 }
 
