@@ -50,6 +50,7 @@ add_library(symscan_engine STATIC
   matching/iterative_closest_lines.cpp
   symmetry/line_features.cpp
   symmetry/ransac_inner_loop.cpp
+  symmetry/point_labels.cpp
   symmetry/geometric_validation.cpp
   symmetry/candidate_loop.cpp
   symmetry/refine_symmetry.cpp

@@ -75,6 +75,8 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["mirror_mirrors_per_seed"] = o.symmetry.mirror.mirrors_per_seed;
   p["mirror_keep_disjoint"] = o.symmetry.mirror.keep_disjoint;
   p["lattice_keep_disjoint"] = o.symmetry.lattice.keep_disjoint;
+  p["candidates_keep_disjoint"] = o.symmetry.candidates.keep_disjoint;
+  p["candidates_disjoint_min_score_fraction"] = o.symmetry.candidates.disjoint_min_score_fraction;
   p["refinement_max_added_per_instance"] = o.symmetry.refinement.max_added_per_instance;
   p["mirror_merge_fraction"] = o.symmetry.mirror.merge_fraction;
   p["mirror_merge_min_contact"] = o.symmetry.mirror.merge_min_contact;
@@ -104,6 +106,7 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
     const DetectedSymmetry& d = r.detection.symmetries[s];
     Json js = Json::MakeObject();
     js["id"] = s;
+    js["found_by"] = SymmetrySourceName(d.found_by);
     js["score"] = d.score;
     js["urshape_file"] = "urshape_" + std::to_string(s) + ".ply";
     js["urshape_points"] = d.urshape_points.size();

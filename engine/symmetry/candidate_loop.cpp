@@ -15,6 +15,7 @@ Status CandidateLoopOptions::Validate() const {
   if (candidates < 1) return InvalidArgumentError("CandidateLoopOptions.candidates must be >= 1");
   if (!(min_instance_fraction >= 0 && min_instance_fraction < 1)) return InvalidArgumentError("CandidateLoopOptions.min_instance_fraction must be in [0, 1)");
   if (!(max_block_fraction >= 0 && max_block_fraction <= 1)) return InvalidArgumentError("CandidateLoopOptions.max_block_fraction must be in [0, 1]");
+  if (!(disjoint_min_score_fraction >= 0 && disjoint_min_score_fraction <= 1)) return InvalidArgumentError("CandidateLoopOptions.disjoint_min_score_fraction must be in [0, 1]");
   if (!(min_growth_gain >= 1) || !std::isfinite(min_growth_gain)) return InvalidArgumentError("CandidateLoopOptions.min_growth_gain must be >= 1");
   return Status::Ok();
 }
@@ -54,8 +55,7 @@ StatusOr<std::optional<SymmetryCandidate>> ValidateBestSeeded(const ValidationIn
     SeededResult x{j, 0, {}};
     if (runners_up != nullptr && r.ok()) {
       x.score = r->score;
-      for (std::size_t p = 0; p < r->point_instance.size(); ++p)
-        if (r->point_instance[p] >= 0) x.points.push_back(static_cast<std::uint32_t>(p));
+      x.points = r->point_instance.points();
     }
     std::lock_guard<std::mutex> lock(mu);
     if (!r.ok()) {
@@ -87,11 +87,32 @@ std::vector<SeededTransforms> DisjointRunnersUp(const ValidatedSymmetry& best, c
                                                 const std::vector<SeededTransforms>& jobs) {
   std::vector<SeededTransforms> out;
   std::vector<char> taken(best.point_instance.size(), 0);
-  for (std::size_t p = 0; p < taken.size(); ++p) taken[p] = best.point_instance[p] >= 0 ? 1 : 0;
+  for (std::uint32_t p : best.point_instance.points()) taken[p] = 1;
   for (const SeededResult& r : runners_up) {
     if (std::any_of(r.points.begin(), r.points.end(), [&](std::uint32_t p) { return taken[p] != 0; })) continue;
     for (std::uint32_t p : r.points) taken[p] = 1;
     out.push_back(jobs[r.job]);
+  }
+  return out;
+}
+
+std::vector<std::size_t> DisjointCandidates(const std::vector<SymmetryCandidate>& all, std::size_t best,
+                                            std::size_t min_points) {
+  std::vector<std::size_t> out;
+  if (best >= all.size()) return out;
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < all.size(); ++i)
+    if (i != best && CoveredPoints(all[i].validated) >= min_points) order.push_back(i);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return RanksAbove(all[a].validated, all[b].validated, min_points);
+  });
+  std::vector<char> taken(all[best].validated.point_instance.size(), 0);
+  for (std::uint32_t p : all[best].validated.point_instance.points()) taken[p] = 1;
+  for (std::size_t i : order) {
+    const auto& points = all[i].validated.point_instance.points();
+    if (std::any_of(points.begin(), points.end(), [&](std::uint32_t p) { return p >= taken.size() || taken[p] != 0; })) continue;
+    for (std::uint32_t p : points) taken[p] = 1;
+    out.push_back(i);
   }
   return out;
 }
@@ -204,6 +225,7 @@ StatusOr<CandidateLoopResult> RunCandidateLoop(const ValidationIndex& index, con
     if (first[c] != c) validated[c] = validated[first[c]];
     else if (validated[c]) ++result.validations;
   }
+  std::size_t best_index = 0;
   for (std::size_t c = 0; c < n; ++c) {
     if (!validated[c]) continue;
     auto& cand = *validated[c];
@@ -228,9 +250,13 @@ StatusOr<CandidateLoopResult> RunCandidateLoop(const ValidationIndex& index, con
                     c, lines[c].base0, lines[c].matches.size(), v.instances.size(), v.urshape_voxels, v.filled_voxels, v.score,
                     v.mismatch_voxels, v.collision_voxels, v.claimed_voxels, v.empty_voxels);
     }
-    if (!result.best || RanksAbove(cand->validated, result.best->validated, options.min_points)) result.best = *cand;
+    if (!result.best || RanksAbove(cand->validated, result.best->validated, options.min_points)) {
+      result.best = *cand;
+      best_index = result.all.size();
+    }
     result.all.push_back(std::move(cand).value());
   }
+  if (options.keep_disjoint && result.best) result.disjoint = DisjointCandidates(result.all, best_index, options.min_points);
   // Only the winner is pruned (one more validation per round, not one per candidate).
   if (result.best) SYMSCAN_RETURN_IF_ERROR(PruneBlockingInstances(index, claimed, features, validation, options, *result.best, progress));
   result.validation_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();

@@ -32,6 +32,18 @@ struct CandidateLoopOptions {
   // block beat every window, and the round is lost (the detection drops symmetries below its
   // min_points after refinement). DetectSymmetries sets it to its min_points. 0 = off.
   std::size_t min_points = 0;
+  // Beyond the thesis: the round also returns the validated candidates whose points are
+  // disjoint from the winner's and from each other's (CandidateLoopResult::disjoint), and
+  // DetectSymmetries validates each again on the claims once the winner is kept, refines it and
+  // keeps it as well when it still covers min_points. The thesis keeps one symmetry per round;
+  // a city block's candidates are often windows of different buildings, each a symmetry a later
+  // round would find again at the cost of a full round.
+  bool keep_disjoint = true;
+  // ... when its score (urshape voxels x instances^2, after refinement) is at least this
+  // fraction of the winner's: a much weaker candidate (a pair of small parts beside a facade's
+  // windows) is left for a later round, where a larger symmetry over the same geometry may win
+  // it. [0, 1].
+  double disjoint_min_score_fraction = 0.25;
   Status Validate() const;
 };
 
@@ -86,6 +98,13 @@ StatusOr<std::optional<SymmetryCandidate>> ValidateBestSeeded(const ValidationIn
 std::vector<SeededTransforms> DisjointRunnersUp(const ValidatedSymmetry& best, const std::vector<SeededResult>& runners_up,
                                                 const std::vector<SeededTransforms>& jobs);
 
+// Indices of the candidates of `all` other than all[best] that cover min_points and whose points
+// are disjoint from all[best]'s and from those of every index returned before them, in the
+// candidate loop's order (RanksAbove; ties keep the earlier index). Empty when best is out of
+// range.
+std::vector<std::size_t> DisjointCandidates(const std::vector<SymmetryCandidate>& all, std::size_t best,
+                                            std::size_t min_points);
+
 // Validates the line candidate: transforms landing on the same place are reduced to the best
 // scoring one, weak instances are pruned (one revalidation).
 StatusOr<SymmetryCandidate> ValidateLineCandidate(const ValidationIndex& index,
@@ -104,6 +123,10 @@ Status PruneBlockingInstances(const ValidationIndex& index, const std::vector<st
 struct CandidateLoopResult {
   std::optional<SymmetryCandidate> best;
   std::vector<SymmetryCandidate> all;  // every validated candidate (for the relations list)
+  // With CandidateLoopOptions::keep_disjoint: indices into `all` of the candidates covering
+  // min_points whose points (as validated this round) are disjoint from the best's and from
+  // those of every candidate listed before them, best-ranked first.
+  std::vector<std::size_t> disjoint;
   // B0 of each candidate whose validation grew nothing (no urshape voxel, no second instance):
   // growth from that base fails the same way next round, so the outer loop visits it.
   std::vector<std::uint32_t> failed_bases;

@@ -24,6 +24,18 @@ Status SymmetryDetectionOptions::Validate() const {
   return Status::Ok();
 }
 
+const char* SymmetrySourceName(SymmetrySource s) {
+  switch (s) {
+    case SymmetrySource::kOuterLoop: return "outer_loop";
+    case SymmetrySource::kOuterRunnerUp: return "outer_runner_up";
+    case SymmetrySource::kLattice: return "lattice";
+    case SymmetrySource::kLatticeRunnerUp: return "lattice_runner_up";
+    case SymmetrySource::kMirror: return "mirror";
+    case SymmetrySource::kDeferredGlobal: return "deferred_global";
+  }
+  return "unknown";
+}
+
 namespace {
 
 constexpr double kSameAngle = 2.0 * M_PI / 180.0;  // two rotations this close are one
@@ -115,8 +127,9 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   const Bounds b = ComputeBounds(cloud.positions);
   const Eigen::Vector3d centre = (0.5f * (b.min + b.max)).cast<double>();
   int failed_rounds = 0;
-  auto keep = [&](const SymmetryCandidate& best, const RefinementStats& stats, int id) {
+  auto keep = [&](const SymmetryCandidate& best, const RefinementStats& stats, int id, SymmetrySource source) {
     DetectedSymmetry s;
+    s.found_by = source;
     s.base0 = best.lines.base0;
     s.reference = best.reference;
     s.instances = best.validated.instances;
@@ -127,10 +140,10 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     s.score = best.validated.score;
     s.line_score = best.lines.score;
     s.refinement = stats;
-    for (std::size_t p = 0; p < cloud.size(); ++p) {
-      if (best.validated.point_instance[p] < 0) continue;
-      out.point_symmetry[p] = id;
-      out.point_instance[p] = best.validated.point_instance[p];
+    const PointLabels& labels = best.validated.point_instance;
+    for (std::size_t e = 0; e < labels.labelled(); ++e) {
+      out.point_symmetry[labels.points()[e]] = id;
+      out.point_instance[labels.points()[e]] = labels.labels()[e];
     }
     out.symmetries.push_back(std::move(s));
   };
@@ -234,10 +247,51 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
       continue;
     }
     failed_rounds = 0;
-    keep(best, stats, id);
-    CollectLatticeSteps(best.validated, best.reference, options.validation.voxel_size_res * features.epsilon_res, lattice);
-    collect_relations(best);
-    SYMSCAN_RETURN_IF_ERROR(complete_early(static_cast<std::size_t>(id)));
+    auto keep_round = [&](const SymmetryCandidate& c, const RefinementStats& st, int cid, SymmetrySource source) -> Status {
+      keep(c, st, cid, source);
+      CollectLatticeSteps(c.validated, c.reference, options.validation.voxel_size_res * features.epsilon_res, lattice);
+      collect_relations(c);
+      return complete_early(static_cast<std::size_t>(cid));
+    };
+    SYMSCAN_RETURN_IF_ERROR(keep_round(best, stats, id, SymmetrySource::kOuterLoop));
+    // The round's other candidates on disjoint points (CandidateLoopOptions::keep_disjoint),
+    // each validated again on the claims now and refined as the winner was.
+    std::size_t extra = 0;
+    for (std::size_t k = 0; k < loop.disjoint.size(); ++k) {
+      const SymmetryCandidate& runner_up = loop.all[loop.disjoint[k]];
+      const auto t_again = std::chrono::steady_clock::now();
+      auto again = ValidateLineCandidate(*index, out.point_symmetry, features, runner_up.lines, options.validation, candidates,
+                                         progress);
+      if (!again.ok()) {
+        if (again.status().code() == StatusCode::kCancelled) return again.status();
+        continue;  // e.g. no instance claims enough points any more
+      }
+      SymmetryCandidate c = std::move(again).value();
+      if (c.validated.instances.size() < 2 || CoveredPoints(c.validated) < options.min_points) continue;
+      SYMSCAN_RETURN_IF_ERROR(PruneBlockingInstances(*index, out.point_symmetry, features, options.validation, candidates, c, progress));
+      out.validation_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_again).count();
+      const auto t_refine_again = std::chrono::steady_clock::now();
+      SYMSCAN_ASSIGN_OR_RETURN(auto st, RefineSymmetry(*index, out.point_symmetry, features, matcher, usable, options.inner,
+                                                       options.validation, options.refinement, seed + 1 + k, c, progress,
+                                                       top_steps()));
+      out.refinement_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_refine_again).count();
+      const std::size_t c_covered = CoveredPoints(c.validated);
+      const bool c_global = c.validated.instances.size() <= 2 && options.max_global_fraction < 1 &&
+                            static_cast<double>(c_covered) > options.max_global_fraction * static_cast<double>(cloud.size());
+      const bool weak = c.validated.score < candidates.disjoint_min_score_fraction * best.validated.score;
+      spdlog::debug("detect: round {}: disjoint runner-up from base {}: {} instances covering {} points, score {:.3g} "
+                    "(the winner's {:.3g}){}", round, c.lines.base0, c.validated.instances.size(), c_covered,
+                    c.validated.score, best.validated.score,
+                    c_covered < options.min_points || c_global || weak ? " (left for a later round)" : " (kept)");
+      if (c_covered < options.min_points || c_global || weak) continue;  // a later round may find it again
+      const int cid = static_cast<int>(out.symmetries.size());
+      AddRelations(c, cid, centre, 2 * features.epsilon_feat, out.relations);
+      SYMSCAN_RETURN_IF_ERROR(keep_round(c, st, cid, SymmetrySource::kOuterRunnerUp));
+      usable[c.lines.base0] = 0;
+      ++extra;
+    }
+    if (!loop.disjoint.empty())
+      spdlog::debug("detect: round {}: {} of {} disjoint runners-up kept", round, extra, loop.disjoint.size());
     // Bases on claimed geometry are visited.
     std::vector<Neighbor> nb;
     for (std::size_t i = 0; i < features.bases.size(); ++i) {
@@ -266,15 +320,15 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
       continue;
     }
     lattice_failed = 0;
-    auto keep_lattice = [&](const SymmetryCandidate& c) -> Status {
+    auto keep_lattice = [&](const SymmetryCandidate& c, SymmetrySource source) -> Status {
       const int id = static_cast<int>(out.symmetries.size());
       AddRelations(c, id, centre, 2 * features.epsilon_feat, out.relations);
-      keep(c, RefinementStats{}, id);
+      keep(c, RefinementStats{}, id, source);
       CollectLatticeSteps(c.validated, c.reference, options.validation.voxel_size_res * features.epsilon_res, lattice);
       collect_relations(c);
       return complete_early(static_cast<std::size_t>(id));
     };
-    SYMSCAN_RETURN_IF_ERROR(keep_lattice(*found));
+    SYMSCAN_RETURN_IF_ERROR(keep_lattice(*found, SymmetrySource::kLattice));
     // The other candidates on disjoint points, validated again on the claims now.
     std::size_t extra = 0;
     for (const SeededTransforms& job : disjoint) {
@@ -283,7 +337,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
                                                           options.lattice, progress));
       out.validation_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
       if (!c || CoveredPoints(c->validated) < options.min_points) continue;
-      SYMSCAN_RETURN_IF_ERROR(keep_lattice(*c));
+      SYMSCAN_RETURN_IF_ERROR(keep_lattice(*c, SymmetrySource::kLatticeRunnerUp));
       ++extra;
     }
     if (!disjoint.empty()) spdlog::debug("detect: lattice search {}: {} of {} disjoint runners-up kept", round, extra, disjoint.size());
@@ -312,8 +366,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
         const double own = static_cast<double>(s.instance_points[0] + s.instance_points[1]);
         if (static_cast<double>(covered) >= options.mirror.merge_fraction * own) continue;
         std::size_t touching = 0;
-        for (std::size_t p = 0; p < cloud.size(); ++p) {
-          if (found.validated.point_instance[p] < 0) continue;
+        for (std::uint32_t p : found.validated.point_instance.points()) {
           tree.Radius(cloud.positions[p], reach, nb);
           touching += std::any_of(nb.begin(), nb.end(), [&](const Neighbor& x) { return out.point_symmetry[x.first] == static_cast<std::int32_t>(id); });
         }
@@ -341,9 +394,10 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
         return sum;
       };
       const bool swap = side(found.validated.urshape_points) * side(s.urshape_points) < 0;
-      for (std::size_t p = 0; p < cloud.size(); ++p) {
-        const std::int32_t i = found.validated.point_instance[p];
-        if (i < 0) continue;
+      const PointLabels& labels = found.validated.point_instance;
+      for (std::size_t e = 0; e < labels.labelled(); ++e) {
+        const std::uint32_t p = labels.points()[e];
+        const std::int32_t i = labels.labels()[e];
         const std::int32_t to = swap ? 1 - i : i;
         out.point_symmetry[p] = id;
         out.point_instance[p] = to;
@@ -365,7 +419,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
       if (target >= 0) {
         merge_mirror(found, target);
       } else {
-        keep(found, RefinementStats{}, id);
+        keep(found, RefinementStats{}, id, SymmetrySource::kMirror);
       }
       // A deferred global reflection found again here (a building's one mirror) is kept now.
       const RigidTransform& m = found.validated.instances[1];
@@ -417,7 +471,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     const int id = static_cast<int>(out.symmetries.size());
     spdlog::debug("detect: a deferred 2-instance symmetry covers {} unclaimed points: kept as symmetry {}", covered, id);
     AddRelations(g, id, centre, 2 * features.epsilon_feat, out.relations);  // its relation now points at it
-    keep(g, RefinementStats{}, id);
+    keep(g, RefinementStats{}, id, SymmetrySource::kDeferredGlobal);
   }
   // Completion: every symmetry's urshape under the maps between instances, on what is left.
   {

@@ -60,7 +60,19 @@ struct SymmetryDetectionOptions {
   Status Validate() const;
 };
 
+// The stage that found a symmetry (result.json "found_by").
+enum class SymmetrySource {
+  kOuterLoop,         // won an outer-loop round (thesis 4.5)
+  kOuterRunnerUp,     // a round's candidate disjoint from the winner (CandidateLoopOptions::keep_disjoint)
+  kLattice,           // lattice search, best of its round
+  kLatticeRunnerUp,   // lattice search, a disjoint runner-up (LatticeSearchOptions::keep_disjoint)
+  kMirror,            // mirror search (or one of its disjoint runners-up)
+  kDeferredGlobal,    // a deferred 2-instance global symmetry, on what the decomposition left
+};
+const char* SymmetrySourceName(SymmetrySource s);  // "outer_loop", "outer_runner_up", ...
+
 struct DetectedSymmetry {
+  SymmetrySource found_by = SymmetrySource::kOuterLoop;
   std::uint32_t base0 = 0;
   Eigen::Vector3d reference = Eigen::Vector3d::Zero();
   std::vector<RigidTransform> instances;      // urshape -> scan, [0] = identity

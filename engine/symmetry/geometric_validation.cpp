@@ -56,7 +56,7 @@ StatusOr<std::unique_ptr<ValidationIndex>> BuildValidationIndex(const PointCloud
                                                                 std::uint64_t seed) {
   SYMSCAN_RETURN_IF_ERROR(o.Validate());
   if (!(epsilon_res > 0)) return InvalidArgumentError("BuildValidationIndex: epsilon_res must be > 0");
-  auto index = std::unique_ptr<ValidationIndex>(new ValidationIndex{cloud, tree, {}, {}, nullptr});
+  auto index = std::unique_ptr<ValidationIndex>(new ValidationIndex{cloud, tree, {}, {}, nullptr, {}});
   if (cloud.empty()) return index;
   if (o.fit_spacing_res > 0) {
     SYMSCAN_ASSIGN_OR_RETURN(index->fit_points,
@@ -84,7 +84,7 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const PointCloud& cloud, const KdTr
                                              const Eigen::Vector3d& reference,
                                              const std::vector<RigidTransform>& transforms, double epsilon_res,
                                              const ValidationOptions& o, Progress& progress) {
-  const ValidationIndex index{cloud, tree, {}, {}, nullptr};
+  const ValidationIndex index{cloud, tree, {}, {}, nullptr, {}};
   return ValidateSymmetry(index, claimed, reference, transforms, epsilon_res, o, progress);
 }
 
@@ -114,11 +114,12 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
   SparseVoxelGrid urshape(cell, -1);    // urshape frame: 1 = accepted, 0 = rejected/seen
   SparseVoxelGrid occupancy(cell, -1);  // scan frame: instance owning the voxel
   SparseVoxelGrid flat_steps(cell, 0);  // urshape frame: steps from non-flat accepted geometry
-  out.point_instance.assign(cloud.size(), -1);
   out.instance_points.assign(static_cast<std::size_t>(k), 0);
   out.instance_blocks.assign(static_cast<std::size_t>(k), 0);
   auto is_free = [&](std::uint32_t j) { return claimed.empty() || claimed[j] < 0; };
 
+  // Which instance claimed each point so far (out.point_instance once growth ends).
+  LabelScratch point_instance(index.label_pool, cloud.size());
   std::vector<Neighbor> nb;
   // Plane of the free points (and instance `inst`'s own) within `radius` of `centre`: from the
   // thinned copy when it holds enough, otherwise from every point (holes are judged at full
@@ -133,7 +134,7 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
         ++pl.claimed;
         continue;
       }
-      if (!every && out.point_instance[j] >= 0 && out.point_instance[j] != inst) continue;
+      if (!every && point_instance[j] >= 0 && point_instance[j] != inst) continue;
       mean += cloud.positions[j].cast<double>();
       ++n;
     }
@@ -142,7 +143,7 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
     Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
     for (const auto& [jj, d2] : found) {
       const std::uint32_t j = map ? map[jj] : jj;
-      if (!every && (!is_free(j) || (out.point_instance[j] >= 0 && out.point_instance[j] != inst))) continue;
+      if (!every && (!is_free(j) || (point_instance[j] >= 0 && point_instance[j] != inst))) continue;
       const Eigen::Vector3d q = cloud.positions[j].cast<double>() - mean;
       cov += q * q.transpose();
     }
@@ -284,9 +285,9 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
       occupancy.Set(occupancy.IndexOf(ci), i);
       tree.Radius(ci.cast<float>(), static_cast<float>(0.5 * std::sqrt(3.0) * cell), nb);
       for (const auto& [j, d2] : nb) {
-        if (!is_free(j) || out.point_instance[j] >= 0) continue;
+        if (!is_free(j) || point_instance[j] >= 0) continue;
         if (urshape.IndexOf(inverse[i].Apply(cloud.positions[j].cast<double>())) != v) continue;
-        out.point_instance[j] = i;
+        point_instance.Set(j, i);
         ++out.instance_points[i];
         if (i == 0) out.urshape_points.push_back(j);
       }
@@ -457,6 +458,7 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
   const double n_inst = static_cast<double>(k);
   out.score = static_cast<double>(out.urshape_voxels) * n_inst * n_inst;
   std::sort(out.urshape_points.begin(), out.urshape_points.end());
+  out.point_instance = point_instance.Labels(cloud.size());
   return out;
 }
 

@@ -24,6 +24,7 @@
 #include "engine/core/rigid_transform.h"
 #include "engine/core/status.h"
 #include "engine/spatial/kd_tree.h"
+#include "engine/symmetry/point_labels.h"
 
 namespace symscan {
 
@@ -99,7 +100,7 @@ struct ValidationOptions {
 struct ValidatedSymmetry {
   std::vector<RigidTransform> instances;       // urshape -> scan; instances[0] = identity
   std::vector<std::uint32_t> urshape_points;   // scan points of instance 0 inside the urshape
-  std::vector<std::int32_t> point_instance;    // per scan point: instance index or -1
+  PointLabels point_instance;                  // per scan point: instance index or -1
   std::vector<std::size_t> instance_points;    // points claimed per instance
   std::size_t urshape_voxels = 0;              // voxel-quantised urshape size
   std::size_t filled_voxels = 0;               // of which filled as enclosed flat regions
@@ -128,6 +129,7 @@ struct ValidationIndex {
   std::vector<std::uint32_t> fit_points;   // the subset (scan indices, ascending); empty = none
   std::vector<Eigen::Vector3f> fit_positions;
   std::unique_ptr<KdTree> fit_tree;
+  mutable LabelPool label_pool;  // the validations' per-point scratch, reused
 };
 StatusOr<std::unique_ptr<ValidationIndex>> BuildValidationIndex(const PointCloud& cloud, const KdTree& tree,
                                                                 const ValidationOptions& options, double epsilon_res,

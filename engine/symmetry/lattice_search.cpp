@@ -21,10 +21,8 @@ Status AlignLatticeInstances(const ValidationIndex& index, const std::vector<std
                              const LatticeSearchOptions& options, SymmetryCandidate& best, Progress& progress) {
   if (options.scan_alignment_iterations <= 0 || !index.cloud.has_normals()) return Status::Ok();
   const double tolerance = validation.voxel_size_res * features.epsilon_res;
-  std::vector<std::uint32_t> urshape;
-  for (std::uint32_t p = 0; p < best.validated.point_instance.size(); ++p)
-    if (best.validated.point_instance[p] == 0) urshape.push_back(p);
-  const std::vector<ScanSample> samples = AlignmentSamples(index.cloud, urshape, tolerance, kAlignmentSamples);
+  const std::vector<ScanSample> samples = AlignmentSamples(index.cloud, best.validated.urshape_points, tolerance,
+                                                           kAlignmentSamples);
   const ScanAlignmentOptions so{.iterations = options.scan_alignment_iterations, .reach = tolerance,
                                 .max_normal_angle_deg = validation.max_normal_angle_deg};
   const auto& instances = best.validated.instances;

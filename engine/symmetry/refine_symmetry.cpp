@@ -19,7 +19,7 @@ Status RefinementOptions::Validate() const {
 namespace {
 
 // Instance owning the scan point nearest to `p`, or -1.
-int InstanceAt(const KdTree& tree, const std::vector<std::int32_t>& point_instance, const Eigen::Vector3d& p,
+int InstanceAt(const KdTree& tree, const PointLabels& point_instance, const Eigen::Vector3d& p,
                double radius) {
   std::vector<Neighbor> nb;
   tree.Knn(p.cast<float>(), 1, nb);

@@ -241,7 +241,7 @@ TEST_F(FeaturesCliTest, DetectWritesTheOutputContract) {
   for (const char* key : {"\"format\": \"symscan.result/1\"", "\"origin\": [300000, 5000000, 10]", "\"epsilon_res\"",
                           "\"epsilon_res_estimated\": true", "\"symmetries\"", "\"urshape_file\": \"urshape_0.ply\"",
                           "\"transform\": [", "\"reflection\"", "\"relations\"", "\"timings_s\"", "\"peak_memory_mb\"",
-                          "\"warnings\": []"})
+                          "\"warnings\": []", "\"found_by\": \"outer_loop\"", "\"candidates_keep_disjoint\": true"})
     EXPECT_NE(json.find(key), std::string::npos) << key;
   EXPECT_TRUE(std::filesystem::exists(dir_.File("det/urshape_0.ply")));
   EXPECT_TRUE(std::filesystem::exists(dir_.File("det/reconstructed.ply")));

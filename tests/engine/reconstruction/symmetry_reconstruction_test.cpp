@@ -33,7 +33,7 @@ TEST(SymmetryReconstructionTest, FillsTheHoleFromTheOtherCopiesAndDropsOutliers)
   ASSERT_TRUE(v.ok()) << v.status().ToString();
   SymmetryDetection d;
   d.point_symmetry.assign(plate.cloud.size(), -1);
-  d.point_instance = v->point_instance;
+  d.point_instance = v->point_instance.Dense();
   for (std::size_t p = 0; p < plate.cloud.size(); ++p)
     if (v->point_instance[p] >= 0) d.point_symmetry[p] = 0;
   DetectedSymmetry s;

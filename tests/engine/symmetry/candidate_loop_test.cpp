@@ -130,12 +130,45 @@ TEST(CandidateLoopTest, RepeatedCandidatesAreValidatedOnce) {
   }
 }
 
+// A candidate as validated on a 20-point scan: the given points, alternately instances 0 and 1.
+SymmetryCandidate Claiming(std::vector<std::uint32_t> points, double score) {
+  SymmetryCandidate c;
+  std::vector<std::pair<std::uint32_t, std::int32_t>> entries;
+  for (std::uint32_t p : points) entries.emplace_back(p, static_cast<std::int32_t>(p % 2));
+  c.validated.point_instance = PointLabels(20, entries);
+  c.validated.instance_points = {points.size() / 2, points.size() - points.size() / 2};
+  c.validated.score = score;
+  return c;
+}
+
+// The winner claims points 0-3. The runner-ups, best first: one overlapping it (left out), one
+// disjoint (kept), one overlapping that kept one (left out), one disjoint but covering too few
+// points (left out), one disjoint (kept).
+TEST(DisjointCandidatesTest, OverlapsAndSmallCandidatesAreLeftOut) {
+  std::vector<SymmetryCandidate> all;
+  all.push_back(Claiming({8, 9, 10}, 50));          // 0: disjoint, kept second
+  all.push_back(Claiming({0, 1, 2, 3}, 100));       // 1: the winner
+  all.push_back(Claiming({3, 4, 5}, 90));           // 2: overlaps the winner
+  all.push_back(Claiming({6, 7, 11}, 80));          // 3: disjoint, kept first
+  all.push_back(Claiming({11, 12, 13}, 70));        // 4: overlaps 3
+  all.push_back(Claiming({15}, 60));                // 5: one point only
+  EXPECT_EQ(DisjointCandidates(all, 1, 2), (std::vector<std::size_t>{3, 0}));
+  // Without a min_points floor the one-point candidate is disjoint too.
+  EXPECT_EQ(DisjointCandidates(all, 1, 0), (std::vector<std::size_t>{3, 5, 0}));
+  EXPECT_TRUE(DisjointCandidates(all, 6, 2).empty());  // no such winner
+}
+
 TEST(CandidateLoopOptionsTest, BadOptionsAreRefused) {
   CandidateLoopOptions o;
   o.max_block_fraction = 1.5;
   EXPECT_EQ(o.Validate().code(), StatusCode::kInvalidArgument);
   o = {};
   o.min_growth_gain = 0.5;
+  EXPECT_EQ(o.Validate().code(), StatusCode::kInvalidArgument);
+  o = {};
+  o.disjoint_min_score_fraction = 1.5;
+  EXPECT_EQ(o.Validate().code(), StatusCode::kInvalidArgument);
+  o.disjoint_min_score_fraction = -0.1;
   EXPECT_EQ(o.Validate().code(), StatusCode::kInvalidArgument);
 }
 

@@ -48,7 +48,7 @@ TEST(CloseInstanceGapsTest, ClosesABandCutThroughEveryInstance) {
     return 0.5 * (e.lo.x() + e.hi.x());
   };
   // The cut.
-  std::vector<std::int32_t> instance = v->point_instance, symmetry(cloud.size(), -1);
+  std::vector<std::int32_t> instance = v->point_instance.Dense(), symmetry(cloud.size(), -1);
   std::vector<std::size_t> counts = v->instance_points;
   std::vector<char> cut(cloud.size(), 0);
   std::size_t band = 0;
