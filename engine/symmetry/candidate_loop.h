@@ -81,7 +81,7 @@ struct SeededResult {
 
 // Each job through ValidateDroppingWeakInstances, in parallel; the best (highest score, ties to
 // the earliest job) with a second instance and an urshape, or none. Only the best is kept as
-// validations finish (each holds a label per scan point), so any schedule picks the same one.
+// validations finish (ties go to the earliest job), so any schedule picks the same one.
 // The result has no base (lines.base0 = UINT32_MAX).
 // With `runners_up`, also the other jobs that validated, best first (score, then job order),
 // each with the scan points its instances claimed (ascending).
