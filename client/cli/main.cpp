@@ -36,7 +36,7 @@ void Usage() {
                "  --trials N          inner RanSaC trials (default 100)\n"
                "  --candidates N      validated candidates per outer round (default 5)\n"
                "  --min-match-score S line-matching score a base pair needs (default 10)\n"
-               "  --max-failed-rounds N  outer rounds in a row covering < min-points that end the search (default 5)\n"
+               "  --max-failed-rounds N  outer rounds in a row covering < min-points that end the search (default 8)\n"
                "  --lattice-rounds N  symmetries sought under the found grid steps after the outer loop; 0 = off (default 24)\n"
                "  --reconstruct       also write reconstructed.ply (symmetry-enhanced)\n\n"
                "remote commands (--server ADDR:PORT or SYMSCAN_SERVER, default 127.0.0.1:50051;\n"

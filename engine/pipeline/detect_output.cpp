@@ -43,6 +43,7 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["max_outer"] = o.symmetry.max_outer;
   p["min_points"] = o.symmetry.min_points;
   p["max_failed_rounds"] = o.symmetry.max_failed_rounds;
+  p["search_failed_rounds"] = o.symmetry.search_failed_rounds;
   p["max_global_fraction"] = o.symmetry.max_global_fraction;
   p["early_completion"] = o.symmetry.early_completion;
   p["inner_trials"] = o.symmetry.inner.trials;

@@ -20,6 +20,7 @@ Status SymmetryDetectionOptions::Validate() const {
   if (max_outer < 1) return InvalidArgumentError("max_outer must be >= 1");
   if (min_points < 1) return InvalidArgumentError("min_points must be >= 1");
   if (max_failed_rounds < 1) return InvalidArgumentError("max_failed_rounds must be >= 1");
+  if (search_failed_rounds < 1) return InvalidArgumentError("search_failed_rounds must be >= 1");
   if (!(max_global_fraction > 0 && max_global_fraction <= 1)) return InvalidArgumentError("max_global_fraction must be in (0, 1]");
   return Status::Ok();
 }
@@ -315,8 +316,8 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     spdlog::debug("detect: lattice search {}: {} instances covering {} points{}", round, found ? found->validated.instances.size() : 0,
                   covered, covered >= options.min_points ? " (kept)" : " (below min_points)");
     if (covered < options.min_points) {
-      // Seeds are random: like the outer loop, only max_failed_rounds in a row end the search.
-      if (++lattice_failed >= options.max_failed_rounds) break;
+      // Seeds are random: like the outer loop, only search_failed_rounds in a row end the search.
+      if (++lattice_failed >= options.search_failed_rounds) break;
       continue;
     }
     lattice_failed = 0;
@@ -440,8 +441,8 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
       spdlog::debug("detect: mirror search {} ({} mirrors): best covers {} points{}", round, mirrors.size(), covered,
                     covered >= options.min_points ? " (kept)" : " (below min_points)");
       if (covered < options.min_points) {
-        // Seeds are random: like the lattice search, only max_failed_rounds in a row end it.
-        if (++mirror_failed >= options.max_failed_rounds) break;
+        // Seeds are random: like the lattice search, only search_failed_rounds in a row end it.
+        if (++mirror_failed >= options.search_failed_rounds) break;
         continue;
       }
       mirror_failed = 0;

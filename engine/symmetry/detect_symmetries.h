@@ -37,8 +37,12 @@ struct SymmetryDetectionOptions {
   std::size_t min_points = 1000;   // thesis 4.5.1; a symmetry must cover this many points; >= 1
   // The outer loop stops after this many rounds in a row whose best candidate covers fewer
   // than min_points (thesis 4.5: after the first; one unlucky RanSaC round then ended the
-  // search with whole regions unexplained). >= 1.
-  int max_failed_rounds = 5;
+  // search with whole regions unexplained). 8: with the round's disjoint runners-up kept
+  // (CandidateLoopOptions::keep_disjoint) what is left is harder to match, and at 5 the 8M
+  // city block's loop ended with elements unexplained (recall 0.948; 0.951 at 8). >= 1.
+  int max_failed_rounds = 8;
+  // The same for the lattice and mirror searches (their rounds in a row that keep nothing). >= 1.
+  int search_failed_rounds = 5;
   // Beyond the thesis: a symmetry with only two instances that covers more than this fraction
   // of the scan (the global reflection of a facade found before its windows) is kept as a
   // relation only, and the search goes on, so the decomposition keeps the recurring elements

@@ -23,7 +23,7 @@
 namespace symscan {
 
 struct LatticeSearchOptions {
-  // Searches after the outer loop (DetectSymmetries; max_failed_rounds in a row that find
+  // Searches after the outer loop (DetectSymmetries; search_failed_rounds in a row that find
   // nothing covering min_points end them); 0 = off; >= 0.
   int rounds = 24;
   int seeds = 8;             // unclaimed feature-line samples tried per search; >= 1

@@ -25,7 +25,7 @@ namespace symscan {
 
 struct MirrorSearchOptions {
   // At most this many searches after the lattice search (DetectSymmetries keeps each result that
-  // covers its min_points, and stops after its max_failed_rounds in a row that do not; a city
+  // covers its min_points, and stops after its search_failed_rounds in a row that do not; a city
   // block has a door per building); 0 = off; >= 0.
   int rounds = 8;
   // DetectSymmetries also keeps, per search, the other candidates that validated on points

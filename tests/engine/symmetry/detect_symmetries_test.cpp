@@ -297,6 +297,12 @@ TEST(DetectSymmetriesOptionsTest, BadParametersAreRefusedBeforeWork) {
   EXPECT_EQ(o.Validate().code(), StatusCode::kInvalidArgument);
   o.symmetry.max_global_fraction = 1.5;
   EXPECT_EQ(o.Validate().code(), StatusCode::kInvalidArgument);
+  o = {};
+  o.symmetry.max_failed_rounds = 0;
+  EXPECT_EQ(o.Validate().code(), StatusCode::kInvalidArgument);
+  o = {};
+  o.symmetry.search_failed_rounds = 0;
+  EXPECT_EQ(o.Validate().code(), StatusCode::kInvalidArgument);
 }
 
 }  // namespace
