@@ -263,14 +263,16 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
       const auto t_again = std::chrono::steady_clock::now();
       auto again = ValidateLineCandidate(*index, out.point_symmetry, features, runner_up.lines, options.validation, candidates,
                                          progress);
+      out.validation_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_again).count();
       if (!again.ok()) {
         if (again.status().code() == StatusCode::kCancelled) return again.status();
         continue;  // e.g. no instance claims enough points any more
       }
       SymmetryCandidate c = std::move(again).value();
       if (c.validated.instances.size() < 2 || CoveredPoints(c.validated) < options.min_points) continue;
+      const auto t_prune = std::chrono::steady_clock::now();
       SYMSCAN_RETURN_IF_ERROR(PruneBlockingInstances(*index, out.point_symmetry, features, options.validation, candidates, c, progress));
-      out.validation_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_again).count();
+      out.validation_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_prune).count();
       const auto t_refine_again = std::chrono::steady_clock::now();
       SYMSCAN_ASSIGN_OR_RETURN(auto st, RefineSymmetry(*index, out.point_symmetry, features, matcher, usable, options.inner,
                                                        options.validation, options.refinement, seed + 1 + k, c, progress,
