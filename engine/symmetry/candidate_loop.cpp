@@ -83,16 +83,31 @@ StatusOr<std::optional<SymmetryCandidate>> ValidateBestSeeded(const ValidationIn
   return best;
 }
 
+namespace {
+
+// Positions into `in_order` of the point lists disjoint from `best`'s points and from every
+// list taken before them (the lattice, mirror and outer-loop runners-up).
+std::vector<std::size_t> TakeDisjoint(const PointLabels& best, const std::vector<const std::vector<std::uint32_t>*>& in_order) {
+  std::vector<std::size_t> out;
+  std::vector<char> taken(best.size(), 0);
+  for (std::uint32_t p : best.points()) taken[p] = 1;
+  for (std::size_t k = 0; k < in_order.size(); ++k) {
+    const std::vector<std::uint32_t>& points = *in_order[k];
+    if (std::any_of(points.begin(), points.end(), [&](std::uint32_t p) { return p >= taken.size() || taken[p] != 0; })) continue;
+    for (std::uint32_t p : points) taken[p] = 1;
+    out.push_back(k);
+  }
+  return out;
+}
+
+}  // namespace
+
 std::vector<SeededTransforms> DisjointRunnersUp(const ValidatedSymmetry& best, const std::vector<SeededResult>& runners_up,
                                                 const std::vector<SeededTransforms>& jobs) {
+  std::vector<const std::vector<std::uint32_t>*> lists;
+  for (const SeededResult& r : runners_up) lists.push_back(&r.points);
   std::vector<SeededTransforms> out;
-  std::vector<char> taken(best.point_instance.size(), 0);
-  for (std::uint32_t p : best.point_instance.points()) taken[p] = 1;
-  for (const SeededResult& r : runners_up) {
-    if (std::any_of(r.points.begin(), r.points.end(), [&](std::uint32_t p) { return taken[p] != 0; })) continue;
-    for (std::uint32_t p : r.points) taken[p] = 1;
-    out.push_back(jobs[r.job]);
-  }
+  for (std::size_t k : TakeDisjoint(best.point_instance, lists)) out.push_back(jobs[runners_up[k].job]);
   return out;
 }
 
@@ -106,14 +121,9 @@ std::vector<std::size_t> DisjointCandidates(const std::vector<SymmetryCandidate>
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     return RanksAbove(all[a].validated, all[b].validated, min_points);
   });
-  std::vector<char> taken(all[best].validated.point_instance.size(), 0);
-  for (std::uint32_t p : all[best].validated.point_instance.points()) taken[p] = 1;
-  for (std::size_t i : order) {
-    const auto& points = all[i].validated.point_instance.points();
-    if (std::any_of(points.begin(), points.end(), [&](std::uint32_t p) { return p >= taken.size() || taken[p] != 0; })) continue;
-    for (std::uint32_t p : points) taken[p] = 1;
-    out.push_back(i);
-  }
+  std::vector<const std::vector<std::uint32_t>*> lists;
+  for (std::size_t i : order) lists.push_back(&all[i].validated.point_instance.points());
+  for (std::size_t k : TakeDisjoint(all[best].validated.point_instance, lists)) out.push_back(order[k]);
   return out;
 }
 
