@@ -42,6 +42,27 @@ class BoundedKnnResultSet {
   std::size_t capacity_, count_ = 0;
 };
 
+// Counts the accepted points closer than r, stopping the search at `limit`.
+class CountingResultSet {
+ public:
+  using DistanceType = float;
+  using IndexType = std::uint32_t;
+  CountingResultSet(float r2, std::size_t limit, const std::function<bool(std::uint32_t)>& accept)
+      : r2_(r2), limit_(limit), accept_(accept) {}
+  std::size_t size() const { return count_; }
+  bool full() const { return true; }
+  bool addPoint(float dist, std::uint32_t index) {
+    if (dist < r2_ && accept_(index)) ++count_;
+    return count_ < limit_;
+  }
+  float worstDist() const { return r2_; }
+
+ private:
+  float r2_;
+  std::size_t limit_, count_ = 0;
+  const std::function<bool(std::uint32_t)>& accept_;
+};
+
 using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Adaptor>, Adaptor, 3, std::uint32_t>;
 
 }  // namespace
@@ -80,6 +101,14 @@ void KdTree::Radius(const Eigen::Vector3f& q, float radius, std::vector<Neighbor
   if (points_.empty()) return;
   nanoflann::SearchParams params(32, 0.0f, sorted);
   impl_->tree.radiusSearch(q.data(), radius * radius, out, params);
+}
+
+std::size_t KdTree::CountWithin(const Eigen::Vector3f& q, float radius, std::size_t limit,
+                                const std::function<bool(std::uint32_t)>& accept) const {
+  if (points_.empty() || limit == 0) return 0;
+  CountingResultSet rs(radius * radius, limit, accept);
+  impl_->tree.findNeighbors(rs, q.data(), nanoflann::SearchParams());
+  return rs.size();
 }
 
 }  // namespace symscan

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <utility>
@@ -33,6 +34,10 @@ class KdTree {
            float max_radius = std::numeric_limits<float>::infinity()) const;
   // All points within `radius` of q; sorted by distance when `sorted`.
   void Radius(const Eigen::Vector3f& q, float radius, std::vector<Neighbor>& out, bool sorted = false) const;
+  // How many points within `radius` of q pass `accept`, counted up to `limit` (the search stops
+  // there: "does the sphere hold at least `limit` such points" costs a few leaves where it does).
+  std::size_t CountWithin(const Eigen::Vector3f& q, float radius, std::size_t limit,
+                          const std::function<bool(std::uint32_t)>& accept) const;
 
  private:
   const std::vector<Eigen::Vector3f>& points_;

@@ -83,6 +83,10 @@ bool RepeatsAStep(const std::vector<RigidTransform>& instances, const Eigen::Vec
   return false;
 }
 
+// The free-point tree (ValidationIndex::free_tree) is rebuilt once this share of its points
+// has been claimed: often enough that fits in claimed regions visit few owned points, rarely
+// enough that the rebuilds cost a small part of validation.
+constexpr double kFreeRebuildFraction = 0.2;
 constexpr std::size_t kLatticeSteps = 6;  // most common steps handed to refinement
 
 // Translations between neighbouring instances (each instance and its nearest), merged within
@@ -147,6 +151,17 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
       out.point_instance[labels.points()[e]] = labels.labels()[e];
     }
     out.symmetries.push_back(std::move(s));
+    // Claims only grow from here on (completion takes back only what it claimed itself), as
+    // the free-point tree requires.
+    const auto t0 = std::chrono::steady_clock::now();
+    auto rebuilt = RefreshFreePoints(*index, out.point_symmetry, kFreeRebuildFraction);
+    if (rebuilt.ok() && *rebuilt) {
+      const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      out.validation_s += dt;
+      spdlog::debug("detect: free-point tree rebuilt over {} points in {:.3f} s", index->free_points.size(), dt);
+    } else if (!rebuilt.ok()) {
+      spdlog::warn("detect: {}", rebuilt.status().message());
+    }
   };
   std::vector<SymmetryCandidate> deferred;  // global symmetries, revisited after the search
   std::vector<std::pair<RigidTransform, int>> lattice;  // steps of the kept symmetries, counted

@@ -1,5 +1,6 @@
 #include "engine/symmetry/geometric_validation.h"
 
+#include <algorithm>
 #include <cmath>
 #include <queue>
 
@@ -56,7 +57,7 @@ StatusOr<std::unique_ptr<ValidationIndex>> BuildValidationIndex(const PointCloud
                                                                 std::uint64_t seed) {
   SYMSCAN_RETURN_IF_ERROR(o.Validate());
   if (!(epsilon_res > 0)) return InvalidArgumentError("BuildValidationIndex: epsilon_res must be > 0");
-  auto index = std::unique_ptr<ValidationIndex>(new ValidationIndex{cloud, tree, {}, {}, nullptr, {}});
+  auto index = std::unique_ptr<ValidationIndex>(new ValidationIndex{cloud, tree, {}, {}, nullptr, {}, nullptr, {}, {}, nullptr, {}, {}, nullptr});
   if (cloud.empty()) return index;
   if (o.fit_spacing_res > 0) {
     SYMSCAN_ASSIGN_OR_RETURN(index->fit_points,
@@ -79,12 +80,52 @@ StatusOr<std::unique_ptr<ValidationIndex>> BuildValidationIndex(const PointCloud
   return index;
 }
 
+StatusOr<bool> RefreshFreePoints(ValidationIndex& index, const std::vector<std::int32_t>& claimed,
+                                 double rebuild_fraction) {
+  if (!(rebuild_fraction > 0 && rebuild_fraction <= 1))
+    return InvalidArgumentError("RefreshFreePoints: rebuild_fraction must be in (0, 1]");
+  if (claimed.size() != index.cloud.size())
+    return InvalidArgumentError("RefreshFreePoints: claimed must have one entry per point");
+  if (index.free_tree && index.free_source != claimed.data())
+    return InvalidArgumentError("RefreshFreePoints: the free points were taken from another claimed vector");
+  const std::size_t held = index.free_tree ? index.free_points.size() : claimed.size();
+  const auto now_claimed = static_cast<std::size_t>(
+      std::count_if(claimed.begin(), claimed.end(), [](std::int32_t c) { return c >= 0; }));
+  // Claims only grow: the points the tree left out are all still claimed.
+  const std::size_t claimed_in_tree = now_claimed - (claimed.size() - held);
+  if (static_cast<double>(claimed_in_tree) <= rebuild_fraction * static_cast<double>(held)) return false;
+  index.free_tree.reset();
+  index.free_points.clear();
+  index.free_positions.clear();
+  index.free_points.reserve(claimed.size() - now_claimed);
+  index.free_positions.reserve(claimed.size() - now_claimed);
+  for (std::uint32_t j = 0; j < claimed.size(); ++j) {
+    if (claimed[j] >= 0) continue;
+    index.free_points.push_back(j);
+    index.free_positions.push_back(index.cloud.positions[j]);
+  }
+  index.free_source = claimed.data();
+  index.free_tree = std::make_unique<KdTree>(index.free_positions);
+  index.free_fit_tree.reset();
+  index.free_fit_points.clear();
+  index.free_fit_positions.clear();
+  if (index.fit_tree) {
+    for (std::uint32_t j : index.fit_points) {
+      if (claimed[j] >= 0) continue;
+      index.free_fit_points.push_back(j);
+      index.free_fit_positions.push_back(index.cloud.positions[j]);
+    }
+    index.free_fit_tree = std::make_unique<KdTree>(index.free_fit_positions);
+  }
+  return true;
+}
+
 StatusOr<ValidatedSymmetry> ValidateSymmetry(const PointCloud& cloud, const KdTree& tree,
                                              const std::vector<std::int32_t>& claimed,
                                              const Eigen::Vector3d& reference,
                                              const std::vector<RigidTransform>& transforms, double epsilon_res,
                                              const ValidationOptions& o, Progress& progress) {
-  const ValidationIndex index{cloud, tree, {}, {}, nullptr, {}};
+  const ValidationIndex index{cloud, tree, {}, {}, nullptr, {}, nullptr, {}, {}, nullptr, {}, {}, nullptr};
   return ValidateSymmetry(index, claimed, reference, transforms, epsilon_res, o, progress);
 }
 
@@ -118,6 +159,7 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
   out.instance_blocks.assign(static_cast<std::size_t>(k), 0);
   auto is_free = [&](std::uint32_t j) { return claimed.empty() || claimed[j] < 0; };
 
+  const KdTree* free_tree = index.free_tree && !claimed.empty() && claimed.data() == index.free_source ? index.free_tree.get() : nullptr;
   // Which instance claimed each point so far (out.point_instance once growth ends).
   LabelScratch point_instance(index.label_pool, cloud.size());
   std::vector<Neighbor> nb;
@@ -164,12 +206,29 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
   tbb::enumerable_thread_specific<Buffers> buffers;
   auto fit_radius = [&](const Eigen::Vector3d& centre, int inst, double radius, bool every = false) {
     Buffers& b = buffers.local();
+    const Eigen::Vector3f q = centre.cast<float>();
+    const auto r = static_cast<float>(radius);
+    if (free_tree != nullptr && !every) {
+      // Only free points fit (ValidationIndex::free_tree): the same planes, from the same points.
+      if (index.free_fit_tree) {
+        index.free_fit_tree->Radius(q, r, b.subset);
+        Plane pl = fit_points(b.subset, index.free_fit_points.data(), inst, false);
+        if (!pl.hole) return pl;
+      }
+      free_tree->Radius(q, r, b.full);
+      Plane pl = fit_points(b.full, index.free_points.data(), inst, false);
+      if (!pl.hole) return pl;
+      // A hole is judged by whether min_points of the sphere's points are owned (kClaimed).
+      pl.claimed = static_cast<int>(tree.CountWithin(q, r, static_cast<std::size_t>(o.min_points),
+                                                     [&](std::uint32_t j) { return !is_free(j); }));
+      return pl;
+    }
     if (index.fit_tree) {
-      index.fit_tree->Radius(centre.cast<float>(), static_cast<float>(radius), b.subset);
+      index.fit_tree->Radius(q, r, b.subset);
       Plane pl = fit_points(b.subset, index.fit_points.data(), inst, every);
       if (!pl.hole) return pl;
     }
-    tree.Radius(centre.cast<float>(), static_cast<float>(radius), b.full);
+    tree.Radius(q, r, b.full);
     return fit_points(b.full, nullptr, inst, every);
   };
   auto fit = [&](const Eigen::Vector3d& centre, int inst) { return fit_radius(centre, inst, r_comp); };
@@ -283,8 +342,10 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
       if (!agree[i]) continue;
       const Eigen::Vector3d ci = out.instances[i].Apply(c);
       occupancy.Set(occupancy.IndexOf(ci), i);
-      tree.Radius(ci.cast<float>(), static_cast<float>(0.5 * std::sqrt(3.0) * cell), nb);
-      for (const auto& [j, d2] : nb) {
+      // Only free points are assigned: the free-point tree holds them all.
+      (free_tree != nullptr ? *free_tree : tree).Radius(ci.cast<float>(), static_cast<float>(0.5 * std::sqrt(3.0) * cell), nb);
+      for (const auto& [jj, d2] : nb) {
+        const std::uint32_t j = free_tree != nullptr ? index.free_points[jj] : jj;
         if (!is_free(j) || point_instance[j] >= 0) continue;
         if (urshape.IndexOf(inverse[i].Apply(cloud.positions[j].cast<double>())) != v) continue;
         point_instance.Set(j, i);

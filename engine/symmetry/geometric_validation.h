@@ -130,10 +130,31 @@ struct ValidationIndex {
   std::vector<Eigen::Vector3f> fit_positions;
   std::unique_ptr<KdTree> fit_tree;
   mutable LabelPool label_pool;  // the validations' per-point scratch, reused
+  // Beyond the thesis: k-d trees over the points of the scan still free in `free_source` when
+  // RefreshFreePoints last ran. Only free points fit a plane, so these give the same fits
+  // without visiting the hundreds of points per sphere that earlier symmetries own; a sphere
+  // left a hole only counts the owned points, and stops at min_points (the kClaimed verdict).
+  // ValidateSymmetry uses them only for that same `claimed` vector, whose points must only
+  // become claimed between refreshes (never freed), so the trees hold every free point.
+  const std::int32_t* free_source = nullptr;
+  std::vector<std::uint32_t> free_points;  // scan indices, ascending
+  std::vector<Eigen::Vector3f> free_positions;
+  std::unique_ptr<KdTree> free_tree;
+  // The same for the fit subset (the fit points then free).
+  std::vector<std::uint32_t> free_fit_points;
+  std::vector<Eigen::Vector3f> free_fit_positions;
+  std::unique_ptr<KdTree> free_fit_tree;
 };
 StatusOr<std::unique_ptr<ValidationIndex>> BuildValidationIndex(const PointCloud& cloud, const KdTree& tree,
                                                                 const ValidationOptions& options, double epsilon_res,
                                                                 std::uint64_t seed = 1);
+
+// Rebuilds index.free_tree and free_fit_tree over the points free in `claimed` once more than
+// `rebuild_fraction` of the points it holds (of the whole scan at first) have been claimed;
+// returns whether it rebuilt. `claimed` must stay the same vector (its address identifies it)
+// and its points must never be freed again. rebuild_fraction in (0, 1].
+StatusOr<bool> RefreshFreePoints(ValidationIndex& index, const std::vector<std::int32_t>& claimed,
+                                 double rebuild_fraction = 0.2);
 
 // `claimed`: per scan point, -1 if free, otherwise already owned by an earlier symmetry (the
 // outer loop's "visited" marks); such points are never compared or assigned. May be empty.

@@ -59,5 +59,27 @@ TEST(KdTreeTest, BoundedKnnFarFromEveryPointFindsNothing) {
   EXPECT_EQ(nb.size(), 4u);
 }
 
+TEST(KdTreeTest, CountWithinMatchesBruteForceUpToTheLimit) {
+  const auto pts = RandomPoints(5000, 4);
+  const KdTree tree(pts);
+  const auto queries = RandomPoints(100, 5);
+  auto even = [](std::uint32_t j) { return j % 2 == 0; };
+  std::size_t capped = 0, below = 0;
+  for (const auto& q : queries) {
+    for (float r : {0.03f, 0.08f}) {
+      std::size_t truth = 0;
+      for (std::uint32_t i = 0; i < pts.size(); ++i) truth += (pts[i] - q).squaredNorm() < r * r && even(i) ? 1 : 0;
+      for (std::size_t limit : {std::size_t{1}, std::size_t{6}, std::size_t{100000}}) {
+        EXPECT_EQ(tree.CountWithin(q, r, limit, even), std::min(truth, limit)) << "radius " << r << " limit " << limit;
+        capped += truth > limit ? 1 : 0;
+        below += truth < limit ? 1 : 0;
+      }
+    }
+  }
+  EXPECT_GT(capped, 0u);  // both sides of the limit are exercised
+  EXPECT_GT(below, 0u);
+  EXPECT_EQ(tree.CountWithin(queries[0], 0.1f, 0, even), 0u);
+}
+
 }  // namespace
 }  // namespace symscan

@@ -140,6 +140,86 @@ TEST_F(ValidationTest, ClaimedPointsAreNeverReassigned) {
   }
 }
 
+// The free-point trees (ValidationIndex::free_tree) change how fits find their points, not
+// which: the validation is the same, hole and kClaimed verdicts included.
+TEST_F(ValidationTest, FreePointTreesGiveTheSameValidation) {
+  std::vector<std::int32_t> claimed(plate_.cloud.size(), -1);
+  for (std::size_t p = 0; p < claimed.size(); ++p)
+    if (plate_.label[p] == copies_[1] || (plate_.label[p] >= 0 && plate_.instances[plate_.label[p]].type == 1)) claimed[p] = 7;
+  const std::vector<RigidTransform> truth = TrueTransforms();
+  std::vector<RigidTransform> mixed = truth;
+  const RigidTransform inv0 = plate_.instances[copies_[0]].transform.Inverse();
+  for (const auto& g : plate_.instances)
+    if (g.type == 1) mixed.push_back(g.transform * inv0);
+  auto index = BuildValidationIndex(plate_.cloud, *tree_, {}, 0.009, 3);
+  ASSERT_TRUE(index.ok()) << index.status().ToString();
+  std::vector<ValidatedSymmetry> before;
+  for (const std::vector<RigidTransform>* t : {&truth, static_cast<const std::vector<RigidTransform>*>(&mixed)}) {
+    auto v = ValidateSymmetry(**index, claimed, Reference(), *t, 0.009, {});
+    ASSERT_TRUE(v.ok()) << v.status().ToString();
+    before.push_back(std::move(v).value());
+  }
+  auto rebuilt = RefreshFreePoints(**index, claimed, 0.2);
+  ASSERT_TRUE(rebuilt.ok()) << rebuilt.status().ToString();
+  ASSERT_TRUE(*rebuilt);
+  ASSERT_NE((*index)->free_tree, nullptr);
+  EXPECT_LT((*index)->free_points.size(), plate_.cloud.size());
+  // Claims made after the refresh are still honoured (the trees hold a superset of the free points).
+  std::size_t late = 0;
+  for (std::size_t p = 0; p < claimed.size(); ++p)
+    if (claimed[p] < 0 && plate_.label[p] == copies_[2]) claimed[p] = 8, ++late;
+  ASSERT_GT(late, 0u);
+  std::size_t case_index = 0;
+  for (const std::vector<RigidTransform>* t : {&truth, static_cast<const std::vector<RigidTransform>*>(&mixed)}) {
+    auto after = ValidateSymmetry(**index, claimed, Reference(), *t, 0.009, {});
+    ASSERT_TRUE(after.ok()) << after.status().ToString();
+    // The same claims without the trees: a fresh index.
+    auto plain_index = BuildValidationIndex(plate_.cloud, *tree_, {}, 0.009, 3);
+    ASSERT_TRUE(plain_index.ok());
+    auto plain = ValidateSymmetry(**plain_index, claimed, Reference(), *t, 0.009, {});
+    ASSERT_TRUE(plain.ok()) << plain.status().ToString();
+    EXPECT_GT(plain->urshape_voxels, 0u) << "case " << case_index;
+    EXPECT_EQ(after->instances.size(), plain->instances.size()) << "case " << case_index;
+    EXPECT_EQ(after->urshape_voxels, plain->urshape_voxels) << "case " << case_index;
+    EXPECT_EQ(after->instance_points, plain->instance_points) << "case " << case_index;
+    EXPECT_EQ(after->claimed_voxels, plain->claimed_voxels) << "case " << case_index;
+    EXPECT_EQ(after->empty_voxels, plain->empty_voxels) << "case " << case_index;
+    EXPECT_EQ(after->mismatch_voxels, plain->mismatch_voxels) << "case " << case_index;
+    EXPECT_TRUE(after->point_instance == plain->point_instance) << "case " << case_index;
+    for (std::size_t p = 0; p < claimed.size(); ++p)
+      if (claimed[p] >= 0) {
+        ASSERT_EQ(after->point_instance[p], -1);
+      }
+    ++case_index;
+  }
+  EXPECT_GT(before[1].claimed_voxels, 0u);  // the kClaimed verdict is exercised
+}
+
+TEST_F(ValidationTest, FreePointRefreshRebuildsOnlyPastTheFraction) {
+  std::vector<std::int32_t> claimed(plate_.cloud.size(), -1);
+  auto index = BuildValidationIndex(plate_.cloud, *tree_, {}, 0.009, 3);
+  ASSERT_TRUE(index.ok());
+  auto r = RefreshFreePoints(**index, claimed, 0.2);
+  ASSERT_TRUE(r.ok());
+  EXPECT_FALSE(*r);  // nothing claimed
+  for (std::size_t p = 0; p < claimed.size() / 2; ++p) claimed[p] = 1;
+  r = RefreshFreePoints(**index, claimed, 0.2);
+  ASSERT_TRUE(r.ok());
+  EXPECT_TRUE(*r);
+  EXPECT_EQ((*index)->free_points.size(), claimed.size() - claimed.size() / 2);
+  EXPECT_EQ((*index)->free_points.front(), claimed.size() / 2);
+  claimed[claimed.size() / 2] = 1;  // one more: far below 20 % of the tree
+  r = RefreshFreePoints(**index, claimed, 0.2);
+  ASSERT_TRUE(r.ok());
+  EXPECT_FALSE(*r);
+  std::vector<std::int32_t> other(plate_.cloud.size(), -1);
+  EXPECT_EQ(RefreshFreePoints(**index, other, 0.2).status().code(), StatusCode::kInvalidArgument);
+  std::vector<std::int32_t> short_claims(10, -1);
+  EXPECT_EQ(RefreshFreePoints(**index, short_claims, 0.2).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(RefreshFreePoints(**index, claimed, 0).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(RefreshFreePoints(**index, claimed, 1.5).status().code(), StatusCode::kInvalidArgument);
+}
+
 TEST_F(ValidationTest, BadArguments) {
   EXPECT_EQ(ValidateSymmetry(plate_.cloud, *tree_, {}, Reference(), {}, 0.009, {}).status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(ValidateSymmetry(plate_.cloud, *tree_, {}, Reference(), TrueTransforms(), -1, {}).status().code(), StatusCode::kInvalidArgument);
