@@ -67,8 +67,13 @@ using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<fl
 
 }  // namespace
 
+// Leaves of 32 points: validation's radius queries return tens to hundreds of points, and
+// visit fewer nodes than with 16 (15-20 % less validation time on the 1M-point facades; 64 was
+// no faster); the small k-nearest queries do not notice.
+constexpr std::size_t kLeafSize = 32;
+
 struct KdTree::Impl {
-  explicit Impl(const std::vector<Eigen::Vector3f>& p) : adaptor{p}, tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16)) {
+  explicit Impl(const std::vector<Eigen::Vector3f>& p) : adaptor{p}, tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(kLeafSize)) {
     tree.buildIndex();
   }
   Adaptor adaptor;

@@ -114,13 +114,23 @@ StatusOr<RefinementStats> RefineSymmetry(const ValidationIndex& index,
   for (const auto& [key, v] : votes)
     if (v.representative != UINT32_MAX && v.count > 1) weighted.emplace_back(v.count, v.representative);
   std::mt19937_64 rng(seed ^ 0xA5A5A5A5ull);
+  // The sampled bases do not depend on the matches: drawn first, matched in parallel, used in
+  // the order drawn.
+  std::vector<std::uint32_t> picked;
   for (int s = 0; s < options.sampled_bases && !weighted.empty(); ++s) {
     std::vector<double> w;
     for (const auto& [c, b] : weighted) w.push_back(c);
     const std::size_t pick = std::discrete_distribution<std::size_t>(w.begin(), w.end())(rng);
-    const std::uint32_t b = weighted[pick].second;
+    picked.push_back(weighted[pick].second);
     weighted.erase(weighted.begin() + static_cast<std::ptrdiff_t>(pick));
-    const LineSymmetryCandidate c = matcher.MatchAllCached(b, usable, usable_bases);
+  }
+  std::vector<LineSymmetryCandidate> matched(picked.size());
+  tbb::parallel_for(std::size_t{0}, picked.size(), [&](std::size_t k) {
+    matched[k] = matcher.MatchAllCached(picked[k], usable, usable_bases);
+  });
+  for (std::size_t k = 0; k < picked.size(); ++k) {
+    const std::uint32_t b = picked[k];
+    const LineSymmetryCandidate& c = matched[k];
     for (const LineMatch& m : c.matches) {
       // m maps the neighbourhood of b (inside instance 0) onto a new place: an instance
       // transform of the urshape, unless it lands on a known instance.
