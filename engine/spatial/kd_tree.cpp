@@ -1,5 +1,7 @@
 #include "engine/spatial/kd_tree.h"
 
+#include <algorithm>
+
 #include <nanoflann.hpp>
 
 namespace symscan {
@@ -67,20 +69,17 @@ using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<fl
 
 }  // namespace
 
-// Leaves of 32 points: validation's radius queries return tens to hundreds of points, and
-// visit fewer nodes than with 16 (15-20 % less validation time on the 1M-point facades; 64 was
-// no faster); the small k-nearest queries do not notice.
-constexpr std::size_t kLeafSize = 32;
-
 struct KdTree::Impl {
-  explicit Impl(const std::vector<Eigen::Vector3f>& p) : adaptor{p}, tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(kLeafSize)) {
+  Impl(const std::vector<Eigen::Vector3f>& p, std::size_t leaf_size)
+      : adaptor{p}, tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(leaf_size)) {
     tree.buildIndex();
   }
   Adaptor adaptor;
   Tree tree;
 };
 
-KdTree::KdTree(const std::vector<Eigen::Vector3f>& points) : points_(points), impl_(std::make_unique<Impl>(points)) {}
+KdTree::KdTree(const std::vector<Eigen::Vector3f>& points, std::size_t leaf_size)
+    : points_(points), impl_(std::make_unique<Impl>(points, std::max<std::size_t>(1, leaf_size))) {}
 KdTree::~KdTree() = default;
 
 std::size_t KdTree::size() const { return points_.size(); }

@@ -19,7 +19,15 @@ using Neighbor = std::pair<std::uint32_t, float>;
 class KdTree {
  public:
   // Keeps a reference to `points`, which must outlive the tree and stay unchanged.
-  explicit KdTree(const std::vector<Eigen::Vector3f>& points);
+  // `leaf_size`: points per leaf (>= 1). Queries return the same points for any leaf size,
+  // in an order that depends on it; sums over them then differ in the last bits, and the line
+  // features, whose thresholds such bits can tip, keep the default.
+  explicit KdTree(const std::vector<Eigen::Vector3f>& points, std::size_t leaf_size = kDefaultLeafSize);
+  static constexpr std::size_t kDefaultLeafSize = 16;
+  // For trees that serve radius queries of tens to hundreds of points (validation's plane
+  // fits): fewer nodes visited, 15-20 % less validation time on the 1M-point facades (64 was no
+  // faster).
+  static constexpr std::size_t kWideLeafSize = 32;
   ~KdTree();
   KdTree(const KdTree&) = delete;
   KdTree& operator=(const KdTree&) = delete;

@@ -76,7 +76,7 @@ StatusOr<std::unique_ptr<ValidationIndex>> BuildValidationIndex(const PointCloud
   }
   index->fit_positions.reserve(index->fit_points.size());
   for (auto j : index->fit_points) index->fit_positions.push_back(cloud.positions[j]);
-  index->fit_tree = std::make_unique<KdTree>(index->fit_positions);
+  index->fit_tree = std::make_unique<KdTree>(index->fit_positions, KdTree::kWideLeafSize);
   return index;
 }
 
@@ -105,7 +105,7 @@ StatusOr<bool> RefreshFreePoints(ValidationIndex& index, const std::vector<std::
     index.free_positions.push_back(index.cloud.positions[j]);
   }
   index.free_source = claimed.data();
-  index.free_tree = std::make_unique<KdTree>(index.free_positions);
+  index.free_tree = std::make_unique<KdTree>(index.free_positions, KdTree::kWideLeafSize);
   index.free_fit_tree.reset();
   index.free_fit_points.clear();
   index.free_fit_positions.clear();
@@ -115,7 +115,7 @@ StatusOr<bool> RefreshFreePoints(ValidationIndex& index, const std::vector<std::
       index.free_fit_points.push_back(j);
       index.free_fit_positions.push_back(index.cloud.positions[j]);
     }
-    index.free_fit_tree = std::make_unique<KdTree>(index.free_fit_positions);
+    index.free_fit_tree = std::make_unique<KdTree>(index.free_fit_positions, KdTree::kWideLeafSize);
   }
   return true;
 }

@@ -59,6 +59,29 @@ TEST(KdTreeTest, BoundedKnnFarFromEveryPointFindsNothing) {
   EXPECT_EQ(nb.size(), 4u);
 }
 
+TEST(KdTreeTest, EveryLeafSizeFindsTheSamePoints) {
+  const auto pts = RandomPoints(4000, 6);
+  const KdTree reference(pts);
+  const auto queries = RandomPoints(50, 7);
+  auto as_set = [](std::vector<Neighbor> nb) {
+    std::sort(nb.begin(), nb.end());
+    return nb;
+  };
+  for (std::size_t leaf : {std::size_t{1}, KdTree::kWideLeafSize, std::size_t{200}}) {
+    const KdTree tree(pts, leaf);
+    std::vector<Neighbor> a, b;
+    for (const auto& q : queries) {
+      reference.Radius(q, 0.1f, a);
+      tree.Radius(q, 0.1f, b);
+      ASSERT_FALSE(a.empty());
+      EXPECT_EQ(as_set(a), as_set(b)) << "leaf size " << leaf;
+      reference.Knn(q, 7, a);
+      tree.Knn(q, 7, b);
+      EXPECT_EQ(a, b) << "leaf size " << leaf;
+    }
+  }
+}
+
 TEST(KdTreeTest, CountWithinMatchesBruteForceUpToTheLimit) {
   const auto pts = RandomPoints(5000, 4);
   const KdTree tree(pts);
