@@ -90,6 +90,7 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["completion_screen_voxels"] = o.symmetry.completion.screen_voxels;
   p["completion_screen_relax"] = o.symmetry.completion.screen_relax;
   p["completion_doubled_steps"] = o.symmetry.completion.doubled_steps;
+  p["free_point_trees"] = o.symmetry.free_point_trees;
   p["gap_closing_reach_voxels"] = o.symmetry.gap_closing.reach_voxels;
   p["gap_closing_max_offset_res"] = o.symmetry.gap_closing.max_offset_res;
   p["gap_closing_max_normal_angle_deg"] = o.symmetry.gap_closing.max_normal_angle_deg;

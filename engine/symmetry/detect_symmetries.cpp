@@ -153,6 +153,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     out.symmetries.push_back(std::move(s));
     // Claims only grow from here on (completion takes back only what it claimed itself), as
     // the free-point tree requires.
+    if (!options.free_point_trees) return;
     const auto t0 = std::chrono::steady_clock::now();
     auto rebuilt = RefreshFreePoints(*index, out.point_symmetry, kFreeRebuildFraction);
     if (rebuilt.ok() && *rebuilt) {

@@ -43,6 +43,10 @@ struct SymmetryDetectionOptions {
   int max_failed_rounds = 8;
   // The same for the lattice and mirror searches (their rounds in a row that keep nothing). >= 1.
   int search_failed_rounds = 5;
+  // Beyond the thesis, speed only: validation's plane fits find their free points in k-d trees
+  // of the points still free (ValidationIndex::free_tree), rebuilt as symmetries claim points.
+  // The same fits either way; false = every fit searches the whole scan (the bench's baseline).
+  bool free_point_trees = true;
   // Beyond the thesis: a symmetry with only two instances that covers more than this fraction
   // of the scan (the global reflection of a facade found before its windows) is kept as a
   // relation only, and the search goes on, so the decomposition keeps the recurring elements

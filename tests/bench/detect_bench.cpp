@@ -2,6 +2,7 @@
 // city blocks (a street of buildings) of several sizes, the glyph plate (with ground truth) and
 // real scans given as files. Prints seconds per stage, peak memory, recall/precision where
 // ground truth exists, and the scaling exponent between the two largest sizes per scene.
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <cmath>
@@ -47,7 +48,8 @@ void PrintRun(const char* name, const DetectResult& r, double read_s) {
 
 // Instance recall and precision against per-input-point ground-truth labels (-1 = none):
 // a detected instance counts for the labelled element most of its points lie on.
-void PrintRecall(const DetectResult& r, const std::vector<int>& truth, const char* what) {
+// Returns the recall.
+double PrintRecall(const DetectResult& r, const std::vector<int>& truth, const char* what) {
   std::map<std::pair<int, int>, std::map<int, std::size_t>> hist;
   std::size_t relevant = 0, background = 0, background_labelled = 0;
   for (std::size_t i = 0; i < r.features.cloud.size(); ++i) {
@@ -66,9 +68,11 @@ void PrintRecall(const DetectResult& r, const std::vector<int>& truth, const cha
     for (const auto& [g, c] : h) labelled += c, best = std::max(best, c);
     pure += best;
   }
-  std::printf("    recall %.4f, precision %.4f (%s); background (wall/plate) points labelled: %.4f\n",
-              relevant ? static_cast<double>(pure) / relevant : 0.0, labelled ? static_cast<double>(pure) / labelled : 0.0, what,
-              background ? static_cast<double>(background_labelled) / background : 0.0);
+  const double recall = relevant ? static_cast<double>(pure) / static_cast<double>(relevant) : 0.0;
+  std::printf("    recall %.4f, precision %.4f (%s); background (wall/plate) points labelled: %.4f\n", recall,
+              labelled ? static_cast<double>(pure) / static_cast<double>(labelled) : 0.0, what,
+              background ? static_cast<double>(background_labelled) / static_cast<double>(background) : 0.0);
+  return recall;
 }
 
 constexpr const char* kFacadeTruth = "points of windows, doors and balconies; tests/support/facade_scene.h";
@@ -78,8 +82,13 @@ constexpr const char* kFacadeTruth = "points of windows, doors and balconies; te
 // and detected. Prints its stages and recall against `truth`; on failure prints why and
 // returns nothing. (Run on the in-memory scene instead, the 8M-point city block's detection
 // measured 1.5x slower than `symscan detect` on the same file: the generator's heap.)
-std::optional<DetectResult> RunScene(const std::string& name, PointCloud cloud, const std::vector<int>& truth,
-                                     const DetectOptions& o, double gen_s, const char* truth_note) {
+struct SceneRun {
+  DetectResult result;
+  double recall = 0;
+};
+
+std::optional<SceneRun> RunScene(const std::string& name, PointCloud cloud, const std::vector<int>& truth,
+                                 const DetectOptions& o, double gen_s, const char* truth_note) {
   const std::string path =
       (std::filesystem::temp_directory_path() / ("symscan-bench-" + std::to_string(::getpid()) + ".ply")).string();
   if (Status st = WritePly(path, cloud); !st.ok()) {
@@ -103,15 +112,40 @@ std::optional<DetectResult> RunScene(const std::string& name, PointCloud cloud, 
   }
   std::printf("    (generated in %.3f s, not counted)\n", gen_s);
   PrintRun(name.c_str(), *r, read_s);
-  PrintRecall(*r, truth, truth_note);
-  return std::move(r).value();
+  const double recall = PrintRecall(*r, truth, truth_note);
+  return SceneRun{std::move(r).value(), recall};
+}
+
+// The baseline: the thesis' method as this code runs it without what goes beyond the thesis
+// for speed -- one thread (the thesis is single-threaded), every plane fit on the
+// full-resolution cloud (ValidationOptions::fit_spacing_res = 0, fit_fraction = 1: no thinned
+// fit subset) and no free-point trees. Everything else (the searches, completion) stays, so
+// the ratio is what threads, thinning and the free-point trees buy on this scene.
+DetectOptions BaselineOptions(DetectOptions o) {
+  o.features.threads = 1;
+  o.symmetry.validation.fit_spacing_res = 0;
+  o.symmetry.validation.fit_fraction = 1;
+  o.symmetry.free_point_trees = false;
+  return o;
+}
+
+// Runs the baseline on the same scene after ours and prints both, side by side, with the ratio.
+bool RunBaseline(const std::string& name, const PointCloud& cloud, const std::vector<int>& truth, const DetectOptions& o,
+                 const char* truth_note, const SceneRun& ours) {
+  auto base = RunScene("baseline (1 thread, full-resolution fits, no free-point trees): " + name, cloud, truth,
+                       BaselineOptions(o), 0, truth_note);
+  if (!base) return false;
+  const double b = Total(base->result, 0), u = Total(ours.result, 0);
+  std::printf("== %s: baseline %.3f s, ours %.3f s (features + detection): ours is %.2fx faster; recall baseline %.4f, "
+              "ours %.4f\n", name.c_str(), b, u, u > 0 ? b / u : 0.0, base->recall, ours.recall);
+  return true;
 }
 
 }  // namespace
 
 int RunDetectBench(const std::vector<std::string>& args) {
   auto flags = cli::Flags::Parse(args, {"sizes", "threads", "min-match-score", "spacing", "epsilon-res", "seed", "stations", "scenes"},
-                                 {"no-glyphs", "no-noisy-facade"});
+                                 {"no-glyphs", "no-noisy-facade", "no-baseline"});
   if (!flags.ok()) {
     std::fprintf(stderr, "symscan-bench: %s\n", flags.status().ToString().c_str());
     return 2;
@@ -144,6 +178,7 @@ int RunDetectBench(const std::vector<std::string>& args) {
   }
 
 
+  const bool baseline = !flags->Has("no-baseline");
   // Glyph plate with ground truth.
   if (!flags->Has("no-glyphs")) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -151,9 +186,11 @@ int RunDetectBench(const std::vector<std::string>& args) {
     const double gen = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     DetectOptions go = o;
     go.symmetry.inner.min_match_score = 8;
-    if (!RunScene("glyph plate (noise 0.5 eps_res)", plate.cloud, plate.label, go, gen,
-                  "glyph points; see tests/engine/symmetry/detect_symmetries_test.cpp"))
-      return 1;
+    const char* name = "glyph plate (noise 0.5 eps_res)";
+    const char* note = "glyph points; see tests/engine/symmetry/detect_symmetries_test.cpp";
+    auto ours = RunScene(name, plate.cloud, plate.label, go, gen, note);
+    if (!ours) return 1;
+    if (baseline && !RunBaseline(name, plate.cloud, plate.label, go, note, *ours)) return 1;
   }
   // The issue's noise target on the facade too: 1M points, 3 stations, 7 mm range noise, i.e.
   // 0.5 eps_res of this facade (eps_res = 0.014, its density spacing).
@@ -161,9 +198,10 @@ int RunDetectBench(const std::vector<std::string>& args) {
     const auto t0 = std::chrono::steady_clock::now();
     testing::FacadeScene scene = testing::GenerateFacadeScene({.points = 1'000'000, .stations = 3, .noise = 0.007});
     const double gen = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (!RunScene("facade 1000000 points, 3 station(s), noise 0.5 eps_res", std::move(scene.cloud), scene.label, o, gen,
-                  kFacadeTruth))
-      return 1;
+    const std::string name = "facade 1000000 points, 3 station(s), noise 0.5 eps_res";
+    auto ours = RunScene(name, baseline ? scene.cloud : std::move(scene.cloud), scene.label, o, gen, kFacadeTruth);
+    if (!ours) return 1;
+    if (baseline && !RunBaseline(name, scene.cloud, scene.label, o, kFacadeTruth, *ours)) return 1;
   }
   std::vector<std::string> scenes = {"facade", "street"};
   if (auto sc = flags->Get("scenes")) {
@@ -202,9 +240,12 @@ int RunDetectBench(const std::vector<std::string>& args) {
         name = "city block " + std::to_string(n) + " points, " + std::to_string(buildings) + " buildings";
       }
       const double gen = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      auto r = RunScene(name, std::move(scene.cloud), scene.label, o, gen, kFacadeTruth);
+      // The baseline runs at the smallest size only (at 8M points it would take most of an hour).
+      const bool with_baseline = baseline && n == *std::min_element(sizes.begin(), sizes.end());
+      auto r = RunScene(name, with_baseline ? scene.cloud : std::move(scene.cloud), scene.label, o, gen, kFacadeTruth);
       if (!r) return 1;
-      totals.push_back(Total(*r, 0));  // generation is not part of the measured pipeline
+      if (with_baseline && !RunBaseline(name, scene.cloud, scene.label, o, kFacadeTruth, *r)) return 1;
+      totals.push_back(Total(r->result, 0));  // generation is not part of the measured pipeline
     }
     if (sizes.size() >= 2) {
       const double e = std::log(totals.back() / totals[totals.size() - 2]) /
