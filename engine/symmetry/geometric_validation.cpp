@@ -52,12 +52,45 @@ struct Plane {
 
 }  // namespace
 
+namespace {
+
+// The scan indices of `from` that `keep` accepts, their positions and a k-d tree of them (wide
+// leaves: the trees serve validation's radius queries).
+template <class Indices, class Keep>
+void BuildSubsetTree(const PointCloud& cloud, const Indices& from, Keep keep, std::vector<std::uint32_t>& points,
+                     std::vector<Eigen::Vector3f>& positions, std::unique_ptr<KdTree>& tree) {
+  tree.reset();  // it references `positions`
+  points.clear();
+  positions.clear();
+  for (std::uint32_t j : from) {
+    if (!keep(j)) continue;
+    points.push_back(j);
+    positions.push_back(cloud.positions[j]);
+  }
+  tree = std::make_unique<KdTree>(positions, KdTree::kWideLeafSize);
+}
+
+// 0, 1, ..., n - 1 as a range of scan indices.
+struct AllIndices {
+  std::uint32_t n;
+  struct It {
+    std::uint32_t j;
+    std::uint32_t operator*() const { return j; }
+    It& operator++() { return ++j, *this; }
+    bool operator!=(const It& o) const { return j != o.j; }
+  };
+  It begin() const { return {0}; }
+  It end() const { return {n}; }
+};
+
+}  // namespace
+
 StatusOr<std::unique_ptr<ValidationIndex>> BuildValidationIndex(const PointCloud& cloud, const KdTree& tree,
                                                                 const ValidationOptions& o, double epsilon_res,
                                                                 std::uint64_t seed) {
   SYMSCAN_RETURN_IF_ERROR(o.Validate());
   if (!(epsilon_res > 0)) return InvalidArgumentError("BuildValidationIndex: epsilon_res must be > 0");
-  auto index = std::unique_ptr<ValidationIndex>(new ValidationIndex{cloud, tree, {}, {}, nullptr, {}, nullptr, {}, {}, nullptr, {}, {}, nullptr});
+  auto index = std::unique_ptr<ValidationIndex>(new ValidationIndex(cloud, tree));
   if (cloud.empty()) return index;
   if (o.fit_spacing_res > 0) {
     SYMSCAN_ASSIGN_OR_RETURN(index->fit_points,
@@ -74,9 +107,9 @@ StatusOr<std::unique_ptr<ValidationIndex>> BuildValidationIndex(const PointCloud
       if (h <= threshold) index->fit_points.push_back(j);
     }
   }
-  index->fit_positions.reserve(index->fit_points.size());
-  for (auto j : index->fit_points) index->fit_positions.push_back(cloud.positions[j]);
-  index->fit_tree = std::make_unique<KdTree>(index->fit_positions, KdTree::kWideLeafSize);
+  const std::vector<std::uint32_t> subset = std::move(index->fit_points);
+  BuildSubsetTree(cloud, subset, [](std::uint32_t) { return true; }, index->fit_points, index->fit_positions,
+                  index->fit_tree);
   return index;
 }
 
@@ -94,29 +127,13 @@ StatusOr<bool> RefreshFreePoints(ValidationIndex& index, const std::vector<std::
   // Claims only grow: the points the tree left out are all still claimed.
   const std::size_t claimed_in_tree = now_claimed - (claimed.size() - held);
   if (static_cast<double>(claimed_in_tree) <= rebuild_fraction * static_cast<double>(held)) return false;
-  index.free_tree.reset();
-  index.free_points.clear();
-  index.free_positions.clear();
-  index.free_points.reserve(claimed.size() - now_claimed);
-  index.free_positions.reserve(claimed.size() - now_claimed);
-  for (std::uint32_t j = 0; j < claimed.size(); ++j) {
-    if (claimed[j] >= 0) continue;
-    index.free_points.push_back(j);
-    index.free_positions.push_back(index.cloud.positions[j]);
-  }
+  auto is_free = [&](std::uint32_t j) { return claimed[j] < 0; };
+  BuildSubsetTree(index.cloud, AllIndices{static_cast<std::uint32_t>(claimed.size())}, is_free, index.free_points,
+                  index.free_positions, index.free_tree);
   index.free_source = claimed.data();
-  index.free_tree = std::make_unique<KdTree>(index.free_positions, KdTree::kWideLeafSize);
-  index.free_fit_tree.reset();
-  index.free_fit_points.clear();
-  index.free_fit_positions.clear();
-  if (index.fit_tree) {
-    for (std::uint32_t j : index.fit_points) {
-      if (claimed[j] >= 0) continue;
-      index.free_fit_points.push_back(j);
-      index.free_fit_positions.push_back(index.cloud.positions[j]);
-    }
-    index.free_fit_tree = std::make_unique<KdTree>(index.free_fit_positions, KdTree::kWideLeafSize);
-  }
+  if (index.fit_tree)
+    BuildSubsetTree(index.cloud, index.fit_points, is_free, index.free_fit_points, index.free_fit_positions,
+                    index.free_fit_tree);
   return true;
 }
 
@@ -125,7 +142,7 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const PointCloud& cloud, const KdTr
                                              const Eigen::Vector3d& reference,
                                              const std::vector<RigidTransform>& transforms, double epsilon_res,
                                              const ValidationOptions& o, Progress& progress) {
-  const ValidationIndex index{cloud, tree, {}, {}, nullptr, {}, nullptr, {}, {}, nullptr, {}, {}, nullptr};
+  const ValidationIndex index(cloud, tree);
   return ValidateSymmetry(index, claimed, reference, transforms, epsilon_res, o, progress);
 }
 

@@ -124,6 +124,7 @@ std::size_t CoveredPoints(const ValidatedSymmetry& v);
 // so the hole rule is unchanged.
 // Built once per scan; references `cloud` and `tree`, which must outlive it.
 struct ValidationIndex {
+  ValidationIndex(const PointCloud& c, const KdTree& t) : cloud(c), tree(t) {}
   const PointCloud& cloud;
   const KdTree& tree;
   std::vector<std::uint32_t> fit_points;   // the subset (scan indices, ascending); empty = none
