@@ -1,4 +1,4 @@
-# tests/ mirrors the source tree (STYLE.md 8).
+# tests/ mirrors the source tree: tests/engine/io/ tests engine/io/, and so on.
 add_library(symscan_testing STATIC
   support/synthetic_shapes.cpp
   support/glyph_plate.cpp
@@ -6,6 +6,16 @@ add_library(symscan_testing STATIC
   support/reference_poisson_disc.cpp
 )
 target_link_libraries(symscan_testing PUBLIC symscan_core)
+# The evaluation detection is not tuned on: scenes from mesh parts, a scanner simulation and
+# geometric precision (tests/eval/).
+add_library(symscan_eval STATIC
+  eval/labelled_mesh.cpp
+  eval/triangle_bvh.cpp
+  eval/scanner_simulation.cpp
+  eval/scene_families.cpp
+  eval/detection_metrics.cpp
+)
+target_link_libraries(symscan_eval PUBLIC symscan_core)
 # Helpers that run engine stages (features, validation index) for the stage tests.
 add_library(symscan_testing_scan STATIC support/scan_features.cpp)
 target_link_libraries(symscan_testing_scan PUBLIC symscan_engine symscan_testing)
@@ -80,6 +90,15 @@ add_dependencies(pipeline_test symscan)
 if(SYMSCAN_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+symscan_test(eval_test
+  eval/labelled_mesh_test.cpp
+  eval/triangle_bvh_test.cpp
+  eval/scanner_simulation_test.cpp
+  eval/scene_families_test.cpp
+  eval/detection_metrics_test.cpp
+)
+target_link_libraries(eval_test PRIVATE symscan_eval)
 
 symscan_test(integration_test integration/real_data_test.cpp)
 symscan_test(support_test support/facade_scene_test.cpp)

@@ -7,6 +7,7 @@ namespace symscan::bench {
 int RunFeaturesBench(const std::vector<std::string>& args);
 int RunGenerate(const std::vector<std::string>& args);
 int RunDetectBench(const std::vector<std::string>& args);
+int RunEvalBench(const std::vector<std::string>& args);
 int RunServiceBench(const std::vector<std::string>& args);
 int RunPoissonBench(const std::vector<std::string>& args);
 }
@@ -15,6 +16,7 @@ int main(int argc, char** argv) {
   const std::string cmd = argc > 1 ? argv[1] : "";
   if (cmd == "generate") return symscan::bench::RunGenerate(std::vector<std::string>(argv + 2, argv + argc));
   if (cmd == "detect") return symscan::bench::RunDetectBench(std::vector<std::string>(argv + 2, argv + argc));
+  if (cmd == "eval") return symscan::bench::RunEvalBench(std::vector<std::string>(argv + 2, argv + argc));
   if (cmd == "service") return symscan::bench::RunServiceBench(std::vector<std::string>(argv + 2, argv + argc));
   if (cmd == "poisson") return symscan::bench::RunPoissonBench(std::vector<std::string>(argv + 2, argv + argc));
   if (cmd == "features") return symscan::bench::RunFeaturesBench(std::vector<std::string>(argv + 2, argv + argc));
@@ -23,8 +25,12 @@ int main(int argc, char** argv) {
                "       symscan-bench detect [--sizes 1000000,8000000] [--threads N] [--min-match-score S] [--seed S]\n"
                "                            [--spacing median|area-weighted|density] [--epsilon-res E] [--stations K] [--scenes facade,street] [--no-glyphs] [--no-noisy-facade] [--no-baseline] [FILE...]\n"
                "       symscan-bench features [--points N] [--threads N] [--k K] [--repeat R] [--out DIR] [FILE...]\n"
+               "       symscan-bench eval [--set all|tuning|heldout] [--families letters,facade,mechanical,furniture,thin]\n"
+               "                          [--seeds 1,2,3] [--scene-seeds S,...] [--conditions clean,noisy] [--threads N] [--write DIR]\n"
                "       symscan-bench service [--upload-mb N] [--clients N] [--fetch-repeat R]\n"
                "       symscan-bench poisson [--points N] [--repeat R]\n"
+               "  eval: detection with defaults on independently built scenes (tests/eval), strict recall and\n"
+               "  geometric precision per run, per family and for the tuning and held-out sets side by side.\n"
                "  poisson: the Poisson-disc subsample vs the plain 27-cell greedy on an N-point city block\n"
                "  (default 8000000), at the validation and line-seed radii: medians, ratio, same-subset check.\n"
                "  service: upload and result-stream MB/s vs raw loopback copies; N concurrent clients\n"
