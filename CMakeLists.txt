@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-# C is enabled because PCL's VTK targets reference MPI::MPI_C (see PITFALLS.md).
+# C is enabled because PCL's VTK targets reference MPI::MPI_C, which needs the C language.
 project(symscan VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)

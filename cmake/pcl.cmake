@@ -1,5 +1,5 @@
 # Link only the PCL libraries we need, directly, instead of find_package(PCL): the full
-# package drags in ~35 VTK targets and Qt include paths (PITFALLS.md).
+# package drags in ~35 VTK targets and Qt include paths that symscan does not use.
 find_path(PCL_INCLUDE_DIR pcl/point_types.h PATH_SUFFIXES pcl-1.13 REQUIRED)
 set(SYMSCAN_PCL_LIBS)
 foreach(comp common kdtree search features)

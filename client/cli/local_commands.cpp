@@ -126,7 +126,7 @@ int RunFeaturesCommand(const std::vector<std::string>& args) {
   }
   auto fo = FeaturesOptionsFromFlags(f);
   if (!fo.ok()) return Fail(fo.status(), false);
-  // Parameters are checked before any work (STYLE.md 3: validate, then run).
+  // Parameters are checked before any work: options are validated first, then the job runs.
   if (Status s = fo->Validate(); !s.ok()) return Fail(s, false);
   auto ro = ReadOptionsFromFlags(f);
   if (!ro.ok()) return Fail(ro.status(), false);

@@ -1,5 +1,5 @@
 # The Python example client's stubs, generated with protoc and Debian's grpc_python_plugin
-# (python3-grpc-tools is too old for proto3 `optional`; PITFALLS.md).
+# (Debian's python3-grpc-tools is too old for proto3 `optional` fields).
 find_program(GRPC_PYTHON_PLUGIN grpc_python_plugin)
 if(NOT GRPC_PYTHON_PLUGIN)
   message(STATUS "grpc_python_plugin not found: the Python client's stubs are not generated")

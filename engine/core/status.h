@@ -1,6 +1,6 @@
 // Status and StatusOr: the error model of every engine call that can fail on input.
-// Codes mirror the canonical gRPC/absl codes so the server maps them one-to-one
-// (see ../shared/STYLE.md section 4). Library code never aborts on bad input.
+// Codes mirror the canonical gRPC/absl codes (same names and numbers) so the server maps them
+// one-to-one (server/convert/status.h). Library code never aborts on bad input.
 #pragma once
 
 #include <cassert>

@@ -49,7 +49,9 @@ StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(const ServerConfig& config
   builder.RegisterService(app->service_.get());
   builder.SetMaxReceiveMessageSize(8 << 20);
   builder.SetMaxSendMessageSize(8 << 20);
-  // Long WatchJob / StreamResults streams: accept the client's keepalive pings (PITFALLS.md).
+  // Long WatchJob / StreamResults streams: accept the client's keepalive pings. By default a gRPC
+  // server treats pings more frequent than every 5 minutes without data as abuse and closes the
+  // connection (GOAWAY "too_many_pings"); the SDK pings every 30 s.
   builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 10000);
   builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
   // Uploads arrive in 1 MiB messages: let a few be in flight per stream.

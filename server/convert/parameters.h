@@ -1,6 +1,7 @@
 // Proto Parameters <-> the engine's JobSpec (run_job.h). Validation happens here at
-// submission (and again when the engine starts, STYLE.md 3), and a bad field is refused with
-// INVALID_ARGUMENT naming it as the client wrote it: "parameters.epsilon_res must be > 0".
+// submission (and again when the engine starts: options are validated before any work), and
+// a bad field is refused with INVALID_ARGUMENT naming it as the client wrote it:
+// "parameters.epsilon_res must be > 0".
 #pragma once
 
 #include "engine/pipeline/run_job.h"

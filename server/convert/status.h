@@ -1,4 +1,4 @@
-// The one place engine Status and gRPC status meet (STYLE.md 4).
+// The one place engine Status and gRPC status meet; the codes map one-to-one.
 #pragma once
 
 #include <grpcpp/support/status.h>

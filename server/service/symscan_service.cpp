@@ -17,7 +17,7 @@ namespace {
 
 constexpr std::size_t kMaxChunkBytes = 1 << 20;
 
-// Runs `body`, turning escaping exceptions into INTERNAL (STYLE.md 4: never UNKNOWN).
+// Runs `body`, turning escaping exceptions into INTERNAL (a handler never answers UNKNOWN).
 Status Guarded(const std::function<Status()>& body) {
   try {
     return body();

@@ -1,6 +1,7 @@
 // SqliteJobStore: JobStore on one embedded SQLite file (WAL journal, synchronous=FULL, so a
 // committed transaction survives power loss). One connection, serialised by a mutex; claims
-// use BEGIN IMMEDIATE. Never put the database on NFS (PITFALLS.md).
+// use BEGIN IMMEDIATE. Never put the database on NFS: SQLite's file locking is unreliable
+// there, and WAL mode needs shared memory on the same host.
 #pragma once
 
 #include <memory>

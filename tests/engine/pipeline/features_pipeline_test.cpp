@@ -276,7 +276,7 @@ TEST(DependencyRuleTest, EngineNeverIncludesGrpcOrProtobuf) {
   EXPECT_GT(files, 20u);
 }
 
-// STYLE.md 1: the client SDK depends on proto/ only.
+// The dependency rule: the client SDK depends on proto/ only.
 TEST(DependencyRuleTest, SdkNeverIncludesTheEngineOrTheServer) {
   const std::regex bad(R"(#include\s*"(engine|server)/)");
   std::size_t files = 0;
