@@ -52,6 +52,7 @@ add_library(symscan_engine STATIC
   symmetry/ransac_inner_loop.cpp
   symmetry/point_labels.cpp
   symmetry/geometric_validation.cpp
+  symmetry/transform_constraint.cpp
   symmetry/candidate_loop.cpp
   symmetry/refine_symmetry.cpp
   symmetry/align_on_scan.cpp

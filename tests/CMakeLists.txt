@@ -51,6 +51,7 @@ symscan_test(preprocess_test
   engine/preprocess/orient_normals_test.cpp
   engine/preprocess/mean_curvature_test.cpp
   engine/preprocess/sample_mesh_test.cpp
+  engine/preprocess/smooth_normals_test.cpp
 )
 symscan_test(analysis_test
   engine/analysis/slippage_test.cpp
@@ -66,6 +67,7 @@ symscan_test(symmetry_test
   engine/symmetry/ransac_inner_loop_test.cpp
   engine/symmetry/point_labels_test.cpp
   engine/symmetry/geometric_validation_test.cpp
+  engine/symmetry/transform_constraint_test.cpp
   engine/symmetry/candidate_loop_test.cpp
   engine/symmetry/lattice_search_test.cpp
   engine/symmetry/mirror_search_test.cpp

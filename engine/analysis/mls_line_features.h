@@ -46,6 +46,20 @@ struct MlsLineOptions {
   // 90 deg crease that dot product is about 0 and its sign is noise, so noisy scans use -0.7
   // (FeaturesOptions::noisy). [-1, 0].
   double normal_flip_cos = 0.0;
+  // Beyond the thesis: a seed whose window holds no slippable motion at all (it reaches a
+  // corner, where two or three edges meet) is projected again with a window this many times
+  // the size (sigma, radius and neighbour minimum scaled; the search range stays eps_feat),
+  // which sees one edge. Lines then reach to about one window radius of the corner instead of
+  // 2.5 eps_feat, and the short edges of small parts (a letter's stroke ends) keep samples.
+  // The sample's surface curvature is still measured at eps_feat, as every other sample's, so
+  // base descriptors compare alike. [0.25, 1]; 1 = off.
+  double corner_window_scale = 0.5;
+  // Beyond the thesis: lines are traced along their own continuation with that small window,
+  // `trace_step` x eps_feat at a time where no sample is yet, for up to `trace_rounds` rounds
+  // (each extends every line end by one step), so they run into their corners and across gaps
+  // the random seeds left. 0 = off. [0, 100]; trace_step in (0, 2].
+  int trace_rounds = 4;
+  double trace_step = 0.75;
   std::uint64_t seed = 1;            // seed order for the Poisson-disc sampling
   Status Validate() const;
 };
@@ -59,6 +73,7 @@ struct MlsLineResult {
   std::size_t rejected_flat = 0;
   std::size_t rejected_tight_arc = 0;
   std::size_t merged = 0;
+  std::size_t traced = 0;  // samples added by tracing line ends (MlsLineOptions::trace_rounds)
 };
 
 // `cloud` must have (oriented) normals.

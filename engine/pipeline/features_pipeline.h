@@ -79,6 +79,9 @@ struct FeaturesOptions {
   // (thesis 3.1.1 band-limits normals to the analysis scale). (0, 20].
   double normal_smoothing = 3.0;
   int normal_smoothing_neighbors = 32;  // nearest neighbours the smoothing averages; [4, 1000]
+  // Neighbours whose normal is further off than this are not averaged (bilateral smoothing,
+  // NormalSmoothingOptions::max_angle_deg), here and in the noisy-scan extraction. (0, 90].
+  double normal_smoothing_max_angle = 45.0;
   NoisyFeatureOptions noisy = {};
   bool mls_projection = false;        // --mls: quadratic MLS smoothing before line extraction
   MeshLinesMode mesh_lines = MeshLinesMode::kExact;

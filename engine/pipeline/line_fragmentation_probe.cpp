@@ -67,7 +67,8 @@ StatusOr<LineProbeResult> ProbeLineFragmentation(const PointCloud& cloud, const 
   if (sub.empty()) return result;
   const KdTree tree(sub.positions);
   SYMSCAN_ASSIGN_OR_RETURN(auto smoothed, SmoothNormals(sub, tree, {.sigma = options.smoothing_sigma,
-                                                                    .max_neighbors = options.smoothing_neighbors}, progress));
+                                                                    .max_neighbors = options.smoothing_neighbors,
+                                                                    .max_angle_deg = options.smoothing_max_angle}, progress));
   sub.normals = std::move(smoothed);
   SYMSCAN_ASSIGN_OR_RETURN(auto lines, ExtractMlsLineFeatures(sub, tree, options.lines, progress));
   // Samples inside the probed blocks (by the block of the sample itself).

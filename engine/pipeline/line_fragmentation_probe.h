@@ -28,6 +28,7 @@ struct LineProbeOptions {
   double fraction = 0.25;       // share of the blocks probed; (0, 1]
   double smoothing_sigma = 0;   // normal smoothing before extraction (input units); > 0
   int smoothing_neighbors = 32; // [4, 1000]
+  double smoothing_max_angle = 90;  // NormalSmoothingOptions::max_angle_deg; (0, 90]
   MlsLineOptions lines = {};    // epsilon_feat set
   FeatureGraphOptions graph = {};
   std::uint64_t seed = 1;       // which blocks

@@ -203,8 +203,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
                   "small, {} added", id, stats.tried, stats.screened_out, stats.unaligned, stats.unsupported, stats.too_small,
                   stats.added);
     if (added > 0) {
-      const double n = static_cast<double>(d.instances.size());
-      d.score = static_cast<double>(d.urshape_voxels) * n * n;
+      d.score = SymmetryScore(d.urshape_voxels, d.instances.size(), options.validation);
       spdlog::debug("detect: completion added {} instances to symmetry {} (now {})", added, id, d.instances.size());
     }
     return Status::Ok();
@@ -426,7 +425,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
       std::sort(s.urshape_points.begin(), s.urshape_points.end());
       s.urshape_voxels += found.validated.urshape_voxels;
       s.filled_voxels += found.validated.filled_voxels;
-      s.score = static_cast<double>(s.urshape_voxels) * 4.0;
+      s.score = SymmetryScore(s.urshape_voxels, 2, options.validation);
       ++s.merged_mirror_finds;
       spdlog::debug("detect: a mirror-search find of {} points joins symmetry {} (the same mirror; now {} points)",
                     CoveredPoints(found.validated), id, s.instance_points[0] + s.instance_points[1]);

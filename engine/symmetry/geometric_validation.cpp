@@ -1,5 +1,7 @@
 #include "engine/symmetry/geometric_validation.h"
 
+#include "engine/symmetry/transform_constraint.h"
+
 #include <algorithm>
 #include <cmath>
 #include <queue>
@@ -32,6 +34,9 @@ Status ValidationOptions::Validate() const {
   if (!(fit_spacing_res >= 0) || !std::isfinite(fit_spacing_res)) return InvalidArgumentError("ValidationOptions.fit_spacing_res must be >= 0");
   if (!(fit_fraction > 0 && fit_fraction <= 1)) return InvalidArgumentError("ValidationOptions.fit_fraction must be in (0, 1]");
   if (!(seed_screen_fraction > 0 && seed_screen_fraction <= 1)) return InvalidArgumentError("ValidationOptions.seed_screen_fraction must be in (0, 1]");
+  if (!(score_exponent >= 1 && score_exponent <= 2)) return InvalidArgumentError("ValidationOptions.score_exponent must be in [1, 2]");
+  if (!(min_feature_support >= 0 && min_feature_support <= 1)) return InvalidArgumentError("ValidationOptions.min_feature_support must be in [0, 1]");
+  if (!(min_feature_constraint >= 0 && min_feature_constraint < 1)) return InvalidArgumentError("ValidationOptions.min_feature_constraint must be in [0, 1)");
   return Status::Ok();
 }
 
@@ -49,6 +54,63 @@ struct Plane {
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
 };
+
+// Beyond the thesis (ValidationOptions::min_feature_voxels, min_feature_support,
+// min_feature_constraint): flat geometry matches flat geometry under any in-plane motion, so
+// only the urshape's non-flat voxels are evidence. Without enough of them, or when they are
+// slippable, the symmetry is dropped (every count and label cleared); an instance that
+// reproduced too few of them is dropped and its points freed.
+void KeepFeatureEvidence(const PointCloud& cloud, const std::vector<std::size_t>& feature_support, double epsilon_res,
+                         const ValidationOptions& o, ValidatedSymmetry& out) {
+  const std::size_t k = out.instances.size();
+  const auto clear = [&] {
+    out.instances.resize(1);
+    out.instance_points.assign(1, 0);
+    out.instance_blocks.resize(1);
+    out.urshape_points.clear();
+    out.point_instance = PointLabels();
+    out.urshape_voxels = out.filled_voxels = 0;
+  };
+  if (out.feature_voxels < o.min_feature_voxels) {
+    out.dropped_for_evidence = k - 1;
+    clear();
+    return;
+  }
+  if (o.min_feature_constraint > 0) {
+    out.feature_constraint = TransformConstraint(cloud, out.urshape_points, epsilon_res);
+    if (out.feature_constraint < o.min_feature_constraint) {
+      out.dropped_for_evidence = k - 1;
+      clear();
+      return;
+    }
+  }
+  std::vector<std::int32_t> remap(k, -1);
+  std::vector<RigidTransform> instances;
+  std::vector<std::size_t> points, blocks;
+  for (std::size_t i = 0; i < k; ++i) {
+    const bool keep = i == 0 || static_cast<double>(feature_support[i]) >= o.min_feature_support * static_cast<double>(out.feature_voxels);
+    if (!keep) continue;
+    remap[i] = static_cast<std::int32_t>(instances.size());
+    instances.push_back(out.instances[i]);
+    points.push_back(out.instance_points[i]);
+    blocks.push_back(out.instance_blocks[i]);
+  }
+  out.dropped_for_evidence = k - instances.size();
+  if (instances.size() == k) return;
+  if (instances.size() < 2) {
+    clear();
+    return;
+  }
+  std::vector<std::pair<std::uint32_t, std::int32_t>> entries;
+  for (std::size_t e = 0; e < out.point_instance.labelled(); ++e) {
+    const std::int32_t to = remap[static_cast<std::size_t>(out.point_instance.labels()[e])];
+    if (to >= 0) entries.emplace_back(out.point_instance.points()[e], to);
+  }
+  out.point_instance = PointLabels(cloud.size(), std::move(entries));
+  out.instances = std::move(instances);
+  out.instance_points = std::move(points);
+  out.instance_blocks = std::move(blocks);
+}
 
 }  // namespace
 
@@ -348,10 +410,15 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
   };
   // The voxel joins the urshape; each instance that agreed at it (`agree`, from the evaluation
   // just made) claims its image. An outlier instance leaves its geometry there free.
-  auto accept = [&](const Eigen::Vector3i& v) -> Status {
+  std::vector<std::size_t> feature_support(static_cast<std::size_t>(k), 0);
+  auto accept = [&](const Eigen::Vector3i& v, bool flat) -> Status {
     const Eigen::Vector3d c = urshape.CenterOf(v);
     urshape.Set(v, 1);
     ++out.urshape_voxels;
+    if (!flat) {
+      ++out.feature_voxels;
+      for (int i = 0; i < k; ++i) feature_support[static_cast<std::size_t>(i)] += agree[i] && !planes[i].hole ? 1 : 0;
+    }
     if (out.urshape_voxels > o.max_voxels) {
       return ResourceExhaustedError("ValidateSymmetry: urshape exceeds max_voxels = " + std::to_string(o.max_voxels));
     }
@@ -444,7 +511,7 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
       continue;
     }
     if (verdict != Verdict::kAccept) continue;
-    SYMSCAN_RETURN_IF_ERROR(accept(v));
+    SYMSCAN_RETURN_IF_ERROR(accept(v, flat));
     for (int dx = -1; dx <= 1; ++dx)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dz = -1; dz <= 1; ++dz) {
@@ -528,16 +595,20 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
       for (const auto& v : region) {
         bool flat = false;
         if (evaluate(v, flat) != Verdict::kAccept) continue;  // a collision with the region's own mirror image
-        SYMSCAN_RETURN_IF_ERROR(accept(v));
+        SYMSCAN_RETURN_IF_ERROR(accept(v, flat));
         ++out.filled_voxels;
       }
     }
   }
-  const double n_inst = static_cast<double>(k);
-  out.score = static_cast<double>(out.urshape_voxels) * n_inst * n_inst;
   std::sort(out.urshape_points.begin(), out.urshape_points.end());
   out.point_instance = point_instance.Labels(cloud.size());
+  KeepFeatureEvidence(cloud, feature_support, epsilon_res, o, out);
+  out.score = SymmetryScore(out.urshape_voxels, out.instances.size(), o);
   return out;
+}
+
+double SymmetryScore(std::size_t urshape_voxels, std::size_t instances, const ValidationOptions& options) {
+  return static_cast<double>(urshape_voxels) * std::pow(static_cast<double>(instances), options.score_exponent);
 }
 
 std::size_t CoveredPoints(const ValidatedSymmetry& v) {

@@ -94,6 +94,23 @@ struct ValidationOptions {
   // and with windows already claimed; with them in, more than 20 % of the instances mismatch at
   // every seed voxel and the urshape stays empty. (0, 1]; 1 = off.
   double seed_screen_fraction = 0.5;
+  // Beyond the thesis: evidence is counted on the urshape's non-flat voxels only (a plane
+  // matches a plane under any in-plane motion: a patch of plate validates anywhere on the
+  // plate). A symmetry with fewer non-flat urshape voxels than `min_feature_voxels` is not one;
+  // nor is one whose urshape does not pin the transform (TransformConstraint, on cells of
+  // eps_res, below `min_feature_constraint`; 0 = not checked: a strip of wall under a straight
+  // cornice validates under any step along it). An instance whose plane agreed, at a voxel
+  // with geometry, at fewer than `min_feature_support` of the non-flat voxels (its features
+  // fell on holes or were never compared) is dropped and its points freed. The thesis keeps
+  // every instance that growth did not stop.
+  std::size_t min_feature_voxels = 8;   // >= 0
+  // Score of a validated symmetry: urshape voxels x instances^score_exponent. The thesis
+  // (4.5.1) squares the instance count, which prefers a part that recurs inside several
+  // elements (a corner of every letter: 33 small instances) over the elements themselves (a
+  // letter's 6 copies); with 1 the score is the area the symmetry explains. [1, 2].
+  double score_exponent = 1.0;
+  double min_feature_support = 0.5;     // [0, 1]
+  double min_feature_constraint = 0; // [0, 1)
   Status Validate() const;
 };
 
@@ -111,8 +128,14 @@ struct ValidatedSymmetry {
   std::vector<std::size_t> instance_blocks;
   // Growth voxels evaluated, by outcome (diagnostics: why an urshape stayed small).
   std::size_t collision_voxels = 0, claimed_voxels = 0, empty_voxels = 0;
-  double score = 0;                            // urshape_voxels x instances^2 (thesis 4.5.1)
+  std::size_t feature_voxels = 0;       // accepted urshape voxels that are not flat
+  double feature_constraint = 0;        // TransformConstraint of the urshape (when checked)
+  std::size_t dropped_for_evidence = 0; // instances dropped by the feature-evidence rule
+  double score = 0;                            // SymmetryScore(urshape_voxels, instances, options)
 };
+
+// urshape_voxels x instances^options.score_exponent (thesis 4.5.1 with exponent 2).
+double SymmetryScore(std::size_t urshape_voxels, std::size_t instances, const ValidationOptions& options);
 
 // Points a validated symmetry claims over all its instances.
 std::size_t CoveredPoints(const ValidatedSymmetry& v);

@@ -76,7 +76,8 @@ double MedianSpacing(const std::vector<Eigen::Vector3f>& points) {
 // With `write_dir`, the scan is also written there with its truth (element, type) and the
 // detection's labels (symmetry, instance) as int properties, to render or open in a viewer.
 bool RunOne(const eval::EvalScene& scene, const eval::SimulatedScan& scan, double tolerance, std::uint64_t seed,
-            const DetectOptions& base, const std::string& write_dir, eval::DetectionScore& score, double& seconds) {
+            const DetectOptions& base, const std::string& write_dir, bool verbose, eval::DetectionScore& score,
+            double& seconds) {
   const std::string path =
       (std::filesystem::temp_directory_path() / ("symscan-eval-" + std::to_string(::getpid()) + ".ply")).string();
   if (Status st = WritePly(path, scan.cloud); !st.ok()) {
@@ -139,6 +140,14 @@ bool RunOne(const eval::EvalScene& scene, const eval::SimulatedScan& scan, doubl
     return false;
   }
   score = *s;
+  if (verbose) {
+    for (std::size_t k = 0; k < r->detection.symmetries.size(); ++k) {
+      const auto& sym = r->detection.symmetries[k];
+      std::printf("      symmetry %2zu %-18s %3zu instances (%zu by completion), %4zu of %4zu pairs wrong, %.2f of its points "
+                  "background\n", k, SymmetrySourceName(sym.found_by), sym.instances.size(), sym.added_by_completion,
+                  score.symmetry_wrong_pairs[k], score.symmetry_pairs[k], score.symmetry_background[k]);
+    }
+  }
   if (score.symmetries == 0) {
     for (const auto& w : r->features.warnings) std::printf("      warning: %s\n", w.c_str());
   }
@@ -146,12 +155,13 @@ bool RunOne(const eval::EvalScene& scene, const eval::SimulatedScan& scan, doubl
 }
 
 struct Mean {
-  double recall = 0, loose = 0, precision = 0, background = 0, seconds = 0;
+  double recall = 0, loose = 0, pair_weight = 0, correct_weight = 0, background = 0, seconds = 0;
   std::size_t runs = 0, mixed = 0;
   void Add(const RunRow& r) {
     recall += r.score.recall_strict;
     loose += r.score.recall_loose;
-    precision += r.score.precision;
+    pair_weight += r.score.pair_weight;
+    correct_weight += r.score.correct_pair_weight;
     background += r.score.background_labelled;
     seconds += r.seconds;
     mixed += r.score.mixed_type_symmetries;
@@ -159,8 +169,9 @@ struct Mean {
   }
   void Print(const std::string& label) const {
     const double k = runs ? 1.0 / static_cast<double>(runs) : 0;
+    const double precision = pair_weight > 0 ? correct_weight / pair_weight : 1.0;
     std::printf("  %-34s %4zu  %7.3f  %7.3f  %9.3f  %10.3f  %6.1f  %8.1f\n", label.c_str(), runs, recall * k, loose * k,
-                precision * k, background * k, static_cast<double>(mixed) * k, seconds * k);
+                precision, background * k, static_cast<double>(mixed) * k, seconds * k);
   }
 };
 
@@ -172,7 +183,9 @@ void PrintHeader(const char* title) {
 }  // namespace
 
 int RunEvalBench(const std::vector<std::string>& args) {
-  auto flags = cli::Flags::Parse(args, {"set", "families", "seeds", "scene-seeds", "conditions", "threads", "write"}, {});
+  auto flags = cli::Flags::Parse(args, {"set", "families", "seeds", "scene-seeds", "conditions", "threads", "write",
+                                                  "corner-window-scale", "smoothing-max-angle", "min-feature-voxels",
+                                                  "min-feature-support", "score-exponent"}, {"verbose"});
   if (!flags.ok()) {
     std::fprintf(stderr, "symscan-bench eval: %s\n", flags.status().ToString().c_str());
     return 2;
@@ -195,7 +208,18 @@ int RunEvalBench(const std::vector<std::string>& args) {
   std::vector<std::string> conditions = {"clean", "noisy"};
   if (auto c = flags->Get("conditions")) conditions = ParseNames(*c);
   DetectOptions base;
+  // Ablations: one option changed from its default for every run.
+  if (auto v = flags->GetDouble("corner-window-scale"); v.ok() && *v) base.features.lines.corner_window_scale = **v;
+  if (auto v = flags->GetDouble("smoothing-max-angle"); v.ok() && *v) base.features.normal_smoothing_max_angle = **v;
+  if (auto v = flags->GetInt("min-feature-voxels", 0, 1 << 30); v.ok() && *v) base.symmetry.validation.min_feature_voxels = static_cast<std::size_t>(**v);
+  if (auto v = flags->GetDouble("min-feature-support"); v.ok() && *v) base.symmetry.validation.min_feature_support = **v;
+  if (auto v = flags->GetDouble("score-exponent"); v.ok() && *v) base.symmetry.validation.score_exponent = **v;
+  if (Status st = base.Validate(); !st.ok()) {
+    std::fprintf(stderr, "symscan-bench eval: %s\n", st.ToString().c_str());
+    return 2;
+  }
   const std::string write_dir = flags->Get("write").value_or("");
+  const bool verbose = flags->Has("verbose");
   if (!write_dir.empty()) std::filesystem::create_directories(write_dir);
   if (auto t = flags->GetInt("threads", 0, 1024); t.ok() && *t) base.features.threads = static_cast<int>(**t);
 
@@ -218,7 +242,7 @@ int RunEvalBench(const std::vector<std::string>& args) {
           const double tolerance = 2.5 * spacing + 3.0 * scene.scanner.range_noise;
           for (const std::uint64_t seed : seeds) {
             RunRow row{set_name, family, condition, {}, 0, scan.cloud.size()};
-            if (!RunOne(scene, scan, tolerance, seed, base, write_dir, row.score, row.seconds)) return 1;
+            if (!RunOne(scene, scan, tolerance, seed, base, write_dir, verbose, row.score, row.seconds)) return 1;
             std::printf("%-34s %8zu %5llu %7.3f %7.3f %9.3f %6zu %5zu %10.3f %7.1f\n", (set_name + " " + scene.name).c_str(),
                         row.points, static_cast<unsigned long long>(seed), row.score.recall_strict, row.score.recall_loose,
                         row.score.precision, row.score.pairs, row.score.symmetries, row.score.background_labelled,
@@ -240,7 +264,7 @@ int RunEvalBench(const std::vector<std::string>& args) {
   for (const auto& [k, m] : by_set) m.Print(k);
   std::printf("\npeak RSS %.0f MiB. recall: strict (one instance covers half of an element, another instance half of "
               "another copy); loose: one symmetry does; precision: geometric (T_j T_i^-1 carries instance i onto the "
-              "surface); background: share of plate/wall/floor points labelled; mixed: symmetries per run whose "
+              "surface), pooled over the runs' instance pairs; background: share of plate/wall/floor points labelled; mixed: symmetries per run whose "
               "instances sit on different element types.\n",
               PeakMemoryMb());
   return 0;

@@ -188,10 +188,29 @@ StatusOr<DetectionScore> ScoreDetection(const LabelledMesh& mesh, const Simulate
     correct[k] = tried > 0 && static_cast<double>(landed) >= o.land_fraction * static_cast<double>(tried);
   });
   double total = 0, good = 0;
+  out.symmetry_pairs.assign(labels.transforms.size(), 0);
+  out.symmetry_wrong_pairs.assign(labels.transforms.size(), 0);
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     total += weight[k];
     good += correct[k] ? weight[k] : 0;
     out.wrong_pairs += correct[k] ? 0 : 1;
+    ++out.symmetry_pairs[static_cast<std::size_t>(pairs[k].s)];
+    out.symmetry_wrong_pairs[static_cast<std::size_t>(pairs[k].s)] += correct[k] ? 0 : 1;
+  }
+  out.pair_weight = total;
+  out.correct_pair_weight = good;
+  out.symmetry_background.assign(labels.transforms.size(), 0);
+  {
+    std::vector<std::size_t> all(labels.transforms.size(), 0), bg(labels.transforms.size(), 0);
+    for (std::size_t p = 0; p < n; ++p) {
+      const int s = labels.point_symmetry[p];
+      if (s < 0) continue;
+      ++all[static_cast<std::size_t>(s)];
+      bg[static_cast<std::size_t>(s)] += scan.element[p] < 0 ? 1 : 0;
+    }
+    for (std::size_t s = 0; s < all.size(); ++s) {
+      out.symmetry_background[s] = all[s] ? static_cast<double>(bg[s]) / static_cast<double>(all[s]) : 0;
+    }
   }
   out.pairs = pairs.size();
   out.precision = total > 0 ? good / total : 1.0;

@@ -51,6 +51,10 @@ struct DetectionScore {
   std::size_t mixed_type_symmetries = 0;  // instances mostly on elements of different types
   double background_labelled = 0;  // share of background points that carry a label
   double labelled_background = 0;  // share of labelled points that are background
+  double pair_weight = 0, correct_pair_weight = 0;  // precision = correct / all, pooled across scenes
+  // Per symmetry: ordered instance pairs, of which wrong, and the share of its points on background.
+  std::vector<std::size_t> symmetry_pairs, symmetry_wrong_pairs;
+  std::vector<double> symmetry_background;
 };
 
 // INVALID_ARGUMENT when the labels do not have one entry per scan point, an instance index has

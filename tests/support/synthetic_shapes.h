@@ -1,4 +1,4 @@
-// Synthetic shapes with known answers for tests and benchmarks (STYLE.md 8): every sampler
+// Synthetic shapes with known answers for tests and benchmarks: every sampler
 // returns exact outward normals and adds optional Gaussian noise along the normal.
 #pragma once
 

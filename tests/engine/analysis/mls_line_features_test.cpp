@@ -1,6 +1,11 @@
 // MLS line features on shapes with known answers (thesis 4.2.1).
 #include "engine/analysis/mls_line_features.h"
 
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <vector>
+
 #include <gtest/gtest.h>
 
 #include "tests/support/synthetic_shapes.h"
@@ -112,6 +117,74 @@ TEST(MlsLineFeaturesTest, StopRequestCancels) {
   Progress p;
   p.RequestStop();
   EXPECT_EQ(ExtractMlsLineFeatures(c, tree, {.epsilon_feat = kEpsFeat}, p).status().code(), StatusCode::kCancelled);
+}
+
+// Per edge of the box [0,s]^3: how close its samples come to each of its two corners, and the
+// widest gap between consecutive samples along it.
+struct EdgeReach {
+  double corner_gap = 0;  // the larger of the two distances to the corners
+  double max_gap = 0;
+};
+std::vector<EdgeReach> BoxEdgeReach(const MlsLineResult& r, const Eigen::Vector3f& size) {
+  std::array<std::array<std::vector<float>, 4>, 3> along{};
+  for (const LineSample& s : r.samples) {
+    int axis = 0;
+    DistanceToBoxEdge(s.position, size, &axis);
+    const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+    const int k = (s.position[u] > size[u] / 2 ? 1 : 0) + (s.position[v] > size[v] / 2 ? 2 : 0);
+    along[axis][k].push_back(s.position[axis]);
+  }
+  std::vector<EdgeReach> out;
+  for (int ax = 0; ax < 3; ++ax)
+    for (int k = 0; k < 4; ++k) {
+      auto& a = along[ax][k];
+      std::sort(a.begin(), a.end());
+      EdgeReach e;
+      if (a.empty()) {
+        e.corner_gap = e.max_gap = size[ax];
+      } else {
+        e.corner_gap = std::max<double>(a.front(), size[ax] - a.back());
+        for (std::size_t i = 1; i < a.size(); ++i) e.max_gap = std::max<double>(e.max_gap, a[i] - a[i - 1]);
+      }
+      out.push_back(e);
+    }
+  return out;
+}
+
+// Near a corner the eps_feat window holds three edges and nothing slips; the smaller window of
+// MlsLineOptions::corner_window_scale, traced along each line (trace_rounds), sees one, so lines
+// reach towards the corners (bases form there). Measured: 1.5 eps_feat at worst (2.55 with the
+// eps_feat window only; 3.3 without tracing); smaller windows reach 1.2 but break arcs.
+TEST(MlsLineFeaturesTest, EdgesReachTowardsTheirCorners) {
+  const Eigen::Vector3f size(0.6f, 0.5f, 0.4f);
+  const PointCloud box = testing::SampleBox(size.cast<double>(), {.spacing = kSpacing});
+  const KdTree tree(box.positions);
+  auto with = ExtractMlsLineFeatures(box, tree, {.epsilon_feat = kEpsFeat});
+  auto without = ExtractMlsLineFeatures(box, tree, {.epsilon_feat = kEpsFeat, .corner_window_scale = 1.0});
+  ASSERT_TRUE(with.ok() && without.ok());
+  double worst_with = 0, worst_without = 0, widest = 0;
+  for (const EdgeReach& e : BoxEdgeReach(*with, size)) worst_with = std::max(worst_with, e.corner_gap), widest = std::max(widest, e.max_gap);
+  for (const EdgeReach& e : BoxEdgeReach(*without, size)) worst_without = std::max(worst_without, e.corner_gap);
+  std::printf("furthest stop short of a corner: %.2f eps_feat (%.2f without the corner window); widest gap %.2f eps_feat\n",
+              worst_with / kEpsFeat, worst_without / kEpsFeat, widest / kEpsFeat);
+  EXPECT_LE(worst_with, 1.6 * kEpsFeat);
+  EXPECT_GT(worst_without, 2.0 * kEpsFeat);
+  EXPECT_LE(widest, 2.0 * kEpsFeat);
+  ExpectBoxEdges(*with, size, 0.3 * kEpsFeat);
+}
+
+// At noise 0.3 eps_res no straight edge has a gap wider than 2 eps_feat.
+TEST(MlsLineFeaturesTest, NoisyBoxEdgesHaveNoWideGaps) {
+  const Eigen::Vector3f size(0.6f, 0.5f, 0.4f);
+  const PointCloud box = testing::SampleBox(size.cast<double>(), {.spacing = kSpacing, .noise = 0.3 * kSpacing, .seed = 5});
+  const KdTree tree(box.positions);
+  auto r = ExtractMlsLineFeatures(box, tree, {.epsilon_feat = kEpsFeat});
+  ASSERT_TRUE(r.ok());
+  double widest = 0, worst = 0;
+  for (const EdgeReach& e : BoxEdgeReach(*r, size)) widest = std::max(widest, e.max_gap), worst = std::max(worst, e.corner_gap);
+  std::printf("noise 0.3 eps_res: widest gap %.2f eps_feat, furthest stop short of a corner %.2f eps_feat\n", widest / kEpsFeat,
+              worst / kEpsFeat);
+  EXPECT_LE(widest, 2.0 * kEpsFeat);
 }
 
 }  // namespace

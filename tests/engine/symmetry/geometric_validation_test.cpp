@@ -220,6 +220,63 @@ TEST_F(ValidationTest, FreePointRefreshRebuildsOnlyPastTheFraction) {
   EXPECT_EQ(RefreshFreePoints(**index, claimed, 1.5).status().code(), StatusCode::kInvalidArgument);
 }
 
+// Only non-flat urshape voxels are evidence (ValidationOptions::min_feature_voxels): a patch of
+// bare plate maps onto bare plate under a shift, and is no symmetry.
+TEST_F(ValidationTest, BarePlateUnderAShiftIsNoSymmetry) {
+  std::vector<Eigen::Vector3f> glyph_points;
+  for (std::size_t i = 0; i < plate_.cloud.size(); ++i)
+    if (plate_.label[i] >= 0) glyph_points.push_back(plate_.cloud.positions[i]);
+  const KdTree glyphs(glyph_points);
+  // The plate point furthest from every glyph.
+  std::vector<Neighbor> nb;
+  float best = 0;
+  Eigen::Vector3d reference = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < plate_.cloud.size(); i += 7) {
+    if (plate_.label[i] >= 0) continue;
+    glyphs.Knn(plate_.cloud.positions[i], 1, nb);
+    if (!nb.empty() && nb[0].second > best) best = nb[0].second, reference = plate_.cloud.positions[i].cast<double>();
+  }
+  ASSERT_GT(std::sqrt(best), 0.3f);
+  const std::vector<RigidTransform> shift = {RigidTransform::Translation({0.05, 0.03, 0})};
+  auto v = ValidateSymmetry(plate_.cloud, *tree_, {}, reference, shift, 0.009, {});
+  ASSERT_TRUE(v.ok()) << v.status().ToString();
+  EXPECT_EQ(v->instances.size(), 1u);
+  EXPECT_EQ(CoveredPoints(*v), 0u);
+  ValidationOptions thesis;
+  thesis.min_feature_voxels = 0;
+  thesis.min_feature_support = 0;
+  auto t = ValidateSymmetry(plate_.cloud, *tree_, {}, reference, shift, 0.009, thesis);
+  ASSERT_TRUE(t.ok());
+  EXPECT_EQ(t->instances.size(), 2u);
+  EXPECT_GT(CoveredPoints(*t), 0u);
+}
+
+// An instance whose glyph is missing from the scan (its voxels are holes, within the 30 % the
+// thesis allows) matches only on the flat plate around it: it is dropped
+// (ValidationOptions::min_feature_support), the others stay.
+TEST_F(ValidationTest, AnInstanceWithoutItsFeaturesIsDropped) {
+  const int missing = copies_[2];
+  PointCloud cut;
+  for (std::size_t i = 0; i < plate_.cloud.size(); ++i) {
+    if (plate_.label[i] == missing) continue;
+    cut.positions.push_back(plate_.cloud.positions[i]);
+    cut.normals.push_back(plate_.cloud.normals[i]);
+  }
+  const KdTree tree(cut.positions);
+  const auto transforms = TrueTransforms();  // to copies_[1], copies_[2], copies_[3]
+  auto v = ValidateSymmetry(cut, tree, {}, Reference(), transforms, 0.009, {});
+  ASSERT_TRUE(v.ok()) << v.status().ToString();
+  EXPECT_EQ(v->instances.size(), 3u);
+  EXPECT_EQ(v->dropped_for_evidence, 1u);
+  const Eigen::Vector3d gone = transforms[1].Apply(Reference());
+  for (const auto& t : v->instances) EXPECT_GT((t.Apply(Reference()) - gone).norm(), 0.1);
+  ValidationOptions thesis;
+  thesis.min_feature_support = 0;
+  auto t = ValidateSymmetry(cut, tree, {}, Reference(), transforms, 0.009, thesis);
+  ASSERT_TRUE(t.ok());
+  EXPECT_EQ(t->instances.size(), 4u);
+}
+
 TEST_F(ValidationTest, BadArguments) {
   EXPECT_EQ(ValidateSymmetry(plate_.cloud, *tree_, {}, Reference(), {}, 0.009, {}).status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(ValidateSymmetry(plate_.cloud, *tree_, {}, Reference(), TrueTransforms(), -1, {}).status().code(), StatusCode::kInvalidArgument);
