@@ -29,6 +29,10 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   if (f.line_probe.probed_points > 0) p["line_probe"] = LineProbeJson(f);
   p["normal_smoothing"] = o.features.normal_smoothing;
   p["normal_smoothing_neighbors"] = o.features.normal_smoothing_neighbors;
+  p["normal_smoothing_max_angle"] = o.features.normal_smoothing_max_angle;
+  p["corner_window_scale"] = o.features.lines.corner_window_scale;
+  p["trace_rounds"] = o.features.lines.trace_rounds;
+  p["trace_step"] = o.features.lines.trace_step;
   p["noisy_features_above_noise_res"] = o.features.noisy.above_noise_res;
   p["noisy_features_normal_smoothing"] = o.features.noisy.normal_smoothing;
   p["noisy_features_smoothing_neighbors"] = o.features.noisy.smoothing_neighbors;
@@ -67,6 +71,10 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["offset_spread"] = o.symmetry.validation.offset_spread;
   p["fit_spacing"] = o.symmetry.validation.fit_spacing_res * f.epsilon_res.value;
   p["seed_screen_fraction"] = o.symmetry.validation.seed_screen_fraction;
+  p["min_feature_voxels"] = o.symmetry.validation.min_feature_voxels;
+  p["min_feature_support"] = o.symmetry.validation.min_feature_support;
+  p["min_feature_constraint"] = o.symmetry.validation.min_feature_constraint;
+  p["score_exponent"] = o.symmetry.validation.score_exponent;
   p["lattice_rounds"] = o.symmetry.lattice.rounds;
   p["lattice_seeds"] = o.symmetry.lattice.seeds;
   p["lattice_steps"] = o.symmetry.lattice.steps;

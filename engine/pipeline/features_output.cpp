@@ -62,6 +62,7 @@ Json FeaturesStatsJson(const FeaturesResult& r, const FeaturesOutputInfo& info) 
     ls["rejected_flat"] = r.line_stats.rejected_flat;
     ls["rejected_tight_arc"] = r.line_stats.rejected_tight_arc;
     ls["merged"] = r.line_stats.merged;
+    ls["traced"] = r.line_stats.traced;
   }
   Json& t = s["timings_s"];
   t = Json::MakeObject();

@@ -185,7 +185,7 @@ void PrintHeader(const char* title) {
 int RunEvalBench(const std::vector<std::string>& args) {
   auto flags = cli::Flags::Parse(args, {"set", "families", "seeds", "scene-seeds", "conditions", "threads", "write",
                                                   "corner-window-scale", "smoothing-max-angle", "min-feature-voxels",
-                                                  "min-feature-support", "score-exponent"}, {"verbose"});
+                                                  "min-feature-support", "score-exponent", "trace-rounds", "max-flat-steps"}, {"verbose"});
   if (!flags.ok()) {
     std::fprintf(stderr, "symscan-bench eval: %s\n", flags.status().ToString().c_str());
     return 2;
@@ -214,6 +214,8 @@ int RunEvalBench(const std::vector<std::string>& args) {
   if (auto v = flags->GetInt("min-feature-voxels", 0, 1 << 30); v.ok() && *v) base.symmetry.validation.min_feature_voxels = static_cast<std::size_t>(**v);
   if (auto v = flags->GetDouble("min-feature-support"); v.ok() && *v) base.symmetry.validation.min_feature_support = **v;
   if (auto v = flags->GetDouble("score-exponent"); v.ok() && *v) base.symmetry.validation.score_exponent = **v;
+  if (auto v = flags->GetInt("trace-rounds", 0, 100); v.ok() && *v) base.features.lines.trace_rounds = static_cast<int>(**v);
+  if (auto v = flags->GetInt("max-flat-steps", -1, 1000); v.ok() && *v) base.symmetry.validation.max_flat_steps = static_cast<int>(**v);
   if (Status st = base.Validate(); !st.ok()) {
     std::fprintf(stderr, "symscan-bench eval: %s\n", st.ToString().c_str());
     return 2;

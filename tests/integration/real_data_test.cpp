@@ -154,13 +154,14 @@ TEST(RealDataTest, BuildingDetectionKeepsItsDeferredReflection) {
   for (const auto& rel : r->detection.relations) {
     if (rel.symmetry != 0) continue;
     related = true;
-    // Its support is the reflection's own (the smaller half over the larger, 0.69): the mirror
-    // search's small re-finds under the same plane (two 2-instance strips, one of 439 and 1,481
-    // points) do not raise it to 1.
+    // Its support is the best any validated candidate under this mirror reached (the outer
+    // loop's deferred global candidates split the facade into near-equal halves), at least the
+    // symmetry's own (the smaller half over the larger).
     const double own = static_cast<double>(std::min(s.instance_points[0], s.instance_points[1])) /
                        static_cast<double>(std::max(s.instance_points[0], s.instance_points[1]));
     std::printf("its relation's support %.3f; the symmetry's own %.3f\n", rel.support, own);
-    EXPECT_LT(rel.support, 0.95);
+    EXPECT_GE(rel.support, own - 1e-9);
+    EXPECT_LE(rel.support, 1.0);
   }
   EXPECT_TRUE(related);  // its relation points at it
   // The mirror search's pieces under the same plane (strips of window edges, 1,068 + 561 points
