@@ -39,6 +39,7 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["noisy_features_max_slippage_ratio"] = o.features.noisy.max_slippage_ratio;
   p["noisy_features_straight_curvature"] = o.features.noisy.straight_curvature;
   p["noisy_features_normal_flip_cos"] = o.features.noisy.normal_flip_cos;
+  p["noisy_features_normal_smoothing_max_angle"] = o.features.noisy.normal_smoothing_max_angle;
   p["noisy_features_probe_fraction"] = o.features.noisy.probe_fraction;
   p["noisy_features_probe_block_feat"] = o.features.noisy.probe_block_feat;
   p["noisy_features_probe_min_samples"] = o.features.noisy.probe_min_samples;

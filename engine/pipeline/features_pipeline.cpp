@@ -34,6 +34,7 @@ Status FeaturesOptions::Validate() const {
   if (!(normal_smoothing > 0 && normal_smoothing <= 20)) return InvalidArgumentError("normal_smoothing must be in (0, 20]");
   if (normal_smoothing_neighbors < 4 || normal_smoothing_neighbors > 1000) return InvalidArgumentError("normal_smoothing_neighbors must be in [4, 1000]");
   if (!(normal_smoothing_max_angle > 0 && normal_smoothing_max_angle <= 90)) return InvalidArgumentError("normal_smoothing_max_angle must be in (0, 90]");
+  if (!(noisy.normal_smoothing_max_angle > 0 && noisy.normal_smoothing_max_angle <= 90)) return InvalidArgumentError("noisy.normal_smoothing_max_angle must be in (0, 90]");
   if (!(noisy.above_noise_res > 0)) return InvalidArgumentError("noisy.above_noise_res must be > 0");
   if (!(noisy.normal_smoothing > 0 && noisy.normal_smoothing <= 20)) return InvalidArgumentError("noisy.normal_smoothing must be in (0, 20]");
   if (noisy.smoothing_neighbors < 4 || noisy.smoothing_neighbors > 1000) return InvalidArgumentError("noisy.smoothing_neighbors must be in [4, 1000]");
@@ -188,6 +189,10 @@ StatusOr<FeaturesResult> RunFeaturesCapped(ScanData input, const FeaturesOptions
       MlsLineOptions lo = options.lines;
       double smoothing = options.normal_smoothing;
       int smoothing_neighbors = options.normal_smoothing_neighbors;
+      // Bilateral smoothing needs normals that scatter well within its angle on one surface; on a
+      // noisy scan they do not (NoisyFeatureOptions::normal_smoothing_max_angle).
+      const bool noisy_scan = r.sampling.noise > options.noisy.above_noise_res * r.epsilon_res.value;
+      const double smoothing_max_angle = noisy_scan ? options.noisy.normal_smoothing_max_angle : options.normal_smoothing_max_angle;
       if (noisy) {
         smoothing = options.noisy.normal_smoothing;
         smoothing_neighbors = options.noisy.smoothing_neighbors;
@@ -201,7 +206,7 @@ StatusOr<FeaturesResult> RunFeaturesCapped(ScanData input, const FeaturesOptions
       smoothed.positions = r.cloud.positions;
       SYMSCAN_ASSIGN_OR_RETURN(smoothed.normals,
                                SmoothNormals(r.cloud, *tree, {.sigma = smoothing * r.epsilon_res.value, .max_neighbors = smoothing_neighbors,
-                                                             .max_angle_deg = options.normal_smoothing_max_angle}, progress));
+                                                             .max_angle_deg = smoothing_max_angle}, progress));
       clock.End();
       clock.Begin("line_features" + suffix);
       lo.epsilon_feat = r.epsilon_feat;
@@ -251,7 +256,7 @@ StatusOr<FeaturesResult> RunFeaturesCapped(ScanData input, const FeaturesOptions
         LineProbeOptions po{.block_feat = options.noisy.probe_block_feat, .fraction = options.noisy.probe_fraction,
                             .smoothing_sigma = options.normal_smoothing * r.epsilon_res.value,
                             .smoothing_neighbors = options.normal_smoothing_neighbors,
-                            .smoothing_max_angle = options.normal_smoothing_max_angle, .lines = options.lines,
+                            .smoothing_max_angle = options.noisy.normal_smoothing_max_angle, .lines = options.lines,
                             .graph = graph_options(), .seed = options.seed};
         po.lines.epsilon_feat = r.epsilon_feat;
         po.lines.seed = options.seed;

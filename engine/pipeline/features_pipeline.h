@@ -54,6 +54,10 @@ struct NoisyFeatureOptions {
   double above_noise_res = kHighNoiseRes;  // > 0; a large value turns it off
   double normal_smoothing = 5.0;       // replaces FeaturesOptions::normal_smoothing; (0, 20]
   int smoothing_neighbors = 96;        // replaces normal_smoothing_neighbors; [4, 1000]
+  // Replaces normal_smoothing_max_angle on every extraction of a scan noisier than
+  // above_noise_res (the probe's too): there the normals of one surface scatter by tens of
+  // degrees and a bilateral cut drops the neighbours that average the noise out. (0, 90].
+  double normal_smoothing_max_angle = 90;
   double max_slippage_ratio = 0.85;    // replaces lines.max_slippage_ratio; (0, 1]
   double straight_curvature = 0.45;    // replaces lines.straight_curvature; >= 0
   double normal_flip_cos = -0.7;       // replaces lines.normal_flip_cos; [-1, 0]
@@ -80,7 +84,7 @@ struct FeaturesOptions {
   double normal_smoothing = 3.0;
   int normal_smoothing_neighbors = 32;  // nearest neighbours the smoothing averages; [4, 1000]
   // Neighbours whose normal is further off than this are not averaged (bilateral smoothing,
-  // NormalSmoothingOptions::max_angle_deg), here and in the noisy-scan extraction. (0, 90].
+  // NormalSmoothingOptions::max_angle_deg); noisy scans use noisy.normal_smoothing_max_angle. (0, 90].
   double normal_smoothing_max_angle = 45.0;
   NoisyFeatureOptions noisy = {};
   bool mls_projection = false;        // --mls: quadratic MLS smoothing before line extraction

@@ -102,70 +102,44 @@ std::uint32_t TriangleBvh::Build(std::uint32_t first, std::uint32_t count) {
 
 std::optional<RayHit> TriangleBvh::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_min,
                                              double t_max) const {
-  if (nodes_.empty()) return std::nullopt;
   const Eigen::Vector3d inv(1.0 / dir.x(), 1.0 / dir.y(), 1.0 / dir.z());
   std::optional<RayHit> best;
   double best_t = t_max;
-  std::uint32_t stack[128];
-  int top = 0;
-  stack[top++] = 0;
-  while (top > 0) {
-    const Node& node = nodes_[stack[--top]];
-    if (BoxEntry(node.lo, node.hi, origin, inv, best_t) > best_t) continue;
-    if (node.count == 0) {
-      stack[top++] = node.left;
-      stack[top++] = node.right;
-      continue;
-    }
-    for (std::uint32_t i = node.first; i < node.first + node.count; ++i) {
-      const std::uint32_t f = order_[i];
-      // Moeller-Trumbore.
-      const Eigen::Vector3d a = V(mesh_, f, 0), e1 = V(mesh_, f, 1) - a, e2 = V(mesh_, f, 2) - a;
-      const Eigen::Vector3d p = dir.cross(e2);
-      const double det = e1.dot(p);
-      if (std::abs(det) < 1e-14) continue;
-      const double inv_det = 1.0 / det;
-      const Eigen::Vector3d s = origin - a;
-      const double u = s.dot(p) * inv_det;
-      if (u < 0 || u > 1) continue;
-      const Eigen::Vector3d q = s.cross(e1);
-      const double v = dir.dot(q) * inv_det;
-      if (v < 0 || u + v > 1) continue;
-      const double t = e2.dot(q) * inv_det;
-      if (t > t_min && t < best_t) {
-        best_t = t;
-        best = RayHit{t, f};
-      }
-    }
-  }
+  Traverse([&](const Node& node) { return BoxEntry(node.lo, node.hi, origin, inv, best_t) > best_t; },
+           [&](std::uint32_t f) {
+             // Moeller-Trumbore.
+             const Eigen::Vector3d a = V(mesh_, f, 0), e1 = V(mesh_, f, 1) - a, e2 = V(mesh_, f, 2) - a;
+             const Eigen::Vector3d p = dir.cross(e2);
+             const double det = e1.dot(p);
+             if (std::abs(det) < 1e-14) return;
+             const double inv_det = 1.0 / det;
+             const Eigen::Vector3d s = origin - a;
+             const double u = s.dot(p) * inv_det;
+             if (u < 0 || u > 1) return;
+             const Eigen::Vector3d q = s.cross(e1);
+             const double v = dir.dot(q) * inv_det;
+             if (v < 0 || u + v > 1) return;
+             const double t = e2.dot(q) * inv_det;
+             if (t > t_min && t < best_t) {
+               best_t = t;
+               best = RayHit{t, f};
+             }
+           });
   return best;
 }
 
 std::optional<ClosestPoint> TriangleBvh::Closest(const Eigen::Vector3d& q, double max_distance) const {
-  if (nodes_.empty()) return std::nullopt;
   std::optional<ClosestPoint> best;
   double best_d = max_distance;
-  std::uint32_t stack[128];
-  int top = 0;
-  stack[top++] = 0;
-  while (top > 0) {
-    const Node& node = nodes_[stack[--top]];
-    if (BoxDistance(node.lo, node.hi, q) > best_d) continue;
-    if (node.count == 0) {
-      stack[top++] = node.left;
-      stack[top++] = node.right;
-      continue;
-    }
-    for (std::uint32_t i = node.first; i < node.first + node.count; ++i) {
-      const std::uint32_t f = order_[i];
-      const Eigen::Vector3d c = ClosestOnTriangle(q, V(mesh_, f, 0), V(mesh_, f, 1), V(mesh_, f, 2));
-      const double d = (c - q).norm();
-      if (d <= best_d) {
-        best_d = d;
-        best = ClosestPoint{d, f, c};
-      }
-    }
-  }
+  Traverse([&](const Node& node) { return BoxDistance(node.lo, node.hi, q) > best_d; },
+           [&](std::uint32_t f) {
+             const Eigen::Vector3d c = ClosestOnTriangle(q, V(mesh_, f, 0), V(mesh_, f, 1), V(mesh_, f, 2));
+             const double d = (c - q).norm();
+             if (d <= best_d) {
+               best_d = d;
+               best = ClosestPoint{d, f, c};
+             }
+           });
   return best;
 }
 

@@ -41,6 +41,24 @@ class TriangleBvh {
     std::uint32_t left = 0, right = 0;   // inner node (count == 0)
   };
   std::uint32_t Build(std::uint32_t first, std::uint32_t count);
+  // Depth-first over the nodes `prune` does not cut, calling `leaf` on each of their faces.
+  template <class Prune, class Leaf>
+  void Traverse(Prune prune, Leaf leaf) const {
+    if (nodes_.empty()) return;
+    std::uint32_t stack[128];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const Node& node = nodes_[stack[--top]];
+      if (prune(node)) continue;
+      if (node.count == 0) {
+        stack[top++] = node.left;
+        stack[top++] = node.right;
+        continue;
+      }
+      for (std::uint32_t i = node.first; i < node.first + node.count; ++i) leaf(order_[i]);
+    }
+  }
   const TriangleMesh& mesh_;
   std::vector<std::uint32_t> order_;
   std::vector<Eigen::Vector3d> centroid_;

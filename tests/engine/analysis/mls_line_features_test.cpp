@@ -153,32 +153,36 @@ std::vector<EdgeReach> BoxEdgeReach(const MlsLineResult& r, const Eigen::Vector3
 
 // Near a corner the eps_feat window holds three edges and nothing slips; the smaller window of
 // MlsLineOptions::corner_window_scale, traced along each line (trace_rounds), sees one, so lines
-// reach towards the corners (bases form there). Measured: 1.5 eps_feat at worst (2.55 with the
-// eps_feat window only; 3.3 without tracing); smaller windows reach 1.2 but break arcs.
+// reach towards the corners. Measured: 1.5 eps_feat at worst (2.55 with the eps_feat window
+// only; 3.3 with the defaults, which leave both off); smaller windows reach 1.2 but break arcs.
 TEST(MlsLineFeaturesTest, EdgesReachTowardsTheirCorners) {
   const Eigen::Vector3f size(0.6f, 0.5f, 0.4f);
   const PointCloud box = testing::SampleBox(size.cast<double>(), {.spacing = kSpacing});
   const KdTree tree(box.positions);
-  auto with = ExtractMlsLineFeatures(box, tree, {.epsilon_feat = kEpsFeat});
-  auto without = ExtractMlsLineFeatures(box, tree, {.epsilon_feat = kEpsFeat, .corner_window_scale = 1.0});
-  ASSERT_TRUE(with.ok() && without.ok());
-  double worst_with = 0, worst_without = 0, widest = 0;
+  auto with = ExtractMlsLineFeatures(box, tree, {.epsilon_feat = kEpsFeat, .corner_window_scale = 0.5, .trace_rounds = 4});
+  auto without = ExtractMlsLineFeatures(box, tree, {.epsilon_feat = kEpsFeat, .corner_window_scale = 1.0, .trace_rounds = 4});
+  auto untraced = ExtractMlsLineFeatures(box, tree, {.epsilon_feat = kEpsFeat});
+  ASSERT_TRUE(with.ok() && without.ok() && untraced.ok());
+  double worst_with = 0, worst_without = 0, worst_untraced = 0, widest = 0;
+  for (const EdgeReach& e : BoxEdgeReach(*untraced, size)) worst_untraced = std::max(worst_untraced, e.corner_gap);
   for (const EdgeReach& e : BoxEdgeReach(*with, size)) worst_with = std::max(worst_with, e.corner_gap), widest = std::max(widest, e.max_gap);
   for (const EdgeReach& e : BoxEdgeReach(*without, size)) worst_without = std::max(worst_without, e.corner_gap);
-  std::printf("furthest stop short of a corner: %.2f eps_feat (%.2f without the corner window); widest gap %.2f eps_feat\n",
-              worst_with / kEpsFeat, worst_without / kEpsFeat, widest / kEpsFeat);
+  std::printf("furthest stop short of a corner: %.2f eps_feat (%.2f without the corner window, %.2f with the defaults); "
+              "widest gap %.2f eps_feat\n", worst_with / kEpsFeat, worst_without / kEpsFeat, worst_untraced / kEpsFeat,
+              widest / kEpsFeat);
   EXPECT_LE(worst_with, 1.6 * kEpsFeat);
   EXPECT_GT(worst_without, 2.0 * kEpsFeat);
+  EXPECT_GT(worst_untraced, 2.0 * kEpsFeat);
   EXPECT_LE(widest, 2.0 * kEpsFeat);
   ExpectBoxEdges(*with, size, 0.3 * kEpsFeat);
 }
 
-// At noise 0.3 eps_res no straight edge has a gap wider than 2 eps_feat.
+// With tracing, at noise 0.3 eps_res no straight edge has a gap wider than 2 eps_feat.
 TEST(MlsLineFeaturesTest, NoisyBoxEdgesHaveNoWideGaps) {
   const Eigen::Vector3f size(0.6f, 0.5f, 0.4f);
   const PointCloud box = testing::SampleBox(size.cast<double>(), {.spacing = kSpacing, .noise = 0.3 * kSpacing, .seed = 5});
   const KdTree tree(box.positions);
-  auto r = ExtractMlsLineFeatures(box, tree, {.epsilon_feat = kEpsFeat});
+  auto r = ExtractMlsLineFeatures(box, tree, {.epsilon_feat = kEpsFeat, .corner_window_scale = 0.5, .trace_rounds = 4});
   ASSERT_TRUE(r.ok());
   double widest = 0, worst = 0;
   for (const EdgeReach& e : BoxEdgeReach(*r, size)) widest = std::max(widest, e.max_gap), worst = std::max(worst, e.corner_gap);
