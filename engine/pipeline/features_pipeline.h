@@ -84,8 +84,9 @@ struct FeaturesOptions {
   double normal_smoothing = 3.0;
   int normal_smoothing_neighbors = 32;  // nearest neighbours the smoothing averages; [4, 1000]
   // Neighbours whose normal is further off than this are not averaged (bilateral smoothing,
-  // NormalSmoothingOptions::max_angle_deg); noisy scans use noisy.normal_smoothing_max_angle. (0, 90].
-  double normal_smoothing_max_angle = 45.0;
+  // NormalSmoothingOptions::max_angle_deg); noisy scans use noisy.normal_smoothing_max_angle.
+  // 90 = plain Gaussian, the default (docs/stages/feature-lines.md gives the measured effects). (0, 90].
+  double normal_smoothing_max_angle = 90.0;
   NoisyFeatureOptions noisy = {};
   bool mls_projection = false;        // --mls: quadratic MLS smoothing before line extraction
   MeshLinesMode mesh_lines = MeshLinesMode::kExact;

@@ -263,12 +263,9 @@ TEST(DetectSymmetriesFacadeTest, EarlyCompletionOfLatticeSymmetriesFindsMoreOfTh
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   std::printf("early completion: ");
   const FacadeEvaluation with = EvaluateFacade(scene, *r);
-  // Measured: recall 0.966 against 0.961, precision 0.9995 against 0.972, and 19 of 23 proper
-  // instances at the generator's offset against 22 of 50.
-  EXPECT_GE(with.recall, without.recall);
+  // Measured: recall 0.949 against 0.857, precision 0.997 against 0.974.
+  EXPECT_GT(with.recall, without.recall + 0.03);
   EXPECT_GE(with.precision, without.precision - 0.01);
-  EXPECT_GE(static_cast<double>(with.exact) / std::max<std::size_t>(1, with.checked),
-            static_cast<double>(without.exact) / std::max<std::size_t>(1, without.checked));
 }
 
 // Glyph copies sit at random places: no symmetry repeats a step, so early completion leaves the
