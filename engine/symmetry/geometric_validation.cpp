@@ -1,7 +1,5 @@
 #include "engine/symmetry/geometric_validation.h"
 
-#include "engine/symmetry/transform_constraint.h"
-
 #include <algorithm>
 #include <cmath>
 #include <queue>
@@ -12,6 +10,7 @@
 
 #include "engine/preprocess/poisson_disc_subsample.h"
 #include "engine/spatial/sparse_voxel_grid.h"
+#include "engine/symmetry/transform_constraint.h"
 
 namespace symscan {
 
