@@ -14,6 +14,7 @@ add_library(symscan_eval STATIC
   eval/scanner_simulation.cpp
   eval/scene_families.cpp
   eval/detection_metrics.cpp
+  eval/mesh_copies.cpp
 )
 target_link_libraries(symscan_eval PUBLIC symscan_core)
 # Helpers that run engine stages (features, validation index) for the stage tests.
@@ -99,6 +100,7 @@ symscan_test(eval_test
   eval/scanner_simulation_test.cpp
   eval/scene_families_test.cpp
   eval/detection_metrics_test.cpp
+  eval/mesh_copies_test.cpp
 )
 target_link_libraries(eval_test PRIVATE symscan_eval)
 
