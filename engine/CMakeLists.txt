@@ -60,12 +60,14 @@ add_library(symscan_engine STATIC
   symmetry/complete_instances.cpp
   symmetry/lattice_search.cpp
   symmetry/mirror_search.cpp
+  symmetry/global_reflections.cpp
   symmetry/detect_symmetries.cpp
   reconstruction/symmetry_reconstruction.cpp
   pipeline/features_pipeline.cpp
   pipeline/line_fragmentation_probe.cpp
   pipeline/detect_pipeline.cpp
   pipeline/detect_output.cpp
+  pipeline/nothing_found.cpp
   pipeline/features_output.cpp
   pipeline/peak_memory.cpp
   pipeline/run_job.cpp

@@ -14,6 +14,7 @@ add_library(symscan_eval STATIC
   eval/scanner_simulation.cpp
   eval/scene_families.cpp
   eval/detection_metrics.cpp
+  eval/single_objects.cpp
   eval/mesh_copies.cpp
 )
 target_link_libraries(symscan_eval PUBLIC symscan_core)
@@ -76,14 +77,17 @@ symscan_test(symmetry_test
   engine/symmetry/align_on_scan_test.cpp
   engine/symmetry/close_instance_gaps_test.cpp
   engine/symmetry/complete_instances_test.cpp
+  engine/symmetry/global_reflections_test.cpp
   engine/symmetry/detect_symmetries_test.cpp
 )
+target_link_libraries(symmetry_test PRIVATE symscan_eval)
 symscan_test(reconstruction_test
   engine/reconstruction/symmetry_reconstruction_test.cpp
 )
 symscan_test(pipeline_test
   engine/pipeline/features_pipeline_test.cpp
   engine/pipeline/line_fragmentation_probe_test.cpp
+  engine/pipeline/nothing_found_test.cpp
 )
 target_compile_definitions(pipeline_test PRIVATE SYMSCAN_CLI_PATH="$<TARGET_FILE:symscan>"
                                                  SYMSCAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

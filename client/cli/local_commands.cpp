@@ -19,6 +19,7 @@
 #include "engine/pipeline/features_output.h"
 #include "engine/pipeline/detect_output.h"
 #include "engine/pipeline/features_pipeline.h"
+#include "engine/pipeline/nothing_found.h"
 #include "engine/pipeline/run_job.h"
 
 namespace symscan::cli {
@@ -187,6 +188,7 @@ int RunDetectCommand(const std::vector<std::string>& args) {
   for (const auto& s : r.detection.symmetries) instances += s.instances.size();
   std::fprintf(stderr, "symscan: %zu points, %zu symmetries, %zu instances, %zu relations -> %s\n", r.features.cloud.size(),
                r.detection.symmetries.size(), instances, r.detection.relations.size(), f.Get("out")->c_str());
+  if (const std::string why = NothingFoundReason(r, spec.detect); !why.empty()) std::fprintf(stderr, "symscan: nothing found: %s\n", why.c_str());
   return kExitOk;
 }
 

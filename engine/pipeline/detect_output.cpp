@@ -3,11 +3,13 @@
 #include <filesystem>
 
 #include "engine/io/ply_writer.h"
+#include "engine/pipeline/nothing_found.h"
 
 namespace symscan {
 namespace {
 
 Json Matrix(const RigidTransform& t) { return Json::ArrayOf(t.RowMajor()); }
+Json Vec3(const Eigen::Vector3d& v) { return Json::ArrayOf(std::vector<double>{v.x(), v.y(), v.z()}); }
 
 }  // namespace
 
@@ -25,6 +27,8 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["epsilon_res_estimated"] = f.epsilon_res.estimated;
   p["epsilon_res_derivation"] = f.epsilon_res.derivation;
   p["epsilon_feat"] = f.epsilon_feat;
+  p["fine_fallback_ratio"] = o.features.fine_fallback_ratio;
+  p["thin_fallback_factor"] = o.features.thin_fallback_factor;
   p["noise_adapted_features"] = f.noise_adapted;
   if (f.line_probe.probed_points > 0) p["line_probe"] = LineProbeJson(f);
   p["normal_smoothing"] = o.features.normal_smoothing;
@@ -68,6 +72,7 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["line_candidate_radius"] = 3 * o.symmetry.inner.icl_sigma_res * f.epsilon_res.value + f.epsilon_feat;
   p["voxel_size"] = o.symmetry.validation.voxel_size_res * f.epsilon_res.value;
   p["max_normal_angle_deg"] = o.symmetry.validation.max_normal_angle_deg;
+  p["oriented_planes"] = o.symmetry.validation.oriented_planes;
   p["max_outlier_fraction"] = o.symmetry.validation.max_outlier_fraction;
   p["offset_spread"] = o.symmetry.validation.offset_spread;
   p["fit_spacing"] = o.symmetry.validation.fit_spacing_res * f.epsilon_res.value;
@@ -167,6 +172,37 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   t["symmetry_detection.gap_closing"] = r.detection.gap_closing_s;
   j["peak_memory_mb"] = r.peak_memory_mb;
   j["warnings"] = Json::ArrayOf(r.features.warnings);
+  Json gr = Json::MakeArray();
+  for (const GlobalReflection& g : r.global_reflections.planes) {
+    Json jg = Json::MakeObject();
+    jg["normal"] = Vec3(g.normal);
+    jg["offset"] = g.offset;
+    jg["support"] = g.support;
+    jg["rms"] = g.rms;
+    jg["slide"] = g.slide;
+    jg["pin"] = g.pin;
+    jg["axial"] = g.axial;
+    if (g.axial) {
+      jg["axis_point"] = Vec3(g.axis_point);
+      jg["axis_direction"] = Vec3(g.axis_direction);
+    }
+    jg["transform"] = Matrix(RigidTransform::PlaneReflection(g.normal, g.offset));
+    gr.push_back(std::move(jg));
+  }
+  j["global_reflections"] = std::move(gr);
+  const DetectionFunnel& u = r.detection.funnel;
+  Json& fu = j["funnel"];
+  fu = Json::MakeObject();
+  fu["bases"] = u.bases;
+  fu["line_candidates"] = u.line_candidates;
+  fu["validations"] = u.validations;
+  fu["grew"] = u.grew;
+  fu["evidence_rejected"] = u.evidence_rejected;
+  fu["below_min_points"] = u.below_min_points;
+  fu["largest_cover"] = u.largest_cover;
+  fu["deferred_global"] = u.deferred_global;
+  const std::string why = NothingFoundReason(r, o);
+  j["nothing_found"] = why.empty() ? Json() : Json(why);
   return j;
 }
 

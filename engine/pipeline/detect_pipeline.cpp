@@ -14,6 +14,7 @@ namespace symscan {
 
 Status DetectOptions::Validate() const {
   SYMSCAN_RETURN_IF_ERROR(features.Validate());
+  SYMSCAN_RETURN_IF_ERROR(global_reflections.Validate());
   return symmetry.Validate();
 }
 
@@ -36,6 +37,17 @@ StatusOr<DetectResult> RunDetectCapped(ScanData input, const DetectOptions& opti
     progress.end();
     r.timings.push_back({"symmetry_detection", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()});
     spdlog::info("detect: {} symmetries, {} relations", r.detection.symmetries.size(), r.detection.relations.size());
+    if (options.global_reflections.enabled) {
+      t0 = std::chrono::steady_clock::now();
+      progress.start("global_reflections");
+      GlobalReflectionOptions go = options.global_reflections;
+      go.seed = options.features.seed;
+      SYMSCAN_ASSIGN_OR_RETURN(r.global_reflections, FindGlobalReflections(r.features.cloud, tree, r.features.epsilon_res.value,
+                                                                           r.features.sampling.noise, go, progress));
+      progress.end();
+      r.timings.push_back({"global_reflections", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()});
+      spdlog::info("detect: {} global mirror planes", r.global_reflections.planes.size());
+    }
     if (options.reconstruct) {
       t0 = std::chrono::steady_clock::now();
       progress.start("reconstruction");

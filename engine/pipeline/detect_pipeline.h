@@ -6,12 +6,14 @@
 
 #include "engine/pipeline/features_pipeline.h"
 #include "engine/symmetry/detect_symmetries.h"
+#include "engine/symmetry/global_reflections.h"
 
 namespace symscan {
 
 struct DetectOptions {
   FeaturesOptions features = {};
   SymmetryDetectionOptions symmetry = {};
+  GlobalReflectionOptions global_reflections = {};  // mirror planes of the whole scan
   bool reconstruct = false;  // --reconstruct
   Status Validate() const;
 };
@@ -19,6 +21,7 @@ struct DetectOptions {
 struct DetectResult {
   FeaturesResult features;           // the processed (Z-ordered) cloud and its lines/bases
   SymmetryDetection detection;       // per point of features.cloud
+  GlobalReflectionResult global_reflections;  // when options.global_reflections.enabled
   std::optional<PointCloud> reconstructed;
   std::vector<StageTiming> timings;  // detection stages (features' own are in features.timings)
   double peak_memory_mb = 0;

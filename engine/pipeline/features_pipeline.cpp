@@ -1,10 +1,11 @@
-#include <cstdio>
 #include "engine/pipeline/features_pipeline.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <optional>
+#include <sstream>
 
 #include <spdlog/spdlog.h>
 
@@ -25,6 +26,8 @@ Status FeaturesOptions::Validate() const {
   if (epsilon_res && (!(*epsilon_res > 0) || !std::isfinite(*epsilon_res)))
     return InvalidArgumentError("epsilon_res must be a positive finite length");
   if (!(epsilon_feat_factor >= 1 && epsilon_feat_factor <= 50)) return InvalidArgumentError("epsilon_feat_factor must be in [1, 50]");
+  if (!(fine_fallback_ratio >= 0 && fine_fallback_ratio < 1)) return InvalidArgumentError("fine_fallback_ratio must be in [0, 1)");
+  if (!(thin_fallback_factor >= 0 && thin_fallback_factor < 1)) return InvalidArgumentError("thin_fallback_factor must be in [0, 1)");
   if (normal_k_neighbors < 3 || normal_k_neighbors > 1000) return InvalidArgumentError("normal_k_neighbors must be in [3, 1000]");
   if (!(normal_sigma_spacings > 0)) return InvalidArgumentError("normal_sigma_spacings must be > 0");
   if (curvature_k_neighbors < 6 || curvature_k_neighbors > 1000) return InvalidArgumentError("curvature_k_neighbors must be in [6, 1000]");
@@ -85,6 +88,60 @@ class StageClock {
 }  // namespace
 
 namespace {
+
+// FeaturesOptions::fine_fallback_ratio and thin_fallback_factor: when the lines give fewer
+// than 2 bases, finer scales are tried in turn (the spacing alone, then a smaller eps_feat at
+// either eps_res) and the first that gives at least 2 bases is kept. `extract` recomputes
+// r.lines, r.graph and r.bases at r.epsilon_res / r.epsilon_feat.
+template <typename Extract>
+Status FineFallback(FeaturesResult& r, const FeaturesOptions& options, Extract&& extract) {
+  if (!r.epsilon_res.estimated || r.bases.size() >= 2) return Status::Ok();
+  // The spacing statistic eps_res would have used without the noise term.
+  SamplingEstimate quiet = r.sampling;
+  quiet.noise = 0;
+  SYMSCAN_ASSIGN_OR_RETURN(const EpsilonResChoice spacing_only, ChooseEpsilonRes(quiet, std::nullopt, options.spacing_statistic));
+  const double coarse = r.epsilon_res.value;
+  const bool finer_res = options.fine_fallback_ratio > 0 && spacing_only.value > 0 &&
+                         spacing_only.value < options.fine_fallback_ratio * coarse;
+  std::vector<std::pair<double, double>> scales;  // (eps_res, eps_feat factor)
+  if (finer_res) scales.emplace_back(spacing_only.value, options.epsilon_feat_factor);
+  if (options.thin_fallback_factor > 0) {
+    const double factor = std::max(1.0, options.thin_fallback_factor * options.epsilon_feat_factor);
+    scales.emplace_back(coarse, factor);
+    if (finer_res) scales.emplace_back(spacing_only.value, factor);
+  }
+  if (scales.empty()) return Status::Ok();
+  const EpsilonResChoice coarse_choice = r.epsilon_res;
+  const double coarse_feat = r.epsilon_feat;
+  std::vector<LineSample> lines = std::move(r.lines);
+  FeatureGraph graph = std::move(r.graph);
+  std::vector<Base> bases = std::move(r.bases);
+  const MlsLineResult line_stats = r.line_stats;
+  for (const auto& [eps, factor] : scales) {
+    r.epsilon_res.value = eps;
+    r.epsilon_feat = factor * eps;
+    SYMSCAN_RETURN_IF_ERROR(extract());
+    const bool keep = r.bases.size() >= 2;
+    spdlog::info("features: eps_res = {:.6g}, eps_feat = {:.6g} gave {} bases; eps_res = {:.6g}, eps_feat = {:.6g} gives {} "
+                 "({} line samples){}",
+                 coarse, coarse_feat, bases.size(), eps, r.epsilon_feat, r.bases.size(), r.lines.size(), keep ? ": kept" : "");
+    if (keep) {
+      std::ostringstream s;
+      s.precision(6);
+      s << coarse_choice.derivation << "; it gave " << bases.size() << " bases, so eps_res = " << eps
+        << (eps < coarse ? " (the spacing alone)" : "") << " with eps_feat = " << r.epsilon_feat << " is used";
+      r.epsilon_res.derivation = s.str();
+      return Status::Ok();
+    }
+  }
+  r.epsilon_res = coarse_choice;
+  r.epsilon_feat = coarse_feat;
+  r.lines = std::move(lines);
+  r.graph = std::move(graph);
+  r.bases = std::move(bases);
+  r.line_stats = line_stats;
+  return Status::Ok();
+}
 
 StatusOr<FeaturesResult> RunFeaturesCapped(ScanData input, const FeaturesOptions& options, Progress& progress) {
   FeaturesResult r;
@@ -288,6 +345,10 @@ StatusOr<FeaturesResult> RunFeaturesCapped(ScanData input, const FeaturesOptions
         SYMSCAN_RETURN_IF_ERROR(extract_lines(true));
         SYMSCAN_RETURN_IF_ERROR(graph_and_bases("_noisy"));
       }
+      SYMSCAN_RETURN_IF_ERROR(FineFallback(r, options, [&] {
+        SYMSCAN_RETURN_IF_ERROR(extract_lines(r.noise_adapted));
+        return graph_and_bases("_fine");
+      }));
     }
   } catch (const std::bad_alloc&) {
     return ResourceExhaustedError("RunFeatures: out of memory");

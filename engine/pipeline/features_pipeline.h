@@ -75,6 +75,17 @@ struct FeaturesOptions {
   std::optional<double> epsilon_res = std::nullopt;  // --epsilon-res; unset = max(spacing, noise) (estimated)
   SpacingStatistic spacing_statistic = SpacingStatistic::kAuto;  // --spacing auto|median|area-weighted|density
   double epsilon_feat_factor = 5.0;   // eps_feat = factor x eps_res (thesis 4.7.5); [1, 50]
+  // Beyond the thesis: eps_res = max(spacing, noise), and thin parts (balusters, slats) read as
+  // noise: their curvature inflates the noise estimate. When an estimated eps_res gives fewer
+  // than 2 bases and the spacing alone (the same statistic without the noise term) is below
+  // this fraction of it, the lines are extracted again at the spacing, which is kept when it
+  // gives more bases; the derivation in result.json records it. 0 = off; [0, 1).
+  double fine_fallback_ratio = 0.75;
+  // Beyond the thesis: a part thinner than about eps_feat (a 2 cm baluster at eps_feat = 2.4 cm)
+  // fits no crease: the MLS surface spans the whole part. When the lines still give fewer than
+  // 2 bases, they are extracted again with eps_feat = this x epsilon_feat_factor x eps_res
+  // (at least eps_res), and kept when that gives at least 2 bases. 0 = off; [0, 1).
+  double thin_fallback_factor = 0.5;
   NormalsMode normals = NormalsMode::kAuto;
   int normal_k_neighbors = 16;        // PCA neighbourhood (thesis 3.1 uses a Gaussian, sigma below)
   double normal_sigma_spacings = 1.5; // Gaussian sigma in median spacings (thesis 3.1); > 0

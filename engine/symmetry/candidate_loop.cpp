@@ -232,6 +232,7 @@ StatusOr<CandidateLoopResult> RunCandidateLoop(const ValidationIndex& index, con
     validated[c] = ValidateLineCandidate(index, claimed, features, lines[c], validation, options, progress);
   });
   for (std::size_t c = 0; c < n; ++c) {
+    if (!lines[c].matches.empty()) ++result.line_candidates;
     if (first[c] != c) validated[c] = validated[first[c]];
     else if (validated[c]) ++result.validations;
   }
@@ -250,6 +251,7 @@ StatusOr<CandidateLoopResult> RunCandidateLoop(const ValidationIndex& index, con
       spdlog::debug("candidate {} ({} line matches): {} instances, {} urshape voxels (rejected: {} mismatch, {} collision, "
                     "{} claimed, {} empty)", c, lines[c].matches.size(), v.instances.size(), v.urshape_voxels,
                     v.mismatch_voxels, v.collision_voxels, v.claimed_voxels, v.empty_voxels);
+      if (first[c] == c && v.dropped_for_evidence > 0) ++result.evidence_rejected;
       result.failed_bases.push_back(lines[c].base0);
       continue;
     }

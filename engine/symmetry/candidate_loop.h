@@ -133,6 +133,9 @@ struct CandidateLoopResult {
   // Distinct line candidates validated: the inner loops often return one candidate several
   // times, and its copies share one validation.
   std::size_t validations = 0;
+  // Line candidates with matches the inner loops returned, and of the validated ones those whose
+  // instances all fell to the feature-evidence rule (ValidationOptions::min_feature_voxels).
+  std::size_t line_candidates = 0, evidence_rejected = 0;
   double inner_loop_s = 0, validation_s = 0;  // wall-clock seconds of this round's two stages
 };
 

@@ -123,6 +123,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   out.point_symmetry.assign(cloud.size(), -1);
   out.point_instance.assign(cloud.size(), -1);
   std::vector<char> usable(features.bases.size(), 1);
+  out.funnel.bases = features.bases.size();
   InnerLoopOptions inner = options.inner;  // the matcher keeps a reference
   inner.seed = options.seed;
   CandidateLoopOptions candidates = options.candidates;
@@ -224,6 +225,10 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
                                                          candidates, seed, progress));
     out.inner_loop_s += loop.inner_loop_s;
     out.validation_s += loop.validation_s;
+    out.funnel.line_candidates += loop.line_candidates;
+    out.funnel.validations += loop.validations;
+    out.funnel.grew += loop.all.size();
+    out.funnel.evidence_rejected += loop.evidence_rejected;
     for (std::uint32_t b : loop.failed_bases) usable[b] = 0;
     if (!loop.best) {
       // No validated candidate this round: another round samples other bases and trials.
@@ -243,7 +248,10 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     const bool global = best.validated.instances.size() <= 2 && options.max_global_fraction < 1 &&
                         static_cast<double>(covered) > options.max_global_fraction * static_cast<double>(cloud.size());
     const int id = covered >= options.min_points && !global ? static_cast<int>(out.symmetries.size()) : -1;
+    out.funnel.largest_cover = std::max(out.funnel.largest_cover, covered);
+    if (id < 0 && !global) ++out.funnel.below_min_points;
     if (global) {
+      ++out.funnel.deferred_global;
       spdlog::debug("detect: round {}: a 2-instance symmetry covering {} of {} points is kept as a relation only", round, covered, cloud.size());
       deferred.push_back(best);
     }

@@ -101,6 +101,19 @@ struct SymmetryRelation {
   int symmetry = -1;         // the first symmetry found that it became part of, or -1
 };
 
+// How far the search got, summed over the outer rounds: an empty result is explained from it
+// (NothingFoundReason, engine/pipeline/nothing_found.h).
+struct DetectionFunnel {
+  std::size_t bases = 0;              // bases the search started with
+  std::size_t line_candidates = 0;    // candidates the inner loops matched from them
+  std::size_t validations = 0;        // distinct candidates validated
+  std::size_t grew = 0;               // of which grew an urshape with a second instance
+  std::size_t evidence_rejected = 0;  // of which lost every instance to the feature-evidence rule
+  std::size_t below_min_points = 0;   // rounds whose best symmetry covered fewer than min_points
+  std::size_t largest_cover = 0;      // most points a round's best symmetry covered
+  std::size_t deferred_global = 0;    // 2-instance symmetries over max_global_fraction (relations only)
+};
+
 struct SymmetryDetection {
   std::vector<DetectedSymmetry> symmetries;  // most important first
   std::vector<std::int32_t> point_symmetry;  // per scan point, or -1
@@ -113,6 +126,7 @@ struct SymmetryDetection {
   double completion_s = 0;  // CompleteInstances over all symmetries
   double gap_closing_s = 0;  // CloseInstanceGaps
   GapClosingStats gap_closing;
+  DetectionFunnel funnel;
 };
 
 StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTree& tree, const LineFeatures& features,

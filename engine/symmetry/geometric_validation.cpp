@@ -44,12 +44,16 @@ namespace {
 constexpr int kParallelFits = 24;  // instances from which a voxel's plane fits run in parallel
 constexpr int kReferenceCandidates = 5;  // instances tried as the reference plane per voxel
 constexpr int kMinScreenVoxels = 8;  // seed voxels with urshape geometry needed to screen instances
+// A fitted plane is oriented (oriented_planes) when its points' mean normal has at least this
+// component along it: a sheet seen from both sides averages to about 0, one side to about 1.
+constexpr double kMinOrientedSide = 0.5;
 
 struct Plane {
   bool hole = true;
   int claimed = 0;       // points in the sphere owned by an earlier symmetry (not used)
   double variation = 0;  // lambda_min / sum(lambda)
   double spread = 0;     // sqrt(lambda_min / n): the points' spread along the normal
+  bool oriented = false; // `normal` faces the way the points' normals do (oriented_planes)
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
 };
@@ -244,9 +248,11 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
   // Plane of the free points (and instance `inst`'s own) within `radius` of `centre`: from the
   // thinned copy when it holds enough, otherwise from every point (holes are judged at full
   // resolution). `every`: of all points, owned or not (the surface's own shape).
+  const bool oriented = o.oriented_planes && cloud.has_normals();
   auto fit_points = [&](const std::vector<Neighbor>& found, const std::uint32_t* map, int inst, bool every) {
     Plane pl;
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    Eigen::Vector3d normal_sum = Eigen::Vector3d::Zero();
     int n = 0;
     for (const auto& [jj, d2] : found) {
       const std::uint32_t j = map ? map[jj] : jj;
@@ -256,6 +262,7 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
       }
       if (!every && point_instance[j] >= 0 && point_instance[j] != inst) continue;
       mean += cloud.positions[j].cast<double>();
+      if (oriented) normal_sum += cloud.normals[j].cast<double>();
       ++n;
     }
     if (n < o.min_points) return pl;
@@ -275,6 +282,14 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
     const double sum = es.eigenvalues().sum();
     pl.variation = sum > 0 ? std::max(0.0, es.eigenvalues()(0)) / sum : 0.0;
     pl.spread = std::sqrt(std::max(0.0, es.eigenvalues()(0)) / n);
+    if (oriented) {
+      // Oriented when the points' normals mostly face one side of the plane.
+      const double side = pl.normal.dot(normal_sum) / n;
+      if (std::fabs(side) >= kMinOrientedSide) {
+        pl.oriented = true;
+        if (side < 0) pl.normal = -pl.normal;
+      }
+    }
     return pl;
   };
   // Query buffers per thread: with many instances a voxel's fits run in parallel.
@@ -389,6 +404,7 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
     }
     auto agrees = [&](int r, int i) {
       const double dot = normal[r].dot(normal[i]);
+      if (planes[r].oriented && planes[i].oriented && dot < cos_max) return false;
       const double tolerance = max_offset + o.offset_spread * std::max(planes[r].spread, planes[i].spread);
       return std::fabs(dot) >= cos_max && std::fabs((dot >= 0 ? offset[i] : -offset[i]) - offset[r]) <= tolerance;
     };

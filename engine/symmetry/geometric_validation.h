@@ -32,6 +32,14 @@ struct ValidationOptions {
   double voxel_size_res = 5.0;        // urshape voxel in eps_res (thesis 4.4.2); > 0
   double comparison_radius_cells = 2; // r_comp in cell diagonals (thesis 4.4.2); > 0
   double max_normal_angle_deg = 25;   // thesis 4.4.1; (0, 90]
+  // Beyond the thesis, off: where the scan has oriented normals, a fitted plane takes the side
+  // its points' normals face, and two planes agree only when they face the same way (the thesis
+  // compares unoriented planes, under which a rotation that turns a wall about an axis in its
+  // own plane matches as well as a reflection). A sphere whose normals cancel (a thin sheet seen
+  // from both sides) stays unoriented. Off because on the evaluation's tuning set it costs:
+  // noisy strict recall 0.168 against 0.195, noisy precision 0.840 against 0.895 (clean within
+  // 0.006): normal orientation flips between a thin part's sides break true matches.
+  bool oriented_planes = false;
   double max_offset_res = 2.0;        // plane offset threshold in eps_res (thesis 4.7.5); > 0
   // Beyond the thesis: the offset tolerance widens by this many times the larger spread of the
   // two spheres' points along their planes' normals (sqrt(lambda_min / n)). Where a sphere mixes

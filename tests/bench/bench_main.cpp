@@ -10,6 +10,7 @@ int RunDetectBench(const std::vector<std::string>& args);
 int RunEvalBench(const std::vector<std::string>& args);
 int RunServiceBench(const std::vector<std::string>& args);
 int RunPoissonBench(const std::vector<std::string>& args);
+int RunMirrorBench(const std::vector<std::string>& args);
 }
 
 int main(int argc, char** argv) {
@@ -19,6 +20,7 @@ int main(int argc, char** argv) {
   if (cmd == "eval") return symscan::bench::RunEvalBench(std::vector<std::string>(argv + 2, argv + argc));
   if (cmd == "service") return symscan::bench::RunServiceBench(std::vector<std::string>(argv + 2, argv + argc));
   if (cmd == "poisson") return symscan::bench::RunPoissonBench(std::vector<std::string>(argv + 2, argv + argc));
+  if (cmd == "mirror") return symscan::bench::RunMirrorBench(std::vector<std::string>(argv + 2, argv + argc));
   if (cmd == "features") return symscan::bench::RunFeaturesBench(std::vector<std::string>(argv + 2, argv + argc));
   std::fprintf(stderr,
                "usage: symscan-bench generate facade|street|glyphs --out FILE.ply [--points N] [--noise M] [--seed S] [--stations K] [--floors F] [--bays B] [--buildings N]\n"
@@ -30,10 +32,13 @@ int main(int argc, char** argv) {
                "                          [--corner-window-scale S] [--smoothing-max-angle D] [--min-feature-voxels N]\n"
                "                          [--min-feature-support F] [--score-exponent E] [--trace-rounds R]\n"
                "                          [--max-flat-steps N]\n"
+               "       symscan-bench mirror [--set all|tuning|heldout] [--poses P,...] [--conditions clean|noisy] [--threads N] [FILE...]\n"
                "       symscan-bench service [--upload-mb N] [--clients N] [--fetch-repeat R]\n"
                "       symscan-bench poisson [--points N] [--repeat R]\n"
                "  eval: detection with defaults on independently built scenes (tests/eval), strict recall and\n"
                "  geometric precision per run, per family and for the tuning and held-out sets side by side.\n"
+               "  mirror: global mirror planes of single objects with known planes (tuning and held-out sets),\n"
+               "  clean and noisy: per true plane the angle and offset error, false planes, seconds; then each FILE.\n"
                "  poisson: the Poisson-disc subsample vs the plain 27-cell greedy on an N-point city block\n"
                "  (default 8000000), at the validation and line-seed radii: medians, ratio, same-subset check.\n"
                "  service: upload and result-stream MB/s vs raw loopback copies; N concurrent clients\n"

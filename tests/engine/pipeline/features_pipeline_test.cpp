@@ -119,6 +119,7 @@ TEST(FeaturesPipelineTest, NoisyScansGetTheNoisyLineSettings) {
     in.cloud = scene.cloud;
     FeaturesOptions o;
     o.noisy.above_noise_res = above;
+    if (above > 1) o.fine_fallback_ratio = o.thin_fallback_factor = 0;  // the thesis' settings alone
     auto r = RunFeatures(std::move(in), o);
     EXPECT_TRUE(r.ok()) << r.status().ToString();
     return r;
@@ -142,6 +143,34 @@ TEST(FeaturesPipelineTest, NoisyScansGetTheNoisyLineSettings) {
   EXPECT_EQ(bad.Validate().code(), StatusCode::kInvalidArgument);
   bad = {};
   bad.noisy.above_noise_res = 0;
+  EXPECT_EQ(bad.Validate().code(), StatusCode::kInvalidArgument);
+}
+
+// A noisy facade under the thesis' line settings alone breaks its lines into pieces that form
+// fewer than 2 bases; the fallback to a finer feature scale (thin_fallback_factor) finds bases.
+TEST(FeaturesPipelineTest, TooFewBasesFallBackToAFinerFeatureScale) {
+  const testing::FacadeScene scene = testing::GenerateFacadeScene(
+      {.points = 400'000, .floors = 3, .windows_per_floor = 3, .trees = 0, .stations = 3, .noise = 0.006, .seed = 3});
+  auto run = [&](bool fallback) {
+    ScanData in;
+    in.cloud = scene.cloud;
+    FeaturesOptions o;
+    o.noisy.above_noise_res = 1e9;
+    if (!fallback) o.fine_fallback_ratio = o.thin_fallback_factor = 0;
+    return RunFeatures(std::move(in), o);
+  };
+  auto without = run(false);
+  auto with = run(true);
+  ASSERT_TRUE(without.ok() && with.ok());
+  EXPECT_LT(without->bases.size(), 2u);
+  EXPECT_GE(with->bases.size(), 10u);
+  EXPECT_LT(with->epsilon_feat, 0.75 * without->epsilon_feat);
+  EXPECT_NE(with->epsilon_res.derivation.find("bases, so eps_res ="), std::string::npos) << with->epsilon_res.derivation;
+  FeaturesOptions bad;
+  bad.thin_fallback_factor = 1;
+  EXPECT_EQ(bad.Validate().code(), StatusCode::kInvalidArgument);
+  bad = {};
+  bad.fine_fallback_ratio = -0.1;
   EXPECT_EQ(bad.Validate().code(), StatusCode::kInvalidArgument);
 }
 
