@@ -18,7 +18,7 @@ PACKAGES=(cmake ninja-build g++ clang libclang-rt-14-dev pkg-config ccache git c
   libpcl-dev libopenvdb-dev libboost-iostreams-dev
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libgtest-dev libgmock-dev libbenchmark-dev libsqlite3-dev libssl-dev libabsl-dev
-  python3 python3-grpcio python3-protobuf)
+  python3 python3-grpcio python3-protobuf assimp-utils)
 
 log() { printf '\033[1m== %s\033[0m\n' "$*" >&2; }
 
@@ -58,6 +58,25 @@ data() {
   fi
   ln -sfn "$dest/x/python3-pcl/usr/share/doc/python3-pcl/examples" "$dest/pcl-examples"
   ln -sfn "$dest/x/assimp-testmodels/usr/share/assimp/models" "$dest/assimp-models"
+  # Models with exactly repeated parts for `symscan-bench eval --set real`, converted to OBJ
+  # with the node transforms applied (docs/evaluation.md, "Real models").
+  mkdir -p "$dest/real"
+  local m="$dest/assimp-models" name src
+  while read -r name src; do
+    [ -s "$dest/real/$name.obj" ] || assimp export "$m/$src" "$dest/real/$name.obj" -ptv >/dev/null 2>&1 ||
+      { echo "data: assimp could not convert $src" >&2; rm -f "$dest/real/$name.obj"; }
+  done <<'MODELS'
+fzk-haus IFC/AC14-FZK-Haus.ifc
+regr01-house OBJ/regr01.obj
+2cylinder-engine glTF2/2CylinderEngine-glTF-Binary/2CylinderEngine.glb
+milk-truck glTF/CesiumMilkTruck/CesiumMilkTruck.gltf
+jeep MS3D/jeep1.ms3d
+at-at Q3D/E-AT-AT.q3o
+spider OBJ/spider.obj
+teapots Collada/teapot_instancenodes.DAE
+mannequin ASE/MotionCaptureROM.ase
+phosphoric-acid MDL/MDL7 (3DGS A7)/PhosphoricAcid_MDl7.mdl
+MODELS
   echo "$dest"
 }
 

@@ -536,7 +536,7 @@ int RunEvalBench(const std::vector<std::string>& args) {
   if (auto d = flags->Get("data")) data_dir = *d;
   // Real models only: a run still going after this many seconds is stopped and scored as
   // finding nothing (0 = no limit).
-  double time_limit = 60;
+  double time_limit = 45;
   if (auto v = flags->GetDouble("time-limit"); v.ok() && *v) time_limit = **v;
   DetectOptions base;
   // Ablations: one option changed from its default for every run.
