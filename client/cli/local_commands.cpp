@@ -146,7 +146,7 @@ int RunFeaturesCommand(const std::vector<std::string>& args) {
 int RunDetectCommand(const std::vector<std::string>& args) {
   auto flags = Flags::Parse(args, With(kFeatureFlags, {"out", "max-outer", "min-points", "trials", "candidates", "min-match-score",
                                                        "max-failed-rounds", "lattice-rounds"}),
-                            {"mls", "quiet", "reconstruct"});
+                            {"mls", "quiet", "reconstruct", "no-global-reflections"});
   if (!flags.ok()) return Fail(flags.status(), false);
   const Flags& f = *flags;
   if (f.positional().size() != 1 || !f.Get("out")) {
@@ -158,6 +158,7 @@ int RunDetectCommand(const std::vector<std::string>& args) {
   if (!fo.ok()) return Fail(fo.status(), false);
   o.features = *fo;
   o.reconstruct = f.Has("reconstruct");
+  o.global_reflections.enabled = !f.Has("no-global-reflections");
   auto outer = f.GetInt("max-outer", 0, 100000);
   auto minp = f.GetInt("min-points", 0, INT64_MAX);
   auto trials = f.GetInt("trials", 0, 100000);

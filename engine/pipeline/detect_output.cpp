@@ -116,6 +116,26 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["noise"] = f.sampling.noise;
   p["base_pair_distance"] = o.features.base_pair_distance * f.epsilon_feat;
   p["base_far_partners"] = o.features.bases.far_partners;
+  {
+    const GlobalReflectionOptions& g = o.global_reflections;
+    Json& pg = p["global_reflections"];
+    pg = Json::MakeObject();
+    pg["enabled"] = g.enabled;
+    pg["sample_points"] = g.sample_points;
+    pg["grid_cells"] = g.grid_cells;
+    pg["bin_deg"] = g.bin_deg;
+    pg["bin_offset"] = g.bin_offset;
+    pg["candidates"] = g.candidates;
+    pg["iterations"] = g.iterations;
+    pg["normal_tolerance_deg"] = g.normal_tolerance_deg;
+    pg["land_tolerance_res"] = g.land_tolerance_res;
+    pg["min_support"] = g.min_support;
+    pg["min_pin"] = g.min_pin;
+    pg["max_slide_res"] = g.max_slide_res;
+    pg["max_centre_distance"] = g.max_centre_distance;
+    pg["merge_deg"] = g.merge_deg;
+    pg["merge_offset"] = g.merge_offset;
+  }
   p["reconstruct"] = o.reconstruct;
   Json syms = Json::MakeArray();
   for (std::size_t s = 0; s < r.detection.symmetries.size(); ++s) {

@@ -58,8 +58,11 @@ struct GlobalReflectionOptions {
   // side). A plane further from it than this x diagonal is rejected. On the evaluation's tuning
   // objects true planes lie within 0.0055 of it and the planes this rejects at 0.020 and more.
   double max_centre_distance = 0.015;  // (0, 1]
+  // Planes within merge_deg of parallel, and axes within merge_deg, are one; a plane within
+  // merge_deg of containing an axial family's axis and within merge_offset x diagonal of it is
+  // one of the family's members.
   double merge_deg = 2;                // > 0
-  double merge_offset = 0.01;          // x diagonal; > 0
+  double merge_offset = 0.01;          // > 0
   std::uint64_t seed = 1;
   Status Validate() const;
 };
