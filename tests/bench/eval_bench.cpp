@@ -487,7 +487,7 @@ void PrintHeader(const char* title) {
 int RunEvalBench(const std::vector<std::string>& args) {
   auto flags = cli::Flags::Parse(args, {"set", "families", "seeds", "scene-seeds", "conditions", "threads", "write", "data", "models", "time-limit",
                                                   "corner-window-scale", "smoothing-max-angle", "min-feature-voxels",
-                                                  "min-feature-support", "score-exponent", "trace-rounds", "max-flat-steps", "oriented-planes"}, {"verbose"});
+                                                  "min-feature-support", "score-exponent", "trace-rounds", "max-flat-steps", "oriented-planes", "voxel-size-res", "comparison-radius-cells", "epsilon-feat-factor"}, {"verbose"});
   if (!flags.ok()) {
     std::fprintf(stderr, "symscan-bench eval: %s\n", flags.status().ToString().c_str());
     return 2;
@@ -505,8 +505,10 @@ int RunEvalBench(const std::vector<std::string>& args) {
       return 2;
     }
   }
-  std::vector<std::uint64_t> seeds = {1, 2, 3};
-  if (auto s = flags->Get("seeds")) seeds = ParseList(*s);
+  // Real models run detection seed 1 unless --seeds says otherwise: a mesh run can take the
+  // whole time limit, and ten models at three seeds would take half an hour.
+  std::vector<std::uint64_t> seeds = {1, 2, 3}, real_seeds = {1};
+  if (auto s = flags->Get("seeds")) seeds = real_seeds = ParseList(*s);
   // Synthetic scenes run clean and noisy, real models as a scan and as the mesh.
   std::vector<std::string> conditions = {"clean", "noisy"}, real_conditions = {"scan", "mesh"};
   if (auto c = flags->Get("conditions")) {
@@ -548,6 +550,9 @@ int RunEvalBench(const std::vector<std::string>& args) {
   if (auto v = flags->GetInt("trace-rounds", 0, 100); v.ok() && *v) base.features.lines.trace_rounds = static_cast<int>(**v);
   if (auto v = flags->GetInt("max-flat-steps", -1, 1000); v.ok() && *v) base.symmetry.validation.max_flat_steps = static_cast<int>(**v);
   if (auto v = flags->GetInt("oriented-planes", 0, 1); v.ok() && *v) base.symmetry.validation.oriented_planes = **v != 0;
+  if (auto v = flags->GetDouble("epsilon-feat-factor"); v.ok() && *v) base.features.epsilon_feat_factor = **v;
+  if (auto v = flags->GetDouble("voxel-size-res"); v.ok() && *v) base.symmetry.validation.voxel_size_res = **v;
+  if (auto v = flags->GetDouble("comparison-radius-cells"); v.ok() && *v) base.symmetry.validation.comparison_radius_cells = **v;
   if (Status st = base.Validate(); !st.ok()) {
     std::fprintf(stderr, "symscan-bench eval: %s\n", st.ToString().c_str());
     return 2;
@@ -592,7 +597,7 @@ int RunEvalBench(const std::vector<std::string>& args) {
   }
   std::vector<RealRow> real_rows;
   if ((set == "all" || set == "real") &&
-      !RunRealSet(data_dir, models, real_conditions, seeds, base, time_limit, write_dir, verbose, real_rows)) {
+      !RunRealSet(data_dir, models, real_conditions, real_seeds, base, time_limit, write_dir, verbose, real_rows)) {
     return 1;
   }
   if (!rows.empty()) {
