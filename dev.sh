@@ -7,6 +7,8 @@
 #   ./dev.sh bench   install dependencies, build, run the benchmarks (features, detection, service)
 #   ./dev.sh fuzz [SECONDS]   libFuzzer run of every parser (default 20 s each)
 #   ./dev.sh data    download the public test scans (Debian packages) into build/data
+#   ./dev.sh viewers install Debian's CloudCompare and MeshLab, open labels.ply and lines.ply in them
+#                    headless (xvfb) and check that the labels arrive as scalar fields / quality
 set -euo pipefail
 cd "$(dirname "$0")"
 ROOT=$(pwd)
@@ -163,8 +165,45 @@ bench() {
   "$BUILD/tests/bench/symscan-bench" service --upload-mb 256 --clients 50 --fetch-repeat 10
 }
 
+viewers() {
+  deps
+  build
+  local SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  local missing=()
+  for p in cloudcompare meshlab xvfb xauth; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  if [ ${#missing[@]} -gt 0 ]; then
+    log "installing ${missing[*]}"
+    $SUDO apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  fi
+  local out="$ROOT/out/viewers"
+  rm -rf "$out" && mkdir -p "$out"
+  "$BUILD/tests/bench/symscan-bench" generate glyphs --out "$out/glyphs.ply" --points 60000 --seed 1 >/dev/null
+  "$BUILD/client/symscan" detect "$out/glyphs.ply" --out "$out/detect" --seed 1 --quiet
+  "$BUILD/client/symscan" features "$out/glyphs.ply" --out "$out/features" --quiet
+  local failed=0
+  check() {  # FILE PATTERN WHAT
+    if grep -q -- "$2" "$1"; then log "ok: $3"; else echo "FAILED: $3 ($1 lacks '$2')" >&2; failed=1; fi
+  }
+  (cd "$out/detect" && xvfb-run -a CloudCompare -SILENT -O labels.ply -C_EXPORT_FMT ASC -ADD_HEADER -SAVE_CLOUDS >"$out/cc-labels.log" 2>&1)
+  (cd "$out/features" && xvfb-run -a CloudCompare -SILENT -O lines.ply -C_EXPORT_FMT ASC -ADD_HEADER -SAVE_CLOUDS >"$out/cc-lines.log" 2>&1)
+  head -1 "$out"/detect/labels_*.asc > "$out/cc-labels-header.txt" 2>/dev/null || true
+  head -1 "$out"/features/lines_*.asc > "$out/cc-lines-header.txt" 2>/dev/null || true
+  check "$out/cc-labels-header.txt" "symmetry instance input_index" "CloudCompare loads labels.ply's scalar fields"
+  check "$out/cc-lines-header.txt" "cluster" "CloudCompare loads lines.ply's scalar fields"
+  xvfb-run -a meshlabserver -i "$out/detect/labels.ply" -o "$out/meshlab-labels.ply" -m vc vq >"$out/meshlab.log" 2>&1 || true
+  check "$out/meshlab-labels.ply" "property float quality" "MeshLab reads labels.ply's quality"
+  check "$out/meshlab-labels.ply" "property uchar red" "MeshLab reads labels.ply's colours"
+  [ "$failed" -eq 0 ] || exit 1
+  log "the viewers read every label (files in $out)"
+}
+
 case "${1:-}" in
   demo) demo ;;
+  viewers) viewers ;;
   test) run_tests ;;
   bench) bench ;;
   serve) serve ;;

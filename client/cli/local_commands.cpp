@@ -283,8 +283,10 @@ int RunRenderCommand(const std::vector<std::string>& args) {
     // Overlays are coloured by their cluster/label property; the base by --color-by or RGB.
     const std::string prop = li == 0 ? color_by : "cluster";
     const std::vector<float>* labels = nullptr;
+    // Our outputs prefix their scalars with scalar_ (docs/output-format.md); both names match.
+    const auto is = [](const std::string& name, const std::string& p) { return !p.empty() && (name == p || name == "scalar_" + p); };
     for (const auto& [name, values] : scan->extra_properties)
-      if (name == prop || (li > 0 && (name == "symmetry" || name == "label"))) labels = &values;
+      if (is(name, prop) || (li > 0 && (is(name, "symmetry") || is(name, "label")))) labels = &values;
     if (labels != nullptr) {
       layer.colors.reserve(labels->size());
       for (float v : *labels) layer.colors.push_back(LabelColor(static_cast<long long>(std::lround(v))));

@@ -98,6 +98,7 @@ StatusOr<ScanData> ReadLas(std::string_view data, const std::string& name, const
     if (!sink.Add(i, xyz, nullptr, &inten, rgb_off >= 0 ? &col : nullptr)) return sink.status();
   }
   out.dropped_non_finite = sink.dropped();
+  out.source_index = sink.TakeSourceIndex();
   out.cloud = sink.TakeCloud();
   return out;
 }

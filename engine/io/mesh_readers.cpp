@@ -21,6 +21,7 @@ ScanData Finish(io_internal::PointSink& sink, std::vector<std::array<std::uint32
   out.format = std::move(format);
   out.declared_points = declared;
   out.dropped_non_finite = sink.dropped();
+  out.source_index = sink.TakeSourceIndex();
   out.cloud = sink.TakeCloud();
   TriangleMesh mesh;
   mesh.origin = out.cloud.origin;

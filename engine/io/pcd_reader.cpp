@@ -216,6 +216,7 @@ StatusOr<ScanData> ReadPcd(std::string_view data, const std::string& name, const
     if (!sink.Add(r, xyz, has_n ? &n : nullptr, fi >= 0 ? &inten : nullptr, fc >= 0 ? &col : nullptr)) return sink.status();
   }
   out.dropped_non_finite = sink.dropped();
+  out.source_index = sink.TakeSourceIndex();
   out.cloud = sink.TakeCloud();
   if (viewpoint) out.cloud.scanner_position = *viewpoint - out.cloud.origin;
   return out;

@@ -299,6 +299,7 @@ StatusOr<ScanData> ReadPly(std::string_view data, const std::string& name, const
     }
   }
   out.dropped_non_finite = sink.dropped();
+  out.source_index = sink.TakeSourceIndex();
   if (has_faces) {
     SYMSCAN_RETURN_IF_ERROR(io_internal::RemapFaces(R, name, &sink.index_map(), vertex_records, faces));
   }

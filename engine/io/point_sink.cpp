@@ -35,10 +35,15 @@ bool PointSink::Add(std::size_t record, const Eigen::Vector3d& xyz, const Eigen:
                                      " (non_finite policy is 'reject')");
       return false;
     }
-    ++dropped_;
+    if (dropped_++ == 0) {
+      // From the first drop on, kept points record their file record.
+      source_index_.resize(cloud_.positions.size());
+      for (std::size_t i = 0; i < source_index_.size(); ++i) source_index_[i] = i;
+    }
     if (track_index_map_) index_map_.push_back(-1);
     return true;
   }
+  if (dropped_ > 0) source_index_.push_back(record);
   if (!origin_fixed_) SuggestOrigin(xyz);
   if (track_index_map_) index_map_.push_back(static_cast<std::int64_t>(cloud_.positions.size()));
   cloud_.positions.emplace_back((xyz - cloud_.origin).cast<float>());

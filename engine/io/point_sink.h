@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "engine/io/scan_data.h"
 
@@ -31,6 +32,8 @@ class PointSink {
   const Status& status() const { return status_; }
   std::size_t dropped() const { return dropped_; }
   PointCloud TakeCloud() { return std::move(cloud_); }
+  // Per kept point, its record index; empty when no record was dropped (ScanData::source_index).
+  std::vector<std::uint64_t> TakeSourceIndex() { return std::move(source_index_); }
   const Eigen::Vector3d& origin() const { return cloud_.origin; }
   bool origin_fixed() const { return origin_fixed_; }
 
@@ -43,6 +46,7 @@ class PointSink {
   std::size_t dropped_ = 0;
   bool track_index_map_ = false;
   std::vector<std::int64_t> index_map_;
+  std::vector<std::uint64_t> source_index_;
   Status status_;
 };
 

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <utility>
@@ -44,6 +45,9 @@ struct ScanData {
   std::string format;
   std::size_t declared_points = 0;
   std::size_t dropped_non_finite = 0;
+  // Per point of `cloud`, its 0-based record index in the file; empty when no record was
+  // dropped (then point i is record i).
+  std::vector<std::uint64_t> source_index;
   // With ReadOptions::keep_extra_properties: name -> one value per kept point.
   std::vector<std::pair<std::string, std::vector<float>>> extra_properties;
 };

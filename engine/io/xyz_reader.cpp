@@ -85,6 +85,7 @@ StatusOr<ScanData> ReadXyz(std::string_view data, const std::string& name, bool 
   }
   if (out.declared_points == 0) out.declared_points = record;
   out.dropped_non_finite = sink.dropped();
+  out.source_index = sink.TakeSourceIndex();
   out.cloud = sink.TakeCloud();
   return out;
 }

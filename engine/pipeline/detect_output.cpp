@@ -4,6 +4,7 @@
 
 #include "engine/io/ply_writer.h"
 #include "engine/pipeline/nothing_found.h"
+#include "engine/visualize/render_points.h"
 
 namespace symscan {
 namespace {
@@ -233,19 +234,49 @@ Status WriteDetectOutput(const std::string& dir, const DetectResult& r, const De
   const FeaturesResult& f = r.features;
   // labels.ply in input order: features.cloud is Z-ordered, input_index maps back.
   const std::size_t n = f.cloud.size();
+  const bool mapped = f.input_index.size() == n && !f.from_mesh;
+  const auto at = [&](std::size_t i) { return mapped ? f.input_index[i] : i; };
   PointCloud in_order;
   in_order.origin = f.cloud.origin;
   in_order.positions.resize(n);
-  std::vector<std::int32_t> sym(n, -1), inst(n, -1);
-  const bool mapped = f.input_index.size() == n && !f.from_mesh;
+  in_order.normals.resize(f.cloud.has_normals() ? n : 0);
+  in_order.colors.resize(n);
+  std::vector<std::int32_t> sym(n, -1), inst(n, -1), source(n, -1);
+  std::vector<float> quality(n, -1);
   for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t dst = mapped ? f.input_index[i] : i;
+    const std::size_t dst = at(i);
     in_order.positions[dst] = f.cloud.positions[i];
+    if (f.cloud.has_normals()) in_order.normals[dst] = f.cloud.normals[i];
     sym[dst] = r.detection.point_symmetry[i];
     inst[dst] = r.detection.point_instance[i];
+    quality[dst] = static_cast<float>(sym[dst]);
+    in_order.colors[dst] = LabelColor(sym[dst]);
   }
-  SYMSCAN_RETURN_IF_ERROR(WritePly(dir + "/labels.ply", in_order, {{"symmetry", sym}, {"instance", inst}},
-                                   {.write_normals = false, .write_colors = false, .write_intensity = false}));
+  // scalar_ names: CloudCompare loads only prefixed PLY properties as scalar fields; MeshLab
+  // shows `quality`. The input's own attributes follow, under names no viewer mistakes for ours.
+  std::vector<PlyProperty> columns = {{"scalar_symmetry", sym}, {"scalar_instance", inst}, {"quality", quality}};
+  if (!f.from_mesh) {
+    for (std::size_t k = 0; k < n; ++k)
+      source[k] = static_cast<std::int32_t>(f.source_index.size() == n ? f.source_index[k] : k);
+    columns.push_back({"scalar_input_index", source});
+    if (f.cloud.has_intensity()) {
+      std::vector<float> intensity(n);
+      for (std::size_t i = 0; i < n; ++i) intensity[at(i)] = f.cloud.intensity[i];
+      columns.push_back({"scalar_intensity", std::move(intensity)});
+    }
+    if (f.cloud.has_colors()) {
+      std::vector<std::int32_t> red(n), green(n), blue(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        red[at(i)] = f.cloud.colors[i][0];
+        green[at(i)] = f.cloud.colors[i][1];
+        blue[at(i)] = f.cloud.colors[i][2];
+      }
+      columns.push_back({"scalar_input_red", std::move(red)});
+      columns.push_back({"scalar_input_green", std::move(green)});
+      columns.push_back({"scalar_input_blue", std::move(blue)});
+    }
+  }
+  SYMSCAN_RETURN_IF_ERROR(WritePly(dir + "/labels.ply", in_order, columns, {.write_intensity = false}));
   for (std::size_t s = 0; s < r.detection.symmetries.size(); ++s) {
     const DetectedSymmetry& d = r.detection.symmetries[s];
     PointCloud u;

@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "engine/io/ply_writer.h"
+#include "engine/visualize/render_points.h"
 
 namespace symscan {
 namespace {
@@ -87,7 +88,8 @@ Status WriteFeaturesOutput(const std::string& dir, const FeaturesResult& r, cons
   const std::size_t n = r.lines.size();
   lines.positions.resize(n);
   lines.normals.resize(n);
-  std::vector<float> tx(n), ty(n), tz(n), kl(n), ks(n), st(n);
+  lines.colors.resize(n);
+  std::vector<float> tx(n), ty(n), tz(n), kl(n), ks(n), st(n), quality(n);
   std::vector<std::int32_t> cl(n);
   for (std::size_t i = 0; i < n; ++i) {
     const LineSample& l = r.lines[i];
@@ -96,10 +98,15 @@ Status WriteFeaturesOutput(const std::string& dir, const FeaturesResult& r, cons
     tx[i] = l.tangent.x(), ty[i] = l.tangent.y(), tz[i] = l.tangent.z();
     kl[i] = l.line_curvature, ks[i] = l.surface_curvature, st[i] = l.strength;
     cl[i] = i < r.graph.cluster_of.size() ? static_cast<std::int32_t>(r.graph.cluster_of[i]) : -1;
+    quality[i] = static_cast<float>(cl[i]);
+    lines.colors[i] = LabelColor(cl[i]);
   }
+  // scalar_ names: CloudCompare loads only prefixed PLY properties as scalar fields; MeshLab
+  // shows `quality`.
   SYMSCAN_RETURN_IF_ERROR(WritePly(dir + "/lines.ply", lines,
-                                   {{"tx", tx}, {"ty", ty}, {"tz", tz}, {"line_curvature", kl},
-                                    {"surface_curvature", ks}, {"strength", st}, {"cluster", cl}}));
+                                   {{"scalar_tx", tx}, {"scalar_ty", ty}, {"scalar_tz", tz}, {"scalar_line_curvature", kl},
+                                    {"scalar_surface_curvature", ks}, {"scalar_strength", st}, {"scalar_cluster", cl},
+                                    {"quality", quality}}));
   Json b = Json::MakeObject();
   b["format"] = "symscan.bases/1";
   b["origin"] = Vec(r.cloud.origin);

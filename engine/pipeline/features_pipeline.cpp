@@ -157,6 +157,7 @@ StatusOr<FeaturesResult> RunFeaturesCapped(ScanData input, const FeaturesOptions
       clock.End();
     } else {
       r.cloud = std::move(input.cloud);
+      r.source_index = std::move(input.source_index);
     }
     if (r.cloud.size() < 50) {
       return FailedPreconditionError("RunFeatures: the input has " + std::to_string(r.cloud.size()) +

@@ -128,6 +128,9 @@ struct StageTiming {
 struct FeaturesResult {
   PointCloud cloud;                   // the processed cloud (normals always present), spatially sorted
   std::vector<std::uint32_t> input_index;  // input_index[i] = index in the input of cloud point i
+  // Scans: per point of the input (before the Z-order), its record index in the file when the
+  // reader dropped records (ScanData::source_index); empty otherwise.
+  std::vector<std::uint64_t> source_index;
   std::vector<float> mean_curvature;  // per point of `cloud`
   bool from_mesh = false;
   SamplingEstimate sampling;

@@ -114,8 +114,8 @@ StatusOr<v1::ResultChunk> ResultPlan::Chunk(std::uint64_t index) {
       const std::vector<float>* sym = nullptr;
       const std::vector<float>* inst = nullptr;
       for (const auto& [name, v] : d->extra_properties) {
-        if (name == "symmetry") sym = &v;
-        if (name == "instance") inst = &v;
+        if (name == "scalar_symmetry" || name == "symmetry") sym = &v;  // "symmetry": results stored by older versions
+        if (name == "scalar_instance" || name == "instance") inst = &v;
       }
       if (!sym || !inst || d->cloud.size() < e.first + e.count) return DataLossError("labels.ply does not match the stored result");
       v1::Labels& l = *c.mutable_labels();

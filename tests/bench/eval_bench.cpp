@@ -204,7 +204,20 @@ bool DetectAndScore(const std::string& name, ScanData input, const eval::Labelle
       return false;
     }
     // The scan and the processed cloud share the input's origin but for a shift.
-    labels = LabelsOf(*r, scan.cloud.size(), r->features.input_index, r->features.cloud.origin - scan.cloud.origin);
+    const Eigen::Vector3d shift = r->features.cloud.origin - scan.cloud.origin;
+    // Labels are carried over by index, so the pipeline's points must be the scored ones (a
+    // mesh's samples included); only --mls moves them.
+    if (!o.features.mls_projection) {
+      for (std::size_t k = 0; k < r->features.cloud.size(); ++k) {
+        const Eigen::Vector3d d = r->features.cloud.positions[k].cast<double>() + shift -
+                                  scan.cloud.positions[r->features.input_index[k]].cast<double>();
+        if (d.norm() > 1e-3 * tolerance) {
+          std::fprintf(stderr, "%s: processed point %zu is not scan point %u\n", name.c_str(), k, r->features.input_index[k]);
+          return false;
+        }
+      }
+    }
+    labels = LabelsOf(*r, scan.cloud.size(), r->features.input_index, shift);
   } else if (out.timed_out) {
     labels.point_symmetry.assign(scan.cloud.size(), -1);
     labels.point_instance.assign(scan.cloud.size(), -1);

@@ -5,11 +5,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <regex>
 
 #include "engine/io/ply_writer.h"
 #include "engine/pipeline/features_output.h"
 #include "engine/io/read_scan.h"
+#include "engine/visualize/render_points.h"
 #include "tests/support/facade_scene.h"
 #include "tests/support/glyph_plate.h"
 #include "tests/support/synthetic_shapes.h"
@@ -235,7 +237,8 @@ TEST_F(FeaturesCliTest, WritesLinesBasesAndStats) {
     EXPECT_NE(stats.find(key), std::string::npos) << key;
   }
   const std::string lines = testing::ReadFile(dir_.File("out/lines.ply"));
-  for (const char* prop : {"property float tx", "property float line_curvature", "property float surface_curvature", "property int cluster"})
+  for (const char* prop : {"property float scalar_tx", "property float scalar_line_curvature", "property float scalar_surface_curvature",
+                           "property int scalar_cluster", "property float quality", "property uchar red"})
     EXPECT_NE(lines.find(prop), std::string::npos) << prop;
   EXPECT_EQ(Run("info " + dir_.File("box.ply")), 0);
   EXPECT_NE(testing::ReadFile(dir_.File("stdout")).find("points:          14800"), std::string::npos);
@@ -282,12 +285,36 @@ TEST_F(FeaturesCliTest, DetectWritesTheOutputContract) {
   ASSERT_EQ(labels->cloud.size(), c.size());
   EXPECT_TRUE(labels->cloud.origin.isApprox(c.origin));
   for (std::size_t i = 0; i < c.size(); i += 101) EXPECT_LT((labels->cloud.positions[i] - c.positions[i]).norm(), 1e-4f) << i;
-  ASSERT_EQ(labels->extra_properties.size(), 2u);
-  EXPECT_EQ(labels->extra_properties[0].first, "symmetry");
-  EXPECT_EQ(labels->extra_properties[1].first, "instance");
+  // Scalars CloudCompare loads (scalar_ prefix), MeshLab's quality, a colour per symmetry.
+  ASSERT_EQ(labels->extra_properties.size(), 4u);
+  EXPECT_EQ(labels->extra_properties[0].first, "scalar_symmetry");
+  EXPECT_EQ(labels->extra_properties[1].first, "scalar_instance");
+  EXPECT_EQ(labels->extra_properties[2].first, "quality");
+  EXPECT_EQ(labels->extra_properties[3].first, "scalar_input_index");
+  ASSERT_TRUE(labels->cloud.has_colors());
+  ASSERT_TRUE(labels->cloud.has_normals());
   std::size_t labelled = 0;
-  for (float v : labels->extra_properties[0].second) labelled += v >= 0 ? 1 : 0;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const float s = labels->extra_properties[0].second[i];
+    labelled += s >= 0 ? 1 : 0;
+    EXPECT_EQ(labels->extra_properties[2].second[i], s);
+    EXPECT_EQ(labels->extra_properties[3].second[i], static_cast<float>(i));
+    EXPECT_EQ(labels->cloud.colors[i], LabelColor(std::lround(s)));
+  }
   EXPECT_GT(labelled, c.size() / 10);
+  // A record dropped for a NaN coordinate: the input index still points into the file.
+  PointCloud holed = c;
+  holed.positions[5] = Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
+  ASSERT_TRUE(WritePly(dir_.File("holed.ply"), holed).ok());
+  ASSERT_EQ(Run("detect " + dir_.File("holed.ply") + " --out " + dir_.File("holed") + " --seed 4 --min-match-score 8"), 0)
+      << testing::ReadFile(dir_.File("stderr"));
+  auto holed_labels = ReadScan(dir_.File("holed/labels.ply"), ro);
+  ASSERT_TRUE(holed_labels.ok()) << holed_labels.status().ToString();
+  ASSERT_EQ(holed_labels->cloud.size(), c.size() - 1);
+  const auto& index = holed_labels->extra_properties[3].second;
+  EXPECT_EQ(index[4], 4.0f);
+  EXPECT_EQ(index[5], 6.0f);
+  EXPECT_EQ(index.back(), static_cast<float>(c.size() - 1));
   EXPECT_EQ(Run("detect " + dir_.File("plate.ply") + " --out " + dir_.File("x") + " --max-outer 0"), 2);
   EXPECT_NE(testing::ReadFile(dir_.File("stderr")).find("max_outer"), std::string::npos);
   EXPECT_EQ(Run("detect " + dir_.File("plate.ply") + " --out " + dir_.File("x") + " --trials nope"), 2);
