@@ -13,6 +13,8 @@
 #include "client/cli/flags.h"
 #include "client/cli/progress_printer.h"
 #include "engine/core/point_cloud.h"
+#include "engine/io/json.h"
+#include "engine/io/las_reader.h"
 #include "engine/io/png_writer.h"
 #include "engine/io/read_scan.h"
 #include "engine/visualize/render_points.h"
@@ -193,24 +195,84 @@ int RunDetectCommand(const std::vector<std::string>& args) {
   return kExitOk;
 }
 
-int RunInfoCommand(const std::vector<std::string>& args) {
-  auto flags = Flags::Parse(args, {"non-finite", "max-points"}, {});
-  if (!flags.ok()) return Fail(flags.status(), false);
-  if (flags->positional().size() != 1) {
-    std::fprintf(stderr, "usage: symscan info INPUT\n");
-    return kExitUsage;
+namespace {
+
+Json Vec3Json(const Eigen::Vector3d& v) { return Json::ArrayOf(std::vector<double>{v.x(), v.y(), v.z()}); }
+
+// `symscan info --json`: the schema is in docs/output-format.md ("symscan.info/1").
+Json InfoJson(const std::string& input, const ScanData& scan) {
+  const PointCloud& c = scan.cloud;
+  Json j = Json::MakeObject();
+  j["format"] = "symscan.info/1";
+  j["file"] = input;
+  j["file_format"] = scan.format;
+  j["points"] = c.size();
+  j["declared_points"] = scan.declared_points;
+  j["dropped_non_finite"] = scan.dropped_non_finite;
+  j["origin"] = Vec3Json(c.origin);
+  if (!c.empty()) {
+    const Bounds b = ComputeBounds(c.positions);
+    j["bounds_min"] = Vec3Json(b.min.cast<double>() + c.origin);
+    j["bounds_max"] = Vec3Json(b.max.cast<double>() + c.origin);
   }
-  auto ro = ReadOptionsFromFlags(*flags);
-  if (!ro.ok()) return Fail(ro.status(), false);
-  const std::string input = flags->positional()[0];
-  auto scan = ReadScan(input, *ro);
-  if (!scan.ok()) return Fail(scan.status(), true);
-  const PointCloud& c = scan->cloud;
+  j["normals"] = c.has_normals();
+  j["intensity"] = c.has_intensity();
+  j["colors"] = c.has_colors();
+  j["scanner_position"] = c.scanner_position ? Vec3Json(*c.scanner_position + c.origin) : Json();
+  if (scan.mesh) {
+    Json& m = j["mesh"];
+    m = Json::MakeObject();
+    m["vertices"] = scan.mesh->vertices.size();
+    m["triangles"] = scan.mesh->faces.size();
+  }
+  if (scan.las) {
+    const LasInfo& l = *scan.las;
+    Json& o = j["las"];
+    o = Json::MakeObject();
+    o["version"] = std::to_string(l.version_major) + "." + std::to_string(l.version_minor);
+    o["point_format"] = l.point_format;
+    o["record_length"] = l.record_length;
+    o["point_fields"] = Json::ArrayOf(LasPointFields(l.point_format));
+    o["scale"] = Vec3Json(l.scale);
+    o["offset"] = Vec3Json(l.offset);
+    o["header_min"] = Vec3Json(l.header_min);
+    o["header_max"] = Vec3Json(l.header_max);
+    o["system_identifier"] = l.system_identifier;
+    o["generating_software"] = l.generating_software;
+    o["creation_day"] = l.creation_day;
+    o["creation_year"] = l.creation_year;
+    o["crs"] = l.crs_kind.empty() ? Json() : Json(l.crs_kind);
+    if (!l.crs_wkt.empty()) o["crs_wkt"] = l.crs_wkt;
+    Json vlrs = Json::MakeArray();
+    for (const LasVlr& v : l.vlrs) {
+      Json jv = Json::MakeObject();
+      jv["user_id"] = v.user_id;
+      jv["record_id"] = v.record_id;
+      jv["length"] = v.length;
+      jv["description"] = v.description;
+      jv["extended"] = v.extended;
+      vlrs.push_back(std::move(jv));
+    }
+    o["vlrs"] = std::move(vlrs);
+    Json classes = Json::MakeObject();
+    for (std::size_t k = 0; k < l.classification_counts.size(); ++k)
+      if (l.classification_counts[k] > 0) classes[std::to_string(k)] = l.classification_counts[k];
+    o["classification_counts"] = std::move(classes);
+    Json returns = Json::MakeObject();
+    for (std::size_t k = 0; k < l.return_counts.size(); ++k)
+      if (l.return_counts[k] > 0) returns[std::to_string(k)] = l.return_counts[k];
+    o["return_counts"] = std::move(returns);
+  }
+  return j;
+}
+
+void PrintInfo(const std::string& input, const ScanData& scan) {
+  const PointCloud& c = scan.cloud;
   const Bounds b = ComputeBounds(c.positions);
   std::printf("file:            %s\n", input.c_str());
-  std::printf("format:          %s\n", scan->format.c_str());
-  std::printf("points:          %zu (declared %zu, dropped non-finite %zu)\n", c.size(), scan->declared_points,
-              scan->dropped_non_finite);
+  std::printf("format:          %s\n", scan.format.c_str());
+  std::printf("points:          %zu (declared %zu, dropped non-finite %zu)\n", c.size(), scan.declared_points,
+              scan.dropped_non_finite);
   std::printf("origin:          %.6f %.6f %.6f\n", c.origin.x(), c.origin.y(), c.origin.z());
   if (!c.empty()) {
     std::printf("bounds (rel.):   [%.6g %.6g %.6g] - [%.6g %.6g %.6g]\n", b.min.x(), b.min.y(), b.min.z(), b.max.x(),
@@ -225,7 +287,53 @@ int RunInfoCommand(const std::vector<std::string>& args) {
   } else {
     std::printf("scanner:         unknown\n");
   }
-  if (scan->mesh) std::printf("mesh:            %zu vertices, %zu triangles\n", scan->mesh->vertices.size(), scan->mesh->faces.size());
+  if (scan.mesh) std::printf("mesh:            %zu vertices, %zu triangles\n", scan.mesh->vertices.size(), scan.mesh->faces.size());
+  if (!scan.las) return;
+  const LasInfo& l = *scan.las;
+  std::printf("las version:     %d.%d, point format %d (%d-byte records)\n", l.version_major, l.version_minor, l.point_format,
+              l.record_length);
+  std::string fields;
+  for (const std::string& f : LasPointFields(l.point_format)) fields += (fields.empty() ? "" : " ") + f;
+  std::printf("point fields:    %s\n", fields.c_str());
+  std::printf("scale:           %.10g %.10g %.10g\n", l.scale.x(), l.scale.y(), l.scale.z());
+  std::printf("offset:          %.10g %.10g %.10g\n", l.offset.x(), l.offset.y(), l.offset.z());
+  std::printf("header bounds:   [%.10g %.10g %.10g] - [%.10g %.10g %.10g]\n", l.header_min.x(), l.header_min.y(),
+              l.header_min.z(), l.header_max.x(), l.header_max.y(), l.header_max.z());
+  std::printf("software:        %s (system %s), created day %d of %d\n", l.generating_software.c_str(),
+              l.system_identifier.c_str(), l.creation_day, l.creation_year);
+  std::printf("crs:             %s\n", l.crs_kind.empty() ? "none" : (l.crs_kind == "wkt" ? ("WKT: " + l.crs_wkt.substr(0, 120)).c_str() : "GeoTIFF keys"));
+  for (const LasVlr& v : l.vlrs)
+    std::printf("%s            %s %d, %llu bytes: %s\n", v.extended ? "evlr:" : "vlr: ", v.user_id.c_str(), v.record_id,
+                static_cast<unsigned long long>(v.length), v.description.c_str());
+  std::string classes, returns;
+  for (std::size_t k = 0; k < l.classification_counts.size(); ++k)
+    if (l.classification_counts[k] > 0)
+      classes += (classes.empty() ? "" : ", ") + std::to_string(k) + ": " + std::to_string(l.classification_counts[k]);
+  for (std::size_t k = 0; k < l.return_counts.size(); ++k)
+    if (l.return_counts[k] > 0) returns += (returns.empty() ? "" : ", ") + std::to_string(k) + ": " + std::to_string(l.return_counts[k]);
+  std::printf("classification:  %s\n", classes.c_str());
+  std::printf("return number:   %s\n", returns.c_str());
+}
+
+}  // namespace
+
+int RunInfoCommand(const std::vector<std::string>& args) {
+  auto flags = Flags::Parse(args, {"non-finite", "max-points"}, {"json"});
+  if (!flags.ok()) return Fail(flags.status(), false);
+  if (flags->positional().size() != 1) {
+    std::fprintf(stderr, "usage: symscan info INPUT [--json]\n");
+    return kExitUsage;
+  }
+  auto ro = ReadOptionsFromFlags(*flags);
+  if (!ro.ok()) return Fail(ro.status(), false);
+  const std::string input = flags->positional()[0];
+  auto scan = ReadScan(input, *ro);
+  if (!scan.ok()) return Fail(scan.status(), true);
+  if (flags->Has("json")) {
+    std::printf("%s\n", InfoJson(input, *scan).Dump().c_str());
+  } else {
+    PrintInfo(input, *scan);
+  }
   return kExitOk;
 }
 

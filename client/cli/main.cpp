@@ -15,7 +15,7 @@ void Usage() {
                "local commands:\n"
                "  detect INPUT --out DIR     partial symmetries: urshapes, instances, labels (result.json)\n"
                "  features INPUT --out DIR   extract MLS feature lines, feature graph and bases\n"
-               "  info INPUT                 print what a scan or mesh file holds\n"
+               "  info INPUT [--json]        print what a scan or mesh file holds (LAS: header, VLRs, CRS, classes)\n"
                "  render BASE [OVERLAY...] --out IMG.png [--view front|back|top|side|iso] [--width PX]\n"
                "                             [--color-by PROPERTY]   render points/lines to a PNG\n\n"
                "features options:\n"
@@ -68,6 +68,13 @@ int main(int argc, char** argv) {
   }
   const std::string cmd = argv[1];
   const std::vector<std::string> args(argv + 2, argv + argc);
+  // Every subcommand takes --help (and -h): the usage of all of them.
+  for (const std::string& a : args) {
+    if (a == "--help" || a == "-h") {
+      Usage();
+      return symscan::cli::kExitOk;
+    }
+  }
   if (cmd == "features") return symscan::cli::RunFeaturesCommand(args);
   if (cmd == "detect") return symscan::cli::RunDetectCommand(args);
   if (cmd == "info") return symscan::cli::RunInfoCommand(args);

@@ -7,11 +7,16 @@
 
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "engine/io/scan_data.h"
 
 namespace symscan {
 
 StatusOr<ScanData> ReadLas(std::string_view data, const std::string& name, const ReadOptions& options = {});
+
+// The fields of a point data record format 0-10 (ASPRS LAS 1.4 R15, table 7 onwards), in
+// record order; empty for other formats.
+std::vector<std::string> LasPointFields(int point_format);
 
 }  // namespace symscan

@@ -38,6 +38,30 @@ struct ReadOptions {
   bool keep_extra_properties = false;
 };
 
+// What a LAS file's header, variable-length records and point records say beyond the points.
+struct LasVlr {
+  std::string user_id;
+  int record_id = 0;
+  std::uint64_t length = 0;  // payload bytes
+  std::string description;
+  bool extended = false;     // an EVLR (LAS 1.4)
+};
+
+struct LasInfo {
+  int version_major = 1, version_minor = 0;
+  int point_format = 0, record_length = 0;
+  Eigen::Vector3d scale = Eigen::Vector3d::Ones(), offset = Eigen::Vector3d::Zero();
+  Eigen::Vector3d header_min = Eigen::Vector3d::Zero(), header_max = Eigen::Vector3d::Zero();
+  std::string system_identifier, generating_software;
+  int creation_day = 0, creation_year = 0;
+  bool wkt_crs_flag = false;  // global encoding bit 4: the CRS is WKT
+  std::vector<LasVlr> vlrs;
+  // "wkt" (LASF_Projection 2112), "geotiff" (34735) or "" (none), and the WKT text when given.
+  std::string crs_kind, crs_wkt;
+  std::vector<std::uint64_t> classification_counts;  // [class] = points, 32 or 256 entries
+  std::vector<std::uint64_t> return_counts;          // [return number] = points, 8 or 16 entries
+};
+
 struct ScanData {
   PointCloud cloud;  // for meshes: the vertices (with their normals when the file has them)
   std::optional<TriangleMesh> mesh;
@@ -48,6 +72,7 @@ struct ScanData {
   // Per point of `cloud`, its 0-based record index in the file; empty when no record was
   // dropped (then point i is record i).
   std::vector<std::uint64_t> source_index;
+  std::optional<LasInfo> las;  // LAS inputs only
   // With ReadOptions::keep_extra_properties: name -> one value per kept point.
   std::vector<std::pair<std::string, std::vector<float>>> extra_properties;
 };

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include "tests/support/test_files.h"
 
 namespace symscan {
@@ -82,6 +84,61 @@ TEST(LasTest, EveryFormatZeroToTenReads) {
     ASSERT_TRUE(r.ok()) << "format " << f << ": " << r.status().ToString();
     EXPECT_EQ(r->cloud.positions[0], Eigen::Vector3f(1, 2, 3));
   }
+}
+
+// Header fields, a WKT CRS record and the classification and return counts (symscan info).
+TEST(LasTest, ReportsHeaderRecordsAndPointClasses) {
+  std::string las = MakeLas(2, 3, 34, {{0, 0, 0}, {10, 0, 0}, {0, 10, 0}}, {0.01, 0.01, 0.01}, {500000, 4000000, 100});
+  const std::size_t header = 227;
+  std::memcpy(las.data() + 58, "symscan test", 12);
+  // Records: classes 2, 2, 6; return numbers 1, 2, 1 (bits 0-2), 2 returns each (bits 3-5).
+  const unsigned char classes[3] = {2, 2, 6}, returns[3] = {1 | 2 << 3, 2 | 2 << 3, 1 | 2 << 3};
+  for (std::size_t i = 0; i < 3; ++i) {
+    las[header + 34 * i + 14] = static_cast<char>(returns[i]);
+    las[header + 34 * i + 15] = static_cast<char>(classes[i]);
+  }
+  const std::string wkt = "PROJCS[\"WGS 84 / UTM zone 32N\"]";
+  std::string vlr(54, '\0');
+  std::memcpy(vlr.data() + 2, "LASF_Projection", 15);
+  const std::uint16_t id = 2112, length = static_cast<std::uint16_t>(wkt.size() + 1);
+  std::memcpy(vlr.data() + 18, &id, 2);
+  std::memcpy(vlr.data() + 20, &length, 2);
+  std::memcpy(vlr.data() + 22, "OGC WKT", 7);
+  vlr += wkt + '\0';
+  las.insert(header, vlr);
+  const std::uint32_t offset = static_cast<std::uint32_t>(header + vlr.size()), vlrs = 1;
+  std::memcpy(las.data() + 96, &offset, 4);
+  std::memcpy(las.data() + 100, &vlrs, 4);
+  auto r = ReadLas(las, "crs.las");
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  ASSERT_TRUE(r->las.has_value());
+  const LasInfo& l = *r->las;
+  EXPECT_EQ(l.version_minor, 2);
+  EXPECT_EQ(l.point_format, 3);
+  EXPECT_EQ(l.record_length, 34);
+  EXPECT_DOUBLE_EQ(l.scale.x(), 0.01);
+  EXPECT_DOUBLE_EQ(l.offset.y(), 4000000);
+  EXPECT_EQ(l.generating_software, "symscan test");
+  ASSERT_EQ(l.vlrs.size(), 1u);
+  EXPECT_EQ(l.vlrs[0].user_id, "LASF_Projection");
+  EXPECT_EQ(l.vlrs[0].record_id, 2112);
+  EXPECT_EQ(l.vlrs[0].description, "OGC WKT");
+  EXPECT_EQ(l.crs_kind, "wkt");
+  EXPECT_EQ(l.crs_wkt, wkt);
+  EXPECT_EQ(l.classification_counts[2], 2u);
+  EXPECT_EQ(l.classification_counts[6], 1u);
+  EXPECT_EQ(l.return_counts[1], 2u);
+  EXPECT_EQ(l.return_counts[2], 1u);
+  EXPECT_EQ(LasPointFields(3).back(), "blue");
+  EXPECT_EQ(LasPointFields(10).back(), "z_t");
+  EXPECT_TRUE(LasPointFields(11).empty());
+  // A VLR whose length runs past the end is ignored, not read out of bounds.
+  std::string broken = las;
+  const std::uint16_t huge = 60000;
+  std::memcpy(broken.data() + header + 20, &huge, 2);
+  auto b = ReadLas(broken, "broken.las");
+  ASSERT_TRUE(b.ok()) << b.status().ToString();
+  EXPECT_TRUE(b->las->vlrs.empty());
 }
 
 TEST(LasTest, RefusesUnsupportedAndBrokenFiles) {
