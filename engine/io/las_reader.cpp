@@ -28,14 +28,14 @@ void ReadRecords(std::string_view data, std::uint16_t header_size, LasInfo& info
   const char* h = data.data();
   const auto add = [&](std::uint64_t at, bool extended) -> std::uint64_t {
     const std::uint64_t head = extended ? 60 : 54;
-    if (at + head > data.size()) return 0;
+    if (at > data.size() || data.size() - at < head) return 0;  // no overflow for any `at`
     LasVlr v;
     v.user_id = FixedString(h + at + 2, 16);
     v.record_id = LoadLe<std::uint16_t>(h + at + 18);
     v.length = extended ? LoadLe<std::uint64_t>(h + at + 20) : LoadLe<std::uint16_t>(h + at + 20);
     v.description = FixedString(h + at + (extended ? 28 : 22), 32);
     v.extended = extended;
-    if (at + head + v.length > data.size()) return 0;
+    if (v.length > data.size() - at - head) return 0;
     if (v.user_id == "LASF_Projection") {
       if (v.record_id == 2112) {
         info.crs_kind = "wkt";

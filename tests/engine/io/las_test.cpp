@@ -139,6 +139,16 @@ TEST(LasTest, ReportsHeaderRecordsAndPointClasses) {
   auto b = ReadLas(broken, "broken.las");
   ASSERT_TRUE(b.ok()) << b.status().ToString();
   EXPECT_TRUE(b->las->vlrs.empty());
+  // LAS 1.4 EVLRs at absurd offsets and lengths are skipped.
+  for (const std::uint64_t start : {std::uint64_t{1} << 63, ~std::uint64_t{0} - 10, std::uint64_t{375}}) {
+    std::string l14 = MakeLas(4, 6, 30, {{1, 2, 3}}, {1, 1, 1}, {0, 0, 0});
+    const std::uint32_t evlrs = 3;
+    std::memcpy(l14.data() + 235, &start, 8);
+    std::memcpy(l14.data() + 243, &evlrs, 4);
+    auto e = ReadLas(l14, "evlr.las");
+    ASSERT_TRUE(e.ok()) << e.status().ToString();
+    EXPECT_TRUE(e->las->vlrs.empty());
+  }
 }
 
 TEST(LasTest, RefusesUnsupportedAndBrokenFiles) {
