@@ -67,7 +67,15 @@ StatusOr<ReadOptions> ReadOptionsFromFlags(const Flags& f) {
 namespace {
 
 const std::set<std::string> kFeatureFlags = {"epsilon-res", "threads", "seed", "non-finite", "max-points", "normals",
-                                             "mesh-lines", "log-level", "spacing"};
+                                             "mesh-lines", "log-level", "spacing", "output-frame"};
+
+// --output-frame input|local (default input).
+StatusOr<OutputFrame> OutputFrameFromFlags(const Flags& f) {
+  const std::string v = f.Get("output-frame").value_or("input");
+  if (v == "input") return OutputFrame::kInput;
+  if (v == "local") return OutputFrame::kLocal;
+  return InvalidArgumentError("--output-frame must be input or local, not '" + v + "'");
+}
 
 // Engine options shared by `features` and `detect`; fails on the first bad flag.
 StatusOr<FeaturesOptions> FeaturesOptionsFromFlags(const Flags& f) {
@@ -134,6 +142,9 @@ int RunFeaturesCommand(const std::vector<std::string>& args) {
   auto ro = ReadOptionsFromFlags(f);
   if (!ro.ok()) return Fail(ro.status(), false);
   JobSpec spec{.kind = JobKind::kFeatures, .read = *ro, .detect = {.features = *fo}, .input_name = ""};
+  auto frame = OutputFrameFromFlags(f);
+  if (!frame.ok()) return Fail(frame.status(), false);
+  spec.output_frame = *frame;
   CommandProgress cp(f.Has("quiet"));
   auto outcome = RunJob(f.positional()[0], spec, *f.Get("out"), cp.progress);
   cp.printer.Finish();
@@ -181,6 +192,9 @@ int RunDetectCommand(const std::vector<std::string>& args) {
   auto ro = ReadOptionsFromFlags(f);
   if (!ro.ok()) return Fail(ro.status(), false);
   JobSpec spec{.kind = JobKind::kDetect, .read = *ro, .detect = o, .input_name = ""};
+  auto frame = OutputFrameFromFlags(f);
+  if (!frame.ok()) return Fail(frame.status(), false);
+  spec.output_frame = *frame;
   if (Status s = spec.Validate(); !s.ok()) return Fail(s, false);
   CommandProgress cp(f.Has("quiet"));
   auto outcome = RunJob(f.positional()[0], spec, *f.Get("out"), cp.progress);

@@ -28,6 +28,8 @@ void Usage() {
                "  --normals M         auto (use file normals) | estimate (default auto)\n"
                "  --mesh-lines M      exact (crease/border/intersection lines) | mls (default exact)\n"
                "  --mls               quadratic MLS projection before line extraction\n"
+               "  --output-frame F    input (absolute double positions, transforms in input coordinates) | local\n"
+               "                      (float32 relative to input.origin) (default input)\n"
                "  --quiet             no progress output\n"
                "  --log-level L       trace|debug|info|warn|error (default info)\n\n"
                "detect options (all of the above, plus):\n"

@@ -23,6 +23,10 @@ struct PlyWriteOptions {
   bool write_colors = true;      // red green blue (uchar) when present
   bool write_intensity = true;   // float intensity when present
   std::vector<std::string> comments = {};
+  // Positions as double, absolute (origin + position), with no `comment origin` line: viewers
+  // that ignore the comment (CloudCompare, MeshLab, Open3D) then overlay the file on its
+  // source. Otherwise float32 relative to the origin, which the comment records.
+  bool absolute = false;
 };
 
 // Writes `cloud` (positions relative to its origin; the origin goes into a comment) plus

@@ -16,8 +16,14 @@ Json Vec3(const Eigen::Vector3d& v) { return Json::ArrayOf(std::vector<double>{v
 
 Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const FeaturesOutputInfo& info) {
   const FeaturesResult& f = r.features;
+  // Transforms act on local coordinates (input minus origin); in the input frame they act on
+  // the input's own: shift by -origin, transform, shift back.
+  const bool input_frame = info.frame == OutputFrame::kInput;
+  const RigidTransform to_input = RigidTransform::Translation(f.cloud.origin), to_local = RigidTransform::Translation(-f.cloud.origin);
+  const auto to_frame = [&](const RigidTransform& t) { return input_frame ? to_input * t * to_local : t; };
   Json j = Json::MakeObject();
   j["format"] = "symscan.result/1";
+  j["output_frame"] = input_frame ? "input" : "local";
   j["input"]["path"] = info.input_path;
   j["input"]["format"] = info.format;
   j["input"]["points"] = f.cloud.size();
@@ -153,7 +159,8 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
     for (std::size_t i = 0; i < d.instances.size(); ++i) {
       Json ji = Json::MakeObject();
       ji["id"] = i;
-      ji["transform"] = Matrix(d.instances[i]);
+      ji["transform"] = Matrix(to_frame(d.instances[i]));
+      ji["transform_local"] = Matrix(d.instances[i]);
       ji["reflection"] = d.instances[i].is_reflection();
       ji["points"] = d.instance_points[i];
       inst.push_back(std::move(ji));
@@ -171,7 +178,8 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   Json rel = Json::MakeArray();
   for (const auto& x : r.detection.relations) {
     Json jr = Json::MakeObject();
-    jr["transform"] = Matrix(x.transform);
+    jr["transform"] = Matrix(to_frame(x.transform));
+    jr["transform_local"] = Matrix(x.transform);
     jr["reflection"] = x.transform.is_reflection();
     jr["support"] = x.support;
     jr["symmetry"] = x.symmetry;
@@ -197,17 +205,18 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   for (const GlobalReflection& g : r.global_reflections.planes) {
     Json jg = Json::MakeObject();
     jg["normal"] = Vec3(g.normal);
-    jg["offset"] = g.offset;
+    jg["offset"] = g.offset + (input_frame ? g.normal.dot(f.cloud.origin) : 0.0);
+    jg["offset_local"] = g.offset;
     jg["support"] = g.support;
     jg["rms"] = g.rms;
     jg["slide"] = g.slide;
     jg["pin"] = g.pin;
     jg["axial"] = g.axial;
     if (g.axial) {
-      jg["axis_point"] = Vec3(g.axis_point);
+      jg["axis_point"] = Vec3(g.axis_point + (input_frame ? f.cloud.origin : Eigen::Vector3d::Zero()));
       jg["axis_direction"] = Vec3(g.axis_direction);
     }
-    jg["transform"] = Matrix(RigidTransform::PlaneReflection(g.normal, g.offset));
+    jg["transform"] = Matrix(to_frame(RigidTransform::PlaneReflection(g.normal, g.offset)));
     gr.push_back(std::move(jg));
   }
   j["global_reflections"] = std::move(gr);
@@ -276,7 +285,8 @@ Status WriteDetectOutput(const std::string& dir, const DetectResult& r, const De
       columns.push_back({"scalar_input_blue", std::move(blue)});
     }
   }
-  SYMSCAN_RETURN_IF_ERROR(WritePly(dir + "/labels.ply", in_order, columns, {.write_intensity = false}));
+  const bool absolute = info.frame == OutputFrame::kInput;
+  SYMSCAN_RETURN_IF_ERROR(WritePly(dir + "/labels.ply", in_order, columns, {.write_intensity = false, .absolute = absolute}));
   for (std::size_t s = 0; s < r.detection.symmetries.size(); ++s) {
     const DetectedSymmetry& d = r.detection.symmetries[s];
     PointCloud u;
@@ -285,9 +295,9 @@ Status WriteDetectOutput(const std::string& dir, const DetectResult& r, const De
       u.positions.push_back(f.cloud.positions[idx]);
       u.normals.push_back(f.cloud.normals[idx]);
     }
-    SYMSCAN_RETURN_IF_ERROR(WritePly(dir + "/urshape_" + std::to_string(s) + ".ply", u));
+    SYMSCAN_RETURN_IF_ERROR(WritePly(dir + "/urshape_" + std::to_string(s) + ".ply", u, {}, {.absolute = absolute}));
   }
-  if (r.reconstructed) SYMSCAN_RETURN_IF_ERROR(WritePly(dir + "/reconstructed.ply", *r.reconstructed));
+  if (r.reconstructed) SYMSCAN_RETURN_IF_ERROR(WritePly(dir + "/reconstructed.ply", *r.reconstructed, {}, {.absolute = absolute}));
   return WriteTextFile(dir + "/result.json", DetectResultJson(r, o, info).Dump());
 }
 

@@ -106,7 +106,8 @@ Status WriteFeaturesOutput(const std::string& dir, const FeaturesResult& r, cons
   SYMSCAN_RETURN_IF_ERROR(WritePly(dir + "/lines.ply", lines,
                                    {{"scalar_tx", tx}, {"scalar_ty", ty}, {"scalar_tz", tz}, {"scalar_line_curvature", kl},
                                     {"scalar_surface_curvature", ks}, {"scalar_strength", st}, {"scalar_cluster", cl},
-                                    {"quality", quality}}));
+                                    {"quality", quality}},
+                                   {.absolute = info.frame == OutputFrame::kInput}));
   Json b = Json::MakeObject();
   b["format"] = "symscan.bases/1";
   b["origin"] = Vec(r.cloud.origin);

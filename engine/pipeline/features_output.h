@@ -15,12 +15,18 @@
 
 namespace symscan {
 
+// The frame output files are written in. kInput: PLY positions as absolute doubles and
+// result.json transforms in input coordinates, so outputs overlay the input in any viewer;
+// kLocal: float32 positions relative to input.origin (smaller files), transforms in that frame.
+enum class OutputFrame { kInput, kLocal };
+
 struct FeaturesOutputInfo {
   std::string input_path;
   std::string format;
   std::size_t input_points = 0;
   std::size_t dropped_non_finite = 0;
   double read_seconds = 0;
+  OutputFrame frame = OutputFrame::kInput;
 };
 
 // stats.json as a Json value (also sent over the service).

@@ -29,6 +29,7 @@ StatusOr<JobOutcome> RunJobNamed(const std::string& input_path, const JobSpec& s
   out.info.format = scan.format;
   out.info.input_points = scan.cloud.size();
   out.info.dropped_non_finite = scan.dropped_non_finite;
+  out.info.frame = spec.output_frame;
   out.info.read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (scan.dropped_non_finite > 0) spdlog::warn("{}: dropped {} points with NaN/Inf coordinates", name, scan.dropped_non_finite);
   if (scan.cloud.empty() && !scan.mesh) {

@@ -21,6 +21,7 @@ enum class JobKind {
 };
 
 struct JobSpec {
+  OutputFrame output_frame = OutputFrame::kInput;  // --output-frame
   JobKind kind = JobKind::kDetect;
   ReadOptions read = {};
   DetectOptions detect = {};   // a features job uses detect.features only

@@ -64,6 +64,10 @@ StatusOr<const ScanData*> ResultPlan::Cached(const std::string& file, bool label
   if (cached_ && cached_name_ == file) return &*cached_;
   ReadOptions ro;
   ro.keep_extra_properties = labels;
+  // Stored files hold absolute positions (OutputFrame::kInput); the stream sends them relative
+  // to the job's origin, which the manifest carries.
+  if (stored_.manifest().origin_size() == 3)
+    ro.origin = Eigen::Vector3d(stored_.manifest().origin(0), stored_.manifest().origin(1), stored_.manifest().origin(2));
   SYMSCAN_ASSIGN_OR_RETURN(ScanData d, ReadScan(dir_ + "/out/" + file, ro));
   cached_ = std::move(d);
   cached_name_ = file;

@@ -283,8 +283,36 @@ TEST_F(FeaturesCliTest, DetectWritesTheOutputContract) {
   auto labels = ReadScan(dir_.File("det/labels.ply"), ro);
   ASSERT_TRUE(labels.ok()) << labels.status().ToString();
   ASSERT_EQ(labels->cloud.size(), c.size());
-  EXPECT_TRUE(labels->cloud.origin.isApprox(c.origin));
-  for (std::size_t i = 0; i < c.size(); i += 101) EXPECT_LT((labels->cloud.positions[i] - c.positions[i]).norm(), 1e-4f) << i;
+  // The input frame: absolute double positions, no origin comment, so viewers overlay the input.
+  const std::string header = testing::ReadFile(dir_.File("det/labels.ply")).substr(0, 400);
+  EXPECT_NE(header.find("property double x"), std::string::npos);
+  EXPECT_EQ(header.find("comment origin"), std::string::npos);
+  for (std::size_t i = 0; i < c.size(); i += 101) {
+    const Eigen::Vector3d got = labels->cloud.origin + labels->cloud.positions[i].cast<double>();
+    EXPECT_LT((got - (c.origin + c.positions[i].cast<double>())).norm(), 1e-4) << i;
+  }
+  // Transforms in input coordinates: an instance's `transform` and `transform_local` agree
+  // once the origin is shifted out.
+  const std::size_t t = json.find("\"transform\": [", json.find("\"instances\""));
+  const std::size_t tl = json.find("\"transform_local\": [", t);
+  ASSERT_NE(t, std::string::npos);
+  ASSERT_NE(tl, std::string::npos);
+  const auto matrix = [&](std::size_t at) {
+    Eigen::Matrix4d m;
+    const char* q = json.c_str() + json.find('[', at) + 1;
+    for (int k = 0; k < 16; ++k) {
+      char* end = nullptr;
+      m(k / 4, k % 4) = std::strtod(q, &end);
+      q = end;
+      while (*q == ',' || *q == ' ' || *q == '\n') ++q;
+    }
+    return m;
+  };
+  const Eigen::Matrix4d in = matrix(t), loc = matrix(tl);
+  const Eigen::Vector4d p_local(0.1, 0.2, 0.3, 1);
+  const Eigen::Vector4d p_input(c.origin.x() + 0.1, c.origin.y() + 0.2, c.origin.z() + 0.3, 1);
+  EXPECT_LT(((in * p_input).head<3>() - (c.origin + (loc * p_local).head<3>())).norm(), 1e-6);
+  EXPECT_NE(json.find("\"output_frame\": \"input\""), std::string::npos);
   // Scalars CloudCompare loads (scalar_ prefix), MeshLab's quality, a colour per symmetry.
   ASSERT_EQ(labels->extra_properties.size(), 4u);
   EXPECT_EQ(labels->extra_properties[0].first, "scalar_symmetry");
@@ -315,6 +343,15 @@ TEST_F(FeaturesCliTest, DetectWritesTheOutputContract) {
   EXPECT_EQ(index[4], 4.0f);
   EXPECT_EQ(index[5], 6.0f);
   EXPECT_EQ(index.back(), static_cast<float>(c.size() - 1));
+  // --output-frame local: float32 relative to the origin, which the comment records.
+  ASSERT_EQ(Run("detect " + dir_.File("plate.ply") + " --out " + dir_.File("loc") + " --seed 4 --min-match-score 8 --output-frame local"), 0)
+      << testing::ReadFile(dir_.File("stderr"));
+  const std::string local_header = testing::ReadFile(dir_.File("loc/labels.ply")).substr(0, 400);
+  EXPECT_NE(local_header.find("property float x"), std::string::npos);
+  EXPECT_NE(local_header.find("comment origin 300000 5000000 10"), std::string::npos);
+  const std::string local_json = testing::ReadFile(dir_.File("loc/result.json"));
+  EXPECT_NE(local_json.find("\"output_frame\": \"local\""), std::string::npos);
+  EXPECT_EQ(Run("detect " + dir_.File("plate.ply") + " --out " + dir_.File("x") + " --output-frame utm"), 2);
   EXPECT_EQ(Run("detect " + dir_.File("plate.ply") + " --out " + dir_.File("x") + " --max-outer 0"), 2);
   EXPECT_NE(testing::ReadFile(dir_.File("stderr")).find("max_outer"), std::string::npos);
   EXPECT_EQ(Run("detect " + dir_.File("plate.ply") + " --out " + dir_.File("x") + " --trials nope"), 2);
