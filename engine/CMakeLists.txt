@@ -16,6 +16,7 @@ add_library(symscan_io STATIC
   io/lzf_decompress.cpp
   io/xyz_reader.cpp
   io/las_reader.cpp
+  io/las_writer.cpp
   io/mesh_readers.cpp
   io/read_scan.cpp
   io/ply_writer.cpp

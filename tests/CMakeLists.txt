@@ -37,6 +37,7 @@ symscan_test(io_test
   engine/io/ply_test.cpp
   engine/io/pcd_test.cpp
   engine/io/las_test.cpp
+  engine/io/las_writer_test.cpp
   engine/io/xyz_test.cpp
   engine/io/mesh_readers_test.cpp
   engine/io/malformed_input_test.cpp

@@ -4,7 +4,9 @@
 #include <optional>
 #include <csignal>
 #include <cstdio>
+#include <fstream>
 #include <iostream>
+#include <iterator>
 #include <set>
 
 #include <spdlog/spdlog.h>
@@ -15,6 +17,7 @@
 #include "engine/core/point_cloud.h"
 #include "engine/io/json.h"
 #include "engine/io/las_reader.h"
+#include "engine/io/las_writer.h"
 #include "engine/io/png_writer.h"
 #include "engine/io/read_scan.h"
 #include "engine/visualize/render_points.h"
@@ -156,9 +159,28 @@ int RunFeaturesCommand(const std::vector<std::string>& args) {
   return kExitOk;
 }
 
+namespace {
+
+// --labels-las: a LAS 1.4 copy of the LAS input with symmetry and instance as Extra Bytes.
+Status WriteLabelsLas(const std::string& input, const JobOutcome& outcome, const std::string& path) {
+  if (outcome.info.format.rfind("las/", 0) != 0)
+    return InvalidArgumentError("--labels-las needs a LAS input; " + input + " is " + outcome.info.format);
+  std::ifstream in(input, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!in.good() && !in.eof()) return InternalError("cannot read " + input + " again for --labels-las");
+  const std::size_t records = outcome.info.input_points + outcome.info.dropped_non_finite;
+  SYMSCAN_ASSIGN_OR_RETURN(auto symmetry, LabelsPerRecord(*outcome.detect, records, false));
+  SYMSCAN_ASSIGN_OR_RETURN(auto instance, LabelsPerRecord(*outcome.detect, records, true));
+  return WriteLasWithLabels(path, bytes,
+                            {{.name = "symmetry", .description = "symscan symmetry id, -1 none", .values = std::move(symmetry)},
+                             {.name = "instance", .description = "symscan instance id, -1 none", .values = std::move(instance)}});
+}
+
+}  // namespace
+
 int RunDetectCommand(const std::vector<std::string>& args) {
   auto flags = Flags::Parse(args, With(kFeatureFlags, {"out", "max-outer", "min-points", "trials", "candidates", "min-match-score",
-                                                       "max-failed-rounds", "lattice-rounds"}),
+                                                       "max-failed-rounds", "lattice-rounds", "labels-las"}),
                             {"mls", "quiet", "reconstruct", "no-global-reflections"});
   if (!flags.ok()) return Fail(flags.status(), false);
   const Flags& f = *flags;
@@ -196,6 +218,16 @@ int RunDetectCommand(const std::vector<std::string>& args) {
   if (!frame.ok()) return Fail(frame.status(), false);
   spec.output_frame = *frame;
   if (Status s = spec.Validate(); !s.ok()) return Fail(s, false);
+  const std::optional<std::string> labels_las = f.Get("labels-las");
+  if (labels_las && labels_las->empty()) return Fail(InvalidArgumentError("--labels-las needs a file name"), false);
+  if (labels_las) {
+    // Checked before the work: the input must be a LAS file.
+    std::ifstream probe(f.positional()[0], std::ios::binary);
+    char magic[4] = {};
+    probe.read(magic, 4);
+    if (std::string(magic, 4) != "LASF")
+      return Fail(InvalidArgumentError("--labels-las needs a LAS input; " + f.positional()[0] + " is not one"), false);
+  }
   CommandProgress cp(f.Has("quiet"));
   auto outcome = RunJob(f.positional()[0], spec, *f.Get("out"), cp.progress);
   cp.printer.Finish();
@@ -206,6 +238,10 @@ int RunDetectCommand(const std::vector<std::string>& args) {
   std::fprintf(stderr, "symscan: %zu points, %zu symmetries, %zu instances, %zu relations -> %s\n", r.features.cloud.size(),
                r.detection.symmetries.size(), instances, r.detection.relations.size(), f.Get("out")->c_str());
   if (const std::string why = NothingFoundReason(r, spec.detect); !why.empty()) std::fprintf(stderr, "symscan: nothing found: %s\n", why.c_str());
+  if (labels_las) {
+    if (Status s = WriteLabelsLas(f.positional()[0], *outcome, *labels_las); !s.ok()) return Fail(s, true);
+    std::fprintf(stderr, "symscan: labels -> %s\n", labels_las->c_str());
+  }
   return kExitOk;
 }
 

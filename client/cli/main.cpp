@@ -41,6 +41,7 @@ void Usage() {
                "  --max-failed-rounds N  outer rounds in a row covering < min-points that end the search (default 8)\n"
                "  --lattice-rounds N  symmetries sought under the found grid steps after the outer loop; 0 = off (default 24)\n"
                "  --reconstruct       also write reconstructed.ply (symmetry-enhanced)\n"
+               "  --labels-las FILE   LAS input: also write a LAS 1.4 copy with symmetry and instance as Extra Bytes\n"
                "  --no-global-reflections  skip the mirror planes of the whole scan (result.json global_reflections)\n\n"
                "remote commands (--server ADDR:PORT or SYMSCAN_SERVER, default 127.0.0.1:50051;\n"
                "                 --token T or SYMSCAN_TOKEN):\n"

@@ -301,4 +301,20 @@ Status WriteDetectOutput(const std::string& dir, const DetectResult& r, const De
   return WriteTextFile(dir + "/result.json", DetectResultJson(r, o, info).Dump());
 }
 
+StatusOr<std::vector<std::int32_t>> LabelsPerRecord(const DetectResult& r, std::size_t records, bool instance) {
+  const FeaturesResult& f = r.features;
+  const std::size_t n = f.cloud.size();
+  if (f.from_mesh) return InvalidArgumentError("LabelsPerRecord: the input was a mesh (labels are on its samples)");
+  if (n > records || f.input_index.size() != n) return InvalidArgumentError("LabelsPerRecord: the result does not match the input's records");
+  std::vector<std::int32_t> out(records, -1);
+  const auto& labels = instance ? r.detection.point_instance : r.detection.point_symmetry;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t kept = f.input_index[i];
+    const std::uint64_t record = f.source_index.size() == n ? f.source_index[kept] : kept;
+    if (record >= records) return InvalidArgumentError("LabelsPerRecord: a point's record index lies past the input's records");
+    out[record] = labels[i];
+  }
+  return out;
+}
+
 }  // namespace symscan

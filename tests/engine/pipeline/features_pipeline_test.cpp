@@ -14,6 +14,7 @@
 #include "engine/visualize/render_points.h"
 #include "tests/support/facade_scene.h"
 #include "tests/support/glyph_plate.h"
+#include "tests/support/las_builder.h"
 #include "tests/support/synthetic_shapes.h"
 #include "tests/support/test_files.h"
 
@@ -260,6 +261,47 @@ TEST_F(FeaturesCliTest, ExitCodesForBadParametersAndBadFiles) {
   EXPECT_NE(testing::ReadFile(dir_.File("stderr")).find("no usable points"), std::string::npos);
   EXPECT_EQ(Run("features " + dir_.File("nan.xyz") + " --out " + dir_.File("o") + " --non-finite reject"), 3);
   EXPECT_EQ(Run("bogus"), 2);
+}
+
+// A LAS input's labels round-trip: --labels-las writes a LAS 1.4 copy whose Extra Bytes hold
+// the same symmetry and instance labels as labels.ply, record by record.
+TEST_F(FeaturesCliTest, LabelsGoBackIntoLas) {
+  const auto plate = testing::GenerateGlyphPlate({.copies_per_type = 2, .mirrored_per_type = 1, .holes = 0, .seed = 3});
+  std::vector<Eigen::Vector3i> xyz;
+  for (const auto& p : plate.cloud.positions) xyz.push_back((p.cast<double>() * 10000).array().round().cast<int>().matrix());
+  testing::WriteFile(dir_.File("plate.las"), testing::MakeLas(2, 1, 28, xyz, {1e-4, 1e-4, 1e-4}, {600000, 5200000, 50}));
+  ASSERT_EQ(Run("detect " + dir_.File("plate.las") + " --out " + dir_.File("det") + " --seed 4 --min-match-score 8 --labels-las " +
+                dir_.File("labels.las")),
+            0)
+      << testing::ReadFile(dir_.File("stderr"));
+  ReadOptions ro;
+  ro.keep_extra_properties = true;
+  auto labels = ReadScan(dir_.File("det/labels.ply"), ro);
+  ASSERT_TRUE(labels.ok()) << labels.status().ToString();
+  const std::string las = testing::ReadFile(dir_.File("labels.las"));
+  ASSERT_GT(las.size(), 375u);
+  std::uint32_t offset = 0;
+  std::uint16_t record = 0;
+  std::memcpy(&offset, las.data() + 96, 4);
+  std::memcpy(&record, las.data() + 105, 2);
+  ASSERT_EQ(record, 28 + 8);
+  ASSERT_EQ(las.size(), offset + xyz.size() * record);
+  std::size_t labelled = 0;
+  for (std::size_t i = 0; i < xyz.size(); ++i) {
+    std::int32_t sym = 0, inst = 0;
+    std::memcpy(&sym, las.data() + offset + i * record + 28, 4);
+    std::memcpy(&inst, las.data() + offset + i * record + 32, 4);
+    ASSERT_EQ(static_cast<float>(sym), labels->extra_properties[0].second[i]) << i;
+    ASSERT_EQ(static_cast<float>(inst), labels->extra_properties[1].second[i]) << i;
+    labelled += sym >= 0 ? 1 : 0;
+  }
+  EXPECT_GT(labelled, xyz.size() / 10);
+  auto back = ReadScan(dir_.File("labels.las"));
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->cloud.size(), xyz.size());
+  EXPECT_EQ(back->format, "las/1.4/fmt1");
+  EXPECT_EQ(Run("detect " + dir_.File("det/labels.ply") + " --out " + dir_.File("x") + " --labels-las " + dir_.File("y.las")), 2);
+  EXPECT_NE(testing::ReadFile(dir_.File("stderr")).find("needs a LAS input"), std::string::npos);
 }
 
 TEST_F(FeaturesCliTest, DetectWritesTheOutputContract) {
