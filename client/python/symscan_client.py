@@ -102,7 +102,7 @@ class Client:
         """Manifest, urshape points, instances, labels and relations as Python values."""
         out = {"urshapes": {}, "instances": {}, "labels": {"symmetry": array.array("i"), "instance": array.array("i"),
                                                           "positions": array.array("f")}, "relations": []}
-        request = self.pb.StreamResultsRequest(job_id=job_id, start_index=start_index,
+        request = self.pb.StreamResultsRequest(id=job_id, start_index=start_index,
                                                view=self.pb.RESULT_VIEW_STRUCTURED)
         for chunk in self.stub.StreamResults(request, metadata=self.metadata):
             part = chunk.WhichOneof("part")
@@ -130,7 +130,7 @@ class Client:
         """Writes the engine's output directory (result.json, labels.ply, urshape_<id>.ply, ...)."""
         os.makedirs(out_dir, exist_ok=True)
         files = {}
-        request = self.pb.StreamResultsRequest(job_id=job_id, view=self.pb.RESULT_VIEW_FILES)
+        request = self.pb.StreamResultsRequest(id=job_id, view=self.pb.RESULT_VIEW_FILES)
         manifest = None
         for chunk in self.stub.StreamResults(request, metadata=self.metadata):
             if chunk.HasField("manifest"):

@@ -298,7 +298,7 @@ absl::StatusOr<std::uint64_t> Client::StreamResults(const std::string& id, v1::R
   grpc::ClientContext ctx;
   Prepare(ctx, false);
   v1::StreamResultsRequest req;
-  req.set_job_id(id);
+  req.set_id(id);
   req.set_view(view);
   req.set_start_index(start_index);
   auto r = stub_->StreamResults(&ctx, req);

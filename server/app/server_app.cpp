@@ -10,6 +10,7 @@
 #include <spdlog/spdlog.h>
 
 #include "engine/io/atomic_file.h"
+#include "grpc/health/v1/health.pb.h"
 
 namespace symscan::server {
 namespace fs = std::filesystem;
@@ -43,6 +44,10 @@ StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(const ServerConfig& config
   app->service_ = std::make_unique<SymscanService>(so, *app->store_, app->events_, *app->uploads_, *app->runner_, *app->pool_);
 
   grpc::EnableDefaultHealthCheckService(true);
+  // The default health service has no descriptor of its own: referencing the generated one
+  // links it in and registers it, so reflection serves grpc.health.v1.Health (buf curl and
+  // grpcurl then call it without a schema).
+  (void)grpc::health::v1::HealthCheckRequest::descriptor();
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   builder.AddListeningPort(config.listen, grpc::InsecureServerCredentials(), &app->port_);

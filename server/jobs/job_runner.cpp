@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <mutex>
 
 #include <spdlog/spdlog.h>
 
@@ -131,7 +132,17 @@ void JobRunner::RunOne(v1::Job job) {
   const ScopedLogJob log_job(id);
   auto last_store = std::make_shared<std::chrono::steady_clock::time_point>();
   auto last_stage = std::make_shared<std::string>();
-  auto progress = std::make_shared<Progress>([this, id, last_store, last_stage](const std::string& stage, int percent) {
+  // The latest stage reported, stored or not: a finished job shows its last stage at 100 %.
+  struct Current {
+    std::mutex mu;
+    std::string stage;
+  };
+  auto current = std::make_shared<Current>();
+  auto progress = std::make_shared<Progress>([this, id, last_store, last_stage, current](const std::string& stage, int percent) {
+    {
+      std::lock_guard lock(current->mu);
+      current->stage = stage;
+    }
     v1::JobEvent e;
     e.mutable_stage()->set_stage(stage);
     e.mutable_stage()->set_percent(percent);
@@ -235,6 +246,17 @@ void JobRunner::RunOne(v1::Job job) {
                        : status.code() == StatusCode::kCancelled ? v1::JOB_STATE_CANCELLED
                                                                  : v1::JOB_STATE_FAILED;
   if (state == v1::JOB_STATE_CANCELLED) status = CancelledError("cancelled by CancelJob while running");
+  if (state == v1::JOB_STATE_SUCCEEDED) {
+    std::string stage;
+    {
+      std::lock_guard lock(current->mu);
+      stage = current->stage;
+    }
+    if (!stage.empty()) {
+      if (Status s = store_.UpdateProgress(id, stage, 100); !s.ok())
+        spdlog::warn("job={} event=progress_store_failed error=\"{}\"", id, s.ToString());
+    }
+  }
   auto finished = store_.FinishJob(id, state, ToJobError(status), NowMs());
   if (!finished.ok()) {
     spdlog::error("job={} event=finish_failed error=\"{}\"", id, finished.status().ToString());

@@ -292,7 +292,7 @@ class ResultsReactor final : public grpc::ServerWriteReactor<v1::ResultChunk> {
 
   void OnWriteDone(bool ok) override {
     if (!ok) {
-      spdlog::info("job={} event=results_interrupted next_index={}", request_.job_id(), index_);
+      spdlog::info("job={} event=results_interrupted next_index={}", request_.id(), index_);
       Finish(grpc::Status(grpc::StatusCode::CANCELLED, "StreamResults: the client went away"));
       return;
     }
@@ -318,7 +318,7 @@ class ResultsReactor final : public grpc::ServerWriteReactor<v1::ResultChunk> {
   }
 
   Status Load() {
-    SYMSCAN_ASSIGN_OR_RETURN(v1::Job job, svc_.store().GetJob(request_.job_id()));
+    SYMSCAN_ASSIGN_OR_RETURN(v1::Job job, svc_.store().GetJob(request_.id()));
     if (job.state() != v1::JOB_STATE_SUCCEEDED)
       return FailedPreconditionError("job " + job.id() + " is " + v1::JobState_Name(job.state()) +
                                      "; results exist once it has succeeded");
@@ -519,8 +519,12 @@ grpc::ServerWriteReactor<v1::JobEvent>* SymscanService::WatchJob(grpc::CallbackS
 grpc::ServerWriteReactor<v1::ResultChunk>* SymscanService::StreamResults(grpc::CallbackServerContext* ctx,
                                                                          const v1::StreamResultsRequest* request) {
   grpc::Status initial = Authorize(ctx);
-  if (initial.ok() && request->job_id().empty()) initial = {grpc::StatusCode::INVALID_ARGUMENT, "job_id is empty"};
-  return new ResultsReactor(*this, *request, initial);
+  // `id`, or the deprecated `job_id` of older clients.
+  v1::StreamResultsRequest normalized = *request;
+  if (normalized.id().empty()) normalized.set_id(request->job_id());
+  normalized.clear_job_id();
+  if (initial.ok() && normalized.id().empty()) initial = {grpc::StatusCode::INVALID_ARGUMENT, "id is empty"};
+  return new ResultsReactor(*this, normalized, initial);
 }
 
 }  // namespace symscan::server

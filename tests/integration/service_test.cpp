@@ -455,6 +455,12 @@ TEST_F(ServiceTest, FinishedJobsExpireAfterTheRetentionPeriodAndDeleteRemovesRes
   ASSERT_TRUE(a.ok() && b.ok());
   ASSERT_EQ(client_->Watch(a->id())->state(), v1::JOB_STATE_SUCCEEDED);
   ASSERT_EQ(client_->Watch(b->id())->state(), v1::JOB_STATE_SUCCEEDED);
+  // A finished features job shows its last stage, not the first, at 100 %.
+  const auto finished = client_->GetJob(a->id());
+  ASSERT_TRUE(finished.ok());
+  EXPECT_EQ(finished->percent(), 100);
+  EXPECT_NE(finished->stage(), "read");
+  EXPECT_FALSE(finished->stage().empty());
   const std::string result_a = dir_.path() + "/data/results/" + a->id();
   ASSERT_TRUE(fs::exists(result_a + "/out/lines.ply"));
   ASSERT_TRUE(client_->Delete(a->id()).ok());
@@ -629,6 +635,29 @@ TEST_F(ServiceTest, TokenIsRequiredWhenConfigured) {
   EXPECT_EQ(*client_->Health(), "SERVING");
 }
 
+// StreamResults takes the job as `id`, and still as the deprecated `job_id`.
+TEST_F(ServiceTest, StreamResultsReadsIdAndItsDeprecatedAlias) {
+  StartServer({"--workers", "0"});
+  auto stub = v1::Symscan::NewStub(grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials()));
+  const auto first_status = [&](const v1::StreamResultsRequest& req) {
+    grpc::ClientContext ctx;
+    auto reader = stub->StreamResults(&ctx, req);
+    v1::ResultChunk chunk;
+    while (reader->Read(&chunk)) {
+    }
+    return reader->Finish();
+  };
+  v1::StreamResultsRequest none;
+  const grpc::Status empty = first_status(none);
+  EXPECT_EQ(empty.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(empty.error_message().find("id is empty"), std::string::npos) << empty.error_message();
+  v1::StreamResultsRequest by_id, by_alias;
+  by_id.set_id("no-such-job");
+  by_alias.set_job_id("no-such-job");
+  EXPECT_EQ(first_status(by_id).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(first_status(by_alias).error_code(), grpc::StatusCode::NOT_FOUND);
+}
+
 TEST_F(ServiceTest, HealthAndReflectionAnswer) {
   StartServer({"--workers", "0"});
   EXPECT_EQ(*client_->Health(), "SERVING");
@@ -649,6 +678,13 @@ TEST_F(ServiceTest, HealthAndReflectionAnswer) {
   req.set_file_containing_symbol("symscan.v1.Symscan");
   ASSERT_TRUE(stream->Write(req));
   ASSERT_TRUE(stream->Read(&resp));
+  EXPECT_GT(resp.file_descriptor_response().file_descriptor_proto_size(), 0);
+  // The health service is listed and its descriptor served, too.
+  EXPECT_NE(std::find(services.begin(), services.end(), "grpc.health.v1.Health"), services.end());
+  req.set_file_containing_symbol("grpc.health.v1.Health");
+  ASSERT_TRUE(stream->Write(req));
+  ASSERT_TRUE(stream->Read(&resp));
+  EXPECT_FALSE(resp.has_error_response()) << resp.error_response().error_message();
   EXPECT_GT(resp.file_descriptor_response().file_descriptor_proto_size(), 0);
   stream->WritesDone();
   EXPECT_TRUE(stream->Finish().ok());
