@@ -79,6 +79,11 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["line_candidate_radius"] = 3 * o.symmetry.inner.icl_sigma_res * f.epsilon_res.value + f.epsilon_feat;
   p["voxel_size"] = o.symmetry.validation.voxel_size_res * f.epsilon_res.value;
   p["max_normal_angle_deg"] = o.symmetry.validation.max_normal_angle_deg;
+  p["reference_candidates"] = o.symmetry.validation.reference_candidates;
+  p["relation_tolerance"] = o.symmetry.relation_tolerance_feat * f.epsilon_feat;
+  p["relation_tolerance_feat"] = o.symmetry.relation_tolerance_feat;
+  p["same_rotation_deg"] = o.symmetry.same_rotation_deg;
+  p["completion_same_turn_deg"] = o.symmetry.completion.same_turn_deg;
   p["oriented_planes"] = o.symmetry.validation.oriented_planes;
   p["max_outlier_fraction"] = o.symmetry.validation.max_outlier_fraction;
   p["offset_spread"] = o.symmetry.validation.offset_spread;

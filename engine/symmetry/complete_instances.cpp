@@ -13,6 +13,7 @@ namespace symscan {
 
 Status CompletionOptions::Validate() const {
   if (!(min_support > 0 && min_support <= 1)) return InvalidArgumentError("CompletionOptions.min_support must be in (0, 1]");
+  if (!(same_turn_deg > 0 && same_turn_deg <= 45)) return InvalidArgumentError("CompletionOptions.same_turn_deg must be in (0, 45]");
   if (!(max_claimed >= 0 && max_claimed <= 1)) return InvalidArgumentError("CompletionOptions.max_claimed must be in [0, 1]");
   if (!(min_instance_fraction >= 0 && min_instance_fraction < 1)) return InvalidArgumentError("CompletionOptions.min_instance_fraction must be in [0, 1)");
   if (!(coarse_alignment >= 1)) return InvalidArgumentError("CompletionOptions.coarse_alignment must be >= 1");
@@ -77,7 +78,6 @@ std::vector<RigidTransform> CompletionMaps(const std::vector<std::pair<RigidTran
 
 namespace {
 
-constexpr double kSameTurn = 5.0 * M_PI / 180.0;  // two placements this close in rotation are one
 
 struct Voxel {
   Eigen::Vector3i key = Eigen::Vector3i::Zero();
@@ -159,7 +159,7 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
     const Eigen::Vector3d at = T.Apply(s.reference);
     for (const auto& x : taken)
       if ((x.Apply(s.reference) - at).squaredNorm() < h * h && x.is_reflection() == T.is_reflection() &&
-          x.RotationAngleTo(T) < kSameTurn)
+          x.RotationAngleTo(T) < options.same_turn_deg * M_PI / 180.0)
         return true;
     return false;
   };

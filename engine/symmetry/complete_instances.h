@@ -40,6 +40,9 @@ namespace symscan {
 
 struct CompletionOptions {
   std::size_t max_line_scores = 512;  // line scores tried per symmetry; 0 = off
+  // Two placements of one target whose rotations differ by less than this are one (a target is
+  // tried once per orientation); (0, 45].
+  double same_turn_deg = 5.0;
   double min_support = 0.6;           // (0, 1]
   double max_claimed = 0.5;           // [0, 1]
   double min_instance_fraction = 0.25;  // [0, 1)

@@ -13,6 +13,10 @@ Status SymmetryDetectionOptions::Validate() const {
   SYMSCAN_RETURN_IF_ERROR(validation.Validate());
   SYMSCAN_RETURN_IF_ERROR(candidates.Validate());
   SYMSCAN_RETURN_IF_ERROR(refinement.Validate());
+  if (!(relation_tolerance_feat > 0 && relation_tolerance_feat <= 100))
+    return InvalidArgumentError("SymmetryDetectionOptions.relation_tolerance_feat must be in (0, 100]");
+  if (!(same_rotation_deg > 0 && same_rotation_deg <= 45))
+    return InvalidArgumentError("SymmetryDetectionOptions.same_rotation_deg must be in (0, 45]");
   SYMSCAN_RETURN_IF_ERROR(lattice.Validate());
   SYMSCAN_RETURN_IF_ERROR(mirror.Validate());
   SYMSCAN_RETURN_IF_ERROR(completion.Validate());
@@ -39,12 +43,16 @@ const char* SymmetrySourceName(SymmetrySource s) {
 
 namespace {
 
-constexpr double kSameAngle = 2.0 * M_PI / 180.0;  // two rotations this close are one
+// Salts that give each randomized stage its own stream from the one --seed.
+constexpr std::uint64_t kValidationIndexSalt = 17;  // the plane-fit subset
+constexpr std::uint64_t kRoundSeedFactor = 7919;    // outer round r: seed x 7919 + r
+constexpr std::uint64_t kLatticeSalt = 104729;      // lattice search r: seed x 7919 + 104729 + r
+constexpr std::uint64_t kMirrorSeedFactor = 31;     // mirror search r: seed x 31 + r
 
 // `raise_support`: whether a relation already known takes this candidate's support when higher
 // (a mirror-search find re-finds a verified mirror on a small element: its support says how
 // much of that element, not of the scan, the mirror explains).
-void AddRelations(const SymmetryCandidate& c, int symmetry, const Eigen::Vector3d& centre, double tolerance,
+void AddRelations(const SymmetryCandidate& c, int symmetry, const Eigen::Vector3d& centre, double tolerance, double same_angle,
                   std::vector<SymmetryRelation>& out, bool raise_support = true) {
   const auto& v = c.validated;
   if (v.instance_points.empty() || v.instance_points[0] == 0) return;
@@ -55,7 +63,7 @@ void AddRelations(const SymmetryCandidate& c, int symmetry, const Eigen::Vector3
     bool merged = false;
     for (auto& r : out) {
       if (r.transform.is_reflection() != t.is_reflection()) continue;
-      if (r.transform.RotationAngleTo(t) > kSameAngle) continue;
+      if (r.transform.RotationAngleTo(t) > same_angle) continue;
       if ((r.transform.Apply(centre) - t.Apply(centre)).norm() > tolerance) continue;
       if (raise_support && support > r.support) r.support = support;
       if (symmetry >= 0 && r.symmetry < 0) r.symmetry = symmetry;  // the first symmetry it became part of
@@ -129,9 +137,13 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   CandidateLoopOptions candidates = options.candidates;
   candidates.min_points = options.min_points;
   const LineMatcher matcher(features, inner);
-  SYMSCAN_ASSIGN_OR_RETURN(const auto index, BuildValidationIndex(cloud, tree, options.validation, features.epsilon_res, options.seed + 17));
+  SYMSCAN_ASSIGN_OR_RETURN(const auto index, BuildValidationIndex(cloud, tree, options.validation, features.epsilon_res, options.seed + kValidationIndexSalt));
   const Bounds b = ComputeBounds(cloud.positions);
   const Eigen::Vector3d centre = (0.5f * (b.min + b.max)).cast<double>();
+  const double same_map = options.relation_tolerance_feat * features.epsilon_feat;
+  const double same_angle = options.same_rotation_deg * M_PI / 180.0;
+  RefinementOptions refinement = options.refinement;
+  refinement.same_map_feat = options.relation_tolerance_feat;
   int failed_rounds = 0;
   auto keep = [&](const SymmetryCandidate& best, const RefinementStats& stats, int id, SymmetrySource source) {
     DetectedSymmetry s;
@@ -193,7 +205,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     CompletionStats stats;
     SYMSCAN_ASSIGN_OR_RETURN(const std::size_t added,
                              CompleteInstances(cloud, tree, matcher, maps, options.validation.voxel_size_res * features.epsilon_res,
-                                               options.validation.max_normal_angle_deg, 2 * features.epsilon_feat, options.completion,
+                                               options.validation.max_normal_angle_deg, same_map, options.completion,
                                                {.id = static_cast<int>(id), .base0 = d.base0, .reference = d.reference,
                                                 .urshape_points = &d.urshape_points, .instances = &d.instances,
                                                 .instance_points = &d.instance_points},
@@ -220,7 +232,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   for (int round = 0; round < options.max_outer; ++round) {
     out.outer_rounds = round + 1;
     if (std::count(usable.begin(), usable.end(), 1) < 2) break;
-    const std::uint64_t seed = options.seed * 7919ull + static_cast<std::uint64_t>(round);
+    const std::uint64_t seed = options.seed * kRoundSeedFactor + static_cast<std::uint64_t>(round);
     SYMSCAN_ASSIGN_OR_RETURN(auto loop, RunCandidateLoop(*index, out.point_symmetry, matcher, usable, options.validation,
                                                          candidates, seed, progress));
     out.inner_loop_s += loop.inner_loop_s;
@@ -240,7 +252,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     SymmetryCandidate best = *loop.best;
     const auto t_refine = std::chrono::steady_clock::now();
     SYMSCAN_ASSIGN_OR_RETURN(auto stats, RefineSymmetry(*index, out.point_symmetry, features, matcher, usable, options.inner,
-                                                        options.validation, options.refinement, seed, best, progress,
+                                                        options.validation, refinement, seed, best, progress,
                                                         top_steps()));
     const double refine_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_refine).count();
     out.refinement_s += refine_s;
@@ -260,8 +272,8 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
                   round, loop.all.size(), best.validated.instances.size(), covered,
                   id >= 0 ? "kept" : (global ? "deferred as global" : "below min_points"), best.validated.urshape_voxels, best.validated.filled_voxels,
                   stats.added_by_bases + stats.added_by_prediction + stats.added_by_lattice, loop.inner_loop_s, loop.validation_s, refine_s);
-    for (const auto& c : loop.all) AddRelations(c, -1, centre, 2 * features.epsilon_feat, out.relations);
-    AddRelations(best, id, centre, 2 * features.epsilon_feat, out.relations);
+    for (const auto& c : loop.all) AddRelations(c, -1, centre, same_map, same_angle, out.relations);
+    AddRelations(best, id, centre, same_map, same_angle, out.relations);
     if (id < 0) {
       // One RanSaC round can be unlucky: only `max_failed_rounds` in a row end the loop. The
       // failed candidate's bases are visited so the next round samples elsewhere.
@@ -298,7 +310,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
       out.validation_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_prune).count();
       const auto t_refine_again = std::chrono::steady_clock::now();
       SYMSCAN_ASSIGN_OR_RETURN(auto st, RefineSymmetry(*index, out.point_symmetry, features, matcher, usable, options.inner,
-                                                       options.validation, options.refinement, seed + 1 + k, c, progress,
+                                                       options.validation, refinement, seed + 1 + k, c, progress,
                                                        top_steps()));
       out.refinement_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_refine_again).count();
       const std::size_t c_covered = CoveredPoints(c.validated);
@@ -311,7 +323,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
                     c_covered < options.min_points || c_global || weak ? " (left for a later round)" : " (kept)");
       if (c_covered < options.min_points || c_global || weak) continue;  // a later round may find it again
       const int cid = static_cast<int>(out.symmetries.size());
-      AddRelations(c, cid, centre, 2 * features.epsilon_feat, out.relations);
+      AddRelations(c, cid, centre, same_map, same_angle, out.relations);
       SYMSCAN_RETURN_IF_ERROR(keep_round(c, st, cid, SymmetrySource::kOuterRunnerUp));
       usable[c.lines.base0] = 0;
       ++extra;
@@ -334,7 +346,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     const auto t0 = std::chrono::steady_clock::now();
     std::vector<SeededTransforms> disjoint;
     SYMSCAN_ASSIGN_OR_RETURN(auto found, FindLatticeCandidate(*index, out.point_symmetry, features, top_steps(), options.validation,
-                                                              options.lattice, options.seed * 7919ull + 104729ull + static_cast<std::uint64_t>(round),
+                                                              options.lattice, options.seed * kRoundSeedFactor + kLatticeSalt + static_cast<std::uint64_t>(round),
                                                               progress, options.lattice.keep_disjoint ? &disjoint : nullptr));
     out.validation_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const std::size_t covered = found ? CoveredPoints(found->validated) : 0;
@@ -348,7 +360,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     lattice_failed = 0;
     auto keep_lattice = [&](const SymmetryCandidate& c, SymmetrySource source) -> Status {
       const int id = static_cast<int>(out.symmetries.size());
-      AddRelations(c, id, centre, 2 * features.epsilon_feat, out.relations);
+      AddRelations(c, id, centre, same_map, same_angle, out.relations);
       keep(c, RefinementStats{}, id, source);
       CollectLatticeSteps(c.validated, c.reference, options.validation.voxel_size_res * features.epsilon_res, lattice);
       collect_relations(c);
@@ -388,7 +400,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
         const DetectedSymmetry& s = out.symmetries[id];
         if (s.instances.size() != 2 || !s.instances[1].is_reflection()) continue;
         const RigidTransform& t = s.instances[1];  // instance 0 is the identity
-        if (t.RotationAngleTo(m) > kSameAngle || (t.Apply(centre) - m.Apply(centre)).norm() > 2 * features.epsilon_feat) continue;
+        if (t.RotationAngleTo(m) > same_angle || (t.Apply(centre) - m.Apply(centre)).norm() > same_map) continue;
         const double own = static_cast<double>(s.instance_points[0] + s.instance_points[1]);
         if (static_cast<double>(covered) >= options.mirror.merge_fraction * own) continue;
         std::size_t touching = 0;
@@ -441,7 +453,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     auto keep_mirror = [&](const SymmetryCandidate& found) {
       const int target = merge_target(found);
       const int id = target >= 0 ? target : static_cast<int>(out.symmetries.size());
-      AddRelations(found, id, centre, 2 * features.epsilon_feat, out.relations, /*raise_support=*/false);
+      AddRelations(found, id, centre, same_map, same_angle, out.relations, /*raise_support=*/false);
       if (target >= 0) {
         merge_mirror(found, target);
       } else {
@@ -451,15 +463,15 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
       const RigidTransform& m = found.validated.instances[1];
       std::erase_if(deferred, [&](const SymmetryCandidate& g) {
         const RigidTransform& t = g.validated.instances.back();
-        return g.validated.instances.size() == 2 && t.is_reflection() && t.RotationAngleTo(m) <= kSameAngle &&
-               (t.Apply(centre) - m.Apply(centre)).norm() <= 2 * features.epsilon_feat;
+        return g.validated.instances.size() == 2 && t.is_reflection() && t.RotationAngleTo(m) <= same_angle &&
+               (t.Apply(centre) - m.Apply(centre)).norm() <= same_map;
       });
     };
     for (int round = 0, mirror_failed = 0; round < options.mirror.rounds && !mirrors.empty(); ++round) {
       const auto t0 = std::chrono::steady_clock::now();
       std::vector<SeededTransforms> disjoint;
       SYMSCAN_ASSIGN_OR_RETURN(auto found, FindMirrorCandidate(*index, out.point_symmetry, features, mirrors, options.validation,
-                                                               options.mirror, options.seed * 31ull + static_cast<std::uint64_t>(round),
+                                                               options.mirror, options.seed * kMirrorSeedFactor + static_cast<std::uint64_t>(round),
                                                                progress, options.mirror.keep_disjoint ? &disjoint : nullptr));
       out.validation_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const std::size_t covered = found ? CoveredPoints(found->validated) : 0;
@@ -496,7 +508,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
     if (covered < options.min_points) continue;
     const int id = static_cast<int>(out.symmetries.size());
     spdlog::debug("detect: a deferred 2-instance symmetry covers {} unclaimed points: kept as symmetry {}", covered, id);
-    AddRelations(g, id, centre, 2 * features.epsilon_feat, out.relations);  // its relation now points at it
+    AddRelations(g, id, centre, same_map, same_angle, out.relations);  // its relation now points at it
     keep(g, RefinementStats{}, id, SymmetrySource::kDeferredGlobal);
   }
   // Completion: every symmetry's urshape under the maps between instances, on what is left.

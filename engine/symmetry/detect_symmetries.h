@@ -64,6 +64,11 @@ struct SymmetryDetectionOptions {
   // plate) have no lattice and wait for the end: completed early, a piece that recurs inside
   // its own copies claims the rest of them before their own symmetry is found.
   bool early_completion = true;
+  // Two transforms are one relation (and one map for completion, prediction and the lattice
+  // steps) when they move the scan's centre to within this many eps_feat of each other and
+  // their rotations differ by at most same_rotation_deg. (0, 100]; (0, 45].
+  double relation_tolerance_feat = 2.0;
+  double same_rotation_deg = 2.0;
   std::uint64_t seed = 1;
   Status Validate() const;
 };

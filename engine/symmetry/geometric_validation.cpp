@@ -19,6 +19,7 @@ Status ValidationOptions::Validate() const {
   if (!(comparison_radius_cells > 0)) return InvalidArgumentError("ValidationOptions.comparison_radius_cells must be > 0");
   if (!(max_normal_angle_deg > 0 && max_normal_angle_deg <= 90)) return InvalidArgumentError("ValidationOptions.max_normal_angle_deg must be in (0, 90]");
   if (!(max_offset_res > 0)) return InvalidArgumentError("ValidationOptions.max_offset_res must be > 0");
+  if (reference_candidates < 1) return InvalidArgumentError("ValidationOptions.reference_candidates must be >= 1");
   if (!(offset_spread >= 0) || !std::isfinite(offset_spread)) return InvalidArgumentError("ValidationOptions.offset_spread must be >= 0");
   if (!(max_outlier_fraction >= 0 && max_outlier_fraction < 1)) return InvalidArgumentError("ValidationOptions.max_outlier_fraction must be in [0, 1)");
   if (!(max_hole_fraction >= 0 && max_hole_fraction < 1)) return InvalidArgumentError("ValidationOptions.max_hole_fraction must be in [0, 1)");
@@ -42,7 +43,6 @@ Status ValidationOptions::Validate() const {
 namespace {
 
 constexpr int kParallelFits = 24;  // instances from which a voxel's plane fits run in parallel
-constexpr int kReferenceCandidates = 5;  // instances tried as the reference plane per voxel
 constexpr int kMinScreenVoxels = 8;  // seed voxels with urshape geometry needed to screen instances
 // A fitted plane is oriented (oriented_planes) when its points' mean normal has at least this
 // component along it: a sheet seen from both sides averages to about 0, one side to about 1.
@@ -389,7 +389,7 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
     }
     flat = is_flat(c, planes[0]);
     // Each instance's plane, mapped back into the urshape, against a reference plane: the one
-    // of the first kReferenceCandidates instances that most others agree with (the thesis
+    // of the first reference_candidates instances that most others agree with (the thesis
     // compares all pairs; an urshape whose own sphere is cut by occlusion would otherwise make
     // every other instance an outlier).
     int holes = 0, compared = 0;
@@ -409,7 +409,7 @@ StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
       return std::fabs(dot) >= cos_max && std::fabs((dot >= 0 ? offset[i] : -offset[i]) - offset[r]) <= tolerance;
     };
     int best = 0, best_agree = -1;
-    for (int r = 0, tried = 0; r < k && tried < kReferenceCandidates; ++r) {
+    for (int r = 0, tried = 0; r < k && tried < o.reference_candidates; ++r) {
       if (planes[r].hole) continue;
       ++tried;
       int n = 0;

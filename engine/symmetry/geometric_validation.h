@@ -48,6 +48,11 @@ struct ValidationOptions {
   // patch the spread is the noise and the tolerance stays max_offset_res. >= 0; 0 = thesis.
   double offset_spread = 1.0;
   double max_outlier_fraction = 0.2;  // thesis 4.4.1; [0, 1)
+  // Beyond the thesis: each instance's plane is compared with a reference plane, the one of the
+  // first this many instances (with geometry at the voxel) that most others agree with; the
+  // thesis compares all pairs. An urshape whose own sphere is cut by occlusion would otherwise
+  // make every other instance an outlier. >= 1.
+  int reference_candidates = 5;
   double max_hole_fraction = 0.3;     // thesis 4.4.3 (terrestrial scans); [0, 1)
   int min_points = 6;                 // fewer points in a sphere = hole (thesis 4.4.3); >= 3
   std::size_t max_voxels = 20'000'000;// refuse to grow beyond this many urshape voxels

@@ -12,6 +12,7 @@ Status RefinementOptions::Validate() const {
   if (sampled_bases < 0) return InvalidArgumentError("RefinementOptions.sampled_bases must be >= 0");
   if (prediction_rounds < 0) return InvalidArgumentError("RefinementOptions.prediction_rounds must be >= 0");
   if (max_instances < 2) return InvalidArgumentError("RefinementOptions.max_instances must be >= 2");
+  if (!(same_map_feat > 0)) return InvalidArgumentError("RefinementOptions.same_map_feat must be > 0");
   if (!(min_instance_fraction >= 0 && min_instance_fraction < 1)) return InvalidArgumentError("RefinementOptions.min_instance_fraction must be in [0, 1)");
   return Status::Ok();
 }
@@ -81,7 +82,7 @@ StatusOr<RefinementStats> RefineSymmetry(const ValidationIndex& index,
   const std::size_t known = transforms.size();
   std::vector<double> added_score;  // line score of each transform added (transforms[known + i])
   const double same_place = validation.voxel_size_res * features.epsilon_res;
-  const double near = 2.0 * features.epsilon_feat;
+  const double near = options.same_map_feat * features.epsilon_feat;
   auto is_new = [&](const RigidTransform& t) {
     const Eigen::Vector3d target = t.Apply(symmetry.reference);
     if ((target - symmetry.reference).norm() < same_place) return false;

@@ -17,6 +17,9 @@ namespace symscan {
 
 struct RefinementOptions {
   int sampled_bases = 5;       // thesis 4.5.2: "typically 5"; >= 0
+  // A new transform is one already known when it moves the reference to within this many
+  // eps_feat of a known one's (DetectSymmetries sets it to relation_tolerance_feat); > 0.
+  double same_map_feat = 2.0;
   int prediction_rounds = 8;   // prediction passes (each may add instances); >= 0
   std::size_t max_instances = 2000;
   // After revalidation, instances claiming fewer than this fraction of the urshape's points are
