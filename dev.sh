@@ -8,7 +8,8 @@
 #   ./dev.sh fuzz [SECONDS]   libFuzzer run of every parser (default 20 s each)
 #   ./dev.sh data    download the public test scans (Debian packages) into build/data
 #   ./dev.sh viewers install Debian's CloudCompare and MeshLab, open labels.ply and lines.ply in them
-#                    headless (xvfb) and check that the labels arrive as scalar fields / quality
+#                    headless (xvfb), check that the labels arrive as scalar fields / quality, and
+#                    save a screenshot of CloudCompare with labels.ply (out/viewers/cloudcompare.png)
 set -euo pipefail
 cd "$(dirname "$0")"
 ROOT=$(pwd)
@@ -171,7 +172,7 @@ viewers() {
   local SUDO=""
   [ "$(id -u)" -eq 0 ] || SUDO="sudo"
   local missing=()
-  for p in cloudcompare meshlab xvfb xauth; do
+  for p in cloudcompare meshlab xvfb xauth x11-apps netpbm xdotool; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
   done
   if [ ${#missing[@]} -gt 0 ]; then
@@ -197,6 +198,22 @@ viewers() {
   xvfb-run -a meshlabserver -i "$out/detect/labels.ply" -o "$out/meshlab-labels.ply" -m vc vq >"$out/meshlab.log" 2>&1 || true
   check "$out/meshlab-labels.ply" "property float quality" "MeshLab reads labels.ply's quality"
   check "$out/meshlab-labels.ply" "property uchar red" "MeshLab reads labels.ply's colours"
+  # A screenshot of CloudCompare's window with labels.ply (coloured by its first scalar field,
+  # the symmetry): the GUI on a virtual screen; Return accepts the PLY import dialog.
+  local display=":$((90 + RANDOM % 9))"
+  Xvfb "$display" -screen 0 1280x900x24 >/dev/null 2>&1 &
+  local xvfb=$!
+  sleep 2
+  (cd "$out/detect" && DISPLAY="$display" timeout 60 CloudCompare labels.ply >"$out/cc-gui.log" 2>&1 &)
+  sleep 15
+  DISPLAY="$display" xdotool key Return 2>/dev/null || true
+  sleep 3
+  DISPLAY="$display" xdotool key Return 2>/dev/null || true
+  sleep 8
+  DISPLAY="$display" xwd -root -silent 2>/dev/null | xwdtopnm 2>/dev/null | pnmtopng >"$out/cloudcompare.png" 2>/dev/null || true
+  pkill -f "CloudCompare labels.ply" 2>/dev/null || true
+  kill "$xvfb" 2>/dev/null || true
+  [ -s "$out/cloudcompare.png" ] && log "screenshot: $out/cloudcompare.png"
   [ "$failed" -eq 0 ] || exit 1
   log "the viewers read every label (files in $out)"
 }
