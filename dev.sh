@@ -226,5 +226,5 @@ case "${1:-}" in
   serve) serve ;;
   fuzz) deps; fuzz "${2:-20}" ;;
   data) deps; data ;;
-  *) sed -n '2,10p' "$0"; exit 2 ;;
+  *) sed -n '2,12p' "$0"; exit 2 ;;
 esac
