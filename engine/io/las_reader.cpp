@@ -147,6 +147,7 @@ StatusOr<ScanData> ReadLas(std::string_view data, const std::string& name, const
   if (bmax.allFinite() && bmin.allFinite() && (bmax.array() >= bmin.array()).all()) sink.SuggestOrigin(0.5 * (bmin + bmax));
   const int rgb_off = kRgbOffset[format];
   sink.Reserve(count, false, true, rgb_off >= 0);
+  out.classification.reserve(count);
   // 16-bit colours are scaled down unless every value fits in 8 bits (some writers store 0-255).
   bool colors_16bit = false;
   if (rgb_off >= 0) {
@@ -163,13 +164,16 @@ StatusOr<ScanData> ReadLas(std::string_view data, const std::string& name, const
     const float inten = LoadLe<std::uint16_t>(p + 12);
     const auto returns = static_cast<unsigned char>(p[14]);
     ++info.return_counts[extended_format ? (returns & 0x0F) : (returns & 0x07)];
-    ++info.classification_counts[extended_format ? static_cast<unsigned char>(p[16]) : (static_cast<unsigned char>(p[15]) & 0x1F)];
+    const auto cls = static_cast<std::uint8_t>(extended_format ? static_cast<unsigned char>(p[16]) : (static_cast<unsigned char>(p[15]) & 0x1F));
+    ++info.classification_counts[cls];
     std::array<std::uint8_t, 3> col{};
     if (rgb_off >= 0) {
       const int shift = colors_16bit ? 8 : 0;
       for (int c = 0; c < 3; ++c) col[c] = static_cast<std::uint8_t>(LoadLe<std::uint16_t>(p + rgb_off + 2 * c) >> shift);
     }
+    const std::size_t before = sink.kept();
     if (!sink.Add(i, xyz, nullptr, &inten, rgb_off >= 0 ? &col : nullptr)) return sink.status();
+    if (sink.kept() > before) out.classification.push_back(cls);
   }
   out.dropped_non_finite = sink.dropped();
   out.source_index = sink.TakeSourceIndex();

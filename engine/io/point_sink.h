@@ -30,6 +30,7 @@ class PointSink {
   void TrackIndexMap() { track_index_map_ = true; }
 
   const Status& status() const { return status_; }
+  std::size_t kept() const { return cloud_.positions.size(); }
   std::size_t dropped() const { return dropped_; }
   PointCloud TakeCloud() { return std::move(cloud_); }
   // Per kept point, its record index; empty when no record was dropped (ScanData::source_index).

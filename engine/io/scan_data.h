@@ -73,6 +73,8 @@ struct ScanData {
   // dropped (then point i is record i).
   std::vector<std::uint64_t> source_index;
   std::optional<LasInfo> las;  // LAS inputs only
+  // LAS inputs: per point of `cloud`, its classification (formats 0-5: the low 5 bits).
+  std::vector<std::uint8_t> classification;
   // With ReadOptions::keep_extra_properties: name -> one value per kept point.
   std::vector<std::pair<std::string, std::vector<float>>> extra_properties;
 };

@@ -278,6 +278,8 @@ Status WriteDetectOutput(const std::string& dir, const DetectResult& r, const De
       for (std::size_t i = 0; i < n; ++i) intensity[at(i)] = f.cloud.intensity[i];
       columns.push_back({"scalar_intensity", std::move(intensity)});
     }
+    if (f.classification.size() == n)
+      columns.push_back({"scalar_classification", std::vector<std::int32_t>(f.classification.begin(), f.classification.end())});
     if (f.cloud.has_colors()) {
       std::vector<std::int32_t> red(n), green(n), blue(n);
       for (std::size_t i = 0; i < n; ++i) {

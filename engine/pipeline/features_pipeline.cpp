@@ -158,6 +158,7 @@ StatusOr<FeaturesResult> RunFeaturesCapped(ScanData input, const FeaturesOptions
     } else {
       r.cloud = std::move(input.cloud);
       r.source_index = std::move(input.source_index);
+      r.classification = std::move(input.classification);
     }
     if (r.cloud.size() < 50) {
       return FailedPreconditionError("RunFeatures: the input has " + std::to_string(r.cloud.size()) +

@@ -131,6 +131,8 @@ struct FeaturesResult {
   // Scans: per point of the input (before the Z-order), its record index in the file when the
   // reader dropped records (ScanData::source_index); empty otherwise.
   std::vector<std::uint64_t> source_index;
+  // Scans from LAS: per point of the input (before the Z-order), its classification; empty otherwise.
+  std::vector<std::uint8_t> classification;
   std::vector<float> mean_curvature;  // per point of `cloud`
   bool from_mesh = false;
   SamplingEstimate sampling;

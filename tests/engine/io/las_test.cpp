@@ -89,6 +89,7 @@ TEST(LasTest, ReportsHeaderRecordsAndPointClasses) {
   EXPECT_EQ(l.vlrs[0].description, "OGC WKT");
   EXPECT_EQ(l.crs_kind, "wkt");
   EXPECT_EQ(l.crs_wkt, wkt);
+  EXPECT_EQ(r->classification, (std::vector<std::uint8_t>{2, 2, 6}));
   EXPECT_EQ(l.classification_counts[2], 2u);
   EXPECT_EQ(l.classification_counts[6], 1u);
   EXPECT_EQ(l.return_counts[1], 2u);

@@ -269,7 +269,9 @@ TEST_F(FeaturesCliTest, LabelsGoBackIntoLas) {
   const auto plate = testing::GenerateGlyphPlate({.copies_per_type = 2, .mirrored_per_type = 1, .holes = 0, .seed = 3});
   std::vector<Eigen::Vector3i> xyz;
   for (const auto& p : plate.cloud.positions) xyz.push_back((p.cast<double>() * 10000).array().round().cast<int>().matrix());
-  testing::WriteFile(dir_.File("plate.las"), testing::MakeLas(2, 1, 28, xyz, {1e-4, 1e-4, 1e-4}, {600000, 5200000, 50}));
+  std::string source = testing::MakeLas(2, 1, 28, xyz, {1e-4, 1e-4, 1e-4}, {600000, 5200000, 50});
+  for (std::size_t i = 0; i < xyz.size(); ++i) source[227 + 28 * i + 15] = static_cast<char>(i % 7);  // classes 0-6
+  testing::WriteFile(dir_.File("plate.las"), source);
   ASSERT_EQ(Run("detect " + dir_.File("plate.las") + " --out " + dir_.File("det") + " --seed 4 --min-match-score 8 --labels-las " +
                 dir_.File("labels.las")),
             0)
@@ -296,6 +298,11 @@ TEST_F(FeaturesCliTest, LabelsGoBackIntoLas) {
     labelled += sym >= 0 ? 1 : 0;
   }
   EXPECT_GT(labelled, xyz.size() / 10);
+  // labels.ply carries the input's classification.
+  const auto cls = std::find_if(labels->extra_properties.begin(), labels->extra_properties.end(),
+                                [](const auto& p) { return p.first == "scalar_classification"; });
+  ASSERT_NE(cls, labels->extra_properties.end());
+  for (std::size_t i = 0; i < xyz.size(); i += 97) EXPECT_EQ(cls->second[i], static_cast<float>(i % 7)) << i;
   auto back = ReadScan(dir_.File("labels.las"));
   ASSERT_TRUE(back.ok()) << back.status().ToString();
   EXPECT_EQ(back->cloud.size(), xyz.size());
