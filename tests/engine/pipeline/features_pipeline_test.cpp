@@ -110,25 +110,32 @@ TEST(FeaturesPipelineTest, FewBasesOnANoisyScanAreBlamedOnTheNoise) {
   EXPECT_TRUE(FeatureWarnings(r).empty());
 }
 
+// The facade both noisy-scan tests read, built once, and the features stage on it.
+StatusOr<FeaturesResult> FeaturesOfNoisyFacade(const FeaturesOptions& o) {
+  static const testing::FacadeScene scene = testing::GenerateFacadeScene(
+      {.points = 400'000, .floors = 3, .windows_per_floor = 3, .trees = 0, .stations = 3, .noise = 0.006, .seed = 3});
+  ScanData in;
+  in.cloud = scene.cloud;
+  auto r = RunFeatures(std::move(in), o);
+  EXPECT_TRUE(r.ok()) << r.status().ToString();
+  return r;
+}
+
+// The thesis' line settings alone: no noisy-scan settings, no finer-scale fallbacks.
+FeaturesOptions ThesisLineSettings() {
+  FeaturesOptions o;
+  o.noisy.above_noise_res = 1e9;
+  o.fine_fallback_ratio = o.thin_fallback_factor = 0;
+  return o;
+}
+
 // A facade at range noise 0.5 eps_res (6 mm; its estimate, the normal component, is about
 // 0.4 eps_res): with the thesis' settings its lines break into short pieces that form almost no
 // bases; the noisy-scan settings (FeaturesOptions::noisy) keep them together. A noise-free box
 // stays on the defaults.
 TEST(FeaturesPipelineTest, NoisyScansGetTheNoisyLineSettings) {
-  const testing::FacadeScene scene = testing::GenerateFacadeScene(
-      {.points = 400'000, .floors = 3, .windows_per_floor = 3, .trees = 0, .stations = 3, .noise = 0.006, .seed = 3});
-  auto run = [&](double above) {
-    ScanData in;
-    in.cloud = scene.cloud;
-    FeaturesOptions o;
-    o.noisy.above_noise_res = above;
-    if (above > 1) o.fine_fallback_ratio = o.thin_fallback_factor = 0;  // the thesis' settings alone
-    auto r = RunFeatures(std::move(in), o);
-    EXPECT_TRUE(r.ok()) << r.status().ToString();
-    return r;
-  };
-  auto adapted = run(0.3);
-  auto thesis = run(1e9);
+  auto adapted = FeaturesOfNoisyFacade({});
+  auto thesis = FeaturesOfNoisyFacade(ThesisLineSettings());
   ASSERT_TRUE(adapted.ok() && thesis.ok());
   std::printf("noise %.2f eps_res: noisy settings %zu samples, %zu clusters, %zu bases; defaults %zu, %zu, %zu\n",
               adapted->sampling.noise / adapted->epsilon_res.value, adapted->lines.size(), adapted->graph.clusters.size(),
@@ -152,18 +159,10 @@ TEST(FeaturesPipelineTest, NoisyScansGetTheNoisyLineSettings) {
 // A noisy facade under the thesis' line settings alone breaks its lines into pieces that form
 // fewer than 2 bases; the fallback to a finer feature scale (thin_fallback_factor) finds bases.
 TEST(FeaturesPipelineTest, TooFewBasesFallBackToAFinerFeatureScale) {
-  const testing::FacadeScene scene = testing::GenerateFacadeScene(
-      {.points = 400'000, .floors = 3, .windows_per_floor = 3, .trees = 0, .stations = 3, .noise = 0.006, .seed = 3});
-  auto run = [&](bool fallback) {
-    ScanData in;
-    in.cloud = scene.cloud;
-    FeaturesOptions o;
-    o.noisy.above_noise_res = 1e9;
-    if (!fallback) o.fine_fallback_ratio = o.thin_fallback_factor = 0;
-    return RunFeatures(std::move(in), o);
-  };
-  auto without = run(false);
-  auto with = run(true);
+  auto without = FeaturesOfNoisyFacade(ThesisLineSettings());
+  FeaturesOptions fallback;
+  fallback.noisy.above_noise_res = 1e9;
+  auto with = FeaturesOfNoisyFacade(fallback);
   ASSERT_TRUE(without.ok() && with.ok());
   EXPECT_LT(without->bases.size(), 2u);
   EXPECT_GE(with->bases.size(), 10u);
