@@ -9,14 +9,14 @@ add_library(symscan_server_lib STATIC
   convert/parameters.cpp
   convert/job_result.cpp
   store/sqlite_job_store.cpp
+  uploads/sha256.cpp
   uploads/upload_files.cpp
-  util/sha256.cpp
-  util/paths.cpp
-  util/ids.cpp
-  util/log_context.cpp
-  util/thread_pool.cpp
+  logging/log_context.cpp
+  jobs/ids.cpp
+  jobs/server_path.cpp
   jobs/job_events.cpp
   jobs/job_runner.cpp
+  service/thread_pool.cpp
   service/result_plan.cpp
   service/symscan_service.cpp
   app/server_app.cpp

@@ -9,7 +9,7 @@
 #include <spdlog/spdlog.h>
 
 #include "server/app/server_app.h"
-#include "server/util/log_context.h"
+#include "server/logging/log_context.h"
 
 extern char** environ;
 

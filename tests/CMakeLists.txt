@@ -123,9 +123,17 @@ add_executable(server_test
   server/store/sqlite_job_store_test.cpp
   server/config/server_config_test.cpp
   server/convert/parameters_test.cpp
+  server/uploads/sha256_test.cpp
+  server/uploads/upload_files_test.cpp
+  server/logging/log_context_test.cpp
+  server/jobs/ids_test.cpp
+  server/jobs/server_path_test.cpp
+  server/jobs/job_runner_test.cpp
+  server/service/thread_pool_test.cpp
+  server/service/result_plan_test.cpp
 )
-target_link_libraries(server_test PRIVATE symscan_server_lib GTest::gtest_main)
-gtest_discover_tests(server_test DISCOVERY_TIMEOUT 60)
+target_link_libraries(server_test PRIVATE symscan_server_lib symscan_testing GTest::gtest_main)
+gtest_discover_tests(server_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 add_executable(service_test integration/service_test.cpp support/server_process.cpp)
 target_link_libraries(service_test PRIVATE symscan_sdk symscan_engine symscan_testing symscan_test_protos GTest::gtest_main)

@@ -18,9 +18,9 @@
 #include "server/jobs/job_events.h"
 #include "server/jobs/job_runner.h"
 #include "server/service/symscan_service.h"
+#include "server/service/thread_pool.h"
 #include "server/store/sqlite_job_store.h"
 #include "server/uploads/upload_files.h"
-#include "server/util/thread_pool.h"
 
 namespace symscan::server {
 

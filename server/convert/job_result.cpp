@@ -5,7 +5,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "server/util/sha256.h"
+#include "server/uploads/sha256.h"
 
 namespace symscan::server {
 namespace {

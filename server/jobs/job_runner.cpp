@@ -15,8 +15,8 @@
 #include "server/convert/job_result.h"
 #include "server/convert/parameters.h"
 #include "server/convert/status.h"
-#include "server/util/log_context.h"
-#include "server/util/paths.h"
+#include "server/jobs/server_path.h"
+#include "server/logging/log_context.h"
 
 namespace symscan::server {
 namespace fs = std::filesystem;

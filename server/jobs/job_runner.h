@@ -29,8 +29,8 @@
 namespace symscan::server {
 
 struct JobRunnerOptions {
-  std::string data_dir;             // results under DATA/results, server paths under data_root
-  std::string data_root;            // SubmitJob.server_path is relative to this
+  std::string data_dir = {};        // results under DATA/results, server paths under data_root
+  std::string data_root = {};       // SubmitJob.server_path is relative to this
   int workers = 1;                  // jobs run at once; >= 0 (0 = this process runs none)
   int threads_per_job = 0;          // engine threads per job; 0 = hardware / workers
   std::uint64_t max_points = 1'000'000'000;  // per scan

@@ -8,9 +8,9 @@
 
 #include "server/convert/parameters.h"
 #include "server/convert/status.h"
+#include "server/jobs/ids.h"
+#include "server/jobs/server_path.h"
 #include "server/service/result_plan.h"
-#include "server/util/ids.h"
-#include "server/util/paths.h"
 
 namespace symscan::server {
 namespace {

@@ -9,9 +9,9 @@
 
 #include "server/jobs/job_events.h"
 #include "server/jobs/job_runner.h"
+#include "server/service/thread_pool.h"
 #include "server/store/job_store.h"
 #include "server/uploads/upload_files.h"
-#include "server/util/thread_pool.h"
 #include "symscan/v1/symscan.grpc.pb.h"
 
 namespace symscan::server {

@@ -9,7 +9,7 @@
 
 #include <spdlog/spdlog.h>
 
-#include "server/util/ids.h"
+#include "server/jobs/ids.h"
 
 namespace symscan::server {
 namespace {
@@ -114,7 +114,7 @@ Status UploadSession::Append(std::uint64_t offset, std::string_view data) {
     }
     done += static_cast<std::size_t>(w);
   }
-  hash_.Update(data);
+  SYMSCAN_RETURN_IF_ERROR(hash_.Update(data));
   written_ += data.size();
   if (written_ - record_.committed >= files_.sync_bytes_) return Sync();
   return Status::Ok();
@@ -133,13 +133,14 @@ Status UploadSession::Finish(const std::string& sha256) {
     return FailedPreconditionError("upload " + record_.id + " has " + std::to_string(written_) + " of " +
                                    std::to_string(record_.total_size) + " bytes; send the rest before finish");
   SYMSCAN_RETURN_IF_ERROR(Sync());
-  const std::string actual = hash_.HexDigest();
+  SYMSCAN_ASSIGN_OR_RETURN(const std::string actual, hash_.HexDigest());
   if (actual != sha256) {
     // The bytes are wrong somewhere; keeping them would only resume a corrupt file.
     if (::ftruncate(fd_, 0) == 0) {
       SYMSCAN_RETURN_IF_ERROR(files_.store_.SetUploadCommitted(record_.id, 0));
       record_.committed = 0;
       written_ = 0;
+      SYMSCAN_RETURN_IF_ERROR(hash_.Reset());
     }
     return InvalidArgumentError("finish.sha256 " + sha256 + " does not match the uploaded bytes (sha256 " + actual +
                                 "); upload " + record_.id + " was reset to empty");

@@ -17,7 +17,7 @@
 #include <string_view>
 
 #include "server/store/job_store.h"
-#include "server/util/sha256.h"
+#include "server/uploads/sha256.h"
 
 namespace symscan::server {
 

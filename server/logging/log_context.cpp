@@ -1,4 +1,4 @@
-#include "server/util/log_context.h"
+#include "server/logging/log_context.h"
 
 #include <memory>
 #include <string_view>

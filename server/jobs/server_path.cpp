@@ -1,4 +1,4 @@
-#include "server/util/paths.h"
+#include "server/jobs/server_path.h"
 
 #include <filesystem>
 

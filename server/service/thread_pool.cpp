@@ -1,4 +1,4 @@
-#include "server/util/thread_pool.h"
+#include "server/service/thread_pool.h"
 
 namespace symscan::server {
 

@@ -1,4 +1,4 @@
-#include "server/util/ids.h"
+#include "server/jobs/ids.h"
 
 #include <cstdio>
 #include <mutex>
