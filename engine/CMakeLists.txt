@@ -62,6 +62,11 @@ add_library(symscan_engine STATIC
   symmetry/lattice_search.cpp
   symmetry/mirror_search.cpp
   symmetry/global_reflections.cpp
+  symmetry/detection_state.cpp
+  symmetry/outer_loop_stage.cpp
+  symmetry/lattice_stage.cpp
+  symmetry/mirror_stage.cpp
+  symmetry/finish_detection.cpp
   symmetry/detect_symmetries.cpp
   reconstruction/symmetry_reconstruction.cpp
   pipeline/features_pipeline.cpp
