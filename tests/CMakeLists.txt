@@ -22,16 +22,24 @@ target_link_libraries(symscan_eval PUBLIC symscan_core)
 add_library(symscan_testing_scan STATIC support/scan_features.cpp)
 target_link_libraries(symscan_testing_scan PUBLIC symscan_engine symscan_testing)
 
+# symscan_test(name [TIMEOUT seconds] sources...): each discovered test gets the TIMEOUT
+# (default 600 s), so a test that hangs fails instead.
 function(symscan_test name)
-  add_executable(${name} ${ARGN})
+  cmake_parse_arguments(ARG "" "TIMEOUT" "" ${ARGN})
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 600)
+  endif()
+  add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE symscan_engine symscan_testing symscan_testing_scan GTest::gtest_main)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${ARG_TIMEOUT})
 endfunction()
 
-symscan_test(core_test
+# Thread and stop tests could hang if broken: a short timeout.
+symscan_test(core_test TIMEOUT 60
   engine/core/rigid_transform_test.cpp
   engine/core/status_test.cpp
   engine/core/progress_test.cpp
+  engine/core/threading_test.cpp
 )
 symscan_test(io_test
   engine/io/ply_test.cpp
@@ -90,10 +98,18 @@ symscan_test(pipeline_test
   engine/pipeline/line_fragmentation_probe_test.cpp
   engine/pipeline/nothing_found_test.cpp
 )
-target_compile_definitions(pipeline_test PRIVATE SYMSCAN_CLI_PATH="$<TARGET_FILE:symscan>"
-                                                 SYMSCAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_compile_definitions(io_test PRIVATE SYMSCAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-add_dependencies(pipeline_test symscan)
+
+# The `symscan` CLI's local commands, run as a process.
+symscan_test(cli_local_test client/cli/local_commands_test.cpp)
+target_compile_definitions(cli_local_test PRIVATE SYMSCAN_CLI_PATH="$<TARGET_FILE:symscan>")
+add_dependencies(cli_local_test symscan)
+
+# The layer rule over the source tree (tests/architecture/).
+add_executable(architecture_test architecture/dependency_rule.cpp architecture/dependency_rule_test.cpp)
+target_link_libraries(architecture_test PRIVATE GTest::gtest_main)
+target_compile_definitions(architecture_test PRIVATE SYMSCAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+gtest_discover_tests(architecture_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
 if(SYMSCAN_BUILD_BENCH)
   add_subdirectory(bench)

@@ -1,12 +1,11 @@
 #include "engine/core/progress.h"
 
 #include <gtest/gtest.h>
-#include <tbb/task_arena.h>
 
+#include <atomic>
+#include <chrono>
 #include <thread>
 #include <vector>
-
-#include "engine/core/threading.h"
 
 namespace symscan {
 namespace {
@@ -26,40 +25,25 @@ TEST(ProgressTest, ReportsMonotonePercentPerStage) {
   EXPECT_EQ(seen[3].second, 100);
 }
 
+// Each thread gives up after a deadline, so a stop that is never seen fails the test instead
+// of hanging it (core_test also has a short ctest TIMEOUT).
 TEST(ProgressTest, StopIsSeenByAllThreads) {
   Progress p;
   p.start("work");
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   std::atomic<int> stopped{0};
   std::vector<std::thread> ts;
   for (int i = 0; i < 4; ++i)
     ts.emplace_back([&] {
-      while (!p.was_interrupted(1)) std::this_thread::yield();
+      while (!p.was_interrupted(1)) {
+        if (std::chrono::steady_clock::now() > deadline) return;
+        std::this_thread::yield();
+      }
       ++stopped;
     });
   p.RequestStop();
   for (auto& t : ts) t.join();
   EXPECT_EQ(stopped.load(), 4);
-}
-
-TEST(ThreadLimitTest, ZeroMeansHardware) {
-  ThreadLimit all(0);
-  EXPECT_EQ(all.threads(), HardwareThreads());
-  ThreadLimit one(1);
-  EXPECT_EQ(one.threads(), 1);
-}
-
-TEST(ThreadLimitTest, RunConfinesTbbToTheArena) {
-  int seen = 0;
-  ThreadLimit(1).Run([&] { seen = tbb::this_task_arena::max_concurrency(); });
-  EXPECT_EQ(seen, 1);
-  // Two limits at once (the server's concurrent jobs) do not constrain each other.
-  int outer = 0, inner = 0;
-  ThreadLimit(2).Run([&] {
-    outer = tbb::this_task_arena::max_concurrency();
-    ThreadLimit(1).Run([&] { inner = tbb::this_task_arena::max_concurrency(); });
-  });
-  EXPECT_EQ(outer, 2);
-  EXPECT_EQ(inner, 1);
 }
 
 }  // namespace
