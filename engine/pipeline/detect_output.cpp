@@ -174,7 +174,7 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
     js["refinement"]["added_by_bases"] = d.refinement.added_by_bases;
     js["refinement"]["added_by_prediction"] = d.refinement.added_by_prediction;
     js["refinement"]["added_by_lattice_steps"] = d.refinement.added_by_lattice;
-    js["refinement"]["not_validated"] = d.refinement.capped;
+    js["refinement"]["not_validated"] = d.refinement.not_validated;
     js["added_by_completion"] = d.added_by_completion;
     js["merged_mirror_finds"] = d.merged_mirror_finds;
     syms.push_back(std::move(js));

@@ -207,7 +207,7 @@ StatusOr<RefinementStats> RefineSymmetry(const ValidationIndex& index,
   if (validated.size() < added_score.size()) {
     std::vector<RigidTransform> kept(transforms.begin(), transforms.begin() + static_cast<std::ptrdiff_t>(known));
     for (std::size_t i : validated) kept.push_back(transforms[known + i]);
-    stats.capped = added_score.size() - validated.size();
+    stats.not_validated = added_score.size() - validated.size();
     transforms = std::move(kept);
   }
   SYMSCAN_ASSIGN_OR_RETURN(auto revalidated, ValidateDroppingWeakInstances(index, claimed, symmetry.reference, transforms,

@@ -36,7 +36,7 @@ struct RefinementStats {
   std::size_t added_by_bases = 0;
   std::size_t added_by_prediction = 0;
   std::size_t added_by_lattice = 0;
-  std::size_t capped = 0;  // additions not validated (RefinementOptions::max_added_per_instance)
+  std::size_t not_validated = 0;  // additions not validated (RefinementOptions::max_added_per_instance)
 };
 
 // For each instance, the index of the instance nearest to it (by where each maps `reference`),
