@@ -36,6 +36,13 @@ class InjectedTreeTest : public ::testing::Test {
   void Append(const std::string& file, const std::string& text) {
     testing::WriteFile(tmp_.File(file), testing::ReadFile(tmp_.File(file)) + text);
   }
+  // Appends `text` to `file` and returns the one violation the check must then report.
+  DependencyViolation InjectOne(const std::string& file, const std::string& text) {
+    Append(file, text);
+    const DependencyReport r = Check();
+    EXPECT_EQ(r.violations.size(), 1u) << text << Describe(r);
+    return r.violations.empty() ? DependencyViolation{} : r.violations[0];
+  }
   testing::TempDir tmp_;
 };
 
@@ -46,20 +53,16 @@ TEST_F(InjectedTreeTest, ACleanTreePasses) {
 }
 
 TEST_F(InjectedTreeTest, AnEngineFileIncludingServerFails) {
-  Append("engine/io/reader.cpp", "#include \"server/jobs/ids.h\"\n");
-  const DependencyReport r = Check();
-  ASSERT_EQ(r.violations.size(), 1u) << Describe(r);
-  EXPECT_EQ(r.violations[0].file, "engine/io/reader.cpp");
-  EXPECT_EQ(r.violations[0].line, 5);
-  EXPECT_EQ(r.violations[0].include, "server/jobs/ids.h");
+  const DependencyViolation v = InjectOne("engine/io/reader.cpp", "#include \"server/jobs/ids.h\"\n");
+  EXPECT_EQ(v.file, "engine/io/reader.cpp");
+  EXPECT_EQ(v.line, 5);
+  EXPECT_EQ(v.include, "server/jobs/ids.h");
 }
 
 TEST_F(InjectedTreeTest, AnEngineFileIncludingGrpcFails) {
-  Append("engine/io/reader.h", "#include <grpcpp/grpcpp.h>\n");
-  const DependencyReport r = Check();
-  ASSERT_EQ(r.violations.size(), 1u) << Describe(r);
-  EXPECT_EQ(r.violations[0].file, "engine/io/reader.h");
-  EXPECT_EQ(r.violations[0].include, "grpcpp/grpcpp.h");
+  const DependencyViolation v = InjectOne("engine/io/reader.h", "#include <grpcpp/grpcpp.h>\n");
+  EXPECT_EQ(v.file, "engine/io/reader.h");
+  EXPECT_EQ(v.include, "grpcpp/grpcpp.h");
 }
 
 TEST_F(InjectedTreeTest, EveryForbiddenIncludeOfTheEngineFails) {
@@ -68,18 +71,15 @@ TEST_F(InjectedTreeTest, EveryForbiddenIncludeOfTheEngineFails) {
                              "#include <grpc/grpc.h>",                    "#include \"stored_result.pb.h\""};
   for (const char* inc : forbidden) {
     SetUp();
-    Append("engine/io/reader.cpp", std::string(inc) + "\n");
-    const DependencyReport r = Check();
-    EXPECT_EQ(r.violations.size(), 1u) << inc << "\n" << Describe(r);
+    EXPECT_EQ(InjectOne("engine/io/reader.cpp", std::string(inc) + "\n").file, "engine/io/reader.cpp");
   }
 }
 
 TEST_F(InjectedTreeTest, AnEngineLibraryLinkingProtobufFails) {
-  Append("engine/CMakeLists.txt", "target_link_libraries(symscan_io PUBLIC protobuf::libprotobuf)\n");
-  const DependencyReport r = Check();
-  ASSERT_EQ(r.violations.size(), 1u) << Describe(r);
-  EXPECT_EQ(r.violations[0].file, "engine/CMakeLists.txt");
-  EXPECT_EQ(r.violations[0].line, 3);
+  const DependencyViolation v =
+      InjectOne("engine/CMakeLists.txt", "target_link_libraries(symscan_io PUBLIC protobuf::libprotobuf)\n");
+  EXPECT_EQ(v.file, "engine/CMakeLists.txt");
+  EXPECT_EQ(v.line, 3);
 }
 
 TEST_F(InjectedTreeTest, TheSdkIncludingTheEngineOrTheServerFails) {
