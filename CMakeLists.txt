@@ -39,6 +39,7 @@ include(nanoflann)
 include(spdlog)
 include(openvdb)
 include(grpc)
+include(cli11)
 
 add_subdirectory(proto)
 add_subdirectory(engine)

@@ -19,6 +19,7 @@ add_library(symscan_io STATIC
   io/las_writer.cpp
   io/mesh_readers.cpp
   io/read_scan.cpp
+  io/scan_data.cpp
   io/ply_writer.cpp
   io/pcd_writer.cpp
   io/atomic_file.cpp
@@ -70,8 +71,10 @@ add_library(symscan_engine STATIC
   symmetry/detect_symmetries.cpp
   reconstruction/symmetry_reconstruction.cpp
   pipeline/features_pipeline.cpp
+  pipeline/features_option_names.cpp
   pipeline/line_fragmentation_probe.cpp
   pipeline/detect_pipeline.cpp
+  pipeline/detect_options_validate.cpp
   pipeline/detect_output.cpp
   pipeline/nothing_found.cpp
   pipeline/features_output.cpp

@@ -50,6 +50,7 @@ symscan_test(io_test
   engine/io/mesh_readers_test.cpp
   engine/io/malformed_input_test.cpp
   engine/io/fuzz_regression_test.cpp
+  engine/io/scan_data_test.cpp
 )
 symscan_test(spatial_test
   engine/spatial/kd_tree_test.cpp
@@ -99,6 +100,10 @@ symscan_test(pipeline_test
   engine/pipeline/nothing_found_test.cpp
 )
 target_compile_definitions(io_test PRIVATE SYMSCAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+symscan_test(pipeline_options_test
+  engine/pipeline/detect_options_validate_test.cpp
+  engine/pipeline/features_option_names_test.cpp
+)
 
 # The `symscan` CLI's local commands, run as a process.
 symscan_test(cli_local_test client/cli/local_commands_test.cpp)
@@ -163,6 +168,13 @@ target_compile_definitions(cli_remote_test PRIVATE SYMSCAN_SERVER_PATH="$<TARGET
                                                    SYMSCAN_CLI_PATH="$<TARGET_FILE:symscan>")
 add_dependencies(cli_remote_test symscan-server symscan)
 gtest_discover_tests(cli_remote_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# The CLI's engine options refuse a value as the server does (the symscan binary and ToJobSpec).
+add_executable(cli_engine_options_test client/cli/engine_options_test.cpp)
+target_link_libraries(cli_engine_options_test PRIVATE symscan_server_lib GTest::gtest_main)
+target_compile_definitions(cli_engine_options_test PRIVATE SYMSCAN_CLI_PATH="$<TARGET_FILE:symscan>")
+add_dependencies(cli_engine_options_test symscan)
+gtest_discover_tests(cli_engine_options_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 # The Python example client, on Debian's interpreter (it sees python3-grpcio).
 if(TARGET symscan_python_stubs AND EXISTS /usr/bin/python3)

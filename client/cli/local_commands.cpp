@@ -1,18 +1,19 @@
 #include "client/cli/local_commands.h"
 
-#include <cstdlib>
-#include <optional>
+#include <CLI/CLI.hpp>
+
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
-#include <iostream>
 #include <iterator>
-#include <set>
+#include <memory>
+#include <optional>
 
 #include <spdlog/spdlog.h>
 
+#include "client/cli/engine_options.h"
 #include "client/cli/exit_codes.h"
-#include "client/cli/flags.h"
 #include "client/cli/progress_printer.h"
 #include "engine/core/point_cloud.h"
 #include "engine/io/json.h"
@@ -52,62 +53,6 @@ int Fail(const Status& s, bool from_input) {
   return ExitCodeFor(s, from_input);
 }
 
-// Engine options shared by local commands (and, later, `submit`).
-StatusOr<ReadOptions> ReadOptionsFromFlags(const Flags& f) {
-  ReadOptions ro;
-  if (auto v = f.Get("non-finite")) {
-    if (*v == "drop") ro.non_finite = NonFinitePolicy::kDrop;
-    else if (*v == "reject") ro.non_finite = NonFinitePolicy::kReject;
-    else return InvalidArgumentError("--non-finite must be 'drop' or 'reject', got '" + *v + "'");
-  }
-  SYMSCAN_ASSIGN_OR_RETURN(auto mp, f.GetInt("max-points", 1, 4'000'000'000LL));
-  if (mp) ro.max_points = static_cast<std::size_t>(*mp);
-  return ro;
-}
-
-}  // namespace
-
-namespace {
-
-const std::set<std::string> kFeatureFlags = {"epsilon-res", "threads", "seed", "non-finite", "max-points", "normals",
-                                             "mesh-lines", "log-level", "spacing", "output-frame"};
-
-// --output-frame input|local (default input).
-StatusOr<OutputFrame> OutputFrameFromFlags(const Flags& f) {
-  const std::string v = f.Get("output-frame").value_or("input");
-  if (v == "input") return OutputFrame::kInput;
-  if (v == "local") return OutputFrame::kLocal;
-  return InvalidArgumentError("--output-frame must be input or local, not '" + v + "'");
-}
-
-// Engine options shared by `features` and `detect`; fails on the first bad flag.
-StatusOr<FeaturesOptions> FeaturesOptionsFromFlags(const Flags& f) {
-  FeaturesOptions fo;
-  SYMSCAN_ASSIGN_OR_RETURN(fo.epsilon_res, f.GetDouble("epsilon-res"));
-  SYMSCAN_ASSIGN_OR_RETURN(auto th, f.GetInt("threads", 0, 1024));
-  if (th) fo.threads = static_cast<int>(*th);
-  SYMSCAN_ASSIGN_OR_RETURN(auto seed, f.GetInt("seed", 0, INT64_MAX));
-  if (seed) fo.seed = static_cast<std::uint64_t>(*seed);
-  fo.mls_projection = f.Has("mls");
-  if (auto v = f.Get("normals")) {
-    if (*v == "auto") fo.normals = NormalsMode::kAuto;
-    else if (*v == "estimate") fo.normals = NormalsMode::kEstimate;
-    else return InvalidArgumentError("--normals must be 'auto' or 'estimate'");
-  }
-  if (auto v = f.Get("spacing")) {
-    auto statistic = ParseSpacingStatistic(*v);
-    if (!statistic.ok()) return InvalidArgumentError("--spacing " + statistic.status().message());
-    fo.spacing_statistic = *statistic;
-  }
-  if (auto v = f.Get("mesh-lines")) {
-    if (*v == "exact") fo.mesh_lines = MeshLinesMode::kExact;
-    else if (*v == "mls") fo.mesh_lines = MeshLinesMode::kMls;
-    else return InvalidArgumentError("--mesh-lines must be 'exact' or 'mls'");
-  }
-  if (auto v = f.Get("log-level")) spdlog::set_level(spdlog::level::from_str(*v));
-  return fo;
-}
-
 // Progress on stderr plus SIGINT/SIGTERM -> stop, for one long-running command.
 struct CommandProgress {
   explicit CommandProgress(bool quiet)
@@ -123,43 +68,49 @@ struct CommandProgress {
   Progress progress;
 };
 
-std::set<std::string> With(std::set<std::string> a, const std::set<std::string>& b) {
-  a.insert(b.begin(), b.end());
-  return a;
+// `features` and `detect`: one job on a local file.
+struct JobCommand {
+  std::string input, out;
+  JobSpec spec;
+  bool quiet = false;
+  std::string log_level = "info";
+  std::optional<std::string> labels_las;  // detect only
+};
+
+void AddJobCommandOptions(CLI::App& c, JobCommand& a) {
+  c.add_option("input", a.input, "the scan or mesh (PLY, PCD, XYZ, LAS, OBJ, OFF, STL)")->required();
+  c.add_option("--out", a.out, "the output directory")->required();
+  AddChoiceOption(c, "--output-frame", {"input", "local"}, a.spec.output_frame == OutputFrame::kLocal ? 1 : 0,
+                  [&a](std::size_t i) { a.spec.output_frame = i == 1 ? OutputFrame::kLocal : OutputFrame::kInput; },
+                  "input: absolute double positions, transforms in input coordinates; local: float32 relative to input.origin");
+  c.add_flag("--quiet", a.quiet, "no progress output");
+  c.add_option("--log-level", a.log_level, "log level; debug explains each detection round")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}))
+      ->capture_default_str();
 }
 
-}  // namespace
-
-int RunFeaturesCommand(const std::vector<std::string>& args) {
-  auto flags = Flags::Parse(args, With(kFeatureFlags, {"out"}), {"mls", "quiet"});
-  if (!flags.ok()) return Fail(flags.status(), false);
-  const Flags& f = *flags;
-  if (f.positional().size() != 1 || !f.Get("out")) {
-    std::fprintf(stderr, "usage: symscan features INPUT --out DIR [options]  (see symscan help)\n");
-    return kExitUsage;
-  }
-  auto fo = FeaturesOptionsFromFlags(f);
-  if (!fo.ok()) return Fail(fo.status(), false);
-  // Parameters are checked before any work: options are validated first, then the job runs.
-  if (Status s = fo->Validate(); !s.ok()) return Fail(s, false);
-  auto ro = ReadOptionsFromFlags(f);
-  if (!ro.ok()) return Fail(ro.status(), false);
-  JobSpec spec{.kind = JobKind::kFeatures, .read = *ro, .detect = {.features = *fo}, .input_name = ""};
-  auto frame = OutputFrameFromFlags(f);
-  if (!frame.ok()) return Fail(frame.status(), false);
-  spec.output_frame = *frame;
-  CommandProgress cp(f.Has("quiet"));
-  auto outcome = RunJob(f.positional()[0], spec, *f.Get("out"), cp.progress);
+// The spec is checked before any work (the engine checks it again when the job starts).
+int RunJobCommand(const JobCommand& a, JobOutcome& outcome) {
+  spdlog::set_level(spdlog::level::from_str(a.log_level));
+  CommandProgress cp(a.quiet);
+  auto run = RunJob(a.input, a.spec, a.out, cp.progress);
   cp.printer.Finish();
-  if (!outcome.ok()) return Fail(outcome.status(), true);
-  const FeaturesResult& r = *outcome->features;
-  std::fprintf(stderr, "symscan: %zu points, epsilon_res %.6g (%s), %zu line samples, %zu clusters, %zu bases -> %s\n",
-               r.cloud.size(), r.epsilon_res.value, r.epsilon_res.derivation.c_str(), r.lines.size(),
-               r.graph.clusters.size(), r.bases.size(), f.Get("out")->c_str());
+  if (!run.ok()) return Fail(run.status(), true);
+  outcome = std::move(*run);
   return kExitOk;
 }
 
-namespace {
+int RunFeaturesCommand(const JobCommand& a) {
+  if (Status s = a.spec.Validate(); !s.ok()) return Fail(s, false);
+  JobOutcome outcome;
+  if (int code = RunJobCommand(a, outcome); code != kExitOk) return code;
+  const FeaturesResult& r = *outcome.features;
+  std::fprintf(stderr, "symscan: %zu points, epsilon_res %.6g (%s), %zu line samples, %zu clusters, %zu bases -> %s\n",
+               r.cloud.size(), r.epsilon_res.value, r.epsilon_res.derivation.c_str(), r.lines.size(),
+               r.graph.clusters.size(), r.bases.size(), a.out.c_str());
+  return kExitOk;
+}
+
 
 // --labels-las: a LAS 1.4 copy of the LAS input with symmetry and instance as Extra Bytes.
 Status WriteLabelsLas(const std::string& input, const JobOutcome& outcome, const std::string& path) {
@@ -176,76 +127,33 @@ Status WriteLabelsLas(const std::string& input, const JobOutcome& outcome, const
                              {.name = "instance", .description = "symscan instance id, -1 none", .values = std::move(instance)}});
 }
 
-}  // namespace
 
-int RunDetectCommand(const std::vector<std::string>& args) {
-  auto flags = Flags::Parse(args, With(kFeatureFlags, {"out", "max-outer", "min-points", "trials", "candidates", "min-match-score",
-                                                       "max-failed-rounds", "lattice-rounds", "labels-las"}),
-                            {"mls", "quiet", "reconstruct", "no-global-reflections"});
-  if (!flags.ok()) return Fail(flags.status(), false);
-  const Flags& f = *flags;
-  if (f.positional().size() != 1 || !f.Get("out")) {
-    std::fprintf(stderr, "usage: symscan detect INPUT --out DIR [options]  (see symscan help)\n");
-    return kExitUsage;
-  }
-  DetectOptions o;
-  auto fo = FeaturesOptionsFromFlags(f);
-  if (!fo.ok()) return Fail(fo.status(), false);
-  o.features = *fo;
-  o.reconstruct = f.Has("reconstruct");
-  o.global_reflections.enabled = !f.Has("no-global-reflections");
-  auto outer = f.GetInt("max-outer", 0, 100000);
-  auto minp = f.GetInt("min-points", 0, INT64_MAX);
-  auto trials = f.GetInt("trials", 0, 100000);
-  auto cands = f.GetInt("candidates", 0, 1000);
-  auto score = f.GetDouble("min-match-score");
-  auto failed = f.GetInt("max-failed-rounds", 1, 1000);
-  auto lattice = f.GetInt("lattice-rounds", 0, 1000);
-  for (const Status& s : {outer.status(), minp.status(), trials.status(), cands.status(), score.status(), failed.status(),
-                          lattice.status()})
-    if (!s.ok()) return Fail(s, false);
-  if (*lattice) o.symmetry.lattice.rounds = static_cast<int>(**lattice);
-  if (*failed) o.symmetry.max_failed_rounds = static_cast<int>(**failed);
-  if (*outer) o.symmetry.max_outer = static_cast<int>(**outer);
-  if (*minp) o.symmetry.min_points = static_cast<std::size_t>(**minp);
-  if (*trials) o.symmetry.inner.trials = static_cast<int>(**trials);
-  if (*cands) o.symmetry.candidates.candidates = static_cast<int>(**cands);
-  if (*score) o.symmetry.inner.min_match_score = **score;
-  auto ro = ReadOptionsFromFlags(f);
-  if (!ro.ok()) return Fail(ro.status(), false);
-  JobSpec spec{.kind = JobKind::kDetect, .read = *ro, .detect = o, .input_name = ""};
-  auto frame = OutputFrameFromFlags(f);
-  if (!frame.ok()) return Fail(frame.status(), false);
-  spec.output_frame = *frame;
-  if (Status s = spec.Validate(); !s.ok()) return Fail(s, false);
-  const std::optional<std::string> labels_las = f.Get("labels-las");
-  if (labels_las && labels_las->empty()) return Fail(InvalidArgumentError("--labels-las needs a file name"), false);
-  if (labels_las) {
+int RunDetectCommand(const JobCommand& a) {
+  if (Status s = a.spec.Validate(); !s.ok()) return Fail(s, false);
+  if (a.labels_las) {
+    if (a.labels_las->empty()) return Fail(InvalidArgumentError("--labels-las needs a file name"), false);
     // Checked before the work: the input must be a LAS file.
-    std::ifstream probe(f.positional()[0], std::ios::binary);
+    std::ifstream probe(a.input, std::ios::binary);
     char magic[4] = {};
     probe.read(magic, 4);
     if (std::string(magic, 4) != "LASF")
-      return Fail(InvalidArgumentError("--labels-las needs a LAS input; " + f.positional()[0] + " is not one"), false);
+      return Fail(InvalidArgumentError("--labels-las needs a LAS input; " + a.input + " is not one"), false);
   }
-  CommandProgress cp(f.Has("quiet"));
-  auto outcome = RunJob(f.positional()[0], spec, *f.Get("out"), cp.progress);
-  cp.printer.Finish();
-  if (!outcome.ok()) return Fail(outcome.status(), true);
-  const DetectResult& r = *outcome->detect;
+  JobOutcome outcome;
+  if (int code = RunJobCommand(a, outcome); code != kExitOk) return code;
+  const DetectResult& r = *outcome.detect;
   std::size_t instances = 0;
   for (const auto& s : r.detection.symmetries) instances += s.instances.size();
   std::fprintf(stderr, "symscan: %zu points, %zu symmetries, %zu instances, %zu relations -> %s\n", r.features.cloud.size(),
-               r.detection.symmetries.size(), instances, r.detection.relations.size(), f.Get("out")->c_str());
-  if (const std::string why = NothingFoundReason(r, spec.detect); !why.empty()) std::fprintf(stderr, "symscan: nothing found: %s\n", why.c_str());
-  if (labels_las) {
-    if (Status s = WriteLabelsLas(f.positional()[0], *outcome, *labels_las); !s.ok()) return Fail(s, true);
-    std::fprintf(stderr, "symscan: labels -> %s\n", labels_las->c_str());
+               r.detection.symmetries.size(), instances, r.detection.relations.size(), a.out.c_str());
+  if (const std::string why = NothingFoundReason(r, a.spec.detect); !why.empty()) std::fprintf(stderr, "symscan: nothing found: %s\n", why.c_str());
+  if (a.labels_las) {
+    if (Status s = WriteLabelsLas(a.input, outcome, *a.labels_las); !s.ok()) return Fail(s, true);
+    std::fprintf(stderr, "symscan: labels -> %s\n", a.labels_las->c_str());
   }
   return kExitOk;
 }
 
-namespace {
 
 Json Vec3Json(const Eigen::Vector3d& v) { return Json::ArrayOf(std::vector<double>{v.x(), v.y(), v.z()}); }
 
@@ -365,71 +273,46 @@ void PrintInfo(const std::string& input, const ScanData& scan) {
   std::printf("return number:   %s\n", returns.c_str());
 }
 
-}  // namespace
 
-int RunInfoCommand(const std::vector<std::string>& args) {
-  auto flags = Flags::Parse(args, {"non-finite", "max-points"}, {"json"});
-  if (!flags.ok()) return Fail(flags.status(), false);
-  if (flags->positional().size() != 1) {
-    std::fprintf(stderr, "usage: symscan info INPUT [--json]\n");
-    return kExitUsage;
-  }
-  auto ro = ReadOptionsFromFlags(*flags);
-  if (!ro.ok()) return Fail(ro.status(), false);
-  const std::string input = flags->positional()[0];
-  auto scan = ReadScan(input, *ro);
+struct InfoCommand {
+  std::string input;
+  ReadOptions read;
+  bool json = false;
+};
+
+int RunInfoCommand(const InfoCommand& a) {
+  if (Status s = a.read.Validate(); !s.ok()) return Fail(s, false);
+  auto scan = ReadScan(a.input, a.read);
   if (!scan.ok()) return Fail(scan.status(), true);
-  if (flags->Has("json")) {
-    std::printf("%s\n", InfoJson(input, *scan).Dump().c_str());
+  if (a.json) {
+    std::printf("%s\n", InfoJson(a.input, *scan).Dump().c_str());
   } else {
-    PrintInfo(input, *scan);
+    PrintInfo(a.input, *scan);
   }
   return kExitOk;
 }
 
-int RunRenderCommand(const std::vector<std::string>& args) {
-  auto flags = Flags::Parse(args, {"out", "view", "width", "color-by", "max-points", "crop"}, {});
-  if (!flags.ok()) return Fail(flags.status(), false);
-  const Flags& f = *flags;
-  if (f.positional().empty() || !f.Get("out")) {
-    std::fprintf(stderr, "usage: symscan render BASE [OVERLAY...] --out IMAGE.png [--view front|back|top|side|iso] [--width PX] [--color-by PROPERTY]\n");
-    return kExitUsage;
-  }
-  RenderOptions ro;
-  if (auto v = f.Get("view")) {
-    if (*v == "front") ro.view = RenderView::kFront;
-    else if (*v == "back") ro.view = RenderView::kBack;
-    else if (*v == "top") ro.view = RenderView::kTop;
-    else if (*v == "side") ro.view = RenderView::kSide;
-    else if (*v == "iso") ro.view = RenderView::kIso;
-    else return Fail(InvalidArgumentError("--view must be front, back, top, side or iso"), false);
-  }
-  auto w = f.GetInt("width", 16, 16384);
-  if (!w.ok()) return Fail(w.status(), false);
-  if (*w) ro.width = static_cast<int>(**w);
-  const std::string color_by = f.Get("color-by").value_or("");
-  // --crop xmin,ymin,zmin,xmax,ymax,zmax in the base file's relative frame.
-  std::optional<std::array<float, 6>> crop;
-  if (auto c = f.Get("crop")) {
-    std::array<float, 6> b{};
-    std::string rest = *c;
-    for (int i = 0; i < 6; ++i) {
-      const auto comma = rest.find(',');
-      const std::string tok = rest.substr(0, comma);
-      char* end = nullptr;
-      b[i] = std::strtof(tok.c_str(), &end);
-      if (tok.empty() || end != tok.c_str() + tok.size() || (i < 5 && comma == std::string::npos)) {
-        return Fail(InvalidArgumentError("--crop expects xmin,ymin,zmin,xmax,ymax,zmax"), false);
-      }
-      rest = comma == std::string::npos ? "" : rest.substr(comma + 1);
-    }
-    crop = b;
-  }
+struct RenderCommand {
+  std::vector<std::string> files;  // the base, then the overlays
+  std::string out;
+  RenderOptions options;
+  ReadOptions read;
+  std::string color_by;
+  std::vector<float> crop;  // xmin,ymin,zmin,xmax,ymax,zmax in the base file's relative frame, or empty
+};
+
+const std::vector<std::pair<std::string, RenderView>> kViews = {
+    {"front", RenderView::kFront}, {"back", RenderView::kBack}, {"top", RenderView::kTop},
+    {"side", RenderView::kSide},   {"iso", RenderView::kIso}};
+
+int RunRenderCommand(const RenderCommand& a) {
+  if (Status s = a.options.Validate(); !s.ok()) return Fail(s, false);
+  if (Status s = a.read.Validate(); !s.ok()) return Fail(s, false);
   std::vector<RenderLayer> layers;
   Eigen::Vector3d base_origin = Eigen::Vector3d::Zero();
-  for (std::size_t li = 0; li < f.positional().size(); ++li) {
-    const std::string& path = f.positional()[li];
-    ReadOptions opts;
+  for (std::size_t li = 0; li < a.files.size(); ++li) {
+    const std::string& path = a.files[li];
+    ReadOptions opts = a.read;
     opts.keep_extra_properties = true;
     auto scan = ReadScan(path, opts);
     if (!scan.ok()) return Fail(scan.status(), true);
@@ -439,7 +322,7 @@ int RunRenderCommand(const std::vector<std::string>& args) {
     layer.positions = std::move(scan->cloud.positions);
     for (auto& p : layer.positions) p += shift;
     // Overlays are coloured by their cluster/label property; the base by --color-by or RGB.
-    const std::string prop = li == 0 ? color_by : "cluster";
+    const std::string prop = li == 0 ? a.color_by : "cluster";
     const std::vector<float>* labels = nullptr;
     // Our outputs prefix their scalars with scalar_ (docs/output-format.md); both names match.
     const auto is = [](const std::string& name, const std::string& p) { return !p.empty() && (name == p || name == "scalar_" + p); };
@@ -454,8 +337,8 @@ int RunRenderCommand(const std::vector<std::string>& args) {
       layer.colors = {li == 0 ? std::array<std::uint8_t, 3>{200, 200, 200} : LabelColor(static_cast<long long>(li) * 7)};
     }
     if (li == 0) layer.normals = std::move(scan->cloud.normals);
-    if (crop) {
-      const auto& b = *crop;
+    if (!a.crop.empty()) {
+      const std::vector<float>& b = a.crop;
       RenderLayer kept;
       kept.splat_radius_px = layer.splat_radius_px;
       const bool per_point = layer.colors.size() == layer.positions.size();
@@ -474,11 +357,64 @@ int RunRenderCommand(const std::vector<std::string>& args) {
     layer.on_top = li > 0;
     layers.push_back(std::move(layer));
   }
-  auto img = RenderPoints(layers, ro);
+  auto img = RenderPoints(layers, a.options);
   if (!img.ok()) return Fail(img.status(), false);
-  if (Status s = WritePng(*f.Get("out"), img->width, img->height, img->rgb); !s.ok()) return Fail(s, false);
-  std::fprintf(stderr, "symscan: wrote %s (%dx%d)\n", f.Get("out")->c_str(), img->width, img->height);
+  if (Status s = WritePng(a.out, img->width, img->height, img->rgb); !s.ok()) return Fail(s, false);
+  std::fprintf(stderr, "symscan: wrote %s (%dx%d)\n", a.out.c_str(), img->width, img->height);
   return kExitOk;
+}
+
+}  // namespace
+
+void AddLocalCommands(CLI::App& app, int& exit_code) {
+  {
+    CLI::App* c = app.add_subcommand("features", "extract MLS feature lines, the feature graph and bases");
+    auto a = std::make_shared<JobCommand>();
+    a->spec.kind = JobKind::kFeatures;
+    AddJobCommandOptions(*c, *a);
+    AddFeaturesOptions(*c, a->spec);
+    c->callback([a, &exit_code] { exit_code = RunFeaturesCommand(*a); });
+  }
+  {
+    CLI::App* c = app.add_subcommand("detect", "partial symmetries: urshapes, instances, labels (result.json)");
+    auto a = std::make_shared<JobCommand>();
+    AddJobCommandOptions(*c, *a);
+    AddDetectOptions(*c, a->spec);
+    c->add_option("--labels-las", a->labels_las, "LAS input: also write a LAS 1.4 copy with symmetry and instance as Extra Bytes");
+    c->add_flag_function(
+        "--no-global-reflections", [a](std::int64_t) { a->spec.detect.global_reflections.enabled = false; },
+        "skip the mirror planes of the whole scan (result.json global_reflections)");
+    c->callback([a, &exit_code] { exit_code = RunDetectCommand(*a); });
+  }
+  {
+    CLI::App* c = app.add_subcommand("info", "print what a scan or mesh file holds (LAS: header, VLRs, CRS, classes)");
+    auto a = std::make_shared<InfoCommand>();
+    c->add_option("input", a->input, "the scan or mesh")->required();
+    c->add_flag("--json", a->json, "one JSON object (symscan.info/1) instead of text");
+    AddReadOptions(*c, a->read);
+    c->callback([a, &exit_code] { exit_code = RunInfoCommand(*a); });
+  }
+  {
+    CLI::App* c = app.add_subcommand("render", "render points and lines to a PNG");
+    auto a = std::make_shared<RenderCommand>();
+    c->add_option("files", a->files, "BASE [OVERLAY...]: the base cloud, then overlays coloured by their labels")->required();
+    c->add_option("--out", a->out, "the PNG to write")->required();
+    std::vector<std::string> views;
+    std::size_t default_view = 0;
+    for (const auto& [name, view] : kViews) {
+      if (view == a->options.view) default_view = views.size();
+      views.push_back(name);
+    }
+    AddChoiceOption(*c, "--view", views, default_view, [a](std::size_t i) { a->options.view = kViews[i].second; },
+                    "viewing direction");
+    c->add_option("--width", a->options.width, "image width in pixels; the height follows the aspect")->capture_default_str();
+    c->add_option("--color-by", a->color_by, "a scalar property of BASE to colour it by (default: its RGB, else grey)");
+    c->add_option("--crop", a->crop, "xmin,ymin,zmin,xmax,ymax,zmax: keep only points inside, in BASE's relative frame")
+        ->expected(6)
+        ->delimiter(',');
+    AddReadOptions(*c, a->read);
+    c->callback([a, &exit_code] { exit_code = RunRenderCommand(*a); });
+  }
 }
 
 }  // namespace symscan::cli

@@ -1,15 +1,14 @@
-// Local (in-process) commands of the symscan CLI: `features` and `info`.
+// Local (in-process) commands of the symscan CLI: features, detect, info, render.
 #pragma once
 
-#include <string>
-#include <vector>
+namespace CLI {
+class App;
+}  // namespace CLI
 
 namespace symscan::cli {
 
-// Returns the process exit code (see exit_codes.h).
-int RunFeaturesCommand(const std::vector<std::string>& args);
-int RunDetectCommand(const std::vector<std::string>& args);
-int RunInfoCommand(const std::vector<std::string>& args);
-int RunRenderCommand(const std::vector<std::string>& args);
+// Adds the subcommands, each with its typed options (engine_options.h); a parsed subcommand
+// runs and leaves its exit code (exit_codes.h) in `exit_code`, which must outlive `app`'s parse.
+void AddLocalCommands(CLI::App& app, int& exit_code);
 
 }  // namespace symscan::cli

@@ -1,20 +1,19 @@
 #include "client/cli/remote_commands.h"
 
-#include <unistd.h>
+#include <CLI/CLI.hpp>
 
 #include <cstdio>
-#include <cstdlib>
-#include <set>
+#include <memory>
+#include <optional>
 
+#include "client/cli/engine_options.h"
 #include "client/cli/exit_codes.h"
-#include "client/cli/flags.h"
 #include "client/cli/progress_printer.h"
 #include "client/sdk/symscan_client.h"
+#include "engine/pipeline/features_option_names.h"
 
 namespace symscan::cli {
 namespace {
-
-const std::set<std::string> kCommands = {"submit", "watch", "results", "cancel", "delete", "list", "status", "health"};
 
 int ExitCodeForRpc(const absl::Status& s) {
   switch (s.code()) {
@@ -54,13 +53,6 @@ std::string StateWord(v1::JobState s) {
   }
 }
 
-StatusOr<v1::JobState> ParseState(const std::string& s) {
-  for (v1::JobState st : {v1::JOB_STATE_QUEUED, v1::JOB_STATE_RUNNING, v1::JOB_STATE_SUCCEEDED, v1::JOB_STATE_FAILED,
-                          v1::JOB_STATE_CANCELLED})
-    if (StateWord(st) == s) return st;
-  return InvalidArgumentError("--state must be queued, running, succeeded, failed or cancelled");
-}
-
 // A finished job's exit code: 0 exactly when it succeeded.
 int ExitCodeForJob(const v1::Job& job) {
   if (job.state() == v1::JOB_STATE_SUCCEEDED) return kExitOk;
@@ -71,96 +63,83 @@ int ExitCodeForJob(const v1::Job& job) {
   return code == kExitOk ? kExitFailure : code;
 }
 
-const std::set<std::string> kConnectionFlags = {"server", "token"};
+// --server, --token (with their environment variables) and --quiet: every remote command.
+struct Connection {
+  client::ClientOptions options;
+  bool quiet = false;
+};
 
-std::set<std::string> With(std::set<std::string> a, const std::set<std::string>& b) {
-  a.insert(b.begin(), b.end());
-  return a;
+void AddConnectionOptions(CLI::App& c, Connection& conn) {
+  c.add_option("--server", conn.options.server, "ADDR:PORT of symscan-server")->envname("SYMSCAN_SERVER")->capture_default_str();
+  c.add_option("--token", conn.options.token, "bearer token; empty = none")->envname("SYMSCAN_TOKEN");
+  c.add_flag("--quiet", conn.quiet, "no progress output");
 }
 
-absl::StatusOr<std::unique_ptr<client::Client>> ConnectFromFlags(const Flags& f) {
-  client::ClientOptions o;
-  if (const char* e = std::getenv("SYMSCAN_SERVER"); e && *e) o.server = e;
-  if (const char* e = std::getenv("SYMSCAN_TOKEN"); e && *e) o.token = e;
-  if (auto v = f.Get("server")) o.server = *v;
-  if (auto v = f.Get("token")) o.token = *v;
-  return client::Client::Connect(o);
-}
-
-// Engine options as Parameters (the server validates them and names a bad field).
-const std::set<std::string> kParameterFlags = {"epsilon-res", "seed", "threads", "max-outer", "min-points", "trials",
-                                               "candidates", "min-match-score", "non-finite", "max-points", "normals",
-                                               "spacing", "mesh-lines", "max-failed-rounds", "lattice-rounds"};
-
-StatusOr<v1::Parameters> ParametersFromFlags(const Flags& f) {
+// The settings given on the command line as Parameters; the others stay unset, so the server
+// applies its own defaults and limits (threads, max_points).
+v1::Parameters ParametersFromSpec(const CLI::App& c, const JobSpec& spec) {
+  const auto given = [&c](const char* flag) { return c.count(flag) > 0; };
+  const FeaturesOptions& f = spec.detect.features;
+  const SymmetryDetectionOptions& s = spec.detect.symmetry;
   v1::Parameters p;
-  SYMSCAN_ASSIGN_OR_RETURN(auto eps, f.GetDouble("epsilon-res"));
-  if (eps) p.set_epsilon_res(*eps);
-  SYMSCAN_ASSIGN_OR_RETURN(auto seed, f.GetInt("seed", 0, INT64_MAX));
-  if (seed) p.set_seed(static_cast<std::uint64_t>(*seed));
-  SYMSCAN_ASSIGN_OR_RETURN(auto th, f.GetInt("threads", 0, 1024));
-  if (th) p.set_threads(static_cast<int>(*th));
-  SYMSCAN_ASSIGN_OR_RETURN(auto outer, f.GetInt("max-outer", 1, 100000));
-  if (outer) p.set_max_outer(static_cast<int>(*outer));
-  SYMSCAN_ASSIGN_OR_RETURN(auto minp, f.GetInt("min-points", 1, INT64_MAX));
-  if (minp) p.set_min_points(static_cast<std::uint64_t>(*minp));
-  SYMSCAN_ASSIGN_OR_RETURN(auto trials, f.GetInt("trials", 1, 100000));
-  if (trials) p.set_trials(static_cast<int>(*trials));
-  SYMSCAN_ASSIGN_OR_RETURN(auto cands, f.GetInt("candidates", 1, 1000));
-  if (cands) p.set_candidates(static_cast<int>(*cands));
-  SYMSCAN_ASSIGN_OR_RETURN(auto score, f.GetDouble("min-match-score"));
-  if (score) p.set_min_match_score(*score);
-  SYMSCAN_ASSIGN_OR_RETURN(auto failed, f.GetInt("max-failed-rounds", 1, 1000));
-  if (failed) p.set_max_failed_rounds(static_cast<int>(*failed));
-  SYMSCAN_ASSIGN_OR_RETURN(auto lattice, f.GetInt("lattice-rounds", 0, 1000));
-  if (lattice) p.set_lattice_rounds(static_cast<int>(*lattice));
-  SYMSCAN_ASSIGN_OR_RETURN(auto maxp, f.GetInt("max-points", 1, 4'000'000'000LL));
-  if (maxp) p.set_max_points(static_cast<std::uint64_t>(*maxp));
-  if (auto v = f.Get("non-finite")) {
-    if (*v == "drop") p.set_non_finite(v1::NON_FINITE_POLICY_DROP);
-    else if (*v == "reject") p.set_non_finite(v1::NON_FINITE_POLICY_REJECT);
-    else return InvalidArgumentError("--non-finite must be 'drop' or 'reject'");
-  }
-  if (auto v = f.Get("normals")) p.set_normals(*v);
-  if (auto v = f.Get("spacing")) p.set_spacing(*v);
-  if (auto v = f.Get("mesh-lines")) p.set_mesh_lines(*v);
-  p.set_reconstruct(f.Has("reconstruct"));
-  p.set_mls(f.Has("mls"));
+  if (f.epsilon_res) p.set_epsilon_res(*f.epsilon_res);
+  if (given("--seed")) p.set_seed(f.seed);
+  if (given("--threads")) p.set_threads(f.threads);
+  if (given("--max-outer")) p.set_max_outer(s.max_outer);
+  if (given("--min-points")) p.set_min_points(s.min_points);
+  if (given("--inner-trials")) p.set_inner_trials(s.inner.trials);
+  if (given("--candidates")) p.set_candidates(s.candidates.candidates);
+  if (given("--min-match-score")) p.set_min_match_score(s.inner.min_match_score);
+  if (given("--max-failed-rounds")) p.set_max_failed_rounds(s.max_failed_rounds);
+  if (given("--lattice-rounds")) p.set_lattice_rounds(s.lattice.rounds);
+  if (given("--max-points")) p.set_max_points(spec.read.max_points);
+  if (given("--non-finite"))
+    p.set_non_finite(spec.read.non_finite == NonFinitePolicy::kReject ? v1::NON_FINITE_POLICY_REJECT : v1::NON_FINITE_POLICY_DROP);
+  if (given("--normals")) p.set_normals(NormalsModeName(f.normals));
+  if (given("--spacing-statistic")) p.set_spacing_statistic(SpacingStatisticName(f.spacing_statistic));
+  if (given("--mesh-lines")) p.set_mesh_lines(MeshLinesModeName(f.mesh_lines));
+  p.set_mls_projection(f.mls_projection);
+  p.set_reconstruct(spec.detect.reconstruct);
   return p;
 }
 
-int Submit(const Flags& f, client::Client& c) {
-  const bool by_path = f.Get("server-path").has_value();
-  if (f.positional().size() != (by_path ? 0u : 1u)) {
-    std::fprintf(stderr, "usage: symscan submit INPUT|--server-path PATH [--kind detect|features] [--priority N] "
-                         "[--idempotency-key K] [engine options]\n");
+struct SubmitCommand {
+  Connection conn;
+  std::optional<std::string> input;
+  std::optional<std::string> server_path;
+  int priority = 0;
+  std::string idempotency_key;
+  JobSpec spec;
+  const CLI::App* command = nullptr;  // which options were given
+};
+
+int Submit(const SubmitCommand& a) {
+  if (a.input.has_value() == a.server_path.has_value()) {
+    std::fprintf(stderr, "symscan: submit takes INPUT or --server-path PATH (see symscan submit --help)\n");
     return kExitUsage;
   }
-  auto params = ParametersFromFlags(f);
-  if (!params.ok()) return FailLocal(params.status());
+  // The engine's own check, before anything is uploaded; the server runs the same one.
+  if (Status s = a.spec.Validate(); !s.ok()) return FailLocal(s);
+  auto connected = client::Client::Connect(a.conn.options);
+  if (!connected.ok()) return Fail(connected.status());
+  client::Client& c = **connected;
   v1::SubmitJobRequest req;
-  *req.mutable_parameters() = *params;
-  const std::string kind = f.Get("kind").value_or("detect");
-  if (kind == "detect") req.set_kind(v1::JOB_KIND_DETECT);
-  else if (kind == "features") req.set_kind(v1::JOB_KIND_FEATURES);
-  else return FailLocal(InvalidArgumentError("--kind must be 'detect' or 'features'"));
-  auto prio = f.GetInt("priority", INT32_MIN, INT32_MAX);
-  if (!prio.ok()) return FailLocal(prio.status());
-  if (*prio) req.set_priority(static_cast<int>(**prio));
-  if (auto k = f.Get("idempotency-key")) req.set_idempotency_key(*k);
-  if (by_path) {
-    req.set_server_path(*f.Get("server-path"));
+  *req.mutable_parameters() = ParametersFromSpec(*a.command, a.spec);
+  req.set_kind(a.spec.kind == JobKind::kFeatures ? v1::JOB_KIND_FEATURES : v1::JOB_KIND_DETECT);
+  req.set_priority(a.priority);
+  req.set_idempotency_key(a.idempotency_key);
+  if (a.server_path) {
+    req.set_server_path(*a.server_path);
   } else {
     ProgressPrinter printer;
-    const bool quiet = f.Has("quiet");
-    auto up = c.Upload(f.positional()[0], [&](std::uint64_t done, std::uint64_t total) {
-      if (!quiet) printer("upload", total == 0 ? 100 : static_cast<int>(done * 100 / total));
+    auto up = c.Upload(*a.input, [&](std::uint64_t done, std::uint64_t total) {
+      if (!a.conn.quiet) printer("upload", total == 0 ? 100 : static_cast<int>(done * 100 / total));
     });
     printer.Finish();
     if (!up.ok()) return Fail(up.status());
     req.set_upload_id(up->upload_id());
-    std::fprintf(stderr, "symscan: uploaded %s as %s (%llu bytes, sha256 %s)\n", f.positional()[0].c_str(),
-                 up->upload_id().c_str(), static_cast<unsigned long long>(up->committed_size()), up->sha256().c_str());
+    std::fprintf(stderr, "symscan: uploaded %s as %s (%llu bytes, sha256 %s)\n", a.input->c_str(), up->upload_id().c_str(),
+                 static_cast<unsigned long long>(up->committed_size()), up->sha256().c_str());
   }
   auto job = c.Submit(req);
   if (!job.ok()) return Fail(job.status());
@@ -169,15 +148,17 @@ int Submit(const Flags& f, client::Client& c) {
   return kExitOk;
 }
 
-int Watch(const Flags& f, client::Client& c) {
-  if (f.positional().size() != 1) {
-    std::fprintf(stderr, "usage: symscan watch JOB\n");
-    return kExitUsage;
-  }
+// watch, results, status, cancel, delete: one job.
+struct JobCommand {
+  Connection conn;
+  std::string job;
+  std::string out;  // results only
+};
+
+int Watch(const JobCommand& a, client::Client& c) {
   ProgressPrinter printer;
-  const bool quiet = f.Has("quiet");
-  auto job = c.Watch(f.positional()[0], [&](const v1::JobEvent& e) {
-    if (quiet) return;
+  auto job = c.Watch(a.job, [&](const v1::JobEvent& e) {
+    if (a.conn.quiet) return;
     if (e.has_stage()) printer(e.stage().stage(), e.stage().percent());
     else if (e.has_queued()) std::fprintf(stderr, "symscan: queued\n");
     else if (e.has_started()) std::fprintf(stderr, "symscan: running\n");
@@ -190,18 +171,14 @@ int Watch(const Flags& f, client::Client& c) {
   return ExitCodeForJob(*job);
 }
 
-int Results(const Flags& f, client::Client& c) {
-  if (f.positional().size() != 1 || !f.Get("out")) {
-    std::fprintf(stderr, "usage: symscan results JOB --out DIR\n");
-    return kExitUsage;
-  }
-  auto m = c.FetchResults(f.positional()[0], *f.Get("out"));
+int Results(const JobCommand& a, client::Client& c) {
+  auto m = c.FetchResults(a.job, a.out);
   if (!m.ok()) return Fail(m.status());
   std::uint64_t bytes = 0;
   for (const auto& file : m->files()) bytes += file.size();
   std::fprintf(stderr, "symscan: %d files (%llu bytes), %llu symmetries, %llu instances -> %s\n", m->files_size(),
                static_cast<unsigned long long>(bytes), static_cast<unsigned long long>(m->symmetries()),
-               static_cast<unsigned long long>(m->instances()), f.Get("out")->c_str());
+               static_cast<unsigned long long>(m->instances()), a.out.c_str());
   return kExitOk;
 }
 
@@ -219,95 +196,120 @@ void PrintJob(const v1::Job& j) {
   if (!j.idempotency_key().empty()) std::printf("key:       %s\n", j.idempotency_key().c_str());
 }
 
-int StatusCmd(const Flags& f, client::Client& c) {
-  if (f.positional().size() != 1) {
-    std::fprintf(stderr, "usage: symscan status JOB\n");
-    return kExitUsage;
-  }
-  auto job = c.GetJob(f.positional()[0]);
+
+int StatusCmd(const JobCommand& a, client::Client& c) {
+  auto job = c.GetJob(a.job);
   if (!job.ok()) return Fail(job.status());
   PrintJob(*job);
   return kExitOk;
 }
 
-int CancelCmd(const Flags& f, client::Client& c) {
-  if (f.positional().size() != 1) {
-    std::fprintf(stderr, "usage: symscan cancel JOB\n");
-    return kExitUsage;
-  }
-  auto job = c.Cancel(f.positional()[0]);
+int CancelCmd(const JobCommand& a, client::Client& c) {
+  auto job = c.Cancel(a.job);
   if (!job.ok()) return Fail(job.status());
   std::printf("%s\n", job->state() == v1::JOB_STATE_RUNNING ? "cancelling" : StateWord(job->state()).c_str());
   return kExitOk;
 }
 
-int DeleteCmd(const Flags& f, client::Client& c) {
-  if (f.positional().size() != 1) {
-    std::fprintf(stderr, "usage: symscan delete JOB\n");
-    return kExitUsage;
-  }
-  if (absl::Status s = c.Delete(f.positional()[0]); !s.ok()) return Fail(s);
+int DeleteCmd(const JobCommand& a, client::Client& c) {
+  if (absl::Status s = c.Delete(a.job); !s.ok()) return Fail(s);
   return kExitOk;
 }
 
-int List(const Flags& f, client::Client& c) {
+struct ListCommand {
+  Connection conn;
   v1::JobState state = v1::JOB_STATE_UNSPECIFIED;
-  if (auto v = f.Get("state")) {
-    auto s = ParseState(*v);
-    if (!s.ok()) return FailLocal(s.status());
-    state = *s;
-  }
-  auto size = f.GetInt("page-size", 1, 1000);
-  if (!size.ok()) return FailLocal(size.status());
-  std::string token = f.Get("page-token").value_or("");
+  std::optional<int> page_size;  // unset: every page, 100 jobs at a time
+  std::string page_token;
+};
+
+int List(const ListCommand& a, client::Client& c) {
+  std::string token = a.page_token;
   do {
-    auto page = c.ListJobs(state, static_cast<int>(size->value_or(100)), token);
+    auto page = c.ListJobs(a.state, a.page_size.value_or(100), token);
     if (!page.ok()) return Fail(page.status());
     for (const auto& j : page->jobs())
       std::printf("%s\t%s\t%s\t%d%%\t%s\n", j.id().c_str(), StateWord(j.state()).c_str(),
                   j.kind() == v1::JOB_KIND_FEATURES ? "features" : "detect", j.percent(), j.input().c_str());
     token = page->next_page_token();
-  } while (!token.empty() && !f.Get("page-size"));
+  } while (!token.empty() && !a.page_size);
   if (!token.empty()) std::fprintf(stderr, "symscan: more jobs: --page-token %s\n", token.c_str());
   return kExitOk;
 }
 
-int Health(const Flags& f, client::Client& c) {
-  auto s = c.Health(f.Get("service").value_or(""));
+struct HealthCommand {
+  Connection conn;
+  std::string service;
+};
+
+int Health(const HealthCommand& a, client::Client& c) {
+  auto s = c.Health(a.service);
   if (!s.ok()) return Fail(s.status());
   std::printf("%s\n", s->c_str());
   return *s == "SERVING" ? kExitOk : kExitUnavailable;
 }
 
+// Connects, then runs `run`; the exit code of either.
+template <typename Command, typename Run>
+int Connected(const Command& a, Run run) {
+  auto c = client::Client::Connect(a.conn.options);
+  if (!c.ok()) return Fail(c.status());
+  return run(a, **c);
+}
+
+// A subcommand on one job: JOB, the connection options (and --out DIR when `with_out`), then `run`.
+template <typename Run>
+void AddJobCommand(CLI::App& app, const char* name, const char* help, bool with_out, int& exit_code, Run run) {
+  CLI::App* c = app.add_subcommand(name, help);
+  auto a = std::make_shared<JobCommand>();
+  c->add_option("job", a->job, "the job id (j-...)")->required();
+  if (with_out) c->add_option("--out", a->out, "the directory to write the job's files to")->required();
+  AddConnectionOptions(*c, a->conn);
+  c->callback([a, run, &exit_code] { exit_code = Connected(*a, run); });
+}
+
 }  // namespace
 
-bool IsRemoteCommand(const std::string& command) { return kCommands.count(command) > 0; }
-
-int RunRemoteCommand(const std::string& cmd, const std::vector<std::string>& args) {
-  std::set<std::string> valued = kConnectionFlags, switches = {"quiet"};
-  if (cmd == "submit") {
-    valued = With(With(valued, kParameterFlags), {"kind", "priority", "idempotency-key", "server-path"});
-    switches = {"quiet", "reconstruct", "mls"};
-  } else if (cmd == "results") {
-    valued = With(valued, {"out"});
-  } else if (cmd == "list") {
-    valued = With(valued, {"state", "page-size", "page-token"});
-  } else if (cmd == "health") {
-    valued = With(valued, {"service"});
+void AddRemoteCommands(CLI::App& app, int& exit_code) {
+  {
+    CLI::App* c = app.add_subcommand("submit", "upload INPUT (resumable) and queue a job; prints the job id on stdout");
+    auto a = std::make_shared<SubmitCommand>();
+    a->command = c;
+    c->add_option("input", a->input, "the scan or mesh to upload");
+    c->add_option("--server-path", a->server_path, "instead of INPUT: a file under the server's data root");
+    AddChoiceOption(*c, "--kind", {"detect", "features"}, 0,
+                    [a](std::size_t i) { a->spec.kind = i == 1 ? JobKind::kFeatures : JobKind::kDetect; }, "the job's kind");
+    c->add_option("--priority", a->priority, "higher runs first")->capture_default_str();
+    c->add_option("--idempotency-key", a->idempotency_key, "resubmitting with the same key returns the same job");
+    AddConnectionOptions(*c, a->conn);
+    AddDetectOptions(*c, a->spec);
+    c->callback([a, &exit_code] { exit_code = Submit(*a); });
   }
-  auto flags = Flags::Parse(args, valued, switches);
-  if (!flags.ok()) return FailLocal(flags.status());
-  auto client = ConnectFromFlags(*flags);
-  if (!client.ok()) return Fail(client.status());
-  client::Client& c = **client;
-  if (cmd == "submit") return Submit(*flags, c);
-  if (cmd == "watch") return Watch(*flags, c);
-  if (cmd == "results") return Results(*flags, c);
-  if (cmd == "status") return StatusCmd(*flags, c);
-  if (cmd == "cancel") return CancelCmd(*flags, c);
-  if (cmd == "delete") return DeleteCmd(*flags, c);
-  if (cmd == "list") return List(*flags, c);
-  return Health(*flags, c);
+  AddJobCommand(app, "watch", "follow a job's progress; exits 0 exactly when it succeeded", false, exit_code, Watch);
+  AddJobCommand(app, "results", "download a job's output directory (as `detect --out DIR`); resumable", true, exit_code, Results);
+  AddJobCommand(app, "status", "first line: queued|running|succeeded|failed|cancelled, then details", false, exit_code, StatusCmd);
+  AddJobCommand(app, "cancel", "cancel a queued or running job", false, exit_code, CancelCmd);
+  AddJobCommand(app, "delete", "delete a finished job and its stored results", false, exit_code, DeleteCmd);
+  {
+    CLI::App* c = app.add_subcommand("list", "one job per line: id, state, kind, percent, input");
+    auto a = std::make_shared<ListCommand>();
+    const std::vector<v1::JobState> states = {v1::JOB_STATE_UNSPECIFIED, v1::JOB_STATE_QUEUED, v1::JOB_STATE_RUNNING,
+                                              v1::JOB_STATE_SUCCEEDED, v1::JOB_STATE_FAILED, v1::JOB_STATE_CANCELLED};
+    std::vector<std::string> names = {"any"};
+    for (std::size_t i = 1; i < states.size(); ++i) names.push_back(StateWord(states[i]));
+    AddChoiceOption(*c, "--state", names, 0, [a, states](std::size_t i) { a->state = states[i]; }, "only jobs in this state");
+    c->add_option("--page-size", a->page_size, "one page of this many jobs (default: every page)")->check(CLI::Range(1, 1000));
+    c->add_option("--page-token", a->page_token, "the page after the one that printed this token");
+    AddConnectionOptions(*c, a->conn);
+    c->callback([a, &exit_code] { exit_code = Connected(*a, List); });
+  }
+  {
+    CLI::App* c = app.add_subcommand("health", "prints SERVING (exit 0) or NOT_SERVING (exit 5)");
+    auto a = std::make_shared<HealthCommand>();
+    c->add_option("--service", a->service, "a named service (empty = the server as a whole)");
+    AddConnectionOptions(*c, a->conn);
+    c->callback([a, &exit_code] { exit_code = Connected(*a, Health); });
+  }
 }
 
 }  // namespace symscan::cli

@@ -4,13 +4,14 @@
 // SYMSCAN_TOKEN). Machine-readable output goes to stdout, everything else to stderr.
 #pragma once
 
-#include <string>
-#include <vector>
+namespace CLI {
+class App;
+}  // namespace CLI
 
 namespace symscan::cli {
 
-// Returns the process exit code (see exit_codes.h).
-int RunRemoteCommand(const std::string& command, const std::vector<std::string>& args);
-bool IsRemoteCommand(const std::string& command);
+// Adds the subcommands with their typed options; a parsed subcommand runs and leaves its exit
+// code (exit_codes.h) in `exit_code`, which must outlive `app`'s parse.
+void AddRemoteCommands(CLI::App& app, int& exit_code);
 
 }  // namespace symscan::cli

@@ -36,6 +36,9 @@ struct ReadOptions {
   double auto_origin_threshold = 1.0e4;
   // PLY only: also return the other scalar vertex properties (labels, curvature, ...).
   bool keep_extra_properties = false;
+  // INVALID_ARGUMENT naming the setting: max_points, max_faces >= 1; origin finite;
+  // auto_origin_threshold finite and > 0 (engine/io/scan_data.cpp).
+  Status Validate() const;
 };
 
 // What a LAS file's header, variable-length records and point records say beyond the points.

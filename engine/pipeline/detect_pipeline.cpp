@@ -12,12 +12,6 @@
 
 namespace symscan {
 
-Status DetectOptions::Validate() const {
-  SYMSCAN_RETURN_IF_ERROR(features.Validate());
-  SYMSCAN_RETURN_IF_ERROR(global_reflections.Validate());
-  return symmetry.Validate();
-}
-
 namespace {
 
 StatusOr<DetectResult> RunDetectCapped(ScanData input, const DetectOptions& options, Progress& progress) {

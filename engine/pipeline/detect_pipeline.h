@@ -15,6 +15,11 @@ struct DetectOptions {
   SymmetryDetectionOptions symmetry = {};
   GlobalReflectionOptions global_reflections = {};  // mirror planes of the whole scan
   bool reconstruct = false;  // --reconstruct
+  // INVALID_ARGUMENT naming the setting as users write it (engine/pipeline/detect_options_validate.cpp):
+  // max_outer [1, 100000], min_points >= 1, max_failed_rounds [1, 1000], inner_trials
+  // (symmetry.inner.trials) [1, 100000], candidates (symmetry.candidates.candidates) [1, 1000],
+  // lattice_rounds (symmetry.lattice.rounds) [0, 1000], min_match_score finite and >= 0; then
+  // every option struct's own Validate().
   Status Validate() const;
 };
 

@@ -10,7 +10,7 @@
 namespace symscan {
 
 Status JobSpec::Validate() const {
-  if (read.max_points < 1) return InvalidArgumentError("ReadOptions.max_points must be >= 1");
+  SYMSCAN_RETURN_IF_ERROR(read.Validate());
   return kind == JobKind::kDetect ? detect.Validate() : detect.features.Validate();
 }
 

@@ -113,11 +113,20 @@ StatusOr<SamplingEstimate> EstimateSampling(const PointCloud& cloud, const KdTre
 }
 
 StatusOr<SpacingStatistic> ParseSpacingStatistic(const std::string& name) {
-  if (name == "auto") return SpacingStatistic::kAuto;
-  if (name == "median") return SpacingStatistic::kMedian;
-  if (name == "area-weighted") return SpacingStatistic::kAreaWeightedMedian;
-  if (name == "density") return SpacingStatistic::kDensity;
+  for (SpacingStatistic s : {SpacingStatistic::kAuto, SpacingStatistic::kMedian, SpacingStatistic::kAreaWeightedMedian,
+                             SpacingStatistic::kDensity})
+    if (name == SpacingStatisticName(s)) return s;
   return InvalidArgumentError("must be 'auto', 'median', 'area-weighted' or 'density', got '" + name + "'");
+}
+
+const char* SpacingStatisticName(SpacingStatistic statistic) {
+  switch (statistic) {
+    case SpacingStatistic::kAuto: return "auto";
+    case SpacingStatistic::kMedian: return "median";
+    case SpacingStatistic::kAreaWeightedMedian: return "area-weighted";
+    case SpacingStatistic::kDensity: return "density";
+  }
+  return "auto";
 }
 
 StatusOr<EpsilonResChoice> ChooseEpsilonRes(const SamplingEstimate& estimate, std::optional<double> user_value,

@@ -63,9 +63,10 @@ enum class SpacingStatistic {
   kAuto,
 };
 inline constexpr double kAutoRegularity = 0.7;
-// "auto" | "median" | "area-weighted" | "density" (the CLI's --spacing, the API's
-// parameters.spacing); anything else is INVALID_ARGUMENT naming the accepted values.
+// "auto" | "median" | "area-weighted" | "density" (the CLI's --spacing-statistic, the API's
+// parameters.spacing_statistic); anything else is INVALID_ARGUMENT naming the accepted values.
 StatusOr<SpacingStatistic> ParseSpacingStatistic(const std::string& name);
+const char* SpacingStatisticName(SpacingStatistic statistic);  // the name ParseSpacingStatistic reads
 
 // epsilon_res = max(spacing statistic, noise) unless `user_value` is set (which must be > 0).
 StatusOr<EpsilonResChoice> ChooseEpsilonRes(const SamplingEstimate& estimate, std::optional<double> user_value,

@@ -1,7 +1,7 @@
-// Proto Parameters <-> the engine's JobSpec (run_job.h). Validation happens here at
-// submission (and again when the engine starts: options are validated before any work), and
-// a bad field is refused with INVALID_ARGUMENT naming it as the client wrote it:
-// "parameters.epsilon_res must be > 0".
+// Proto Parameters <-> the engine's JobSpec (run_job.h). At submission the spec is checked by
+// the engine's own JobSpec::Validate() (and again when the engine starts), so the service and
+// the CLI refuse a value with the same words; a bad field is INVALID_ARGUMENT naming it as the
+// client wrote it: "parameters.max_outer must be in [1, 100000], got 0".
 #pragma once
 
 #include "engine/pipeline/run_job.h"

@@ -2,7 +2,7 @@
 include(pcl)
 add_library(symscan_pcl_baselines STATIC pcl_baselines.cpp)
 target_link_libraries(symscan_pcl_baselines PUBLIC symscan_core PRIVATE symscan_pcl)
-add_executable(symscan-bench bench_main.cpp features_bench.cpp detect_bench.cpp eval_bench.cpp service_bench.cpp poisson_bench.cpp mirror_bench.cpp
+add_executable(symscan-bench bench_main.cpp flags.cpp features_bench.cpp detect_bench.cpp eval_bench.cpp service_bench.cpp poisson_bench.cpp mirror_bench.cpp
                ../support/server_process.cpp)
 target_link_libraries(symscan-bench PRIVATE symscan_cli_lib symscan_engine symscan_testing symscan_eval symscan_pcl_baselines)
 target_compile_definitions(symscan-bench PRIVATE SYMSCAN_SERVER_PATH="$<TARGET_FILE:symscan-server>")

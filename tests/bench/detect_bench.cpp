@@ -14,7 +14,7 @@
 
 #include <unistd.h>
 
-#include "client/cli/flags.h"
+#include "tests/bench/flags.h"
 #include "engine/io/ply_writer.h"
 #include "engine/io/read_scan.h"
 #include "engine/pipeline/detect_pipeline.h"
@@ -144,7 +144,7 @@ bool RunBaseline(const std::string& name, const PointCloud& cloud, const std::ve
 }  // namespace
 
 int RunDetectBench(const std::vector<std::string>& args) {
-  auto flags = cli::Flags::Parse(args, {"sizes", "threads", "min-match-score", "spacing", "epsilon-res", "seed", "stations", "scenes"},
+  auto flags = Flags::Parse(args, {"sizes", "threads", "min-match-score", "spacing", "epsilon-res", "seed", "stations", "scenes"},
                                  {"no-glyphs", "no-noisy-facade", "no-baseline"});
   if (!flags.ok()) {
     std::fprintf(stderr, "symscan-bench: %s\n", flags.status().ToString().c_str());

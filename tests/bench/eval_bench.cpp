@@ -24,7 +24,7 @@
 
 #include <unistd.h>
 
-#include "client/cli/flags.h"
+#include "tests/bench/flags.h"
 #include "engine/io/ply_writer.h"
 #include "engine/io/read_scan.h"
 #include "engine/pipeline/detect_pipeline.h"
@@ -498,7 +498,7 @@ void PrintHeader(const char* title) {
 }  // namespace
 
 int RunEvalBench(const std::vector<std::string>& args) {
-  auto flags = cli::Flags::Parse(args, {"set", "families", "seeds", "scene-seeds", "conditions", "threads", "write", "data", "models", "time-limit",
+  auto flags = Flags::Parse(args, {"set", "families", "seeds", "scene-seeds", "conditions", "threads", "write", "data", "models", "time-limit",
                                                   "corner-window-scale", "smoothing-max-angle", "min-feature-voxels",
                                                   "min-feature-support", "score-exponent", "trace-rounds", "max-flat-steps", "oriented-planes", "voxel-size-res", "comparison-radius-cells", "epsilon-feat-factor", "mesh-lines"}, {"verbose"});
   if (!flags.ok()) {

@@ -8,7 +8,7 @@
 #include <vector>
 #include <filesystem>
 
-#include "client/cli/flags.h"
+#include "tests/bench/flags.h"
 #include "engine/core/threading.h"
 #include "engine/io/ply_writer.h"
 #include "engine/io/read_scan.h"
@@ -43,7 +43,7 @@ void PrintStages(const FeaturesResult& r, double read_s) {
 }  // namespace
 
 int RunFeaturesBench(const std::vector<std::string>& args) {
-  auto flags = cli::Flags::Parse(args, {"points", "threads", "k", "repeat", "out"}, {});
+  auto flags = Flags::Parse(args, {"points", "threads", "k", "repeat", "out"}, {});
   if (!flags.ok()) {
     std::fprintf(stderr, "symscan-bench: %s\n", flags.status().ToString().c_str());
     return 2;
@@ -148,7 +148,7 @@ int RunFeaturesBench(const std::vector<std::string>& args) {
 }
 
 int RunGenerate(const std::vector<std::string>& args) {
-  auto flags = cli::Flags::Parse(args, {"points", "noise", "seed", "out", "stations", "floors", "bays", "buildings"}, {});
+  auto flags = Flags::Parse(args, {"points", "noise", "seed", "out", "stations", "floors", "bays", "buildings"}, {});
   if (!flags.ok() || flags->positional().size() != 1 || !flags->Get("out") ||
       (flags->positional()[0] != "facade" && flags->positional()[0] != "glyphs" && flags->positional()[0] != "street")) {
     std::fprintf(stderr, "usage: symscan-bench generate facade|street|glyphs --out FILE.ply [--points N] [--noise M] [--seed S] [--stations K] [--floors F] [--bays B] [--buildings N]\n");

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "client/cli/flags.h"
+#include "tests/bench/flags.h"
 #include "engine/io/read_scan.h"
 #include "engine/pipeline/features_pipeline.h"
 #include "engine/spatial/kd_tree.h"
@@ -148,7 +148,7 @@ void PrintRun(const std::string& set, const Run& r) {
 }  // namespace
 
 int RunMirrorBench(const std::vector<std::string>& args) {
-  auto flags = cli::Flags::Parse(args, {"set", "poses", "conditions", "threads"}, {"verbose"});
+  auto flags = Flags::Parse(args, {"set", "poses", "conditions", "threads"}, {"verbose"});
   if (!flags.ok()) {
     std::fprintf(stderr, "symscan-bench mirror: %s\n", flags.status().ToString().c_str());
     return 2;

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "client/cli/flags.h"
+#include "tests/bench/flags.h"
 #include "engine/pipeline/peak_memory.h"
 #include "engine/preprocess/estimate_sampling.h"
 #include "engine/preprocess/poisson_disc_subsample.h"
@@ -23,7 +23,7 @@
 namespace symscan::bench {
 
 int RunPoissonBench(const std::vector<std::string>& args) {
-  auto flags = cli::Flags::Parse(args, {"points", "repeat"}, {});
+  auto flags = Flags::Parse(args, {"points", "repeat"}, {});
   if (!flags.ok()) {
     std::fprintf(stderr, "symscan-bench: %s\n", flags.status().ToString().c_str());
     return 2;

@@ -24,7 +24,7 @@
 #include <sstream>
 #include <thread>
 
-#include "client/cli/flags.h"
+#include "tests/bench/flags.h"
 #include "client/sdk/symscan_client.h"
 #include "engine/io/ply_writer.h"
 #include "engine/pipeline/peak_memory.h"
@@ -159,7 +159,7 @@ std::string Slurp(const std::string& path) {
 }  // namespace
 
 int RunServiceBench(const std::vector<std::string>& args) {
-  auto flags = cli::Flags::Parse(args, {"upload-mb", "clients", "fetch-repeat", "server"}, {});
+  auto flags = Flags::Parse(args, {"upload-mb", "clients", "fetch-repeat", "server"}, {});
   if (!flags.ok()) {
     std::fprintf(stderr, "symscan-bench service: %s\n", flags.status().ToString().c_str());
     return 2;

@@ -81,10 +81,10 @@ TEST_F(RemoteCommandsTest, SubmitWatchStatusResultsFollowTheScriptContract) {
 }
 
 TEST_F(RemoteCommandsTest, FailuresHaveStableExitCodes) {
-  // A bad engine parameter is refused at submission, naming the field.
+  // A bad engine parameter is refused before the upload, naming the setting.
   const CliRun bad = Cli("submit " + scan_ + " --epsilon-res -1 --quiet" + Server());
   EXPECT_EQ(bad.code, 2);
-  EXPECT_NE(bad.err.find("parameters.epsilon_res"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("epsilon_res must be a positive finite length"), std::string::npos) << bad.err;
   EXPECT_TRUE(bad.out.empty());
   // A job that fails: watch exits non-zero with the job's error, status says "failed".
   std::ofstream(dir_.path() + "/empty.ply") << "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\n"

@@ -53,12 +53,12 @@ TEST(ParametersTest, BadFieldsAreRefusedByName) {
       {"parameters.threads", [](v1::Parameters& p) { p.set_threads(-2); }},
       {"parameters.max_outer", [](v1::Parameters& p) { p.set_max_outer(0); }},
       {"parameters.lattice_rounds", [](v1::Parameters& p) { p.set_lattice_rounds(-1); }},
-      {"parameters.trials", [](v1::Parameters& p) { p.set_trials(0); }},
+      {"parameters.inner_trials", [](v1::Parameters& p) { p.set_inner_trials(0); }},
       {"parameters.candidates", [](v1::Parameters& p) { p.set_candidates(5000); }},
       {"parameters.min_match_score", [](v1::Parameters& p) { p.set_min_match_score(-3); }},
       {"parameters.max_points", [](v1::Parameters& p) { p.set_max_points(5000); }},
       {"parameters.normals", [](v1::Parameters& p) { p.set_normals("guess"); }},
-      {"parameters.spacing", [](v1::Parameters& p) { p.set_spacing("mean"); }},
+      {"parameters.spacing_statistic", [](v1::Parameters& p) { p.set_spacing_statistic("mean"); }},
       {"parameters.mesh_lines", [](v1::Parameters& p) { p.set_mesh_lines("x"); }},
   };
   for (const Case& c : cases) {

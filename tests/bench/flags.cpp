@@ -1,9 +1,9 @@
-#include "client/cli/flags.h"
+#include "tests/bench/flags.h"
 
 #include <charconv>
 #include <cmath>
 
-namespace symscan::cli {
+namespace symscan::bench {
 
 StatusOr<Flags> Flags::Parse(const std::vector<std::string>& args, const std::set<std::string>& valued,
                              const std::set<std::string>& switches) {
@@ -69,4 +69,4 @@ StatusOr<std::optional<long long>> Flags::GetInt(const std::string& name, long l
   return std::optional<long long>(d);
 }
 
-}  // namespace symscan::cli
+}  // namespace symscan::bench

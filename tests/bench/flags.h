@@ -1,4 +1,4 @@
-// Flags: a small "--name value" / "--name=value" / "--switch" parser for the symscan CLI.
+// Flags: a small "--name value" / "--name=value" / "--switch" parser for symscan-bench.
 #pragma once
 
 #include <map>
@@ -9,7 +9,7 @@
 
 #include "engine/core/status.h"
 
-namespace symscan::cli {
+namespace symscan::bench {
 
 class Flags {
  public:
@@ -28,4 +28,4 @@ class Flags {
   std::set<std::string> switches_;
 };
 
-}  // namespace symscan::cli
+}  // namespace symscan::bench
