@@ -17,7 +17,7 @@ BUILD=${SYMSCAN_BUILD_DIR:-$ROOT/build}
 JOBS=${SYMSCAN_JOBS:-$(nproc)}
 
 PACKAGES=(cmake ninja-build g++ clang libclang-rt-14-dev pkg-config ccache git ca-certificates
-  libeigen3-dev libtbb-dev libspdlog-dev libnanoflann-dev zlib1g-dev
+  libeigen3-dev libtbb-dev libspdlog-dev libnanoflann-dev libcli11-dev zlib1g-dev
   libpcl-dev libopenvdb-dev libboost-iostreams-dev
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libgtest-dev libgmock-dev libbenchmark-dev libsqlite3-dev libssl-dev libabsl-dev

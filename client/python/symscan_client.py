@@ -80,10 +80,10 @@ class Client:
 
         return self.stub.UploadScan(requests(), metadata=self.metadata)
 
-    def submit(self, upload_id, seed=None, kind="detect", idempotency_key=""):
-        params = self.pb.Parameters()
-        if seed is not None:
-            params.seed = seed
+    def submit(self, upload_id, kind="detect", idempotency_key="", **parameters):
+        """Queues a job; `parameters` are Parameters fields by name (seed=2, inner_trials=50,
+        mls_projection=True, ...: the CLI's flags with underscores, docs/api.md)."""
+        params = self.pb.Parameters(**{k: v for k, v in parameters.items() if v is not None})
         request = self.pb.SubmitJobRequest(
             upload_id=upload_id, parameters=params, idempotency_key=idempotency_key,
             kind=self.pb.JOB_KIND_FEATURES if kind == "features" else self.pb.JOB_KIND_DETECT)
@@ -160,6 +160,7 @@ def main():
     p.add_argument("--gen", default=os.path.join(os.path.dirname(os.path.abspath(__file__)),
                                                  "../../build/client/python/gen"))
     p.add_argument("--seed", type=int)
+    p.add_argument("--inner-trials", type=int)
     p.add_argument("--out")
     p.add_argument("command", choices=["health", "upload", "submit", "watch", "results", "run"])
     p.add_argument("arg", nargs="?")
@@ -173,7 +174,7 @@ def main():
         print(c.upload(a.arg).upload_id)
         return 0
     if a.command in ("submit", "run"):
-        job = c.submit(c.upload(a.arg).upload_id, seed=a.seed)
+        job = c.submit(c.upload(a.arg).upload_id, seed=a.seed, inner_trials=a.inner_trials)
         if a.command == "submit":
             print(job.id)
             return 0

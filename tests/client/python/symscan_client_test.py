@@ -45,7 +45,8 @@ class PythonClientTest(unittest.TestCase):
         up = self.client.upload(SCAN)
         self.assertEqual(up.committed_size, os.path.getsize(SCAN))
         self.assertEqual(len(up.sha256), 64)
-        job = self.client.submit(up.upload_id, seed=2)
+        job = self.client.submit(up.upload_id, seed=2, inner_trials=100)
+        self.assertEqual(job.parameters.inner_trials, 100)
         events = []
         final = self.client.watch(job.id, events.append)
         self.assertEqual(final.state, self.client.pb.JOB_STATE_SUCCEEDED, final.error.message)
@@ -64,6 +65,13 @@ class PythonClientTest(unittest.TestCase):
         manifest = self.client.fetch_files(job.id, out)
         self.assertIn("result.json", os.listdir(out))
         self.assertEqual(sorted(os.listdir(out)), sorted(f.name for f in manifest.files))
+
+    def test_bad_parameter_is_refused_by_name(self):
+        up = self.client.upload(SCAN)
+        with self.assertRaises(self.client.grpc.RpcError) as e:
+            self.client.submit(up.upload_id, inner_trials=0)
+        self.assertEqual(e.exception.code(), self.client.grpc.StatusCode.INVALID_ARGUMENT)
+        self.assertEqual(e.exception.details(), "parameters.inner_trials must be in [1, 100000], got 0")
 
     def test_resumed_upload(self):
         data = open(SCAN, "rb").read()
