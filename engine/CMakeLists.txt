@@ -54,6 +54,9 @@ add_library(symscan_engine STATIC
   symmetry/ransac_inner_loop.cpp
   symmetry/point_labels.cpp
   symmetry/geometric_validation.cpp
+  symmetry/symmetry_grower.cpp
+  symmetry/enclosed_flat_fill.cpp
+  symmetry/feature_evidence.cpp
   symmetry/transform_constraint.cpp
   symmetry/candidate_loop.cpp
   symmetry/refine_symmetry.cpp
