@@ -123,90 +123,135 @@ std::vector<Voxel> UrshapeVoxels(const PointCloud& cloud, const std::vector<std:
 
 }  // namespace
 
-StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& tree, const LineMatcher& matcher,
-                                        const std::vector<RigidTransform>& maps, double voxel_size,
-                                        double max_normal_angle_deg, double near, const CompletionOptions& options,
-                                        CompletableSymmetry s, std::vector<std::int32_t>& point_symmetry,
-                                        std::vector<std::int32_t>& point_instance, Progress& progress,
-                                        CompletionStats* stats) {
-  CompletionStats local;
-  CompletionStats& st = stats != nullptr ? *stats : local;
-  st = {};
-  SYMSCAN_RETURN_IF_ERROR(options.Validate());
-  if (!s.urshape_points || !s.instances || !s.instance_points || s.instances->empty() ||
-      s.instance_points->size() != s.instances->size() || s.id < 0)
-    return InvalidArgumentError("CompleteInstances: the symmetry is incomplete");
-  if (point_symmetry.size() != cloud.size() || point_instance.size() != cloud.size())
-    return InvalidArgumentError("CompleteInstances: the labels do not match the cloud");
-  if (!(voxel_size > 0) || !(near > 0)) return InvalidArgumentError("CompleteInstances: voxel_size and near must be > 0");
-  if (options.max_line_scores == 0 || maps.empty() || !cloud.has_normals()) return std::size_t{0};
-  const double h = voxel_size;
-  SparseVoxelGrid grid(h, -1);  // urshape voxel -> its index in `voxels`
-  const std::vector<Voxel> voxels = UrshapeVoxels(cloud, *s.urshape_points, grid);
-  if (voxels.empty()) return std::size_t{0};
-  const double cos_max = std::cos(max_normal_angle_deg * M_PI / 180.0);
-  const std::vector<ScanSample> alignment_samples = AlignmentSamples(cloud, *s.urshape_points, h, options.scan_alignment_voxels);
-  const ScanAlignmentOptions scan_alignment{.iterations = std::max(options.scan_alignment_iterations, 1), .reach = h,
-                                            .max_normal_angle_deg = max_normal_angle_deg};
-  const double min_score = matcher.options().min_match_score;
-  const bool has_base = s.base0 < matcher.features().bases.size();
-  std::vector<RigidTransform>& instances = *s.instances;
+namespace {
+
+// One CompleteInstances call: the urshape's voxels and the placements held or tried, and the
+// tests a placement must pass. Rounds: every map on every instance not yet expanded (the
+// instances a round adds are expanded by the next), the candidates aligned and judged in
+// parallel against the labels as the round starts, then claimed one by one in order (a later
+// one takes only what is left).
+class InstanceCompleter {
+ public:
+  InstanceCompleter(const PointCloud& cloud, const KdTree& tree, const LineMatcher& matcher,
+                    const std::vector<RigidTransform>& maps, double voxel_size,
+                    double max_normal_angle_deg, double near, const CompletionOptions& options, const CompletableSymmetry& s,
+                    std::vector<std::int32_t>& point_symmetry, std::vector<std::int32_t>& point_instance)
+      : cloud_(cloud), tree_(tree), matcher_(matcher), maps_(maps), h_(voxel_size), max_normal_angle_deg_(max_normal_angle_deg), near_(near),
+        o_(options), s_(s), point_symmetry_(point_symmetry), point_instance_(point_instance), grid_(voxel_size, -1),
+        voxels_(UrshapeVoxels(cloud, *s.urshape_points, grid_)),
+        cos_max_(std::cos(max_normal_angle_deg * M_PI / 180.0)),
+        alignment_samples_(AlignmentSamples(cloud, *s.urshape_points, voxel_size, options.scan_alignment_voxels)),
+        has_base_(s.base0 < matcher.features().bases.size()),
+        screen_stride_(std::max<std::size_t>(1, voxels_.size() / std::max<std::size_t>(1, options.screen_voxels))),
+        screen_support_(options.screen_relax * options.min_support),
+        screen_claimed_(1 - options.screen_relax * (1 - options.max_claimed)),
+        cos_screen_(std::cos(std::min(90.0, 2 * max_normal_angle_deg) * M_PI / 180.0)),
+        instances_(*s.instances),
+        taken_(s.instances->begin(), s.instances->end()) {}
+
+  bool empty() const { return voxels_.empty(); }
+
+  // One round; returns whether it added an instance.
+  bool Round(CompletionResult& result) {
+    std::vector<RigidTransform> candidates = Propose();
+    result.stats.tried += candidates.size();
+    const std::vector<char> outcome = Judge(candidates);
+    const std::size_t before = result.instances.size();
+    for (std::size_t c = 0; c < candidates.size(); ++c) {
+      result.stats.screened_out += outcome[c] == kScreenedOut;
+      result.stats.unaligned += outcome[c] == kUnaligned;
+      result.stats.unsupported += outcome[c] == kUnsupported;
+      if (outcome[c] != kSupported) continue;
+      const std::size_t points = Claim(candidates[c], static_cast<std::int32_t>(instances_.size()));
+      if (points == 0) {
+        ++result.stats.too_small;
+        continue;
+      }
+      instances_.push_back(candidates[c]);
+      result.instances.push_back(candidates[c]);
+      result.instance_points.push_back(points);
+    }
+    result.stats.added = result.instances.size();
+    return result.instances.size() > before;
+  }
+
+  bool Exhausted() const { return scores_ >= o_.max_line_scores || expanded_ >= instances_.size(); }
+
+ private:
+  enum Outcome : char { kScreenedOut, kUnaligned, kUnsupported, kSupported };
+
   // Placements already held or tried: where the reference lands and how the urshape is turned.
   // A target is tried once per orientation: the most common map to reach a place can turn the
   // urshape wrongly (a lintel's step applied to a balcony), and a later one right.
-  std::vector<RigidTransform> taken(instances.begin(), instances.end());
-  auto is_taken = [&](const RigidTransform& T) {
-    const Eigen::Vector3d at = T.Apply(s.reference);
-    for (const auto& x : taken)
-      if ((x.Apply(s.reference) - at).squaredNorm() < h * h && x.is_reflection() == T.is_reflection() &&
-          x.RotationAngleTo(T) < options.same_turn_deg * M_PI / 180.0)
+  bool IsTaken(const RigidTransform& T) const {
+    const Eigen::Vector3d at = T.Apply(s_.reference);
+    for (const auto& x : taken_)
+      if ((x.Apply(s_.reference) - at).squaredNorm() < h_ * h_ && x.is_reflection() == T.is_reflection() &&
+          x.RotationAngleTo(T) < o_.same_turn_deg * M_PI / 180.0)
         return true;
     return false;
-  };
-  std::vector<Neighbor> nb;
-  auto nearest_free = [&](const Eigen::Vector3d& at, double radius, bool& claimed) {
-    tree.Knn(at.cast<float>(), 1, nb, static_cast<float>(radius));
-    claimed = !nb.empty() && point_symmetry[nb[0].first] >= 0;
-    return !nb.empty() && !claimed;
-  };
+  }
+
+  bool NearestFree(const Eigen::Vector3d& at) {
+    tree_.Knn(at.cast<float>(), 1, nb_, static_cast<float>(near_));
+    return !nb_.empty() && point_symmetry_[nb_[0].first] < 0;
+  }
+
+  // Every map on every instance not yet expanded, at free geometry, not held or tried before.
+  std::vector<RigidTransform> Propose() {
+    std::vector<RigidTransform> candidates;
+    const std::size_t sources = instances_.size();
+    for (std::size_t r = 0; r < maps_.size() && scores_ < o_.max_line_scores; ++r) {
+      for (std::size_t i = expanded_; i < sources && scores_ < o_.max_line_scores; ++i) {
+        const RigidTransform T = maps_[r] * instances_[i];
+        if (IsTaken(T) || !NearestFree(T.Apply(s_.reference))) continue;
+        taken_.push_back(T);
+        ++scores_;
+        candidates.push_back(T);
+      }
+    }
+    expanded_ = sources;
+    return candidates;
+  }
+
   // The sum of the unclaimed points' normals among the k nearest to q within radius, and their
   // count (`nb` is the caller's: candidates are judged in parallel).
-  auto free_normals = [&](const Eigen::Vector3d& q, int k, double radius, std::vector<Neighbor>& nb, std::size_t& free) {
-    tree.Knn(q.cast<float>(), k, nb, static_cast<float>(radius));
+  Eigen::Vector3d FreeNormals(const Eigen::Vector3d& q, int k, double radius, std::vector<Neighbor>& nb,
+                              std::size_t& free) const {
+    tree_.Knn(q.cast<float>(), k, nb, static_cast<float>(radius));
     Eigen::Vector3d n = Eigen::Vector3d::Zero();
     free = 0;
     for (const auto& [j, d2] : nb) {
-      if (point_symmetry[j] >= 0) continue;
-      n += cloud.normals[j].cast<double>();
+      if (point_symmetry_[j] >= 0) continue;
+      n += cloud_.normals[j].cast<double>();
       ++free;
     }
     return n;
-  };
-  auto edge_at = [&](const Eigen::Vector3d& q, std::vector<Neighbor>& nb) {
+  }
+
+  bool EdgeAt(const Eigen::Vector3d& q, std::vector<Neighbor>& nb) const {
     std::size_t free = 0;
-    const Eigen::Vector3d n = free_normals(q, 16, 0.5 * h, nb, free);
+    const Eigen::Vector3d n = FreeNormals(q, 16, 0.5 * h_, nb, free);
     return free >= 4 && n.norm() < kFlatNormalLength * static_cast<double>(free);
-  };
-  // The screen (CompletionOptions::screen_voxels): where a placement stands before alignment
-  // (a few cm off, under a voxel) already tells most of the misplaced ones.
-  const std::size_t screen_stride = std::max<std::size_t>(1, voxels.size() / std::max<std::size_t>(1, options.screen_voxels));
-  const double screen_support = options.screen_relax * options.min_support;
-  const double screen_claimed = 1 - options.screen_relax * (1 - options.max_claimed);
-  const double cos_screen = std::cos(std::min(90.0, 2 * max_normal_angle_deg) * M_PI / 180.0);
+  }
+
   // Whether the scan reproduces the urshape under T: judged on every `stride`-th voxel, against
-  // `min_support` and `max_claimed` (the screen before alignment relaxes both). stride 0 = the
-  // screen: every max(1, voxels / screen_voxels)-th voxel, normals within twice the angle, and
-  // not the non-flat ones on their own.
-  auto supported = [&](const RigidTransform& T, std::size_t stride, double min_support, double max_claimed) {
+  // `min_support` and `max_claimed`. stride 0 = the screen (CompletionOptions::screen_voxels):
+  // every max(1, voxels / screen_voxels)-th voxel, both limits relaxed, normals within twice the
+  // angle, and not the non-flat ones on their own -- where a placement stands before alignment
+  // (a few cm off, under a voxel) already tells most of the misplaced ones.
+  bool Supported(const RigidTransform& T, std::size_t stride) const {
+    const bool screen = stride == 0;
+    const double min_support = screen ? screen_support_ : o_.min_support;
+    const double max_claimed = screen ? screen_claimed_ : o_.max_claimed;
     std::vector<Neighbor> nb;
     std::size_t support = 0, support_non_flat = 0, claimed = 0, claimed_non_flat = 0, all = 0, non_flat_seen = 0;
-    const bool screen = stride == 0;
-    for (std::size_t vi = 0; vi < voxels.size(); vi += screen ? screen_stride : stride) {
-      const Voxel& v = voxels[vi];
+    for (std::size_t vi = 0; vi < voxels_.size(); vi += screen ? screen_stride_ : stride) {
+      const Voxel& v = voxels_[vi];
       ++all;
       non_flat_seen += v.flat ? 0 : 1;
       std::size_t free = 0;
-      const Eigen::Vector3d n = free_normals(T.Apply(v.centroid), 4, h, nb, free);
+      const Eigen::Vector3d n = FreeNormals(T.Apply(v.centroid), 4, h_, nb, free);
       if (!nb.empty() && free == 0) {
         ++claimed;
         claimed_non_flat += v.flat ? 0 : 1;
@@ -215,8 +260,8 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
       // A non-flat voxel's mean normal depends on which of its faces the scanner saw, which
       // differs between instances seen from different stations: an edge also agrees with an edge
       // (free points within half a voxel whose normals spread as much as a non-flat voxel's).
-      if (n.normalized().dot(T.ApplyToVector(v.normal)) < (screen ? cos_screen : cos_max) &&
-          (v.flat || !edge_at(T.Apply(v.centroid), nb)))
+      if (n.normalized().dot(T.ApplyToVector(v.normal)) < (screen ? cos_screen_ : cos_max_) &&
+          (v.flat || !EdgeAt(T.Apply(v.centroid), nb)))
         continue;
       ++support;
       support_non_flat += v.flat ? 0 : 1;
@@ -224,115 +269,134 @@ StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& t
     // Voxels landing on claimed points (an urshape's margin reaches into the neighbours) are
     // judged by the rest.
     spdlog::trace("completion: symmetry {} at ({:.3f}, {:.3f}, {:.3f}), every {}: {} voxels ({} non-flat), {} on claimed points "
-                  "({} non-flat), {} reproduced ({} non-flat)", s.id, T.Apply(s.reference).x(), T.Apply(s.reference).y(),
-                  T.Apply(s.reference).z(), stride, all, non_flat_seen, claimed, claimed_non_flat, support, support_non_flat);
+                  "({} non-flat), {} reproduced ({} non-flat)", s_.id, T.Apply(s_.reference).x(), T.Apply(s_.reference).y(),
+                  T.Apply(s_.reference).z(), stride, all, non_flat_seen, claimed, claimed_non_flat, support, support_non_flat);
     if (static_cast<double>(claimed) > max_claimed * static_cast<double>(all)) return false;
     if (static_cast<double>(support) < min_support * static_cast<double>(all - claimed)) return false;
     // The screen skips this: an edge is where a placement a few cm off shows most.
     const std::size_t free_non_flat = non_flat_seen - claimed_non_flat;
     return screen || free_non_flat == 0 || static_cast<double>(support_non_flat) >= min_support * static_cast<double>(free_non_flat);
-  };
-  // Claims the free points that map back into (or within 0.1 voxel of) an urshape voxel; undone
-  // when too few. The margin keeps points on a voxel face, which round either way.
-  const double margin = 0.1 * h;
-  const double reach = (0.5 * std::sqrt(3.0) + 0.2) * h;
-  auto inside = [&](const Eigen::Vector3d& u) {
+  }
+
+  // Screens, aligns (B0's lines, then the scan) and judges candidate T, which the alignment moves.
+  Outcome JudgeOne(RigidTransform& T) const {
+    // Symmetries from the lattice search have no base: the scan's support decides alone.
+    // Otherwise B0's lines align the prediction first (a composed map is a few cm off, which the
+    // non-flat voxels at edges notice), and must not slide it elsewhere.
+    const Eigen::Vector3d at = T.Apply(s_.reference);
+    if (o_.screen_voxels > 0 && !Supported(T, 0)) return kScreenedOut;
+    bool aligned = false;
+    if (has_base_) {
+      const LineMatch m = matcher_.Align(s_.base0, T, o_.coarse_alignment);
+      if (m.score >= matcher_.options().min_match_score && (m.transform.Apply(s_.reference) - at).norm() <= h_)
+        T = m.transform, aligned = true;
+    }
+    // The scan itself aligns what B0's lines could not (their normals follow the faces a scanner
+    // saw, which differ between stations) and refines what they did.
+    double scan_moved = -1;  // for the trace: how far the scan alignment moved the reference (-1: failed)
+    if (o_.scan_alignment_iterations > 0) {
+      const ScanAlignmentOptions scan_alignment{.iterations = std::max(o_.scan_alignment_iterations, 1), .reach = h_,
+                                                .max_normal_angle_deg = max_normal_angle_deg_};
+      const auto on_scan = AlignOnScan(cloud_, tree_, alignment_samples_, T, scan_alignment);
+      if (on_scan.ok() && *on_scan) scan_moved = ((*on_scan)->Apply(s_.reference) - at).norm();
+      if (scan_moved >= 0 && scan_moved <= h_) T = **on_scan, aligned = true;
+    }
+    if (has_base_ && !aligned) {
+      spdlog::trace("completion: symmetry {} at ({:.3f}, {:.3f}, {:.3f}): neither B0's lines nor the scan align it (scan "
+                    "alignment moved it {:.3f})", s_.id, at.x(), at.y(), at.z(), scan_moved);
+      return kUnaligned;
+    }
+    return Supported(T, 1) ? kSupported : kUnsupported;
+  }
+
+  std::vector<char> Judge(std::vector<RigidTransform>& candidates) const {
+    std::vector<char> outcome(candidates.size(), kScreenedOut);
+    tbb::parallel_for(std::size_t{0}, candidates.size(), [&](std::size_t c) { outcome[c] = JudgeOne(candidates[c]); });
+    return outcome;
+  }
+
+  // Whether urshape-frame point u lies in (or within 0.1 voxel of) an urshape voxel. The margin
+  // keeps points on a voxel face, which round either way.
+  bool Inside(const Eigen::Vector3d& u) const {
+    const double margin = 0.1 * h_;
     for (int c = 0; c < 8; ++c) {
       const Eigen::Vector3d o((c & 1) ? margin : -margin, (c & 2) ? margin : -margin, (c & 4) ? margin : -margin);
-      if (grid.IsSet(grid.IndexOf(u + o))) return true;
+      if (grid_.IsSet(grid_.IndexOf(u + o))) return true;
     }
     return false;
-  };
-  auto claim = [&](const RigidTransform& T, std::int32_t instance) {
+  }
+
+  // Claims the free points that map back inside the urshape; undone when too few. Returns the
+  // points claimed (0: undone).
+  std::size_t Claim(const RigidTransform& T, std::int32_t instance) {
+    const double reach = (0.5 * std::sqrt(3.0) + 0.2) * h_;
     const RigidTransform back = T.Inverse();
     std::vector<std::uint32_t> claimed;
-    for (const Voxel& v : voxels) {
-      const Eigen::Vector3d centre = grid.CenterOf(v.key);
-      tree.Radius(T.Apply(centre).cast<float>(), static_cast<float>(reach), nb);
-      for (const auto& [j, d2] : nb) {
-        if (point_symmetry[j] >= 0 || !inside(back.Apply(cloud.positions[j].cast<double>()))) continue;
-        point_symmetry[j] = s.id;
-        point_instance[j] = instance;
+    for (const Voxel& v : voxels_) {
+      const Eigen::Vector3d centre = grid_.CenterOf(v.key);
+      tree_.Radius(T.Apply(centre).cast<float>(), static_cast<float>(reach), nb_);
+      for (const auto& [j, d2] : nb_) {
+        if (point_symmetry_[j] >= 0 || !Inside(back.Apply(cloud_.positions[j].cast<double>()))) continue;
+        point_symmetry_[j] = s_.id;
+        point_instance_[j] = instance;
         claimed.push_back(j);
       }
     }
-    const double need = options.min_instance_fraction * static_cast<double>((*s.instance_points)[0]);
+    const double need = o_.min_instance_fraction * static_cast<double>((*s_.instance_points)[0]);
     if (claimed.empty() || static_cast<double>(claimed.size()) < need) {
-      for (std::uint32_t j : claimed) point_symmetry[j] = point_instance[j] = -1;
-      return std::size_t{0};
+      for (std::uint32_t j : claimed) point_symmetry_[j] = point_instance_[j] = -1;
+      return 0;
     }
     return claimed.size();
-  };
-  // Rounds: every map on every instance not yet expanded (the instances a round adds are
-  // expanded by the next), the candidates aligned and judged in parallel against the labels as
-  // the round starts, then claimed one by one in order (a later one takes only what is left).
-  std::size_t scores = 0, added = 0, expanded = 0;
-  while (scores < options.max_line_scores && expanded < instances.size()) {
-    std::vector<RigidTransform> candidates;
-    const std::size_t sources = instances.size();
-    for (std::size_t r = 0; r < maps.size() && scores < options.max_line_scores; ++r) {
-      for (std::size_t i = expanded; i < sources && scores < options.max_line_scores; ++i) {
-        const RigidTransform T = maps[r] * instances[i];
-        const Eigen::Vector3d at = T.Apply(s.reference);
-        bool on_claimed = false;
-        if (is_taken(T) || !nearest_free(at, near, on_claimed)) continue;
-        taken.push_back(T);
-        ++scores;
-        candidates.push_back(T);
-      }
-    }
-    expanded = sources;
-    st.tried += candidates.size();
-    enum Outcome : char { kScreenedOut, kUnaligned, kUnsupported, kSupported };
-    std::vector<char> ok(candidates.size(), kScreenedOut);
-    tbb::parallel_for(std::size_t{0}, candidates.size(), [&](std::size_t c) {
-      RigidTransform& T = candidates[c];
-      // Symmetries from the lattice search have no base: the scan's support decides alone.
-      // Otherwise B0's lines align the prediction first (a composed map is a few cm off, which
-      // the non-flat voxels at edges notice), and must not slide it elsewhere.
-      const Eigen::Vector3d at = T.Apply(s.reference);
-      if (options.screen_voxels > 0 && !supported(T, 0, screen_support, screen_claimed)) return;
-      ok[c] = kUnaligned;
-      bool aligned = false;
-      if (has_base) {
-        const LineMatch m = matcher.Align(s.base0, T, options.coarse_alignment);
-        if (m.score >= min_score && (m.transform.Apply(s.reference) - at).norm() <= h) T = m.transform, aligned = true;
-      }
-      // The scan itself aligns what B0's lines could not (their normals follow the faces a
-      // scanner saw, which differ between stations) and refines what they did.
-      double scan_moved = -1;  // for the trace: how far the scan alignment moved the reference (-1: failed)
-      if (options.scan_alignment_iterations > 0) {
-        const auto on_scan = AlignOnScan(cloud, tree, alignment_samples, T, scan_alignment);
-        if (on_scan.ok() && *on_scan) scan_moved = ((*on_scan)->Apply(s.reference) - at).norm();
-        if (scan_moved >= 0 && scan_moved <= h) T = **on_scan, aligned = true;
-      }
-      if (has_base && !aligned) {
-        spdlog::trace("completion: symmetry {} at ({:.3f}, {:.3f}, {:.3f}): neither B0's lines nor the scan align it (scan "
-                      "alignment moved it {:.3f})", s.id, at.x(), at.y(), at.z(), scan_moved);
-        return;
-      }
-      ok[c] = supported(T, 1, options.min_support, options.max_claimed) ? kSupported : kUnsupported;
-    });
-    const std::size_t before = added;
-    for (std::size_t c = 0; c < candidates.size(); ++c) {
-      st.screened_out += ok[c] == kScreenedOut;
-      st.unaligned += ok[c] == kUnaligned;
-      st.unsupported += ok[c] == kUnsupported;
-      if (ok[c] != kSupported) continue;
-      const std::size_t points = claim(candidates[c], static_cast<std::int32_t>(instances.size()));
-      if (points == 0) {
-        ++st.too_small;
-        continue;
-      }
-      instances.push_back(candidates[c]);
-      s.instance_points->push_back(points);
-      ++added;
-    }
-    st.added = added;
-    if (progress.was_interrupted()) return CancelledError("CompleteInstances: cancelled");
-    if (added == before) break;
   }
-  return added;
+
+  const PointCloud& cloud_;
+  const KdTree& tree_;
+  const LineMatcher& matcher_;
+  const std::vector<RigidTransform>& maps_;
+  const double h_, max_normal_angle_deg_, near_;
+  const CompletionOptions& o_;
+  const CompletableSymmetry& s_;
+  std::vector<std::int32_t>& point_symmetry_;
+  std::vector<std::int32_t>& point_instance_;
+  SparseVoxelGrid grid_;  // urshape voxel -> its index in `voxels_`
+  const std::vector<Voxel> voxels_;
+  const double cos_max_;
+  const std::vector<ScanSample> alignment_samples_;
+  const bool has_base_;
+  const std::size_t screen_stride_;
+  const double screen_support_, screen_claimed_, cos_screen_;
+  std::vector<RigidTransform> instances_;  // the symmetry's and those added
+  std::vector<RigidTransform> taken_;
+  std::vector<Neighbor> nb_;
+  std::size_t scores_ = 0, expanded_ = 0;
+};
+
+}  // namespace
+
+StatusOr<CompletionResult> CompleteInstances(const PointCloud& cloud, const KdTree& tree, const LineMatcher& matcher,
+                                             const std::vector<RigidTransform>& maps, double voxel_size,
+                                             double max_normal_angle_deg, double near, const CompletionOptions& options,
+                                             const CompletableSymmetry& s, std::vector<std::int32_t>& point_symmetry,
+                                             std::vector<std::int32_t>& point_instance, Progress& progress) {
+  SYMSCAN_RETURN_IF_ERROR(options.Validate());
+  if (!s.urshape_points || !s.instances || !s.instance_points || s.instances->empty() ||
+      s.instance_points->size() != s.instances->size() || s.id < 0)
+    return InvalidArgumentError("CompleteInstances: the symmetry is incomplete");
+  if (point_symmetry.size() != cloud.size() || point_instance.size() != cloud.size())
+    return InvalidArgumentError("CompleteInstances: the labels do not match the cloud");
+  if (!(voxel_size > 0) || !(near > 0)) return InvalidArgumentError("CompleteInstances: voxel_size and near must be > 0");
+  CompletionResult result;
+  if (options.max_line_scores == 0 || maps.empty() || !cloud.has_normals()) return result;
+  InstanceCompleter completer(cloud, tree, matcher, maps, voxel_size, max_normal_angle_deg, near, options, s, point_symmetry,
+                              point_instance);
+  if (completer.empty()) return result;
+  while (!completer.Exhausted()) {
+    const bool grew = completer.Round(result);
+    if (progress.was_interrupted()) return CancelledError("CompleteInstances: cancelled");
+    if (!grew) break;
+  }
+  return result;
 }
 
 }  // namespace symscan

@@ -70,14 +70,14 @@ struct CompletionOptions {
   Status Validate() const;
 };
 
-// One symmetry of the decomposition, as completion reads and extends it.
+// One symmetry of the decomposition, as completion reads it.
 struct CompletableSymmetry {
   int id = -1;                                         // its label in point_symmetry
   std::uint32_t base0 = 0;                             // UINT32_MAX: none (lattice search)
   Eigen::Vector3d reference = Eigen::Vector3d::Zero();
-  const std::vector<std::uint32_t>* urshape_points = nullptr;  // scan indices (instance 0)
-  std::vector<RigidTransform>* instances = nullptr;    // extended in place
-  std::vector<std::size_t>* instance_points = nullptr;  // extended in place
+  const std::vector<std::uint32_t>* urshape_points = nullptr;   // scan indices (instance 0)
+  const std::vector<RigidTransform>* instances = nullptr;       // urshape -> scan, [0] = identity
+  const std::vector<std::size_t>* instance_points = nullptr;    // points per instance
 };
 
 // Rigid maps t_j * t_i^-1 from each instance i to its `neighbours` nearest others (by where
@@ -110,14 +110,24 @@ bool IsTranslation(const RigidTransform& t);
 std::vector<RigidTransform> CompletionMaps(const std::vector<std::pair<RigidTransform, int>>& relations,
                                            const Eigen::Vector3d& centre, double tolerance, std::size_t doubled_steps);
 
-// Returns the number of instances added; `point_symmetry` / `point_instance` get their points.
-// `voxel_size` and `max_normal_angle_deg` are the validation's; `near` is the distance within
-// which the reference must find a scan point (2 eps_feat in the detection).
-StatusOr<std::size_t> CompleteInstances(const PointCloud& cloud, const KdTree& tree, const LineMatcher& matcher,
-                                        const std::vector<RigidTransform>& maps, double voxel_size,
-                                        double max_normal_angle_deg, double near, const CompletionOptions& options,
-                                        CompletableSymmetry symmetry, std::vector<std::int32_t>& point_symmetry,
-                                        std::vector<std::int32_t>& point_instance, Progress& progress = NullProgress(),
-                                        CompletionStats* stats = nullptr);
+// What CompleteInstances added to a symmetry.
+struct CompletionResult {
+  std::vector<RigidTransform> instances;     // the new instances, in order: they continue the symmetry's
+  std::vector<std::size_t> instance_points;  // points each new instance claimed
+  CompletionStats stats;
+};
+
+// Places the symmetry's urshape under each map composed with each instance (and, round by
+// round, with the instances added), keeps the placements the scan reproduces and returns them.
+// `point_symmetry` / `point_instance` (the decomposition's labels, one per scan point) get the
+// points the new instances claim: instance n of the result is labelled
+// symmetry.instances->size() + n. `voxel_size` and `max_normal_angle_deg` are the validation's;
+// `near` is the distance within which the reference must find a scan point (2 eps_feat in the
+// detection). Not thread-safe for the same labels; parallel inside.
+StatusOr<CompletionResult> CompleteInstances(const PointCloud& cloud, const KdTree& tree, const LineMatcher& matcher,
+                                             const std::vector<RigidTransform>& maps, double voxel_size,
+                                             double max_normal_angle_deg, double near, const CompletionOptions& options,
+                                             const CompletableSymmetry& symmetry, std::vector<std::int32_t>& point_symmetry,
+                                             std::vector<std::int32_t>& point_instance, Progress& progress = NullProgress());
 
 }  // namespace symscan

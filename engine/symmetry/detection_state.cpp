@@ -204,16 +204,19 @@ std::vector<RigidTransform> DetectionState::CompletionMapsNow() {
 Status DetectionState::Complete(std::size_t id, const std::vector<RigidTransform>& maps) {
   const auto t0 = std::chrono::steady_clock::now();
   DetectedSymmetry& d = out.symmetries[id];
-  CompletionStats stats;
-  SYMSCAN_ASSIGN_OR_RETURN(const std::size_t added,
+  SYMSCAN_ASSIGN_OR_RETURN(const CompletionResult result,
                            CompleteInstances(cloud, tree, matcher, maps, voxel, options.validation.max_normal_angle_deg, same_map,
                                              options.completion,
                                              {.id = static_cast<int>(id), .base0 = d.base0, .reference = d.reference,
                                               .urshape_points = &d.urshape_points, .instances = &d.instances,
                                               .instance_points = &d.instance_points},
-                                             out.point_symmetry, out.point_instance, progress, &stats));
+                                             out.point_symmetry, out.point_instance, progress));
+  d.instances.insert(d.instances.end(), result.instances.begin(), result.instances.end());
+  d.instance_points.insert(d.instance_points.end(), result.instance_points.begin(), result.instance_points.end());
   out.completion_s += SecondsSince(t0);
+  const std::size_t added = result.instances.size();
   d.added_by_completion += added;
+  const CompletionStats& stats = result.stats;
   spdlog::debug("detect: completion of symmetry {} tried {} placements: {} screened out, {} unaligned, {} unsupported, {} too "
                 "small, {} added", id, stats.tried, stats.screened_out, stats.unaligned, stats.unsupported, stats.too_small,
                 stats.added);

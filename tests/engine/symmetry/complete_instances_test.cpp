@@ -76,6 +76,13 @@ class CompleteInstancesTest : public ::testing::Test {
   std::unique_ptr<LineMatcher> matcher_;
 };
 
+// The instances a completion added, appended to the symmetry's as DetectSymmetries does.
+void AppendAdded(const CompletionResult& r, std::vector<RigidTransform>& instances, std::vector<std::size_t>& points) {
+  ASSERT_EQ(r.instances.size(), r.instance_points.size());
+  instances.insert(instances.end(), r.instances.begin(), r.instances.end());
+  points.insert(points.end(), r.instance_points.begin(), r.instance_points.end());
+}
+
 TEST_F(CompleteInstancesTest, TheUnitStepAddsTheBlocksAndNotTheFlatPlate) {
   std::vector<std::uint32_t> urshape;
   std::vector<std::int32_t> sym, inst;
@@ -88,7 +95,8 @@ TEST_F(CompleteInstancesTest, TheUnitStepAddsTheBlocksAndNotTheFlatPlate) {
                                   .instances = &instances, .instance_points = &points},
                                  sym, inst);
   ASSERT_TRUE(added.ok()) << added.status().ToString();
-  EXPECT_EQ(*added, 2u);
+  AppendAdded(*added, instances, points);
+  EXPECT_EQ(added->instances.size(), 2u);
   ASSERT_EQ(instances.size(), 4u);
   // The scan alignment refines the exact step only at float precision.
   EXPECT_NEAR(instances[2].translation().x(), 2.0, 1e-4);
@@ -125,6 +133,7 @@ TEST_F(CompleteInstancesTest, ScanAlignmentCorrectsAnOffMap) {
                                     .instances = &instances, .instance_points = &points},
                                    sym, inst);
     ASSERT_TRUE(added.ok()) << added.status().ToString();
+    AppendAdded(*added, instances, points);
     ASSERT_GE(instances.size(), 3u) << iterations << " iterations";
     // Block 2's centre, where instance 2 puts block 0's.
     const double error = (instances[2].Apply(Eigen::Vector3d(0, 0, 0.05)) - Eigen::Vector3d(2, 0, 0.05)).norm();
@@ -155,13 +164,14 @@ TEST_F(CompleteInstancesTest, TheScreenDropsMisplacedMapsBeforeAligningThem) {
     Known(urshape, sym, inst);
     std::vector<RigidTransform> instances = {RigidTransform(), RigidTransform::Translation({1, 0, 0})};
     std::vector<std::size_t> points = {urshape.size(), urshape.size()};
-    CompletionStats stats;
     auto added = CompleteInstances(cloud_, *tree_, *matcher_, maps, 0.05, 25, 0.1, {.screen_voxels = screen},
                                    {.id = 0, .base0 = UINT32_MAX, .reference = {0, 0, 0.05}, .urshape_points = &urshape,
                                     .instances = &instances, .instance_points = &points},
-                                   sym, inst, NullProgress(), &stats);
+                                   sym, inst);
     ASSERT_TRUE(added.ok()) << added.status().ToString();
-    EXPECT_EQ(*added, 2u) << "screen " << screen;  // blocks 2 and 3
+    AppendAdded(*added, instances, points);
+    const CompletionStats& stats = added->stats;
+    EXPECT_EQ(added->instances.size(), 2u) << "screen " << screen;  // blocks 2 and 3
     EXPECT_EQ(stats.added, 2u);
     EXPECT_EQ(stats.tried, stats.screened_out + stats.unaligned + stats.unsupported + stats.too_small + stats.added);
     if (screen > 0) {
@@ -195,7 +205,8 @@ TEST_F(CompleteInstancesTest, AnEdgeSeenFromOneSideStillAgrees) {
                                   .instances = &instances, .instance_points = &points},
                                  sym, inst);
   ASSERT_TRUE(added.ok()) << added.status().ToString();
-  EXPECT_EQ(*added, 2u);
+  AppendAdded(*added, instances, points);
+  EXPECT_EQ(added->instances.size(), 2u);
   std::size_t on_three = 0;
   for (std::size_t i = 0; i < cloud_.size(); ++i) on_three += block_[i] == 3 && sym[i] == 0 && inst[i] == 3 ? 1 : 0;
   EXPECT_GT(on_three, 0u);
@@ -213,7 +224,8 @@ TEST_F(CompleteInstancesTest, ClaimedTargetsAndBadInputs) {
                         .instances = &instances, .instance_points = &points};
   auto added = CompleteInstances(cloud_, *tree_, *matcher_, maps, 0.05, 25, 0.1, {}, s, sym, inst);
   ASSERT_TRUE(added.ok());
-  EXPECT_EQ(*added, 0u);
+  AppendAdded(*added, instances, points);
+  EXPECT_EQ(added->instances.size(), 0u);
   EXPECT_EQ(instances.size(), 2u);
   EXPECT_EQ(CompleteInstances(cloud_, *tree_, *matcher_, maps, 0.05, 25, 0.1, {.min_support = 0}, s, sym, inst).status().code(),
             StatusCode::kInvalidArgument);
@@ -244,7 +256,8 @@ TEST_F(CompleteInstancesTest, TwiceTheStepReachesOverAnotherElement) {
                                     .instances = &instances, .instance_points = &points},
                                    sym, inst);
     ASSERT_TRUE(added.ok()) << added.status().ToString();
-    added_with[doubled] = *added;
+    AppendAdded(*added, instances, points);
+    added_with[doubled] = added->instances.size();
     if (doubled == 1) {
       ASSERT_EQ(instances.size(), 3u);
       EXPECT_NEAR(instances[2].translation().x(), 3.0, 1e-3);
