@@ -27,7 +27,7 @@ add_library(symscan_io STATIC
   io/png_writer.cpp
 )
 find_package(ZLIB REQUIRED)
-target_link_libraries(symscan_io PUBLIC symscan_core PRIVATE ZLIB::ZLIB)
+target_link_libraries(symscan_io PUBLIC symscan_core nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB)
 
 add_library(symscan_engine STATIC
   spatial/kd_tree.cpp

@@ -10,6 +10,7 @@
 #include <memory>
 #include <optional>
 
+#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
 #include "client/cli/engine_options.h"
@@ -155,12 +156,12 @@ int RunDetectCommand(const JobCommand& a) {
 }
 
 
-Json Vec3Json(const Eigen::Vector3d& v) { return Json::ArrayOf(std::vector<double>{v.x(), v.y(), v.z()}); }
+Json Vec3Json(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
 
 // `symscan info --json`: the schema is in docs/output-format.md ("symscan.info/1").
 Json InfoJson(const std::string& input, const ScanData& scan) {
   const PointCloud& c = scan.cloud;
-  Json j = Json::MakeObject();
+  Json j = Json::object();
   j["format"] = "symscan.info/1";
   j["file"] = input;
   j["file_format"] = scan.format;
@@ -179,18 +180,18 @@ Json InfoJson(const std::string& input, const ScanData& scan) {
   j["scanner_position"] = c.scanner_position ? Vec3Json(*c.scanner_position + c.origin) : Json();
   if (scan.mesh) {
     Json& m = j["mesh"];
-    m = Json::MakeObject();
+    m = Json::object();
     m["vertices"] = scan.mesh->vertices.size();
     m["triangles"] = scan.mesh->faces.size();
   }
   if (scan.las) {
     const LasInfo& l = *scan.las;
     Json& o = j["las"];
-    o = Json::MakeObject();
+    o = Json::object();
     o["version"] = std::to_string(l.version_major) + "." + std::to_string(l.version_minor);
     o["point_format"] = l.point_format;
     o["record_length"] = l.record_length;
-    o["point_fields"] = Json::ArrayOf(LasPointFields(l.point_format));
+    o["point_fields"] = LasPointFields(l.point_format);
     o["scale"] = Vec3Json(l.scale);
     o["offset"] = Vec3Json(l.offset);
     o["header_min"] = Vec3Json(l.header_min);
@@ -201,9 +202,9 @@ Json InfoJson(const std::string& input, const ScanData& scan) {
     o["creation_year"] = l.creation_year;
     o["crs"] = l.crs_kind.empty() ? Json() : Json(l.crs_kind);
     if (!l.crs_wkt.empty()) o["crs_wkt"] = l.crs_wkt;
-    Json vlrs = Json::MakeArray();
+    Json vlrs = Json::array();
     for (const LasVlr& v : l.vlrs) {
-      Json jv = Json::MakeObject();
+      Json jv = Json::object();
       jv["user_id"] = v.user_id;
       jv["record_id"] = v.record_id;
       jv["length"] = v.length;
@@ -212,11 +213,11 @@ Json InfoJson(const std::string& input, const ScanData& scan) {
       vlrs.push_back(std::move(jv));
     }
     o["vlrs"] = std::move(vlrs);
-    Json classes = Json::MakeObject();
+    Json classes = Json::object();
     for (std::size_t k = 0; k < l.classification_counts.size(); ++k)
       if (l.classification_counts[k] > 0) classes[std::to_string(k)] = l.classification_counts[k];
     o["classification_counts"] = std::move(classes);
-    Json returns = Json::MakeObject();
+    Json returns = Json::object();
     for (std::size_t k = 0; k < l.return_counts.size(); ++k)
       if (l.return_counts[k] > 0) returns[std::to_string(k)] = l.return_counts[k];
     o["return_counts"] = std::move(returns);
@@ -285,7 +286,7 @@ int RunInfoCommand(const InfoCommand& a) {
   auto scan = ReadScan(a.input, a.read);
   if (!scan.ok()) return Fail(scan.status(), true);
   if (a.json) {
-    std::printf("%s\n", InfoJson(a.input, *scan).Dump().c_str());
+    std::fputs(DumpJson(InfoJson(a.input, *scan)).c_str(), stdout);
   } else {
     PrintInfo(a.input, *scan);
   }

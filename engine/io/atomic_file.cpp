@@ -58,4 +58,8 @@ Status WriteFileAtomically(const std::string& path, std::string_view bytes, cons
   return f.Commit();
 }
 
+Status WriteTextFile(const std::string& path, std::string_view text) {
+  return WriteFileAtomically(path, text, "WriteTextFile");
+}
+
 }  // namespace symscan

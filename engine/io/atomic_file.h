@@ -32,4 +32,8 @@ class AtomicFile {
 // One-shot helper: the whole content at once.
 Status WriteFileAtomically(const std::string& path, std::string_view bytes, const std::string& writer);
 
+// WriteFileAtomically for the engine's text outputs (result.json, stats.json, bases.json);
+// errors name WriteTextFile.
+Status WriteTextFile(const std::string& path, std::string_view text);
+
 }  // namespace symscan

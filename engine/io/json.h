@@ -1,61 +1,21 @@
-// Json: a small ordered JSON value for the engine's output files (stats.json, bases.json,
-// result.json). Objects keep insertion order so files diff cleanly. Non-finite numbers are
-// written as null (JSON has no NaN).
+// Json: the value type of the engine's JSON output files (stats.json, bases.json,
+// result.json) and their serialisation. It is nlohmann::ordered_json, so objects keep their
+// insertion order and files diff cleanly. This header only forward-declares the type; a .cpp
+// that builds or reads values includes <nlohmann/json.hpp>.
 #pragma once
 
-#include <cstdint>
-#include <map>
-#include <memory>
 #include <string>
-#include <utility>
-#include <variant>
-#include <vector>
 
-#include "engine/core/status.h"
+#include <nlohmann/json_fwd.hpp>
 
 namespace symscan {
 
-class Json {
- public:
-  using Array = std::vector<Json>;
-  using Object = std::vector<std::pair<std::string, Json>>;
+using Json = nlohmann::ordered_json;
 
-  Json() : v_(nullptr) {}
-  Json(std::nullptr_t) : v_(nullptr) {}
-  Json(bool b) : v_(b) {}
-  Json(int i) : v_(static_cast<double>(i)) {}
-  Json(long i) : v_(static_cast<double>(i)) {}
-  Json(long long i) : v_(static_cast<double>(i)) {}
-  Json(unsigned i) : v_(static_cast<double>(i)) {}
-  Json(unsigned long i) : v_(static_cast<double>(i)) {}
-  Json(unsigned long long i) : v_(static_cast<double>(i)) {}
-  Json(double d) : v_(d) {}
-  Json(float d) : v_(static_cast<double>(d)) {}
-  Json(const char* s) : v_(std::string(s)) {}
-  Json(std::string s) : v_(std::move(s)) {}
-  Json(Array a) : v_(std::move(a)) {}
-
-  static Json MakeObject() { Json j; j.v_ = Object{}; return j; }
-  static Json MakeArray() { Json j; j.v_ = Array{}; return j; }
-  template <typename Seq>
-  static Json ArrayOf(const Seq& seq) {
-    Json j = MakeArray();
-    for (const auto& x : seq) j.push_back(Json(x));
-    return j;
-  }
-
-  // Object access: inserts (or replaces) a key.
-  Json& operator[](const std::string& key);
-  void push_back(Json v);
-
-  std::string Dump(int indent = 2) const;
-
- private:
-  void DumpTo(std::string& out, int indent, int depth) const;
-  std::variant<std::nullptr_t, bool, double, std::string, Array, Object> v_;
-};
-
-// Writes text to `path` atomically (temporary file + rename).
-Status WriteTextFile(const std::string& path, const std::string& text);
+// The text of `value` with a trailing newline: `indent` spaces per nesting level, or on one
+// line when `indent` <= 0. Non-finite numbers are written as null (JSON has no NaN or
+// infinity). Bytes in strings that are not valid UTF-8 (a Latin-1 file name) are written as
+// U+FFFD, so no content makes it fail.
+std::string DumpJson(const Json& value, int indent = 2);
 
 }  // namespace symscan

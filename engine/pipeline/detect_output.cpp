@@ -2,6 +2,9 @@
 
 #include <filesystem>
 
+#include <nlohmann/json.hpp>
+
+#include "engine/io/atomic_file.h"
 #include "engine/io/ply_writer.h"
 #include "engine/pipeline/nothing_found.h"
 #include "engine/visualize/render_points.h"
@@ -9,27 +12,43 @@
 namespace symscan {
 namespace {
 
-Json Matrix(const RigidTransform& t) { return Json::ArrayOf(t.RowMajor()); }
-Json Vec3(const Eigen::Vector3d& v) { return Json::ArrayOf(std::vector<double>{v.x(), v.y(), v.z()}); }
+Json Matrix(const RigidTransform& t) { return t.RowMajor(); }
+Json Vec3(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
 
-}  // namespace
+// The frame result.json's transforms, offsets and points are written in (OutputFrame).
+// Transforms act on local coordinates (input minus origin); in the input frame they act on
+// the input's own: shift by -origin, transform, shift back.
+struct ResultFrame {
+  ResultFrame(const FeaturesOutputInfo& info, const Eigen::Vector3d& origin)
+      : is_input(info.frame == OutputFrame::kInput),
+        origin(origin),
+        to_input(RigidTransform::Translation(origin)),
+        to_local(RigidTransform::Translation(-origin)) {}
+  RigidTransform Transform(const RigidTransform& t) const { return is_input ? to_input * t * to_local : t; }
+  Eigen::Vector3d Point(const Eigen::Vector3d& local) const { return is_input ? Eigen::Vector3d(local + origin) : local; }
+  // The offset d of the plane n.x = d given in local coordinates.
+  double PlaneOffset(const Eigen::Vector3d& n, double local_offset) const {
+    return local_offset + (is_input ? n.dot(origin) : 0.0);
+  }
 
-Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const FeaturesOutputInfo& info) {
-  const FeaturesResult& f = r.features;
-  // Transforms act on local coordinates (input minus origin); in the input frame they act on
-  // the input's own: shift by -origin, transform, shift back.
-  const bool input_frame = info.frame == OutputFrame::kInput;
-  const RigidTransform to_input = RigidTransform::Translation(f.cloud.origin), to_local = RigidTransform::Translation(-f.cloud.origin);
-  const auto to_frame = [&](const RigidTransform& t) { return input_frame ? to_input * t * to_local : t; };
-  Json j = Json::MakeObject();
-  j["format"] = "symscan.result/1";
-  j["output_frame"] = input_frame ? "input" : "local";
-  j["input"]["path"] = info.input_path;
-  j["input"]["format"] = info.format;
-  j["input"]["points"] = f.cloud.size();
-  j["input"]["dropped_non_finite"] = info.dropped_non_finite;
-  j["input"]["origin"] = Json::ArrayOf(std::vector<double>{f.cloud.origin.x(), f.cloud.origin.y(), f.cloud.origin.z()});
-  Json& p = j["parameters"];
+  bool is_input;
+  Eigen::Vector3d origin;
+  RigidTransform to_input, to_local;
+};
+
+Json InputJson(const FeaturesResult& f, const FeaturesOutputInfo& info) {
+  Json in = Json::object();
+  in["path"] = info.input_path;
+  in["format"] = info.format;
+  in["points"] = f.cloud.size();
+  in["dropped_non_finite"] = info.dropped_non_finite;
+  in["origin"] = Vec3(f.cloud.origin);
+  return in;
+}
+
+// parameters: the features stage's settings and what it derived from the scan.
+Json FeatureParametersJson(const FeaturesResult& f, const DetectOptions& o) {
+  Json p = Json::object();
   p["epsilon_res"] = f.epsilon_res.value;
   p["epsilon_res_estimated"] = f.epsilon_res.estimated;
   p["epsilon_res_derivation"] = f.epsilon_res.derivation;
@@ -56,103 +75,123 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   p["noisy_features_probe_min_samples"] = o.features.noisy.probe_min_samples;
   p["seed"] = o.features.seed;
   p["threads"] = o.features.threads;
-  p["max_outer"] = o.symmetry.max_outer;
-  p["min_points"] = o.symmetry.min_points;
-  p["max_failed_rounds"] = o.symmetry.max_failed_rounds;
-  p["search_failed_rounds"] = o.symmetry.search_failed_rounds;
-  p["max_global_fraction"] = o.symmetry.max_global_fraction;
-  p["early_completion"] = o.symmetry.early_completion;
-  p["inner_trials"] = o.symmetry.inner.trials;
-  p["candidates"] = o.symmetry.candidates.candidates;
-  p["max_block_fraction"] = o.symmetry.candidates.max_block_fraction;
-  p["min_growth_gain"] = o.symmetry.candidates.min_growth_gain;
-  p["min_match_score"] = o.symmetry.inner.min_match_score;
-  p["min_segment_weight"] = o.symmetry.inner.min_segment_weight;
-  p["max_growth"] = o.symmetry.inner.max_growth;
-  p["max_growth_segments"] = o.symmetry.inner.max_growth_segments;
-  p["max_candidates_per_trial"] = o.symmetry.inner.max_candidates_per_trial;
-  p["preempt_sample"] = o.symmetry.inner.preempt_sample;
-  p["preempt_keep"] = o.symmetry.inner.preempt_keep;
-  p["icl_iterations"] = o.symmetry.inner.icl_iterations;
-  p["icl_max_samples"] = o.symmetry.inner.icl_max_samples;
+  return p;
+}
+
+// parameters: symmetry detection's settings, lengths in input units where they are derived.
+Json SymmetryParametersJson(const FeaturesResult& f, const DetectOptions& o) {
+  const SymmetryDetectionOptions& s = o.symmetry;
+  const double eps_res = f.epsilon_res.value;
+  Json p = Json::object();
+  p["max_outer"] = s.max_outer;
+  p["min_points"] = s.min_points;
+  p["max_failed_rounds"] = s.max_failed_rounds;
+  p["search_failed_rounds"] = s.search_failed_rounds;
+  p["max_global_fraction"] = s.max_global_fraction;
+  p["early_completion"] = s.early_completion;
+  p["inner_trials"] = s.inner.trials;
+  p["candidates"] = s.candidates.candidates;
+  p["max_block_fraction"] = s.candidates.max_block_fraction;
+  p["min_growth_gain"] = s.candidates.min_growth_gain;
+  p["min_match_score"] = s.inner.min_match_score;
+  p["min_segment_weight"] = s.inner.min_segment_weight;
+  p["max_growth"] = s.inner.max_growth;
+  p["max_growth_segments"] = s.inner.max_growth_segments;
+  p["max_candidates_per_trial"] = s.inner.max_candidates_per_trial;
+  p["preempt_sample"] = s.inner.preempt_sample;
+  p["preempt_keep"] = s.inner.preempt_keep;
+  p["icl_iterations"] = s.inner.icl_iterations;
+  p["icl_max_samples"] = s.inner.icl_max_samples;
   // Line queries consider the 4 nearest samples within 3 sigma + eps_feat (IclOptions::candidate_radius).
-  p["line_candidate_radius"] = 3 * o.symmetry.inner.icl_sigma_res * f.epsilon_res.value + f.epsilon_feat;
-  p["voxel_size"] = o.symmetry.validation.voxel_size_res * f.epsilon_res.value;
-  p["max_normal_angle_deg"] = o.symmetry.validation.max_normal_angle_deg;
-  p["reference_candidates"] = o.symmetry.validation.reference_candidates;
-  p["relation_tolerance"] = o.symmetry.relation_tolerance_feat * f.epsilon_feat;
-  p["relation_tolerance_feat"] = o.symmetry.relation_tolerance_feat;
-  p["same_rotation_deg"] = o.symmetry.same_rotation_deg;
-  p["completion_same_turn_deg"] = o.symmetry.completion.same_turn_deg;
-  p["oriented_planes"] = o.symmetry.validation.oriented_planes;
-  p["max_outlier_fraction"] = o.symmetry.validation.max_outlier_fraction;
-  p["offset_spread"] = o.symmetry.validation.offset_spread;
-  p["fit_spacing"] = o.symmetry.validation.fit_spacing_res * f.epsilon_res.value;
-  p["seed_screen_fraction"] = o.symmetry.validation.seed_screen_fraction;
-  p["min_feature_voxels"] = o.symmetry.validation.min_feature_voxels;
-  p["min_feature_support"] = o.symmetry.validation.min_feature_support;
-  p["min_feature_constraint"] = o.symmetry.validation.min_feature_constraint;
-  p["score_exponent"] = o.symmetry.validation.score_exponent;
-  p["lattice_rounds"] = o.symmetry.lattice.rounds;
-  p["lattice_seeds"] = o.symmetry.lattice.seeds;
-  p["lattice_steps"] = o.symmetry.lattice.steps;
-  p["lattice_scan_alignment_iterations"] = o.symmetry.lattice.scan_alignment_iterations;
-  p["mirror_rounds"] = o.symmetry.mirror.rounds;
-  p["mirror_candidates"] = o.symmetry.mirror.candidates;
-  p["mirror_mirrors_per_seed"] = o.symmetry.mirror.mirrors_per_seed;
-  p["mirror_keep_disjoint"] = o.symmetry.mirror.keep_disjoint;
-  p["lattice_keep_disjoint"] = o.symmetry.lattice.keep_disjoint;
-  p["candidates_keep_disjoint"] = o.symmetry.candidates.keep_disjoint;
-  p["candidates_disjoint_min_score_fraction"] = o.symmetry.candidates.disjoint_min_score_fraction;
-  p["refinement_max_added_per_instance"] = o.symmetry.refinement.max_added_per_instance;
-  p["mirror_merge_fraction"] = o.symmetry.mirror.merge_fraction;
-  p["mirror_merge_min_contact"] = o.symmetry.mirror.merge_min_contact;
-  p["mirror_min_support"] = o.symmetry.mirror.min_support;
-  p["completion_line_scores"] = o.symmetry.completion.max_line_scores;
-  p["completion_min_support"] = o.symmetry.completion.min_support;
-  p["completion_coarse_alignment"] = o.symmetry.completion.coarse_alignment;
-  p["completion_scan_alignment_iterations"] = o.symmetry.completion.scan_alignment_iterations;
-  p["completion_scan_alignment_voxels"] = o.symmetry.completion.scan_alignment_voxels;
-  p["completion_screen_voxels"] = o.symmetry.completion.screen_voxels;
-  p["completion_screen_relax"] = o.symmetry.completion.screen_relax;
-  p["completion_doubled_steps"] = o.symmetry.completion.doubled_steps;
-  p["free_point_trees"] = o.symmetry.free_point_trees;
-  p["gap_closing_reach_voxels"] = o.symmetry.gap_closing.reach_voxels;
-  p["gap_closing_max_offset_res"] = o.symmetry.gap_closing.max_offset_res;
-  p["gap_closing_max_normal_angle_deg"] = o.symmetry.gap_closing.max_normal_angle_deg;
-  p["max_hole_fraction"] = o.symmetry.validation.max_hole_fraction;
-  p["max_flat_steps"] = o.symmetry.validation.max_flat_steps;
-  p["max_flat_bridge"] = o.symmetry.validation.max_flat_bridge;
-  p["flat_radius_comp"] = o.symmetry.validation.flat_radius_comp;
-  p["fill_max_ratio"] = o.symmetry.validation.fill_max_ratio;
+  p["line_candidate_radius"] = 3 * s.inner.icl_sigma_res * eps_res + f.epsilon_feat;
+  p["voxel_size"] = s.validation.voxel_size_res * eps_res;
+  p["max_normal_angle_deg"] = s.validation.max_normal_angle_deg;
+  p["reference_candidates"] = s.validation.reference_candidates;
+  p["relation_tolerance"] = s.relation_tolerance_feat * f.epsilon_feat;
+  p["relation_tolerance_feat"] = s.relation_tolerance_feat;
+  p["same_rotation_deg"] = s.same_rotation_deg;
+  p["completion_same_turn_deg"] = s.completion.same_turn_deg;
+  p["oriented_planes"] = s.validation.oriented_planes;
+  p["max_outlier_fraction"] = s.validation.max_outlier_fraction;
+  p["offset_spread"] = s.validation.offset_spread;
+  p["fit_spacing"] = s.validation.fit_spacing_res * eps_res;
+  p["seed_screen_fraction"] = s.validation.seed_screen_fraction;
+  p["min_feature_voxels"] = s.validation.min_feature_voxels;
+  p["min_feature_support"] = s.validation.min_feature_support;
+  p["min_feature_constraint"] = s.validation.min_feature_constraint;
+  p["score_exponent"] = s.validation.score_exponent;
+  p["lattice_rounds"] = s.lattice.rounds;
+  p["lattice_seeds"] = s.lattice.seeds;
+  p["lattice_steps"] = s.lattice.steps;
+  p["lattice_scan_alignment_iterations"] = s.lattice.scan_alignment_iterations;
+  p["mirror_rounds"] = s.mirror.rounds;
+  p["mirror_candidates"] = s.mirror.candidates;
+  p["mirror_mirrors_per_seed"] = s.mirror.mirrors_per_seed;
+  p["mirror_keep_disjoint"] = s.mirror.keep_disjoint;
+  p["lattice_keep_disjoint"] = s.lattice.keep_disjoint;
+  p["candidates_keep_disjoint"] = s.candidates.keep_disjoint;
+  p["candidates_disjoint_min_score_fraction"] = s.candidates.disjoint_min_score_fraction;
+  p["refinement_max_added_per_instance"] = s.refinement.max_added_per_instance;
+  p["mirror_merge_fraction"] = s.mirror.merge_fraction;
+  p["mirror_merge_min_contact"] = s.mirror.merge_min_contact;
+  p["mirror_min_support"] = s.mirror.min_support;
+  p["completion_line_scores"] = s.completion.max_line_scores;
+  p["completion_min_support"] = s.completion.min_support;
+  p["completion_coarse_alignment"] = s.completion.coarse_alignment;
+  p["completion_scan_alignment_iterations"] = s.completion.scan_alignment_iterations;
+  p["completion_scan_alignment_voxels"] = s.completion.scan_alignment_voxels;
+  p["completion_screen_voxels"] = s.completion.screen_voxels;
+  p["completion_screen_relax"] = s.completion.screen_relax;
+  p["completion_doubled_steps"] = s.completion.doubled_steps;
+  p["free_point_trees"] = s.free_point_trees;
+  p["gap_closing_reach_voxels"] = s.gap_closing.reach_voxels;
+  p["gap_closing_max_offset_res"] = s.gap_closing.max_offset_res;
+  p["gap_closing_max_normal_angle_deg"] = s.gap_closing.max_normal_angle_deg;
+  p["max_hole_fraction"] = s.validation.max_hole_fraction;
+  p["max_flat_steps"] = s.validation.max_flat_steps;
+  p["max_flat_bridge"] = s.validation.max_flat_bridge;
+  p["flat_radius_comp"] = s.validation.flat_radius_comp;
+  p["fill_max_ratio"] = s.validation.fill_max_ratio;
+  return p;
+}
+
+Json GlobalReflectionParametersJson(const GlobalReflectionOptions& g) {
+  Json p = Json::object();
+  p["enabled"] = g.enabled;
+  p["sample_points"] = g.sample_points;
+  p["grid_cells"] = g.grid_cells;
+  p["bin_deg"] = g.bin_deg;
+  p["bin_offset"] = g.bin_offset;
+  p["candidates"] = g.candidates;
+  p["iterations"] = g.iterations;
+  p["normal_tolerance_deg"] = g.normal_tolerance_deg;
+  p["land_tolerance_res"] = g.land_tolerance_res;
+  p["min_support"] = g.min_support;
+  p["min_pin"] = g.min_pin;
+  p["max_slide_res"] = g.max_slide_res;
+  p["max_centre_distance"] = g.max_centre_distance;
+  p["merge_deg"] = g.merge_deg;
+  p["merge_offset"] = g.merge_offset;
+  return p;
+}
+
+// The effective parameters, one flat object (docs/output-format.md, "parameters").
+Json ParametersJson(const FeaturesResult& f, const DetectOptions& o) {
+  Json p = FeatureParametersJson(f, o);
+  p.update(SymmetryParametersJson(f, o));
   p["noise"] = f.sampling.noise;
   p["base_pair_distance"] = o.features.base_pair_distance * f.epsilon_feat;
   p["base_far_partners"] = o.features.bases.far_partners;
-  {
-    const GlobalReflectionOptions& g = o.global_reflections;
-    Json& pg = p["global_reflections"];
-    pg = Json::MakeObject();
-    pg["enabled"] = g.enabled;
-    pg["sample_points"] = g.sample_points;
-    pg["grid_cells"] = g.grid_cells;
-    pg["bin_deg"] = g.bin_deg;
-    pg["bin_offset"] = g.bin_offset;
-    pg["candidates"] = g.candidates;
-    pg["iterations"] = g.iterations;
-    pg["normal_tolerance_deg"] = g.normal_tolerance_deg;
-    pg["land_tolerance_res"] = g.land_tolerance_res;
-    pg["min_support"] = g.min_support;
-    pg["min_pin"] = g.min_pin;
-    pg["max_slide_res"] = g.max_slide_res;
-    pg["max_centre_distance"] = g.max_centre_distance;
-    pg["merge_deg"] = g.merge_deg;
-    pg["merge_offset"] = g.merge_offset;
-  }
+  p["global_reflections"] = GlobalReflectionParametersJson(o.global_reflections);
   p["reconstruct"] = o.reconstruct;
-  Json syms = Json::MakeArray();
-  for (std::size_t s = 0; s < r.detection.symmetries.size(); ++s) {
-    const DetectedSymmetry& d = r.detection.symmetries[s];
-    Json js = Json::MakeObject();
+  return p;
+}
+
+Json SymmetriesJson(const SymmetryDetection& detection, const ResultFrame& frame) {
+  Json syms = Json::array();
+  for (std::size_t s = 0; s < detection.symmetries.size(); ++s) {
+    const DetectedSymmetry& d = detection.symmetries[s];
+    Json js = Json::object();
     js["id"] = s;
     js["found_by"] = SymmetrySourceName(d.found_by);
     js["score"] = d.score;
@@ -160,11 +199,11 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
     js["urshape_points"] = d.urshape_points.size();
     js["urshape_voxels"] = d.urshape_voxels;
     js["filled_voxels"] = d.filled_voxels;
-    Json inst = Json::MakeArray();
+    Json inst = Json::array();
     for (std::size_t i = 0; i < d.instances.size(); ++i) {
-      Json ji = Json::MakeObject();
+      Json ji = Json::object();
       ji["id"] = i;
-      ji["transform"] = Matrix(to_frame(d.instances[i]));
+      ji["transform"] = Matrix(frame.Transform(d.instances[i]));
       ji["transform_local"] = Matrix(d.instances[i]);
       ji["reflection"] = d.instances[i].is_reflection();
       ji["points"] = d.instance_points[i];
@@ -179,23 +218,29 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
     js["merged_mirror_finds"] = d.merged_mirror_finds;
     syms.push_back(std::move(js));
   }
-  j["symmetries"] = std::move(syms);
-  Json rel = Json::MakeArray();
-  for (const auto& x : r.detection.relations) {
-    Json jr = Json::MakeObject();
-    jr["transform"] = Matrix(to_frame(x.transform));
+  return syms;
+}
+
+Json RelationsJson(const SymmetryDetection& detection, const ResultFrame& frame) {
+  Json rel = Json::array();
+  for (const auto& x : detection.relations) {
+    Json jr = Json::object();
+    jr["transform"] = Matrix(frame.Transform(x.transform));
     jr["transform_local"] = Matrix(x.transform);
     jr["reflection"] = x.transform.is_reflection();
     jr["support"] = x.support;
     jr["symmetry"] = x.symmetry;
     rel.push_back(std::move(jr));
   }
-  j["relations"] = std::move(rel);
-  Json& t = j["timings_s"];
-  t = Json::MakeObject();
+  return rel;
+}
+
+// Seconds per stage, reading the input first; "total" is their sum.
+Json TimingsJson(const DetectResult& r, const FeaturesOutputInfo& info) {
+  Json t = Json::object();
   double total = info.read_seconds;
   t["read"] = info.read_seconds;
-  for (const auto& st : f.timings) t[st.stage] = st.seconds, total += st.seconds;
+  for (const auto& st : r.features.timings) t[st.stage] = st.seconds, total += st.seconds;
   for (const auto& st : r.timings) t[st.stage] = st.seconds, total += st.seconds;
   t["total"] = total;
   // Parts of symmetry_detection (already in the total).
@@ -204,13 +249,15 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   t["symmetry_detection.refinement"] = r.detection.refinement_s;
   t["symmetry_detection.completion"] = r.detection.completion_s;
   t["symmetry_detection.gap_closing"] = r.detection.gap_closing_s;
-  j["peak_memory_mb"] = r.peak_memory_mb;
-  j["warnings"] = Json::ArrayOf(r.features.warnings);
-  Json gr = Json::MakeArray();
-  for (const GlobalReflection& g : r.global_reflections.planes) {
-    Json jg = Json::MakeObject();
+  return t;
+}
+
+Json GlobalReflectionsJson(const GlobalReflectionResult& result, const ResultFrame& frame) {
+  Json gr = Json::array();
+  for (const GlobalReflection& g : result.planes) {
+    Json jg = Json::object();
     jg["normal"] = Vec3(g.normal);
-    jg["offset"] = g.offset + (input_frame ? g.normal.dot(f.cloud.origin) : 0.0);
+    jg["offset"] = frame.PlaneOffset(g.normal, g.offset);
     jg["offset_local"] = g.offset;
     jg["support"] = g.support;
     jg["rms"] = g.rms;
@@ -218,16 +265,17 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
     jg["pin"] = g.pin;
     jg["axial"] = g.axial;
     if (g.axial) {
-      jg["axis_point"] = Vec3(g.axis_point + (input_frame ? f.cloud.origin : Eigen::Vector3d::Zero()));
+      jg["axis_point"] = Vec3(frame.Point(g.axis_point));
       jg["axis_direction"] = Vec3(g.axis_direction);
     }
-    jg["transform"] = Matrix(to_frame(RigidTransform::PlaneReflection(g.normal, g.offset)));
+    jg["transform"] = Matrix(frame.Transform(RigidTransform::PlaneReflection(g.normal, g.offset)));
     gr.push_back(std::move(jg));
   }
-  j["global_reflections"] = std::move(gr);
-  const DetectionFunnel& u = r.detection.funnel;
-  Json& fu = j["funnel"];
-  fu = Json::MakeObject();
+  return gr;
+}
+
+Json FunnelJson(const DetectionFunnel& u) {
+  Json fu = Json::object();
   fu["bases"] = u.bases;
   fu["line_candidates"] = u.line_candidates;
   fu["validations"] = u.validations;
@@ -236,6 +284,26 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   fu["below_min_points"] = u.below_min_points;
   fu["largest_cover"] = u.largest_cover;
   fu["deferred_global"] = u.deferred_global;
+  return fu;
+}
+
+}  // namespace
+
+Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const FeaturesOutputInfo& info) {
+  const FeaturesResult& f = r.features;
+  const ResultFrame frame(info, f.cloud.origin);
+  Json j = Json::object();
+  j["format"] = "symscan.result/1";
+  j["output_frame"] = frame.is_input ? "input" : "local";
+  j["input"] = InputJson(f, info);
+  j["parameters"] = ParametersJson(f, o);
+  j["symmetries"] = SymmetriesJson(r.detection, frame);
+  j["relations"] = RelationsJson(r.detection, frame);
+  j["timings_s"] = TimingsJson(r, info);
+  j["peak_memory_mb"] = r.peak_memory_mb;
+  j["warnings"] = f.warnings;
+  j["global_reflections"] = GlobalReflectionsJson(r.global_reflections, frame);
+  j["funnel"] = FunnelJson(r.detection.funnel);
   const std::string why = NothingFoundReason(r, o);
   j["nothing_found"] = why.empty() ? Json() : Json(why);
   return j;
@@ -305,7 +373,7 @@ Status WriteDetectOutput(const std::string& dir, const DetectResult& r, const De
     SYMSCAN_RETURN_IF_ERROR(WritePly(dir + "/urshape_" + std::to_string(s) + ".ply", u, {}, {.absolute = absolute}));
   }
   if (r.reconstructed) SYMSCAN_RETURN_IF_ERROR(WritePly(dir + "/reconstructed.ply", *r.reconstructed, {}, {.absolute = absolute}));
-  return WriteTextFile(dir + "/result.json", DetectResultJson(r, o, info).Dump());
+  return WriteTextFile(dir + "/result.json", DumpJson(DetectResultJson(r, o, info)));
 }
 
 StatusOr<std::vector<std::int32_t>> LabelsPerRecord(const DetectResult& r, std::size_t records, bool instance) {

@@ -2,19 +2,22 @@
 
 #include <filesystem>
 
+#include <nlohmann/json.hpp>
+
+#include "engine/io/atomic_file.h"
 #include "engine/io/ply_writer.h"
 #include "engine/visualize/render_points.h"
 
 namespace symscan {
 namespace {
 
-Json Vec(const Eigen::Vector3f& v) { return Json::ArrayOf(std::vector<double>{v.x(), v.y(), v.z()}); }
-Json Vec(const Eigen::Vector3d& v) { return Json::ArrayOf(std::vector<double>{v.x(), v.y(), v.z()}); }
+Json Vec(const Eigen::Vector3f& v) { return Json::array({v.x(), v.y(), v.z()}); }
+Json Vec(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
 
 }  // namespace
 
 Json LineProbeJson(const FeaturesResult& r) {
-  Json probe = Json::MakeObject();
+  Json probe = Json::object();
   probe["probed_points"] = r.line_probe.probed_points;
   probe["samples"] = r.line_probe.samples;
   probe["clusters"] = r.line_probe.clusters;
@@ -23,7 +26,7 @@ Json LineProbeJson(const FeaturesResult& r) {
 }
 
 Json FeaturesStatsJson(const FeaturesResult& r, const FeaturesOutputInfo& info) {
-  Json s = Json::MakeObject();
+  Json s = Json::object();
   s["format"] = "symscan.features_stats/1";
   s["input"]["path"] = info.input_path;
   s["input"]["format"] = info.format;
@@ -66,7 +69,7 @@ Json FeaturesStatsJson(const FeaturesResult& r, const FeaturesOutputInfo& info) 
     ls["traced"] = r.line_stats.traced;
   }
   Json& t = s["timings_s"];
-  t = Json::MakeObject();
+  t = Json::object();
   double total = info.read_seconds;
   t["read"] = info.read_seconds;
   for (const auto& st : r.timings) {
@@ -75,7 +78,7 @@ Json FeaturesStatsJson(const FeaturesResult& r, const FeaturesOutputInfo& info) 
   }
   t["total"] = total;
   s["peak_memory_mb"] = r.peak_memory_mb;
-  s["warnings"] = Json::ArrayOf(r.warnings);
+  s["warnings"] = r.warnings;
   return s;
 }
 
@@ -108,22 +111,21 @@ Status WriteFeaturesOutput(const std::string& dir, const FeaturesResult& r, cons
                                     {"scalar_surface_curvature", ks}, {"scalar_strength", st}, {"scalar_cluster", cl},
                                     {"quality", quality}},
                                    {.absolute = info.frame == OutputFrame::kInput}));
-  Json b = Json::MakeObject();
+  Json b = Json::object();
   b["format"] = "symscan.bases/1";
   b["origin"] = Vec(r.cloud.origin);
-  Json list = Json::MakeArray();
+  Json list = Json::array();
   for (std::size_t i = 0; i < r.bases.size(); ++i) {
     const Base& base = r.bases[i];
-    Json j = Json::MakeObject();
+    Json j = Json::object();
     j["id"] = i;
     j["cluster_a"] = base.cluster_a;
     j["cluster_b"] = base.cluster_b;
     j["sample_a"] = base.sample_a;
     j["sample_b"] = base.sample_b;
     j["corner"] = Vec(base.corner);
-    j["axes"] = Json::ArrayOf(std::vector<double>{base.frame(0, 0), base.frame(1, 0), base.frame(2, 0), base.frame(0, 1),
-                                                  base.frame(1, 1), base.frame(2, 1), base.frame(0, 2), base.frame(1, 2),
-                                                  base.frame(2, 2)});
+    j["axes"] = Json::array({base.frame(0, 0), base.frame(1, 0), base.frame(2, 0), base.frame(0, 1), base.frame(1, 1),
+                             base.frame(2, 1), base.frame(0, 2), base.frame(1, 2), base.frame(2, 2)});
     j["curvature_a"] = base.descriptor.curvature_a;
     j["curvature_b"] = base.descriptor.curvature_b;
     j["surface_curvature"] = base.descriptor.surface_curvature;
@@ -132,8 +134,8 @@ Status WriteFeaturesOutput(const std::string& dir, const FeaturesResult& r, cons
     list.push_back(std::move(j));
   }
   b["bases"] = std::move(list);
-  SYMSCAN_RETURN_IF_ERROR(WriteTextFile(dir + "/bases.json", b.Dump(1)));
-  return WriteTextFile(dir + "/stats.json", FeaturesStatsJson(r, info).Dump());
+  SYMSCAN_RETURN_IF_ERROR(WriteTextFile(dir + "/bases.json", DumpJson(b, 1)));
+  return WriteTextFile(dir + "/stats.json", DumpJson(FeaturesStatsJson(r, info)));
 }
 
 }  // namespace symscan

@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -42,7 +43,7 @@ TEST_F(FeaturesCliTest, WritesLinesBasesAndStats) {
       << testing::ReadFile(dir_.File("stderr"));
   for (const char* f : {"lines.ply", "bases.json", "stats.json"}) EXPECT_TRUE(std::filesystem::exists(dir_.File(std::string("out/") + f))) << f;
   const std::string stats = testing::ReadFile(dir_.File("out/stats.json"));
-  EXPECT_NE(stats.find("\"origin\": [412345, 5678901, 250]"), std::string::npos) << stats;
+  EXPECT_EQ(nlohmann::json::parse(stats).at("origin"), nlohmann::json::array({412345, 5678901, 250})) << stats;
   for (const char* key : {"\"spacing\"", "\"noise\"", "\"epsilon_res\"", "\"epsilon_res_derivation\"", "\"line_samples\"",
                           "\"bases\"", "\"timings_s\"", "\"peak_memory_mb\"", "\"normals\"", "\"warnings\": []"}) {
     EXPECT_NE(stats.find(key), std::string::npos) << key;
@@ -129,11 +130,13 @@ TEST_F(FeaturesCliTest, DetectWritesTheOutputContract) {
   ASSERT_EQ(Run("detect " + dir_.File("plate.ply") + " --out " + dir_.File("det") + " --seed 4 --min-match-score 8 --reconstruct"), 0)
       << testing::ReadFile(dir_.File("stderr"));
   const std::string json = testing::ReadFile(dir_.File("det/result.json"));
-  for (const char* key : {"\"format\": \"symscan.result/1\"", "\"origin\": [300000, 5000000, 10]", "\"epsilon_res\"",
+  for (const char* key : {"\"format\": \"symscan.result/1\"", "\"epsilon_res\"",
                           "\"epsilon_res_estimated\": true", "\"symmetries\"", "\"urshape_file\": \"urshape_0.ply\"",
                           "\"transform\": [", "\"reflection\"", "\"relations\"", "\"timings_s\"", "\"peak_memory_mb\"",
                           "\"warnings\": []", "\"found_by\": \"outer_loop\"", "\"candidates_keep_disjoint\": true"})
     EXPECT_NE(json.find(key), std::string::npos) << key;
+  const nlohmann::json result = nlohmann::json::parse(json);
+  EXPECT_EQ(result.at("input").at("origin"), nlohmann::json::array({300000, 5000000, 10}));
   EXPECT_TRUE(std::filesystem::exists(dir_.File("det/urshape_0.ply")));
   EXPECT_TRUE(std::filesystem::exists(dir_.File("det/reconstructed.ply")));
   // labels.ply: one vertex per input point, in input order, with the two label columns.
@@ -152,22 +155,13 @@ TEST_F(FeaturesCliTest, DetectWritesTheOutputContract) {
   }
   // Transforms in input coordinates: an instance's `transform` and `transform_local` agree
   // once the origin is shifted out.
-  const std::size_t t = json.find("\"transform\": [", json.find("\"instances\""));
-  const std::size_t tl = json.find("\"transform_local\": [", t);
-  ASSERT_NE(t, std::string::npos);
-  ASSERT_NE(tl, std::string::npos);
-  const auto matrix = [&](std::size_t at) {
+  const auto matrix = [](const nlohmann::json& rows) {
     Eigen::Matrix4d m;
-    const char* q = json.c_str() + json.find('[', at) + 1;
-    for (int k = 0; k < 16; ++k) {
-      char* end = nullptr;
-      m(k / 4, k % 4) = std::strtod(q, &end);
-      q = end;
-      while (*q == ',' || *q == ' ' || *q == '\n') ++q;
-    }
+    for (int k = 0; k < 16; ++k) m(k / 4, k % 4) = rows.at(k).get<double>();
     return m;
   };
-  const Eigen::Matrix4d in = matrix(t), loc = matrix(tl);
+  const nlohmann::json& instance = result.at("symmetries").at(0).at("instances").back();
+  const Eigen::Matrix4d in = matrix(instance.at("transform")), loc = matrix(instance.at("transform_local"));
   const Eigen::Vector4d p_local(0.1, 0.2, 0.3, 1);
   const Eigen::Vector4d p_input(c.origin.x() + 0.1, c.origin.y() + 0.2, c.origin.z() + 0.3, 1);
   EXPECT_LT(((in * p_input).head<3>() - (c.origin + (loc * p_local).head<3>())).norm(), 1e-6);
