@@ -519,10 +519,14 @@ grpc::ServerWriteReactor<v1::JobEvent>* SymscanService::WatchJob(grpc::CallbackS
 grpc::ServerWriteReactor<v1::ResultChunk>* SymscanService::StreamResults(grpc::CallbackServerContext* ctx,
                                                                          const v1::StreamResultsRequest* request) {
   grpc::Status initial = Authorize(ctx);
-  // `id`, or the deprecated `job_id` of older clients.
+  // `id`, or the deprecated `job_id` of older clients: reading it here is the one place the
+  // alias is still honoured, so its deprecation warning is silenced for these lines only.
   v1::StreamResultsRequest normalized = *request;
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wdeprecated-declarations"
   if (normalized.id().empty()) normalized.set_id(request->job_id());
   normalized.clear_job_id();
+#pragma GCC diagnostic pop
   if (initial.ok() && normalized.id().empty()) initial = {grpc::StatusCode::INVALID_ARGUMENT, "id is empty"};
   return new ResultsReactor(*this, normalized, initial);
 }

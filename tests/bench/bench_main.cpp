@@ -11,6 +11,7 @@ int RunEvalBench(const std::vector<std::string>& args);
 int RunServiceBench(const std::vector<std::string>& args);
 int RunPoissonBench(const std::vector<std::string>& args);
 int RunMirrorBench(const std::vector<std::string>& args);
+int RunLzfBench(const std::vector<std::string>& args);
 }
 
 int main(int argc, char** argv) {
@@ -21,6 +22,7 @@ int main(int argc, char** argv) {
   if (cmd == "service") return symscan::bench::RunServiceBench(std::vector<std::string>(argv + 2, argv + argc));
   if (cmd == "poisson") return symscan::bench::RunPoissonBench(std::vector<std::string>(argv + 2, argv + argc));
   if (cmd == "mirror") return symscan::bench::RunMirrorBench(std::vector<std::string>(argv + 2, argv + argc));
+  if (cmd == "lzf") return symscan::bench::RunLzfBench(std::vector<std::string>(argv + 2, argv + argc));
   if (cmd == "features") return symscan::bench::RunFeaturesBench(std::vector<std::string>(argv + 2, argv + argc));
   std::fprintf(stderr,
                "usage: symscan-bench generate facade|street|glyphs --out FILE.ply [--points N] [--noise M] [--seed S] [--stations K] [--floors F] [--bays B] [--buildings N]\n"
@@ -37,12 +39,15 @@ int main(int argc, char** argv) {
                "       symscan-bench mirror [--set all|tuning|heldout] [--poses P,...] [--conditions clean|noisy] [--threads N] [FILE...]\n"
                "       symscan-bench service [--upload-mb N] [--clients N] [--fetch-repeat R]\n"
                "       symscan-bench poisson [--points N] [--repeat R]\n"
+               "       symscan-bench lzf [--points N] [--repeat R] [FILE.pcd...]\n"
                "  eval: detection with defaults on independently built scenes (tests/eval), strict recall and\n"
                "  geometric precision per run, per family and for the tuning and held-out sets side by side.\n"
                "  mirror: global mirror planes of single objects with known planes (tuning and held-out sets),\n"
                "  clean and noisy: per true plane the angle and offset error, false planes, seconds; then each FILE.\n"
                "  poisson: the Poisson-disc subsample vs the plain 27-cell greedy on an N-point city block\n"
                "  (default 8000000), at the validation and line-seed radii: medians, ratio, same-subset check.\n"
+               "  lzf: PCD binary_compressed payloads (a generated N-point facade, default 4000000, and each\n"
+               "  FILE.pcd) decoded by ours and by liblzf: medians, time ratio, peak RSS, same-output check.\n"
                "  service: upload and result-stream MB/s vs raw loopback copies; N concurrent clients\n"
                "  submitting and fetching a job each (exactly-once check, SubmitJob/GetJob p50/p99).\n"
                "  Generates an N-point facade scan (default 1000000) and prints, side by side,\n"

@@ -5,13 +5,19 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <future>
 #include <limits>
+#include <mutex>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include <grpcpp/create_channel.h>
 
@@ -79,6 +85,52 @@ struct RawUpload {
   v1::UploadScanResponse response;
   std::unique_ptr<grpc::ClientWriter<v1::UploadScanRequest>> writer;
   bool started = false;
+};
+
+// A WatchJob stream on its own connection and thread (no reconnects), recording every event:
+// tests wait on what the job reports instead of sleeping.
+class JobWatch {
+ public:
+  JobWatch(const std::string& address, const std::string& id) {
+    client::ClientOptions o;
+    o.server = address;
+    o.max_retries = 0;
+    auto c = Client::Connect(o);
+    if (!c.ok()) {
+      ADD_FAILURE() << c.status();
+      done_.set_value();
+      return;
+    }
+    client_ = std::move(c).value();
+    thread_ = std::thread([this, id] {
+      (void)client_->Watch(id, [this](const v1::JobEvent& e) {
+        std::lock_guard lock(mu_);
+        events_.push_back(e);
+        cv_.notify_all();
+      });
+      done_.set_value();
+    });
+  }
+  ~JobWatch() {
+    if (thread_.joinable()) thread_.join();
+  }
+  // Waits up to `seconds` for an event that satisfies `pred`.
+  bool WaitFor(const std::function<bool(const v1::JobEvent&)>& pred, int seconds = 120) {
+    std::unique_lock lock(mu_);
+    return cv_.wait_for(lock, std::chrono::seconds(seconds),
+                        [&] { return std::any_of(events_.begin(), events_.end(), pred); });
+  }
+  // Waits up to `seconds` for the stream to end.
+  bool WaitEnded(int seconds) { return ended_.wait_for(std::chrono::seconds(seconds)) == std::future_status::ready; }
+
+ private:
+  std::unique_ptr<Client> client_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::vector<v1::JobEvent> events_;  // guarded by mu_
+  std::promise<void> done_;
+  std::future<void> ended_ = done_.get_future();
+  std::thread thread_;
 };
 
 class ServiceTest : public ::testing::Test {
@@ -374,8 +426,13 @@ TEST_F(ServiceTest, CancelWorksWhileQueuedAndWhileRunning) {
 TEST_F(ServiceTest, KillMinus9MidJobThenRestartCompletesTheJob) {
   const v1::Job job = StartServerWithRunningJob({}, Large());
   ASSERT_EQ(job.state(), v1::JOB_STATE_RUNNING);
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  server_->Kill();
+  {
+    // Killed mid-job: once the engine reports a stage.
+    JobWatch watch(server_->address(), job.id());
+    ASSERT_TRUE(watch.WaitFor([](const v1::JobEvent& e) { return e.has_stage(); })) << server_->Log();
+    server_->Kill();
+    EXPECT_TRUE(watch.WaitEnded(60));
+  }
   server_ = ServerProcess::Start(SYMSCAN_SERVER_PATH, dir_.path() + "/data");
   ASSERT_NE(server_, nullptr);
   Connect();
@@ -392,17 +449,12 @@ TEST_F(ServiceTest, KillMinus9MidJobThenRestartCompletesTheJob) {
 TEST_F(ServiceTest, SigtermRequeuesARunningJobAndShutsDownInTime) {
   const v1::Job job = StartServerWithRunningJob({"--grace-seconds", "0.2"}, Large());
   ASSERT_EQ(job.state(), v1::JOB_STATE_RUNNING);
-  // A watcher attached during shutdown is ended by the server, not left hanging.
-  std::thread watcher([&] {
-    client::ClientOptions o;
-    o.server = server_->address();
-    o.max_retries = 0;
-    auto c = Client::Connect(o);
-    (void)(*c)->Watch(job.id());
-  });
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // A watcher attached during shutdown is ended by the server, not left hanging. SIGTERM goes
+  // once the watch is attached (its first event is the job's current state).
+  JobWatch watcher(server_->address(), job.id());
+  ASSERT_TRUE(watcher.WaitFor([](const v1::JobEvent& e) { return e.has_started() || e.has_stage(); })) << server_->Log();
   EXPECT_EQ(server_->Terminate(30000), 0) << server_->Log();
-  watcher.join();
+  EXPECT_TRUE(watcher.WaitEnded(30));
   const std::string log = server_->Log();
   const auto not_serving = log.find("step=not_serving"), drain = log.find("step=drain"), done = log.find("step=done");
   ASSERT_NE(not_serving, std::string::npos);
@@ -653,7 +705,11 @@ TEST_F(ServiceTest, StreamResultsReadsIdAndItsDeprecatedAlias) {
   EXPECT_NE(empty.error_message().find("id is empty"), std::string::npos) << empty.error_message();
   v1::StreamResultsRequest by_id, by_alias;
   by_id.set_id("no-such-job");
+  // Old clients set the deprecated alias; this test is one of them.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wdeprecated-declarations"
   by_alias.set_job_id("no-such-job");
+#pragma GCC diagnostic pop
   EXPECT_EQ(first_status(by_id).error_code(), grpc::StatusCode::NOT_FOUND);
   EXPECT_EQ(first_status(by_alias).error_code(), grpc::StatusCode::NOT_FOUND);
 }
