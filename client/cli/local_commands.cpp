@@ -155,7 +155,6 @@ int RunDetectCommand(const JobCommand& a) {
   return kExitOk;
 }
 
-
 Json Vec3Json(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
 
 // `symscan info --json`: the schema is in docs/output-format.md ("symscan.info/1").
