@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <random>
 #include <unordered_map>
 
@@ -146,52 +147,46 @@ bool SamePlane(const Plane& a, const Plane& b, double cos_merge, double offset_t
   return std::fabs((d >= 0 ? b.o : -b.o) - a.o) <= offset_tolerance;
 }
 
-}  // namespace
-
-StatusOr<GlobalReflectionResult> FindGlobalReflections(const PointCloud& cloud, const KdTree& tree, double epsilon_res,
-                                                       double noise, const GlobalReflectionOptions& o, Progress& progress) {
-  SYMSCAN_RETURN_IF_ERROR(o.Validate());
-  if (!cloud.has_normals()) return InvalidArgumentError("FindGlobalReflections: the cloud has no normals");
-  if (!(epsilon_res > 0) || !std::isfinite(epsilon_res)) return InvalidArgumentError("FindGlobalReflections: eps_res must be > 0");
-  GlobalReflectionResult result;
-  if (cloud.size() < 50) return result;
-  const Bounds b = ComputeBounds(cloud.positions);
-  const double diagonal = b.diagonal();
-  if (!(diagonal > 0)) return result;
-
-  // 1. One sample per grid cell (the point nearest the cell's first visitor), then a seeded
-  //    random subset.
-  std::vector<std::uint32_t> picked;
-  {
-    const double cell = diagonal / o.grid_cells;
-    std::unordered_map<std::uint64_t, std::uint32_t> cells;
-    for (std::uint32_t i = 0; i < cloud.size(); ++i) {
-      const Eigen::Vector3f q = (cloud.positions[i] - b.min) / static_cast<float>(cell);
-      const auto key = (static_cast<std::uint64_t>(q.x()) << 42) ^ (static_cast<std::uint64_t>(q.y()) << 21) ^
-                       static_cast<std::uint64_t>(q.z());
-      cells.emplace(key, i);
-    }
-    for (const auto& [key, i] : cells) picked.push_back(i);
-    std::sort(picked.begin(), picked.end());
-    std::mt19937_64 rng(o.seed * 0x9E3779B97F4A7C15ull + 11);
-    std::shuffle(picked.begin(), picked.end(), rng);
-    if (picked.size() > o.sample_points) picked.resize(o.sample_points);
-    std::sort(picked.begin(), picked.end());
-  }
-  std::vector<Eigen::Vector3d> samples, normals;
+// The samples in the frame of their centroid, with unit normals.
+struct Samples {
+  std::vector<Eigen::Vector3d> positions, normals;
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-  for (std::uint32_t i : picked) centre += cloud.positions[i].cast<double>();
-  centre /= static_cast<double>(picked.size());
-  for (std::uint32_t i : picked) {
-    samples.push_back(cloud.positions[i].cast<double>() - centre);
-    normals.push_back(cloud.normals[i].cast<double>().normalized());
-  }
-  result.stats.samples = samples.size();
-  const double radius = 0.5 * diagonal;
-  const double cos_normal = std::cos(o.normal_tolerance_deg * M_PI / 180.0);
-  if (progress.was_interrupted()) return CancelledError("FindGlobalReflections: cancelled");
+};
 
-  // 2. Votes of mirror-compatible pairs.
+// 1. One sample per grid cell (the point nearest the cell's first visitor), then a seeded
+//    random subset.
+Samples GridSamples(const PointCloud& cloud, const Bounds& b, double diagonal, const GlobalReflectionOptions& o) {
+  std::vector<std::uint32_t> picked;
+  const double cell = diagonal / o.grid_cells;
+  std::unordered_map<std::uint64_t, std::uint32_t> cells;
+  for (std::uint32_t i = 0; i < cloud.size(); ++i) {
+    const Eigen::Vector3f q = (cloud.positions[i] - b.min) / static_cast<float>(cell);
+    const auto key = (static_cast<std::uint64_t>(q.x()) << 42) ^ (static_cast<std::uint64_t>(q.y()) << 21) ^
+                     static_cast<std::uint64_t>(q.z());
+    cells.emplace(key, i);
+  }
+  for (const auto& [key, i] : cells) picked.push_back(i);
+  std::sort(picked.begin(), picked.end());
+  std::mt19937_64 rng(o.seed * 0x9E3779B97F4A7C15ull + 11);
+  std::shuffle(picked.begin(), picked.end(), rng);
+  if (picked.size() > o.sample_points) picked.resize(o.sample_points);
+  std::sort(picked.begin(), picked.end());
+  Samples s;
+  for (std::uint32_t i : picked) s.centre += cloud.positions[i].cast<double>();
+  s.centre /= static_cast<double>(picked.size());
+  for (std::uint32_t i : picked) {
+    s.positions.push_back(cloud.positions[i].cast<double>() - s.centre);
+    s.normals.push_back(cloud.normals[i].cast<double>().normalized());
+  }
+  return s;
+}
+
+// 2. Votes of mirror-compatible pairs, binned by plane; the best-voted distinct bins and the
+//    planes through the centroid normal to the principal axes are the starts.
+std::vector<Plane> VotedStarts(const Samples& samples, double epsilon_res, double diagonal, double cos_normal,
+                               const GlobalReflectionOptions& o, GlobalReflectionStats& stats) {
+  const std::vector<Eigen::Vector3d>& positions = samples.positions;
+  const std::vector<Eigen::Vector3d>& normals = samples.normals;
   const double bin_n = o.bin_deg * M_PI / 180.0, bin_o = o.bin_offset * diagonal;
   struct Bin {
     std::size_t votes = 0;
@@ -200,13 +195,13 @@ StatusOr<GlobalReflectionResult> FindGlobalReflections(const PointCloud& cloud, 
   };
   std::unordered_map<std::uint64_t, Bin> bins;
   const double min_gap2 = std::pow(2 * epsilon_res, 2);
-  for (std::size_t i = 0; i < samples.size(); ++i) {
-    for (std::size_t j = i + 1; j < samples.size(); ++j) {
-      const Eigen::Vector3d d = samples[i] - samples[j];
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    for (std::size_t j = i + 1; j < positions.size(); ++j) {
+      const Eigen::Vector3d d = positions[i] - positions[j];
       const double len2 = d.squaredNorm();
       if (len2 < min_gap2) continue;
       Plane pl{d / std::sqrt(len2), 0};
-      pl.o = pl.n.dot(0.5 * (samples[i] + samples[j]));
+      pl.o = pl.n.dot(0.5 * (positions[i] + positions[j]));
       if (std::fabs(MirrorVector(pl, normals[i]).dot(normals[j])) < cos_normal) continue;
       pl = Canonical(pl);
       const auto q = [](double x, double w) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(x / w)) & 0xFFFF); };
@@ -215,126 +210,135 @@ StatusOr<GlobalReflectionResult> FindGlobalReflections(const PointCloud& cloud, 
       ++bin.votes;
       bin.n_sum += pl.n;
       bin.o_sum += pl.o;
-      ++result.stats.votes;
+      ++stats.votes;
     }
   }
   std::vector<Plane> starts;
-  {
-    std::vector<const Bin*> ranked;
-    for (const auto& [key, bin] : bins) ranked.push_back(&bin);
-    std::sort(ranked.begin(), ranked.end(), [](const Bin* a, const Bin* c) {
-      if (a->votes != c->votes) return a->votes > c->votes;
-      return a->o_sum < c->o_sum;  // a deterministic order for ties
-    });
-    const double cos_bin = std::cos(2 * bin_n);
-    for (const Bin* bin : ranked) {
-      if (starts.size() >= static_cast<std::size_t>(o.candidates)) break;
-      const Plane pl{bin->n_sum.normalized(), bin->o_sum / static_cast<double>(bin->votes)};
-      bool near = false;
-      for (const Plane& s : starts) near = near || SamePlane(s, pl, cos_bin, 2 * bin_o);
-      if (!near) starts.push_back(pl);
-    }
-    // The planes through the centroid normal to the principal axes.
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    for (const auto& p : samples) cov += p * p.transpose();
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
-    for (int k = 0; k < 3; ++k) starts.push_back({es.eigenvectors().col(k), 0});
+  std::vector<const Bin*> ranked;
+  for (const auto& [key, bin] : bins) ranked.push_back(&bin);
+  std::sort(ranked.begin(), ranked.end(), [](const Bin* a, const Bin* c) {
+    if (a->votes != c->votes) return a->votes > c->votes;
+    return a->o_sum < c->o_sum;  // a deterministic order for ties
+  });
+  const double cos_bin = std::cos(2 * bin_n);
+  for (const Bin* bin : ranked) {
+    if (starts.size() >= static_cast<std::size_t>(o.candidates)) break;
+    const Plane pl{bin->n_sum.normalized(), bin->o_sum / static_cast<double>(bin->votes)};
+    bool near = false;
+    for (const Plane& s : starts) near = near || SamePlane(s, pl, cos_bin, 2 * bin_o);
+    if (!near) starts.push_back(pl);
   }
-  if (progress.was_interrupted()) return CancelledError("FindGlobalReflections: cancelled");
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : positions) cov += p * p.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+  for (int k = 0; k < 3; ++k) starts.push_back({es.eigenvectors().col(k), 0});
+  return starts;
+}
 
-  // 3-4. Refine and judge each start.
-  const Fitter fit(cloud, tree, samples, normals, centre, radius, cos_normal);
-  const double land = o.land_tolerance_res * epsilon_res + 3 * noise;
-  const double max_slide = o.max_slide_res * epsilon_res + 3 * noise;
-  std::vector<GlobalReflection> candidates_found;
-  for (Plane pl : starts) {
-    ++result.stats.refined;
-    double tolerance = std::max(land, 0.1 * diagonal);
-    for (int it = 0; it < o.iterations; ++it) {
-      const auto ms = fit.Matches(pl, tolerance);
-      if (ms.size() < 10) break;
-      Eigen::Matrix3d h;
-      Eigen::Vector3d g;
-      fit.Normal<3>(pl, ms, h, g);
-      const Eigen::Vector3d delta = Solve<3>(h, g, 1e-6);
-      pl = fit.Step(pl, delta);
-      tolerance = std::max(land, 0.6 * tolerance);
-      if (delta.norm() < 1e-4 * epsilon_res && tolerance <= land) break;
-    }
-    const auto ms = fit.Matches(pl, land);
-    const double support = static_cast<double>(ms.size()) / static_cast<double>(samples.size());
-    if (support < o.min_support || ms.size() < 10) {
-      ++result.stats.rejected_support;
-      continue;
-    }
+// What one start is judged against (step 4).
+struct Judge {
+  double epsilon_res, diagonal, radius, land, max_slide;
+  std::size_t samples;
+};
+
+// 3. Reflective ICP from `pl`, the match tolerance shrinking to `land`.
+Plane RefinePlane(const Fitter& fit, Plane pl, const Judge& j, const GlobalReflectionOptions& o) {
+  double tolerance = std::max(j.land, 0.1 * j.diagonal);
+  for (int it = 0; it < o.iterations; ++it) {
+    const auto ms = fit.Matches(pl, tolerance);
+    if (ms.size() < 10) break;
     Eigen::Matrix3d h;
     Eigen::Vector3d g;
     fit.Normal<3>(pl, ms, h, g);
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(h);
-    const double top = es.eigenvalues()(2);
-    GlobalReflection r;
-    r.support = support;
-    r.pin = top > 0 ? std::max(0.0, es.eigenvalues()(0)) / top : 0;
-    int unpinned = 0;
-    for (int k = 0; k < 3; ++k) unpinned += es.eigenvalues()(k) < o.min_pin * top ? 1 : 0;
-    if (unpinned >= 2) {
-      ++result.stats.rejected_unpinned;
-      continue;
-    }
-    double ss = 0;
-    for (const Match& m : ms) ss += std::pow(m.nq.dot(Mirror(pl, m.p) - m.q), 2);
-    r.rms = std::sqrt(ss / static_cast<double>(ms.size()));
-    if (unpinned == 1) {
-      // Unpinned turning about an axis in the plane: a surface of revolution.
-      const Eigen::Vector3d e = es.eigenvectors().col(0);
-      if (e.head<2>().norm() < 0.7) {
-        ++result.stats.rejected_unpinned;
-        continue;
-      }
-      Eigen::Vector3d u, v;
-      Tangents(pl.n, u, v);
-      const Eigen::Vector3d dn = (e(0) * u + e(1) * v) / radius;  // the turn's change of normal
-      r.axial = true;
-      r.axis_direction = pl.n.cross(dn).normalized();
-      // The axis point c on the plane with dn . c = d(offset): the plane turns about it.
-      r.axis_point = pl.o * pl.n + (e(2) / dn.squaredNorm()) * dn + centre;
-    } else {
-      // Glide: the plane fitted with a slide along it; a pure reflection has none.
-      Eigen::Vector2d slide = Eigen::Vector2d::Zero();
-      for (int it = 0; it < 3; ++it) {
-        Eigen::Matrix<double, 5, 5> h5;
-        Eigen::Matrix<double, 5, 1> g5;
-        fit.Normal<5>(pl, ms, h5, g5, slide);
-        const Eigen::Matrix<double, 5, 1> x = Solve<5>(h5, g5, o.min_pin);
-        slide += x.tail<2>();
-      }
-      r.slide = slide.norm();
-      if (r.slide > max_slide) {
-        ++result.stats.rejected_slide;
-        continue;
-      }
-    }
-    r.normal = pl.n;
-    r.offset = pl.o + pl.n.dot(centre);
-    r.centre_distance = std::fabs(pl.o) / diagonal;
-    // An axial family's axis, not its representative plane, must pass through the centroid.
-    const double miss = r.axial ? (r.axis_point - centre).cross(r.axis_direction).norm() / diagonal : r.centre_distance;
-    if (miss > o.max_centre_distance) {
-      ++result.stats.rejected_centre;
-      continue;
-    }
-    candidates_found.push_back(r);
+    const Eigen::Vector3d delta = Solve<3>(h, g, 1e-6);
+    pl = fit.Step(pl, delta);
+    tolerance = std::max(j.land, 0.6 * tolerance);
+    if (delta.norm() < 1e-4 * j.epsilon_res && tolerance <= j.land) break;
   }
-  // 5. Greedy by support: a plane parallel to a better one is dropped (a bounded object has no
-  //    two parallel mirror planes: together they would be a translation), and so is a member of
-  //    a better family or a family whose axis lies in a better plane (the plane pins what the
-  //    family would leave free: a mug's handle).
-  std::stable_sort(candidates_found.begin(), candidates_found.end(),
+  return pl;
+}
+
+// 4. The refined plane as a reflection, or nothing when it lacks support, is not pinned, glides
+//    or misses the centroid (the reason is counted in `stats`).
+std::optional<GlobalReflection> JudgePlane(const Fitter& fit, const Plane& pl, const Eigen::Vector3d& centre, const Judge& j,
+                                           const GlobalReflectionOptions& o, GlobalReflectionStats& stats) {
+  const auto ms = fit.Matches(pl, j.land);
+  const double support = static_cast<double>(ms.size()) / static_cast<double>(j.samples);
+  if (support < o.min_support || ms.size() < 10) {
+    ++stats.rejected_support;
+    return std::nullopt;
+  }
+  Eigen::Matrix3d h;
+  Eigen::Vector3d g;
+  fit.Normal<3>(pl, ms, h, g);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(h);
+  const double top = es.eigenvalues()(2);
+  GlobalReflection r;
+  r.support = support;
+  r.pin = top > 0 ? std::max(0.0, es.eigenvalues()(0)) / top : 0;
+  int unpinned = 0;
+  for (int k = 0; k < 3; ++k) unpinned += es.eigenvalues()(k) < o.min_pin * top ? 1 : 0;
+  if (unpinned >= 2) {
+    ++stats.rejected_unpinned;
+    return std::nullopt;
+  }
+  double ss = 0;
+  for (const Match& m : ms) ss += std::pow(m.nq.dot(Mirror(pl, m.p) - m.q), 2);
+  r.rms = std::sqrt(ss / static_cast<double>(ms.size()));
+  if (unpinned == 1) {
+    // Unpinned turning about an axis in the plane: a surface of revolution.
+    const Eigen::Vector3d e = es.eigenvectors().col(0);
+    if (e.head<2>().norm() < 0.7) {
+      ++stats.rejected_unpinned;
+      return std::nullopt;
+    }
+    Eigen::Vector3d u, v;
+    Tangents(pl.n, u, v);
+    const Eigen::Vector3d dn = (e(0) * u + e(1) * v) / j.radius;  // the turn's change of normal
+    r.axial = true;
+    r.axis_direction = pl.n.cross(dn).normalized();
+    // The axis point c on the plane with dn . c = d(offset): the plane turns about it.
+    r.axis_point = pl.o * pl.n + (e(2) / dn.squaredNorm()) * dn + centre;
+  } else {
+    // Glide: the plane fitted with a slide along it; a pure reflection has none.
+    Eigen::Vector2d slide = Eigen::Vector2d::Zero();
+    for (int it = 0; it < 3; ++it) {
+      Eigen::Matrix<double, 5, 5> h5;
+      Eigen::Matrix<double, 5, 1> g5;
+      fit.Normal<5>(pl, ms, h5, g5, slide);
+      const Eigen::Matrix<double, 5, 1> x = Solve<5>(h5, g5, o.min_pin);
+      slide += x.tail<2>();
+    }
+    r.slide = slide.norm();
+    if (r.slide > j.max_slide) {
+      ++stats.rejected_slide;
+      return std::nullopt;
+    }
+  }
+  r.normal = pl.n;
+  r.offset = pl.o + pl.n.dot(centre);
+  r.centre_distance = std::fabs(pl.o) / j.diagonal;
+  // An axial family's axis, not its representative plane, must pass through the centroid.
+  const double miss = r.axial ? (r.axis_point - centre).cross(r.axis_direction).norm() / j.diagonal : r.centre_distance;
+  if (miss > o.max_centre_distance) {
+    ++stats.rejected_centre;
+    return std::nullopt;
+  }
+  return r;
+}
+
+// 5. Greedy by support: a plane parallel to a better one is dropped (a bounded object has no
+//    two parallel mirror planes: together they would be a translation), and so is a member of
+//    a better family or a family whose axis lies in a better plane (the plane pins what the
+//    family would leave free: a mug's handle).
+std::vector<GlobalReflection> SelectBySupport(std::vector<GlobalReflection> found, double diagonal,
+                                              const GlobalReflectionOptions& o, GlobalReflectionStats& stats) {
+  std::stable_sort(found.begin(), found.end(),
                    [](const GlobalReflection& a, const GlobalReflection& c) { return a.support > c.support; });
   const double cos_merge = std::cos(o.merge_deg * M_PI / 180.0), sin_merge = std::sin(o.merge_deg * M_PI / 180.0);
   const double near = o.merge_offset * diagonal;
   std::vector<GlobalReflection> accepted;
-  for (const GlobalReflection& r : candidates_found) {
+  for (const GlobalReflection& r : found) {
     bool conflict = false;
     for (const GlobalReflection& a : accepted) {
       if (a.axial && r.axial) {
@@ -349,12 +353,43 @@ StatusOr<GlobalReflectionResult> FindGlobalReflections(const PointCloud& cloud, 
       }
     }
     if (conflict) {
-      ++result.stats.merged;
+      ++stats.merged;
       continue;
     }
     accepted.push_back(r);
   }
-  result.planes = std::move(accepted);
+  return accepted;
+}
+
+}  // namespace
+
+StatusOr<GlobalReflectionResult> FindGlobalReflections(const PointCloud& cloud, const KdTree& tree, double epsilon_res,
+                                                       double noise, const GlobalReflectionOptions& o, Progress& progress) {
+  SYMSCAN_RETURN_IF_ERROR(o.Validate());
+  if (!cloud.has_normals()) return InvalidArgumentError("FindGlobalReflections: the cloud has no normals");
+  if (!(epsilon_res > 0) || !std::isfinite(epsilon_res)) return InvalidArgumentError("FindGlobalReflections: eps_res must be > 0");
+  GlobalReflectionResult result;
+  if (cloud.size() < 50) return result;
+  const Bounds b = ComputeBounds(cloud.positions);
+  const double diagonal = b.diagonal();
+  if (!(diagonal > 0)) return result;
+  const Samples samples = GridSamples(cloud, b, diagonal, o);
+  result.stats.samples = samples.positions.size();
+  const double cos_normal = std::cos(o.normal_tolerance_deg * M_PI / 180.0);
+  if (progress.was_interrupted()) return CancelledError("FindGlobalReflections: cancelled");
+  const std::vector<Plane> starts = VotedStarts(samples, epsilon_res, diagonal, cos_normal, o, result.stats);
+  if (progress.was_interrupted()) return CancelledError("FindGlobalReflections: cancelled");
+  const Judge judge{.epsilon_res = epsilon_res, .diagonal = diagonal, .radius = 0.5 * diagonal,
+                    .land = o.land_tolerance_res * epsilon_res + 3 * noise,
+                    .max_slide = o.max_slide_res * epsilon_res + 3 * noise, .samples = samples.positions.size()};
+  const Fitter fit(cloud, tree, samples.positions, samples.normals, samples.centre, judge.radius, cos_normal);
+  std::vector<GlobalReflection> found;
+  for (const Plane& start : starts) {
+    ++result.stats.refined;
+    const Plane pl = RefinePlane(fit, start, judge, o);
+    if (auto r = JudgePlane(fit, pl, samples.centre, judge, o, result.stats)) found.push_back(*r);
+  }
+  result.planes = SelectBySupport(std::move(found), diagonal, o, result.stats);
   return result;
 }
 
