@@ -44,6 +44,7 @@ symscan_test(core_test TIMEOUT 60
 symscan_test(io_test
   engine/io/ply_test.cpp
   engine/io/pcd_test.cpp
+  engine/io/lzf_decompress_test.cpp
   engine/io/las_test.cpp
   engine/io/las_writer_test.cpp
   engine/io/xyz_test.cpp
@@ -100,6 +101,9 @@ symscan_test(pipeline_test
   engine/pipeline/nothing_found_test.cpp
 )
 target_compile_definitions(io_test PRIVATE SYMSCAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# liblzf's compressor writes the LZF streams the decoder tests read back.
+include(liblzf)
+target_link_libraries(io_test PRIVATE liblzf::liblzf)
 symscan_test(pipeline_options_test
   engine/pipeline/detect_options_validate_test.cpp
   engine/pipeline/features_option_names_test.cpp

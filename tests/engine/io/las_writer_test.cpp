@@ -64,7 +64,7 @@ TEST(LasWriterTest, LabelsBecomeDocumentedExtraBytesAndThePointsStay) {
   testing::TempDir dir;
   const std::string out = dir.File("labels.las");
   ASSERT_TRUE(WriteLasWithLabels(out, src, {{.name = "symmetry", .description = "symscan symmetry", .values = {0, -1, 3}},
-                                            {.name = "instance", .values = {2, -1, 0}}})
+                                            {.name = "instance", .description = "", .values = {2, -1, 0}}})
                   .ok());
   const std::string las = testing::ReadFile(out);
   const Checked c = Check(las);
@@ -96,7 +96,7 @@ TEST(LasWriterTest, ExistingExtraBytesAreKeptAndDescribedFirst) {
   src[375 + 30] = 'a';
   src[375 + 33 + 32] = 'z';
   testing::TempDir dir;
-  ASSERT_TRUE(WriteLasWithLabels(dir.File("x.las"), src, {{.name = "symmetry", .values = {7, 8}}}).ok());
+  ASSERT_TRUE(WriteLasWithLabels(dir.File("x.las"), src, {{.name = "symmetry", .description = "", .values = {7, 8}}}).ok());
   const std::string las = testing::ReadFile(dir.File("x.las"));
   const Checked c = Check(las);
   EXPECT_EQ(c.record_length, 33 + 4);
@@ -107,7 +107,7 @@ TEST(LasWriterTest, ExistingExtraBytesAreKeptAndDescribedFirst) {
   EXPECT_EQ(At<std::int32_t>(las, c.point_offset + c.record_length + 33), 8);
   EXPECT_EQ(At<std::uint32_t>(las, 107), 0u);  // formats 6-10 keep the legacy count 0
   // Written again, the merged descriptors carry over.
-  ASSERT_TRUE(WriteLasWithLabels(dir.File("y.las"), las, {{.name = "instance", .values = {1, 2}}}).ok());
+  ASSERT_TRUE(WriteLasWithLabels(dir.File("y.las"), las, {{.name = "instance", .description = "", .values = {1, 2}}}).ok());
   const Checked again = Check(testing::ReadFile(dir.File("y.las")));
   EXPECT_EQ(again.names, (std::vector<std::string>{"", "symmetry", "instance"}));
 }
@@ -116,9 +116,9 @@ TEST(LasWriterTest, RefusesBadInput) {
   testing::TempDir dir;
   const std::string src = MakeLas(2, 0, 20, {{1, 2, 3}}, {1, 1, 1}, {0, 0, 0});
   EXPECT_EQ(WriteLasWithLabels(dir.File("a.las"), "not a las file", {}).code(), StatusCode::kInvalidArgument);
-  EXPECT_EQ(WriteLasWithLabels(dir.File("a.las"), src, {{.name = "s", .values = {1, 2}}}).code(), StatusCode::kInvalidArgument);
-  EXPECT_EQ(WriteLasWithLabels(dir.File("a.las"), src, {{.name = "", .values = {1}}}).code(), StatusCode::kInvalidArgument);
-  EXPECT_EQ(WriteLasWithLabels(dir.File("a.las"), src.substr(0, src.size() - 5), {{.name = "s", .values = {1}}}).code(),
+  EXPECT_EQ(WriteLasWithLabels(dir.File("a.las"), src, {{.name = "s", .description = "", .values = {1, 2}}}).code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(WriteLasWithLabels(dir.File("a.las"), src, {{.name = "", .description = "", .values = {1}}}).code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(WriteLasWithLabels(dir.File("a.las"), src.substr(0, src.size() - 5), {{.name = "s", .description = "", .values = {1}}}).code(),
             StatusCode::kInvalidArgument);
   EXPECT_FALSE(std::filesystem::exists(dir.File("a.las")));
 }

@@ -2,7 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include "engine/io/lzf_decompress.h"
 #include "engine/io/pcd_writer.h"
 #include "engine/io/read_scan.h"
 #include "tests/support/synthetic_shapes.h"
@@ -73,19 +72,6 @@ TEST(PcdTest, BinaryCompressedIsColumnMajorLzf) {
   std::string bad = pcd;
   bad[bad.size() - z.size()] = static_cast<char>(0xE0);
   EXPECT_EQ(ReadPcd(bad, "bad.pcd").status().code(), StatusCode::kDataLoss);
-}
-
-TEST(LzfTest, BackReferencesDecode) {
-  // "abcabcabc": literal "abc" then a back reference of length 6 at distance 3.
-  std::string in;
-  in.push_back(2);
-  in += "abc";
-  in.push_back(static_cast<char>((4 << 5) | 0));  // len field 4 -> 6 bytes, offset high 0
-  in.push_back(2);                                   // offset low: distance 3
-  auto r = LzfDecompress(in, 9);
-  ASSERT_TRUE(r.ok()) << r.status().ToString();
-  EXPECT_EQ(std::string(r->begin(), r->end()), "abcabcabc");
-  EXPECT_EQ(LzfDecompress(in, 10).status().code(), StatusCode::kDataLoss);
 }
 
 }  // namespace
