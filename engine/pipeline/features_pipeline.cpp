@@ -143,225 +143,276 @@ Status FineFallback(FeaturesResult& r, const FeaturesOptions& options, Extract&&
   return Status::Ok();
 }
 
-StatusOr<FeaturesResult> RunFeaturesCapped(ScanData input, const FeaturesOptions& options, Progress& progress) {
-  FeaturesResult r;
-  StageClock clock(r, progress);
-  try {
-    if (input.mesh && !input.mesh->faces.empty()) {
-      clock.Begin("sample_mesh");
-      MeshSamplingOptions mo = options.mesh_sampling;
-      mo.seed = options.seed;
-      SYMSCAN_ASSIGN_OR_RETURN(auto ms, SampleMesh(*input.mesh, mo, progress));
-      r.cloud = std::move(ms.cloud);
-      r.from_mesh = true;
-      clock.End();
-    } else {
-      r.cloud = std::move(input.cloud);
-      r.source_index = std::move(input.source_index);
-      r.classification = std::move(input.classification);
+// One run of the features pipeline, stage by stage, on the thread limit RunFeatures set.
+// Every stage records its timing through `clock_`, in the order the stages run.
+class FeaturesRun {
+ public:
+  FeaturesRun(const FeaturesOptions& options, Progress& progress) : o_(options), progress_(progress), clock_(r_, progress) {}
+
+  StatusOr<FeaturesResult> Run(ScanData input) {
+    try {
+      SYMSCAN_RETURN_IF_ERROR(Stages(input));
+    } catch (const std::bad_alloc&) {
+      return ResourceExhaustedError("RunFeatures: out of memory");
+    } catch (const std::exception& e) {
+      return InternalError(std::string("RunFeatures: ") + e.what());
     }
-    if (r.cloud.size() < 50) {
-      return FailedPreconditionError("RunFeatures: the input has " + std::to_string(r.cloud.size()) +
+    r_.peak_memory_mb = PeakMemoryMb();
+    r_.warnings = FeatureWarnings(r_);
+    for (const std::string& w : r_.warnings) spdlog::warn("features: {}", w);
+    return std::move(r_);
+  }
+
+ private:
+  Status Stages(ScanData& input) {
+    SYMSCAN_RETURN_IF_ERROR(TakeInput(input));
+    SpatialSort();
+    SYMSCAN_RETURN_IF_ERROR(EstimateScale());
+    if (progress_.was_interrupted()) return CancelledError("RunFeatures: cancelled");
+    SYMSCAN_RETURN_IF_ERROR(NormalsAndCurvature());
+    if (r_.from_mesh && o_.mesh_lines == MeshLinesMode::kExact) return MeshLines(*input.mesh);
+    return ScanLines();
+  }
+
+  // The points the pipeline works on: the mesh's samples, or the scan's own points.
+  Status TakeInput(ScanData& input) {
+    if (input.mesh && !input.mesh->faces.empty()) {
+      clock_.Begin("sample_mesh");
+      MeshSamplingOptions mo = o_.mesh_sampling;
+      mo.seed = o_.seed;
+      SYMSCAN_ASSIGN_OR_RETURN(auto ms, SampleMesh(*input.mesh, mo, progress_));
+      r_.cloud = std::move(ms.cloud);
+      r_.from_mesh = true;
+      clock_.End();
+    } else {
+      r_.cloud = std::move(input.cloud);
+      r_.source_index = std::move(input.source_index);
+      r_.classification = std::move(input.classification);
+    }
+    if (r_.cloud.size() < 50) {
+      return FailedPreconditionError("RunFeatures: the input has " + std::to_string(r_.cloud.size()) +
                                      " usable points; at least 50 are needed");
     }
-    // Z-order storage makes every neighbourhood query cache-friendly (4x faster k-NN on
-    // unordered scans); input_index maps back to the input order.
-    clock.Begin("spatial_sort");
-    {
-      const Bounds b = ComputeBounds(r.cloud.positions);
-      const double cell = std::max(static_cast<double>(b.diagonal()) / 2.0e6, 1e-6);
-      r.input_index = MortonOrder(r.cloud.positions, cell);
-      auto permute = [&](auto& v) {
-        if (v.size() != r.input_index.size()) return;
-        std::remove_reference_t<decltype(v)> out(v.size());
-        for (std::size_t i = 0; i < v.size(); ++i) out[i] = v[r.input_index[i]];
-        v = std::move(out);
-      };
-      permute(r.cloud.positions);
-      permute(r.cloud.normals);
-      permute(r.cloud.intensity);
-      permute(r.cloud.colors);
-    }
-    clock.End();
-    clock.Begin("kd_tree");
-    auto tree = std::make_unique<KdTree>(r.cloud.positions);
-    clock.End();
+    return Status::Ok();
+  }
 
-    clock.Begin("estimate_sampling");
-    SamplingEstimateOptions so = options.sampling;
-    so.seed = options.seed;
-    SYMSCAN_ASSIGN_OR_RETURN(r.sampling, EstimateSampling(r.cloud, *tree, so));
-    SYMSCAN_ASSIGN_OR_RETURN(r.epsilon_res, ChooseEpsilonRes(r.sampling, options.epsilon_res, options.spacing_statistic));
-    r.epsilon_feat = options.epsilon_feat_factor * r.epsilon_res.value;
-    clock.End();
-    spdlog::info("features: {} points, epsilon_res = {:.6g} ({})", r.cloud.size(), r.epsilon_res.value,
-                 r.epsilon_res.derivation);
-    if (progress.was_interrupted()) return CancelledError("RunFeatures: cancelled");
+  // Z-order storage makes every neighbourhood query cache-friendly (4x faster k-NN on
+  // unordered scans); input_index maps back to the input order.
+  void SpatialSort() {
+    clock_.Begin("spatial_sort");
+    const Bounds b = ComputeBounds(r_.cloud.positions);
+    const double cell = std::max(static_cast<double>(b.diagonal()) / 2.0e6, 1e-6);
+    r_.input_index = MortonOrder(r_.cloud.positions, cell);
+    auto permute = [&](auto& v) {
+      if (v.size() != r_.input_index.size()) return;
+      std::remove_reference_t<decltype(v)> out(v.size());
+      for (std::size_t i = 0; i < v.size(); ++i) out[i] = v[r_.input_index[i]];
+      v = std::move(out);
+    };
+    permute(r_.cloud.positions);
+    permute(r_.cloud.normals);
+    permute(r_.cloud.intensity);
+    permute(r_.cloud.colors);
+    clock_.End();
+  }
 
-    // One k-NN pass for normals, their orientation and mean curvature (each asks for the same
-    // nearest neighbours of every point).
-    const NormalOrientationOptions orientation{.scanner_position = r.cloud.scanner_position};
-    clock.Begin("neighbors");
+  // The k-d tree, the sampling statistics and the scales eps_res and eps_feat.
+  Status EstimateScale() {
+    clock_.Begin("kd_tree");
+    tree_ = std::make_unique<KdTree>(r_.cloud.positions);
+    clock_.End();
+
+    clock_.Begin("estimate_sampling");
+    SamplingEstimateOptions so = o_.sampling;
+    so.seed = o_.seed;
+    SYMSCAN_ASSIGN_OR_RETURN(r_.sampling, EstimateSampling(r_.cloud, *tree_, so));
+    SYMSCAN_ASSIGN_OR_RETURN(r_.epsilon_res, ChooseEpsilonRes(r_.sampling, o_.epsilon_res, o_.spacing_statistic));
+    r_.epsilon_feat = o_.epsilon_feat_factor * r_.epsilon_res.value;
+    clock_.End();
+    spdlog::info("features: {} points, epsilon_res = {:.6g} ({})", r_.cloud.size(), r_.epsilon_res.value,
+                 r_.epsilon_res.derivation);
+    return Status::Ok();
+  }
+
+  // Normals (estimated and oriented unless the input's are used), the optional MLS
+  // projection and mean curvature. One k-NN pass serves normals, their orientation and mean
+  // curvature (each asks for the same nearest neighbours of every point).
+  Status NormalsAndCurvature() {
+    const NormalOrientationOptions orientation{.scanner_position = r_.cloud.scanner_position};
+    clock_.Begin("neighbors");
     std::optional<NeighborTable> neighbors;
     {
-      const std::size_t k = std::max({static_cast<std::size_t>(options.normal_k_neighbors),
-                                      static_cast<std::size_t>(options.curvature_k_neighbors),
+      const std::size_t k = std::max({static_cast<std::size_t>(o_.normal_k_neighbors),
+                                      static_cast<std::size_t>(o_.curvature_k_neighbors),
                                       static_cast<std::size_t>(orientation.k_neighbors) + 1});
-      SYMSCAN_ASSIGN_OR_RETURN(auto table, NeighborTable::Build(*tree, k, progress));
+      SYMSCAN_ASSIGN_OR_RETURN(auto table, NeighborTable::Build(*tree_, k, progress_));
       neighbors.emplace(std::move(table));
     }
-    clock.End();
-    if (!r.cloud.has_normals() || options.normals == NormalsMode::kEstimate) {
-      clock.Begin("normals");
-      SYMSCAN_ASSIGN_OR_RETURN(auto normals, EstimateNormals(r.cloud, *neighbors,
-                                                             {.k_neighbors = options.normal_k_neighbors,
-                                                              .sigma = options.normal_sigma_spacings * r.sampling.spacing},
-                                                             progress));
-      clock.End();
-      clock.Begin("orient_normals");
-      SYMSCAN_ASSIGN_OR_RETURN(r.cloud.normals, OrientNormals(r.cloud, *neighbors, std::move(normals), orientation, progress));
-      r.normals_estimated = true;
-      clock.End();
+    clock_.End();
+    if (!r_.cloud.has_normals() || o_.normals == NormalsMode::kEstimate) {
+      clock_.Begin("normals");
+      SYMSCAN_ASSIGN_OR_RETURN(auto normals, EstimateNormals(r_.cloud, *neighbors,
+                                                             {.k_neighbors = o_.normal_k_neighbors,
+                                                              .sigma = o_.normal_sigma_spacings * r_.sampling.spacing},
+                                                             progress_));
+      clock_.End();
+      clock_.Begin("orient_normals");
+      SYMSCAN_ASSIGN_OR_RETURN(r_.cloud.normals, OrientNormals(r_.cloud, *neighbors, std::move(normals), orientation, progress_));
+      r_.normals_estimated = true;
+      clock_.End();
     }
-    if (options.mls_projection) {
-      clock.Begin("mls_projection");
-      SYMSCAN_ASSIGN_OR_RETURN(r.cloud, MlsProject(r.cloud, *tree, {.sigma = 2.0 * r.sampling.spacing}, progress));
-      tree = std::make_unique<KdTree>(r.cloud.positions);
+    if (o_.mls_projection) {
+      clock_.Begin("mls_projection");
+      SYMSCAN_ASSIGN_OR_RETURN(r_.cloud, MlsProject(r_.cloud, *tree_, {.sigma = 2.0 * r_.sampling.spacing}, progress_));
+      tree_ = std::make_unique<KdTree>(r_.cloud.positions);
       neighbors.reset();  // the points moved
-      clock.End();
+      clock_.End();
     }
-    clock.Begin("mean_curvature");
-    const MeanCurvatureOptions curvature{.k_neighbors = options.curvature_k_neighbors,
-                                         .sigma = options.normal_sigma_spacings * r.sampling.spacing};
+    clock_.Begin("mean_curvature");
+    const MeanCurvatureOptions curvature{.k_neighbors = o_.curvature_k_neighbors,
+                                         .sigma = o_.normal_sigma_spacings * r_.sampling.spacing};
     if (neighbors) {
-      SYMSCAN_ASSIGN_OR_RETURN(r.mean_curvature, EstimateMeanCurvature(r.cloud, *neighbors, curvature, progress));
+      SYMSCAN_ASSIGN_OR_RETURN(r_.mean_curvature, EstimateMeanCurvature(r_.cloud, *neighbors, curvature, progress_));
     } else {
-      SYMSCAN_ASSIGN_OR_RETURN(r.mean_curvature, EstimateMeanCurvature(r.cloud, *tree, curvature, progress));
+      SYMSCAN_ASSIGN_OR_RETURN(r_.mean_curvature, EstimateMeanCurvature(r_.cloud, *tree_, curvature, progress_));
     }
     neighbors.reset();
-    clock.End();
-
-    // Lines are extracted on band-limited normals (thesis 3.1.1); the output keeps the
-    // unsmoothed ones.
-    auto extract_lines = [&](bool noisy) -> Status {
-      const std::string suffix = noisy ? "_noisy" : "";
-      MlsLineOptions lo = options.lines;
-      double smoothing = options.normal_smoothing;
-      int smoothing_neighbors = options.normal_smoothing_neighbors;
-      // Bilateral smoothing needs normals that scatter well within its angle on one surface; on a
-      // noisy scan they do not (NoisyFeatureOptions::normal_smoothing_max_angle).
-      const bool noisy_scan = r.sampling.noise > options.noisy.above_noise_res * r.epsilon_res.value;
-      const double smoothing_max_angle = noisy_scan ? options.noisy.normal_smoothing_max_angle : options.normal_smoothing_max_angle;
-      if (noisy) {
-        smoothing = options.noisy.normal_smoothing;
-        smoothing_neighbors = options.noisy.smoothing_neighbors;
-        lo.max_slippage_ratio = options.noisy.max_slippage_ratio;
-        lo.straight_curvature = options.noisy.straight_curvature;
-        lo.normal_flip_cos = options.noisy.normal_flip_cos;
-      }
-      clock.Begin("smooth_normals" + suffix);
-      PointCloud smoothed;
-      smoothed.origin = r.cloud.origin;
-      smoothed.positions = r.cloud.positions;
-      SYMSCAN_ASSIGN_OR_RETURN(smoothed.normals,
-                               SmoothNormals(r.cloud, *tree, {.sigma = smoothing * r.epsilon_res.value, .max_neighbors = smoothing_neighbors,
-                                                             .max_angle_deg = smoothing_max_angle}, progress));
-      clock.End();
-      clock.Begin("line_features" + suffix);
-      lo.epsilon_feat = r.epsilon_feat;
-      lo.seed = options.seed;
-      SYMSCAN_ASSIGN_OR_RETURN(r.line_stats, ExtractMlsLineFeatures(smoothed, *tree, lo, progress));
-      r.lines = std::move(r.line_stats.samples);
-      r.line_stats.samples.clear();
-      clock.End();
-      return Status::Ok();
-    };
-    auto graph_options = [&] {
-      FeatureGraphOptions go = options.graph;
-      go.distance_tolerance = options.graph_distance_tolerance * r.epsilon_res.value;
-      go.curvature_tolerance = 0.1 / r.epsilon_feat;
-      go.straight_model_curvature = options.straight_model_curvature / r.epsilon_feat;
-      go.max_cluster_gap = options.cluster_gap * r.epsilon_feat;
-      return go;
-    };
-    auto graph_and_bases = [&](const std::string& suffix) -> Status {
-      clock.Begin("feature_graph" + suffix);
-      SYMSCAN_ASSIGN_OR_RETURN(r.graph, BuildFeatureGraph(r.lines, graph_options(), progress));
-      clock.End();
-      clock.Begin("bases" + suffix);
-      BaseOptions bo = options.bases;
-      if (!bo.max_pair_distance) bo.max_pair_distance = options.base_pair_distance * r.epsilon_feat;
-      if (!bo.far_pair_distance) bo.far_pair_distance = 2 * *bo.max_pair_distance;
-      SYMSCAN_ASSIGN_OR_RETURN(r.bases, ExtractBases(r.lines, r.graph, bo));
-      clock.End();
-      return Status::Ok();
-    };
-    if (r.from_mesh && options.mesh_lines == MeshLinesMode::kExact) {
-      clock.Begin("mesh_feature_lines");
-      MeshFeatureLineOptions mo = options.mesh_feature_lines;
-      mo.spacing = 0.5 * r.epsilon_feat;
-      SYMSCAN_ASSIGN_OR_RETURN(r.mesh_line_stats, ExtractMeshFeatureLines(*input.mesh, mo, progress));
-      r.lines = std::move(r.mesh_line_stats.samples);
-      r.mesh_line_stats.samples.clear();
-      clock.End();
-      SYMSCAN_RETURN_IF_ERROR(graph_and_bases(""));
-    } else {
-      // Thesis settings first; a noisy scan whose lines came out in pieces (fewer than 2 samples
-      // per cluster) is extracted again with FeaturesOptions::noisy. On a noisy scan a probe
-      // decides that first where it can (NoisyFeatureOptions::probe_fraction).
-      const bool noisy = r.sampling.noise > options.noisy.above_noise_res * r.epsilon_res.value;
-      if (noisy && options.noisy.probe_fraction < 1) {
-        clock.Begin("line_probe");
-        LineProbeOptions po{.block_feat = options.noisy.probe_block_feat, .fraction = options.noisy.probe_fraction,
-                            .smoothing_sigma = options.normal_smoothing * r.epsilon_res.value,
-                            .smoothing_neighbors = options.normal_smoothing_neighbors,
-                            .smoothing_max_angle = options.noisy.normal_smoothing_max_angle, .lines = options.lines,
-                            .graph = graph_options(), .seed = options.seed};
-        po.lines.epsilon_feat = r.epsilon_feat;
-        po.lines.seed = options.seed;
-        SYMSCAN_ASSIGN_OR_RETURN(r.line_probe, ProbeLineFragmentation(r.cloud, po, progress));
-        clock.End();
-        r.line_probed = r.line_probe.samples >= options.noisy.probe_min_samples;
-        const bool pieces = r.line_probe.samples < 2 * r.line_probe.clusters;
-        spdlog::info("features: noise {:.3g} is {:.2f} eps_res; probe of {} points: {} line samples in {} clusters{}",
-                     r.sampling.noise, r.sampling.noise / r.epsilon_res.value, r.line_probe.probed_points,
-                     r.line_probe.samples, r.line_probe.clusters,
-                     !r.line_probed ? " (too few to decide: the default extraction decides)"
-                                    : (pieces ? ": the lines would come out in pieces, extracting them with the noisy-scan settings"
-                                              : ": the lines hold together"));
-        r.noise_adapted = r.line_probed && pieces;
-      }
-      if (r.noise_adapted) {
-        SYMSCAN_RETURN_IF_ERROR(extract_lines(true));
-        SYMSCAN_RETURN_IF_ERROR(graph_and_bases("_noisy"));
-      } else {
-        SYMSCAN_RETURN_IF_ERROR(extract_lines(false));
-        SYMSCAN_RETURN_IF_ERROR(graph_and_bases(""));
-      }
-      const bool fragmented = r.lines.size() < 2 * r.graph.clusters.size();
-      if (noisy && fragmented && !r.noise_adapted) {
-        spdlog::info("features: noise {:.3g} is {:.2f} eps_res and the lines are in pieces ({} samples in {} clusters, {} bases): "
-                     "extracting them again with the noisy-scan settings",
-                     r.sampling.noise, r.sampling.noise / r.epsilon_res.value, r.lines.size(), r.graph.clusters.size(), r.bases.size());
-        r.noise_adapted = true;
-        SYMSCAN_RETURN_IF_ERROR(extract_lines(true));
-        SYMSCAN_RETURN_IF_ERROR(graph_and_bases("_noisy"));
-      }
-      SYMSCAN_RETURN_IF_ERROR(FineFallback(r, options, [&] {
-        SYMSCAN_RETURN_IF_ERROR(extract_lines(r.noise_adapted));
-        return graph_and_bases("_fine");
-      }));
-    }
-  } catch (const std::bad_alloc&) {
-    return ResourceExhaustedError("RunFeatures: out of memory");
-  } catch (const std::exception& e) {
-    return InternalError(std::string("RunFeatures: ") + e.what());
+    clock_.End();
+    return Status::Ok();
   }
-  r.peak_memory_mb = PeakMemoryMb();
-  r.warnings = FeatureWarnings(r);
-  for (const std::string& w : r.warnings) spdlog::warn("features: {}", w);
-  return r;
-}
+
+  // Exact crease, border and intersection lines of the mesh, then the graph and bases.
+  Status MeshLines(const TriangleMesh& mesh) {
+    clock_.Begin("mesh_feature_lines");
+    MeshFeatureLineOptions mo = o_.mesh_feature_lines;
+    mo.spacing = 0.5 * r_.epsilon_feat;
+    SYMSCAN_ASSIGN_OR_RETURN(r_.mesh_line_stats, ExtractMeshFeatureLines(mesh, mo, progress_));
+    r_.lines = std::move(r_.mesh_line_stats.samples);
+    r_.mesh_line_stats.samples.clear();
+    clock_.End();
+    return GraphAndBases("");
+  }
+
+  // Thesis settings first; a noisy scan whose lines came out in pieces (fewer than 2 samples
+  // per cluster) is extracted again with FeaturesOptions::noisy. On a noisy scan a probe
+  // decides that first where it can (NoisyFeatureOptions::probe_fraction).
+  Status ScanLines() {
+    const bool noisy = IsNoisyScan();
+    if (noisy && o_.noisy.probe_fraction < 1) SYMSCAN_RETURN_IF_ERROR(ProbeFragmentation());
+    if (r_.noise_adapted) {
+      SYMSCAN_RETURN_IF_ERROR(ExtractLines(true));
+      SYMSCAN_RETURN_IF_ERROR(GraphAndBases("_noisy"));
+    } else {
+      SYMSCAN_RETURN_IF_ERROR(ExtractLines(false));
+      SYMSCAN_RETURN_IF_ERROR(GraphAndBases(""));
+    }
+    const bool fragmented = r_.lines.size() < 2 * r_.graph.clusters.size();
+    if (noisy && fragmented && !r_.noise_adapted) {
+      spdlog::info("features: noise {:.3g} is {:.2f} eps_res and the lines are in pieces ({} samples in {} clusters, {} bases): "
+                   "extracting them again with the noisy-scan settings",
+                   r_.sampling.noise, r_.sampling.noise / r_.epsilon_res.value, r_.lines.size(), r_.graph.clusters.size(),
+                   r_.bases.size());
+      r_.noise_adapted = true;
+      SYMSCAN_RETURN_IF_ERROR(ExtractLines(true));
+      SYMSCAN_RETURN_IF_ERROR(GraphAndBases("_noisy"));
+    }
+    return FineFallback(r_, o_, [&] {
+      SYMSCAN_RETURN_IF_ERROR(ExtractLines(r_.noise_adapted));
+      return GraphAndBases("_fine");
+    });
+  }
+
+  bool IsNoisyScan() const { return r_.sampling.noise > o_.noisy.above_noise_res * r_.epsilon_res.value; }
+
+  // The fragmentation probe on a share of the scan: sets line_probe, line_probed and
+  // noise_adapted.
+  Status ProbeFragmentation() {
+    clock_.Begin("line_probe");
+    LineProbeOptions po{.block_feat = o_.noisy.probe_block_feat, .fraction = o_.noisy.probe_fraction,
+                        .smoothing_sigma = o_.normal_smoothing * r_.epsilon_res.value,
+                        .smoothing_neighbors = o_.normal_smoothing_neighbors,
+                        .smoothing_max_angle = o_.noisy.normal_smoothing_max_angle, .lines = o_.lines,
+                        .graph = GraphOptions(), .seed = o_.seed};
+    po.lines.epsilon_feat = r_.epsilon_feat;
+    po.lines.seed = o_.seed;
+    SYMSCAN_ASSIGN_OR_RETURN(r_.line_probe, ProbeLineFragmentation(r_.cloud, po, progress_));
+    clock_.End();
+    r_.line_probed = r_.line_probe.samples >= o_.noisy.probe_min_samples;
+    const bool pieces = r_.line_probe.samples < 2 * r_.line_probe.clusters;
+    spdlog::info("features: noise {:.3g} is {:.2f} eps_res; probe of {} points: {} line samples in {} clusters{}",
+                 r_.sampling.noise, r_.sampling.noise / r_.epsilon_res.value, r_.line_probe.probed_points,
+                 r_.line_probe.samples, r_.line_probe.clusters,
+                 !r_.line_probed ? " (too few to decide: the default extraction decides)"
+                                 : (pieces ? ": the lines would come out in pieces, extracting them with the noisy-scan settings"
+                                           : ": the lines hold together"));
+    r_.noise_adapted = r_.line_probed && pieces;
+    return Status::Ok();
+  }
+
+  // Lines are extracted on band-limited normals (thesis 3.1.1); the output keeps the
+  // unsmoothed ones.
+  Status ExtractLines(bool noisy) {
+    const std::string suffix = noisy ? "_noisy" : "";
+    MlsLineOptions lo = o_.lines;
+    double smoothing = o_.normal_smoothing;
+    int smoothing_neighbors = o_.normal_smoothing_neighbors;
+    // Bilateral smoothing needs normals that scatter well within its angle on one surface; on a
+    // noisy scan they do not (NoisyFeatureOptions::normal_smoothing_max_angle).
+    const double smoothing_max_angle = IsNoisyScan() ? o_.noisy.normal_smoothing_max_angle : o_.normal_smoothing_max_angle;
+    if (noisy) {
+      smoothing = o_.noisy.normal_smoothing;
+      smoothing_neighbors = o_.noisy.smoothing_neighbors;
+      lo.max_slippage_ratio = o_.noisy.max_slippage_ratio;
+      lo.straight_curvature = o_.noisy.straight_curvature;
+      lo.normal_flip_cos = o_.noisy.normal_flip_cos;
+    }
+    clock_.Begin("smooth_normals" + suffix);
+    PointCloud smoothed;
+    smoothed.origin = r_.cloud.origin;
+    smoothed.positions = r_.cloud.positions;
+    SYMSCAN_ASSIGN_OR_RETURN(smoothed.normals,
+                             SmoothNormals(r_.cloud, *tree_, {.sigma = smoothing * r_.epsilon_res.value, .max_neighbors = smoothing_neighbors,
+                                                             .max_angle_deg = smoothing_max_angle}, progress_));
+    clock_.End();
+    clock_.Begin("line_features" + suffix);
+    lo.epsilon_feat = r_.epsilon_feat;
+    lo.seed = o_.seed;
+    SYMSCAN_ASSIGN_OR_RETURN(r_.line_stats, ExtractMlsLineFeatures(smoothed, *tree_, lo, progress_));
+    r_.lines = std::move(r_.line_stats.samples);
+    r_.line_stats.samples.clear();
+    clock_.End();
+    return Status::Ok();
+  }
+
+  // Graph tolerances at the current eps_res / eps_feat.
+  FeatureGraphOptions GraphOptions() const {
+    FeatureGraphOptions go = o_.graph;
+    go.distance_tolerance = o_.graph_distance_tolerance * r_.epsilon_res.value;
+    go.curvature_tolerance = 0.1 / r_.epsilon_feat;
+    go.straight_model_curvature = o_.straight_model_curvature / r_.epsilon_feat;
+    go.max_cluster_gap = o_.cluster_gap * r_.epsilon_feat;
+    return go;
+  }
+
+  Status GraphAndBases(const std::string& suffix) {
+    clock_.Begin("feature_graph" + suffix);
+    SYMSCAN_ASSIGN_OR_RETURN(r_.graph, BuildFeatureGraph(r_.lines, GraphOptions(), progress_));
+    clock_.End();
+    clock_.Begin("bases" + suffix);
+    BaseOptions bo = o_.bases;
+    if (!bo.max_pair_distance) bo.max_pair_distance = o_.base_pair_distance * r_.epsilon_feat;
+    if (!bo.far_pair_distance) bo.far_pair_distance = 2 * *bo.max_pair_distance;
+    SYMSCAN_ASSIGN_OR_RETURN(r_.bases, ExtractBases(r_.lines, r_.graph, bo));
+    clock_.End();
+    return Status::Ok();
+  }
+
+  const FeaturesOptions& o_;
+  Progress& progress_;
+  FeaturesResult r_;
+  StageClock clock_;  // records into r_.timings
+  std::unique_ptr<KdTree> tree_;
+};
 
 }  // namespace
 
@@ -390,7 +441,7 @@ std::vector<std::string> FeatureWarnings(const FeaturesResult& r) {
 StatusOr<FeaturesResult> RunFeatures(ScanData input, const FeaturesOptions& options, Progress& progress) {
   SYMSCAN_RETURN_IF_ERROR(options.Validate());
   std::optional<StatusOr<FeaturesResult>> out;
-  ThreadLimit(options.threads).Run([&] { out.emplace(RunFeaturesCapped(std::move(input), options, progress)); });
+  ThreadLimit(options.threads).Run([&] { out.emplace(FeaturesRun(options, progress).Run(std::move(input))); });
   return std::move(*out);
 }
 
