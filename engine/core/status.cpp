@@ -1,5 +1,7 @@
 #include "engine/core/status.h"
 
+#include <string>
+
 namespace symscan {
 
 const char* StatusCodeName(StatusCode code) {
@@ -21,6 +23,12 @@ const char* StatusCodeName(StatusCode code) {
 std::string Status::ToString() const {
   if (ok()) return "OK";
   return std::string(StatusCodeName(code_)) + ": " + message_;
+}
+
+Status CheckRange(const char* name, long long value, long long min, long long max) {
+  if (value >= min && value <= max) return Status::Ok();
+  return InvalidArgumentError(std::string(name) + " must be in [" + std::to_string(min) + ", " + std::to_string(max) +
+                              "], got " + std::to_string(value));
 }
 
 }  // namespace symscan

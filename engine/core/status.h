@@ -77,6 +77,10 @@ class [[nodiscard]] StatusOr {
   std::variant<Status, T> data_;
 };
 
+// InvalidArgument "<name> must be in [min, max], got <value>" unless min <= value <= max: the
+// one form every option bound a user can set is reported in (CLI, service and engine alike).
+Status CheckRange(const char* name, long long value, long long min, long long max);
+
 }  // namespace symscan
 
 // Returns early from the enclosing function when `expr` yields a non-OK Status.

@@ -12,7 +12,7 @@
 namespace symscan {
 
 Status CandidateLoopOptions::Validate() const {
-  if (candidates < 1) return InvalidArgumentError("CandidateLoopOptions.candidates must be >= 1");
+  SYMSCAN_RETURN_IF_ERROR(CheckRange("candidates", candidates, 1, 1000));
   if (!(min_instance_fraction >= 0 && min_instance_fraction < 1)) return InvalidArgumentError("CandidateLoopOptions.min_instance_fraction must be in [0, 1)");
   if (!(max_block_fraction >= 0 && max_block_fraction <= 1)) return InvalidArgumentError("CandidateLoopOptions.max_block_fraction must be in [0, 1]");
   if (!(disjoint_min_score_fraction >= 0 && disjoint_min_score_fraction <= 1)) return InvalidArgumentError("CandidateLoopOptions.disjoint_min_score_fraction must be in [0, 1]");

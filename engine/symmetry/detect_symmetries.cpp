@@ -17,9 +17,9 @@ Status SymmetryDetectionOptions::Validate() const {
   SYMSCAN_RETURN_IF_ERROR(mirror.Validate());
   SYMSCAN_RETURN_IF_ERROR(completion.Validate());
   SYMSCAN_RETURN_IF_ERROR(gap_closing.Validate());
-  if (max_outer < 1) return InvalidArgumentError("max_outer must be >= 1");
-  if (min_points < 1) return InvalidArgumentError("min_points must be >= 1");
-  if (max_failed_rounds < 1) return InvalidArgumentError("max_failed_rounds must be >= 1");
+  SYMSCAN_RETURN_IF_ERROR(CheckRange("max_outer", max_outer, 1, 100000));
+  if (min_points < 1) return InvalidArgumentError("min_points must be >= 1, got 0");
+  SYMSCAN_RETURN_IF_ERROR(CheckRange("max_failed_rounds", max_failed_rounds, 1, 1000));
   if (search_failed_rounds < 1) return InvalidArgumentError("search_failed_rounds must be >= 1");
   if (!(max_global_fraction > 0 && max_global_fraction <= 1)) return InvalidArgumentError("max_global_fraction must be in (0, 1]");
   return Status::Ok();

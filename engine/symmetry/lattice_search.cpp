@@ -48,7 +48,7 @@ Status AlignLatticeInstances(const ValidationIndex& index, const std::vector<std
 }  // namespace
 
 Status LatticeSearchOptions::Validate() const {
-  if (rounds < 0) return InvalidArgumentError("LatticeSearchOptions.rounds must be >= 0");
+  SYMSCAN_RETURN_IF_ERROR(CheckRange("lattice_rounds", rounds, 0, 1000));
   if (seeds < 1) return InvalidArgumentError("LatticeSearchOptions.seeds must be >= 1");
   if (steps < 1) return InvalidArgumentError("LatticeSearchOptions.steps must be >= 1");
   if (max_multiple < 1) return InvalidArgumentError("LatticeSearchOptions.max_multiple must be >= 1");

@@ -8,6 +8,7 @@
 #include <queue>
 #include <mutex>
 #include <random>
+#include <sstream>
 
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -19,12 +20,16 @@
 namespace symscan {
 
 Status InnerLoopOptions::Validate() const {
-  if (trials < 1) return InvalidArgumentError("InnerLoopOptions.trials must be >= 1");
+  SYMSCAN_RETURN_IF_ERROR(CheckRange("inner_trials", trials, 1, 100000));
   if (!(icl_sigma_res > 0)) return InvalidArgumentError("InnerLoopOptions.icl_sigma_res must be > 0");
   if (!(min_segment_weight > 0 && min_segment_weight < 1)) return InvalidArgumentError("InnerLoopOptions.min_segment_weight must be in (0, 1)");
   if (!(max_growth > 0 && max_growth <= 1)) return InvalidArgumentError("InnerLoopOptions.max_growth must be in (0, 1]");
   if (max_growth_segments != 0 && max_growth_segments < 3) return InvalidArgumentError("InnerLoopOptions.max_growth_segments must be 0 or >= 3");
-  if (!(min_match_score >= 0)) return InvalidArgumentError("InnerLoopOptions.min_match_score must be >= 0");
+  if (!(min_match_score >= 0) || !std::isfinite(min_match_score)) {
+    std::ostringstream got;
+    got << min_match_score;
+    return InvalidArgumentError("min_match_score must be a finite value >= 0, got " + got.str());
+  }
   if (!(duplicate_distance > 0)) return InvalidArgumentError("InnerLoopOptions.duplicate_distance must be > 0");
   if (!(descriptor_tolerance > 0)) return InvalidArgumentError("InnerLoopOptions.descriptor_tolerance must be > 0");
   if (icl_iterations < 1) return InvalidArgumentError("InnerLoopOptions.icl_iterations must be >= 1");
