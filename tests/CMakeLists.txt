@@ -154,6 +154,8 @@ add_executable(server_test
   server/jobs/ids_test.cpp
   server/jobs/server_path_test.cpp
   server/jobs/job_runner_test.cpp
+  server/jobs/job_events_test.cpp
+  server/convert/status_test.cpp
   server/service/thread_pool_test.cpp
   server/service/result_plan_test.cpp
 )

@@ -36,7 +36,7 @@ TEST_F(ServerPathTest, FilesUnderTheRootResolveToTheirCanonicalPath) {
 }
 
 TEST_F(ServerPathTest, PathsThatLeaveTheRootAreInvalid) {
-  for (const std::string rel : {tmp_.File("root/scans/a.ply"), std::string("../outside/secret.ply"),
+  for (const std::string& rel : {tmp_.File("root/scans/a.ply"), std::string("../outside/secret.ply"),
                                 std::string("scans/../../outside/secret.ply"), std::string("scans/link_out.ply"), std::string("")}) {
     auto r = ResolveUnderRoot(root(), rel);
     EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument) << rel << ": " << r.status().ToString();
