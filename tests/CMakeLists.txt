@@ -42,12 +42,12 @@ symscan_test(core_test TIMEOUT 60
   engine/core/threading_test.cpp
 )
 symscan_test(io_test
-  engine/io/ply_test.cpp
-  engine/io/pcd_test.cpp
+  engine/io/ply_reader_test.cpp
+  engine/io/pcd_reader_test.cpp
   engine/io/lzf_decompress_test.cpp
-  engine/io/las_test.cpp
+  engine/io/las_reader_test.cpp
   engine/io/las_writer_test.cpp
-  engine/io/xyz_test.cpp
+  engine/io/xyz_reader_test.cpp
   engine/io/mesh_readers_test.cpp
   engine/io/malformed_input_test.cpp
   engine/io/fuzz_regression_test.cpp
