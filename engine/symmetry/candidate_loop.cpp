@@ -39,12 +39,12 @@ StatusOr<ValidatedSymmetry> ValidateDroppingWeakInstances(const ValidationIndex&
   return ValidateSymmetry(index, claimed, reference, kept, epsilon_res, validation, progress);
 }
 
-StatusOr<std::optional<SymmetryCandidate>> ValidateBestSeeded(const ValidationIndex& index,
-                                                              const std::vector<std::int32_t>& claimed,
-                                                              const std::vector<SeededTransforms>& jobs, double epsilon_res,
-                                                              const ValidationOptions& validation, double fraction,
-                                                              Progress& progress, std::vector<SeededResult>* runners_up) {
-  std::optional<SymmetryCandidate> best;
+StatusOr<SeededValidation> ValidateBestSeeded(const ValidationIndex& index, const std::vector<std::int32_t>& claimed,
+                                              const std::vector<SeededTransforms>& jobs, double epsilon_res,
+                                              const ValidationOptions& validation, double fraction, Progress& progress,
+                                              bool keep_runners_up) {
+  SeededValidation result;
+  std::optional<SymmetryCandidate>& best = result.best;
   std::vector<SeededResult> ranked;
   std::size_t best_job = jobs.size();
   Status error = Status::Ok();
@@ -53,7 +53,7 @@ StatusOr<std::optional<SymmetryCandidate>> ValidateBestSeeded(const ValidationIn
     auto r = ValidateDroppingWeakInstances(index, claimed, jobs[j].reference, jobs[j].transforms, epsilon_res, validation,
                                            fraction, progress);
     SeededResult x{j, 0, {}};
-    if (runners_up != nullptr && r.ok()) {
+    if (keep_runners_up && r.ok()) {
       x.score = r->score;
       x.points = r->point_instance.points();
     }
@@ -63,7 +63,7 @@ StatusOr<std::optional<SymmetryCandidate>> ValidateBestSeeded(const ValidationIn
       return;  // otherwise e.g. no instance claims enough points
     }
     if (r->instances.size() < 2 || r->urshape_voxels == 0) return;
-    if (runners_up != nullptr) ranked.push_back(std::move(x));
+    if (keep_runners_up) ranked.push_back(std::move(x));
     if (best && (r->score < best->validated.score || (r->score == best->validated.score && j > best_job))) return;
     SymmetryCandidate c;
     c.lines.base0 = UINT32_MAX;  // no base
@@ -73,14 +73,14 @@ StatusOr<std::optional<SymmetryCandidate>> ValidateBestSeeded(const ValidationIn
     best_job = j;
   });
   if (!error.ok()) return error;
-  if (runners_up != nullptr) {
+  if (keep_runners_up) {
     std::sort(ranked.begin(), ranked.end(), [](const SeededResult& a, const SeededResult& b) {
       return a.score != b.score ? a.score > b.score : a.job < b.job;
     });
     if (!ranked.empty()) ranked.erase(ranked.begin());  // the best
-    *runners_up = std::move(ranked);
+    result.runners_up = std::move(ranked);
   }
-  return best;
+  return result;
 }
 
 namespace {

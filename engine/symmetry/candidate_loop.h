@@ -79,18 +79,31 @@ struct SeededResult {
   std::vector<std::uint32_t> points;  // scan points its instances claimed, ascending
 };
 
+// ValidateBestSeeded's result.
+struct SeededValidation {
+  std::optional<SymmetryCandidate> best;  // none when no job validated
+  // With keep_runners_up: the other jobs that validated, best first (score, then job order),
+  // each with the scan points its instances claimed (ascending).
+  std::vector<SeededResult> runners_up;
+};
+
 // Each job through ValidateDroppingWeakInstances, in parallel; the best (highest score, ties to
 // the earliest job) with a second instance and an urshape, or none. Only the best is kept as
 // validations finish (ties go to the earliest job), so any schedule picks the same one.
 // The result has no base (lines.base0 = UINT32_MAX).
-// With `runners_up`, also the other jobs that validated, best first (score, then job order),
-// each with the scan points its instances claimed (ascending).
-StatusOr<std::optional<SymmetryCandidate>> ValidateBestSeeded(const ValidationIndex& index,
-                                                              const std::vector<std::int32_t>& claimed,
-                                                              const std::vector<SeededTransforms>& jobs, double epsilon_res,
-                                                              const ValidationOptions& validation, double fraction,
-                                                              Progress& progress,
-                                                              std::vector<SeededResult>* runners_up = nullptr);
+StatusOr<SeededValidation> ValidateBestSeeded(const ValidationIndex& index, const std::vector<std::int32_t>& claimed,
+                                              const std::vector<SeededTransforms>& jobs, double epsilon_res,
+                                              const ValidationOptions& validation, double fraction, Progress& progress,
+                                              bool keep_runners_up = false);
+
+// What the lattice and mirror searches find in one search.
+struct SearchFind {
+  std::optional<SymmetryCandidate> best;  // none when nothing validated
+  // With the search's keep_disjoint: the other candidates that validated on points disjoint
+  // from the best's and from each other's (DisjointRunnersUp), to be validated again on the
+  // claims once the best is kept.
+  std::vector<SeededTransforms> disjoint;
+};
 
 // The jobs of `runners_up` (best first) whose points are disjoint from `best`'s and from those
 // of every job taken before them: the lattice and mirror searches validate these again on the

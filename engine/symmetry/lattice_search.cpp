@@ -58,18 +58,13 @@ Status LatticeSearchOptions::Validate() const {
 }
 
 
-StatusOr<std::optional<SymmetryCandidate>> FindLatticeCandidate(const ValidationIndex& index,
-                                                                const std::vector<std::int32_t>& claimed,
-                                                                const LineFeatures& features,
-                                                                const std::vector<RigidTransform>& steps,
-                                                                const ValidationOptions& validation,
-                                                                const LatticeSearchOptions& options, std::uint64_t seed,
-                                                                Progress& progress,
-                                                                std::vector<SeededTransforms>* disjoint) {
+StatusOr<SearchFind> FindLatticeCandidate(const ValidationIndex& index, const std::vector<std::int32_t>& claimed,
+                                          const LineFeatures& features, const std::vector<RigidTransform>& steps,
+                                          const ValidationOptions& validation, const LatticeSearchOptions& options,
+                                          std::uint64_t seed, Progress& progress) {
   SYMSCAN_RETURN_IF_ERROR(options.Validate());
   if (!claimed.empty() && claimed.size() != index.cloud.size())
     return InvalidArgumentError("FindLatticeCandidate: claimed must have one entry per point");
-  if (disjoint != nullptr) disjoint->clear();
   // Steps up to sign (k runs over both signs), most common first as given.
   std::vector<Eigen::Vector3d> dirs;
   const double tolerance = validation.voxel_size_res * features.epsilon_res;
@@ -81,7 +76,7 @@ StatusOr<std::optional<SymmetryCandidate>> FindLatticeCandidate(const Validation
     for (const auto& d : dirs) known = known || (d - t).norm() < tolerance || (d + t).norm() < tolerance;
     if (!known) dirs.push_back(t);
   }
-  if (dirs.empty() || index.cloud.size() == 0) return std::optional<SymmetryCandidate>{};
+  if (dirs.empty() || index.cloud.size() == 0) return SearchFind{};
   // Seeds: feature-line samples on unclaimed geometry, the first `seeds` of a seeded shuffle
   // (only those are looked up: a city block has a million line samples).
   std::vector<std::uint32_t> order(features.lines.size()), free_lines;
@@ -95,7 +90,7 @@ StatusOr<std::optional<SymmetryCandidate>> FindLatticeCandidate(const Validation
     if (nb.empty() || (!claimed.empty() && claimed[nb[0].first] >= 0)) continue;
     free_lines.push_back(i);
   }
-  if (free_lines.empty()) return std::optional<SymmetryCandidate>{};
+  if (free_lines.empty()) return SearchFind{};
   const Bounds b = ComputeBounds(index.cloud.positions);
   const Eigen::Vector3d lo = b.min.cast<double>() - Eigen::Vector3d::Constant(tolerance);
   const Eigen::Vector3d hi = b.max.cast<double>() + Eigen::Vector3d::Constant(tolerance);
@@ -112,14 +107,15 @@ StatusOr<std::optional<SymmetryCandidate>> FindLatticeCandidate(const Validation
       if (!job.transforms.empty()) jobs.push_back(std::move(job));
     }
   }
-  std::vector<SeededResult> runners_up;
-  SYMSCAN_ASSIGN_OR_RETURN(std::optional<SymmetryCandidate> best,
+  SYMSCAN_ASSIGN_OR_RETURN(SeededValidation seeded,
                            ValidateBestSeeded(index, claimed, jobs, features.epsilon_res, validation, options.min_instance_fraction,
-                                              progress, disjoint != nullptr ? &runners_up : nullptr));
-  if (!best) return best;
-  if (disjoint != nullptr) *disjoint = DisjointRunnersUp(best->validated, runners_up, jobs);
-  SYMSCAN_RETURN_IF_ERROR(AlignLatticeInstances(index, claimed, features, validation, options, *best, progress));
-  return best;
+                                              progress, options.keep_disjoint));
+  SearchFind found;
+  if (!seeded.best) return found;
+  if (options.keep_disjoint) found.disjoint = DisjointRunnersUp(seeded.best->validated, seeded.runners_up, jobs);
+  SYMSCAN_RETURN_IF_ERROR(AlignLatticeInstances(index, claimed, features, validation, options, *seeded.best, progress));
+  found.best = std::move(seeded.best);
+  return found;
 }
 
 StatusOr<std::optional<SymmetryCandidate>> ValidateLatticeJob(const ValidationIndex& index,

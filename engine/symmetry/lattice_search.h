@@ -43,18 +43,14 @@ struct LatticeSearchOptions {
 
 // The best (voxels x instances^2) validated candidate over `seeds` seeds x `steps`, or none.
 // `steps` are pure translations. Candidates are validated in parallel; the result does not
-// depend on the thread count. With `disjoint`, also the other candidates that validated on
-// points disjoint from the best's and from each other's (DisjointRunnersUp): DetectSymmetries
+// depend on the thread count. With options.keep_disjoint, also the other candidates that
+// validated on points disjoint from the best's and from each other's: DetectSymmetries
 // validates each again with ValidateLatticeJob once the best is kept (a city block has one
 // element type per building that only the lattice search finds).
-StatusOr<std::optional<SymmetryCandidate>> FindLatticeCandidate(const ValidationIndex& index,
-                                                                const std::vector<std::int32_t>& claimed,
-                                                                const LineFeatures& features,
-                                                                const std::vector<RigidTransform>& steps,
-                                                                const ValidationOptions& validation,
-                                                                const LatticeSearchOptions& options, std::uint64_t seed,
-                                                                Progress& progress = NullProgress(),
-                                                                std::vector<SeededTransforms>* disjoint = nullptr);
+StatusOr<SearchFind> FindLatticeCandidate(const ValidationIndex& index, const std::vector<std::int32_t>& claimed,
+                                          const LineFeatures& features, const std::vector<RigidTransform>& steps,
+                                          const ValidationOptions& validation, const LatticeSearchOptions& options,
+                                          std::uint64_t seed, Progress& progress = NullProgress());
 
 // One lattice job validated on `claimed` (weak instances dropped), its instances then aligned on
 // the scan as FindLatticeCandidate's winner is; none when no second instance or urshape is left.

@@ -36,12 +36,11 @@ Status RunLatticeStage(DetectionState& s) {
   const SymmetryDetectionOptions& o = s.options;
   for (int round = 0, failed = 0; round < o.lattice.rounds && !s.lattice.empty(); ++round) {
     const auto t0 = std::chrono::steady_clock::now();
-    std::vector<SeededTransforms> disjoint;
     const std::uint64_t seed = o.seed * kRoundSeedFactor + kLatticeSalt + static_cast<std::uint64_t>(round);
-    SYMSCAN_ASSIGN_OR_RETURN(auto found, FindLatticeCandidate(*s.index, s.out.point_symmetry, s.features, s.TopSteps(),
-                                                              o.validation, o.lattice, seed, s.progress,
-                                                              o.lattice.keep_disjoint ? &disjoint : nullptr));
+    SYMSCAN_ASSIGN_OR_RETURN(SearchFind find, FindLatticeCandidate(*s.index, s.out.point_symmetry, s.features, s.TopSteps(),
+                                                                   o.validation, o.lattice, seed, s.progress));
     s.out.validation_s += SecondsSince(t0);
+    const std::optional<SymmetryCandidate>& found = find.best;
     const std::size_t covered = found ? CoveredPoints(found->validated) : 0;
     spdlog::debug("detect: lattice search {}: {} instances covering {} points{}", round,
                   found ? found->validated.instances.size() : 0, covered,
@@ -53,7 +52,7 @@ Status RunLatticeStage(DetectionState& s) {
     }
     failed = 0;
     SYMSCAN_RETURN_IF_ERROR(KeepLatticeFind(s, *found, SymmetrySource::kLattice));
-    SYMSCAN_RETURN_IF_ERROR(KeepLatticeRunnersUp(s, disjoint, round));
+    SYMSCAN_RETURN_IF_ERROR(KeepLatticeRunnersUp(s, find.disjoint, round));
   }
   return Status::Ok();
 }

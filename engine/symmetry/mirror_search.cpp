@@ -66,24 +66,21 @@ StatusOr<std::vector<SeededTransforms>> MirrorCandidates(const ValidationIndex& 
   return jobs;
 }
 
-StatusOr<std::optional<SymmetryCandidate>> FindMirrorCandidate(const ValidationIndex& index,
-                                                               const std::vector<std::int32_t>& claimed,
-                                                               const LineFeatures& features,
-                                                               const std::vector<RigidTransform>& mirrors,
-                                                               const ValidationOptions& validation,
-                                                               const MirrorSearchOptions& options, std::uint64_t seed,
-                                                               Progress& progress, std::vector<SeededTransforms>* disjoint) {
+StatusOr<SearchFind> FindMirrorCandidate(const ValidationIndex& index, const std::vector<std::int32_t>& claimed,
+                                         const LineFeatures& features, const std::vector<RigidTransform>& mirrors,
+                                         const ValidationOptions& validation, const MirrorSearchOptions& options,
+                                         std::uint64_t seed, Progress& progress) {
   SYMSCAN_ASSIGN_OR_RETURN(const std::vector<SeededTransforms> jobs,
                            MirrorCandidates(index, claimed, features, mirrors, validation, options, seed));
-  if (jobs.empty()) return std::optional<SymmetryCandidate>{};
+  SearchFind found;
+  if (jobs.empty()) return found;
   // Two instances: dropping weak ones never applies (ValidateDroppingWeakInstances keeps the
   // last one).
-  std::vector<SeededResult> runners_up;
-  SYMSCAN_ASSIGN_OR_RETURN(auto best, ValidateBestSeeded(index, claimed, jobs, features.epsilon_res, validation, 0.0, progress,
-                                                         disjoint != nullptr ? &runners_up : nullptr));
-  if (disjoint == nullptr || !best) return best;
-  *disjoint = DisjointRunnersUp(best->validated, runners_up, jobs);
-  return best;
+  SYMSCAN_ASSIGN_OR_RETURN(SeededValidation seeded, ValidateBestSeeded(index, claimed, jobs, features.epsilon_res, validation, 0.0,
+                                                                       progress, options.keep_disjoint));
+  if (seeded.best && options.keep_disjoint) found.disjoint = DisjointRunnersUp(seeded.best->validated, seeded.runners_up, jobs);
+  found.best = std::move(seeded.best);
+  return found;
 }
 
 }  // namespace symscan

@@ -70,17 +70,14 @@ StatusOr<std::vector<SeededTransforms>> MirrorCandidates(const ValidationIndex& 
                                                          std::uint64_t seed);
 
 // The best (voxels x instances^2, ties to the earliest candidate) validated candidate, or none.
-// With `disjoint`, also the other candidates that validated on points disjoint from the best's
-// and from each other's (greedily, best first): a city block's doors, found in one search. They
-// were validated without the best's claims; the caller validates them again before keeping.
-// Candidates are validated in parallel; the result does not depend on the thread count.
-StatusOr<std::optional<SymmetryCandidate>> FindMirrorCandidate(const ValidationIndex& index,
-                                                               const std::vector<std::int32_t>& claimed,
-                                                               const LineFeatures& features,
-                                                               const std::vector<RigidTransform>& mirrors,
-                                                               const ValidationOptions& validation,
-                                                               const MirrorSearchOptions& options, std::uint64_t seed,
-                                                               Progress& progress = NullProgress(),
-                                                               std::vector<SeededTransforms>* disjoint = nullptr);
+// With options.keep_disjoint, also the other candidates that validated on points disjoint from
+// the best's and from each other's (greedily, best first): a city block's doors, found in one
+// search. They were validated without the best's claims; the caller validates them again
+// before keeping. Candidates are validated in parallel; the result does not depend on the
+// thread count.
+StatusOr<SearchFind> FindMirrorCandidate(const ValidationIndex& index, const std::vector<std::int32_t>& claimed,
+                                         const LineFeatures& features, const std::vector<RigidTransform>& mirrors,
+                                         const ValidationOptions& validation, const MirrorSearchOptions& options,
+                                         std::uint64_t seed, Progress& progress = NullProgress());
 
 }  // namespace symscan

@@ -132,11 +132,10 @@ Status RunMirrorStage(DetectionState& s) {
   const std::vector<RigidTransform> mirrors = VerifiedMirrors(verified, o.mirror);
   for (int round = 0, failed = 0; round < o.mirror.rounds && !mirrors.empty(); ++round) {
     const auto t0 = std::chrono::steady_clock::now();
-    std::vector<SeededTransforms> disjoint;
     const std::uint64_t seed = o.seed * kMirrorSeedFactor + static_cast<std::uint64_t>(round);
-    SYMSCAN_ASSIGN_OR_RETURN(auto found, FindMirrorCandidate(*s.index, s.out.point_symmetry, s.features, mirrors, o.validation,
-                                                             o.mirror, seed, s.progress,
-                                                             o.mirror.keep_disjoint ? &disjoint : nullptr));
+    SYMSCAN_ASSIGN_OR_RETURN(SearchFind find, FindMirrorCandidate(*s.index, s.out.point_symmetry, s.features, mirrors,
+                                                                  o.validation, o.mirror, seed, s.progress));
+    const std::optional<SymmetryCandidate>& found = find.best;
     s.out.validation_s += SecondsSince(t0);
     const std::size_t covered = found ? CoveredPoints(found->validated) : 0;
     spdlog::debug("detect: mirror search {} ({} mirrors): best covers {} points{}", round, mirrors.size(), covered,
@@ -148,7 +147,7 @@ Status RunMirrorStage(DetectionState& s) {
     }
     failed = 0;
     KeepMirrorFind(s, *found);
-    SYMSCAN_RETURN_IF_ERROR(KeepMirrorRunnersUp(s, disjoint, round));
+    SYMSCAN_RETURN_IF_ERROR(KeepMirrorRunnersUp(s, find.disjoint, round));
   }
   return Status::Ok();
 }

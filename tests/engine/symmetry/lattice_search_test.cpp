@@ -55,8 +55,8 @@ TEST(LatticeSearchTest, GroundFloorWindowsFollowTheBayStep) {
                                              RigidTransform::Translation({-fo.bay_width, 0, 0})};
   auto found = FindLatticeCandidate(*in.index, claimed, in.features, steps, in.validation, {}, 7);
   ASSERT_TRUE(found.ok()) << found.status().ToString();
-  ASSERT_TRUE(found->has_value());
-  const ValidatedSymmetry& v = (*found)->validated;
+  ASSERT_TRUE(found->best.has_value());
+  const ValidatedSymmetry& v = found->best->validated;
   // Each ground window's points labelled with one instance (its majority), over all of them.
   std::size_t points = 0, recalled = 0, on_upper = 0;
   for (int e : ground) {
@@ -112,9 +112,9 @@ TEST(LatticeSearchTest, InstancesOfAnOffStepAreAlignedOnTheScan) {
     auto found = FindLatticeCandidate(*in.index, claimed, in.features, steps, in.validation,
                                       {.scan_alignment_iterations = iterations}, 7);
     ASSERT_TRUE(found.ok()) << found.status().ToString();
-    ASSERT_TRUE(found->has_value());
-    const auto& instances = (*found)->validated.instances;
-    const Eigen::Vector3d at = (*found)->reference;
+    ASSERT_TRUE(found->best.has_value());
+    const auto& instances = found->best->validated.instances;
+    const Eigen::Vector3d at = found->best->reference;
     std::vector<double> errors;  // where the reference lands, from a whole number of bays
     for (std::size_t i = 1; i < instances.size(); ++i) {
       const double k = std::round(instances[i].translation().x() / fo.bay_width);
@@ -176,10 +176,10 @@ TEST(LatticeSearchTest, ADisjointRunnerUpIsTheOtherRow) {
   ASSERT_NE(in.index, nullptr);
   const std::vector<RigidTransform> steps = {RigidTransform::Translation({fo.bay_width, 0, 0})};
   const LatticeSearchOptions lo{.scan_alignment_iterations = 0};
-  std::vector<SeededTransforms> disjoint;
-  auto found = FindLatticeCandidate(*in.index, claimed, in.features, steps, in.validation, lo, 7, NullProgress(), &disjoint);
+  auto found = FindLatticeCandidate(*in.index, claimed, in.features, steps, in.validation, lo, 7);
   ASSERT_TRUE(found.ok()) << found.status().ToString();
-  ASSERT_TRUE(found->has_value());
+  const std::vector<SeededTransforms>& disjoint = found->disjoint;
+  ASSERT_TRUE(found->best.has_value());
   ASSERT_EQ(disjoint.size(), 1u);
   // The row each result lies on: the majority of its points' elements.
   auto rows = [&](const ValidatedSymmetry& v) {
@@ -188,10 +188,10 @@ TEST(LatticeSearchTest, ADisjointRunnerUpIsTheOtherRow) {
       if (v.point_instance[p] >= 0) ++n[scene.label[p] >= 0 ? in_row[static_cast<std::size_t>(scene.label[p])] : 0];
     return std::array<std::size_t, 3>{n[0], n[1], n[2]};
   };
-  const auto best_rows = rows((*found)->validated);
+  const auto best_rows = rows(found->best->validated);
   const int best_row = best_rows[1] > best_rows[2] ? 1 : 2;
   for (std::size_t p = 0; p < claimed.size(); ++p)
-    if ((*found)->validated.point_instance[p] >= 0) claimed[p] = 1;
+    if (found->best->validated.point_instance[p] >= 0) claimed[p] = 1;
   auto other = ValidateLatticeJob(*in.index, claimed, in.features, disjoint[0], in.validation, lo);
   ASSERT_TRUE(other.ok()) << other.status().ToString();
   ASSERT_TRUE(other->has_value());
@@ -224,7 +224,7 @@ TEST(LatticeSearchTest, BadOptionsAndNoStepsAreClear) {
   EXPECT_EQ(FindLatticeCandidate(**index, {1}, features, {}, {}, {}, 1).status().code(), StatusCode::kInvalidArgument);
   auto none = FindLatticeCandidate(**index, {}, features, {}, {}, {}, 1);
   ASSERT_TRUE(none.ok());
-  EXPECT_FALSE(none->has_value());
+  EXPECT_FALSE(none->best.has_value());
 }
 
 }  // namespace

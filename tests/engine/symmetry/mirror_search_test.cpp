@@ -50,8 +50,8 @@ TEST(MirrorSearchTest, TheDoorsHalvesAreFoundUnderItsOwnAxis) {
   };
   auto found = run(axis);
   ASSERT_TRUE(found.ok()) << found.status().ToString();
-  ASSERT_TRUE(found->has_value());
-  const ValidatedSymmetry& v = (*found)->validated;
+  ASSERT_TRUE(found->best.has_value());
+  const ValidatedSymmetry& v = found->best->validated;
   ASSERT_EQ(v.instances.size(), 2u);
   EXPECT_TRUE(v.instances[1].is_reflection());
   std::map<int, std::size_t> on[2];
@@ -70,8 +70,8 @@ TEST(MirrorSearchTest, TheDoorsHalvesAreFoundUnderItsOwnAxis) {
   auto off = run(axis + 1.25);
   ASSERT_TRUE(off.ok()) << off.status().ToString();
   std::size_t off_door = 0;
-  if (off->has_value())
-    for (std::size_t i = 0; i < label.size(); ++i) off_door += (*off)->validated.point_instance[i] >= 0 && label[i] == door;
+  if (off->best.has_value())
+    for (std::size_t i = 0; i < label.size(); ++i) off_door += off->best->validated.point_instance[i] >= 0 && label[i] == door;
   std::printf("half a bay off: door recall %.3f\n", static_cast<double>(off_door) / door_points);
   EXPECT_LT(off_door, recalled / 2);
   // Nothing claimed, the axes of all six bays: one search returns the best find and the other
@@ -79,16 +79,16 @@ TEST(MirrorSearchTest, TheDoorsHalvesAreFoundUnderItsOwnAxis) {
   // element under its own axis), which validate the same again.
   std::vector<RigidTransform> bays;
   for (int k = -3; k <= 3; ++k) bays.push_back(RigidTransform::PlaneReflection(Eigen::Vector3d::UnitX(), axis + 2.5 * k));
-  std::vector<SeededTransforms> disjoint;
-  auto many = FindMirrorCandidate(*index, {}, features, bays, vo, {}, 5, NullProgress(), &disjoint);
+  auto many = FindMirrorCandidate(*index, {}, features, bays, vo, {}, 5);
   ASSERT_TRUE(many.ok()) << many.status().ToString();
-  ASSERT_TRUE(many->has_value());
-  std::printf("all bays free: the best covers %zu points; %zu disjoint runners-up\n", CoveredPoints((*many)->validated),
+  const std::vector<SeededTransforms>& disjoint = many->disjoint;
+  ASSERT_TRUE(many->best.has_value());
+  std::printf("all bays free: the best covers %zu points; %zu disjoint runners-up\n", CoveredPoints(many->best->validated),
               disjoint.size());
   ASSERT_GE(disjoint.size(), 1u);
   std::vector<int> owner(label.size(), -1);
   for (std::size_t i = 0; i < label.size(); ++i)
-    if ((*many)->validated.point_instance[i] >= 0) owner[i] = 0;
+    if (many->best->validated.point_instance[i] >= 0) owner[i] = 0;
   for (std::size_t k = 0; k < disjoint.size(); ++k) {
     auto again = ValidateSymmetry(*index, {}, disjoint[k].reference, disjoint[k].transforms, features.epsilon_res, vo);
     ASSERT_TRUE(again.ok()) << again.status().ToString();
