@@ -19,19 +19,20 @@ Status GapClosingOptions::Validate() const {
   return Status::Ok();
 }
 
-StatusOr<GapClosingStats> CloseInstanceGaps(const PointCloud& cloud, double voxel, double epsilon_res,
-                                            const GapClosingOptions& options, const std::vector<GapClosingSymmetry>& symmetries,
-                                            std::vector<std::int32_t>& point_symmetry, std::vector<std::int32_t>& point_instance,
-                                            Progress& progress) {
+StatusOr<GapClosingResult> CloseInstanceGaps(const PointCloud& cloud, double voxel, double epsilon_res,
+                                             const GapClosingOptions& options, const std::vector<GapClosingSymmetry>& symmetries,
+                                             const std::vector<std::int32_t>& point_symmetry,
+                                             const std::vector<std::int32_t>& point_instance, Progress& progress) {
   SYMSCAN_RETURN_IF_ERROR(options.Validate());
   if (!(voxel > 0) || !(epsilon_res > 0)) return InvalidArgumentError("CloseInstanceGaps: voxel and epsilon_res must be > 0");
   if (point_symmetry.size() != cloud.size() || point_instance.size() != cloud.size())
     return InvalidArgumentError("CloseInstanceGaps: labels must have one entry per point");
   for (const auto& s : symmetries)
-    if (!s.instances || !s.instance_points || !s.urshape_points || s.instance_points->size() != s.instances->size())
-      return InvalidArgumentError("CloseInstanceGaps: a symmetry lacks its instances, counts or urshape points");
-  GapClosingStats stats;
-  if (options.reach_voxels == 0 || symmetries.empty()) return stats;
+    if (!s.instances || !s.urshape_points)
+      return InvalidArgumentError("CloseInstanceGaps: a symmetry lacks its instances or urshape points");
+  GapClosingResult result;
+  GapClosingStats& stats = result.stats;
+  if (options.reach_voxels == 0 || symmetries.empty()) return result;
   const float reach = static_cast<float>(options.reach_voxels * voxel);
   const double max_offset = options.max_offset_res * epsilon_res;
   const double cos_max = std::cos(options.max_normal_angle_deg * M_PI / 180.0);
@@ -113,16 +114,10 @@ StatusOr<GapClosingStats> CloseInstanceGaps(const PointCloud& cloud, double voxe
   for (std::size_t p = 0; p < cloud.size(); ++p) {
     stats.candidates += candidate[p];
     if (join_symmetry[p] == kNone) continue;
-    const auto s = static_cast<std::size_t>(join_symmetry[p]);
-    const auto i = static_cast<std::size_t>(join_instance[p]);
-    point_symmetry[p] = join_symmetry[p];
-    point_instance[p] = join_instance[p];
-    ++(*symmetries[s].instance_points)[i];
-    if (i == 0) symmetries[s].urshape_points->push_back(static_cast<std::uint32_t>(p));
+    result.joins.push_back({static_cast<std::uint32_t>(p), join_symmetry[p], join_instance[p]});
     ++stats.added;
   }
-  for (const auto& s : symmetries) std::sort(s.urshape_points->begin(), s.urshape_points->end());
-  return stats;
+  return result;
 }
 
 }  // namespace symscan

@@ -43,18 +43,32 @@ struct GapClosingStats {
 };
 
 // One symmetry as the pass sees it (DetectedSymmetry's fields): its instances (urshape ->
-// scan, [0] = identity), and the counts and urshape points the pass adds to.
+// scan, [0] = identity) and its urshape's points.
 struct GapClosingSymmetry {
   const std::vector<RigidTransform>* instances = nullptr;
-  std::vector<std::size_t>* instance_points = nullptr;
-  std::vector<std::uint32_t>* urshape_points = nullptr;  // scan indices, ascending
+  const std::vector<std::uint32_t>* urshape_points = nullptr;  // scan indices
 };
 
-// Updates the symmetries' counts and urshape points and the per-point labels in place.
-// Needs the cloud's normals for the surface test; without them only the distances are judged.
-StatusOr<GapClosingStats> CloseInstanceGaps(const PointCloud& cloud, double voxel, double epsilon_res,
-                                            const GapClosingOptions& options, const std::vector<GapClosingSymmetry>& symmetries,
-                                            std::vector<std::int32_t>& point_symmetry, std::vector<std::int32_t>& point_instance,
-                                            Progress& progress = NullProgress());
+// An unclaimed point that joins instance `instance` of symmetry `symmetry` (an index into the
+// symmetries given).
+struct GapJoin {
+  std::uint32_t point = 0;
+  std::int32_t symmetry = -1;
+  std::int32_t instance = -1;
+};
+
+struct GapClosingResult {
+  GapClosingStats stats;
+  std::vector<GapJoin> joins;  // ascending by point, one per point
+};
+
+// The unclaimed points (point_symmetry < 0) that join an instance: the caller applies the joins
+// to its labels, counts and urshape points. Needs the cloud's normals for the surface test;
+// without them only the distances are judged. Parallel inside; the result does not depend on
+// the thread count.
+StatusOr<GapClosingResult> CloseInstanceGaps(const PointCloud& cloud, double voxel, double epsilon_res,
+                                             const GapClosingOptions& options, const std::vector<GapClosingSymmetry>& symmetries,
+                                             const std::vector<std::int32_t>& point_symmetry,
+                                             const std::vector<std::int32_t>& point_instance, Progress& progress = NullProgress());
 
 }  // namespace symscan

@@ -33,9 +33,19 @@ Status CloseAllInstanceGaps(DetectionState& s) {
   SymmetryDetection& out = s.out;
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<GapClosingSymmetry> view;
-  for (auto& d : out.symmetries) view.push_back({&d.instances, &d.instance_points, &d.urshape_points});
-  SYMSCAN_ASSIGN_OR_RETURN(out.gap_closing, CloseInstanceGaps(s.cloud, s.voxel, s.features.epsilon_res, s.options.gap_closing,
-                                                              view, out.point_symmetry, out.point_instance, s.progress));
+  for (const auto& d : out.symmetries) view.push_back({&d.instances, &d.urshape_points});
+  SYMSCAN_ASSIGN_OR_RETURN(const GapClosingResult closed,
+                           CloseInstanceGaps(s.cloud, s.voxel, s.features.epsilon_res, s.options.gap_closing, view,
+                                             out.point_symmetry, out.point_instance, s.progress));
+  for (const GapJoin& j : closed.joins) {
+    DetectedSymmetry& d = out.symmetries[static_cast<std::size_t>(j.symmetry)];
+    out.point_symmetry[j.point] = j.symmetry;
+    out.point_instance[j.point] = j.instance;
+    ++d.instance_points[static_cast<std::size_t>(j.instance)];
+    if (j.instance == 0) d.urshape_points.push_back(j.point);
+  }
+  for (auto& d : out.symmetries) std::sort(d.urshape_points.begin(), d.urshape_points.end());
+  out.gap_closing = closed.stats;
   out.gap_closing_s = SecondsSince(t0);
   spdlog::debug("detect: gap closing: {} of {} unclaimed points beside an instance joined it", out.gap_closing.added,
                 out.gap_closing.candidates);

@@ -65,8 +65,24 @@ TEST(CloseInstanceGapsTest, ClosesABandCutThroughEveryInstance) {
     if (!cut[p]) urshape.push_back(p);
   std::vector<RigidTransform> instances = v->instances;
   const std::vector<std::int32_t> before = instance;
-  auto stats = CloseInstanceGaps(cloud, voxel, epsilon_res, {}, {{&instances, &counts, &urshape}}, symmetry, instance);
-  ASSERT_TRUE(stats.ok()) << stats.status().ToString();
+  auto closed = CloseInstanceGaps(cloud, voxel, epsilon_res, {}, {{&instances, &urshape}}, symmetry, instance);
+  ASSERT_TRUE(closed.ok()) << closed.status().ToString();
+  const GapClosingStats& stats = closed->stats;
+  EXPECT_EQ(closed->joins.size(), stats.added);
+  // Each join is one free point, in ascending order, onto an instance of the one symmetry; the
+  // joins are applied as DetectSymmetries does.
+  for (std::size_t k = 0; k < closed->joins.size(); ++k) {
+    const GapJoin& j = closed->joins[k];
+    ASSERT_TRUE(k == 0 || closed->joins[k - 1].point < j.point);
+    ASSERT_EQ(symmetry[j.point], -1);
+    ASSERT_EQ(j.symmetry, 0);
+    ASSERT_TRUE(j.instance >= 0 && static_cast<std::size_t>(j.instance) < instances.size());
+    symmetry[j.point] = j.symmetry;
+    instance[j.point] = j.instance;
+    ++counts[static_cast<std::size_t>(j.instance)];
+    if (j.instance == 0) urshape.push_back(j.point);
+  }
+  std::sort(urshape.begin(), urshape.end());
   std::size_t restored = 0, same = 0, other_elements = 0;
   for (std::size_t p = 0; p < cloud.size(); ++p) {
     if (before[p] >= 0 || instance[p] < 0) continue;
@@ -82,7 +98,7 @@ TEST(CloseInstanceGapsTest, ClosesABandCutThroughEveryInstance) {
   }
   std::printf("%zu urshape voxels; band of %zu points cut; %zu of %zu candidate points joined: %zu of the band (%zu to their "
               "own instance), %zu window points joined another window's instance\n",
-              v->urshape_voxels, band, stats->added, stats->candidates, restored, same, other_elements);
+              v->urshape_voxels, band, stats.added, stats.candidates, restored, same, other_elements);
   ASSERT_GT(band, 1000u);
   // The rest sit at creases (a frame's edge crossing the band), where the nearest urshape point
   // lies on the other face and the surface test refuses them (1,672 of 2,120).
@@ -106,19 +122,18 @@ TEST(CloseInstanceGapsTest, BadArguments) {
   cloud.positions = {{0, 0, 0}, {1, 0, 0}};
   std::vector<std::int32_t> s(2, -1), i(2, -1);
   std::vector<RigidTransform> instances(2);
-  std::vector<std::size_t> counts(2, 0);
   std::vector<std::uint32_t> urshape;
   EXPECT_EQ(CloseInstanceGaps(cloud, 0.1, 0.01, {.reach_voxels = -1}, {}, s, i).status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(CloseInstanceGaps(cloud, 0, 0.01, {}, {}, s, i).status().code(), StatusCode::kInvalidArgument);
   std::vector<std::int32_t> short_labels(1, -1);
   EXPECT_EQ(CloseInstanceGaps(cloud, 0.1, 0.01, {}, {}, short_labels, i).status().code(), StatusCode::kInvalidArgument);
-  std::vector<std::size_t> wrong_counts(3, 0);
-  EXPECT_EQ(CloseInstanceGaps(cloud, 0.1, 0.01, {}, {{&instances, &wrong_counts, &urshape}}, s, i).status().code(),
+  EXPECT_EQ(CloseInstanceGaps(cloud, 0.1, 0.01, {}, {{&instances, nullptr}}, s, i).status().code(),
             StatusCode::kInvalidArgument);
   // Nothing labelled: nothing to close.
-  auto none = CloseInstanceGaps(cloud, 0.1, 0.01, {}, {{&instances, &counts, &urshape}}, s, i);
+  auto none = CloseInstanceGaps(cloud, 0.1, 0.01, {}, {{&instances, &urshape}}, s, i);
   ASSERT_TRUE(none.ok());
-  EXPECT_EQ(none->added, 0u);
+  EXPECT_EQ(none->stats.added, 0u);
+  EXPECT_TRUE(none->joins.empty());
 }
 
 }  // namespace
