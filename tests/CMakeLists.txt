@@ -18,6 +18,16 @@ add_library(symscan_eval STATIC
   eval/mesh_copies.cpp
 )
 target_link_libraries(symscan_eval PUBLIC symscan_core)
+# Output files against their JSON Schema (docs/schema/), with Debian's python3-jsonschema.
+execute_process(COMMAND /usr/bin/python3 -c "import jsonschema" RESULT_VARIABLE SYMSCAN_JSONSCHEMA_MISSING OUTPUT_QUIET ERROR_QUIET)
+if(SYMSCAN_JSONSCHEMA_MISSING)
+  message(FATAL_ERROR "the tests validate result.json with /usr/bin/python3 and python3-jsonschema; ./dev.sh installs it")
+endif()
+add_library(symscan_testing_schema STATIC support/json_schema.cpp)
+target_link_libraries(symscan_testing_schema PUBLIC GTest::gtest)
+target_compile_definitions(symscan_testing_schema PRIVATE
+  SYMSCAN_RESULT_SCHEMA="${CMAKE_SOURCE_DIR}/docs/schema/result.schema.json"
+  SYMSCAN_SCHEMA_VALIDATOR="${CMAKE_CURRENT_SOURCE_DIR}/support/validate_json_schema.py")
 # Helpers that run engine stages (features, validation index) for the stage tests.
 add_library(symscan_testing_scan STATIC support/scan_features.cpp)
 target_link_libraries(symscan_testing_scan PUBLIC symscan_engine symscan_testing)
@@ -52,6 +62,7 @@ symscan_test(io_test
   engine/io/malformed_input_test.cpp
   engine/io/fuzz_regression_test.cpp
   engine/io/scan_data_test.cpp
+  engine/io/json_test.cpp
 )
 symscan_test(spatial_test
   engine/spatial/kd_tree_test.cpp
@@ -99,7 +110,9 @@ symscan_test(pipeline_test
   engine/pipeline/features_pipeline_test.cpp
   engine/pipeline/line_fragmentation_probe_test.cpp
   engine/pipeline/nothing_found_test.cpp
+  engine/pipeline/detect_output_test.cpp
 )
+target_link_libraries(pipeline_test PRIVATE symscan_testing_schema)
 target_compile_definitions(io_test PRIVATE SYMSCAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 # liblzf's compressor writes the LZF streams the decoder tests read back.
 include(liblzf)
@@ -111,6 +124,7 @@ symscan_test(pipeline_options_test
 
 # The `symscan` CLI's local commands, run as a process.
 symscan_test(cli_local_test client/cli/local_commands_test.cpp)
+target_link_libraries(cli_local_test PRIVATE symscan_testing_schema)
 target_compile_definitions(cli_local_test PRIVATE SYMSCAN_CLI_PATH="$<TARGET_FILE:symscan>")
 add_dependencies(cli_local_test symscan)
 
@@ -159,17 +173,18 @@ add_executable(server_test
   server/service/thread_pool_test.cpp
   server/service/result_plan_test.cpp
 )
-target_link_libraries(server_test PRIVATE symscan_server_lib symscan_testing GTest::gtest_main)
+target_link_libraries(server_test PRIVATE symscan_server_lib symscan_testing symscan_testing_schema GTest::gtest_main)
 gtest_discover_tests(server_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 add_executable(service_test integration/service_test.cpp support/server_process.cpp)
-target_link_libraries(service_test PRIVATE symscan_sdk symscan_engine symscan_testing symscan_test_protos GTest::gtest_main)
+target_link_libraries(service_test PRIVATE symscan_sdk symscan_engine symscan_testing symscan_testing_schema symscan_test_protos
+                                           GTest::gtest_main)
 target_compile_definitions(service_test PRIVATE SYMSCAN_SERVER_PATH="$<TARGET_FILE:symscan-server>")
 add_dependencies(service_test symscan-server)
 gtest_discover_tests(service_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 add_executable(cli_remote_test client/cli/remote_commands_test.cpp support/server_process.cpp)
-target_link_libraries(cli_remote_test PRIVATE symscan_engine symscan_testing GTest::gtest_main)
+target_link_libraries(cli_remote_test PRIVATE symscan_engine symscan_testing symscan_testing_schema GTest::gtest_main)
 target_compile_definitions(cli_remote_test PRIVATE SYMSCAN_SERVER_PATH="$<TARGET_FILE:symscan-server>"
                                                    SYMSCAN_CLI_PATH="$<TARGET_FILE:symscan>")
 add_dependencies(cli_remote_test symscan-server symscan)

@@ -20,12 +20,14 @@
 #include <vector>
 
 #include <grpcpp/create_channel.h>
+#include <nlohmann/json.hpp>
 
 #include "client/sdk/symscan_client.h"
 #include "engine/io/ply_writer.h"
 #include "engine/pipeline/run_job.h"
 #include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
 #include "tests/support/glyph_plate.h"
+#include "tests/support/json_schema.h"
 #include "tests/support/server_process.h"
 
 namespace symscan {
@@ -49,18 +51,12 @@ void WriteBytes(const std::string& path, const std::string& data) {
 
 // result.json without what legitimately differs between two runs: timings, peak memory and
 // the thread count (the server caps it per job).
-std::string Comparable(const std::string& json) {
-  std::istringstream in(json);
-  std::string line, out;
-  bool in_timings = false;
-  while (std::getline(in, line)) {
-    if (line.find("\"timings_s\"") != std::string::npos) in_timings = true;
-    const bool skip = in_timings || line.find("\"peak_memory_mb\"") != std::string::npos ||
-                      line.find("\"threads\"") != std::string::npos;
-    if (in_timings && line.find('}') != std::string::npos) in_timings = false;
-    if (!skip) out += line + "\n";
-  }
-  return out;
+nlohmann::ordered_json Comparable(const std::string& json) {
+  nlohmann::ordered_json j = nlohmann::ordered_json::parse(json);
+  j.erase("timings_s");
+  j.erase("peak_memory_mb");
+  j.at("parameters").erase("threads");
+  return j;
 }
 
 // A raw UploadScan stream (no SDK), its start message sent: for clients that misbehave.
@@ -251,6 +247,8 @@ TEST_F(ServiceTest, UploadSubmitWatchResultsEqualsLocalDetect) {
     ++remote_files;
   }
   EXPECT_EQ(remote_files, names.size());
+  EXPECT_TRUE(testing::MatchesResultSchema(local + "/result.json"));
+  EXPECT_TRUE(testing::MatchesResultSchema(remote + "/result.json"));
   for (const std::string& n : names) {
     ASSERT_TRUE(fs::exists(remote + "/" + n)) << n;
     if (n == "result.json") EXPECT_EQ(Comparable(ReadBytes(remote + "/" + n)), Comparable(ReadBytes(local + "/" + n)));
@@ -444,6 +442,7 @@ TEST_F(ServiceTest, KillMinus9MidJobThenRestartCompletesTheJob) {
   auto m = client_->FetchResults(job.id(), dir_.path() + "/out");
   ASSERT_TRUE(m.ok()) << m.status();
   EXPECT_GT(m->files_size(), 1);
+  EXPECT_TRUE(testing::MatchesResultSchema(dir_.path() + "/out/result.json"));
 }
 
 TEST_F(ServiceTest, SigtermRequeuesARunningJobAndShutsDownInTime) {
@@ -627,6 +626,7 @@ TEST_F(ServiceTest, ResultStreamResumesAfterTheClientVanishes) {
   const std::string again = dir_.path() + "/fetched_again";
   ASSERT_TRUE(client_->FetchResults(job->id(), again).ok());
   for (const auto& f : resumed->files()) EXPECT_EQ(ReadBytes(out + "/" + f.name()), ReadBytes(again + "/" + f.name())) << f.name();
+  EXPECT_TRUE(testing::MatchesResultSchema(out + "/result.json"));
   EXPECT_FALSE(fs::exists(out + "/.symscan-results.partial"));
   // Past the end is a named error.
   auto past = client_->StreamResults(job->id(), v1::RESULT_VIEW_STRUCTURED, whole.size() + 1, [](const v1::ResultChunk&) { return true; });

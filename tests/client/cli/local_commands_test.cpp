@@ -17,6 +17,7 @@
 #include "engine/io/read_scan.h"
 #include "engine/visualize/render_points.h"
 #include "tests/support/glyph_plate.h"
+#include "tests/support/json_schema.h"
 #include "tests/support/las_builder.h"
 #include "tests/support/synthetic_shapes.h"
 #include "tests/support/test_files.h"
@@ -87,6 +88,7 @@ TEST_F(FeaturesCliTest, LabelsGoBackIntoLas) {
                 dir_.File("labels.las")),
             0)
       << testing::ReadFile(dir_.File("stderr"));
+  EXPECT_TRUE(testing::MatchesResultSchema(dir_.File("det/result.json")));
   ReadOptions ro;
   ro.keep_extra_properties = true;
   auto labels = ReadScan(dir_.File("det/labels.ply"), ro);
@@ -129,6 +131,7 @@ TEST_F(FeaturesCliTest, DetectWritesTheOutputContract) {
   ASSERT_TRUE(WritePly(dir_.File("plate.ply"), c).ok());
   ASSERT_EQ(Run("detect " + dir_.File("plate.ply") + " --out " + dir_.File("det") + " --seed 4 --min-match-score 8 --reconstruct"), 0)
       << testing::ReadFile(dir_.File("stderr"));
+  EXPECT_TRUE(testing::MatchesResultSchema(dir_.File("det/result.json")));
   const std::string json = testing::ReadFile(dir_.File("det/result.json"));
   for (const char* key : {"\"format\": \"symscan.result/1\"", "\"epsilon_res\"",
                           "\"epsilon_res_estimated\": true", "\"symmetries\"", "\"urshape_file\": \"urshape_0.ply\"",
@@ -189,6 +192,7 @@ TEST_F(FeaturesCliTest, DetectWritesTheOutputContract) {
   ASSERT_TRUE(WritePly(dir_.File("holed.ply"), holed).ok());
   ASSERT_EQ(Run("detect " + dir_.File("holed.ply") + " --out " + dir_.File("holed") + " --seed 4 --min-match-score 8"), 0)
       << testing::ReadFile(dir_.File("stderr"));
+  EXPECT_TRUE(testing::MatchesResultSchema(dir_.File("holed/result.json")));
   auto holed_labels = ReadScan(dir_.File("holed/labels.ply"), ro);
   ASSERT_TRUE(holed_labels.ok()) << holed_labels.status().ToString();
   ASSERT_EQ(holed_labels->cloud.size(), c.size() - 1);
@@ -202,6 +206,7 @@ TEST_F(FeaturesCliTest, DetectWritesTheOutputContract) {
   const std::string local_header = testing::ReadFile(dir_.File("loc/labels.ply")).substr(0, 400);
   EXPECT_NE(local_header.find("property float x"), std::string::npos);
   EXPECT_NE(local_header.find("comment origin 300000 5000000 10"), std::string::npos);
+  EXPECT_TRUE(testing::MatchesResultSchema(dir_.File("loc/result.json")));
   const std::string local_json = testing::ReadFile(dir_.File("loc/result.json"));
   EXPECT_NE(local_json.find("\"output_frame\": \"local\""), std::string::npos);
   EXPECT_EQ(Run("detect " + dir_.File("plate.ply") + " --out " + dir_.File("x") + " --output-frame utm"), 2);

@@ -12,6 +12,7 @@
 
 #include "engine/io/ply_writer.h"
 #include "tests/support/glyph_plate.h"
+#include "tests/support/json_schema.h"
 #include "tests/support/server_process.h"
 
 namespace symscan {
@@ -67,6 +68,8 @@ TEST_F(RemoteCommandsTest, SubmitWatchStatusResultsFollowTheScriptContract) {
   ASSERT_EQ(results.code, 0) << results.err;
   const CliRun local = Cli("detect " + scan_ + " --seed 2 --quiet --out " + dir_.path() + "/local");
   ASSERT_EQ(local.code, 0) << local.err;
+  EXPECT_TRUE(testing::MatchesResultSchema(dir_.path() + "/local/result.json"));
+  EXPECT_TRUE(testing::MatchesResultSchema(dir_.path() + "/remote/result.json"));
   for (const auto& e : fs::directory_iterator(dir_.path() + "/local")) {
     const std::string name = e.path().filename().string();
     if (name == "result.json") continue;  // timings differ (compared in service_test)

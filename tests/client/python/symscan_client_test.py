@@ -12,7 +12,11 @@ import unittest
 
 SERVER, GEN, SCAN, SOURCE = sys.argv[1:5]
 sys.path.insert(0, os.path.join(SOURCE, "client/python"))
+sys.path.insert(0, os.path.join(SOURCE, "tests/support"))
 import symscan_client  # noqa: E402
+import validate_json_schema  # noqa: E402
+
+RESULT_SCHEMA = os.path.join(SOURCE, "docs/schema/result.schema.json")
 
 
 class PythonClientTest(unittest.TestCase):
@@ -64,6 +68,7 @@ class PythonClientTest(unittest.TestCase):
         out = os.path.join(self.tmp, "files")
         manifest = self.client.fetch_files(job.id, out)
         self.assertIn("result.json", os.listdir(out))
+        self.assertEqual(validate_json_schema.errors(RESULT_SCHEMA, os.path.join(out, "result.json")), [])
         self.assertEqual(sorted(os.listdir(out)), sorted(f.name for f in manifest.files))
 
     def test_bad_parameter_is_refused_by_name(self):

@@ -19,6 +19,7 @@
 #include "server/uploads/sha256.h"
 #include "symscan/v1/stored_result.pb.h"
 #include "tests/support/glyph_plate.h"
+#include "tests/support/json_schema.h"
 #include "tests/support/test_files.h"
 
 namespace symscan::server {
@@ -159,6 +160,7 @@ TEST_F(JobRunnerTest, AnUploadedScanRunsAndItsResultIsPublished) {
   EXPECT_EQ(dir, tmp_.File("data/results/j-ok"));
   EXPECT_TRUE(fs::exists(dir + "/stored_result.pb"));
   EXPECT_TRUE(fs::exists(dir + "/out/result.json"));
+  EXPECT_TRUE(testing::MatchesResultSchema(dir + "/out/result.json"));
   EXPECT_TRUE(fs::exists(dir + "/out/labels.ply"));
   EXPECT_FALSE(fs::exists(dir + ".tmp"));
   v1::StoredResult stored;
