@@ -49,17 +49,17 @@ struct MlsLineOptions {
   // Beyond the thesis: a seed whose window holds no slippable motion at all (it reaches a
   // corner, where two or three edges meet) is projected again with a window this many times
   // the size (sigma, radius and neighbour minimum scaled; the search range stays eps_feat),
-  // which sees one edge. Lines then reach to about one window radius of the corner instead of
-  // 2.5 eps_feat, and the short edges of small parts (a letter's stroke ends) keep samples.
-  // The sample's surface curvature is still measured at eps_feat, as every other sample's, so
-  // base descriptors compare alike. [0.25, 1]; 1 = off (the default: with 0.5 and tracing, the
-  // evaluation's tuning set lost strict recall, 0.375 -> 0.296 clean; see docs/evaluation.md).
+  // which sees one edge. Lines then reach to about one (smaller) window radius of the corner,
+  // and the short edges of small parts (a letter's stroke ends) keep samples. The sample's
+  // surface curvature is still measured at eps_feat, as every other sample's, so base
+  // descriptors compare alike. [0.25, 1]; 1 = off, the default: the extra samples near corners
+  // add bases that match corners of other elements (docs/stages/feature-lines.md).
   double corner_window_scale = 1.0;
   // Beyond the thesis: lines are traced along their own continuation with that small window,
   // `trace_step` x eps_feat at a time where no sample is yet, for up to `trace_rounds` rounds
   // (each extends every line end by one step), so they run into their corners and across gaps
-  // the random seeds left. 0 = off (the default, see corner_window_scale); with 4 at a scale of
-  // 0.5 a box's edges reach to 1.5 eps_feat of its corners. [0, 100]; trace_step in (0, 2].
+  // the random seeds left. 0 = off (the default, see corner_window_scale). [0, 100];
+  // trace_step in (0, 2].
   int trace_rounds = 0;
   double trace_step = 0.75;
   std::uint64_t seed = 1;            // seed order for the Poisson-disc sampling

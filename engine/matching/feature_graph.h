@@ -24,8 +24,8 @@ struct FeatureGraphOptions {
   double distance_tolerance = 0;  // same-arc distance tolerance (input units); > 0; eps_res
   double angle_tolerance_deg = 20;// same-arc tangent tolerance; (0, 90)
   // Connections to samples on a sample's own arc, per side. The thesis' chain (1) breaks a
-  // line into pieces at every sample whose normal or curvature is off (on scans, one in five
-  // at creases); 2 lets the chain step over a single such sample. [1, 10].
+  // line into pieces at every sample whose normal or curvature is off (on scans, common at
+  // creases); 2 lets the chain step over a single such sample. [1, 10].
   int own_arc_links = 2;
   double curvature_tolerance = 0; // same-arc |kappa_a - kappa_b| tolerance (1/length); > 0; 0.1/eps_feat
   // Samples both flatter than this (1/length) are compared as straight lines: on scans, noise

@@ -35,21 +35,19 @@ enum class MeshLinesMode {
   kMls,       // meshes: MLS line features on the sampled points, as for scans
 };
 
-// Fewer bases than this give the RanSaC loops too little to match (a glyph plate has hundreds,
-// a facade scan a hundred or more).
+// Fewer bases than this give the RanSaC loops too little to match; a scan with recurring
+// elements gives far more (FeaturesResult::warnings).
 inline constexpr std::size_t kFewBases = 8;
 // Noise above this fraction of eps_res fragments MLS feature lines on thin features (window
-// reveals 2 eps_feat deep): measured on the 3-station facade, 0.19 eps_res gives 180 bases,
-// 0.41 eps_res gives 2.
+// reveals 2 eps_feat deep; docs/stages/feature-lines.md).
 inline constexpr double kHighNoiseRes = 0.3;
 
 // Beyond the thesis: line extraction on noisy scans. Noise adds a floor to every slippage
 // eigenvalue (a window reveal's edge then looks slippable in two directions), spurious line
-// curvature, and random signs to the normals averaged across a 90 deg crease; on the 3-station
-// facade at 0.41 eps_res the lines broke into 493 clusters of 599 samples (2 bases). Where the
+// curvature, and random signs to the normals averaged across a 90 deg crease. Where the
 // estimated noise exceeds `above_noise_res` x eps_res and the default settings' lines come out
-// in pieces (fewer than 2 samples per cluster), the lines are extracted again with these. Scans whose lines hold together keep the defaults: the noisy
-// glyph plates (0.47 eps_res) lose recall with these settings (0.97 -> 0.88).
+// in pieces (fewer than 2 samples per cluster), the lines are extracted again with these. Scans whose lines hold together keep the
+// defaults, which suit them better (docs/stages/feature-lines.md).
 struct NoisyFeatureOptions {
   double above_noise_res = kHighNoiseRes;  // > 0; a large value turns it off
   double normal_smoothing = 5.0;       // replaces FeaturesOptions::normal_smoothing; (0, 20]
@@ -81,10 +79,10 @@ struct FeaturesOptions {
   // this fraction of it, the lines are extracted again at the spacing, which is kept when it
   // gives more bases; the derivation in result.json records it. 0 = off; [0, 1).
   double fine_fallback_ratio = 0.75;
-  // Beyond the thesis: a part thinner than about eps_feat (a 2 cm baluster at eps_feat = 2.4 cm)
-  // fits no crease: the MLS surface spans the whole part. When the lines still give fewer than
-  // 2 bases, they are extracted again with eps_feat = this x epsilon_feat_factor x eps_res
-  // (at least eps_res), and kept when that gives at least 2 bases. 0 = off; [0, 1).
+  // Beyond the thesis: a part thinner than about eps_feat (a baluster) fits no crease: the MLS
+  // surface spans the whole part. When the lines still give fewer than 2 bases, they are
+  // extracted again with eps_feat = this x epsilon_feat_factor x eps_res (at least eps_res),
+  // and kept when that gives at least 2 bases. 0 = off; [0, 1).
   double thin_fallback_factor = 0.5;
   NormalsMode normals = NormalsMode::kAuto;
   int normal_k_neighbors = 16;        // PCA neighbourhood (thesis 3.1 uses a Gaussian, sigma below)

@@ -3,13 +3,13 @@
 //
 // The features pipeline extracts lines with the thesis settings and, on a noisy scan whose lines
 // came out in pieces (fewer than 2 samples per cluster), extracts them again with the noisy-scan
-// settings. On the 1M-point noisy facade the first extraction and its normal smoothing cost
-// 5.6 s of a 23 s job, only to be thrown away. The probe runs the same smoothing, extraction and
-// clustering on the points of a seeded `fraction` of cubic blocks `block_feat` x eps_feat wide
-// (plus a margin that holds every neighbourhood the extraction reads), keeps the line samples
-// inside those blocks, and reports samples and clusters. Lines cut at a block face add a
-// cluster each; at 40 eps_feat per block that is a few per cent of the clusters, far from the
-// factor of 2 between whole and fragmented lines (5.5 and 1.2 samples per cluster, measured).
+// settings; the first extraction and its normal smoothing are then thrown away. The probe runs
+// the same smoothing, extraction and clustering on the points of a seeded `fraction` of cubic
+// blocks `block_feat` x eps_feat wide (plus a margin that holds every neighbourhood the
+// extraction reads), keeps the line samples inside those blocks, and reports samples and
+// clusters. Lines cut at a block face add a cluster each: at the default block size a small
+// share of the clusters, far less than the difference between whole and fragmented lines
+// (docs/stages/feature-lines.md).
 #pragma once
 
 #include <cstdint>

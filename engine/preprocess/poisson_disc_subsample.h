@@ -3,7 +3,7 @@
 // seeded random order over a hash grid; O(n). Thesis 3.1 and 4.2.1 (seeds at radius eps_feat).
 // The grid's cells are 2r wide (8 looked up per point, not 27), one cache line each, fetched
 // ahead of the random visits: the same subset as the plain 27-cell greedy
-// (tests/support/reference_poisson_disc.h), about 5x faster on 8M points (symscan-bench poisson).
+// (tests/support/reference_poisson_disc.h; symscan-bench poisson compares the two).
 #pragma once
 
 #include <cstdint>

@@ -25,8 +25,7 @@ class KdTree {
   explicit KdTree(const std::vector<Eigen::Vector3f>& points, std::size_t leaf_size = kDefaultLeafSize);
   static constexpr std::size_t kDefaultLeafSize = 16;
   // For trees that serve radius queries of tens to hundreds of points (validation's plane
-  // fits): fewer nodes visited, 15-20 % less validation time on the 1M-point facades (64 was no
-  // faster).
+  // fits): wider leaves mean fewer nodes visited per query (docs/stages/validation.md).
   static constexpr std::size_t kWideLeafSize = 32;
   ~KdTree();
   KdTree(const KdTree&) = delete;

@@ -1,7 +1,7 @@
 // MortonOrder: a permutation of points along a Z-order (Morton) curve over a grid of
 // `cell` size. Processing and storing points in this order keeps spatial neighbours close in
-// memory, which makes k-d tree queries from consecutive points hit the cache (several times
-// faster on unordered scans).
+// memory, which makes k-d tree queries from consecutive points hit the cache
+// (docs/stages/preprocessing.md).
 #pragma once
 
 #include <cstdint>

@@ -28,9 +28,9 @@ struct CandidateLoopOptions {
   double min_growth_gain = 1.25;  // >= 1
   // Beyond the thesis: a candidate whose instances together cover fewer points than this only
   // wins the round when no candidate covers that many. The thesis' score (urshape voxels x
-  // instances^2) otherwise lets a one-voxel urshape repeated on 2,000 window corners of a city
-  // block beat every window, and the round is lost (the detection drops symmetries below its
-  // min_points after refinement). DetectSymmetries sets it to its min_points. 0 = off.
+  // instances^2) otherwise lets a one-voxel urshape repeated on every window corner of a
+  // city-scale scan beat every window, and the round is lost (the detection drops symmetries
+  // below its min_points after refinement). DetectSymmetries sets it to its min_points. 0 = off.
   std::size_t min_points = 0;
   // Beyond the thesis: the round also returns the validated candidates whose points are
   // disjoint from the winner's and from each other's (CandidateLoopResult::disjoint), and

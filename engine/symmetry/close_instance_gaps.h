@@ -7,8 +7,7 @@
 // straddle the plane collide with their image and are never accepted, and where two tile-like
 // symmetries meet inside one element (the pieces a city block's windows decompose into) growth
 // stops a voxel short of the neighbour. Both leave a band about a voxel wide unlabelled through
-// the element: on the 8M city block, points within 0.1 m of a window's axis were 0.29-0.41
-// unlabelled against 0.14 elsewhere.
+// the element.
 //
 // A point p still unclaimed with points of instance i of symmetry s nearby (in the grid cells
 // of side reach = `reach_voxels` validation voxels around it) joins (s, i) when its pre-image

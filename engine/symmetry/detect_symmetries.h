@@ -29,17 +29,17 @@ struct SymmetryDetectionOptions {
   MirrorSearchOptions mirror = {};    // after the lattice search (engine/symmetry/mirror_search.h)
   CompletionOptions completion = {};  // after the searches (engine/symmetry/complete_instances.h)
   GapClosingOptions gap_closing = {};  // last (engine/symmetry/close_instance_gaps.h)
-  // Outer rounds; >= 1. A safety cap: the loop ends on its own after max_failed_rounds
-  // rounds in a row find nothing covering min_points (the 1M-point scenes end after 9-14
-  // rounds). The thesis' scenes needed about 20; a 16-building city block needs about 120,
-  // and a cap of 20 left its recall at 0.89.
+  // Outer rounds; >= 1. A safety cap that keeps a city-scale scan's loop bounded: the loop
+  // ends on its own after max_failed_rounds rounds in a row find nothing covering min_points,
+  // and the cap lies above the rounds a city-scale scan needs, since a loop cut short leaves
+  // elements unexplained (thesis 4.5).
   int max_outer = 200;
   std::size_t min_points = 1000;   // thesis 4.5.1; a symmetry must cover this many points; >= 1
   // The outer loop stops after this many rounds in a row whose best candidate covers fewer
-  // than min_points (thesis 4.5: after the first; one unlucky RanSaC round then ended the
-  // search with whole regions unexplained). 8: with the round's disjoint runners-up kept
-  // (CandidateLoopOptions::keep_disjoint) what is left is harder to match, and at 5 the 8M
-  // city block's loop ended with elements unexplained (recall 0.948; 0.951 at 8). >= 1.
+  // than min_points (thesis 4.5 stops after the first, so one unlucky RanSaC round would end
+  // the search with whole regions unexplained). With the round's disjoint runners-up kept
+  // (CandidateLoopOptions::keep_disjoint) what is left is harder to match, so several failed
+  // rounds in a row are allowed. >= 1.
   int max_failed_rounds = 8;
   // The same for the lattice and mirror searches (their rounds in a row that keep nothing). >= 1.
   int search_failed_rounds = 5;
@@ -134,6 +134,11 @@ struct SymmetryDetection {
   DetectionFunnel funnel;
 };
 
+// Runs the stages in order (engine/symmetry/detection_state.h): the outer loop, the lattice and
+// mirror searches, deferred global symmetries, completion, gap closing, the final order.
+// `tree` is over cloud.positions and `features` were extracted from `cloud`. INVALID_ARGUMENT
+// for bad options, CANCELLED when `progress` is stopped. Parallel inside; the same options
+// (seed included) give the same result for any thread count.
 StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTree& tree, const LineFeatures& features,
                                              const SymmetryDetectionOptions& options, Progress& progress = NullProgress());
 

@@ -36,9 +36,8 @@ struct ValidationOptions {
   // its points' normals face, and two planes agree only when they face the same way (the thesis
   // compares unoriented planes, under which a rotation that turns a wall about an axis in its
   // own plane matches as well as a reflection). A sphere whose normals cancel (a thin sheet seen
-  // from both sides) stays unoriented. Off because on the evaluation's tuning set it costs:
-  // noisy strict recall 0.168 against 0.195, noisy precision 0.840 against 0.895 (clean within
-  // 0.006): normal orientation flips between a thin part's sides break true matches.
+  // from both sides) stays unoriented. Off: estimated normals flip between a thin part's
+  // sides, and true matches then disagree (docs/stages/validation.md).
   bool oriented_planes = false;
   double max_offset_res = 2.0;        // plane offset threshold in eps_res (thesis 4.7.5); > 0
   // Beyond the thesis: the offset tolerance widens by this many times the larger spread of the
@@ -66,9 +65,8 @@ struct ValidationOptions {
   // window above, beyond the wall between them) restarts the flat-step count only when the
   // strip is at most this many voxels wide; beyond, it continues the count like a flat voxel.
   // Otherwise an urshape hops from element to element over the wall between them wherever that
-  // wall is narrower than max_flat_steps plus two flatness radii: at a coarse resolution (a city
-  // block with eps_res = 3 cm) a window's urshape became its whole column. >= 0;
-  // >= max_flat_steps = unlimited (the behaviour before).
+  // wall is narrower than max_flat_steps plus two flatness radii (at a coarse eps_res a window's
+  // urshape takes its whole column). >= 0; >= max_flat_steps = unlimited.
   int max_flat_bridge = 0;
   double flat_variation = 0.01;       // lambda_min / sum(lambda) of the sphere's points; (0, 1/3)
   // Flatness is judged in a sphere of this many r_comp (smaller than r_comp, so the band of
@@ -94,7 +92,7 @@ struct ValidationOptions {
   // Beyond the thesis: by default a Poisson disc of radius fit_spacing_res x eps_res, which
   // equalises the sampling density. A fitted plane then weighs each surface in the sphere by its
   // area, not by how densely the scanner happened to sample it: a window's down-facing reveal is
-  // sampled 2x more densely three floors up than one floor up, which tilts a count-weighted fit
+  // sampled more densely three floors up than one floor up, which tilts a count-weighted fit
   // differently in every instance. 0 = a seeded random `fit_fraction` of the points instead
   // (keeps the scan's relative densities; the estimate the thesis' full-cloud fit makes).
   double fit_spacing_res = 3.0;       // >= 0
@@ -103,9 +101,10 @@ struct ValidationOptions {
   // reference point) passes the comparison, every instance is compared with the urshape itself
   // at the seed voxels where the urshape has free geometry. An instance that disagrees there,
   // or lands on geometry an earlier symmetry owns, at more than this fraction of them is
-  // dropped and the rest are validated. Line matching across a city block pairs a window with windows of other designs
-  // and with windows already claimed; with them in, more than 20 % of the instances mismatch at
-  // every seed voxel and the urshape stays empty. (0, 1]; 1 = off.
+  // dropped and the rest are validated. Line matching across a city-scale scan pairs a window
+  // with windows of other designs and with windows already claimed; with them in, more than
+  // max_outlier_fraction of the instances mismatch at every seed voxel and the urshape stays
+  // empty. (0, 1]; 1 = off.
   double seed_screen_fraction = 0.5;
   // Beyond the thesis: evidence is counted on the urshape's non-flat voxels only (a plane
   // matches a plane under any in-plane motion: a patch of plate validates anywhere on the
@@ -193,8 +192,13 @@ StatusOr<std::unique_ptr<ValidationIndex>> BuildValidationIndex(const PointCloud
 StatusOr<bool> RefreshFreePoints(ValidationIndex& index, const std::vector<std::int32_t>& claimed,
                                  double rebuild_fraction = 0.2);
 
+// Validates `transforms` (T_1..T_k; T_0 = identity is implied) grown from `reference` (scan
+// frame) at eps_res `epsilon_res` > 0 (thesis 4.4.1-4.4.3); runs a SymmetryGrower.
 // `claimed`: per scan point, -1 if free, otherwise already owned by an earlier symmetry (the
 // outer loop's "visited" marks); such points are never compared or assigned. May be empty.
+// INVALID_ARGUMENT for bad options, epsilon_res <= 0, a `claimed` of the wrong size, no
+// transform or a non-finite reference; RESOURCE_EXHAUSTED beyond max_voxels; CANCELLED when
+// `progress` is stopped. Concurrent calls on one index are safe (its label pool is thread-safe).
 StatusOr<ValidatedSymmetry> ValidateSymmetry(const ValidationIndex& index,
                                              const std::vector<std::int32_t>& claimed,
                                              const Eigen::Vector3d& reference,

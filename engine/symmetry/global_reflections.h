@@ -55,8 +55,8 @@ struct GlobalReflectionOptions {
   double max_slide_res = 0.5;          // glide component allowed, in eps_res (plus 3 x noise); >= 0
   // Every symmetry of a bounded object fixes its centroid, so a mirror plane passes through it;
   // the samples' centroid is off the true one by what the scan missed (an underside, the far
-  // side). A plane further from it than this x diagonal is rejected. On the evaluation's tuning
-  // objects true planes lie within 0.0055 of it and the planes this rejects at 0.020 and more.
+  // side). A plane further from it than this x diagonal is rejected; the threshold lies between
+  // the distances of true planes and of false ones (docs/stages/global-reflections.md).
   double max_centre_distance = 0.015;  // (0, 1]
   // Planes within merge_deg of parallel, and axes within merge_deg, are one; a plane within
   // merge_deg of containing an axial family's axis and within merge_offset x diagonal of it is

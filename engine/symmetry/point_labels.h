@@ -1,8 +1,8 @@
 // PointLabels: the labels of the scan points one validated symmetry claims, out of a scan of
-// size() points. It reads like the dense per-point vector it replaced (operator[] gives -1
-// where a point is unlabelled) but stores only the labelled points: a city block of 8M points
-// is validated about a thousand times, and a dense vector cost each validation 32 MB to
-// allocate, clear and scan, although a candidate claims a few thousand points.
+// size() points. It reads like a dense per-point vector (operator[] gives -1 where a point is
+// unlabelled) but stores only the labelled points: a candidate claims a small part of the
+// scan, and a city-scale scan is validated many times, so a validation's cost follows what it
+// claims, not the scan's size. Immutable once built; concurrent const calls are safe.
 //
 // LabelScratch: the dense array a validation writes while it grows, borrowed from a pool (one
 // per ValidationIndex) and cleared only where it was set when given back.

@@ -56,8 +56,9 @@ struct InnerLoopOptions {
   // of at most this many of its candidates and estimates eq. 4.3 from the sample (matches
   // scaled to all candidates); only the B0s of the `preempt_keep` best estimates are matched
   // against all their candidates, and the best of those (and of the trials whose sample was
-  // all their candidates) wins. A city block gives a window corner hundreds of candidates, and
-  // 500 trials a round matched them all. 0 = off (every trial matched in full).
+  // all their candidates) wins. A city-scale scan gives a window corner hundreds of candidates,
+  // so a round's trials match only the most promising B0s in full. 0 = off (every trial matched
+  // in full).
   std::size_t preempt_sample = 32;
   std::size_t preempt_keep = 10;  // >= 1 when preempt_sample is set
   std::uint64_t seed = 1;

@@ -26,8 +26,9 @@ struct RefinementOptions {
   // dropped and the rest validated once more (as in the candidate loop). [0, 1)
   double min_instance_fraction = 0.25;
   // Beyond the thesis: at most this many added transforms per instance already known (the
-  // urshape's included) are validated, the best line scores first; 0 = all. On the 8M-point
-  // city block a round added up to 1,981 to a symmetry of 19 that ended with 30.
+  // urshape's included) are validated, the best line scores first; 0 = all. On a city-scale scan
+  // other designs' windows match some of an urshape's lines, and validated all together such
+  // outliers cut the urshape short.
   std::size_t max_added_per_instance = 4;
   Status Validate() const;
 };
