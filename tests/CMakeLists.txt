@@ -128,8 +128,9 @@ target_link_libraries(cli_local_test PRIVATE symscan_testing_schema)
 target_compile_definitions(cli_local_test PRIVATE SYMSCAN_CLI_PATH="$<TARGET_FILE:symscan>")
 add_dependencies(cli_local_test symscan)
 
-# The layer rule over the source tree (tests/architecture/).
-add_executable(architecture_test architecture/dependency_rule.cpp architecture/dependency_rule_test.cpp)
+# The layer rule and the function-length limit over the source tree (tests/architecture/).
+add_executable(architecture_test architecture/dependency_rule.cpp architecture/dependency_rule_test.cpp
+                                 architecture/function_length.cpp architecture/function_length_test.cpp)
 target_link_libraries(architecture_test PRIVATE GTest::gtest_main)
 target_compile_definitions(architecture_test PRIVATE SYMSCAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(architecture_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
