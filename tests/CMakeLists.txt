@@ -101,6 +101,15 @@ symscan_test(symmetry_test
   engine/symmetry/complete_instances_test.cpp
   engine/symmetry/global_reflections_test.cpp
   engine/symmetry/detect_symmetries_test.cpp
+  engine/symmetry/symmetry_grower_test.cpp
+  engine/symmetry/enclosed_flat_fill_test.cpp
+  engine/symmetry/feature_evidence_test.cpp
+  engine/symmetry/detection_state_test.cpp
+  engine/symmetry/outer_loop_stage_test.cpp
+  engine/symmetry/lattice_stage_test.cpp
+  engine/symmetry/mirror_stage_test.cpp
+  engine/symmetry/finish_detection_test.cpp
+  engine/symmetry/line_features_test.cpp
 )
 target_link_libraries(symmetry_test PRIVATE symscan_eval)
 symscan_test(reconstruction_test
