@@ -73,6 +73,9 @@ add_library(symscan_engine STATIC
   symmetry/finish_detection.cpp
   symmetry/detect_symmetries.cpp
   reconstruction/symmetry_reconstruction.cpp
+  grammar/mesh_voxel_geometry.cpp
+  grammar/r_symmetry.cpp
+  grammar/elementary_docking_sites.cpp
   pipeline/features_pipeline.cpp
   pipeline/features_option_names.cpp
   pipeline/line_fragmentation_probe.cpp

@@ -67,6 +67,7 @@ symscan_test(io_test
 symscan_test(spatial_test
   engine/spatial/kd_tree_test.cpp
   engine/spatial/neighbor_table_test.cpp
+  engine/spatial/closest_point_test.cpp
 )
 symscan_test(preprocess_test
   engine/preprocess/estimate_sampling_test.cpp
@@ -115,6 +116,12 @@ target_link_libraries(symmetry_test PRIVATE symscan_eval)
 symscan_test(reconstruction_test
   engine/reconstruction/symmetry_reconstruction_test.cpp
 )
+symscan_test(grammar_test
+  engine/grammar/mesh_voxel_geometry_test.cpp
+  engine/grammar/r_symmetry_test.cpp
+  engine/grammar/elementary_docking_sites_test.cpp
+)
+target_link_libraries(grammar_test PRIVATE symscan_eval)
 symscan_test(pipeline_test
   engine/pipeline/features_pipeline_test.cpp
   engine/pipeline/line_fragmentation_probe_test.cpp

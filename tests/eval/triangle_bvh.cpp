@@ -1,5 +1,7 @@
 #include "tests/eval/triangle_bvh.h"
 
+#include "engine/spatial/closest_point.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -29,28 +31,6 @@ double BoxEntry(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, const Eige
 
 double BoxDistance(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, const Eigen::Vector3d& q) {
   return (lo - q).cwiseMax(q - hi).cwiseMax(0.0).norm();
-}
-
-// Closest point on triangle abc to p (Ericson, Real-Time Collision Detection 5.1.5).
-Eigen::Vector3d ClosestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                                  const Eigen::Vector3d& c) {
-  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return a;
-  const Eigen::Vector3d bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
-  const Eigen::Vector3d cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
-  const double denom = 1.0 / (va + vb + vc);
-  return a + ab * (vb * denom) + ac * (vc * denom);
 }
 
 }  // namespace
@@ -133,7 +113,7 @@ std::optional<ClosestPoint> TriangleBvh::Closest(const Eigen::Vector3d& q, doubl
   double best_d = max_distance;
   Traverse([&](const Node& node) { return BoxDistance(node.lo, node.hi, q) > best_d; },
            [&](std::uint32_t f) {
-             const Eigen::Vector3d c = ClosestOnTriangle(q, V(mesh_, f, 0), V(mesh_, f, 1), V(mesh_, f, 2));
+             const Eigen::Vector3d c = ClosestPointOnTriangle(q, V(mesh_, f, 0), V(mesh_, f, 1), V(mesh_, f, 2));
              const double d = (c - q).norm();
              if (d <= best_d) {
                best_d = d;

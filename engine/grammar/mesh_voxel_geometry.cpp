@@ -1,0 +1,351 @@
+#include "engine/grammar/mesh_voxel_geometry.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <tuple>
+#include <unordered_map>
+#include <utility>
+
+#include "engine/spatial/closest_point.h"
+#include "engine/spatial/sparse_voxel_grid.h"
+
+namespace symscan {
+
+Status MeshVoxelOptions::Validate() const {
+  if (!(voxel_size > 0) || !std::isfinite(voxel_size))
+    return InvalidArgumentError("MeshVoxelOptions.voxel_size must be finite and > 0, got " + std::to_string(voxel_size));
+  SYMSCAN_RETURN_IF_ERROR(CheckRange("MeshVoxelOptions.crease_angle_deg", crease_angle_deg, 1e-9, 180 - 1e-9));
+  if (!(sliver_ratio >= 0 && sliver_ratio < 1))
+    return InvalidArgumentError("MeshVoxelOptions.sliver_ratio must be in [0, 1), got " + std::to_string(sliver_ratio));
+  SYMSCAN_RETURN_IF_ERROR(CheckRange("MeshVoxelOptions.angle_tolerance_deg", angle_tolerance_deg, 1e-9, 10));
+  if (!(offset_tolerance >= 0) || !std::isfinite(offset_tolerance))
+    return InvalidArgumentError("MeshVoxelOptions.offset_tolerance must be finite and >= 0");
+  if (max_voxels < 1) return InvalidArgumentError("MeshVoxelOptions.max_voxels must be >= 1");
+  return Status::Ok();
+}
+
+struct MeshVoxelGeometry::Grid {
+  explicit Grid(double voxel_size) : ids(voxel_size, -1) {}
+  SparseVoxelGrid ids;
+};
+
+namespace {
+
+struct VoxelKeyHash {
+  std::size_t operator()(const Eigen::Vector3i& v) const {
+    return static_cast<std::size_t>(v.x()) * 73856093u ^ static_cast<std::size_t>(v.y()) * 19349663u ^
+           static_cast<std::size_t>(v.z()) * 83492791u;
+  }
+};
+
+bool VoxelLess(const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
+  return std::tie(a.x(), a.y(), a.z()) < std::tie(b.x(), b.y(), b.z());
+}
+
+// Sample points on a triangle no further than `h` apart: rows parallel to the longest edge.
+template <typename F>
+void SampleTriangle(const std::array<Eigen::Vector3d, 3>& t, double h, F&& visit) {
+  int base = 0;
+  double longest = -1;
+  for (int k = 0; k < 3; ++k) {
+    const double l = (t[(k + 1) % 3] - t[k]).norm();
+    if (l > longest) longest = l, base = k;
+  }
+  const Eigen::Vector3d& p0 = t[base];
+  const Eigen::Vector3d& p1 = t[(base + 1) % 3];
+  const Eigen::Vector3d& apex = t[(base + 2) % 3];
+  const Eigen::Vector3d e = (p1 - p0) / std::max(longest, 1e-300);
+  const double height = ((apex - p0) - e * e.dot(apex - p0)).norm();
+  const int rows = std::max(1, static_cast<int>(std::ceil(height / h)));
+  for (int k = 0; k <= rows; ++k) {
+    const double s = static_cast<double>(k) / rows;
+    const Eigen::Vector3d a = p0 + s * (apex - p0), b = p1 + s * (apex - p1);
+    const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / h)));
+    for (int j = 0; j <= n; ++j) visit(a + (b - a) * (static_cast<double>(j) / n));
+  }
+}
+
+template <typename F>
+void SampleSegment(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double h, F&& visit) {
+  const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / h)));
+  for (int j = 0; j <= n; ++j) visit(a + (b - a) * (static_cast<double>(j) / n));
+}
+
+// Pairs (voxel, item) sorted by voxel, then item; duplicates removed.
+struct VoxelItem {
+  Eigen::Vector3i voxel;
+  std::uint32_t item;
+};
+
+void SortUnique(std::vector<VoxelItem>& v) {
+  std::sort(v.begin(), v.end(), [](const VoxelItem& a, const VoxelItem& b) {
+    if (a.voxel != b.voxel) return VoxelLess(a.voxel, b.voxel);
+    return a.item < b.item;
+  });
+  v.erase(std::unique(v.begin(), v.end(),
+                      [](const VoxelItem& a, const VoxelItem& b) { return a.voxel == b.voxel && a.item == b.item; }),
+          v.end());
+}
+
+bool SamePlane(const LocalPlane& a, const LocalPlane& b, double cos_tol, double tol) {
+  return std::fabs(a.normal.dot(b.normal)) >= cos_tol && std::fabs(b.normal.dot(a.point - b.point)) <= tol;
+}
+
+bool SameLine(const LocalLine& a, const LocalLine& b, double cos_tol, double tol) {
+  if (std::fabs(a.direction.dot(b.direction)) < cos_tol) return false;
+  const Eigen::Vector3d d = a.point - b.point;
+  return (d - b.direction * b.direction.dot(d)).norm() <= tol;
+}
+
+}  // namespace
+
+MeshVoxelGeometry::MeshVoxelGeometry() = default;
+MeshVoxelGeometry::~MeshVoxelGeometry() = default;
+MeshVoxelGeometry::MeshVoxelGeometry(MeshVoxelGeometry&&) noexcept = default;
+MeshVoxelGeometry& MeshVoxelGeometry::operator=(MeshVoxelGeometry&&) noexcept = default;
+
+StatusOr<MeshVoxelGeometry> MeshVoxelGeometry::Build(const TriangleMesh& mesh, const MeshVoxelOptions& options,
+                                                     Progress& progress) {
+  SYMSCAN_RETURN_IF_ERROR(options.Validate());
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f)
+    for (std::uint32_t v : mesh.faces[f])
+      if (v >= mesh.vertices.size())
+        return InvalidArgumentError("MeshVoxelGeometry: face " + std::to_string(f) + " refers to vertex " +
+                                    std::to_string(v) + " of " + std::to_string(mesh.vertices.size()));
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
+    if (!mesh.vertices[v].allFinite())
+      return InvalidArgumentError("MeshVoxelGeometry: vertex " + std::to_string(v) + " is not finite");
+  MeshVoxelGeometry g;
+  g.voxel_size_ = options.voxel_size;
+  g.angle_tolerance_ = options.angle_tolerance_deg * M_PI / 180.0;
+
+  // Vertices welded by exact position, so that split vertices (seams of normals or texture
+  // coordinates) do not turn smooth edges into borders.
+  std::vector<std::uint32_t> weld(mesh.vertices.size());
+  {
+    std::unordered_map<Eigen::Vector3i, std::uint32_t, VoxelKeyHash> at;  // bit patterns as keys
+    at.reserve(mesh.vertices.size());
+    for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
+      Eigen::Vector3i key;
+      for (int d = 0; d < 3; ++d) {
+        float x = mesh.vertices[v][d];
+        if (x == 0) x = 0;  // -0 and +0
+        std::memcpy(&key[d], &x, sizeof(float));
+      }
+      weld[v] = at.emplace(key, static_cast<std::uint32_t>(v)).first->second;
+    }
+  }
+  // Triangles: zero-area and slivers out.
+  std::vector<std::array<std::uint32_t, 3>> kept_faces;
+  g.bbox_min_ = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  g.bbox_max_ = -g.bbox_min_;
+  for (const auto& face : mesh.faces) {
+    std::array<Eigen::Vector3d, 3> t;
+    for (int k = 0; k < 3; ++k) t[k] = mesh.vertices[face[k]].cast<double>();
+    const Eigen::Vector3d n = (t[1] - t[0]).cross(t[2] - t[0]);
+    const double longest = std::max({(t[1] - t[0]).norm(), (t[2] - t[1]).norm(), (t[0] - t[2]).norm()});
+    const double area2 = n.norm();
+    if (!(area2 > 0) || area2 / longest < options.sliver_ratio * longest) {
+      ++g.stats_.degenerate;
+      continue;
+    }
+    g.triangles_.push_back(t);
+    g.normals_.push_back(n / area2);
+    kept_faces.push_back({weld[face[0]], weld[face[1]], weld[face[2]]});
+    for (const auto& p : t) g.bbox_min_ = g.bbox_min_.cwiseMin(p), g.bbox_max_ = g.bbox_max_.cwiseMax(p);
+  }
+  g.stats_.triangles = g.triangles_.size();
+  if (g.triangles_.empty())
+    return FailedPreconditionError("MeshVoxelGeometry: the mesh has no triangle of non-zero area (" +
+                                   std::to_string(mesh.faces.size()) + " faces, " +
+                                   std::to_string(g.stats_.degenerate) + " zero-area or sliver)");
+  const double diagonal = (g.bbox_max_ - g.bbox_min_).norm();
+  g.offset_tolerance_ = options.offset_tolerance > 0 ? options.offset_tolerance : 1e-5 * diagonal;
+
+  // A cheap bound before sampling: the surface area decides the number of voxels.
+  const double h = options.voxel_size / 4;
+  double area = 0;
+  for (const auto& t : g.triangles_) area += 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).norm();
+  const double estimate = area / (options.voxel_size * options.voxel_size);
+  if (estimate > static_cast<double>(options.max_voxels))
+    return ResourceExhaustedError("MeshVoxelGeometry: the surface covers about " + std::to_string(estimate) +
+                                  " voxels of " + std::to_string(options.voxel_size) + ", above max_voxels " +
+                                  std::to_string(options.max_voxels) + "; use a larger voxel size (a larger r)");
+
+  // Feature edges.
+  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> edge_faces;
+  edge_faces.reserve(kept_faces.size() * 2);
+  for (std::uint32_t f = 0; f < kept_faces.size(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      std::uint32_t a = kept_faces[f][k], b = kept_faces[f][(k + 1) % 3];
+      if (a > b) std::swap(a, b);
+      edge_faces[(static_cast<std::uint64_t>(a) << 32) | b].push_back(f);
+    }
+  const double cos_crease = std::cos(options.crease_angle_deg * M_PI / 180.0);
+  std::vector<std::uint64_t> feature_keys;
+  for (const auto& [key, faces] : edge_faces) {
+    const bool feature =
+        faces.size() != 2 || g.normals_[faces[0]].dot(g.normals_[faces[1]]) < cos_crease;
+    if (feature) feature_keys.push_back(key);
+  }
+  std::sort(feature_keys.begin(), feature_keys.end());
+  for (std::uint64_t key : feature_keys)
+    g.edges_.push_back({mesh.vertices[key >> 32].cast<double>(), mesh.vertices[key & 0xffffffffu].cast<double>()});
+  g.stats_.feature_edges = g.edges_.size();
+  if (progress.was_interrupted(10)) return CancelledError("MeshVoxelGeometry: cancelled");
+
+  // Occupancy: the voxels of samples no further than eps_s / 4 apart.
+  std::vector<VoxelItem> tri_items, edge_items;
+  for (std::uint32_t f = 0; f < g.triangles_.size(); ++f) {
+    std::vector<VoxelItem> local;
+    SampleTriangle(g.triangles_[f], h, [&](const Eigen::Vector3d& p) { local.push_back({g.IndexOf(p), f}); });
+    SortUnique(local);
+    tri_items.insert(tri_items.end(), local.begin(), local.end());
+    if (tri_items.size() > 64 * options.max_voxels)
+      return ResourceExhaustedError("MeshVoxelGeometry: more than " + std::to_string(64 * options.max_voxels) +
+                                    " triangle-voxel pairs; use a larger voxel size");
+    if ((f & 1023) == 0 && progress.was_interrupted(10 + static_cast<int>(50.0 * f / g.triangles_.size())))
+      return CancelledError("MeshVoxelGeometry: cancelled");
+  }
+  for (std::uint32_t e = 0; e < g.edges_.size(); ++e)
+    SampleSegment(g.edges_[e][0], g.edges_[e][1], h, [&](const Eigen::Vector3d& p) {
+      edge_items.push_back({g.IndexOf(p), e});
+    });
+  SortUnique(tri_items);
+  SortUnique(edge_items);
+  for (const auto& it : tri_items)
+    if (g.voxels_.empty() || g.voxels_.back() != it.voxel) g.voxels_.push_back(it.voxel);
+  if (g.voxels_.size() > options.max_voxels)
+    return ResourceExhaustedError("MeshVoxelGeometry: " + std::to_string(g.voxels_.size()) +
+                                  " occupied voxels, above max_voxels " + std::to_string(options.max_voxels));
+  g.stats_.voxels = g.voxels_.size();
+  g.grid_ = std::make_unique<Grid>(options.voxel_size);
+  for (std::size_t i = 0; i < g.voxels_.size(); ++i) g.grid_->ids.Set(g.voxels_[i], static_cast<std::int32_t>(i));
+
+  // CSR lists of what passes through each occupied voxel.
+  const std::size_t n = g.voxels_.size();
+  g.triangle_start_.assign(n + 1, 0);
+  for (const auto& it : tri_items) ++g.triangle_start_[g.Find(it.voxel) + 1];
+  for (std::size_t i = 0; i < n; ++i) g.triangle_start_[i + 1] += g.triangle_start_[i];
+  g.voxel_triangles_.resize(tri_items.size());
+  {
+    std::vector<std::size_t> fill(g.triangle_start_.begin(), g.triangle_start_.end() - 1);
+    for (const auto& it : tri_items) g.voxel_triangles_[fill[g.Find(it.voxel)]++] = it.item;
+  }
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> edge_pairs;
+  for (const auto& it : edge_items) {
+    std::int64_t id = g.Find(it.voxel);
+    if (id < 0) continue;  // a voxel the edge only grazes: Around() finds it from the next one
+    edge_pairs.emplace_back(static_cast<std::uint32_t>(id), it.item);
+  }
+  std::sort(edge_pairs.begin(), edge_pairs.end());
+  edge_pairs.erase(std::unique(edge_pairs.begin(), edge_pairs.end()), edge_pairs.end());
+  g.edge_start_.assign(n + 1, 0);
+  for (const auto& [id, e] : edge_pairs) ++g.edge_start_[id + 1];
+  for (std::size_t i = 0; i < n; ++i) g.edge_start_[i + 1] += g.edge_start_[i];
+  g.voxel_edges_.reserve(edge_pairs.size());
+  for (const auto& [id, e] : edge_pairs) g.voxel_edges_.push_back(e);
+
+  // 26-neighbourhood graph.
+  g.neighbour_start_.assign(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          if (dx == 0 && dy == 0 && dz == 0) continue;
+          const std::int64_t j = g.Find(g.voxels_[i] + Eigen::Vector3i(dx, dy, dz));
+          if (j >= 0) g.neighbours_.push_back(static_cast<std::uint32_t>(j));
+        }
+    g.neighbour_start_[i + 1] = g.neighbours_.size();
+    if ((i & 65535) == 0 && progress.was_interrupted(60 + static_cast<int>(40.0 * i / n)))
+      return CancelledError("MeshVoxelGeometry: cancelled");
+  }
+  return g;
+}
+
+Eigen::Vector3d MeshVoxelGeometry::Center(std::size_t id) const {
+  return (voxels_[id].cast<double>() + Eigen::Vector3d::Constant(0.5)) * voxel_size_;
+}
+
+Eigen::Vector3i MeshVoxelGeometry::IndexOf(const Eigen::Vector3d& p) const {
+  const Eigen::Vector3d q = p / voxel_size_;
+  return Eigen::Vector3i(static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())),
+                         static_cast<int>(std::floor(q.z())));
+}
+
+std::int64_t MeshVoxelGeometry::Find(const Eigen::Vector3i& ijk) const {
+  if (!grid_) return -1;
+  return grid_->ids.Get(ijk);
+}
+
+LocalGeometry MeshVoxelGeometry::Around(const Eigen::Vector3d& p, double radius) const {
+  LocalGeometry out;
+  // Samples lie within eps_s / 4 of every surface point, so the voxels of the ball grown by
+  // half a voxel hold every triangle and edge within `radius`.
+  const Eigen::Vector3d margin = Eigen::Vector3d::Constant(radius + 0.5 * voxel_size_);
+  const Eigen::Vector3i lo = IndexOf(p - margin), hi = IndexOf(p + margin);
+  std::vector<std::uint32_t> tris, edges;
+  for (int x = lo.x(); x <= hi.x(); ++x)
+    for (int y = lo.y(); y <= hi.y(); ++y)
+      for (int z = lo.z(); z <= hi.z(); ++z) {
+        const std::int64_t id = Find(Eigen::Vector3i(x, y, z));
+        if (id < 0) continue;
+        tris.insert(tris.end(), voxel_triangles_.begin() + triangle_start_[id],
+                    voxel_triangles_.begin() + triangle_start_[id + 1]);
+        edges.insert(edges.end(), voxel_edges_.begin() + edge_start_[id], voxel_edges_.begin() + edge_start_[id + 1]);
+      }
+  std::sort(tris.begin(), tris.end());
+  tris.erase(std::unique(tris.begin(), tris.end()), tris.end());
+  std::sort(edges.begin(), edges.end());
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  const double r2 = radius * radius;
+  const double cos_tol = std::cos(angle_tolerance_);
+  for (std::uint32_t f : tris) {
+    const auto& t = triangles_[f];
+    if ((ClosestPointOnTriangle(p, t[0], t[1], t[2]) - p).squaredNorm() > r2) continue;
+    const Eigen::Vector3d& n = normals_[f];
+    LocalPlane plane{n, p - n * n.dot(p - t[0])};
+    if (std::none_of(out.planes.begin(), out.planes.end(),
+                     [&](const LocalPlane& q) { return SamePlane(plane, q, cos_tol, offset_tolerance_); }))
+      out.planes.push_back(plane);
+  }
+  for (std::uint32_t e : edges) {
+    const auto& s = edges_[e];
+    if ((ClosestPointOnSegment(p, s[0], s[1]) - p).squaredNorm() > r2) continue;
+    const Eigen::Vector3d d = (s[1] - s[0]).normalized();
+    LocalLine line{s[0] + d * d.dot(p - s[0]), d};
+    if (std::none_of(out.lines.begin(), out.lines.end(),
+                     [&](const LocalLine& q) { return SameLine(line, q, cos_tol, offset_tolerance_); }))
+      out.lines.push_back(line);
+  }
+  return out;
+}
+
+bool MeshVoxelGeometry::Covers(const LocalGeometry& a, const RigidTransform& T, const LocalGeometry& b) const {
+  const double cos_tol = std::cos(angle_tolerance_);
+  for (const LocalPlane& pa : a.planes) {
+    const LocalPlane mapped{T.ApplyToVector(pa.normal), T.Apply(pa.point)};
+    if (std::none_of(b.planes.begin(), b.planes.end(),
+                     [&](const LocalPlane& q) { return SamePlane(mapped, q, cos_tol, offset_tolerance_); }))
+      return false;
+  }
+  for (const LocalLine& la : a.lines) {
+    const LocalLine mapped{T.Apply(la.point), T.ApplyToVector(la.direction)};
+    if (std::none_of(b.lines.begin(), b.lines.end(),
+                     [&](const LocalLine& q) { return SameLine(mapped, q, cos_tol, offset_tolerance_); }))
+      return false;
+  }
+  return true;
+}
+
+double DefaultSimilarityRadius(const TriangleMesh& mesh) {
+  if (mesh.vertices.empty()) return 0;
+  Eigen::Vector3f lo = mesh.vertices[0], hi = mesh.vertices[0];
+  for (const auto& v : mesh.vertices)
+    if (v.allFinite()) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+  return 0.016 * static_cast<double>((hi - lo).maxCoeff());
+}
+
+}  // namespace symscan
