@@ -85,6 +85,9 @@ void SparseVoxelGrid::Erode(int iterations) {
   if (iterations <= 0) return;
   openvdb::tools::erodeActiveValues(impl_->grid->tree(), iterations, openvdb::tools::NN_FACE_EDGE_VERTEX,
                                     openvdb::tools::IGNORE_TILES);
+  // Erosion only switches voxels off; in a leaf that keeps active voxels they would still read
+  // as their old value, and unset voxels must read as the background.
+  for (auto it = impl_->grid->tree().beginValueOff(); it; ++it) it.setValue(background_);
   openvdb::tools::pruneInactive(impl_->grid->tree());
 }
 
