@@ -60,8 +60,12 @@ StatusOr<Image> RenderPoints(const std::vector<RenderLayer>& layers, const Rende
   const int margin = 8;
   Image img;
   img.width = options.width;
-  const float scale = static_cast<float>(options.width - 2 * margin) / span_x;
-  img.height = std::clamp(static_cast<int>(span_y * scale) + 2 * margin, 16, 16384);
+  constexpr int kMaxHeight = 16384;
+  // Scaled to the width unless the height would exceed kMaxHeight (a wall seen edge-on has
+  // span_x ~ 0): then to that height, so every point stays inside the image.
+  const float scale = std::min(static_cast<float>(options.width - 2 * margin) / span_x,
+                               static_cast<float>(kMaxHeight - 2 * margin) / span_y);
+  img.height = std::clamp(static_cast<int>(span_y * scale) + 2 * margin, 16, kMaxHeight);
   img.rgb.assign(static_cast<std::size_t>(img.width) * img.height * 3, 255);
   std::vector<float> depth(static_cast<std::size_t>(img.width) * img.height, -std::numeric_limits<float>::infinity());
   const Eigen::Vector3f light = (toward + 0.3f * up + 0.2f * right).normalized();

@@ -26,7 +26,8 @@ struct RenderLayer {
 enum class RenderView { kFront, kBack, kTop, kSide, kIso };
 
 struct RenderOptions {
-  int width = 1600;  // pixels; height follows the aspect of the projected bounds
+  int width = 1600;  // pixels; height follows the aspect of the projected bounds, up to 16384 (a
+                     // taller scene is scaled down to fit it)
   RenderView view = RenderView::kFront;
   Status Validate() const;
 };
