@@ -64,6 +64,12 @@ symscan_test(io_test
   engine/io/fuzz_regression_test.cpp
   engine/io/scan_data_test.cpp
   engine/io/json_test.cpp
+  engine/io/atomic_file_test.cpp
+  engine/io/pcd_writer_test.cpp
+  engine/io/ply_writer_test.cpp
+  engine/io/png_writer_test.cpp
+  engine/io/point_sink_test.cpp
+  engine/io/read_scan_test.cpp
 )
 symscan_test(spatial_test
   engine/spatial/kd_tree_test.cpp
@@ -134,6 +140,9 @@ target_compile_definitions(io_test PRIVATE SYMSCAN_SOURCE_DIR="${CMAKE_SOURCE_DI
 # liblzf's compressor writes the LZF streams the decoder tests read back.
 include(liblzf)
 target_link_libraries(io_test PRIVATE liblzf::liblzf)
+# zlib reads WritePng's chunks and pixels back.
+find_package(ZLIB REQUIRED)
+target_link_libraries(io_test PRIVATE ZLIB::ZLIB)
 symscan_test(pipeline_options_test
   engine/pipeline/detect_options_validate_test.cpp
   engine/pipeline/features_option_names_test.cpp

@@ -48,18 +48,6 @@ TEST(MalformedInputTest, AbsurdSizesAreRefusedBeforeAllocation) {
   EXPECT_EQ(ReadScanFromMemory(pcd, "huge.pcd").status().code(), StatusCode::kResourceExhausted);
 }
 
-TEST(MalformedInputTest, EmptyMissingAndDirectory) {
-  testing::TempDir dir;
-  testing::WriteFile(dir.File("empty.ply"), "");
-  auto e = ReadScan(dir.File("empty.ply"));
-  EXPECT_EQ(e.status().code(), StatusCode::kInvalidArgument);
-  EXPECT_NE(e.status().message().find("empty"), std::string::npos);
-  EXPECT_EQ(ReadScan(dir.File("nope.ply")).status().code(), StatusCode::kNotFound);
-  EXPECT_EQ(ReadScan(dir.path().string()).status().code(), StatusCode::kInvalidArgument);
-  testing::WriteFile(dir.File("x.weird"), "hello");
-  EXPECT_EQ(ReadScan(dir.File("x.weird")).status().code(), StatusCode::kInvalidArgument);
-}
-
 TEST(MalformedInputTest, EmptyCloudReadsAsZeroPoints) {
   auto r = ReadScanFromMemory(BinaryPly(0), "zero.ply");
   ASSERT_TRUE(r.ok());

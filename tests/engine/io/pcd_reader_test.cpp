@@ -2,9 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include "engine/io/pcd_writer.h"
-#include "engine/io/read_scan.h"
-#include "tests/support/synthetic_shapes.h"
 #include "tests/support/test_files.h"
 
 namespace symscan {
@@ -21,24 +18,6 @@ std::string LzfLiterals(const std::string& raw) {
     out.append(raw, i, n);
   }
   return out;
-}
-
-TEST(PcdTest, BinaryRoundTripWithViewpoint) {
-  testing::TempDir dir;
-  PointCloud c = testing::SampleCylinder(0.5, 1.0, true, {.spacing = 0.1});
-  c.intensity.assign(c.size(), 3.0f);
-  c.colors.assign(c.size(), {255, 128, 1});
-  c.scanner_position = Eigen::Vector3d(1, 2, 3);
-  ASSERT_TRUE(WritePcd(dir.File("c.pcd"), c).ok());
-  auto r = ReadScan(dir.File("c.pcd"));
-  ASSERT_TRUE(r.ok()) << r.status().ToString();
-  EXPECT_EQ(r->format, "pcd/binary");
-  ASSERT_EQ(r->cloud.size(), c.size());
-  EXPECT_EQ(r->cloud.positions[7], c.positions[7]);
-  EXPECT_TRUE(r->cloud.normals[7].isApprox(c.normals[7]));
-  EXPECT_EQ(r->cloud.colors[2], (std::array<std::uint8_t, 3>{255, 128, 1}));
-  ASSERT_TRUE(r->cloud.scanner_position.has_value());
-  EXPECT_TRUE(r->cloud.scanner_position->isApprox(Eigen::Vector3d(1, 2, 3)));
 }
 
 TEST(PcdTest, AsciiWithOrganisedNaNs) {

@@ -2,43 +2,10 @@
 
 #include <gtest/gtest.h>
 
-#include "engine/io/ply_writer.h"
-#include "engine/io/read_scan.h"
-#include "tests/support/synthetic_shapes.h"
-#include "tests/support/test_files.h"
+#include <cstring>
 
 namespace symscan {
 namespace {
-
-using testing::Append;
-
-TEST(PlyTest, BinaryRoundTripWithNormalsColorsAndExtras) {
-  testing::TempDir dir;
-  PointCloud c = testing::SampleBox({1, 2, 3}, {.spacing = 0.2});
-  c.origin = Eigen::Vector3d(500000.25, 5400000.5, 120.0);
-  c.colors.assign(c.size(), {10, 20, 30});
-  c.intensity.assign(c.size(), 7.5f);
-  std::vector<std::int32_t> labels(c.size());
-  for (std::size_t i = 0; i < c.size(); ++i) labels[i] = static_cast<std::int32_t>(i % 5) - 1;
-  ASSERT_TRUE(WritePly(dir.File("a.ply"), c, {{"label", labels}}).ok());
-  ReadOptions ro;
-  ro.keep_extra_properties = true;
-  auto r = ReadScan(dir.File("a.ply"), ro);
-  ASSERT_TRUE(r.ok()) << r.status().ToString();
-  EXPECT_EQ(r->format, "ply/binary_little_endian");
-  ASSERT_EQ(r->cloud.size(), c.size());
-  EXPECT_TRUE(r->cloud.origin.isApprox(c.origin));  // restored from "comment origin"
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    EXPECT_NEAR((r->cloud.positions[i] - c.positions[i]).norm(), 0.0, 1e-5);
-    EXPECT_NEAR((r->cloud.normals[i] - c.normals[i]).norm(), 0.0, 1e-6);
-  }
-  EXPECT_EQ(r->cloud.colors[3], (std::array<std::uint8_t, 3>{10, 20, 30}));
-  EXPECT_FLOAT_EQ(r->cloud.intensity[4], 7.5f);
-  ASSERT_EQ(r->extra_properties.size(), 1u);
-  EXPECT_EQ(r->extra_properties[0].first, "label");
-  EXPECT_EQ(r->extra_properties[0].second[6], 0.0f);
-  EXPECT_EQ(r->extra_properties[0].second[5], -1.0f);
-}
 
 TEST(PlyTest, AsciiWithDoublesKeepsGeoreferencedPrecision) {
   const std::string ply =
