@@ -75,6 +75,8 @@ symscan_test(spatial_test
   engine/spatial/kd_tree_test.cpp
   engine/spatial/neighbor_table_test.cpp
   engine/spatial/closest_point_test.cpp
+  engine/spatial/morton_order_test.cpp
+  engine/spatial/sparse_voxel_grid_test.cpp
 )
 symscan_test(preprocess_test
   engine/preprocess/estimate_sampling_test.cpp
