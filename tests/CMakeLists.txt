@@ -86,6 +86,8 @@ symscan_test(preprocess_test
   engine/preprocess/mean_curvature_test.cpp
   engine/preprocess/sample_mesh_test.cpp
   engine/preprocess/smooth_normals_test.cpp
+  engine/preprocess/local_quadric_test.cpp
+  engine/preprocess/mls_projection_test.cpp
 )
 symscan_test(analysis_test
   engine/analysis/slippage_test.cpp

@@ -2,7 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include "engine/preprocess/mls_projection.h"
 #include "tests/support/synthetic_shapes.h"
 
 namespace symscan {
@@ -29,17 +28,6 @@ TEST(MeanCurvatureTest, SphereAndCylinderAndPlane) {
   auto hp = EstimateMeanCurvature(plane, tp, {.k_neighbors = 24, .sigma = 0.015});
   ASSERT_TRUE(hp.ok());
   for (float h : *hp) EXPECT_NEAR(h, 0.0f, 1e-3f);
-}
-
-TEST(MlsProjectionTest, ReducesNoiseOnAPlane) {
-  const double noise = 0.003;
-  PointCloud c = testing::SamplePlane(1, 1, {.spacing = 0.01, .noise = noise, .seed = 2});
-  KdTree tree(c.positions);
-  auto p = MlsProject(c, tree, {.sigma = 0.02});
-  ASSERT_TRUE(p.ok());
-  double before = 0, after = 0;
-  for (std::size_t i = 0; i < c.size(); ++i) before += c.positions[i].z() * c.positions[i].z(), after += p->positions[i].z() * p->positions[i].z();
-  EXPECT_LT(std::sqrt(after / c.size()), 0.5 * std::sqrt(before / c.size()));
 }
 
 }  // namespace
