@@ -98,6 +98,7 @@ symscan_test(matching_test
   engine/matching/feature_graph_test.cpp
   engine/matching/bases_test.cpp
   engine/matching/iterative_closest_lines_test.cpp
+  engine/matching/base_matching_test.cpp
 )
 symscan_test(symmetry_test
   engine/symmetry/ransac_inner_loop_test.cpp

@@ -4,7 +4,6 @@
 
 #include <gtest/gtest.h>
 
-#include "engine/matching/base_matching.h"
 #include "engine/pipeline/features_pipeline.h"
 #include "tests/support/synthetic_shapes.h"
 
@@ -98,31 +97,6 @@ TEST(IterativeClosestLinesTest, FailsCleanlyWithoutCorrespondences) {
   IclSolver solver(a);
   EXPECT_EQ(solver.Align(b, RigidTransform(), {.sigma = 0.01}).status().code(), StatusCode::kFailedPrecondition);
   EXPECT_EQ(solver.Align(b, RigidTransform(), {.sigma = 0}).status().code(), StatusCode::kInvalidArgument);
-}
-
-TEST(BaseMatchingTest, AlignBasesMapsFramesAndDetectsMirrors) {
-  Base a, b;
-  a.corner = {1, 2, 3};
-  a.frame = Eigen::Matrix3f::Identity();
-  b.corner = {-1, 0, 5};
-  b.frame = Eigen::AngleAxisf(0.5f, Eigen::Vector3f(1, 1, 0).normalized()).toRotationMatrix();
-  const RigidTransform t = AlignBases(a, b);
-  EXPECT_FALSE(t.is_reflection());
-  EXPECT_TRUE(t.Apply(a.corner.cast<double>()).isApprox(b.corner.cast<double>(), 1e-6));
-  EXPECT_TRUE(t.linear().cast<float>().isApprox(b.frame, 1e-5f));
-  Base m = b;
-  m.frame.col(2) = -m.frame.col(2);  // opposite handedness
-  EXPECT_TRUE(AlignBases(a, m).is_reflection());
-  BaseDescriptor d1{.curvature_a = 0, .curvature_b = 2, .surface_curvature = 1, .angle = 1.5f, .both_straight = false};
-  BaseDescriptor d2 = d1;
-  const BaseMatchOptions o{.curvature_tolerance = 0.5};
-  EXPECT_TRUE(DescriptorsMatch(d1, d2, o));
-  d2.curvature_b = 2.6f;
-  EXPECT_FALSE(DescriptorsMatch(d1, d2, o));
-  BaseDescriptor s1{.angle = 1.5f, .both_straight = true}, s2{.angle = 1.2f, .both_straight = true};
-  EXPECT_FALSE(DescriptorsMatch(s1, s2, o));
-  s2.angle = 1.45f;
-  EXPECT_TRUE(DescriptorsMatch(s1, s2, o));
 }
 
 }  // namespace
