@@ -152,6 +152,9 @@ symscan_test(pipeline_options_test
   engine/pipeline/detect_options_validate_test.cpp
   engine/pipeline/features_option_names_test.cpp
 )
+symscan_test(visualize_test
+  engine/visualize/render_points_test.cpp
+)
 
 # The `symscan` CLI's local commands, run as a process.
 symscan_test(cli_local_test client/cli/local_commands_test.cpp)
