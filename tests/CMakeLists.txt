@@ -139,6 +139,10 @@ symscan_test(pipeline_test
   engine/pipeline/line_fragmentation_probe_test.cpp
   engine/pipeline/nothing_found_test.cpp
   engine/pipeline/detect_output_test.cpp
+  engine/pipeline/peak_memory_test.cpp
+  engine/pipeline/run_job_test.cpp
+  engine/pipeline/detect_pipeline_test.cpp
+  engine/pipeline/features_output_test.cpp
 )
 target_link_libraries(pipeline_test PRIVATE symscan_testing_schema)
 target_compile_definitions(io_test PRIVATE SYMSCAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
