@@ -211,6 +211,8 @@ add_executable(server_test
   server/convert/status_test.cpp
   server/service/thread_pool_test.cpp
   server/service/result_plan_test.cpp
+  server/convert/job_result_test.cpp
+  server/app/server_app_test.cpp
 )
 target_link_libraries(server_test PRIVATE symscan_server_lib symscan_testing symscan_testing_schema GTest::gtest_main)
 gtest_discover_tests(server_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
