@@ -231,6 +231,18 @@ target_compile_definitions(cli_remote_test PRIVATE SYMSCAN_SERVER_PATH="$<TARGET
 add_dependencies(cli_remote_test symscan-server symscan)
 gtest_discover_tests(cli_remote_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
+# The SDK against a real symscan-server process over loopback.
+add_executable(sdk_test client/sdk/symscan_client_test.cpp support/server_process.cpp)
+target_link_libraries(sdk_test PRIVATE symscan_sdk symscan_engine symscan_testing GTest::gtest_main)
+target_compile_definitions(sdk_test PRIVATE SYMSCAN_SERVER_PATH="$<TARGET_FILE:symscan-server>")
+add_dependencies(sdk_test symscan-server)
+gtest_discover_tests(sdk_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# Parts of the symscan CLI in-process.
+add_executable(cli_test client/cli/progress_printer_test.cpp)
+target_link_libraries(cli_test PRIVATE symscan_cli_lib GTest::gtest_main)
+gtest_discover_tests(cli_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+
 # The CLI's engine options refuse a value as the server does (the symscan binary and ToJobSpec).
 add_executable(cli_engine_options_test client/cli/engine_options_test.cpp)
 target_link_libraries(cli_engine_options_test PRIVATE symscan_server_lib GTest::gtest_main)
