@@ -132,6 +132,7 @@ symscan_test(grammar_test
   engine/grammar/mesh_voxel_geometry_test.cpp
   engine/grammar/r_symmetry_test.cpp
   engine/grammar/elementary_docking_sites_test.cpp
+  engine/grammar/extract_grammar_test.cpp
 )
 target_link_libraries(grammar_test PRIVATE symscan_eval)
 symscan_test(pipeline_test

@@ -99,6 +99,138 @@ bool SameLine(const LocalLine& a, const LocalLine& b, double cos_tol, double tol
   return (d - b.direction * b.direction.dot(d)).norm() <= tol;
 }
 
+Eigen::Vector3i VoxelIndex(const Eigen::Vector3d& p, double size) {
+  const Eigen::Vector3d q = p / size;
+  return Eigen::Vector3i(static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())),
+                         static_cast<int>(std::floor(q.z())));
+}
+
+Status CheckMesh(const TriangleMesh& mesh) {
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f)
+    for (std::uint32_t v : mesh.faces[f])
+      if (v >= mesh.vertices.size())
+        return InvalidArgumentError("MeshVoxelGeometry: face " + std::to_string(f) + " refers to vertex " +
+                                    std::to_string(v) + " of " + std::to_string(mesh.vertices.size()));
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
+    if (!mesh.vertices[v].allFinite())
+      return InvalidArgumentError("MeshVoxelGeometry: vertex " + std::to_string(v) + " is not finite");
+  return Status::Ok();
+}
+
+// Vertices welded by exact position, so that split vertices (seams of normals or texture
+// coordinates) do not turn smooth edges into borders.
+std::vector<std::uint32_t> WeldVertices(const TriangleMesh& mesh) {
+  std::vector<std::uint32_t> weld(mesh.vertices.size());
+  std::unordered_map<Eigen::Vector3i, std::uint32_t, VoxelKeyHash> at;  // bit patterns as keys
+  at.reserve(mesh.vertices.size());
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
+    Eigen::Vector3i key;
+    for (int d = 0; d < 3; ++d) {
+      float x = mesh.vertices[v][d];
+      if (x == 0) x = 0;  // -0 and +0
+      std::memcpy(&key[d], &x, sizeof(float));
+    }
+    weld[v] = at.emplace(key, static_cast<std::uint32_t>(v)).first->second;
+  }
+  return weld;
+}
+
+struct KeptTriangles {
+  std::vector<std::array<Eigen::Vector3d, 3>> corners;
+  std::vector<Eigen::Vector3d> normals;
+  std::vector<std::array<std::uint32_t, 3>> faces;  // welded vertex ids
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi = Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity());
+  std::size_t degenerate = 0;
+  double area = 0;
+};
+
+// Triangles without the zero-area ones and the slivers.
+KeptTriangles KeepTriangles(const TriangleMesh& mesh, const std::vector<std::uint32_t>& weld, double sliver_ratio) {
+  KeptTriangles out;
+  for (const auto& face : mesh.faces) {
+    std::array<Eigen::Vector3d, 3> t;
+    for (int k = 0; k < 3; ++k) t[k] = mesh.vertices[face[k]].cast<double>();
+    const Eigen::Vector3d n = (t[1] - t[0]).cross(t[2] - t[0]);
+    const double longest = std::max({(t[1] - t[0]).norm(), (t[2] - t[1]).norm(), (t[0] - t[2]).norm()});
+    const double area2 = n.norm();
+    if (!(area2 > 0) || area2 / longest < sliver_ratio * longest) {
+      ++out.degenerate;
+      continue;
+    }
+    out.corners.push_back(t);
+    out.normals.push_back(n / area2);
+    out.faces.push_back({weld[face[0]], weld[face[1]], weld[face[2]]});
+    out.area += 0.5 * area2;
+    for (const auto& p : t) out.lo = out.lo.cwiseMin(p), out.hi = out.hi.cwiseMax(p);
+  }
+  return out;
+}
+
+// Border, crease and non-manifold edges of the kept triangles, in a deterministic order.
+std::vector<std::array<Eigen::Vector3d, 2>> FeatureEdges(const TriangleMesh& mesh, const KeptTriangles& kept,
+                                                         double crease_angle_deg) {
+  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> edge_faces;
+  edge_faces.reserve(kept.faces.size() * 2);
+  for (std::uint32_t f = 0; f < kept.faces.size(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      std::uint32_t a = kept.faces[f][k], b = kept.faces[f][(k + 1) % 3];
+      if (a > b) std::swap(a, b);
+      edge_faces[(static_cast<std::uint64_t>(a) << 32) | b].push_back(f);
+    }
+  const double cos_crease = std::cos(crease_angle_deg * M_PI / 180.0);
+  std::vector<std::uint64_t> keys;
+  for (const auto& [key, faces] : edge_faces)
+    if (faces.size() != 2 || kept.normals[faces[0]].dot(kept.normals[faces[1]]) < cos_crease) keys.push_back(key);
+  std::sort(keys.begin(), keys.end());
+  std::vector<std::array<Eigen::Vector3d, 2>> edges;
+  for (std::uint64_t key : keys)
+    edges.push_back({mesh.vertices[key >> 32].cast<double>(), mesh.vertices[key & 0xffffffffu].cast<double>()});
+  return edges;
+}
+
+// (voxel, triangle) pairs of samples no further than voxel_size / 4 apart.
+StatusOr<std::vector<VoxelItem>> SampleTriangles(const KeptTriangles& kept, const MeshVoxelOptions& options,
+                                                 Progress& progress) {
+  const double h = options.voxel_size / 4;
+  std::vector<VoxelItem> items;
+  for (std::uint32_t f = 0; f < kept.corners.size(); ++f) {
+    std::vector<VoxelItem> local;
+    SampleTriangle(kept.corners[f], h,
+                   [&](const Eigen::Vector3d& p) { local.push_back({VoxelIndex(p, options.voxel_size), f}); });
+    SortUnique(local);
+    items.insert(items.end(), local.begin(), local.end());
+    if (items.size() > 64 * options.max_voxels)
+      return ResourceExhaustedError("MeshVoxelGeometry: more than " + std::to_string(64 * options.max_voxels) +
+                                    " triangle-voxel pairs; use a larger voxel size");
+    if ((f & 1023) == 0 && progress.was_interrupted(10 + static_cast<int>(50.0 * f / kept.corners.size())))
+      return CancelledError("MeshVoxelGeometry: cancelled");
+  }
+  SortUnique(items);
+  return items;
+}
+
+const std::array<Eigen::Vector3i, 26> kNeighbourOffsets = [] {
+  std::array<Eigen::Vector3i, 26> out;
+  int k = 0;
+  for (int dx = -1; dx <= 1; ++dx)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dz = -1; dz <= 1; ++dz)
+        if (dx != 0 || dy != 0 || dz != 0) out[k++] = Eigen::Vector3i(dx, dy, dz);
+  return out;
+}();
+
+// CSR lists over `n` voxels from (voxel id, item) pairs sorted by id.
+void BuildCsr(const std::vector<std::pair<std::uint32_t, std::uint32_t>>& pairs, std::size_t n,
+              std::vector<std::size_t>& start, std::vector<std::uint32_t>& items) {
+  start.assign(n + 1, 0);
+  for (const auto& [id, item] : pairs) ++start[id + 1];
+  for (std::size_t i = 0; i < n; ++i) start[i + 1] += start[i];
+  items.clear();
+  items.reserve(pairs.size());
+  for (const auto& [id, item] : pairs) items.push_back(item);
+}
+
 }  // namespace
 
 MeshVoxelGeometry::MeshVoxelGeometry() = default;
@@ -109,112 +241,32 @@ MeshVoxelGeometry& MeshVoxelGeometry::operator=(MeshVoxelGeometry&&) noexcept = 
 StatusOr<MeshVoxelGeometry> MeshVoxelGeometry::Build(const TriangleMesh& mesh, const MeshVoxelOptions& options,
                                                      Progress& progress) {
   SYMSCAN_RETURN_IF_ERROR(options.Validate());
-  for (std::size_t f = 0; f < mesh.faces.size(); ++f)
-    for (std::uint32_t v : mesh.faces[f])
-      if (v >= mesh.vertices.size())
-        return InvalidArgumentError("MeshVoxelGeometry: face " + std::to_string(f) + " refers to vertex " +
-                                    std::to_string(v) + " of " + std::to_string(mesh.vertices.size()));
-  for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
-    if (!mesh.vertices[v].allFinite())
-      return InvalidArgumentError("MeshVoxelGeometry: vertex " + std::to_string(v) + " is not finite");
+  SYMSCAN_RETURN_IF_ERROR(CheckMesh(mesh));
   MeshVoxelGeometry g;
   g.voxel_size_ = options.voxel_size;
   g.angle_tolerance_ = options.angle_tolerance_deg * M_PI / 180.0;
-
-  // Vertices welded by exact position, so that split vertices (seams of normals or texture
-  // coordinates) do not turn smooth edges into borders.
-  std::vector<std::uint32_t> weld(mesh.vertices.size());
-  {
-    std::unordered_map<Eigen::Vector3i, std::uint32_t, VoxelKeyHash> at;  // bit patterns as keys
-    at.reserve(mesh.vertices.size());
-    for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
-      Eigen::Vector3i key;
-      for (int d = 0; d < 3; ++d) {
-        float x = mesh.vertices[v][d];
-        if (x == 0) x = 0;  // -0 and +0
-        std::memcpy(&key[d], &x, sizeof(float));
-      }
-      weld[v] = at.emplace(key, static_cast<std::uint32_t>(v)).first->second;
-    }
-  }
-  // Triangles: zero-area and slivers out.
-  std::vector<std::array<std::uint32_t, 3>> kept_faces;
-  g.bbox_min_ = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
-  g.bbox_max_ = -g.bbox_min_;
-  for (const auto& face : mesh.faces) {
-    std::array<Eigen::Vector3d, 3> t;
-    for (int k = 0; k < 3; ++k) t[k] = mesh.vertices[face[k]].cast<double>();
-    const Eigen::Vector3d n = (t[1] - t[0]).cross(t[2] - t[0]);
-    const double longest = std::max({(t[1] - t[0]).norm(), (t[2] - t[1]).norm(), (t[0] - t[2]).norm()});
-    const double area2 = n.norm();
-    if (!(area2 > 0) || area2 / longest < options.sliver_ratio * longest) {
-      ++g.stats_.degenerate;
-      continue;
-    }
-    g.triangles_.push_back(t);
-    g.normals_.push_back(n / area2);
-    kept_faces.push_back({weld[face[0]], weld[face[1]], weld[face[2]]});
-    for (const auto& p : t) g.bbox_min_ = g.bbox_min_.cwiseMin(p), g.bbox_max_ = g.bbox_max_.cwiseMax(p);
-  }
-  g.stats_.triangles = g.triangles_.size();
-  if (g.triangles_.empty())
+  KeptTriangles kept = KeepTriangles(mesh, WeldVertices(mesh), options.sliver_ratio);
+  g.stats_.degenerate = kept.degenerate;
+  g.stats_.triangles = kept.corners.size();
+  if (kept.corners.empty())
     return FailedPreconditionError("MeshVoxelGeometry: the mesh has no triangle of non-zero area (" +
                                    std::to_string(mesh.faces.size()) + " faces, " +
-                                   std::to_string(g.stats_.degenerate) + " zero-area or sliver)");
-  const double diagonal = (g.bbox_max_ - g.bbox_min_).norm();
-  g.offset_tolerance_ = options.offset_tolerance > 0 ? options.offset_tolerance : 1e-5 * diagonal;
-
+                                   std::to_string(kept.degenerate) + " zero-area or sliver)");
+  g.bbox_min_ = kept.lo;
+  g.bbox_max_ = kept.hi;
+  g.offset_tolerance_ = options.offset_tolerance > 0 ? options.offset_tolerance : 1e-5 * (kept.hi - kept.lo).norm();
   // A cheap bound before sampling: the surface area decides the number of voxels.
-  const double h = options.voxel_size / 4;
-  double area = 0;
-  for (const auto& t : g.triangles_) area += 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).norm();
-  const double estimate = area / (options.voxel_size * options.voxel_size);
+  const double estimate = kept.area / (options.voxel_size * options.voxel_size);
   if (estimate > static_cast<double>(options.max_voxels))
     return ResourceExhaustedError("MeshVoxelGeometry: the surface covers about " + std::to_string(estimate) +
                                   " voxels of " + std::to_string(options.voxel_size) + ", above max_voxels " +
                                   std::to_string(options.max_voxels) + "; use a larger voxel size (a larger r)");
-
-  // Feature edges.
-  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> edge_faces;
-  edge_faces.reserve(kept_faces.size() * 2);
-  for (std::uint32_t f = 0; f < kept_faces.size(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      std::uint32_t a = kept_faces[f][k], b = kept_faces[f][(k + 1) % 3];
-      if (a > b) std::swap(a, b);
-      edge_faces[(static_cast<std::uint64_t>(a) << 32) | b].push_back(f);
-    }
-  const double cos_crease = std::cos(options.crease_angle_deg * M_PI / 180.0);
-  std::vector<std::uint64_t> feature_keys;
-  for (const auto& [key, faces] : edge_faces) {
-    const bool feature =
-        faces.size() != 2 || g.normals_[faces[0]].dot(g.normals_[faces[1]]) < cos_crease;
-    if (feature) feature_keys.push_back(key);
-  }
-  std::sort(feature_keys.begin(), feature_keys.end());
-  for (std::uint64_t key : feature_keys)
-    g.edges_.push_back({mesh.vertices[key >> 32].cast<double>(), mesh.vertices[key & 0xffffffffu].cast<double>()});
+  g.edges_ = FeatureEdges(mesh, kept, options.crease_angle_deg);
   g.stats_.feature_edges = g.edges_.size();
   if (progress.was_interrupted(10)) return CancelledError("MeshVoxelGeometry: cancelled");
-
-  // Occupancy: the voxels of samples no further than eps_s / 4 apart.
-  std::vector<VoxelItem> tri_items, edge_items;
-  for (std::uint32_t f = 0; f < g.triangles_.size(); ++f) {
-    std::vector<VoxelItem> local;
-    SampleTriangle(g.triangles_[f], h, [&](const Eigen::Vector3d& p) { local.push_back({g.IndexOf(p), f}); });
-    SortUnique(local);
-    tri_items.insert(tri_items.end(), local.begin(), local.end());
-    if (tri_items.size() > 64 * options.max_voxels)
-      return ResourceExhaustedError("MeshVoxelGeometry: more than " + std::to_string(64 * options.max_voxels) +
-                                    " triangle-voxel pairs; use a larger voxel size");
-    if ((f & 1023) == 0 && progress.was_interrupted(10 + static_cast<int>(50.0 * f / g.triangles_.size())))
-      return CancelledError("MeshVoxelGeometry: cancelled");
-  }
-  for (std::uint32_t e = 0; e < g.edges_.size(); ++e)
-    SampleSegment(g.edges_[e][0], g.edges_[e][1], h, [&](const Eigen::Vector3d& p) {
-      edge_items.push_back({g.IndexOf(p), e});
-    });
-  SortUnique(tri_items);
-  SortUnique(edge_items);
+  SYMSCAN_ASSIGN_OR_RETURN(const std::vector<VoxelItem> tri_items, SampleTriangles(kept, options, progress));
+  g.triangles_ = std::move(kept.corners);
+  g.normals_ = std::move(kept.normals);
   for (const auto& it : tri_items)
     if (g.voxels_.empty() || g.voxels_.back() != it.voxel) g.voxels_.push_back(it.voxel);
   if (g.voxels_.size() > options.max_voxels)
@@ -223,43 +275,28 @@ StatusOr<MeshVoxelGeometry> MeshVoxelGeometry::Build(const TriangleMesh& mesh, c
   g.stats_.voxels = g.voxels_.size();
   g.grid_ = std::make_unique<Grid>(options.voxel_size);
   for (std::size_t i = 0; i < g.voxels_.size(); ++i) g.grid_->ids.Set(g.voxels_[i], static_cast<std::int32_t>(i));
-
-  // CSR lists of what passes through each occupied voxel.
-  const std::size_t n = g.voxels_.size();
-  g.triangle_start_.assign(n + 1, 0);
-  for (const auto& it : tri_items) ++g.triangle_start_[g.Find(it.voxel) + 1];
-  for (std::size_t i = 0; i < n; ++i) g.triangle_start_[i + 1] += g.triangle_start_[i];
-  g.voxel_triangles_.resize(tri_items.size());
-  {
-    std::vector<std::size_t> fill(g.triangle_start_.begin(), g.triangle_start_.end() - 1);
-    for (const auto& it : tri_items) g.voxel_triangles_[fill[g.Find(it.voxel)]++] = it.item;
-  }
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> edge_pairs;
-  for (const auto& it : edge_items) {
-    std::int64_t id = g.Find(it.voxel);
-    if (id < 0) continue;  // a voxel the edge only grazes: Around() finds it from the next one
-    edge_pairs.emplace_back(static_cast<std::uint32_t>(id), it.item);
-  }
+  // What passes through each occupied voxel. An edge sample in a voxel no triangle sample
+  // reached (one the edge only grazes) is left out: Around() finds the edge from the next one.
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> tri_pairs, edge_pairs;
+  for (const auto& it : tri_items) tri_pairs.emplace_back(static_cast<std::uint32_t>(g.Find(it.voxel)), it.item);
+  for (std::uint32_t e = 0; e < g.edges_.size(); ++e)
+    SampleSegment(g.edges_[e][0], g.edges_[e][1], options.voxel_size / 4, [&](const Eigen::Vector3d& p) {
+      const std::int64_t id = g.Find(g.IndexOf(p));
+      if (id >= 0) edge_pairs.emplace_back(static_cast<std::uint32_t>(id), e);
+    });
   std::sort(edge_pairs.begin(), edge_pairs.end());
   edge_pairs.erase(std::unique(edge_pairs.begin(), edge_pairs.end()), edge_pairs.end());
-  g.edge_start_.assign(n + 1, 0);
-  for (const auto& [id, e] : edge_pairs) ++g.edge_start_[id + 1];
-  for (std::size_t i = 0; i < n; ++i) g.edge_start_[i + 1] += g.edge_start_[i];
-  g.voxel_edges_.reserve(edge_pairs.size());
-  for (const auto& [id, e] : edge_pairs) g.voxel_edges_.push_back(e);
-
-  // 26-neighbourhood graph.
-  g.neighbour_start_.assign(n + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    for (int dx = -1; dx <= 1; ++dx)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz) {
-          if (dx == 0 && dy == 0 && dz == 0) continue;
-          const std::int64_t j = g.Find(g.voxels_[i] + Eigen::Vector3i(dx, dy, dz));
-          if (j >= 0) g.neighbours_.push_back(static_cast<std::uint32_t>(j));
-        }
+  BuildCsr(tri_pairs, g.voxels_.size(), g.triangle_start_, g.voxel_triangles_);
+  BuildCsr(edge_pairs, g.voxels_.size(), g.edge_start_, g.voxel_edges_);
+  // The 26-neighbourhood graph.
+  g.neighbour_start_.assign(g.voxels_.size() + 1, 0);
+  for (std::size_t i = 0; i < g.voxels_.size(); ++i) {
+    for (const Eigen::Vector3i& d : kNeighbourOffsets) {
+      const std::int64_t j = g.Find(g.voxels_[i] + d);
+      if (j >= 0) g.neighbours_.push_back(static_cast<std::uint32_t>(j));
+    }
     g.neighbour_start_[i + 1] = g.neighbours_.size();
-    if ((i & 65535) == 0 && progress.was_interrupted(60 + static_cast<int>(40.0 * i / n)))
+    if ((i & 65535) == 0 && progress.was_interrupted(60 + static_cast<int>(40.0 * i / g.voxels_.size())))
       return CancelledError("MeshVoxelGeometry: cancelled");
   }
   return g;
