@@ -76,6 +76,8 @@ add_library(symscan_engine STATIC
   grammar/mesh_voxel_geometry.cpp
   grammar/r_symmetry.cpp
   grammar/elementary_docking_sites.cpp
+  grammar/cut_mesh_by_voxels.cpp
+  grammar/voxel_set_boundary_curves.cpp
   grammar/find_one_grids.cpp
   grammar/extract_grammar.cpp
   pipeline/features_pipeline.cpp

@@ -132,6 +132,8 @@ symscan_test(grammar_test
   engine/grammar/mesh_voxel_geometry_test.cpp
   engine/grammar/r_symmetry_test.cpp
   engine/grammar/elementary_docking_sites_test.cpp
+  engine/grammar/cut_mesh_by_voxels_test.cpp
+  engine/grammar/voxel_set_boundary_curves_test.cpp
   engine/grammar/extract_grammar_test.cpp
 )
 target_link_libraries(grammar_test PRIVATE symscan_eval)

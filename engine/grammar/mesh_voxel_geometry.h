@@ -97,6 +97,16 @@ class MeshVoxelGeometry {
   const std::uint32_t* NeighboursBegin(std::size_t id) const { return neighbours_.data() + neighbour_start_[id]; }
   const std::uint32_t* NeighboursEnd(std::size_t id) const { return neighbours_.data() + neighbour_start_[id + 1]; }
 
+  // Triangles kept (stats().triangles: the mesh's faces without the zero-area and sliver
+  // ones, in face order), corners in the mesh's frame.
+  std::size_t triangle_count() const { return triangles_.size(); }
+  const std::array<Eigen::Vector3d, 3>& triangle(std::size_t t) const { return triangles_[t]; }
+  // Triangles sampled in voxel `id` (indices for triangle(), ascending). A triangle with any
+  // part in a voxel is listed there or in one of its occupied 26-neighbours (every point of a
+  // triangle lies within 0.3 eps_s of one of its samples).
+  const std::uint32_t* TrianglesBegin(std::size_t id) const { return voxel_triangles_.data() + triangle_start_[id]; }
+  const std::uint32_t* TrianglesEnd(std::size_t id) const { return voxel_triangles_.data() + triangle_start_[id + 1]; }
+
   // Planes of the triangles and lines of the feature edges within `radius` of `p`, each once
   // (two within the tolerances at the point nearest `p` are one).
   LocalGeometry Around(const Eigen::Vector3d& p, double radius) const;
