@@ -21,6 +21,7 @@ add_library(symscan_io STATIC
   io/read_scan.cpp
   io/scan_data.cpp
   io/ply_writer.cpp
+  io/mesh_ply_writer.cpp
   io/pcd_writer.cpp
   io/atomic_file.cpp
   io/json.cpp
@@ -90,6 +91,8 @@ add_library(symscan_engine STATIC
   pipeline/features_output.cpp
   pipeline/peak_memory.cpp
   pipeline/run_job.cpp
+  pipeline/grammar_pipeline.cpp
+  pipeline/grammar_output.cpp
   visualize/render_points.cpp
 )
 target_link_libraries(symscan_engine PUBLIC symscan_io symscan_core spdlog::spdlog PRIVATE symscan_nanoflann OpenVDB::openvdb)

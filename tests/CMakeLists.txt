@@ -27,6 +27,7 @@ add_library(symscan_testing_schema STATIC support/json_schema.cpp)
 target_link_libraries(symscan_testing_schema PUBLIC GTest::gtest)
 target_compile_definitions(symscan_testing_schema PRIVATE
   SYMSCAN_RESULT_SCHEMA="${CMAKE_SOURCE_DIR}/docs/schema/result.schema.json"
+  SYMSCAN_GRAMMAR_SCHEMA="${CMAKE_SOURCE_DIR}/docs/schema/grammar.schema.json"
   SYMSCAN_SCHEMA_VALIDATOR="${CMAKE_CURRENT_SOURCE_DIR}/support/validate_json_schema.py")
 # Helpers that run engine stages (features, validation index) for the stage tests.
 add_library(symscan_testing_scan STATIC support/scan_features.cpp)
@@ -64,6 +65,7 @@ symscan_test(io_test
   engine/io/fuzz_regression_test.cpp
   engine/io/scan_data_test.cpp
   engine/io/json_test.cpp
+  engine/io/mesh_ply_writer_test.cpp
   engine/io/atomic_file_test.cpp
   engine/io/pcd_writer_test.cpp
   engine/io/ply_writer_test.cpp
@@ -142,12 +144,14 @@ symscan_test(pipeline_test
   engine/pipeline/line_fragmentation_probe_test.cpp
   engine/pipeline/nothing_found_test.cpp
   engine/pipeline/detect_output_test.cpp
+  engine/pipeline/grammar_pipeline_test.cpp
+  engine/pipeline/grammar_output_test.cpp
   engine/pipeline/peak_memory_test.cpp
   engine/pipeline/run_job_test.cpp
   engine/pipeline/detect_pipeline_test.cpp
   engine/pipeline/features_output_test.cpp
 )
-target_link_libraries(pipeline_test PRIVATE symscan_testing_schema)
+target_link_libraries(pipeline_test PRIVATE symscan_testing_schema symscan_eval)
 target_compile_definitions(io_test PRIVATE SYMSCAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 # liblzf's compressor writes the LZF streams the decoder tests read back.
 include(liblzf)
@@ -165,7 +169,7 @@ symscan_test(visualize_test
 
 # The `symscan` CLI's local commands, run as a process.
 symscan_test(cli_local_test client/cli/local_commands_test.cpp)
-target_link_libraries(cli_local_test PRIVATE symscan_testing_schema)
+target_link_libraries(cli_local_test PRIVATE symscan_testing_schema symscan_eval)
 target_compile_definitions(cli_local_test PRIVATE SYMSCAN_CLI_PATH="$<TARGET_FILE:symscan>")
 add_dependencies(cli_local_test symscan)
 

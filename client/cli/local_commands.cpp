@@ -17,6 +17,7 @@
 #include "client/cli/exit_codes.h"
 #include "client/cli/progress_printer.h"
 #include "engine/core/point_cloud.h"
+#include "engine/core/threading.h"
 #include "engine/io/json.h"
 #include "engine/io/las_reader.h"
 #include "engine/io/las_writer.h"
@@ -26,6 +27,8 @@
 #include "engine/pipeline/features_output.h"
 #include "engine/pipeline/detect_output.h"
 #include "engine/pipeline/features_pipeline.h"
+#include "engine/pipeline/grammar_output.h"
+#include "engine/pipeline/grammar_pipeline.h"
 #include "engine/pipeline/nothing_found.h"
 #include "engine/pipeline/run_job.h"
 
@@ -152,6 +155,44 @@ int RunDetectCommand(const JobCommand& a) {
     if (Status s = WriteLabelsLas(a.input, outcome, *a.labels_las); !s.ok()) return Fail(s, true);
     std::fprintf(stderr, "symscan: labels -> %s\n", a.labels_las->c_str());
   }
+  return kExitOk;
+}
+
+// `symscan grammar`: chapter 5 on a mesh.
+struct GrammarCommand {
+  std::string input, out;
+  JobSpec spec;                 // read options and the detection's settings
+  GrammarJobOptions grammar;
+  std::optional<double> r;
+  bool quiet = false;
+  std::string log_level = "info";
+};
+
+int RunGrammarCommand(GrammarCommand& a) {
+  spdlog::set_level(spdlog::level::from_str(a.log_level));
+  a.grammar.detect = a.spec.detect;
+  a.grammar.r = a.r;
+  a.grammar.grammar.seed = a.spec.detect.features.seed;
+  if (Status s = a.spec.read.Validate(); !s.ok()) return Fail(s, false);
+  if (Status s = a.grammar.Validate(); !s.ok()) return Fail(s, false);
+  CommandProgress cp(a.quiet);
+  auto scan = ReadScan(a.input, a.spec.read);
+  if (!scan.ok()) return Fail(scan.status(), true);
+  auto run = RunGrammar(std::move(*scan), a.grammar, cp.progress);
+  if (!run.ok()) {
+    cp.printer.Finish();
+    return Fail(run.status(), true);
+  }
+  const GrammarOutputInfo info{.input_file = a.input};
+  Status written;
+  ThreadLimit(a.spec.detect.features.threads).Run([&] { written = WriteGrammarOutput(*run, a.out, info, cp.progress); });
+  cp.printer.Finish();
+  if (!written.ok()) return Fail(written, false);
+  const ShapeGrammar& g = run->grammar;
+  std::fprintf(stderr, "symscan: r %.6g, %zu voxels, %zu transformations, %zu docking sites, %zu non-terminals, %zu rules, %zu grids -> %s\n",
+               run->r, run->voxels.voxels, g.transformations.size(), g.sites.size(), g.nonterminals.size(),
+               g.rules.size(), g.grids.size(), a.out.c_str());
+  if (!g.empty_reason.empty()) std::fprintf(stderr, "symscan: empty grammar: %s\n", g.empty_reason.c_str());
   return kExitOk;
 }
 
@@ -385,6 +426,24 @@ void AddLocalCommands(CLI::App& app, int& exit_code) {
         "--no-global-reflections", [a](std::int64_t) { a->spec.detect.global_reflections.enabled = false; },
         "skip the mirror planes of the whole scan (result.json global_reflections)");
     c->callback([a, &exit_code] { exit_code = RunDetectCommand(*a); });
+  }
+  {
+    CLI::App* c = app.add_subcommand("grammar", "a shape grammar of a mesh: docking sites, dockers, rules, grids (grammar.json)");
+    auto a = std::make_shared<GrammarCommand>();
+    c->add_option("input", a->input, "the mesh (OBJ, PLY with faces, OFF, STL)")->required();
+    c->add_option("--out", a->out, "the output directory")->required();
+    c->add_option("--r", a->r, "similarity radius in input units (default: 1.6 % of the longest bounding-box side)");
+    c->add_option("--voxels-per-r", a->grammar.voxels_per_r, "voxels per r: eps_s = r / this")->capture_default_str();
+    c->add_option("--max-candidates", a->grammar.max_candidates, "candidate transformations kept from the detection")
+        ->capture_default_str();
+    c->add_option("--rule-trials", a->grammar.grammar.rule_trials, "sampled conflict-free sets per docker")
+        ->capture_default_str();
+    c->add_flag("--quiet", a->quiet, "no progress output");
+    c->add_option("--log-level", a->log_level, "log level")
+        ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}))
+        ->capture_default_str();
+    AddDetectOptions(*c, a->spec);
+    c->callback([a, &exit_code] { exit_code = RunGrammarCommand(*a); });
   }
   {
     CLI::App* c = app.add_subcommand("info", "print what a scan or mesh file holds (LAS: header, VLRs, CRS, classes)");

@@ -18,6 +18,9 @@ Status GrammarOptions::Validate() const {
     return InvalidArgumentError("GrammarOptions.same_shape_fraction must be in (0, 1], got " +
                                 std::to_string(same_shape_fraction));
   if (max_transformations < 1) return InvalidArgumentError("GrammarOptions.max_transformations must be >= 1");
+  if (!(min_symmetric_share >= 0 && min_symmetric_share < 1))
+    return InvalidArgumentError("GrammarOptions.min_symmetric_share must be in [0, 1), got " +
+                                std::to_string(min_symmetric_share));
   return Status::Ok();
 }
 
@@ -35,12 +38,6 @@ namespace {
 
 using Voxels = std::vector<std::uint32_t>;
 
-std::size_t CountOutside(const Voxels& a, const Voxels& b) {
-  Voxels diff;
-  std::set_difference(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(diff));
-  return diff.size();
-}
-
 bool Intersects(const Voxels& a, const Voxels& b) {
   auto i = a.begin(), j = b.begin();
   while (i != a.end() && j != b.end()) {
@@ -48,11 +45,6 @@ bool Intersects(const Voxels& a, const Voxels& b) {
     *i < *j ? ++i : ++j;
   }
   return false;
-}
-
-// `a` lies inside `b` up to the quantisation tolerance.
-bool Inside(const Voxels& a, const Voxels& b, double tolerance) {
-  return !a.empty() && static_cast<double>(CountOutside(a, b)) <= tolerance * static_cast<double>(a.size());
 }
 
 Voxels Minus(const Voxels& a, const Voxels& b) {
@@ -98,17 +90,42 @@ StatusOr<Transformations> WithInverses(const MeshVoxelGeometry& g, const std::ve
   return out;
 }
 
+// Which sites lie inside which: computed once, since the rules ask for every docker.
+struct Containment {
+  Containment(const std::vector<GrammarDockingSite>& sites, std::size_t voxels, double tolerance)
+      : sites(sites), tolerance(tolerance), mark(voxels, 0), in_docker(sites.size()) {
+    for (const auto& d : sites) in_docker[d.id] = SitesInside(d.primary_docker);
+  }
+  // Per site: 1 when its site voxels lie inside `region`.
+  std::vector<char> SitesInside(const Voxels& region) {
+    for (std::uint32_t i : region) mark[i] = 1;
+    std::vector<char> out(sites.size(), 0);
+    for (const auto& s : sites) {
+      std::size_t outside = 0;
+      for (std::uint32_t i : s.site) outside += !mark[i];
+      out[s.id] = !s.site.empty() && static_cast<double>(outside) <= tolerance * static_cast<double>(s.site.size());
+    }
+    for (std::uint32_t i : region) mark[i] = 0;
+    return out;
+  }
+  const std::vector<GrammarDockingSite>& sites;
+  double tolerance;
+  std::vector<char> mark;
+  std::vector<std::vector<char>> in_docker;  // [d][s]: site s inside the primary docker of d
+};
+
 // The direct children of region X: sites inside X that lie in no other such site's docker.
-std::vector<int> DirectChildren(const std::vector<GrammarDockingSite>& sites, const Voxels& region, int owner,
-                                double tolerance) {
+std::vector<int> DirectChildren(Containment& containment, const Voxels& region, int owner) {
+  const auto& sites = containment.sites;
+  const std::vector<char> inside_region =
+      owner >= 0 && &region == &sites[owner].primary_docker ? containment.in_docker[owner] : containment.SitesInside(region);
   std::vector<int> inside;
   for (const auto& s : sites)
-    if (s.id != owner && Inside(s.site, region, tolerance) && s.primary_docker.size() < region.size()) inside.push_back(s.id);
+    if (s.id != owner && inside_region[s.id] && s.primary_docker.size() < region.size()) inside.push_back(s.id);
   std::vector<int> direct;
   for (int s : inside) {
     const bool nested = std::any_of(inside.begin(), inside.end(), [&](int d) {
-      return d != s && sites[d].primary_docker.size() > sites[s].primary_docker.size() &&
-             Inside(sites[s].site, sites[d].primary_docker, tolerance);
+      return d != s && sites[d].primary_docker.size() > sites[s].primary_docker.size() && containment.in_docker[d][s];
     });
     if (!nested) direct.push_back(s);
   }
@@ -145,10 +162,10 @@ std::vector<std::vector<int>> SampleIndependentSets(const std::vector<int>& node
 
 // The rules of one docker (or the start symbol): one per sampled conflict-free set of its
 // children, the unfolded grandchildren of conflicting children included.
-void AddRules(const std::vector<GrammarDockingSite>& sites, const Voxels& region, int owner, bool secondary,
-              int nonterminal, const GrammarOptions& options, std::mt19937_64& rng, std::vector<GrammarRule>& rules) {
-  const double tol = options.sites.containment_tolerance;
-  std::vector<int> nodes = DirectChildren(sites, region, owner, tol);
+void AddRules(Containment& containment, const Voxels& region, int owner, bool secondary, int nonterminal,
+              const GrammarOptions& options, std::mt19937_64& rng, std::vector<GrammarRule>& rules) {
+  const std::vector<GrammarDockingSite>& sites = containment.sites;
+  std::vector<int> nodes = DirectChildren(containment, region, owner);
   std::vector<int> parent_of(sites.size(), -1);
   const std::size_t direct = nodes.size();
   for (std::size_t a = 0; a < direct; ++a) {
@@ -156,7 +173,7 @@ void AddRules(const std::vector<GrammarDockingSite>& sites, const Voxels& region
       return b != nodes[a] && Intersects(sites[nodes[a]].site, sites[b].site);
     });
     if (!conflicting) continue;
-    for (int c : DirectChildren(sites, sites[nodes[a]].primary_docker, nodes[a], tol))
+    for (int c : DirectChildren(containment, sites[nodes[a]].primary_docker, nodes[a]))
       if (std::find(nodes.begin(), nodes.end(), c) == nodes.end()) nodes.push_back(c), parent_of[c] = nodes[a];
   }
   std::vector<std::vector<char>> conflict(nodes.size(), std::vector<char>(nodes.size(), 0));
@@ -202,12 +219,20 @@ std::vector<std::vector<int>> MergeByShape(const MeshVoxelGeometry& g, std::vect
   UnionFind classes(sites.size());
   std::vector<RigidTransform> maps = transformations;
   maps.emplace_back();
+  // A map that carries one site onto the other carries its centroid onto the other's.
+  std::vector<Eigen::Vector3d> centroid(sites.size(), Eigen::Vector3d::Zero());
+  for (const auto& s : sites) {
+    for (std::uint32_t i : s.site) centroid[s.id] += g.Center(i);
+    if (!s.site.empty()) centroid[s.id] /= static_cast<double>(s.site.size());
+  }
+  const double near = 2 * g.voxel_size();
   for (std::size_t a = 0; a < sites.size(); ++a)
     for (std::size_t b = a + 1; b < sites.size(); ++b) {
       const double na = static_cast<double>(sites[a].site.size()), nb = static_cast<double>(sites[b].site.size());
       if (std::min(na, nb) < fraction * std::max(na, nb)) continue;
       for (const RigidTransform& T : maps)
-        if (MappedShare(g, sites[a].site, T, sites[b].site) >= fraction &&
+        if ((T.Apply(centroid[a]) - centroid[b]).norm() <= near &&
+            MappedShare(g, sites[a].site, T, sites[b].site) >= fraction &&
             MappedShare(g, sites[b].site, T.Inverse(), sites[a].site) >= fraction) {
           classes.Join(a, b);
           break;
@@ -251,6 +276,11 @@ StatusOr<ShapeGrammar> ExtractGrammar(const MeshVoxelGeometry& geometry, const s
     ops.transformation = static_cast<int>(t);
     ops.inverse = transformations.inverse[t];
     if (ops.inverse < 0) continue;
+    if (static_cast<double>(symmetries[t].r_symmetric_count) <
+        options.min_symmetric_share * static_cast<double>(geometry.size())) {
+      ++out.stats.little_symmetric;
+      continue;
+    }
     SYMSCAN_ASSIGN_OR_RETURN(DockingSiteResult found,
                              FindElementaryDockingSites(geometry, out.transformations[t], symmetries[t],
                                                         symmetries[ops.inverse], options.sites));
@@ -279,12 +309,12 @@ StatusOr<ShapeGrammar> ExtractGrammar(const MeshVoxelGeometry& geometry, const s
   }
   if (progress.was_interrupted(70)) return CancelledError("ExtractGrammar: cancelled");
   // Containment tree: the parent is the smallest docker holding the site.
-  const double tol = options.sites.containment_tolerance;
+  Containment containment(out.sites, geometry.size(), options.sites.containment_tolerance);
   for (auto& s : out.sites) {
     std::size_t best = SIZE_MAX;
     for (const auto& d : out.sites)
       if (d.id != s.id && d.primary_docker.size() > s.primary_docker.size() && d.primary_docker.size() < best &&
-          Inside(s.site, d.primary_docker, tol))
+          containment.in_docker[d.id][s.id])
         best = d.primary_docker.size(), s.parent = d.id;
   }
   out.nonterminals = MergeByShape(geometry, out.sites, out.transformations, options.same_shape_fraction);
@@ -292,10 +322,10 @@ StatusOr<ShapeGrammar> ExtractGrammar(const MeshVoxelGeometry& geometry, const s
   std::mt19937_64 rng(options.seed);
   Voxels everything(geometry.size());
   std::iota(everything.begin(), everything.end(), 0);
-  AddRules(out.sites, everything, -1, false, -1, options, rng, out.rules);
+  AddRules(containment, everything, -1, false, -1, options, rng, out.rules);
   for (const auto& s : out.sites) {
-    AddRules(out.sites, s.primary_docker, s.id, false, s.nonterminal, options, rng, out.rules);
-    AddRules(out.sites, s.secondary_docker, s.id, true, s.nonterminal, options, rng, out.rules);
+    AddRules(containment, s.primary_docker, s.id, false, s.nonterminal, options, rng, out.rules);
+    AddRules(containment, s.secondary_docker, s.id, true, s.nonterminal, options, rng, out.rules);
   }
   if (progress.was_interrupted(85)) return CancelledError("ExtractGrammar: cancelled");
   std::vector<const RSymmetry*> forward(nt);
@@ -308,6 +338,8 @@ StatusOr<ShapeGrammar> ExtractGrammar(const MeshVoxelGeometry& geometry, const s
     else
       out.empty_reason = "none of the " + std::to_string(nt) +
                          " transformations leaves a non-symmetric region enclosed by r-symmetric geometry (" +
+                         std::to_string(out.stats.little_symmetric) + " are r-symmetric on less than " +
+                         std::to_string(options.min_symmetric_share) + " of the model, " +
                          std::to_string(out.stats.colliding) + " operations collided, " +
                          std::to_string(out.stats.not_cutting) + " did not cut the model in two)";
   }

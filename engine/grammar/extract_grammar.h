@@ -44,6 +44,11 @@ struct GrammarOptions {
   DockingSiteOptions sites = {};
   int rule_trials = 10;              // sampled maximal independent sets per docker (thesis 5.1.4); [1, 1000]
   double same_shape_fraction = 0.9;  // site voxels that must map onto each other for one non-terminal; (0, 1]
+  // Beyond the thesis: a transformation whose r-symmetric region covers less than this share of
+  // the voxels gives no docking sites. A docking site needs symmetric geometry around its
+  // docker, and a map of one small piece onto another (a relation between window corners) only
+  // gives operations whose dockers are nearly the whole model. [0, 1).
+  double min_symmetric_share = 0.1;
   OneGridOptions grids = {};
   std::size_t max_transformations = 4096;  // candidates (inverses included) beyond this: RESOURCE_EXHAUSTED
   std::uint64_t seed = 1;            // for the independent-set sampling
@@ -76,6 +81,7 @@ struct GrammarStats {
   std::size_t transformations = 0;   // with the inverses added, duplicates removed
   std::size_t operations = 0;        // elementary operations found
   std::size_t colliding = 0;         // dropped for collisions
+  std::size_t little_symmetric = 0;  // transformations below min_symmetric_share
   std::size_t not_cutting = 0;       // components whose sites did not cut the model in two
 };
 

@@ -1,6 +1,7 @@
 #include "engine/spatial/sparse_voxel_grid.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <mutex>
 
@@ -12,12 +13,41 @@ namespace {
 
 std::once_flag g_init;
 
+// Reads go through a per-thread cached ValueAccessor: a lookup near the previous one then skips
+// the root node's map and the internal nodes. A grid's generation changes when nodes may be
+// freed (dilation, erosion), so no cached accessor outlives the nodes it points to; the tree
+// detaches its accessors when it is destroyed. A few slots serve callers that alternate
+// between grids.
+std::atomic<std::uint64_t> g_generation{1};
+struct AccessorSlot {
+  std::uint64_t generation = 0;
+  std::unique_ptr<openvdb::Int32Grid::ConstAccessor> accessor;
+};
+constexpr int kAccessorSlots = 4;
+struct AccessorCache {
+  AccessorSlot slots[kAccessorSlots];
+  int next = 0;
+};
+thread_local AccessorCache t_accessors;
+
 openvdb::Coord ToCoord(const Eigen::Vector3i& v) { return openvdb::Coord(v.x(), v.y(), v.z()); }
 
 }  // namespace
 
 struct SparseVoxelGrid::Impl {
   openvdb::Int32Grid::Ptr grid;
+  std::uint64_t generation = g_generation.fetch_add(1);
+  void Touch() { generation = g_generation.fetch_add(1); }
+  const openvdb::Int32Grid::ConstAccessor& Accessor() const {
+    AccessorCache& cache = t_accessors;
+    for (AccessorSlot& slot : cache.slots)
+      if (slot.generation == generation) return *slot.accessor;
+    AccessorSlot& slot = cache.slots[cache.next];
+    cache.next = (cache.next + 1) % kAccessorSlots;
+    slot.accessor = std::make_unique<openvdb::Int32Grid::ConstAccessor>(grid->constTree());
+    slot.generation = generation;
+    return *slot.accessor;
+  }
 };
 
 SparseVoxelGrid::SparseVoxelGrid(double voxel_size, std::int32_t background)
@@ -41,14 +71,15 @@ Eigen::Vector3d SparseVoxelGrid::CenterOf(const Eigen::Vector3i& ijk) const {
 }
 
 std::int32_t SparseVoxelGrid::Get(const Eigen::Vector3i& ijk) const {
-  return impl_->grid->tree().getValue(ToCoord(ijk));
+  return impl_->Accessor().getValue(ToCoord(ijk));
 }
 
 void SparseVoxelGrid::Set(const Eigen::Vector3i& ijk, std::int32_t value) {
+  // Writes add nodes but never free one, so cached accessors stay valid.
   impl_->grid->tree().setValueOn(ToCoord(ijk), value);
 }
 
-bool SparseVoxelGrid::IsSet(const Eigen::Vector3i& ijk) const { return impl_->grid->tree().isValueOn(ToCoord(ijk)); }
+bool SparseVoxelGrid::IsSet(const Eigen::Vector3i& ijk) const { return impl_->Accessor().isValueOn(ToCoord(ijk)); }
 
 std::size_t SparseVoxelGrid::ActiveCount() const { return static_cast<std::size_t>(impl_->grid->activeVoxelCount()); }
 
@@ -79,6 +110,7 @@ void SparseVoxelGrid::Dilate(int iterations, std::int32_t fill) {
                                      openvdb::tools::IGNORE_TILES);
   for (auto it = impl_->grid->beginValueOn(); it; ++it)
     if (!before->tree().isValueOn(it.getCoord())) it.setValue(fill);
+  impl_->Touch();
 }
 
 void SparseVoxelGrid::Erode(int iterations) {
@@ -89,6 +121,7 @@ void SparseVoxelGrid::Erode(int iterations) {
   // as their old value, and unset voxels must read as the background.
   for (auto it = impl_->grid->tree().beginValueOff(); it; ++it) it.setValue(background_);
   openvdb::tools::pruneInactive(impl_->grid->tree());
+  impl_->Touch();
 }
 
 std::size_t SparseVoxelGrid::MemoryBytes() const { return static_cast<std::size_t>(impl_->grid->memUsage()); }

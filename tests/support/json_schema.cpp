@@ -18,6 +18,8 @@ std::string ShellQuote(const std::string& s) {
 
 std::string ResultSchemaPath() { return SYMSCAN_RESULT_SCHEMA; }
 
+std::string GrammarSchemaPath() { return SYMSCAN_GRAMMAR_SCHEMA; }
+
 ::testing::AssertionResult MatchesSchema(const std::string& json_path, const std::string& schema_path) {
   // /usr/bin/python3: the interpreter that sees Debian's python3-jsonschema.
   const std::string command = "/usr/bin/python3 -B " + ShellQuote(SYMSCAN_SCHEMA_VALIDATOR) + " " + ShellQuote(schema_path) +
@@ -34,6 +36,10 @@ std::string ResultSchemaPath() { return SYMSCAN_RESULT_SCHEMA; }
 
 ::testing::AssertionResult MatchesResultSchema(const std::string& json_path) {
   return MatchesSchema(json_path, ResultSchemaPath());
+}
+
+::testing::AssertionResult MatchesGrammarSchema(const std::string& json_path) {
+  return MatchesSchema(json_path, GrammarSchemaPath());
 }
 
 }  // namespace symscan::testing

@@ -21,4 +21,8 @@ std::string ResultSchemaPath();
 // MatchesSchema(json_path, ResultSchemaPath()).
 ::testing::AssertionResult MatchesResultSchema(const std::string& json_path);
 
+// docs/schema/grammar.schema.json: the symscan.grammar/1 format.
+std::string GrammarSchemaPath();
+::testing::AssertionResult MatchesGrammarSchema(const std::string& json_path);
+
 }  // namespace symscan::testing

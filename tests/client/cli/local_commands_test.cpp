@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <limits>
 
+#include "engine/io/mesh_ply_writer.h"
 #include "engine/io/ply_writer.h"
 #include "engine/io/read_scan.h"
 #include "engine/visualize/render_points.h"
@@ -21,6 +22,7 @@
 #include "tests/support/las_builder.h"
 #include "tests/support/synthetic_shapes.h"
 #include "tests/support/test_files.h"
+#include "tests/support/window_wall.h"
 
 namespace symscan {
 namespace {
@@ -213,6 +215,54 @@ TEST_F(FeaturesCliTest, DetectWritesTheOutputContract) {
   EXPECT_EQ(Run("detect " + dir_.File("plate.ply") + " --out " + dir_.File("x") + " --max-outer 0"), 2);
   EXPECT_NE(testing::ReadFile(dir_.File("stderr")).find("max_outer"), std::string::npos);
   EXPECT_EQ(Run("detect " + dir_.File("plate.ply") + " --out " + dir_.File("x") + " --trials nope"), 2);
+}
+
+}  // namespace
+}  // namespace symscan
+
+namespace symscan {
+namespace {
+
+class GrammarCliTest : public ::testing::Test {
+ protected:
+  int Run(const std::string& args) {
+    const std::string cmd = std::string(SYMSCAN_CLI_PATH) + " " + args + " > " + dir_.File("stdout") + " 2> " + dir_.File("stderr");
+    const int rc = std::system(cmd.c_str());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  }
+  testing::TempDir dir_;
+};
+
+TEST_F(GrammarCliTest, WritesTheGrammarOfAMesh) {
+  const TriangleMesh wall = testing::BoxWall({.count = 3});
+  ASSERT_TRUE(WriteMeshPly(dir_.File("wall.ply"), {.mesh = &wall}).ok());
+  ASSERT_EQ(Run("grammar " + dir_.File("wall.ply") + " --out " + dir_.File("g") + " --threads 2 --quiet"), 0)
+      << testing::ReadFile(dir_.File("stderr"));
+  EXPECT_TRUE(testing::MatchesGrammarSchema(dir_.File("g/grammar.json")));
+  for (const char* f : {"grammar.txt", "sites.ply"}) EXPECT_TRUE(std::filesystem::exists(dir_.File(std::string("g/") + f))) << f;
+  const auto j = nlohmann::json::parse(testing::ReadFile(dir_.File("g/grammar.json")));
+  EXPECT_NEAR(j["input"]["r"].get<double>(), 0.016 * 3, 1e-6);
+  EXPECT_FALSE(j["grids"].empty());
+  EXPECT_NE(testing::ReadFile(dir_.File("stderr")).find("docking sites"), std::string::npos);
+  // --r is the radius the grammar uses.
+  ASSERT_EQ(Run("grammar " + dir_.File("wall.ply") + " --out " + dir_.File("g2") + " --threads 2 --quiet --r 0.1"), 0)
+      << testing::ReadFile(dir_.File("stderr"));
+  const auto j2 = nlohmann::json::parse(testing::ReadFile(dir_.File("g2/grammar.json")));
+  EXPECT_DOUBLE_EQ(j2["input"]["r"].get<double>(), 0.1);
+  EXPECT_DOUBLE_EQ(j2["input"]["epsilon_s"].get<double>(), 0.025);
+}
+
+TEST_F(GrammarCliTest, RefusesPointCloudsAndBadRadii) {
+  PointCloud box = testing::SampleBox({0.6, 0.5, 0.4}, {.spacing = 0.02});
+  ASSERT_TRUE(WritePly(dir_.File("box.ply"), box).ok());
+  EXPECT_EQ(Run("grammar " + dir_.File("box.ply") + " --out " + dir_.File("g") + " --quiet"), 1);
+  EXPECT_NE(testing::ReadFile(dir_.File("stderr")).find("point cloud"), std::string::npos)
+      << testing::ReadFile(dir_.File("stderr"));
+  const TriangleMesh wall = testing::BoxWall({.count = 2});
+  ASSERT_TRUE(WriteMeshPly(dir_.File("wall.ply"), {.mesh = &wall}).ok());
+  EXPECT_EQ(Run("grammar " + dir_.File("wall.ply") + " --out " + dir_.File("g") + " --r -1"), 2);
+  EXPECT_NE(testing::ReadFile(dir_.File("stderr")).find("r must be"), std::string::npos);
+  EXPECT_EQ(Run("grammar " + dir_.File("missing.obj") + " --out " + dir_.File("g")), 3);
 }
 
 }  // namespace

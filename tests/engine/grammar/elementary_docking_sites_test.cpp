@@ -113,8 +113,12 @@ TEST(ElementaryDockingSitesTest, TheInverseSwapsInsertAndDelete) {
     const auto [lo, hi] = XRange(ops, op.primary_docker, spec.offset.x());
     // Under -bay the first bay is inserted (its docker reaches the left border) and the right
     // border strip deleted.
-    if (op.type == ShapeOperationType::kInsert) EXPECT_LT(hi, spec.bay + 0.2);
-    if (op.type == ShapeOperationType::kDelete) EXPECT_GT(lo, spec.count * spec.bay - 0.2);
+    if (op.type == ShapeOperationType::kInsert) {
+      EXPECT_LT(hi, spec.bay + 0.2);
+    }
+    if (op.type == ShapeOperationType::kDelete) {
+      EXPECT_GT(lo, spec.count * spec.bay - 0.2);
+    }
   }
   EXPECT_EQ(inserts, 1u);
   EXPECT_EQ(deletes, 1u);

@@ -37,13 +37,19 @@ TEST(RSymmetryTest, ARowOfWindowsIsRSymmetricUnderTheBayExceptAtItsEnds) {
   std::size_t inner = 0, inner_r = 0;
   for (std::size_t i = 0; i < w.geometry.size(); ++i) {
     const double x = WallX(w, i);
-    if (x < 0.5 * h || x > last + h) EXPECT_FALSE(sym->symmetric[i]) << "x = " << x;
-    if (x < w.r || x > last - w.r) EXPECT_FALSE(sym->r_symmetric[i]) << "x = " << x;
+    if (x < 0.5 * h || x > last + h) {
+      EXPECT_FALSE(sym->symmetric[i]) << "x = " << x;
+    }
+    if (x < w.r || x > last - w.r) {
+      EXPECT_FALSE(sym->r_symmetric[i]) << "x = " << x;
+    }
     if (x > w.r + 3 * h && x < last - w.r - 3 * h) {
       ++inner;
       inner_r += sym->r_symmetric[i];
     }
-    if (sym->r_symmetric[i]) EXPECT_TRUE(sym->symmetric[i]);
+    if (sym->r_symmetric[i]) {
+      EXPECT_TRUE(sym->symmetric[i]);
+    }
   }
   EXPECT_GT(inner, 1000u);
   EXPECT_EQ(inner_r, inner);  // everything between the ends, windows included
@@ -59,7 +65,9 @@ TEST(RSymmetryTest, HalfABayMatchesOnlyPlainWall) {
     const Eigen::Vector3d c = w.geometry.Center(i) - w.spec.offset;
     // Near a window's side the window half a bay on is wall: not symmetric.
     const double in_bay = c.x() - std::floor(c.x() / w.spec.bay) * w.spec.bay;
-    if (std::fabs(in_bay - 0.3) < 0.01 && c.y() > 0.5 && c.y() < 1.0) EXPECT_FALSE(sym->symmetric[i]) << c.transpose();
+    if (std::fabs(in_bay - 0.3) < 0.01 && c.y() > 0.5 && c.y() < 1.0) {
+      EXPECT_FALSE(sym->symmetric[i]) << c.transpose();
+    }
   }
   EXPECT_GT(sym->symmetric_count, 0u);  // wall below and above the windows
 }
@@ -107,8 +115,12 @@ TEST(RSymmetryTest, ErosionRemovesExactlyTheVoxelsWithinTheRadius) {
     // On a flat wall the graph distance is the 8-neighbour chamfer distance.
     const int lo = std::min(d.x(), d.y()), hi = std::max(d.x(), d.y());
     const double chamfer = lo * std::sqrt(2.0) + (hi - lo);
-    if (d.z() == 0 && chamfer <= 2 + 1e-9) EXPECT_FALSE(out[i]) << d.transpose();
-    if (chamfer > 2.5) EXPECT_TRUE(out[i]) << d.transpose();
+    if (d.z() == 0 && chamfer <= 2 + 1e-9) {
+      EXPECT_FALSE(out[i]) << d.transpose();
+    }
+    if (chamfer > 2.5) {
+      EXPECT_TRUE(out[i]) << d.transpose();
+    }
   }
   EXPECT_GE(removed, 13u);  // the chamfer disc of radius 2
   EXPECT_EQ(ErodeOnVoxelGraph(w.geometry, in, 0)[hole], 0);
