@@ -223,15 +223,8 @@ TEST_F(FeaturesCliTest, DetectWritesTheOutputContract) {
 namespace symscan {
 namespace {
 
-class GrammarCliTest : public ::testing::Test {
- protected:
-  int Run(const std::string& args) {
-    const std::string cmd = std::string(SYMSCAN_CLI_PATH) + " " + args + " > " + dir_.File("stdout") + " 2> " + dir_.File("stderr");
-    const int rc = std::system(cmd.c_str());
-    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  }
-  testing::TempDir dir_;
-};
+// `symscan grammar`, run as a process like the other local commands.
+class GrammarCliTest : public FeaturesCliTest {};
 
 TEST_F(GrammarCliTest, WritesTheGrammarOfAMesh) {
   const TriangleMesh wall = testing::BoxWall({.count = 3});
