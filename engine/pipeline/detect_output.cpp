@@ -152,6 +152,13 @@ Json SymmetryParametersJson(const FeaturesResult& f, const DetectOptions& o) {
   p["max_flat_bridge"] = s.validation.max_flat_bridge;
   p["flat_radius_comp"] = s.validation.flat_radius_comp;
   p["fill_max_ratio"] = s.validation.fill_max_ratio;
+  p["max_offset_res"] = s.validation.max_offset_res;
+  p["comparison_radius_cells"] = s.validation.comparison_radius_cells;
+  p["flat_variation"] = s.validation.flat_variation;
+  p["flat_noise_factor"] = s.validation.flat_noise_factor;
+  p["fit_fraction"] = s.validation.fit_fraction;
+  p["validation_min_points"] = s.validation.min_points;
+  p["validation_max_voxels"] = s.validation.max_voxels;
   return p;
 }
 
