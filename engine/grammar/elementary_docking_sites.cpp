@@ -13,6 +13,7 @@ Status DockingSiteOptions::Validate() const {
                                 std::to_string(containment_tolerance));
   if (min_docker_voxels < 1) return InvalidArgumentError("DockingSiteOptions.min_docker_voxels must be >= 1");
   SYMSCAN_RETURN_IF_ERROR(CheckRange("DockingSiteOptions.clearance_voxels", clearance_voxels, 0, 10));
+  SYMSCAN_RETURN_IF_ERROR(CheckRange("DockingSiteOptions.link_voxels", link_voxels, 1, 10));
   return Status::Ok();
 }
 
@@ -75,6 +76,22 @@ std::int64_t NearestOccupied(const MeshVoxelGeometry& g, const Eigen::Vector3d& 
         if (d < best_d) best_d = d, best = id;
       }
   return best;
+}
+
+// `start` and the voxels within `steps` graph steps of it; `seen` (one entry per voxel, -1)
+// is restored before returning.
+std::vector<std::uint32_t> Ring(const MeshVoxelGeometry& g, std::uint32_t start, int steps,
+                                std::vector<std::int32_t>& seen) {
+  std::vector<std::uint32_t> out = {start};
+  seen[start] = 0;
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    const std::uint32_t i = out[k];
+    if (seen[i] >= steps) continue;
+    for (const std::uint32_t* it = g.NeighboursBegin(i); it != g.NeighboursEnd(i); ++it)
+      if (seen[*it] < 0) seen[*it] = seen[i] + 1, out.push_back(*it);
+  }
+  for (std::uint32_t i : out) seen[i] = -1;
+  return out;
 }
 
 std::size_t CountOutside(const std::vector<std::uint32_t>& a, const std::vector<std::uint32_t>& b) {
@@ -153,16 +170,16 @@ StatusOr<DockingSiteResult> FindElementaryDockingSites(const MeshVoxelGeometry& 
   UnionFind components(np + out.secondary_regions);
   std::vector<std::vector<std::uint32_t>> primary_sites(np);
   std::vector<std::uint8_t> has_secondary(np, 0);
+  std::vector<std::int32_t> ring_scratch(n, -1);
   for (std::size_t c = 0; c < np; ++c) {
     primary_sites[c] = Border(geometry, primary_voxels[c], forward.r_symmetric);
     for (std::uint32_t a : primary_sites[c]) {
       const std::int64_t u = NearestOccupied(geometry, T.Apply(geometry.Center(a)));
       if (u < 0) continue;
-      auto link = [&](std::size_t v) {
+      // T(site) lies next to the secondary region up to the voxel quantisation of both sides:
+      // the voxels within link_voxels graph steps of the image count.
+      for (std::uint32_t v : Ring(geometry, static_cast<std::uint32_t>(u), options.link_voxels, ring_scratch))
         if (secondary[v] >= 0) components.Join(c, np + static_cast<std::size_t>(secondary[v])), has_secondary[c] = 1;
-      };
-      link(static_cast<std::size_t>(u));
-      for (const std::uint32_t* it = geometry.NeighboursBegin(u); it != geometry.NeighboursEnd(u); ++it) link(*it);
     }
   }
   // One operation per component that holds a primary region with a secondary partner.

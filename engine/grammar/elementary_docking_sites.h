@@ -39,6 +39,9 @@ struct DockingSiteOptions {
   double containment_tolerance = 0.05;
   std::size_t min_docker_voxels = 1;  // smaller primary dockers are dropped; >= 1
   double clearance_voxels = 2;        // T(docker) this close to the secondary site meets it there; [0, 10]
+  // T(primary site) depends on a secondary region within this many voxel steps (the two sides
+  // are quantised on the same grid at different offsets); [1, 10].
+  int link_voxels = 2;
   Status Validate() const;
 };
 

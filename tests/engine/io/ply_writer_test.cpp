@@ -47,6 +47,28 @@ TEST(PlyWriterTest, BinaryRoundTripWithNormalsColorsAndExtras) {
   EXPECT_EQ(r->extra_properties[0].second[5], -1.0f);
 }
 
+TEST(PlyWriterTest, TheScannerPositionRoundTripsInBothFrames) {
+  testing::TempDir dir;
+  PointCloud cloud;
+  cloud.origin = Eigen::Vector3d(500000, 5400000, 200);
+  cloud.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  cloud.scanner_position = Eigen::Vector3d(-3.5, 2.25, 1.5);
+  for (const bool absolute : {false, true}) {
+    const std::string path = dir.File(absolute ? "abs.ply" : "rel.ply");
+    ASSERT_TRUE(WritePly(path, cloud, {}, {.absolute = absolute}).ok());
+    auto back = ReadScan(path);
+    ASSERT_TRUE(back.ok()) << back.status().ToString();
+    ASSERT_TRUE(back->cloud.scanner_position.has_value()) << absolute;
+    const Eigen::Vector3d scanner = back->cloud.origin + *back->cloud.scanner_position;
+    EXPECT_TRUE(scanner.isApprox(Eigen::Vector3d(499996.5, 5400002.25, 201.5), 1e-12)) << scanner.transpose();
+  }
+  cloud.scanner_position.reset();
+  ASSERT_TRUE(WritePly(dir.File("none.ply"), cloud).ok());
+  auto none = ReadScan(dir.File("none.ply"));
+  ASSERT_TRUE(none.ok());
+  EXPECT_FALSE(none->cloud.scanner_position.has_value());
+}
+
 TEST(PlyWriterTest, HeaderListsEachPropertyInRecordOrder) {
   testing::TempDir dir;
   PointCloud c;

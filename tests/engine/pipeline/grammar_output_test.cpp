@@ -1,5 +1,7 @@
 #include "engine/pipeline/grammar_output.h"
 
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -18,7 +20,8 @@ namespace {
 class GrammarOutputTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new std::string(::testing::TempDir() + "/grammar_output_test");
+    // One directory per process: ctest runs the tests of this suite in parallel processes.
+    dir_ = new std::string(::testing::TempDir() + "/grammar_output_test_" + std::to_string(::getpid()));
     std::filesystem::remove_all(*dir_);
     ScanData scan;
     scan.mesh = testing::BoxWall({});
@@ -26,6 +29,7 @@ class GrammarOutputTest : public ::testing::Test {
     scan.format = "obj";
     GrammarJobOptions o;
     o.detect.features.threads = 2;
+    o.max_candidates = 64;  // the bay maps come first; fewer candidates keep the suite fast
     auto run = RunGrammar(std::move(scan), o);
     ASSERT_TRUE(run.ok()) << run.status().ToString();
     result_ = new GrammarRunResult(std::move(*run));
@@ -81,9 +85,11 @@ TEST_F(GrammarOutputTest, DockersAndSitesAreMeshesViewersOpen) {
   ASSERT_TRUE(sites.ok()) << sites.status().ToString();
   EXPECT_GT(sites->cloud.size(), 0u);  // the curves' end points
   // The start rule's terminal geometry, when it has one, is a file of its own.
-  for (const auto& rule : j["rules"])
-    if (!rule["terminal_file"].is_null())
+  for (const auto& rule : j["rules"]) {
+    if (!rule["terminal_file"].is_null()) {
       EXPECT_TRUE(std::filesystem::exists(*dir_ + "/" + rule["terminal_file"].get<std::string>()));
+    }
+  }
 }
 
 TEST_F(GrammarOutputTest, TheTextFormHasOneLinePerRule) {
