@@ -138,6 +138,7 @@ symscan_test(grammar_test
   engine/grammar/voxel_set_boundary_curves_test.cpp
   engine/grammar/extract_grammar_test.cpp
   engine/grammar/find_one_grids_test.cpp
+  engine/grammar/same_transformation_test.cpp
 )
 target_link_libraries(grammar_test PRIVATE symscan_eval)
 symscan_test(pipeline_test

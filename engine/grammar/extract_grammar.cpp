@@ -24,16 +24,6 @@ Status GrammarOptions::Validate() const {
   return Status::Ok();
 }
 
-bool SameTransformation(const RigidTransform& a, const RigidTransform& b, const Eigen::Vector3d& lo,
-                        const Eigen::Vector3d& hi, double tolerance) {
-  if (a.is_reflection() != b.is_reflection()) return false;
-  for (int corner = 0; corner < 8; ++corner) {
-    const Eigen::Vector3d x((corner & 1) ? hi.x() : lo.x(), (corner & 2) ? hi.y() : lo.y(), (corner & 4) ? hi.z() : lo.z());
-    if ((a.Apply(x) - b.Apply(x)).norm() > tolerance) return false;
-  }
-  return true;
-}
-
 namespace {
 
 using Voxels = std::vector<std::uint32_t>;

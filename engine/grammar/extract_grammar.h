@@ -36,6 +36,7 @@
 #include "engine/grammar/find_one_grids.h"
 #include "engine/grammar/mesh_voxel_geometry.h"
 #include "engine/grammar/r_symmetry.h"
+#include "engine/grammar/same_transformation.h"
 
 namespace symscan {
 
@@ -101,10 +102,5 @@ struct ShapeGrammar {
 // model as terminal) and empty_reason set.
 StatusOr<ShapeGrammar> ExtractGrammar(const MeshVoxelGeometry& geometry, const std::vector<RigidTransform>& candidates,
                                       const GrammarOptions& options, Progress& progress = NullProgress());
-
-// True when `a` and `b` have the same handedness and move each corner of the box [lo, hi] to
-// points within `tolerance` of each other.
-bool SameTransformation(const RigidTransform& a, const RigidTransform& b, const Eigen::Vector3d& lo,
-                        const Eigen::Vector3d& hi, double tolerance);
 
 }  // namespace symscan

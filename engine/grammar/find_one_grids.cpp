@@ -1,7 +1,11 @@
 #include "engine/grammar/find_one_grids.h"
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <string>
+
+#include "engine/grammar/same_transformation.h"
 
 namespace symscan {
 
@@ -37,13 +41,37 @@ std::vector<std::uint32_t> InformativeFeatures(const RSymmetrySolver& solver, co
 
 }  // namespace
 
+namespace {
+
+struct Found {
+  GrammarGrid grid;
+  std::vector<std::uint32_t> element;
+};
+
+double Overlap(const std::vector<std::uint32_t>& a, const std::vector<std::uint32_t>& b) {
+  std::vector<std::uint32_t> common;
+  std::set_intersection(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(common));
+  const std::size_t both = a.size() + b.size() - common.size();
+  return both == 0 ? 0 : static_cast<double>(common.size()) / static_cast<double>(both);
+}
+
+// Simpler generators first: proper motions, then small turns, then short moves.
+bool Simpler(const RigidTransform& a, const RigidTransform& b) {
+  if (a.is_reflection() != b.is_reflection()) return !a.is_reflection();
+  const double ta = a.RotationAngleTo(RigidTransform()), tb = b.RotationAngleTo(RigidTransform());
+  if (std::fabs(ta - tb) > 1e-6) return ta < tb;
+  return a.translation().norm() < b.translation().norm();
+}
+
+}  // namespace
+
 StatusOr<std::vector<GrammarGrid>> FindOneGrids(const RSymmetrySolver& solver,
                                                 const std::vector<RigidTransform>& transformations,
                                                 const std::vector<const RSymmetry*>& forward,
                                                 const std::vector<TransformationOperations>& operations,
                                                 const OneGridOptions& options, Progress& progress) {
   SYMSCAN_RETURN_IF_ERROR(options.Validate());
-  std::vector<GrammarGrid> grids;
+  std::vector<Found> found;
   std::vector<char> taken(transformations.size(), 0);
   for (const TransformationOperations& ops : operations) {
     if (ops.insert_sites.empty() || ops.delete_sites.empty() || taken[ops.transformation]) continue;
@@ -52,10 +80,10 @@ StatusOr<std::vector<GrammarGrid>> FindOneGrids(const RSymmetrySolver& solver,
     const RigidTransform& T = transformations[ops.transformation];
     const RSymmetry& sym = *forward[ops.transformation];
     // The first copy: the delete's secondary docker where it is r-symmetric under T.
-    std::vector<std::uint32_t> element;
+    Found f;
     for (std::uint32_t i : ops.delete_secondary_dockers.front())
-      if (sym.r_symmetric[i]) element.push_back(i);
-    const std::vector<std::uint32_t> features = InformativeFeatures(solver, T, element);
+      if (sym.r_symmetric[i]) f.element.push_back(i);
+    const std::vector<std::uint32_t> features = InformativeFeatures(solver, T, f.element);
     int count = 1;
     if (!features.empty()) {
       RigidTransform power = T;
@@ -69,14 +97,50 @@ StatusOr<std::vector<GrammarGrid>> FindOneGrids(const RSymmetrySolver& solver,
         power = T * power;
       }
     }
-    GrammarGrid grid;
-    grid.id = static_cast<int>(grids.size());
-    grid.k = 1;
-    grid.generators = {ops.transformation};
-    grid.counts = {count};
-    grid.insert_site = ops.insert_sites.front();
-    grid.delete_site = ops.delete_sites.front();
-    grids.push_back(std::move(grid));
+    f.grid.k = 1;
+    f.grid.generators = {ops.transformation};
+    f.grid.counts = {count};
+    f.grid.insert_site = ops.insert_sites.front();
+    f.grid.delete_site = ops.delete_sites.front();
+    found.push_back(std::move(f));
+  }
+  // One grid per repetition: a generator that is a power of a simpler grid's (T^k, k up to its
+  // count) repeats a coarser element of the same rows, and a generator whose first copy is the
+  // same element with the same count (a glide reflection along a mirror-symmetric row) acts on
+  // the model as the simpler one does.
+  std::stable_sort(found.begin(), found.end(), [&](const Found& a, const Found& b) {
+    return Simpler(transformations[a.grid.generators[0]], transformations[b.grid.generators[0]]);
+  });
+  const MeshVoxelGeometry& g = solver.geometry();
+  const double tol = std::max(g.offset_tolerance(), 0.25 * g.voxel_size());
+  std::vector<GrammarGrid> grids;
+  std::vector<const Found*> kept;
+  for (const Found& f : found) {
+    const RigidTransform& T = transformations[f.grid.generators[0]];
+    bool repeats = false;
+    for (const Found* k : kept) {
+      const RigidTransform& base = transformations[k->grid.generators[0]];
+      if (f.grid.counts[0] == k->grid.counts[0] && Overlap(f.element, k->element) >= 0.9) repeats = true;
+      RigidTransform power = base;
+      for (int e = 1; e <= k->grid.counts[0] && !repeats; ++e, power = base * power)
+        for (const RigidTransform& p : {power, power.Inverse()}) {
+          // T = p, or T = p followed by a symmetry of the whole model.
+          const RigidTransform rest = p.Inverse() * T;
+          if (SameTransformation(rest, RigidTransform(), g.bbox_min(), g.bbox_max(), tol)) repeats = true;
+          if (repeats || !std::any_of(transformations.begin(), transformations.end(), [&](const RigidTransform& c) {
+                return SameTransformation(c, rest, g.bbox_min(), g.bbox_max(), tol);
+              }))
+            continue;
+          SYMSCAN_ASSIGN_OR_RETURN(const RSymmetry whole, solver.Compute(rest, progress));
+          repeats = static_cast<double>(whole.symmetric_count) >= 0.9 * static_cast<double>(g.size());
+          if (repeats) break;
+        }
+      if (repeats) break;
+    }
+    if (repeats) continue;
+    kept.push_back(&f);
+    grids.push_back(f.grid);
+    grids.back().id = static_cast<int>(grids.size()) - 1;
   }
   return grids;
 }

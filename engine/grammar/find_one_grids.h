@@ -9,6 +9,11 @@
 // least `feature_fraction` of the element's informative feature voxels onto matching geometry
 // (voxels with a feature line that T does not slide along itself: for a translation, a line
 // not parallel to it). A grid and the grid of its inverse are one; the one kept is the first.
+// Grids that repeat a simpler one are dropped: a generator that is a power T^k of a simpler
+// grid's generator (k up to that grid's count), possibly followed by a candidate symmetric on
+// 90 % of the model (a glide reflection along a mirror-symmetric row is the translation
+// followed by the mirror), or one whose first copy and count are the same. Simpler: proper motions before
+// reflections, then smaller turns, then shorter moves. Ids are assigned in that order.
 #pragma once
 
 #include <cstddef>

@@ -45,6 +45,24 @@ TEST(ExtractGrammarTest, ARowOfWindowsIsAOneGridWithItsCount) {
   }
 }
 
+TEST(ExtractGrammarTest, GridsThatRepeatASimplerOneAreOne) {
+  const WindowWallSpec spec;
+  // The wall is mirror-symmetric about its horizontal mid-line, so the glide (mirror after a
+  // bay) acts on it as the bay does, and two bays are the bay twice.
+  const RigidTransform mirror =
+      RigidTransform::PlaneReflection(Eigen::Vector3d::UnitY(), spec.offset.y() + spec.height / 2);
+  const Extracted e = Extract(spec, {Bay(), Bay(2), mirror * Bay(), mirror});
+  ASSERT_EQ(e.grammar.grids.size(), 1u);
+  const RigidTransform& generator = e.grammar.transformations[e.grammar.grids[0].generators[0]];
+  EXPECT_FALSE(generator.is_reflection());
+  EXPECT_NEAR(std::fabs(generator.translation().x()), spec.bay, 1e-9);
+  EXPECT_EQ(e.grammar.grids[0].counts, std::vector<int>{spec.count});
+  // Each of the others alone is a grid of its own.
+  const Extracted two = Extract(spec, {Bay(2)});
+  ASSERT_EQ(two.grammar.grids.size(), 1u);
+  EXPECT_EQ(two.grammar.grids[0].counts, std::vector<int>{3});  // windows 0, 2, 4
+}
+
 TEST(ExtractGrammarTest, TheStartRuleHoldsTheTopSitesAndEachDockerItsOwn) {
   const WindowWallSpec spec;
   const Extracted e = Extract(spec, {Bay()});
@@ -131,23 +149,6 @@ TEST(ExtractGrammarTest, BadOptionsAreRefused) {
   Progress stopped;
   stopped.RequestStop();
   EXPECT_EQ(ExtractGrammar(*g, {Bay()}, {.symmetry = {.r = 0.08}}, stopped).status().code(), StatusCode::kCancelled);
-}
-
-TEST(SameTransformationTest, ComparesMotionsAtTheBoxCorners) {
-  const Eigen::Vector3d lo(0, 0, 0), hi(10, 10, 10);
-  const RigidTransform a = RigidTransform::Translation(Eigen::Vector3d(1, 0, 0));
-  EXPECT_TRUE(SameTransformation(a, RigidTransform::Translation(Eigen::Vector3d(1.0005, 0, 0)), lo, hi, 1e-3));
-  EXPECT_FALSE(SameTransformation(a, RigidTransform::Translation(Eigen::Vector3d(1.01, 0, 0)), lo, hi, 1e-3));
-  // A small rotation about the origin moves the far corner by about 10 x angle x sqrt 2.
-  auto rotated = RigidTransform::FromLinearTranslation(
-      Eigen::AngleAxisd(1e-3, Eigen::Vector3d::UnitZ()).toRotationMatrix(), Eigen::Vector3d(1, 0, 0));
-  ASSERT_TRUE(rotated.ok());
-  EXPECT_FALSE(SameTransformation(a, *rotated, lo, hi, 1e-3));
-  EXPECT_TRUE(SameTransformation(a, *rotated, lo, hi, 0.02));
-  EXPECT_FALSE(SameTransformation(RigidTransform::PlaneReflection(Eigen::Vector3d::UnitX(), 0),
-                                  RigidTransform::PlaneReflection(Eigen::Vector3d::UnitX(), 0) *
-                                      RigidTransform::PlaneReflection(Eigen::Vector3d::UnitY(), 0),
-                                  lo, hi, 100));
 }
 
 }  // namespace
