@@ -52,6 +52,7 @@ symscan_test(core_test TIMEOUT 60
   engine/core/progress_test.cpp
   engine/core/threading_test.cpp
   engine/core/point_cloud_test.cpp
+  engine/core/union_find_test.cpp
 )
 symscan_test(io_test
   engine/io/ply_reader_test.cpp

@@ -5,6 +5,8 @@
 #include <numeric>
 #include <string>
 
+#include "engine/core/union_find.h"
+
 namespace symscan {
 
 Status DockingSiteOptions::Validate() const {
@@ -100,18 +102,6 @@ std::size_t CountOutside(const std::vector<std::uint32_t>& a, const std::vector<
   return diff.size();
 }
 
-struct UnionFind {
-  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  std::size_t Find(std::size_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  void Join(std::size_t a, std::size_t b) {
-    a = Find(a), b = Find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-  std::vector<std::size_t> parent;
-};
 
 ShapeOperationType Classify(const std::vector<std::uint32_t>& primary, const std::vector<std::uint32_t>& secondary,
                             double tolerance) {

@@ -7,6 +7,8 @@
 #include <random>
 #include <set>
 
+#include "engine/core/union_find.h"
+
 namespace symscan {
 
 Status GrammarOptions::Validate() const {
@@ -190,18 +192,6 @@ void AddRules(Containment& containment, const Voxels& region, int owner, bool se
   }
 }
 
-struct UnionFind {
-  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  std::size_t Find(std::size_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  void Join(std::size_t a, std::size_t b) {
-    a = Find(a), b = Find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-  std::vector<std::size_t> parent;
-};
 
 // Non-terminals: sites of the same shape under a transformation (or the identity).
 std::vector<std::vector<int>> MergeByShape(const MeshVoxelGeometry& g, std::vector<GrammarDockingSite>& sites,

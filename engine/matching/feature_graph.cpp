@@ -7,6 +7,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include "engine/core/union_find.h"
 #include "engine/spatial/kd_tree.h"
 
 namespace symscan {
@@ -39,18 +40,6 @@ double DistanceToModel(const LineSample& a, const Eigen::Vector3f& x, bool strai
   return std::hypot(static_cast<double>(h - h0), static_cast<double>(radial - radius));
 }
 
-struct UnionFind {
-  explicit UnionFind(std::size_t n) : p(n) { std::iota(p.begin(), p.end(), 0u); }
-  std::uint32_t Find(std::uint32_t x) {
-    while (p[x] != x) x = p[x] = p[p[x]];
-    return x;
-  }
-  void Unite(std::uint32_t a, std::uint32_t b) {
-    a = Find(a), b = Find(b);
-    if (a != b) p[std::max(a, b)] = std::min(a, b);
-  }
-  std::vector<std::uint32_t> p;
-};
 
 }  // namespace
 
@@ -116,7 +105,7 @@ StatusOr<FeatureGraph> BuildFeatureGraph(const std::vector<LineSample>& samples,
       g.edges.emplace_back(std::min(i, j), std::max(i, j));
       const bool close = options.max_cluster_gap <= 0 ||
                          (samples[i].position - samples[j].position).norm() <= options.max_cluster_gap;
-      if (close && OnSameArc(samples[i], samples[j], options)) uf.Unite(i, j);
+      if (close && OnSameArc(samples[i], samples[j], options)) uf.Join(i, j);
     }
   }
   std::sort(g.edges.begin(), g.edges.end());
