@@ -5,6 +5,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <memory>
@@ -175,6 +176,10 @@ int RunGrammarCommand(GrammarCommand& a) {
   a.grammar.grammar.seed = a.spec.detect.features.seed;
   if (Status s = a.spec.read.Validate(); !s.ok()) return Fail(s, false);
   if (Status s = a.grammar.Validate(); !s.ok()) return Fail(s, false);
+  // The output directory is checked before hours of work.
+  std::error_code ec;
+  std::filesystem::create_directories(a.out, ec);
+  if (ec) return Fail(InvalidArgumentError("cannot create the output directory " + a.out + ": " + ec.message()), false);
   CommandProgress cp(a.quiet);
   auto scan = ReadScan(a.input, a.spec.read);
   if (!scan.ok()) return Fail(scan.status(), true);

@@ -243,23 +243,22 @@ StatusOr<ShapeGrammar> ExtractGrammar(const MeshVoxelGeometry& geometry, const s
   out.stats.transformations = out.transformations.size();
   SYMSCAN_ASSIGN_OR_RETURN(const RSymmetrySolver solver, RSymmetrySolver::Create(geometry, options.symmetry, progress));
   const std::size_t nt = out.transformations.size();
+  // Docking sites: every non-colliding elementary operation of every transformation. A
+  // transformation and its inverse are computed together; an r-symmetry is kept afterwards only
+  // where a grid may need it (a transformation with a delete operation), so memory stays at a
+  // few symmetries, not one per transformation.
   std::vector<RSymmetry> symmetries(nt);
-  for (std::size_t t = 0; t < nt; ++t) {
-    if (progress.was_interrupted(static_cast<int>(60.0 * t / std::max<std::size_t>(nt, 1))))
-      return CancelledError("ExtractGrammar: cancelled");
-    SYMSCAN_ASSIGN_OR_RETURN(symmetries[t], solver.Compute(out.transformations[t], progress));
-  }
-  // Docking sites: every non-colliding elementary operation of every transformation.
   std::vector<TransformationOperations> per_transformation(nt);
-  for (std::size_t t = 0; t < nt; ++t) {
+  std::vector<char> done(nt, 0);
+  auto operations_of = [&](std::size_t t) -> Status {
     TransformationOperations& ops = per_transformation[t];
     ops.transformation = static_cast<int>(t);
     ops.inverse = transformations.inverse[t];
-    if (ops.inverse < 0) continue;
+    if (ops.inverse < 0) return Status::Ok();
     if (static_cast<double>(symmetries[t].r_symmetric_count) <
         options.min_symmetric_share * static_cast<double>(geometry.size())) {
       ++out.stats.little_symmetric;
-      continue;
+      return Status::Ok();
     }
     SYMSCAN_ASSIGN_OR_RETURN(DockingSiteResult found,
                              FindElementaryDockingSites(geometry, out.transformations[t], symmetries[t],
@@ -286,6 +285,24 @@ StatusOr<ShapeGrammar> ExtractGrammar(const MeshVoxelGeometry& geometry, const s
       }
       out.sites.push_back(std::move(site));
     }
+    return Status::Ok();
+  };
+  for (std::size_t t = 0; t < nt; ++t) {
+    if (done[t]) continue;
+    if (progress.was_interrupted(static_cast<int>(60.0 * t / std::max<std::size_t>(nt, 1))))
+      return CancelledError("ExtractGrammar: cancelled");
+    const int u = transformations.inverse[t];
+    std::vector<std::size_t> pair = {t};
+    if (u >= 0 && static_cast<std::size_t>(u) != t) pair.push_back(static_cast<std::size_t>(u));
+    for (std::size_t k : pair) {
+      SYMSCAN_ASSIGN_OR_RETURN(symmetries[k], solver.Compute(out.transformations[k], progress));
+    }
+    for (std::size_t k : pair) {
+      SYMSCAN_RETURN_IF_ERROR(operations_of(k));
+      done[k] = 1;
+    }
+    for (std::size_t k : pair)
+      if (per_transformation[k].delete_sites.empty()) symmetries[k] = RSymmetry();
   }
   if (progress.was_interrupted(70)) return CancelledError("ExtractGrammar: cancelled");
   // Containment tree: the parent is the smallest docker holding the site.

@@ -56,10 +56,12 @@ double Overlap(const std::vector<std::uint32_t>& a, const std::vector<std::uint3
 }
 
 // Simpler generators first: proper motions, then small turns, then short moves.
+// (Turns compared in micro-radian steps, so the order is a strict weak one.)
 bool Simpler(const RigidTransform& a, const RigidTransform& b) {
   if (a.is_reflection() != b.is_reflection()) return !a.is_reflection();
-  const double ta = a.RotationAngleTo(RigidTransform()), tb = b.RotationAngleTo(RigidTransform());
-  if (std::fabs(ta - tb) > 1e-6) return ta < tb;
+  const long long ta = std::llround(a.RotationAngleTo(RigidTransform()) * 1e6);
+  const long long tb = std::llround(b.RotationAngleTo(RigidTransform()) * 1e6);
+  if (ta != tb) return ta < tb;
   return a.translation().norm() < b.translation().norm();
 }
 
@@ -86,9 +88,21 @@ StatusOr<std::vector<GrammarGrid>> FindOneGrids(const RSymmetrySolver& solver,
     const std::vector<std::uint32_t> features = InformativeFeatures(solver, T, f.element);
     int count = 1;
     if (!features.empty()) {
+      // The element's box: once T^k carries its centre beyond the model's box grown by the
+      // element's size, no copy can follow.
+      const MeshVoxelGeometry& geometry = solver.geometry();
+      Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+      for (std::uint32_t i : f.element) lo = lo.cwiseMin(geometry.Center(i)), hi = hi.cwiseMax(geometry.Center(i));
+      // (voxel centres lie up to half a voxel off the surface the box is taken of)
+      const Eigen::Vector3d centre = 0.5 * (lo + hi);
+      const Eigen::Vector3d grow = (hi - lo).array() + geometry.voxel_size();
       RigidTransform power = T;
       for (int k = 1; k < options.max_count; ++k) {
         if (progress.was_interrupted()) return CancelledError("FindOneGrids: cancelled");
+        const Eigen::Vector3d moved = power.Apply(centre);
+        if ((moved.array() < (geometry.bbox_min() - grow).array()).any() ||
+            (moved.array() > (geometry.bbox_max() + grow).array()).any())
+          break;
         SYMSCAN_ASSIGN_OR_RETURN(const RSymmetry step, solver.Compute(power, progress));
         std::size_t kept = 0;
         for (std::uint32_t i : features) kept += step.symmetric[i];

@@ -99,10 +99,14 @@ bool SameLine(const LocalLine& a, const LocalLine& b, double cos_tol, double tol
   return (d - b.direction * b.direction.dot(d)).norm() <= tol;
 }
 
+// Voxel indices stay within +-2^30 (Build refuses models beyond): a point mapped far outside
+// the model clamps to a voxel nobody occupies.
+constexpr double kMaxIndex = 1073741824.0;
+
 Eigen::Vector3i VoxelIndex(const Eigen::Vector3d& p, double size) {
-  const Eigen::Vector3d q = p / size;
-  return Eigen::Vector3i(static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())),
-                         static_cast<int>(std::floor(q.z())));
+  const Eigen::Vector3d q = (p / size).array().floor().max(-kMaxIndex).min(kMaxIndex).matrix();
+  if (!q.allFinite()) return Eigen::Vector3i::Constant(static_cast<int>(kMaxIndex));
+  return q.cast<int>();
 }
 
 Status CheckMesh(const TriangleMesh& mesh) {
@@ -181,7 +185,8 @@ std::vector<std::array<Eigen::Vector3d, 2>> FeatureEdges(const TriangleMesh& mes
   const double cos_crease = std::cos(crease_angle_deg * M_PI / 180.0);
   std::vector<std::uint64_t> keys;
   for (const auto& [key, faces] : edge_faces)
-    if (faces.size() != 2 || kept.normals[faces[0]].dot(kept.normals[faces[1]]) < cos_crease) keys.push_back(key);
+    // Unoriented, as planes compare: two coplanar faces of opposite winding are no crease.
+    if (faces.size() != 2 || std::fabs(kept.normals[faces[0]].dot(kept.normals[faces[1]])) < cos_crease) keys.push_back(key);
   std::sort(keys.begin(), keys.end());
   std::vector<std::array<Eigen::Vector3d, 2>> edges;
   for (std::uint64_t key : keys)
@@ -252,6 +257,11 @@ StatusOr<MeshVoxelGeometry> MeshVoxelGeometry::Build(const TriangleMesh& mesh, c
     return FailedPreconditionError("MeshVoxelGeometry: the mesh has no triangle of non-zero area (" +
                                    std::to_string(mesh.faces.size()) + " faces, " +
                                    std::to_string(kept.degenerate) + " zero-area or sliver)");
+  const double reach = std::max(kept.lo.cwiseAbs().maxCoeff(), kept.hi.cwiseAbs().maxCoeff()) / options.voxel_size;
+  if (!(reach < kMaxIndex / 2))
+    return InvalidArgumentError("MeshVoxelGeometry: the mesh reaches " + std::to_string(reach) +
+                                " voxels of " + std::to_string(options.voxel_size) +
+                                " from its origin, beyond the grid's index range; use a larger r or a mesh origin near it");
   g.bbox_min_ = kept.lo;
   g.bbox_max_ = kept.hi;
   g.offset_tolerance_ = options.offset_tolerance > 0 ? options.offset_tolerance : 1e-5 * (kept.hi - kept.lo).norm();
@@ -306,11 +316,7 @@ Eigen::Vector3d MeshVoxelGeometry::Center(std::size_t id) const {
   return (voxels_[id].cast<double>() + Eigen::Vector3d::Constant(0.5)) * voxel_size_;
 }
 
-Eigen::Vector3i MeshVoxelGeometry::IndexOf(const Eigen::Vector3d& p) const {
-  const Eigen::Vector3d q = p / voxel_size_;
-  return Eigen::Vector3i(static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())),
-                         static_cast<int>(std::floor(q.z())));
-}
+Eigen::Vector3i MeshVoxelGeometry::IndexOf(const Eigen::Vector3d& p) const { return VoxelIndex(p, voxel_size_); }
 
 std::int64_t MeshVoxelGeometry::Find(const Eigen::Vector3i& ijk) const {
   if (!grid_) return -1;

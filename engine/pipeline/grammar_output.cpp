@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <set>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -77,11 +78,10 @@ Json DockersJson(const ShapeGrammar& g) {
       jd["secondary"] = secondary;
       jd["file"] = DockerFile(s.id, secondary);
       jd["voxels"] = (secondary ? s.secondary_docker : s.primary_docker).size();
-      Json contained = Json::array();
+      std::set<int> contained;  // over all the docker's rules, each site once
       for (const GrammarRule& rule : g.rules)
-        if (rule.site == s.id && rule.secondary == secondary)
-          for (int c : rule.children) contained.push_back(c);
-      jd["contained_sites"] = std::move(contained);
+        if (rule.site == s.id && rule.secondary == secondary) contained.insert(rule.children.begin(), rule.children.end());
+      jd["contained_sites"] = std::vector<int>(contained.begin(), contained.end());
       dockers.push_back(std::move(jd));
     }
   return dockers;

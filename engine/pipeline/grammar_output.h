@@ -28,8 +28,9 @@ struct GrammarOutputInfo {
 Json GrammarJson(const GrammarRunResult& result, const GrammarOutputInfo& info);
 // grammar.txt's content.
 std::string GrammarText(const GrammarRunResult& result, const GrammarOutputInfo& info);
-// Writes every file into `dir` (created). INVALID_ARGUMENT without the result's geometry,
-// INTERNAL on an I/O error, CANCELLED when stopped.
+// Writes every file into `dir` (created). INVALID_ARGUMENT without the result's geometry or
+// when `dir` cannot be created, INTERNAL on an I/O error, CANCELLED when stopped. The start
+// rules' meshes carry nonterminal -1 (the start symbol).
 Status WriteGrammarOutput(const GrammarRunResult& result, const std::string& dir, const GrammarOutputInfo& info,
                           Progress& progress = NullProgress());
 

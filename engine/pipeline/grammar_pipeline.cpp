@@ -53,9 +53,9 @@ namespace {
 
 StatusOr<GrammarRunResult> RunGrammarCapped(ScanData input, const GrammarJobOptions& options, Progress& progress) {
   if (!input.mesh || input.mesh->faces.empty())
-    return FailedPreconditionError("RunGrammar: the input (" + input.format +
-                                   ") is a point cloud; grammar extraction needs a triangle mesh (OBJ, PLY with "
-                                   "faces, OFF, STL)");
+    return FailedPreconditionError("RunGrammar: the input (" + input.format + ") " +
+                                   (input.mesh ? "is a mesh without faces" : "is a point cloud") +
+                                   "; grammar extraction needs a triangle mesh (OBJ, PLY with faces, OFF, STL)");
   GrammarRunResult out;
   out.mesh = *input.mesh;
   out.r_given = options.r.has_value();

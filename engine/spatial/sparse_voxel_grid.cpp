@@ -15,13 +15,15 @@ std::once_flag g_init;
 
 // Reads go through a per-thread cached ValueAccessor: a lookup near the previous one then skips
 // the root node's map and the internal nodes. A grid's generation changes when nodes may be
-// freed (dilation, erosion), so no cached accessor outlives the nodes it points to; the tree
-// detaches its accessors when it is destroyed. A few slots serve callers that alternate
-// between grids.
+// freed (dilation, erosion) and is never reused, so no cached accessor is read after the nodes
+// it points to are gone. A few slots serve callers that alternate between grids.
 std::atomic<std::uint64_t> g_generation{1};
+// Not registered with the tree (IsSafe = false): the tree never touches it, so a grid can be
+// destroyed while other threads still hold a stale one, which the generation keeps unread.
+using ConstAccessor = openvdb::tree::ValueAccessor<const openvdb::Int32Tree, false>;
 struct AccessorSlot {
   std::uint64_t generation = 0;
-  std::unique_ptr<openvdb::Int32Grid::ConstAccessor> accessor;
+  std::unique_ptr<ConstAccessor> accessor;
 };
 constexpr int kAccessorSlots = 4;
 struct AccessorCache {
@@ -38,13 +40,13 @@ struct SparseVoxelGrid::Impl {
   openvdb::Int32Grid::Ptr grid;
   std::uint64_t generation = g_generation.fetch_add(1);
   void Touch() { generation = g_generation.fetch_add(1); }
-  const openvdb::Int32Grid::ConstAccessor& Accessor() const {
+  const ConstAccessor& Accessor() const {
     AccessorCache& cache = t_accessors;
     for (AccessorSlot& slot : cache.slots)
       if (slot.generation == generation) return *slot.accessor;
     AccessorSlot& slot = cache.slots[cache.next];
     cache.next = (cache.next + 1) % kAccessorSlots;
-    slot.accessor = std::make_unique<openvdb::Int32Grid::ConstAccessor>(grid->constTree());
+    slot.accessor = std::make_unique<ConstAccessor>(grid->constTree());
     slot.generation = generation;
     return *slot.accessor;
   }
