@@ -124,6 +124,14 @@ TEST(MeshVoxelGeometryTest, BadInputIsRefusedByName) {
   EXPECT_NE(big.status().message().find("max_voxels"), std::string::npos);
 }
 
+TEST(MeshVoxelGeometryTest, AMeshBeyondTheIndexRangeIsRefused) {
+  TriangleMesh far = UnitBox();
+  for (auto& v : far.vertices) v.x() += 9000.0f;  // 9000 units from the origin, voxels of 1e-5
+  auto g = MeshVoxelGeometry::Build(far, {.voxel_size = 1e-5});
+  EXPECT_EQ(g.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(g.status().message().find("index range"), std::string::npos) << g.status().message();
+}
+
 TEST(MeshVoxelGeometryTest, StoppedBuildIsCancelled) {
   Progress progress;
   progress.RequestStop();
