@@ -81,6 +81,7 @@ add_library(symscan_engine STATIC
   grammar/voxel_set_boundary_curves.cpp
   grammar/find_one_grids.cpp
   grammar/extract_grammar.cpp
+  grammar/check_r_similarity.cpp
   pipeline/features_pipeline.cpp
   pipeline/features_option_names.cpp
   pipeline/line_fragmentation_probe.cpp

@@ -2,6 +2,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -22,12 +23,14 @@
 #include "engine/io/json.h"
 #include "engine/io/las_reader.h"
 #include "engine/io/las_writer.h"
+#include "engine/io/ply_writer.h"
 #include "engine/io/png_writer.h"
 #include "engine/io/read_scan.h"
 #include "engine/visualize/render_points.h"
 #include "engine/pipeline/features_output.h"
 #include "engine/pipeline/detect_output.h"
 #include "engine/pipeline/features_pipeline.h"
+#include "engine/grammar/check_r_similarity.h"
 #include "engine/pipeline/grammar_output.h"
 #include "engine/pipeline/grammar_pipeline.h"
 #include "engine/pipeline/nothing_found.h"
@@ -199,6 +202,55 @@ int RunGrammarCommand(GrammarCommand& a) {
                g.rules.size(), g.grids.size(), a.out.c_str());
   if (!g.empty_reason.empty()) std::fprintf(stderr, "symscan: empty grammar: %s\n", g.empty_reason.c_str());
   return kExitOk;
+}
+
+// `symscan check-similar EXEMPLAR SHAPE`: the r-similarity checker (thesis 5.1.1).
+struct CheckSimilarCommand {
+  std::string exemplar, shape;
+  std::optional<double> r;
+  std::optional<std::string> failed;
+  RSimilarityOptions options;
+  int threads = 0;
+  ReadOptions read;
+};
+
+StatusOr<TriangleMesh> ReadMesh(const std::string& path, const ReadOptions& read) {
+  SYMSCAN_ASSIGN_OR_RETURN(ScanData scan, ReadScan(path, read));
+  if (!scan.mesh || scan.mesh->faces.empty())
+    return FailedPreconditionError(path + " is a point cloud; check-similar compares triangle meshes");
+  return std::move(*scan.mesh);
+}
+
+int RunCheckSimilarCommand(CheckSimilarCommand& a) {
+  if (Status s = a.read.Validate(); !s.ok()) return Fail(s, false);
+  if (a.r && !(*a.r > 0 && std::isfinite(*a.r))) return Fail(InvalidArgumentError("--r must be finite and > 0"), false);
+  auto exemplar = ReadMesh(a.exemplar, a.read);
+  if (!exemplar.ok()) return Fail(exemplar.status(), true);
+  auto shape = ReadMesh(a.shape, a.read);
+  if (!shape.ok()) return Fail(shape.status(), true);
+  a.options.r = a.r ? *a.r : DefaultSimilarityRadius(*exemplar);
+  if (Status s = a.options.Validate(); !s.ok()) return Fail(s, false);
+  Progress progress;
+  StatusOr<RSimilarityReport> report = InternalError("not run");
+  ThreadLimit(a.threads).Run([&] {
+    auto e = MeshVoxelGeometry::Build(*exemplar, {.voxel_size = a.options.r / 4}, progress);
+    auto s = MeshVoxelGeometry::Build(*shape, {.voxel_size = a.options.r / 4}, progress);
+    if (!e.ok()) report = e.status();
+    else if (!s.ok()) report = s.status();
+    else report = CheckRSimilarity(*e, *s, a.options, progress);
+  });
+  if (!report.ok()) return Fail(report.status(), true);
+  std::printf("%.6f\n", report->share);
+  std::fprintf(stderr, "symscan: r = %.6g: %zu of %zu sampled neighbourhoods of %s appear in %s\n", a.options.r,
+               report->passed, report->samples, a.shape.c_str(), a.exemplar.c_str());
+  if (a.failed && !report->failed_points.empty()) {
+    PointCloud failed;
+    failed.origin = shape->origin;
+    for (const Eigen::Vector3d& p : report->failed_points) failed.positions.push_back(p.cast<float>());
+    if (Status s = WritePly(*a.failed, failed, {}, {.absolute = true}); !s.ok()) return Fail(s, false);
+    std::fprintf(stderr, "symscan: %zu failing points -> %s\n", report->failed_points.size(), a.failed->c_str());
+  }
+  return report->passed == report->samples ? kExitOk : kExitFailure;
 }
 
 Json Vec3Json(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
@@ -449,6 +501,19 @@ void AddLocalCommands(CLI::App& app, int& exit_code) {
         ->capture_default_str();
     AddDetectOptions(*c, a->spec);
     c->callback([a, &exit_code] { exit_code = RunGrammarCommand(*a); });
+  }
+  {
+    CLI::App* c = app.add_subcommand("check-similar",
+                                      "whether every r-neighbourhood of SHAPE appears in EXEMPLAR (prints the passing share; exit 0 only when all pass)");
+    auto a = std::make_shared<CheckSimilarCommand>();
+    c->add_option("exemplar", a->exemplar, "the exemplar mesh")->required();
+    c->add_option("shape", a->shape, "the mesh to check")->required();
+    c->add_option("--r", a->r, "similarity radius in input units (default: 1.6 % of the exemplar's longest bounding-box side)");
+    c->add_option("--failed", a->failed, "write the failing sample points as a PLY");
+    c->add_option("--max-samples", a->options.max_samples, "shape neighbourhoods checked at most")->capture_default_str();
+    c->add_option("--threads", a->threads, "worker threads; 0 = all cores")->capture_default_str();
+    AddReadOptions(*c, a->read);
+    c->callback([a, &exit_code] { exit_code = RunCheckSimilarCommand(*a); });
   }
   {
     CLI::App* c = app.add_subcommand("info", "print what a scan or mesh file holds (LAS: header, VLRs, CRS, classes)");

@@ -245,6 +245,38 @@ TEST_F(GrammarCliTest, WritesTheGrammarOfAMesh) {
   EXPECT_DOUBLE_EQ(j2["input"]["epsilon_s"].get<double>(), 0.025);
 }
 
+TEST_F(GrammarCliTest, CheckSimilarPassesInsertedBaysAndFailsAtANewNeighbourhood) {
+  const TriangleMesh exemplar = testing::WindowWall({});
+  const TriangleMesh seven = testing::WindowWall({.count = 7});
+  testing::WindowWallSpec slit_spec;
+  slit_spec.widths = {0.4, 0.4, 0.05, 0.4, 0.4};
+  const TriangleMesh slit = testing::WindowWall(slit_spec);
+  ASSERT_TRUE(WriteMeshPly(dir_.File("exemplar.ply"), {.mesh = &exemplar}).ok());
+  ASSERT_TRUE(WriteMeshPly(dir_.File("seven.ply"), {.mesh = &seven}).ok());
+  ASSERT_TRUE(WriteMeshPly(dir_.File("slit.ply"), {.mesh = &slit}).ok());
+  EXPECT_EQ(Run("check-similar " + dir_.File("exemplar.ply") + " " + dir_.File("seven.ply") + " --r 0.08 --threads 2"), 0)
+      << testing::ReadFile(dir_.File("stderr"));
+  EXPECT_EQ(std::stod(testing::ReadFile(dir_.File("stdout"))), 1.0);
+  EXPECT_EQ(Run("check-similar " + dir_.File("exemplar.ply") + " " + dir_.File("slit.ply") + " --r 0.08 --failed " +
+                dir_.File("failed.ply")),
+            1);
+  EXPECT_LT(std::stod(testing::ReadFile(dir_.File("stdout"))), 1.0);
+  auto failed = ReadScan(dir_.File("failed.ply"));
+  ASSERT_TRUE(failed.ok()) << failed.status().ToString();
+  ASSERT_GT(failed->cloud.size(), 0u);
+  for (const auto& p : failed->cloud.positions) {
+    const double x = failed->cloud.origin.x() + p.x() - slit_spec.offset.x();
+    EXPECT_NEAR(x, 2.5, 0.2);  // around the slit
+  }
+  // A point cloud is not a mesh; a missing file is bad input.
+  PointCloud box = testing::SampleBox({0.6, 0.5, 0.4}, {.spacing = 0.02});
+  ASSERT_TRUE(WritePly(dir_.File("box.ply"), box).ok());
+  EXPECT_EQ(Run("check-similar " + dir_.File("exemplar.ply") + " " + dir_.File("box.ply")), 1);
+  EXPECT_NE(testing::ReadFile(dir_.File("stderr")).find("point cloud"), std::string::npos);
+  EXPECT_EQ(Run("check-similar " + dir_.File("exemplar.ply") + " " + dir_.File("none.ply")), 3);
+  EXPECT_EQ(Run("check-similar " + dir_.File("exemplar.ply") + " " + dir_.File("seven.ply") + " --r -2"), 2);
+}
+
 TEST_F(GrammarCliTest, RefusesPointCloudsAndBadRadii) {
   PointCloud box = testing::SampleBox({0.6, 0.5, 0.4}, {.spacing = 0.02});
   ASSERT_TRUE(WritePly(dir_.File("box.ply"), box).ok());
