@@ -82,6 +82,7 @@ add_library(symscan_engine STATIC
   grammar/find_one_grids.cpp
   grammar/extract_grammar.cpp
   grammar/check_r_similarity.cpp
+  grammar/apply_shape_operation.cpp
   pipeline/features_pipeline.cpp
   pipeline/features_option_names.cpp
   pipeline/line_fragmentation_probe.cpp

@@ -141,6 +141,7 @@ symscan_test(grammar_test
   engine/grammar/find_one_grids_test.cpp
   engine/grammar/same_transformation_test.cpp
   engine/grammar/check_r_similarity_test.cpp
+  engine/grammar/apply_shape_operation_test.cpp
 )
 target_link_libraries(grammar_test PRIVATE symscan_eval)
 symscan_test(pipeline_test

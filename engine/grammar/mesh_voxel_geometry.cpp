@@ -171,9 +171,17 @@ KeptTriangles KeepTriangles(const TriangleMesh& mesh, const std::vector<std::uin
   return out;
 }
 
-// Border, crease and non-manifold edges of the kept triangles, in a deterministic order.
-std::vector<std::array<Eigen::Vector3d, 2>> FeatureEdges(const TriangleMesh& mesh, const KeptTriangles& kept,
-                                                         double crease_angle_deg) {
+// A feature edge, and for a border of a flat piece the in-plane direction away from its face
+// (zero for creases and folds).
+struct FeatureEdge {
+  std::array<Eigen::Vector3d, 2> ends;
+  Eigen::Vector3d outward = Eigen::Vector3d::Zero();
+};
+
+// Edges whose faces do not all lie in one plane (creases, folds, non-manifold branchings), and
+// borders: edges whose coplanar faces all lie on one side of them. Faces on both sides of an
+// edge in one plane (a seam, split or doubled triangles) make no feature. Deterministic order.
+std::vector<FeatureEdge> FeatureEdges(const TriangleMesh& mesh, const KeptTriangles& kept, double crease_angle_deg) {
   std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> edge_faces;
   edge_faces.reserve(kept.faces.size() * 2);
   for (std::uint32_t f = 0; f < kept.faces.size(); ++f)
@@ -183,14 +191,31 @@ std::vector<std::array<Eigen::Vector3d, 2>> FeatureEdges(const TriangleMesh& mes
       edge_faces[(static_cast<std::uint64_t>(a) << 32) | b].push_back(f);
     }
   const double cos_crease = std::cos(crease_angle_deg * M_PI / 180.0);
-  std::vector<std::uint64_t> keys;
-  for (const auto& [key, faces] : edge_faces)
+  std::vector<std::pair<std::uint64_t, Eigen::Vector3d>> found;
+  for (const auto& [key, faces] : edge_faces) {
+    const Eigen::Vector3d a = mesh.vertices[key >> 32].cast<double>(), b = mesh.vertices[key & 0xffffffffu].cast<double>();
+    const Eigen::Vector3d& n = kept.normals[faces[0]];
     // Unoriented, as planes compare: two coplanar faces of opposite winding are no crease.
-    if (faces.size() != 2 || std::fabs(kept.normals[faces[0]].dot(kept.normals[faces[1]])) < cos_crease) keys.push_back(key);
-  std::sort(keys.begin(), keys.end());
-  std::vector<std::array<Eigen::Vector3d, 2>> edges;
-  for (std::uint64_t key : keys)
-    edges.push_back({mesh.vertices[key >> 32].cast<double>(), mesh.vertices[key & 0xffffffffu].cast<double>()});
+    const bool flat = std::all_of(faces.begin(), faces.end(),
+                                  [&](std::uint32_t f) { return std::fabs(n.dot(kept.normals[f])) >= cos_crease; });
+    if (!flat) {
+      found.emplace_back(key, Eigen::Vector3d::Zero());
+      continue;
+    }
+    const Eigen::Vector3d across = n.cross(b - a).normalized();  // in the plane, across the edge
+    bool left = false, right = false;
+    for (std::uint32_t f : faces) {
+      Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+      for (const auto& c : kept.corners[f]) centroid += c / 3.0;
+      (across.dot(centroid - a) > 0 ? left : right) = true;
+    }
+    if (left && right) continue;
+    found.emplace_back(key, left ? Eigen::Vector3d(-across) : across);
+  }
+  std::sort(found.begin(), found.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  std::vector<FeatureEdge> edges;
+  for (const auto& [key, outward] : found)
+    edges.push_back({{mesh.vertices[key >> 32].cast<double>(), mesh.vertices[key & 0xffffffffu].cast<double>()}, outward});
   return edges;
 }
 
@@ -271,8 +296,7 @@ StatusOr<MeshVoxelGeometry> MeshVoxelGeometry::Build(const TriangleMesh& mesh, c
     return ResourceExhaustedError("MeshVoxelGeometry: the surface covers about " + std::to_string(estimate) +
                                   " voxels of " + std::to_string(options.voxel_size) + ", above max_voxels " +
                                   std::to_string(options.max_voxels) + "; use a larger voxel size (a larger r)");
-  g.edges_ = FeatureEdges(mesh, kept, options.crease_angle_deg);
-  g.stats_.feature_edges = g.edges_.size();
+  const std::vector<FeatureEdge> features = FeatureEdges(mesh, kept, options.crease_angle_deg);
   if (progress.was_interrupted(10)) return CancelledError("MeshVoxelGeometry: cancelled");
   SYMSCAN_ASSIGN_OR_RETURN(const std::vector<VoxelItem> tri_items, SampleTriangles(kept, options, progress));
   g.triangles_ = std::move(kept.corners);
@@ -289,6 +313,12 @@ StatusOr<MeshVoxelGeometry> MeshVoxelGeometry::Build(const TriangleMesh& mesh, c
   // reached (one the edge only grazes) is left out: Around() finds the edge from the next one.
   std::vector<std::pair<std::uint32_t, std::uint32_t>> tri_pairs, edge_pairs;
   for (const auto& it : tri_items) tri_pairs.emplace_back(static_cast<std::uint32_t>(g.Find(it.voxel)), it.item);
+  BuildCsr(tri_pairs, g.voxels_.size(), g.triangle_start_, g.voxel_triangles_);
+  // A border that another face of the same plane continues across (a seam between pieces laid
+  // over each other, a doubled triangle) is no border.
+  for (const FeatureEdge& e : features)
+    if (e.outward.isZero() || !g.ContinuesAcross(e.ends, e.outward)) g.edges_.push_back(e.ends);
+  g.stats_.feature_edges = g.edges_.size();
   for (std::uint32_t e = 0; e < g.edges_.size(); ++e)
     SampleSegment(g.edges_[e][0], g.edges_[e][1], options.voxel_size / 4, [&](const Eigen::Vector3d& p) {
       const std::int64_t id = g.Find(g.IndexOf(p));
@@ -296,7 +326,6 @@ StatusOr<MeshVoxelGeometry> MeshVoxelGeometry::Build(const TriangleMesh& mesh, c
     });
   std::sort(edge_pairs.begin(), edge_pairs.end());
   edge_pairs.erase(std::unique(edge_pairs.begin(), edge_pairs.end()), edge_pairs.end());
-  BuildCsr(tri_pairs, g.voxels_.size(), g.triangle_start_, g.voxel_triangles_);
   BuildCsr(edge_pairs, g.voxels_.size(), g.edge_start_, g.voxel_edges_);
   // The 26-neighbourhood graph.
   g.neighbour_start_.assign(g.voxels_.size() + 1, 0);
@@ -310,6 +339,22 @@ StatusOr<MeshVoxelGeometry> MeshVoxelGeometry::Build(const TriangleMesh& mesh, c
       return CancelledError("MeshVoxelGeometry: cancelled");
   }
   return g;
+}
+
+bool MeshVoxelGeometry::ContinuesAcross(const std::array<Eigen::Vector3d, 2>& edge, const Eigen::Vector3d& outward) const {
+  // A point just past the edge's midpoint, in its plane, on a triangle whose plane holds the
+  // edge: the surface goes on.
+  const Eigen::Vector3d q = 0.5 * (edge[0] + edge[1]) + outward * (0.05 * voxel_size_);
+  const std::int64_t id = Find(IndexOf(q));
+  if (id < 0) return false;
+  for (std::size_t k = triangle_start_[id]; k < triangle_start_[id + 1]; ++k) {
+    const auto& t = triangles_[voxel_triangles_[k]];
+    if ((ClosestPointOnTriangle(q, t[0], t[1], t[2]) - q).norm() > offset_tolerance_) continue;
+    const Eigen::Vector3d& n = normals_[voxel_triangles_[k]];
+    if (std::fabs(n.dot(edge[0] - t[0])) <= offset_tolerance_ && std::fabs(n.dot(edge[1] - t[0])) <= offset_tolerance_)
+      return true;
+  }
+  return false;
 }
 
 Eigen::Vector3d MeshVoxelGeometry::Center(std::size_t id) const {

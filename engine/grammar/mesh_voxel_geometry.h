@@ -5,8 +5,10 @@
 // and feature edges that pass through it, and Around() returns the plane equations of the
 // triangles and the line equations of the feature edges within a radius of any point.
 //
-// Feature edges are border edges (one face), edges whose two faces' planes differ by more
-// than crease_angle_deg, and non-manifold edges (three faces or more). Zero-area and sliver
+// Feature edges are edges whose faces do not all lie in one plane (creases above
+// crease_angle_deg, folds, non-manifold branchings) and borders: edges whose coplanar faces lie
+// on one side only, unless another face of that plane continues past them (pieces laid over
+// each other at a seam, doubled triangles). Zero-area and sliver
 // triangles (smallest altitude below sliver_ratio x longest edge) are left out (thesis 5.2:
 // real-world models hold many) and so are the edges only they use.
 //
@@ -115,6 +117,8 @@ class MeshVoxelGeometry {
 
  private:
   MeshVoxelGeometry();
+  // Whether a triangle in the plane of `edge` covers the point just past it along `outward`.
+  bool ContinuesAcross(const std::array<Eigen::Vector3d, 2>& edge, const Eigen::Vector3d& outward) const;
   double voxel_size_ = 0;
   double angle_tolerance_ = 0;
   double offset_tolerance_ = 0;

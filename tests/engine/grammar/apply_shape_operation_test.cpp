@@ -1,0 +1,104 @@
+#include "engine/grammar/apply_shape_operation.h"
+
+#include <gtest/gtest.h>
+
+#include "engine/grammar/check_r_similarity.h"
+#include "tests/support/window_wall.h"
+
+namespace symscan {
+namespace {
+
+using testing::WindowWall;
+using testing::WindowWallSpec;
+
+struct Applied {
+  TriangleMesh exemplar;
+  std::optional<MeshVoxelGeometry> geometry;
+  ShapeGrammar grammar;
+  double r = 0;
+};
+
+Applied Grammar(const WindowWallSpec& spec) {
+  Applied a;
+  a.exemplar = WindowWall(spec);
+  a.r = DefaultSimilarityRadius(a.exemplar);
+  auto g = MeshVoxelGeometry::Build(a.exemplar, {.voxel_size = a.r / 4});
+  EXPECT_TRUE(g.ok());
+  a.geometry.emplace(std::move(*g));
+  auto grammar = ExtractGrammar(*a.geometry, {RigidTransform::Translation(Eigen::Vector3d(spec.bay, 0, 0))},
+                                {.symmetry = {.r = a.r}});
+  EXPECT_TRUE(grammar.ok());
+  a.grammar = std::move(*grammar);
+  return a;
+}
+
+double Width(const TriangleMesh& m) {
+  float lo = 1e30f, hi = -1e30f;
+  for (const auto& v : m.vertices) lo = std::min(lo, v.x()), hi = std::max(hi, v.x());
+  return hi - lo;
+}
+
+RSimilarityReport Check(const Applied& a, const TriangleMesh& shape) {
+  auto s = MeshVoxelGeometry::Build(shape, {.voxel_size = a.r / 4});
+  EXPECT_TRUE(s.ok()) << s.status().ToString();
+  auto report = CheckRSimilarity(*a.geometry, *s, {.r = a.r, .max_samples = 2000});
+  EXPECT_TRUE(report.ok());
+  return *report;
+}
+
+TEST(ApplyShapeOperationTest, InsertAndDeleteChangeTheRowByOneBayAndStayRSimilar) {
+  const WindowWallSpec spec;
+  const Applied a = Grammar(spec);
+  int inserts = 0, deletes = 0;
+  for (const GrammarDockingSite& site : a.grammar.sites) {
+    auto result = ApplyShapeOperation(a.exemplar, *a.geometry, site, a.grammar.transformations[site.transformation]);
+    ASSERT_TRUE(result.ok()) << result.status().ToString();
+    const double width = Width(*result);
+    if (site.type == ShapeOperationType::kInsert) {
+      ++inserts;
+      EXPECT_NEAR(width, (spec.count + 1) * spec.bay, 0.01) << "site " << site.id;
+    }
+    if (site.type == ShapeOperationType::kDelete) {
+      ++deletes;
+      EXPECT_NEAR(width, (spec.count - 1) * spec.bay, 0.01) << "site " << site.id;
+    }
+    const RSimilarityReport report = Check(a, *result);
+    EXPECT_EQ(report.passed, report.samples)
+        << "site " << site.id << " (" << ShapeOperationTypeName(site.type) << "): " << report.failed_points.size()
+        << " failing, first at "
+        << (report.failed_points.empty() ? Eigen::Vector3d::Zero() : report.failed_points[0]).transpose();
+  }
+  EXPECT_EQ(inserts, 2);  // under the bay and its inverse
+  EXPECT_EQ(deletes, 2);
+  // The same insert moved a little too far leaves a slit narrower than r between the pieces: a
+  // neighbourhood the exemplar has nowhere. (A gap wider than 2r would be r-similar: two walls.)
+  for (const GrammarDockingSite& site : a.grammar.sites)
+    if (site.type == ShapeOperationType::kInsert) {
+      const RigidTransform wrong =
+          RigidTransform::Translation(Eigen::Vector3d(0.04, 0, 0)) * a.grammar.transformations[site.transformation];
+      auto result = ApplyShapeOperation(a.exemplar, *a.geometry, site, wrong);
+      ASSERT_TRUE(result.ok());
+      EXPECT_LT(Check(a, *result).share, 1.0);
+      break;
+    }
+}
+
+TEST(ApplyShapeOperationTest, AReplaceSwapsTheWindowAndStaysRSimilar) {
+  WindowWallSpec spec;
+  spec.widths = {0.4, 0.4, 0.2, 0.4, 0.4};
+  const Applied a = Grammar(spec);
+  int replaces = 0;
+  for (const GrammarDockingSite& site : a.grammar.sites) {
+    if (site.type != ShapeOperationType::kReplace) continue;
+    ++replaces;
+    auto result = ApplyShapeOperation(a.exemplar, *a.geometry, site, a.grammar.transformations[site.transformation]);
+    ASSERT_TRUE(result.ok());
+    EXPECT_NEAR(Width(*result), spec.count * spec.bay, 0.01);
+    const RSimilarityReport report = Check(a, *result);
+    EXPECT_EQ(report.passed, report.samples) << "site " << site.id;
+  }
+  EXPECT_EQ(replaces, 4);
+}
+
+}  // namespace
+}  // namespace symscan
