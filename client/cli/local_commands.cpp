@@ -30,7 +30,9 @@
 #include "engine/pipeline/features_output.h"
 #include "engine/pipeline/detect_output.h"
 #include "engine/pipeline/features_pipeline.h"
+#include "engine/grammar/apply_shape_operation.h"
 #include "engine/grammar/check_r_similarity.h"
+#include "engine/io/mesh_ply_writer.h"
 #include "engine/pipeline/grammar_output.h"
 #include "engine/pipeline/grammar_pipeline.h"
 #include "engine/pipeline/nothing_found.h"
@@ -251,6 +253,69 @@ int RunCheckSimilarCommand(CheckSimilarCommand& a) {
     std::fprintf(stderr, "symscan: %zu failing points -> %s\n", report->failed_points.size(), a.failed->c_str());
   }
   return report->passed == report->samples ? kExitOk : kExitFailure;
+}
+
+// `symscan apply DIR --site ID --out FILE.ply`: one shape operation of a grammar's docking site
+// on its exemplar. The grammar's docking sites are found again from grammar.json's r and
+// transformations on the exemplar it names (the chapter 4 detection is not rerun), and the
+// product is checked for r-similarity.
+struct ApplyCommand {
+  std::string dir, out;
+  int site = -1;
+  int threads = 0;
+};
+
+StatusOr<nlohmann::json> ReadGrammarJson(const std::string& dir) {
+  std::ifstream in(dir + "/grammar.json");
+  if (!in) return NotFoundError("no grammar.json in " + dir + " (write one with symscan grammar)");
+  nlohmann::json j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded() || j.value("format", "") != "symscan.grammar/1")
+    return DataLossError(dir + "/grammar.json is not a symscan.grammar/1 file");
+  return j;
+}
+
+int RunApplyCommand(const ApplyCommand& a) {
+  auto j = ReadGrammarJson(a.dir);
+  if (!j.ok()) return Fail(j.status(), true);
+  try {
+    const std::string input = (*j)["input"]["file"].get<std::string>();
+    const double r = (*j)["input"]["r"].get<double>(), eps = (*j)["input"]["epsilon_s"].get<double>();
+    auto exemplar = ReadMesh(input, {});
+    if (!exemplar.ok()) return Fail(exemplar.status(), true);
+    const auto to_local = RigidTransform::Translation(-exemplar->origin), to_input = RigidTransform::Translation(exemplar->origin);
+    std::vector<RigidTransform> transformations;
+    for (const auto& t : (*j)["transformations"]) {
+      Eigen::Matrix4d m;
+      for (int k = 0; k < 16; ++k) m(k / 4, k % 4) = t["matrix"][k].get<double>();
+      auto rigid = RigidTransform::FromMatrix(m, 1e-5);
+      if (!rigid.ok()) return Fail(DataLossError("grammar.json transformation: " + rigid.status().message()), true);
+      transformations.push_back(to_local * *rigid * to_input);
+    }
+    Status status;
+    ThreadLimit(a.threads).Run([&] {
+      status = [&]() -> Status {
+        SYMSCAN_ASSIGN_OR_RETURN(const MeshVoxelGeometry g, MeshVoxelGeometry::Build(*exemplar, {.voxel_size = eps}));
+        SYMSCAN_ASSIGN_OR_RETURN(const ShapeGrammar grammar, ExtractGrammar(g, transformations, {.symmetry = {.r = r}}));
+        if (a.site < 0 || a.site >= static_cast<int>(grammar.sites.size()))
+          return InvalidArgumentError("--site " + std::to_string(a.site) + ": the grammar has " +
+                                      std::to_string(grammar.sites.size()) + " docking sites");
+        const GrammarDockingSite& site = grammar.sites[a.site];
+        SYMSCAN_ASSIGN_OR_RETURN(const TriangleMesh product,
+                                 ApplyShapeOperation(*exemplar, g, site, grammar.transformations[site.transformation]));
+        SYMSCAN_RETURN_IF_ERROR(WriteMeshPly(a.out, {.mesh = &product}));
+        SYMSCAN_ASSIGN_OR_RETURN(const MeshVoxelGeometry pg, MeshVoxelGeometry::Build(product, {.voxel_size = eps}));
+        SYMSCAN_ASSIGN_OR_RETURN(const RSimilarityReport check, CheckRSimilarity(g, pg, {.r = r, .max_samples = 1000}));
+        std::fprintf(stderr, "symscan: %s of site %d -> %s (%zu triangles); r-similar on %zu of %zu samples\n",
+                     ShapeOperationTypeName(site.type), a.site, a.out.c_str(), product.faces.size(), check.passed,
+                     check.samples);
+        return Status::Ok();
+      }();
+    });
+    if (!status.ok()) return Fail(status, status.code() != StatusCode::kInvalidArgument);
+  } catch (const nlohmann::json::exception& e) {
+    return Fail(DataLossError(a.dir + "/grammar.json: " + e.what()), true);
+  }
+  return kExitOk;
 }
 
 Json Vec3Json(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
@@ -514,6 +579,15 @@ void AddLocalCommands(CLI::App& app, int& exit_code) {
     c->add_option("--threads", a->threads, "worker threads; 0 = all cores")->capture_default_str();
     AddReadOptions(*c, a->read);
     c->callback([a, &exit_code] { exit_code = RunCheckSimilarCommand(*a); });
+  }
+  {
+    CLI::App* c = app.add_subcommand("apply", "perform one docking site's shape operation on a grammar's exemplar (a PLY mesh)");
+    auto a = std::make_shared<ApplyCommand>();
+    c->add_option("dir", a->dir, "the directory symscan grammar wrote")->required();
+    c->add_option("--site", a->site, "the docking site (grammar.json docking_sites id)")->required();
+    c->add_option("--out", a->out, "the mesh to write (PLY)")->required();
+    c->add_option("--threads", a->threads, "worker threads; 0 = all cores")->capture_default_str();
+    c->callback([a, &exit_code] { exit_code = RunApplyCommand(*a); });
   }
   {
     CLI::App* c = app.add_subcommand("info", "print what a scan or mesh file holds (LAS: header, VLRs, CRS, classes)");

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <map>
 #include <optional>
+#include <set>
 #include <tuple>
 #include <string>
 
@@ -28,6 +29,9 @@ struct Anchor {
   Eigen::Matrix3d frame;  // columns: line direction, in-plane normal to it, their cross product
   bool corner = false;
   int angle_bucket = 0;   // corners: the angle between the two lines, in 2 degree steps
+  int planes = 0;         // planes through the line (2 = a crease or fold)
+  int dihedral_bucket = 0;  // the angle between the first two of them, in 2 degree steps
+  int Key() const { return ((corner ? 1 : 0) * 100 + std::min(planes, 3)) * 1000 + dihedral_bucket; }
 };
 
 constexpr double kBucketDeg = 2.0;
@@ -88,12 +92,15 @@ std::vector<Anchor> AnchorsNear(const LocalGeometry& g, const Eigen::Vector3d& y
     if (dist < corner_distance) corner_distance = dist, corner = c, bucket = AngleBucket(a.direction, b.direction);
   }
   const Eigen::Vector3d foot = a.point + a.direction * a.direction.dot(y - a.point);
-  for (const LocalPlane* p : PlanesThrough(g, a, sin_tol, tol)) {
+  const std::vector<const LocalPlane*> through = PlanesThrough(g, a, sin_tol, tol);
+  for (const LocalPlane* p : through) {
     Anchor anchor;
     anchor.origin = corner ? *corner : foot;
     anchor.frame = Frame(a.direction, p->normal);
     anchor.corner = corner.has_value();
     anchor.angle_bucket = bucket;
+    anchor.planes = static_cast<int>(through.size());
+    anchor.dihedral_bucket = through.size() >= 2 ? AngleBucket(through[0]->normal, through[1]->normal) : 0;
     out.push_back(anchor);
     if (first_plane_only) break;
   }
@@ -102,9 +109,26 @@ std::vector<Anchor> AnchorsNear(const LocalGeometry& g, const Eigen::Vector3d& y
 
 struct ExemplarAnchors {
   std::map<int, std::vector<Anchor>> corners;  // by angle bucket
-  std::vector<Anchor> lines;
-  bool has_flat_disc = false;
+  std::map<int, std::vector<Anchor>> lines;    // by Anchor::Key()
+  // r-neighbourhoods without a feature line whose planes are parallel (a plane, a thin sheet):
+  // the distances between their planes, quantised.
+  std::set<std::vector<long long>> parallel_planes;
 };
+
+// The quantised distances between the planes of `g` when they are all parallel, else nothing.
+std::optional<std::vector<long long>> ParallelSeparations(const LocalGeometry& g, double sin_tol, double quantum) {
+  if (g.planes.empty()) return std::nullopt;
+  const Eigen::Vector3d& n = g.planes[0].normal;
+  std::vector<double> offsets;
+  for (const LocalPlane& p : g.planes) {
+    if (p.normal.cross(n).norm() > sin_tol) return std::nullopt;
+    offsets.push_back(n.dot(p.point));
+  }
+  std::sort(offsets.begin(), offsets.end());
+  std::vector<long long> out;
+  for (std::size_t k = 1; k < offsets.size(); ++k) out.push_back(std::llround((offsets[k] - offsets[0]) / quantum));
+  return out;
+}
 
 ExemplarAnchors CollectAnchors(const MeshVoxelGeometry& e, double r, double sin_tol, double tol) {
   ExemplarAnchors out;
@@ -115,15 +139,14 @@ ExemplarAnchors CollectAnchors(const MeshVoxelGeometry& e, double r, double sin_
     const Eigen::Vector3d c = e.Center(i);
     const LocalGeometry g = e.Around(c, near);
     if (g.lines.empty()) {
-      if (!out.has_flat_disc) {
-        const LocalGeometry wide = e.Around(c, r);
-        out.has_flat_disc = wide.lines.empty() && wide.planes.size() == 1;
-      }
+      const LocalGeometry wide = e.Around(c, r);
+      if (wide.lines.empty())
+        if (auto sep = ParallelSeparations(wide, sin_tol, 0.25 * e.voxel_size())) out.parallel_planes.insert(*sep);
       continue;
     }
     for (const Anchor& a : AnchorsNear(g, c, sin_tol, tol, /*first_plane_only=*/true)) {
       if (!a.corner) {
-        out.lines.push_back(a);
+        out.lines[a.Key()].push_back(a);
         continue;
       }
       // A corner keeps one anchor per line through it (the frame runs along the line).
@@ -179,18 +202,26 @@ StatusOr<RSimilarityReport> CheckRSimilarity(const MeshVoxelGeometry& exemplar, 
     const Eigen::Vector3d y = shape.Center(samples[k]);
     const LocalGeometry at_y = shape.Around(y, options.r);
     if (at_y.lines.empty()) {
-      passed[k] = at_y.planes.size() == 1 && anchors.has_flat_disc;
+      const auto sep = ParallelSeparations(at_y, sin_tol, 0.25 * exemplar.voxel_size());
+      passed[k] = sep && anchors.parallel_planes.count(*sep) > 0;
       return;
     }
     const LocalGeometry at_y_wide = shape.Around(y, wide);
     const std::vector<Anchor> mine = AnchorsNear(at_y, y, sin_tol, tol, /*first_plane_only=*/false);
-    const std::vector<Anchor>* theirs = &anchors.lines;
-    std::vector<Anchor> corners;
-    if (!mine.empty() && mine[0].corner) {
-      for (int b = mine[0].angle_bucket - 1; b <= mine[0].angle_bucket + 1; ++b)
-        if (auto it = anchors.corners.find(b); it != anchors.corners.end())
-          corners.insert(corners.end(), it->second.begin(), it->second.end());
-      theirs = &corners;
+    // Exemplar anchors of the same kind: corners of the same angle, lines with as many planes
+    // at the same dihedral angle (one step of rounding either way).
+    std::vector<Anchor> theirs_storage;
+    const std::vector<Anchor>* theirs = &theirs_storage;
+    if (!mine.empty()) {
+      const Anchor& m0 = mine[0];
+      for (int b = -1; b <= 1; ++b) {
+        const auto& table = m0.corner ? anchors.corners : anchors.lines;
+        Anchor probe = m0;
+        if (m0.corner) probe.angle_bucket += b; else probe.dihedral_bucket += b;
+        const int key = m0.corner ? probe.angle_bucket : probe.Key();
+        if (auto it = table.find(key); it != table.end())
+          theirs_storage.insert(theirs_storage.end(), it->second.begin(), it->second.end());
+      }
     }
     const std::size_t tries = std::min(theirs->size(), options.max_candidates);
     for (std::size_t c = 0; c < tries && !passed[k]; ++c) {

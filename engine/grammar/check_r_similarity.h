@@ -9,10 +9,13 @@
 // `hysteresis_voxels`) of y, and the other way round. Candidate motions come from anchors: the
 // feature line nearest y, a plane through it, and, where a second line meets it, that corner
 // (else the foot of y on the line). They are matched against the same anchors at the exemplar's
-// voxels (corners against corners of the same angle, lines against lines), in both orientations
+// voxels (corners against corners of the same angle, lines against lines with as many planes
+// through them at the same dihedral angle, in 2 degree steps), in both orientations
 // of the line and the plane, proper and mirrored, at most `max_candidates` exemplar anchors per
-// sample. A sample whose r-neighbourhood is one plane passes when the exemplar has a plane disc
-// of radius r anywhere.
+// sample. A sample whose r-neighbourhood holds no feature line passes when its planes are
+// parallel and the exemplar has an r-neighbourhood without lines whose planes lie the same
+// distances apart (to a quarter voxel): a plane disc, or a thin sheet such as a frame standing
+// proud of a wall.
 //
 // Approximations: neighbourhoods are Euclidean balls, not intrinsic ones; planes and lines are
 // compared as sets (the extent of a plane within the ball is seen through the lines bounding
@@ -34,7 +37,7 @@ namespace symscan {
 struct RSimilarityOptions {
   double r = 0;                     // similarity radius (mesh units); > 0
   std::size_t max_samples = 4000;   // shape voxels checked at most (evenly strided); >= 1
-  std::size_t max_candidates = 400; // exemplar anchors tried per sample; >= 1
+  std::size_t max_candidates = 200; // exemplar anchors tried per sample; >= 1
   double hysteresis_voxels = 0.25;  // the partner side looks this much further; [0, 2]
   Status Validate() const;
 };

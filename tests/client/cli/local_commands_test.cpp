@@ -237,6 +237,15 @@ TEST_F(GrammarCliTest, WritesTheGrammarOfAMesh) {
   EXPECT_NEAR(j["input"]["r"].get<double>(), 0.016 * 3, 1e-6);
   EXPECT_FALSE(j["grids"].empty());
   EXPECT_NE(testing::ReadFile(dir_.File("stderr")).find("docking sites"), std::string::npos);
+  // One docking site's operation on the exemplar, checked for r-similarity.
+  ASSERT_EQ(Run("apply " + dir_.File("g") + " --site 0 --out " + dir_.File("applied.ply") + " --threads 2"), 0)
+      << testing::ReadFile(dir_.File("stderr"));
+  EXPECT_NE(testing::ReadFile(dir_.File("stderr")).find("r-similar on"), std::string::npos);
+  auto applied = ReadScan(dir_.File("applied.ply"));
+  ASSERT_TRUE(applied.ok()) << applied.status().ToString();
+  EXPECT_TRUE(applied->mesh.has_value());
+  EXPECT_EQ(Run("apply " + dir_.File("g") + " --site 100000 --out " + dir_.File("x.ply")), 2);
+  EXPECT_EQ(Run("apply " + dir_.File("nothing") + " --site 0 --out " + dir_.File("x.ply")), 3);
   // --r is the radius the grammar uses.
   ASSERT_EQ(Run("grammar " + dir_.File("wall.ply") + " --out " + dir_.File("g2") + " --threads 2 --quiet --r 0.1"), 0)
       << testing::ReadFile(dir_.File("stderr"));

@@ -26,9 +26,9 @@ TriangleMesh Moved(TriangleMesh mesh, const RigidTransform& t) {
   return mesh;
 }
 
-RSimilarityReport Check(const TriangleMesh& exemplar, const TriangleMesh& shape) {
+RSimilarityReport Check(const TriangleMesh& exemplar, const TriangleMesh& shape, std::size_t samples = 1500) {
   const MeshVoxelGeometry e = Voxels(exemplar), s = Voxels(shape);
-  auto report = CheckRSimilarity(e, s, {.r = kR, .max_samples = 1500});
+  auto report = CheckRSimilarity(e, s, {.r = kR, .max_samples = samples});
   EXPECT_TRUE(report.ok()) << report.status().ToString();
   return *report;
 }
@@ -44,6 +44,15 @@ TEST(CheckRSimilarityTest, TheExemplarAndItsRigidCopiesPass) {
   EXPECT_EQ(Check(wall, Moved(wall, moved)).share, 1.0);
   EXPECT_EQ(Check(wall, Moved(wall, RigidTransform::PlaneReflection(Eigen::Vector3d(1, 1, 0).normalized(), 0.4))).share,
             1.0);
+}
+
+TEST(CheckRSimilarityTest, NeighbourhoodsOfParallelPlanesPass) {
+  // Frames 6 cm proud of the wall: near a frame's middle the r-ball holds the wall and the
+  // frame's front, two parallel planes and no line.
+  const TriangleMesh framed = testing::BoxWall({});
+  EXPECT_EQ(Check(framed, framed).share, 1.0);
+  // ... and those are not the plain wall's neighbourhood.
+  EXPECT_LT(Check(WindowWall({}), framed, 300).share, 1.0);
 }
 
 TEST(CheckRSimilarityTest, MoreBaysOfTheSameKindPass) {
