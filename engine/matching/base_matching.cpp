@@ -7,6 +7,7 @@ namespace symscan {
 Status BaseMatchOptions::Validate() const {
   if (!(curvature_tolerance > 0)) return InvalidArgumentError("BaseMatchOptions.curvature_tolerance must be > 0");
   if (!(angle_tolerance > 0 && angle_tolerance <= M_PI / 2)) return InvalidArgumentError("BaseMatchOptions.angle_tolerance must be in (0, pi/2]");
+  if (!(normal_tolerance >= 0 && normal_tolerance <= 2)) return InvalidArgumentError("BaseMatchOptions.normal_tolerance must be in [0, 2]");
   return Status::Ok();
 }
 
@@ -15,6 +16,11 @@ bool DescriptorsMatch(const BaseDescriptor& a, const BaseDescriptor& b, const Ba
   if (std::fabs(a.curvature_b - b.curvature_b) > o.curvature_tolerance) return false;
   if (std::fabs(a.surface_curvature - b.surface_curvature) > o.curvature_tolerance) return false;
   if (a.both_straight && b.both_straight && std::fabs(a.angle - b.angle) > o.angle_tolerance) return false;
+  if (o.normal_tolerance > 0) {
+    const auto tol = static_cast<float>(o.normal_tolerance);
+    if ((a.normal_a - b.normal_a).cwiseAbs().maxCoeff() > tol || (a.normal_b - b.normal_b).cwiseAbs().maxCoeff() > tol)
+      return false;
+  }
   return a.both_straight == b.both_straight;
 }
 

@@ -11,6 +11,11 @@ struct BaseMatchOptions {
   double curvature_tolerance = 0;
   // Angle tolerance when both lines are straight (radians); (0, pi/2].
   double angle_tolerance = 0.15;
+  // Beyond the thesis: the largest difference of the line normals in the base frame
+  // (BaseDescriptor::normal_a/b, unit vectors: 0.035 is 2 degrees). 0 = not compared, as in
+  // the thesis (MLS normals at a crease are an average over both sides and vary with noise);
+  // exact mesh lines have exact normals. [0, 2].
+  double normal_tolerance = 0;
   Status Validate() const;
 };
 

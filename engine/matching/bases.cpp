@@ -155,6 +155,8 @@ StatusOr<std::vector<Base>> ExtractBases(const std::vector<LineSample>& samples,
       base.frame.col(2) = e3.cast<float>();
       base.descriptor = desc;
       if (swap) std::swap(base.descriptor.curvature_a, base.descriptor.curvature_b);
+      base.descriptor.normal_a = base.frame.transpose() * s1.normal;
+      base.descriptor.normal_b = base.frame.transpose() * s2.normal;
       bases.push_back(base);
     }
   }

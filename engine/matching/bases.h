@@ -42,6 +42,11 @@ struct BaseDescriptor {
   float surface_curvature = 0;    // mean surface curvature of both clusters' samples
   float angle = 0;                // angle between the two lines in radians, in [0, pi/2]
   bool both_straight = false;     // when true `angle` is part of the descriptor (thesis 4.3.1)
+  // Beyond the thesis: the surface normals of line A's and line B's connecting samples in the
+  // base's frame (rigid motions and reflections leave them unchanged). Compared only when
+  // BaseMatchOptions::normal_tolerance is set (exact mesh lines).
+  Eigen::Vector3f normal_a = Eigen::Vector3f::Zero();
+  Eigen::Vector3f normal_b = Eigen::Vector3f::Zero();
 };
 
 struct Base {

@@ -98,6 +98,9 @@ Json SymmetryParametersJson(const FeaturesResult& f, const DetectOptions& o) {
   p["max_growth"] = s.inner.max_growth;
   p["max_growth_segments"] = s.inner.max_growth_segments;
   p["max_candidates_per_trial"] = s.inner.max_candidates_per_trial;
+  p["exact_lines"] = f.exact_lines;
+  p["exact_angle_tolerance_deg"] = s.inner.exact_angle_tolerance_deg;
+  p["exact_normal_tolerance_deg"] = s.inner.exact_normal_tolerance_deg;
   p["preempt_sample"] = s.inner.preempt_sample;
   p["preempt_keep"] = s.inner.preempt_keep;
   p["icl_iterations"] = s.inner.icl_iterations;

@@ -170,7 +170,10 @@ class FeaturesRun {
     SYMSCAN_RETURN_IF_ERROR(EstimateScale());
     if (progress_.was_interrupted()) return CancelledError("RunFeatures: cancelled");
     SYMSCAN_RETURN_IF_ERROR(NormalsAndCurvature());
-    if (r_.from_mesh && o_.mesh_lines == MeshLinesMode::kExact) return MeshLines(*input.mesh);
+    if (r_.from_mesh && o_.mesh_lines == MeshLinesMode::kExact) {
+      r_.exact_lines = true;
+      return MeshLines(*input.mesh);
+    }
     return ScanLines();
   }
 

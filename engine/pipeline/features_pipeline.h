@@ -133,6 +133,7 @@ struct FeaturesResult {
   std::vector<std::uint8_t> classification;
   std::vector<float> mean_curvature;  // per point of `cloud`
   bool from_mesh = false;
+  bool exact_lines = false;           // `lines` are the mesh's exact lines (MeshLinesMode::kExact)
   SamplingEstimate sampling;
   EpsilonResChoice epsilon_res;
   double epsilon_feat = 0;

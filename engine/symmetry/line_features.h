@@ -18,6 +18,11 @@ struct LineFeatures {
   double epsilon_res = 0;
   double epsilon_feat = 0;
   double model_size = 0;  // bounding-box diagonal of the scan (input units)
+  // The lines are a mesh's exact crease, border and intersection lines (thesis 5.2.1), not MLS
+  // estimates: a base's frame and corner are exact, so the analytic alignment of two bases that
+  // correspond is already the transformation and the inner loop refines only what matched
+  // (RanSaC inner loop, exact path).
+  bool exact = false;
 };
 
 // Adjacency lists of the feature graph (symmetric).

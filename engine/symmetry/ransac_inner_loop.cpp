@@ -32,6 +32,10 @@ Status InnerLoopOptions::Validate() const {
   }
   if (!(duplicate_distance > 0)) return InvalidArgumentError("InnerLoopOptions.duplicate_distance must be > 0");
   if (!(descriptor_tolerance > 0)) return InvalidArgumentError("InnerLoopOptions.descriptor_tolerance must be > 0");
+  if (!(exact_angle_tolerance_deg > 0 && exact_angle_tolerance_deg <= 30))
+    return InvalidArgumentError("InnerLoopOptions.exact_angle_tolerance_deg must be in (0, 30]");
+  if (!(exact_normal_tolerance_deg > 0 && exact_normal_tolerance_deg <= 30))
+    return InvalidArgumentError("InnerLoopOptions.exact_normal_tolerance_deg must be in (0, 30]");
   if (icl_iterations < 1) return InvalidArgumentError("InnerLoopOptions.icl_iterations must be >= 1");
   if (icl_max_samples != 0 && icl_max_samples < 6) return InvalidArgumentError("InnerLoopOptions.icl_max_samples must be 0 or >= 6");
   if (icl_base_samples != 0 && icl_base_samples < 6) return InvalidArgumentError("InnerLoopOptions.icl_base_samples must be 0 or >= 6");
@@ -67,7 +71,7 @@ class MatchContext {
 
   // `base_segments`: IclBaseSegments(b0), computed once for all of B0's candidates.
   LineMatch Match(std::uint32_t b0, std::uint32_t bi, const std::vector<LineSample>& base_segments) const {
-    LineMatch m = MatchFrom(b0, AlignBases(f_.bases[b0], f_.bases[bi]), base_segments);
+    LineMatch m = MatchFrom(b0, AlignBases(f_.bases[b0], f_.bases[bi]), base_segments, f_.exact);
     m.base = bi;
     return m;
   }
@@ -86,16 +90,25 @@ class MatchContext {
     return MatchFrom(b0, t, IclBaseSegments(b0));
   }
 
-  // The same from a given initial transform instead of the analytic alignment.
-  LineMatch MatchFrom(std::uint32_t b0, const RigidTransform& initial, const std::vector<LineSample>& base_segments) const {
+  // The same from a given initial transform instead of the analytic alignment. `exact_start`:
+  // the initial transform is an analytic alignment of exact lines.
+  LineMatch MatchFrom(std::uint32_t b0, const RigidTransform& initial, const std::vector<LineSample>& base_segments,
+                      bool exact_start = false) const {
     LineMatch m;
     m.transform = initial;
     const IclOptions icl{.sigma = sigma_, .max_distance_sigmas = 3, .curvature_tolerance = kappa_tol_,
                          .max_iterations = o_.icl_iterations, .candidate_radius = search_radius_};
     // Thesis order: analytic alignment, ICL on the base lines, growth, ICL, growth, final ICL.
-    if (auto r = AlignLines(base_segments, f_.lines, *tree_, m.transform, icl); r.ok()) m.transform = r->transform;
+    // Exact lines (a mesh's): the analytic alignment of corresponding bases is exact, so a pair
+    // is judged by one growth from it, and only a pair that scores is refined (ICL on what
+    // matched, growth, ICL): most pairs of a round do not correspond, and a growth from a wrong
+    // alignment stops after a few segments.
+    if (!exact_start) {
+      if (auto r = AlignLines(base_segments, f_.lines, *tree_, m.transform, icl); r.ok()) m.transform = r->transform;
+    }
     for (int round = 0; round < 2; ++round) {
       m.score = Grow(b0, m.transform, m.segments);
+      if (exact_start && round == 0 && m.score < o_.min_match_score) break;
       if (m.segments.size() < 3) break;
       // Matched segments are in index order (the features' spatial order): a stride spreads the
       // subset over the whole match.
@@ -245,7 +258,11 @@ void ScoreCandidate(LineSymmetryCandidate& cand) {
 std::vector<std::uint32_t> CandidateBases(const LineFeatures& f, const InnerLoopOptions& o, std::uint32_t base0,
                                           const std::vector<std::uint32_t>& usable, std::mt19937_64& rng) {
   const Base& b0 = f.bases[base0];
-  const BaseMatchOptions mo{.curvature_tolerance = o.descriptor_tolerance / f.epsilon_feat};
+  BaseMatchOptions mo{.curvature_tolerance = o.descriptor_tolerance / f.epsilon_feat};
+  if (f.exact) {
+    mo.angle_tolerance = o.exact_angle_tolerance_deg * M_PI / 180.0;
+    mo.normal_tolerance = 2 * std::sin(o.exact_normal_tolerance_deg * M_PI / 360.0);  // chord of the angle
+  }
   std::vector<std::uint32_t> others;
   for (std::uint32_t i : usable)
     if (i != base0 && DescriptorsMatch(b0.descriptor, f.bases[i].descriptor, mo)) others.push_back(i);

@@ -41,6 +41,14 @@ struct InnerLoopOptions {
   double min_match_score = 10;
   double duplicate_distance = 0.5;   // in eps_feat (thesis 4.3.3); > 0
   double descriptor_tolerance = 0.1; // in 1/eps_feat (thesis 4.3.1); > 0
+  // Beyond the thesis, exact lines only (LineFeatures::exact): two bases correspond only when
+  // their line angles agree within exact_angle_tolerance_deg and the normals of their lines, in
+  // the base frame, within exact_normal_tolerance_deg (BaseMatchOptions::normal_tolerance).
+  // A mesh's low-polygon curves give tens of thousands of bases, most of them alike under the
+  // thesis' descriptor (angle within 8.6 degrees and curvatures); exact copies agree to
+  // floating-point precision. Both in (0, 30].
+  double exact_angle_tolerance_deg = 1;
+  double exact_normal_tolerance_deg = 2;
   int icl_iterations = 10;           // per ICL call in the inner loop; >= 1
   // Beyond the thesis: the ICL passes after each growth align an evenly strided subset of at most
   // this many matched segments (a grown match holds up to max_growth_segments; a rigid transform

@@ -26,6 +26,17 @@ struct Coverage {
     const auto jt = it->second.find(e);
     return jt == it->second.end() ? 0.0 : static_cast<double>(jt->second) / static_cast<double>(element_points[static_cast<std::size_t>(e)]);
   }
+  // The share of instance (s, i)'s points that lie on element e.
+  double ShareOfInstance(int s, int i, int e) const {
+    const auto it = counts.find({s, i});
+    const auto mt = members.find({s, i});
+    if (it == counts.end() || mt == members.end() || mt->second.empty()) return 0;
+    const auto jt = it->second.find(e);
+    return jt == it->second.end() ? 0.0 : static_cast<double>(jt->second) / static_cast<double>(mt->second.size());
+  }
+  // Instance (s, i) covers element e: it labels `cover` of e, or e holds `cover` of the
+  // instance (a piece of a large element, such as a quarter of a surface of revolution).
+  bool Covers(int s, int i, int e, double cover) const { return Of(s, i, e) >= cover || ShareOfInstance(s, i, e) >= cover; }
 };
 
 Coverage Count(const LabelledMesh& mesh, const SimulatedScan& scan, const DetectionLabels& labels) {
@@ -182,7 +193,7 @@ StatusOr<DetectionScore> ScoreDetection(const LabelledMesh& mesh, const Simulate
         continue;
       }
       const int e = mesh.face_element[hit->face];
-      if (e >= 0 && c.Of(pr.s, pr.j, e) >= o.landing_cover) ++landed;
+      if (e >= 0 && c.Covers(pr.s, pr.j, e, o.landing_cover)) ++landed;
     }
     weight[k] = static_cast<double>(members.size());
     correct[k] = tried > 0 && static_cast<double>(landed) >= o.land_fraction * static_cast<double>(tried);

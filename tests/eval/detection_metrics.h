@@ -10,8 +10,10 @@
 //
 // Precision (geometric): for every ordered pair (i, j) of instances of a symmetry, the map
 // T_j * T_i^-1 must carry at least `land_fraction` of instance i's points onto the clean mesh,
-// within `tolerance`; an element point must land on an element that instance j labels at least
-// `landing_cover` of. Precision is the share of pairs that do, weighted by instance i's points.
+// within `tolerance`; an element point must land on an element that instance j covers: j labels
+// at least `landing_cover` of the element, or the element holds at least `landing_cover` of j's
+// points (an instance that is a piece of a large element). Precision is the share of pairs that
+// do, weighted by instance i's points.
 // Labels cannot hide a wrong transform here.
 #pragma once
 

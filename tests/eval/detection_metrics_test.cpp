@@ -81,6 +81,39 @@ TEST(DetectionMetricsTest, AWrongTransformIsSeenThoughTheLabelsArePure) {
   EXPECT_GE(ScoreDetection(f.mesh, f.scan, r, f.Options())->wrong_pairs, 4u);
 }
 
+// An instance may be a small piece of a large element (a quarter of a surface of revolution):
+// mapped exactly onto the same piece of another copy, its pair is right; mapped onto a copy its
+// partner does not label, it is wrong.
+TEST(DetectionMetricsTest, APieceOfALargeElementMappedOntoItsCopyIsRight) {
+  const Fixture f;
+  DetectionLabels d;
+  d.point_symmetry.assign(f.scan.cloud.size(), -1);
+  d.point_instance.assign(f.scan.cloud.size(), -1);
+  d.transforms = {{f.mesh.elements[0].placement, f.mesh.elements[1].placement}};
+  std::size_t piece = 0, element = 0;
+  for (std::size_t p = 0; p < f.scan.cloud.size(); ++p) {
+    const int e = f.scan.element[p];
+    if (e != 0 && e != 1) continue;
+    element += e == 0;
+    const Eigen::Vector3d local =
+        f.mesh.elements[static_cast<std::size_t>(e)].placement.Inverse().Apply(f.scan.true_position[p].cast<double>());
+    if (local.x() > 0.06 || local.y() > 0.2) continue;  // the L's end: a few % of it
+    d.point_symmetry[p] = 0;
+    d.point_instance[p] = e;
+    piece += e == 0;
+  }
+  ASSERT_GT(piece, 5u);
+  ASSERT_LT(static_cast<double>(piece), 0.1 * static_cast<double>(element));
+  const auto s = ScoreDetection(f.mesh, f.scan, d, f.Options());
+  ASSERT_TRUE(s.ok());
+  EXPECT_EQ(s->pairs, 2u);
+  EXPECT_EQ(s->wrong_pairs, 0u);
+  d.transforms[0][1] = f.mesh.elements[2].placement;  // the mirrored copy: no point of instance 1 there
+  const auto w = ScoreDetection(f.mesh, f.scan, d, f.Options());
+  ASSERT_TRUE(w.ok());
+  EXPECT_EQ(w->wrong_pairs, 2u);
+}
+
 TEST(DetectionMetricsTest, PiecesDoNotCountAsFoundButTheLooseRecallSeesThem) {
   const Fixture f;
   DetectionLabels d = f.Truth();

@@ -108,6 +108,27 @@ TEST(BaseMatchingTest, EachDescriptorEntryMustAgree) {
   EXPECT_FALSE(DescriptorsMatch(e, s, o));
 }
 
+TEST(BaseMatchingTest, LineNormalsInTheFrameCountOnlyWhenANormalToleranceIsSet) {
+  BaseDescriptor a{.angle = 1.5f, .both_straight = true};
+  a.normal_a = Eigen::Vector3f(0, 0.6f, 0.8f);
+  a.normal_b = Eigen::Vector3f(0.6f, 0, 0.8f);
+  BaseDescriptor b = a;
+  b.normal_b = Eigen::Vector3f(0, 0, 1);  // the same corner angle on a crease of another dihedral angle
+  const BaseMatchOptions thesis{.curvature_tolerance = 0.1};
+  EXPECT_TRUE(DescriptorsMatch(a, b, thesis));
+  const BaseMatchOptions exact{.curvature_tolerance = 0.1, .normal_tolerance = 0.035};
+  EXPECT_FALSE(DescriptorsMatch(a, b, exact));
+  EXPECT_FALSE(DescriptorsMatch(b, a, exact));
+  b.normal_b = a.normal_b + Eigen::Vector3f(0.02f, 0, -0.02f);  // about 1.6 degrees off
+  EXPECT_TRUE(DescriptorsMatch(a, b, exact));
+  b.normal_a = a.normal_a + Eigen::Vector3f(0, 0.04f, 0);
+  EXPECT_FALSE(DescriptorsMatch(a, b, exact));
+  for (const double n : {-0.01, 2.01, std::numeric_limits<double>::quiet_NaN()}) {
+    const Status s = BaseMatchOptions{.curvature_tolerance = 0.1, .normal_tolerance = n}.Validate();
+    EXPECT_EQ(s.message(), "BaseMatchOptions.normal_tolerance must be in [0, 2]") << n;
+  }
+}
+
 TEST(BaseMatchingTest, OptionsAreCheckedByName) {
   EXPECT_TRUE((BaseMatchOptions{.curvature_tolerance = 0.01}.Validate().ok()));
   EXPECT_TRUE((BaseMatchOptions{.curvature_tolerance = 0.01, .angle_tolerance = M_PI / 2}.Validate().ok()));

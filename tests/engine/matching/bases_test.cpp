@@ -55,5 +55,37 @@ TEST(BasesTest, PerpendicularLinesGiveTwoMirroredBasesParallelLinesNone) {
   EXPECT_TRUE(ExtractBases(s, *g, {.min_cluster_segments = 9})->empty());
 }
 
+TEST(BasesTest, LineNormalsAreStoredInTheFrameAndMoveWithIt) {
+  const auto s = Corner({1, 2, 3});
+  auto g = BuildFeatureGraph(s, {.k_neighbors = 100, .distance_tolerance = 0.005, .curvature_tolerance = 1});
+  ASSERT_TRUE(g.ok());
+  auto bases = ExtractBases(s, *g, {.min_cluster_segments = 4});
+  ASSERT_TRUE(bases.ok());
+  ASSERT_FALSE(bases->empty());
+  // Every sample's normal is +z, the third axis of every frame here.
+  for (const Base& b : *bases) {
+    EXPECT_TRUE(b.descriptor.normal_a.isApprox(Eigen::Vector3f::UnitZ(), 1e-5f));
+    EXPECT_TRUE(b.descriptor.normal_b.isApprox(Eigen::Vector3f::UnitZ(), 1e-5f));
+  }
+  // Rotated and mirrored, the corner gives the same frame coordinates of its normals.
+  const Eigen::Matrix3f rot = Eigen::AngleAxisf(0.7f, Eigen::Vector3f(1, 2, -1).normalized()).toRotationMatrix();
+  const Eigen::Matrix3f mirror = rot * Eigen::Vector3f(-1, 1, 1).asDiagonal();
+  auto moved = s;
+  for (auto& x : moved) {
+    x.position = mirror * x.position + Eigen::Vector3f(4, -1, 2);
+    x.tangent = mirror * x.tangent;
+    x.normal = mirror * x.normal;
+  }
+  auto gm = BuildFeatureGraph(moved, {.k_neighbors = 100, .distance_tolerance = 0.005, .curvature_tolerance = 1});
+  ASSERT_TRUE(gm.ok());
+  auto mb = ExtractBases(moved, *gm, {.min_cluster_segments = 4});
+  ASSERT_TRUE(mb.ok());
+  ASSERT_EQ(mb->size(), bases->size());
+  for (const Base& b : *mb) {
+    EXPECT_NEAR(b.descriptor.normal_a.z(), 1.0f, 1e-4f);
+    EXPECT_NEAR(b.descriptor.normal_b.z(), 1.0f, 1e-4f);
+  }
+}
+
 }  // namespace
 }  // namespace symscan

@@ -10,6 +10,7 @@
 
 #include "engine/core/threading.h"
 #include "engine/pipeline/features_pipeline.h"
+#include "tests/eval/labelled_mesh.h"
 #include "tests/support/glyph_plate.h"
 
 namespace symscan {
@@ -185,6 +186,14 @@ TEST_F(InnerLoopTest, RejectsBadOptions) {
   o = {};
   o.icl_base_samples = 5;
   EXPECT_EQ(RunInnerLoop(View(), o).status().code(), StatusCode::kInvalidArgument);
+  for (const double tol : {0.0, 31.0}) {
+    o = {};
+    o.exact_angle_tolerance_deg = tol;
+    EXPECT_EQ(o.Validate().message(), "InnerLoopOptions.exact_angle_tolerance_deg must be in (0, 30]") << tol;
+    o = {};
+    o.exact_normal_tolerance_deg = tol;
+    EXPECT_EQ(o.Validate().message(), "InnerLoopOptions.exact_normal_tolerance_deg must be in (0, 30]") << tol;
+  }
   o = {};
   o.preempt_keep = 0;
   EXPECT_EQ(RunInnerLoop(View(), o).status().code(), StatusCode::kInvalidArgument);
@@ -215,6 +224,57 @@ TEST_F(InnerLoopTest, GrowthCapBoundsTheMatchedSegments) {
     EXPECT_LT(capped_score, full_score);
     EXPECT_LE(capped_score, 12.0 + 1e-9);  // each segment weighs at most 1
     EXPECT_GT(capped_score, 0.0);
+  }
+  EXPECT_GT(checked, 0u);
+}
+
+// Exact mesh lines: an asymmetric glyph in four copies on a plate (rotated, one mirrored), as a
+// mesh. From a base on the first copy, the exact path (no ICL before the first growth, line
+// normals in the descriptor) finds every copy's transform, mirrored ones included.
+TEST(InnerLoopExactTest, ExactLinesFindEveryCopyWithItsTransform) {
+  eval::LabelledMesh scene;
+  scene.AddQuad({-1, -1, 0}, {3, -1, 0}, {3, 3, 0}, {-1, 3, 0}, RigidTransform(), -1);
+  const std::vector<std::string> glyph = {"###", "#..", "##.", "#.."};
+  std::vector<RigidTransform> placements;
+  for (int k = 0; k < 4; ++k) {
+    const Eigen::Matrix3d rot = Eigen::AngleAxisd(0.4 + 1.3 * k, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const Eigen::Matrix3d lin = k == 3 ? Eigen::Matrix3d(rot * Eigen::Vector3d(-1, 1, 1).asDiagonal()) : rot;
+    placements.push_back(RigidTransform::Orthonormalized(lin, Eigen::Vector3d(0.2 + (k % 2) * 1.6, 0.4 + (k / 2) * 1.6, 0)));
+    scene.AddPixelGlyph(glyph, 0.1, 0.05, placements.back(), k);
+  }
+  ScanData in;
+  in.mesh = scene.mesh;
+  auto r = RunFeatures(std::move(in), {.seed = 2});
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  ASSERT_TRUE(r->exact_lines);
+  const Bounds box = ComputeBounds(r->cloud.positions);
+  const LineFeatures thesis{r->lines, r->graph, r->bases, r->epsilon_res.value, r->epsilon_feat, box.diagonal(), false};
+  const LineFeatures exact{r->lines, r->graph, r->bases, r->epsilon_res.value, r->epsilon_feat, box.diagonal(), true};
+  InnerLoopOptions o;
+  o.min_match_score = 4;
+  o.preempt_sample = 0;
+  const LineMatcher thesis_matcher(thesis, o), exact_matcher(exact, o);
+  std::vector<std::uint32_t> all(r->bases.size());
+  for (std::uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+  const RigidTransform to_first = placements[0].Inverse();
+  std::size_t checked = 0;
+  for (std::uint32_t b0 = 0; b0 < r->bases.size() && checked < 4; ++b0) {
+    // A base on copy 0's top (a glyph corner, not the plate's border).
+    const Eigen::Vector3d local = to_first.Apply(r->bases[b0].corner.cast<double>());
+    if (local.z() < 0.04 || local.x() < -0.01 || local.x() > 0.31 || local.y() > 0.01 || local.y() < -0.41) continue;
+    const LineSymmetryCandidate c = exact_matcher.MatchAll(b0, all, 1);
+    const LineSymmetryCandidate t = thesis_matcher.MatchAll(b0, all, 1);
+    EXPECT_FALSE(t.matches.empty());
+    ++checked;
+    // Every other copy is matched with its true transform: placement_k * placement_0^-1.
+    for (int k = 1; k < 4; ++k) {
+      const RigidTransform truth = placements[k] * to_first;
+      bool found = false;
+      for (const LineMatch& m : c.matches)
+        found |= (m.transform.matrix() - truth.matrix()).cwiseAbs().maxCoeff() < 1e-3 &&
+                 m.transform.is_reflection() == (k == 3);
+      EXPECT_TRUE(found) << "base " << b0 << " copy " << k;
+    }
   }
   EXPECT_GT(checked, 0u);
 }
