@@ -142,6 +142,7 @@ symscan_test(grammar_test
   engine/grammar/same_transformation_test.cpp
   engine/grammar/check_r_similarity_test.cpp
   engine/grammar/apply_shape_operation_test.cpp
+  engine/grammar/random_variation_test.cpp
 )
 target_link_libraries(grammar_test PRIVATE symscan_eval)
 symscan_test(pipeline_test

@@ -2,6 +2,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -32,6 +33,8 @@
 #include "engine/pipeline/features_pipeline.h"
 #include "engine/grammar/apply_shape_operation.h"
 #include "engine/grammar/check_r_similarity.h"
+#include "engine/grammar/random_variation.h"
+#include "engine/io/atomic_file.h"
 #include "engine/io/mesh_ply_writer.h"
 #include "engine/pipeline/grammar_output.h"
 #include "engine/pipeline/grammar_pipeline.h"
@@ -274,48 +277,136 @@ StatusOr<nlohmann::json> ReadGrammarJson(const std::string& dir) {
   return j;
 }
 
-int RunApplyCommand(const ApplyCommand& a) {
-  auto j = ReadGrammarJson(a.dir);
-  if (!j.ok()) return Fail(j.status(), true);
+// A grammar directory read back: the exemplar it names, its voxel geometry, and its docking
+// sites found again from grammar.json's r and transformations (the chapter 4 detection is not
+// rerun).
+struct LoadedGrammar {
+  TriangleMesh exemplar;
+  std::optional<MeshVoxelGeometry> geometry;
+  ShapeGrammar grammar;
+  double r = 0, epsilon_s = 0;
+};
+
+StatusOr<LoadedGrammar> LoadGrammar(const std::string& dir) {
+  SYMSCAN_ASSIGN_OR_RETURN(const nlohmann::json j, ReadGrammarJson(dir));
+  LoadedGrammar out;
+  std::vector<RigidTransform> transformations;
   try {
-    const std::string input = (*j)["input"]["file"].get<std::string>();
-    const double r = (*j)["input"]["r"].get<double>(), eps = (*j)["input"]["epsilon_s"].get<double>();
-    auto exemplar = ReadMesh(input, {});
-    if (!exemplar.ok()) return Fail(exemplar.status(), true);
-    const auto to_local = RigidTransform::Translation(-exemplar->origin), to_input = RigidTransform::Translation(exemplar->origin);
-    std::vector<RigidTransform> transformations;
-    for (const auto& t : (*j)["transformations"]) {
+    const std::string input = j["input"]["file"].get<std::string>();
+    out.r = j["input"]["r"].get<double>();
+    out.epsilon_s = j["input"]["epsilon_s"].get<double>();
+    SYMSCAN_ASSIGN_OR_RETURN(out.exemplar, ReadMesh(input, {}));
+    const auto to_local = RigidTransform::Translation(-out.exemplar.origin);
+    const auto to_input = RigidTransform::Translation(out.exemplar.origin);
+    for (const auto& t : j["transformations"]) {
       Eigen::Matrix4d m;
       for (int k = 0; k < 16; ++k) m(k / 4, k % 4) = t["matrix"][k].get<double>();
       auto rigid = RigidTransform::FromMatrix(m, 1e-5);
-      if (!rigid.ok()) return Fail(DataLossError("grammar.json transformation: " + rigid.status().message()), true);
+      if (!rigid.ok()) return DataLossError(dir + "/grammar.json transformation: " + rigid.status().message());
       transformations.push_back(to_local * *rigid * to_input);
     }
-    Status status;
-    ThreadLimit(a.threads).Run([&] {
-      status = [&]() -> Status {
-        SYMSCAN_ASSIGN_OR_RETURN(const MeshVoxelGeometry g, MeshVoxelGeometry::Build(*exemplar, {.voxel_size = eps}));
-        SYMSCAN_ASSIGN_OR_RETURN(const ShapeGrammar grammar, ExtractGrammar(g, transformations, {.symmetry = {.r = r}}));
-        if (a.site < 0 || a.site >= static_cast<int>(grammar.sites.size()))
-          return InvalidArgumentError("--site " + std::to_string(a.site) + ": the grammar has " +
-                                      std::to_string(grammar.sites.size()) + " docking sites");
-        const GrammarDockingSite& site = grammar.sites[a.site];
-        SYMSCAN_ASSIGN_OR_RETURN(const TriangleMesh product,
-                                 ApplyShapeOperation(*exemplar, g, site, grammar.transformations[site.transformation]));
-        SYMSCAN_RETURN_IF_ERROR(WriteMeshPly(a.out, {.mesh = &product}));
-        SYMSCAN_ASSIGN_OR_RETURN(const MeshVoxelGeometry pg, MeshVoxelGeometry::Build(product, {.voxel_size = eps}));
-        SYMSCAN_ASSIGN_OR_RETURN(const RSimilarityReport check, CheckRSimilarity(g, pg, {.r = r, .max_samples = 1000}));
-        std::fprintf(stderr, "symscan: %s of site %d -> %s (%zu triangles); r-similar on %zu of %zu samples\n",
-                     ShapeOperationTypeName(site.type), a.site, a.out.c_str(), product.faces.size(), check.passed,
-                     check.samples);
-        return Status::Ok();
-      }();
-    });
-    if (!status.ok()) return Fail(status, status.code() != StatusCode::kInvalidArgument);
   } catch (const nlohmann::json::exception& e) {
-    return Fail(DataLossError(a.dir + "/grammar.json: " + e.what()), true);
+    return DataLossError(dir + "/grammar.json: " + e.what());
   }
+  if (!(out.r > 0) || !(out.epsilon_s > 0)) return DataLossError(dir + "/grammar.json: input.r and input.epsilon_s must be > 0");
+  SYMSCAN_ASSIGN_OR_RETURN(MeshVoxelGeometry g, MeshVoxelGeometry::Build(out.exemplar, {.voxel_size = out.epsilon_s}));
+  out.geometry.emplace(std::move(g));
+  SYMSCAN_ASSIGN_OR_RETURN(out.grammar, ExtractGrammar(*out.geometry, transformations, {.symmetry = {.r = out.r}}));
+  return out;
+}
+
+// The r-similarity of a product to its grammar's exemplar.
+StatusOr<RSimilarityReport> CheckProduct(const LoadedGrammar& g, const TriangleMesh& product, std::size_t samples) {
+  SYMSCAN_ASSIGN_OR_RETURN(const MeshVoxelGeometry pg, MeshVoxelGeometry::Build(product, {.voxel_size = g.epsilon_s}));
+  return CheckRSimilarity(*g.geometry, pg, {.r = g.r, .max_samples = samples});
+}
+
+int RunApplyCommand(const ApplyCommand& a) {
+  Status status;
+  ThreadLimit(a.threads).Run([&] {
+    status = [&]() -> Status {
+      SYMSCAN_ASSIGN_OR_RETURN(const LoadedGrammar g, LoadGrammar(a.dir));
+      const ShapeGrammar& grammar = g.grammar;
+      if (a.site < 0 || a.site >= static_cast<int>(grammar.sites.size()))
+        return InvalidArgumentError("--site " + std::to_string(a.site) + ": the grammar has " +
+                                    std::to_string(grammar.sites.size()) + " docking sites");
+      const GrammarDockingSite& site = grammar.sites[a.site];
+      SYMSCAN_ASSIGN_OR_RETURN(const TriangleMesh product, ApplyShapeOperation(g.exemplar, *g.geometry, site,
+                                                                               grammar.transformations[site.transformation]));
+      SYMSCAN_RETURN_IF_ERROR(WriteMeshPly(a.out, {.mesh = &product}));
+      SYMSCAN_ASSIGN_OR_RETURN(const RSimilarityReport check, CheckProduct(g, product, 1000));
+      std::fprintf(stderr, "symscan: %s of site %d -> %s (%zu triangles); r-similar on %zu of %zu samples\n",
+                   ShapeOperationTypeName(site.type), a.site, a.out.c_str(), product.faces.size(), check.passed,
+                   check.samples);
+      return Status::Ok();
+    }();
+  });
+  if (!status.ok()) return Fail(status, status.code() != StatusCode::kInvalidArgument);
   return kExitOk;
+}
+
+// `symscan vary DIR --count N --seed S --out OUT`: random variations of a grammar's exemplar
+// (RandomVariation), OUT/variant_NNN.ply each with OUT/variant_NNN.json (the operations applied
+// and the product's r-similarity; docs/output-format.md, "symscan.variant/1").
+struct VaryCommand {
+  std::string dir, out;
+  int count = 5;
+  std::uint64_t seed = 1;
+  VariationOptions options;
+  std::size_t check_samples = 1000;
+  int threads = 0;
+};
+
+int RunVaryCommand(const VaryCommand& a) {
+  if (a.count < 1 || a.count > 100000) return Fail(InvalidArgumentError("--count must be in [1, 100000]"), false);
+  if (Status s = a.options.Validate(); !s.ok()) return Fail(s, false);
+  std::error_code ec;
+  std::filesystem::create_directories(a.out, ec);
+  if (ec) return Fail(InvalidArgumentError("--out " + a.out + ": " + ec.message()), false);
+  Status status;
+  std::size_t all_pass = 0;
+  ThreadLimit(a.threads).Run([&] {
+    status = [&]() -> Status {
+      SYMSCAN_ASSIGN_OR_RETURN(const LoadedGrammar g, LoadGrammar(a.dir));
+      if (g.grammar.sites.empty())
+        std::fprintf(stderr, "symscan: the grammar has no docking sites (%s): every variant is the exemplar\n",
+                     g.grammar.empty_reason.c_str());
+      for (int k = 0; k < a.count; ++k) {
+        VariationOptions vo = a.options;
+        vo.seed = a.seed * 1000003ull + static_cast<std::uint64_t>(k);
+        const auto t0 = std::chrono::steady_clock::now();
+        SYMSCAN_ASSIGN_OR_RETURN(const Variation v, RandomVariation(g.exemplar, *g.geometry, g.grammar, vo));
+        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        char name[32];
+        std::snprintf(name, sizeof(name), "variant_%03d", k);
+        const std::string base = a.out + "/" + name;
+        SYMSCAN_RETURN_IF_ERROR(WriteMeshPly(base + ".ply", {.mesh = &v.mesh}));
+        SYMSCAN_ASSIGN_OR_RETURN(const RSimilarityReport check, CheckProduct(g, v.mesh, a.check_samples));
+        all_pass += check.passed == check.samples;
+        Json j = Json::object();
+        j["format"] = "symscan.variant/1";
+        j["grammar"] = a.dir + "/grammar.json";
+        j["seed"] = vo.seed;
+        Json ops = Json::array();
+        for (int id : v.sites) {
+          const GrammarDockingSite& site = g.grammar.sites[static_cast<std::size_t>(id)];
+          ops.push_back({{"site", id}, {"type", ShapeOperationTypeName(site.type)}, {"transformation", site.transformation}});
+        }
+        j["operations"] = ops;
+        j["failed_draws"] = v.failed_draws;
+        j["triangles"] = v.mesh.faces.size();
+        j["r_similarity"] = {{"r", g.r}, {"samples", check.samples}, {"passed", check.passed}, {"share", check.share}};
+        j["seconds"] = seconds;
+        SYMSCAN_RETURN_IF_ERROR(WriteTextFile(base + ".json", j.dump(2) + "\n"));
+        std::fprintf(stderr, "symscan: %s: %zu operations, r-similar on %zu of %zu samples (%.2f s)\n", name,
+                     v.sites.size(), check.passed, check.samples, seconds);
+      }
+      return Status::Ok();
+    }();
+  });
+  if (!status.ok()) return Fail(status, status.code() != StatusCode::kInvalidArgument);
+  std::fprintf(stderr, "symscan: %zu of %d variants r-similar on every sample -> %s\n", all_pass, a.count, a.out.c_str());
+  return all_pass == static_cast<std::size_t>(a.count) ? kExitOk : kExitFailure;
 }
 
 Json Vec3Json(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
@@ -588,6 +679,20 @@ void AddLocalCommands(CLI::App& app, int& exit_code) {
     c->add_option("--out", a->out, "the mesh to write (PLY)")->required();
     c->add_option("--threads", a->threads, "worker threads; 0 = all cores")->capture_default_str();
     c->callback([a, &exit_code] { exit_code = RunApplyCommand(*a); });
+  }
+  {
+    CLI::App* c = app.add_subcommand("vary", "write random variations of a grammar's exemplar (PLY meshes), each checked for r-similarity");
+    auto a = std::make_shared<VaryCommand>();
+    c->add_option("dir", a->dir, "the directory symscan grammar wrote")->required();
+    c->add_option("--out", a->out, "the directory to write variant_NNN.ply and variant_NNN.json into")->required();
+    c->add_option("--count", a->count, "variants to write")->capture_default_str();
+    c->add_option("--seed", a->seed, "random seed (variant k uses seed x 1000003 + k)")->capture_default_str();
+    c->add_option("--max-operations", a->options.max_operations, "operations per variant at most")->capture_default_str();
+    c->add_option("--max-failures", a->options.max_failures,
+                  "failed draws in a row before the remaining sites keep their geometry")->capture_default_str();
+    c->add_option("--check-samples", a->check_samples, "r-similarity samples per variant")->capture_default_str();
+    c->add_option("--threads", a->threads, "worker threads; 0 = all cores")->capture_default_str();
+    c->callback([a, &exit_code] { exit_code = RunVaryCommand(*a); });
   }
   {
     CLI::App* c = app.add_subcommand("info", "print what a scan or mesh file holds (LAS: header, VLRs, CRS, classes)");

@@ -25,4 +25,22 @@ StatusOr<TriangleMesh> ApplyShapeOperation(const TriangleMesh& mesh, const MeshV
                                            const GrammarDockingSite& site, const RigidTransform& T,
                                            Progress& progress = NullProgress());
 
+struct SiteOperation {
+  const GrammarDockingSite* site = nullptr;
+  RigidTransform T;
+};
+
+// The voxels an operation reads or writes, as grid indices: its site and docker on both sides,
+// and where T carries the primary docker and site (one voxel around each). Two operations whose
+// footprints are disjoint are independent: neither removes or covers what the other copies.
+std::vector<Eigen::Vector3i> OperationFootprint(const MeshVoxelGeometry& geometry, const SiteOperation& op);
+
+// Several independent operations at once: every secondary docker is cut out, and every primary
+// docker with its site is moved in by its T. INVALID_ARGUMENT when two footprints meet (naming
+// the two sites) or for voxel ids out of range; CANCELLED when stopped. One operation gives
+// ApplyShapeOperation's product.
+StatusOr<TriangleMesh> ApplyShapeOperations(const TriangleMesh& mesh, const MeshVoxelGeometry& geometry,
+                                            const std::vector<SiteOperation>& operations,
+                                            Progress& progress = NullProgress());
+
 }  // namespace symscan

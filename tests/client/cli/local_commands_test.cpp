@@ -246,6 +246,21 @@ TEST_F(GrammarCliTest, WritesTheGrammarOfAMesh) {
   EXPECT_TRUE(applied->mesh.has_value());
   EXPECT_EQ(Run("apply " + dir_.File("g") + " --site 100000 --out " + dir_.File("x.ply")), 2);
   EXPECT_EQ(Run("apply " + dir_.File("nothing") + " --site 0 --out " + dir_.File("x.ply")), 3);
+  // Random variations, each with its JSON record and r-similarity check.
+  const int vary = Run("vary " + dir_.File("g") + " --count 3 --seed 2 --out " + dir_.File("v") + " --threads 2");
+  EXPECT_EQ(vary, 0) << testing::ReadFile(dir_.File("stderr"));
+  for (int k = 0; k < 3; ++k) {
+    const std::string base = dir_.File("v/variant_00" + std::to_string(k));
+    auto variant = ReadScan(base + ".ply");
+    ASSERT_TRUE(variant.ok()) << variant.status().ToString();
+    EXPECT_TRUE(variant->mesh.has_value());
+    const auto vj = nlohmann::json::parse(testing::ReadFile(base + ".json"));
+    EXPECT_EQ(vj["format"], "symscan.variant/1");
+    EXPECT_EQ(vj["r_similarity"]["share"].get<double>(), 1.0) << vj.dump();
+    for (const auto& op : vj["operations"]) EXPECT_LT(op["site"].get<int>(), static_cast<int>(j["docking_sites"].size()));
+  }
+  EXPECT_EQ(Run("vary " + dir_.File("g") + " --count 0 --out " + dir_.File("v2")), 2);
+  EXPECT_EQ(Run("vary " + dir_.File("nothing") + " --out " + dir_.File("v2")), 3);
   // --r is the radius the grammar uses.
   ASSERT_EQ(Run("grammar " + dir_.File("wall.ply") + " --out " + dir_.File("g2") + " --threads 2 --quiet --r 0.1"), 0)
       << testing::ReadFile(dir_.File("stderr"));

@@ -100,5 +100,25 @@ TEST(ApplyShapeOperationTest, AReplaceSwapsTheWindowAndStaysRSimilar) {
   EXPECT_EQ(replaces, 4);
 }
 
+// Operations that meet are refused by name; the ends of a 7-window row are independent.
+TEST(ApplyShapeOperationTest, SeveralOperationsMustBeIndependent) {
+  WindowWallSpec spec;
+  spec.count = 7;
+  const Applied a = Grammar(spec);
+  std::vector<const GrammarDockingSite*> inserts;
+  for (const GrammarDockingSite& site : a.grammar.sites)
+    if (site.type == ShapeOperationType::kInsert) inserts.push_back(&site);
+  ASSERT_EQ(inserts.size(), 2u);
+  const auto op = [&](const GrammarDockingSite* s) { return SiteOperation{s, a.grammar.transformations[s->transformation]}; };
+  auto both = ApplyShapeOperations(a.exemplar, *a.geometry, {op(inserts[0]), op(inserts[1])});
+  ASSERT_TRUE(both.ok()) << both.status().ToString();
+  EXPECT_NEAR(Width(*both), (spec.count + 2) * spec.bay, 0.01);
+  EXPECT_EQ(Check(a, *both).share, 1.0);
+  const Status twice = ApplyShapeOperations(a.exemplar, *a.geometry, {op(inserts[0]), op(inserts[0])}).status();
+  EXPECT_EQ(twice.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(twice.message().find("not independent"), std::string::npos) << twice.message();
+  EXPECT_EQ(ApplyShapeOperations(a.exemplar, *a.geometry, {SiteOperation{}}).status().code(), StatusCode::kInvalidArgument);
+}
+
 }  // namespace
 }  // namespace symscan
