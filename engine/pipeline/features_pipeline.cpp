@@ -34,6 +34,7 @@ Status FeaturesOptions::Validate() const {
   if (!(straight_model_curvature >= 0)) return InvalidArgumentError("straight_model_curvature must be >= 0");
   if (!(cluster_gap >= 0)) return InvalidArgumentError("cluster_gap must be >= 0");
   if (!(base_pair_distance > 0)) return InvalidArgumentError("base_pair_distance must be > 0");
+  if (!(exact_base_pair_distance > 0)) return InvalidArgumentError("exact_base_pair_distance must be > 0");
   if (!(normal_smoothing > 0 && normal_smoothing <= 20)) return InvalidArgumentError("normal_smoothing must be in (0, 20]");
   if (normal_smoothing_neighbors < 4 || normal_smoothing_neighbors > 1000) return InvalidArgumentError("normal_smoothing_neighbors must be in [4, 1000]");
   if (!(normal_smoothing_max_angle > 0 && normal_smoothing_max_angle <= 90)) return InvalidArgumentError("normal_smoothing_max_angle must be in (0, 90]");
@@ -403,8 +404,10 @@ class FeaturesRun {
     clock_.End();
     clock_.Begin("bases" + suffix);
     BaseOptions bo = o_.bases;
-    if (!bo.max_pair_distance) bo.max_pair_distance = o_.base_pair_distance * r_.epsilon_feat;
+    const double pair = r_.exact_lines ? o_.exact_base_pair_distance : o_.base_pair_distance;
+    if (!bo.max_pair_distance) bo.max_pair_distance = pair * r_.epsilon_feat;
     if (!bo.far_pair_distance) bo.far_pair_distance = 2 * *bo.max_pair_distance;
+    if (r_.exact_lines) bo.far_partners = 0;  // no corner samples go missing on a mesh
     SYMSCAN_ASSIGN_OR_RETURN(r_.bases, ExtractBases(r_.lines, r_.graph, bo));
     clock_.End();
     return Status::Ok();

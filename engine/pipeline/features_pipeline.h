@@ -114,6 +114,9 @@ struct FeaturesOptions {
   double straight_model_curvature = 0.0;
   double cluster_gap = 0;             // line clusters break at gaps wider than this x eps_feat (0 = never); >= 0
   double base_pair_distance = 6.0;    // bases pair lines at most this many eps_feat apart; > 0
+  // The same for a mesh's exact lines: only lines that meet at a corner (the lines are sampled
+  // every eps_feat / 2 from their ends), and no far partners. > 0.
+  double exact_base_pair_distance = 1.0;
   MeshFeatureLineOptions mesh_feature_lines = {};  // spacing is filled in (eps_feat / 2)
   Status Validate() const;
 };

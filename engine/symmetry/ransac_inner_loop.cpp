@@ -99,16 +99,14 @@ class MatchContext {
     const IclOptions icl{.sigma = sigma_, .max_distance_sigmas = 3, .curvature_tolerance = kappa_tol_,
                          .max_iterations = o_.icl_iterations, .candidate_radius = search_radius_};
     // Thesis order: analytic alignment, ICL on the base lines, growth, ICL, growth, final ICL.
-    // Exact lines (a mesh's): the analytic alignment of corresponding bases is exact, so a pair
-    // is judged by one growth from it, and only a pair that scores is refined (ICL on what
-    // matched, growth, ICL): most pairs of a round do not correspond, and a growth from a wrong
-    // alignment stops after a few segments.
+    // Exact lines (a mesh's): the analytic alignment of corresponding bases is exact (to float
+    // precision), so a pair is scored by one growth from it and not refined.
     if (!exact_start) {
       if (auto r = AlignLines(base_segments, f_.lines, *tree_, m.transform, icl); r.ok()) m.transform = r->transform;
     }
     for (int round = 0; round < 2; ++round) {
       m.score = Grow(b0, m.transform, m.segments);
-      if (exact_start && round == 0 && m.score < o_.min_match_score) break;
+      if (exact_start) break;
       if (m.segments.size() < 3) break;
       // Matched segments are in index order (the features' spatial order): a stride spreads the
       // subset over the whole match.
