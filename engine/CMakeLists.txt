@@ -84,6 +84,7 @@ add_library(symscan_engine STATIC
   grammar/check_r_similarity.cpp
   grammar/apply_shape_operation.cpp
   grammar/random_variation.cpp
+  grammar/resize_grid.cpp
   pipeline/features_pipeline.cpp
   pipeline/features_option_names.cpp
   pipeline/line_fragmentation_probe.cpp

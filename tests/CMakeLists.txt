@@ -143,6 +143,7 @@ symscan_test(grammar_test
   engine/grammar/check_r_similarity_test.cpp
   engine/grammar/apply_shape_operation_test.cpp
   engine/grammar/random_variation_test.cpp
+  engine/grammar/resize_grid_test.cpp
 )
 target_link_libraries(grammar_test PRIVATE symscan_eval)
 symscan_test(pipeline_test

@@ -34,6 +34,7 @@
 #include "engine/grammar/apply_shape_operation.h"
 #include "engine/grammar/check_r_similarity.h"
 #include "engine/grammar/random_variation.h"
+#include "engine/grammar/resize_grid.h"
 #include "engine/io/atomic_file.h"
 #include "engine/io/mesh_ply_writer.h"
 #include "engine/pipeline/grammar_output.h"
@@ -409,6 +410,49 @@ int RunVaryCommand(const VaryCommand& a) {
   return all_pass == static_cast<std::size_t>(a.count) ? kExitOk : kExitFailure;
 }
 
+// `symscan resize DIR --grid ID --counts N --out FILE.ply`: a 1-grid of a grammar resized
+// (ResizeOneGrid), and the product checked for r-similarity.
+struct ResizeCommand {
+  std::string dir, out;
+  int grid = -1;
+  std::vector<int> counts;
+  int threads = 0;
+};
+
+int RunResizeCommand(const ResizeCommand& a) {
+  Status status;
+  bool similar = false;
+  ThreadLimit(a.threads).Run([&] {
+    status = [&]() -> Status {
+      SYMSCAN_ASSIGN_OR_RETURN(const LoadedGrammar g, LoadGrammar(a.dir));
+      const auto& grids = g.grammar.grids;
+      if (a.grid < 0 || a.grid >= static_cast<int>(grids.size()))
+        return InvalidArgumentError("--grid " + std::to_string(a.grid) + ": the grammar has " + std::to_string(grids.size()) +
+                                    " grids");
+      const GrammarGrid& grid = grids[static_cast<std::size_t>(a.grid)];
+      if (a.counts.size() != static_cast<std::size_t>(grid.k))
+        return InvalidArgumentError("--counts: grid " + std::to_string(a.grid) + " is a " + std::to_string(grid.k) +
+                                    "-grid and needs " + std::to_string(grid.k) + " counts");
+      if (grid.k != 1) return UnimplementedError("--grid " + std::to_string(a.grid) + ": only 1-grids can be resized");
+      const RigidTransform& generator = g.grammar.transformations[static_cast<std::size_t>(grid.generators[0])];
+      GridResizeOptions ro;
+      ro.grammar.symmetry.r = g.r;
+      ro.voxel_size = g.epsilon_s;
+      const auto t0 = std::chrono::steady_clock::now();
+      SYMSCAN_ASSIGN_OR_RETURN(const GridResize resized, ResizeOneGrid(g.exemplar, generator, grid.counts[0], a.counts[0], ro));
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      SYMSCAN_RETURN_IF_ERROR(WriteMeshPly(a.out, {.mesh = &resized.mesh}));
+      SYMSCAN_ASSIGN_OR_RETURN(const RSimilarityReport check, CheckProduct(g, resized.mesh, 1000));
+      similar = check.passed == check.samples;
+      std::fprintf(stderr, "symscan: grid %d from %d to %d copies (%d operations, %.2f s) -> %s; r-similar on %zu of %zu samples\n",
+                   a.grid, grid.counts[0], a.counts[0], resized.steps, seconds, a.out.c_str(), check.passed, check.samples);
+      return Status::Ok();
+    }();
+  });
+  if (!status.ok()) return Fail(status, status.code() != StatusCode::kInvalidArgument && status.code() != StatusCode::kUnimplemented);
+  return similar ? kExitOk : kExitFailure;
+}
+
 Json Vec3Json(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
 
 // `symscan info --json`: the schema is in docs/output-format.md ("symscan.info/1").
@@ -693,6 +737,16 @@ void AddLocalCommands(CLI::App& app, int& exit_code) {
     c->add_option("--check-samples", a->check_samples, "r-similarity samples per variant")->capture_default_str();
     c->add_option("--threads", a->threads, "worker threads; 0 = all cores")->capture_default_str();
     c->callback([a, &exit_code] { exit_code = RunVaryCommand(*a); });
+  }
+  {
+    CLI::App* c = app.add_subcommand("resize", "resize a grid of a grammar's exemplar to given counts (a PLY mesh), checked for r-similarity");
+    auto a = std::make_shared<ResizeCommand>();
+    c->add_option("dir", a->dir, "the directory symscan grammar wrote")->required();
+    c->add_option("--grid", a->grid, "the grid (grammar.json grids id)")->required();
+    c->add_option("--counts", a->counts, "copies wanted per generator, comma-separated (A for a 1-grid)")->required()->delimiter(',');
+    c->add_option("--out", a->out, "the mesh to write (PLY)")->required();
+    c->add_option("--threads", a->threads, "worker threads; 0 = all cores")->capture_default_str();
+    c->callback([a, &exit_code] { exit_code = RunResizeCommand(*a); });
   }
   {
     CLI::App* c = app.add_subcommand("info", "print what a scan or mesh file holds (LAS: header, VLRs, CRS, classes)");

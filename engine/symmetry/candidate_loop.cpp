@@ -244,6 +244,7 @@ StatusOr<CandidateLoopResult> RunCandidateLoop(const ValidationIndex& index, con
       if (cand.status().code() == StatusCode::kCancelled) return cand.status();
       spdlog::debug("candidate {} ({} line matches, score {:.1f}): {}", c, lines[c].matches.size(), lines[c].score, cand.status().ToString());
       result.failed_bases.push_back(lines[c].base0);
+      for (const auto& m : lines[c].matches) result.failed_targets.push_back(m.base);
       continue;
     }
     if (cand->validated.instances.size() < 2 || cand->validated.urshape_voxels == 0) {
@@ -253,6 +254,7 @@ StatusOr<CandidateLoopResult> RunCandidateLoop(const ValidationIndex& index, con
                     v.mismatch_voxels, v.collision_voxels, v.claimed_voxels, v.empty_voxels);
       if (first[c] == c && v.dropped_for_evidence > 0) ++result.evidence_rejected;
       result.failed_bases.push_back(lines[c].base0);
+      for (const auto& m : lines[c].matches) result.failed_targets.push_back(m.base);
       continue;
     }
     {

@@ -143,6 +143,10 @@ struct CandidateLoopResult {
   // B0 of each candidate whose validation grew nothing (no urshape voxel, no second instance):
   // growth from that base fails the same way next round, so the outer loop visits it.
   std::vector<std::uint32_t> failed_bases;
+  // Their matched bases B1..Bn: a failed candidate's B0 stands for a pattern whose copies are
+  // these bases, and drawing one of them as B0 next round fails the same way, so the outer loop
+  // keeps them as targets but draws no B0 among them (usable flag 2).
+  std::vector<std::uint32_t> failed_targets;
   // Distinct line candidates validated: the inner loops often return one candidate several
   // times, and its copies share one validation.
   std::size_t validations = 0;

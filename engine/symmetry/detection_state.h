@@ -51,7 +51,7 @@ struct DetectionState {
 
   // What the stages have found so far.
   SymmetryDetection out;
-  std::vector<char> usable;                              // per base: not visited yet
+  std::vector<char> usable;  // per base: 1 = not visited, 2 = a target only (never drawn as B0), 0 = visited
   std::vector<SymmetryCandidate> deferred;               // global symmetries, revisited at the end
   std::vector<std::pair<RigidTransform, int>> lattice;   // steps between kept instances, counted
   std::vector<std::pair<RigidTransform, int>> instance_relations;  // maps for completion, counted

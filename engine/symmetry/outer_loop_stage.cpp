@@ -85,6 +85,8 @@ StatusOr<RoundOutcome> RunOuterRound(DetectionState& s, int round) {
   out.funnel.validations += loop.validations;
   out.funnel.grew += loop.all.size();
   out.funnel.evidence_rejected += loop.evidence_rejected;
+  for (std::uint32_t b : loop.failed_targets)
+    if (s.usable[b] == 1) s.usable[b] = 2;  // a target, never drawn as B0
   for (std::uint32_t b : loop.failed_bases) s.usable[b] = 0;
   if (!loop.best) {
     // No validated candidate this round: another round samples other bases and trials.

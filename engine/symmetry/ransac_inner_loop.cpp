@@ -468,10 +468,12 @@ StatusOr<LineSymmetryCandidate> RunInnerLoop(const LineMatcher& matcher, std::ui
   SYMSCAN_RETURN_IF_ERROR(CheckFeatures(features));
   if (!usable_bases.empty() && usable_bases.size() != features.bases.size())
     return InvalidArgumentError("RunInnerLoop: usable_bases must have one entry per base");
-  std::vector<std::uint32_t> usable;
-  for (std::uint32_t i = 0; i < features.bases.size(); ++i)
+  std::vector<std::uint32_t> usable, drawable;  // targets (flag != 0); B0s (flag 1)
+  for (std::uint32_t i = 0; i < features.bases.size(); ++i) {
     if (usable_bases.empty() || usable_bases[i]) usable.push_back(i);
-  if (usable.size() < 2) return LineSymmetryCandidate{};
+    if (usable_bases.empty() || usable_bases[i] == 1) drawable.push_back(i);
+  }
+  if (usable.size() < 2 || drawable.empty()) return LineSymmetryCandidate{};
   // Phase 1: every trial draws its B0 and estimates its score from a sample of its candidates
   // (exact where the sample is all of them or B0 was matched in full before).
   const auto trials = static_cast<std::size_t>(options.trials);
@@ -487,7 +489,7 @@ StatusOr<LineSymmetryCandidate> RunInnerLoop(const LineMatcher& matcher, std::ui
   tbb::parallel_for(std::size_t{0}, trials, [&](std::size_t t) {
     if (stopped) return;
     std::mt19937_64 rng = TrialRng(seed, t);
-    base0[t] = usable[std::uniform_int_distribution<std::size_t>(0, usable.size() - 1)(rng)];
+    base0[t] = drawable[std::uniform_int_distribution<std::size_t>(0, drawable.size() - 1)(rng)];
     if (preempt) {
       estimate[t] = matcher.EstimateCached(base0[t], usable, usable_bases);
     } else {

@@ -133,7 +133,8 @@ class LineMatcher {
 };
 
 // Runs all trials and returns the best candidate (no matches when nothing scored).
-// `usable_bases` (optional, empty = all) restricts B0 and B1..Bn, e.g. to unvisited bases.
+// `usable_bases` (optional, empty = all) restricts B0 and B1..Bn, e.g. to unvisited bases:
+// 0 = neither, 1 = both, 2 = a target B1..Bn only (never drawn as B0).
 StatusOr<LineSymmetryCandidate> RunInnerLoop(const LineFeatures& features, const InnerLoopOptions& options,
                                              const std::vector<char>& usable_bases = {},
                                              Progress& progress = NullProgress());

@@ -259,6 +259,20 @@ TEST_F(GrammarCliTest, WritesTheGrammarOfAMesh) {
     EXPECT_EQ(vj["r_similarity"]["share"].get<double>(), 1.0) << vj.dump();
     for (const auto& op : vj["operations"]) EXPECT_LT(op["site"].get<int>(), static_cast<int>(j["docking_sites"].size()));
   }
+  // The grid resized by one bay, and refusals of a missing grid and of counts for a 2-grid.
+  const int grid_count = j["grids"][0]["counts"][0].get<int>();
+  ASSERT_GE(grid_count, 1);
+  EXPECT_EQ(Run("resize " + dir_.File("g") + " --grid 0 --counts " + std::to_string(grid_count + 1) + " --out " +
+                dir_.File("four.ply") + " --threads 2"),
+            0)
+      << testing::ReadFile(dir_.File("stderr"));
+  EXPECT_NE(testing::ReadFile(dir_.File("stderr")).find("(1 operations"), std::string::npos)
+      << testing::ReadFile(dir_.File("stderr"));
+  auto four = ReadScan(dir_.File("four.ply"));
+  ASSERT_TRUE(four.ok()) << four.status().ToString();
+  ASSERT_TRUE(four->mesh.has_value());
+  EXPECT_EQ(Run("resize " + dir_.File("g") + " --grid 999 --counts 4 --out " + dir_.File("x.ply")), 2);
+  EXPECT_EQ(Run("resize " + dir_.File("g") + " --grid 0 --counts 4,2 --out " + dir_.File("x.ply")), 2);
   EXPECT_EQ(Run("vary " + dir_.File("g") + " --count 0 --out " + dir_.File("v2")), 2);
   EXPECT_EQ(Run("vary " + dir_.File("nothing") + " --out " + dir_.File("v2")), 3);
   // --r is the radius the grammar uses.

@@ -170,6 +170,26 @@ TEST_F(InnerLoopTest, SameSeedSameCandidateForAnyThreadCount) {
   }
 }
 
+// Usable flag 2: a base stays a target B1..Bn but is never drawn as B0.
+TEST_F(InnerLoopTest, TargetOnlyBasesAreMatchedButNeverDrawn) {
+  InnerLoopOptions o;
+  o.trials = 16;
+  o.min_match_score = 8;
+  const LineFeatures view = View();
+  const LineMatcher matcher(view, o);
+  // The B0 of an unrestricted run, the only base that may be drawn; every other is a target.
+  const LineSymmetryCandidate free = *RunInnerLoop(matcher, 3, {});
+  ASSERT_FALSE(free.matches.empty());
+  std::vector<char> flags(features_.bases.size(), 2);
+  flags[free.base0] = 1;
+  const LineSymmetryCandidate only = *RunInnerLoop(matcher, 3, flags);
+  EXPECT_EQ(only.base0, free.base0);
+  EXPECT_EQ(only.matches.size(), free.matches.size());  // its targets are all still there
+  // Without a drawable base there is no candidate.
+  flags[free.base0] = 2;
+  EXPECT_TRUE(RunInnerLoop(matcher, 3, flags)->matches.empty());
+}
+
 TEST_F(InnerLoopTest, RejectsBadOptions) {
   InnerLoopOptions o;
   o.trials = 0;
