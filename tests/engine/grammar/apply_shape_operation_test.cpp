@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "engine/grammar/check_r_similarity.h"
-#include "tests/support/window_wall.h"
+#include "tests/support/window_wall_grammar.h"
 
 namespace symscan {
 namespace {
@@ -11,32 +11,15 @@ namespace {
 using testing::WindowWall;
 using testing::WindowWallSpec;
 
-struct Applied {
-  TriangleMesh exemplar;
-  std::optional<MeshVoxelGeometry> geometry;
-  ShapeGrammar grammar;
-  double r = 0;
-};
+using Applied = testing::WindowWallGrammar;
 
 Applied Grammar(const WindowWallSpec& spec) {
-  Applied a;
-  a.exemplar = WindowWall(spec);
-  a.r = DefaultSimilarityRadius(a.exemplar);
-  auto g = MeshVoxelGeometry::Build(a.exemplar, {.voxel_size = a.r / 4});
-  EXPECT_TRUE(g.ok());
-  a.geometry.emplace(std::move(*g));
-  auto grammar = ExtractGrammar(*a.geometry, {RigidTransform::Translation(Eigen::Vector3d(spec.bay, 0, 0))},
-                                {.symmetry = {.r = a.r}});
-  EXPECT_TRUE(grammar.ok());
-  a.grammar = std::move(*grammar);
-  return a;
+  auto a = testing::BuildWindowWallGrammar(spec);
+  EXPECT_TRUE(a.ok()) << a.status().ToString();
+  return std::move(*a);
 }
 
-double Width(const TriangleMesh& m) {
-  float lo = 1e30f, hi = -1e30f;
-  for (const auto& v : m.vertices) lo = std::min(lo, v.x()), hi = std::max(hi, v.x());
-  return hi - lo;
-}
+double Width(const TriangleMesh& m) { return testing::MeshWidthX(m); }
 
 RSimilarityReport Check(const Applied& a, const TriangleMesh& shape) {
   auto s = MeshVoxelGeometry::Build(shape, {.voxel_size = a.r / 4});

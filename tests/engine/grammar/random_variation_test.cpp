@@ -6,7 +6,7 @@
 #include <set>
 
 #include "engine/grammar/check_r_similarity.h"
-#include "tests/support/window_wall.h"
+#include "tests/support/window_wall_grammar.h"
 
 namespace symscan {
 namespace {
@@ -14,32 +14,15 @@ namespace {
 using testing::WindowWall;
 using testing::WindowWallSpec;
 
-struct Exemplar {
-  TriangleMesh mesh;
-  std::optional<MeshVoxelGeometry> geometry;
-  ShapeGrammar grammar;
-  double r = 0;
-};
+using Exemplar = testing::WindowWallGrammar;
 
 Exemplar Build(const WindowWallSpec& spec) {
-  Exemplar e;
-  e.mesh = WindowWall(spec);
-  e.r = DefaultSimilarityRadius(e.mesh);
-  auto g = MeshVoxelGeometry::Build(e.mesh, {.voxel_size = e.r / 4});
-  EXPECT_TRUE(g.ok());
-  e.geometry.emplace(std::move(*g));
-  auto grammar = ExtractGrammar(*e.geometry, {RigidTransform::Translation(Eigen::Vector3d(spec.bay, 0, 0))},
-                                {.symmetry = {.r = e.r}});
-  EXPECT_TRUE(grammar.ok());
-  e.grammar = std::move(*grammar);
-  return e;
+  auto e = testing::BuildWindowWallGrammar(spec);
+  EXPECT_TRUE(e.ok()) << e.status().ToString();
+  return std::move(*e);
 }
 
-double Width(const TriangleMesh& m) {
-  float lo = 1e30f, hi = -1e30f;
-  for (const auto& v : m.vertices) lo = std::min(lo, v.x()), hi = std::max(hi, v.x());
-  return hi - lo;
-}
+double Width(const TriangleMesh& m) { return testing::MeshWidthX(m); }
 
 // A row of 7 windows: the inserts and deletes at the two ends are independent, so a variant may
 // grow or shrink the row at both ends. Every variant is r-similar to the exemplar, and its width
@@ -52,7 +35,7 @@ TEST(RandomVariationTest, VariantsOfAWindowRowAreRSimilarAndSizedByTheirOperatio
   std::size_t two_or_more = 0;
   std::set<std::vector<int>> distinct;
   for (std::uint64_t seed = 1; seed <= 6; ++seed) {
-    auto v = RandomVariation(e.mesh, *e.geometry, e.grammar, {.seed = seed});
+    auto v = RandomVariation(e.exemplar, *e.geometry, e.grammar, {.seed = seed});
     ASSERT_TRUE(v.ok()) << v.status().ToString();
     ASSERT_FALSE(v->sites.empty()) << seed;
     two_or_more += v->sites.size() >= 2;
@@ -75,17 +58,17 @@ TEST(RandomVariationTest, VariantsOfAWindowRowAreRSimilarAndSizedByTheirOperatio
 
 TEST(RandomVariationTest, TheSameSeedGivesTheSameVariant) {
   const Exemplar e = Build({});
-  auto a = RandomVariation(e.mesh, *e.geometry, e.grammar, {.seed = 4});
-  auto b = RandomVariation(e.mesh, *e.geometry, e.grammar, {.seed = 4});
+  auto a = RandomVariation(e.exemplar, *e.geometry, e.grammar, {.seed = 4});
+  auto b = RandomVariation(e.exemplar, *e.geometry, e.grammar, {.seed = 4});
   ASSERT_TRUE(a.ok() && b.ok());
   EXPECT_EQ(a->sites, b->sites);
   EXPECT_EQ(a->mesh.faces.size(), b->mesh.faces.size());
   // One operation at most: the variant is that site's ApplyShapeOperation product.
-  auto one = RandomVariation(e.mesh, *e.geometry, e.grammar, {.seed = 4, .max_operations = 1});
+  auto one = RandomVariation(e.exemplar, *e.geometry, e.grammar, {.seed = 4, .max_operations = 1});
   ASSERT_TRUE(one.ok());
   ASSERT_EQ(one->sites.size(), 1u);
   const GrammarDockingSite& site = e.grammar.sites[static_cast<std::size_t>(one->sites[0])];
-  auto single = ApplyShapeOperation(e.mesh, *e.geometry, site, e.grammar.transformations[site.transformation]);
+  auto single = ApplyShapeOperation(e.exemplar, *e.geometry, site, e.grammar.transformations[site.transformation]);
   ASSERT_TRUE(single.ok());
   EXPECT_EQ(one->mesh.faces.size(), single->faces.size());
 }
@@ -93,21 +76,21 @@ TEST(RandomVariationTest, TheSameSeedGivesTheSameVariant) {
 TEST(RandomVariationTest, AGrammarWithoutSitesGivesTheExemplar) {
   const Exemplar e = Build({});
   ShapeGrammar empty;
-  auto v = RandomVariation(e.mesh, *e.geometry, empty, {});
+  auto v = RandomVariation(e.exemplar, *e.geometry, empty, {});
   ASSERT_TRUE(v.ok());
   EXPECT_TRUE(v->sites.empty());
-  EXPECT_EQ(v->mesh.faces.size(), e.mesh.faces.size());
+  EXPECT_EQ(v->mesh.faces.size(), e.exemplar.faces.size());
 }
 
 TEST(RandomVariationTest, BadOptionsAndSitesAreNamed) {
   const Exemplar e = Build({});
-  EXPECT_EQ(RandomVariation(e.mesh, *e.geometry, e.grammar, {.max_operations = 0}).status().message(),
+  EXPECT_EQ(RandomVariation(e.exemplar, *e.geometry, e.grammar, {.max_operations = 0}).status().message(),
             "VariationOptions.max_operations must be >= 1");
-  EXPECT_EQ(RandomVariation(e.mesh, *e.geometry, e.grammar, {.max_failures = 0}).status().message(),
+  EXPECT_EQ(RandomVariation(e.exemplar, *e.geometry, e.grammar, {.max_failures = 0}).status().message(),
             "VariationOptions.max_failures must be >= 1");
   ShapeGrammar broken = e.grammar;
   broken.sites[0].transformation = 99;
-  EXPECT_EQ(RandomVariation(e.mesh, *e.geometry, broken, {}).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(RandomVariation(e.exemplar, *e.geometry, broken, {}).status().code(), StatusCode::kInvalidArgument);
 }
 
 }  // namespace

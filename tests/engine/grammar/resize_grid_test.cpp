@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "engine/grammar/check_r_similarity.h"
-#include "tests/support/window_wall.h"
+#include "tests/support/window_wall_grammar.h"
 
 namespace symscan {
 namespace {
@@ -11,11 +11,7 @@ namespace {
 using testing::WindowWall;
 using testing::WindowWallSpec;
 
-double Width(const TriangleMesh& m) {
-  float lo = 1e30f, hi = -1e30f;
-  for (const auto& v : m.vertices) lo = std::min(lo, v.x()), hi = std::max(hi, v.x());
-  return hi - lo;
-}
+double Width(const TriangleMesh& m) { return testing::MeshWidthX(m); }
 
 struct Row {
   WindowWallSpec spec;
