@@ -1,5 +1,7 @@
 #include "engine/grammar/random_variation.h"
 
+#include <algorithm>
+#include <numeric>
 #include <random>
 #include <set>
 #include <tuple>
@@ -26,18 +28,18 @@ StatusOr<Variation> RandomVariation(const TriangleMesh& mesh, const MeshVoxelGeo
       return InvalidArgumentError("RandomVariation: docking site " + std::to_string(site.id) + " names transformation " +
                                   std::to_string(site.transformation) + " of " +
                                   std::to_string(grammar.transformations.size()));
+  // A random order of the sites: each is drawn at most once per variant.
+  std::vector<std::size_t> order(grammar.sites.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
   std::mt19937_64 rng(options.seed * 0x9E3779B97F4A7C15ull + 0x5851F42D4C957F2Dull);
-  std::uniform_int_distribution<std::size_t> pick(0, grammar.sites.size() - 1);
+  std::shuffle(order.begin(), order.end(), rng);
   using Ijk = std::tuple<int, int, int>;
   std::set<Ijk> used;
-  std::set<int> tried;
   std::vector<SiteOperation> kept;
   int failures = 0;
-  while (kept.size() < options.max_operations && failures < options.max_failures &&
-         tried.size() < grammar.sites.size()) {
+  for (std::size_t k = 0; k < order.size() && kept.size() < options.max_operations && failures < options.max_failures; ++k) {
     if (progress.was_interrupted()) return CancelledError("RandomVariation: cancelled");
-    const GrammarDockingSite& site = grammar.sites[pick(rng)];
-    if (!tried.insert(site.id).second) continue;  // each site at most once per variant
+    const GrammarDockingSite& site = grammar.sites[order[k]];
     const SiteOperation op{&site, grammar.transformations[static_cast<std::size_t>(site.transformation)]};
     std::vector<Ijk> footprint;
     bool independent = true;

@@ -190,8 +190,8 @@ Json ParametersJson(const FeaturesResult& f, const DetectOptions& o) {
   Json p = FeatureParametersJson(f, o);
   p.update(SymmetryParametersJson(f, o));
   p["noise"] = f.sampling.noise;
-  p["base_pair_distance"] = (f.exact_lines ? o.features.exact_base_pair_distance : o.features.base_pair_distance) * f.epsilon_feat;
-  p["base_far_partners"] = f.exact_lines ? 0 : o.features.bases.far_partners;
+  p["base_pair_distance"] = f.bases_used.max_pair_distance.value_or(0.0);
+  p["base_far_partners"] = f.bases_used.far_partners;
   p["global_reflections"] = GlobalReflectionParametersJson(o.global_reflections);
   p["reconstruct"] = o.reconstruct;
   return p;

@@ -409,6 +409,7 @@ class FeaturesRun {
     if (!bo.far_pair_distance) bo.far_pair_distance = 2 * *bo.max_pair_distance;
     if (r_.exact_lines) bo.far_partners = 0;  // no corner samples go missing on a mesh
     SYMSCAN_ASSIGN_OR_RETURN(r_.bases, ExtractBases(r_.lines, r_.graph, bo));
+    r_.bases_used = bo;
     clock_.End();
     return Status::Ok();
   }

@@ -149,6 +149,7 @@ struct FeaturesResult {
   MeshFeatureLineResult mesh_line_stats;
   FeatureGraph graph;
   std::vector<Base> bases;
+  BaseOptions bases_used;             // the base settings `bases` were extracted with (distances resolved)
   std::vector<StageTiming> timings;
   double peak_memory_mb = 0;
   // What a user should know about these features before trusting a detection on them (too few
