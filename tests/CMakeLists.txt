@@ -95,6 +95,7 @@ symscan_test(preprocess_test
 symscan_test(analysis_test
   engine/analysis/slippage_test.cpp
   engine/analysis/mls_line_features_test.cpp
+  engine/analysis/border_line_features_test.cpp
   engine/analysis/mesh_feature_lines_test.cpp
 )
 symscan_test(matching_test

@@ -72,6 +72,8 @@ void AddFeaturesOptions(CLI::App& command, JobSpec& spec) {
   AddParsedOption(command, "--mesh-lines", f.mesh_lines, &ParseMeshLinesMode, MeshLinesModeName(f.mesh_lines),
                   "exact|mls: meshes give exact crease/border/intersection lines, or MLS lines on their samples");
   command.add_flag("--mls-projection,--mls", f.mls_projection, "quadratic MLS projection of the points before line extraction");
+  command.add_flag("--border-lines", f.border_lines,
+                   "scans: also line samples where the sampled surface ends and turns away (one-sided thin parts)");
 }
 
 void AddDetectOptions(CLI::App& command, JobSpec& spec) {

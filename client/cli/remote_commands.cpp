@@ -99,6 +99,7 @@ v1::Parameters ParametersFromSpec(const CLI::App& c, const JobSpec& spec) {
   if (given("--spacing-statistic")) p.set_spacing_statistic(SpacingStatisticName(f.spacing_statistic));
   if (given("--mesh-lines")) p.set_mesh_lines(MeshLinesModeName(f.mesh_lines));
   p.set_mls_projection(f.mls_projection);
+  p.set_border_lines(f.border_lines);
   p.set_reconstruct(spec.detect.reconstruct);
   return p;
 }

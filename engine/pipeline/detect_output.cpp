@@ -63,6 +63,9 @@ Json FeatureParametersJson(const FeaturesResult& f, const DetectOptions& o) {
   p["corner_window_scale"] = o.features.lines.corner_window_scale;
   p["trace_rounds"] = o.features.lines.trace_rounds;
   p["trace_step"] = o.features.lines.trace_step;
+  p["border_lines"] = o.features.border_lines;
+  p["border_min_gap_deg"] = o.features.border.min_gap_deg;
+  p["border_min_beyond_points"] = o.features.border.min_beyond_points;
   p["noisy_features_above_noise_res"] = o.features.noisy.above_noise_res;
   p["noisy_features_normal_smoothing"] = o.features.noisy.normal_smoothing;
   p["noisy_features_smoothing_neighbors"] = o.features.noisy.smoothing_neighbors;

@@ -67,6 +67,16 @@ Json FeaturesStatsJson(const FeaturesResult& r, const FeaturesOutputInfo& info) 
     ls["rejected_tight_arc"] = r.line_stats.rejected_tight_arc;
     ls["merged"] = r.line_stats.merged;
     ls["traced"] = r.line_stats.traced;
+    Json& b = ls["border"];
+    b = Json::object();
+    b["samples"] = r.border_stats.kept;
+    b["border_points"] = r.border_stats.border_points;
+    b["view_border_points"] = r.border_stats.view_border_points;
+    b["candidates"] = r.border_stats.candidates;
+    b["rejected_few_points"] = r.border_stats.rejected_few_points;
+    b["rejected_residual"] = r.border_stats.rejected_residual;
+    b["rejected_tight_arc"] = r.border_stats.rejected_tight_arc;
+    b["rejected_near_line"] = r.border_stats.rejected_near_line;
   }
   Json& t = s["timings_s"];
   t = Json::object();

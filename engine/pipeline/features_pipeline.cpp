@@ -118,6 +118,7 @@ Status FineFallback(FeaturesResult& r, const FeaturesOptions& options, Extract&&
   FeatureGraph graph = std::move(r.graph);
   std::vector<Base> bases = std::move(r.bases);
   const MlsLineResult line_stats = r.line_stats;
+  const BorderLineResult border_stats = r.border_stats;
   for (const auto& [eps, factor] : scales) {
     r.epsilon_res.value = eps;
     r.epsilon_feat = factor * eps;
@@ -141,6 +142,7 @@ Status FineFallback(FeaturesResult& r, const FeaturesOptions& options, Extract&&
   r.graph = std::move(graph);
   r.bases = std::move(bases);
   r.line_stats = line_stats;
+  r.border_stats = border_stats;
   return Status::Ok();
 }
 
@@ -384,6 +386,18 @@ class FeaturesRun {
     SYMSCAN_ASSIGN_OR_RETURN(r_.line_stats, ExtractMlsLineFeatures(smoothed, *tree_, lo, progress_));
     r_.lines = std::move(r_.line_stats.samples);
     r_.line_stats.samples.clear();
+    clock_.End();
+    r_.border_stats = {};
+    if (!o_.border_lines) return Status::Ok();
+    clock_.Begin("border_lines" + suffix);
+    BorderLineOptions bo = o_.border;
+    bo.epsilon_res = r_.epsilon_res.value;
+    bo.epsilon_feat = r_.epsilon_feat;
+    bo.noise = r_.sampling.noise;
+    bo.seed = o_.seed;
+    SYMSCAN_ASSIGN_OR_RETURN(r_.border_stats, ExtractBorderLineFeatures(smoothed, *tree_, r_.lines, bo, progress_));
+    r_.lines.insert(r_.lines.end(), r_.border_stats.samples.begin(), r_.border_stats.samples.end());
+    r_.border_stats.samples.clear();
     clock_.End();
     return Status::Ok();
   }

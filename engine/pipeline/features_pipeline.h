@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "engine/analysis/mesh_feature_lines.h"
+#include "engine/analysis/border_line_features.h"
 #include "engine/analysis/mls_line_features.h"
 #include "engine/core/progress.h"
 #include "engine/core/status.h"
@@ -104,6 +105,12 @@ struct FeaturesOptions {
   SamplingEstimateOptions sampling = {};
   MeshSamplingOptions mesh_sampling = {};
   MlsLineOptions lines = {};               // epsilon_feat and seed are filled in from the above
+  // Beyond the thesis: scans also get line samples along the borders of the sampled surface
+  // (ExtractBorderLineFeatures), where thin parts seen from one side end; meshes have their
+  // exact border lines instead. Off by default: measured on the tuning set they add as many
+  // wrong symmetries as right ones (docs/stages/feature-lines.md). --border-lines.
+  bool border_lines = false;
+  BorderLineOptions border = {};           // epsilon_res, epsilon_feat and seed are filled in
   FeatureGraphOptions graph = {};          // tolerances are filled in from eps_res / eps_feat
   // Same-arc distance tolerance in eps_res (thesis 4.7.5 uses 1; 2 tolerates scanner noise
   // in the line positions). (0, 10].
@@ -146,6 +153,7 @@ struct FeaturesResult {
   bool line_probed = false;           // the probe found enough samples to decide
   std::vector<LineSample> lines;
   MlsLineResult line_stats;           // samples moved into `lines`
+  BorderLineResult border_stats;      // samples appended to `lines` (scans with border_lines)
   MeshFeatureLineResult mesh_line_stats;
   FeatureGraph graph;
   std::vector<Base> bases;

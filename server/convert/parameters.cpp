@@ -66,6 +66,7 @@ StatusOr<JobSpec> ToJobSpec(v1::JobKind kind, const v1::Parameters& p, int max_t
     fo.mesh_lines = *mode;
   }
   fo.mls_projection = p.mls_projection();
+  fo.border_lines = p.border_lines();
   // The engine's message starts with the setting's name, which is the field's.
   if (Status s = spec.Validate(); !s.ok()) return InvalidArgumentError("parameters." + s.message());
   return spec;

@@ -1,5 +1,7 @@
 #include "engine/pipeline/features_pipeline.h"
 
+#include <algorithm>
+
 #include <gtest/gtest.h>
 
 #include "tests/support/facade_scene.h"
@@ -161,6 +163,39 @@ TEST(FeaturesPipelineTest, TooFewBasesFallBackToAFinerFeatureScale) {
   bad = {};
   bad.fine_fallback_ratio = -0.1;
   EXPECT_EQ(bad.Validate().code(), StatusCode::kInvalidArgument);
+}
+
+// A board 3 cm proud of a plate, scanned from straight above: its sides are not sampled.
+ScanData BoardOnPlateScan() {
+  ScanData in;
+  constexpr double h = 0.01;
+  auto add = [&](double x, double y, double z) { in.cloud.positions.emplace_back(x, y, z); };
+  for (int i = 0; i <= 80; ++i)
+    for (int j = 0; j <= 60; ++j) {
+      const double x = i * h, y = j * h;
+      const bool under = x > 0.25 && x < 0.55 && y > 0.2 && y < 0.4;
+      add(x, y, under ? 0.03 : 0.0);
+    }
+  return in;
+}
+
+TEST(FeaturesPipelineTest, BorderLinesAreAddedOnlyWhenAskedFor) {
+  auto off = RunFeatures(BoardOnPlateScan(), {});
+  ASSERT_TRUE(off.ok()) << off.status().ToString();
+  EXPECT_EQ(off->border_stats.kept, 0u);
+  FeaturesOptions o;
+  o.border_lines = true;
+  auto on = RunFeatures(BoardOnPlateScan(), o);
+  ASSERT_TRUE(on.ok()) << on.status().ToString();
+  EXPECT_GT(on->border_stats.border_points, 0u);
+  EXPECT_EQ(on->lines.size(), off->lines.size() + on->border_stats.kept);
+  EXPECT_TRUE(std::any_of(on->timings.begin(), on->timings.end(), [](const StageTiming& t) { return t.stage == "border_lines"; }));
+  // The plate's own edges are the scan's extent: no border sample lies there.
+  for (std::size_t i = off->lines.size(); i < on->lines.size(); ++i) {
+    const Eigen::Vector3f& p = on->lines[i].position;
+    EXPECT_GT(p.x(), 0.2f);
+    EXPECT_LT(p.x(), 0.6f);
+  }
 }
 
 TEST(FeaturesPipelineTest, MeshInputUsesExactLines) {
