@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
                "                          [--min-feature-support F] [--score-exponent E] [--trace-rounds R]\n"
                "                          [--max-flat-steps N] [--oriented-planes 0|1] [--voxel-size-res V]\n"
                "                          [--comparison-radius-cells C] [--epsilon-feat-factor F] [--mesh-lines exact|mls]\n"
+               "                          [--border-lines 0|1] [--border-gap DEG] [--border-beyond N]\n"
                "       symscan-bench mirror [--set all|tuning|heldout] [--poses P,...] [--conditions clean|noisy] [--threads N] [FILE...]\n"
                "       symscan-bench service [--upload-mb N] [--clients N] [--fetch-repeat R]\n"
                "       symscan-bench poisson [--points N] [--repeat R]\n"
