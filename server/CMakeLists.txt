@@ -12,7 +12,9 @@ add_library(symscan_server_lib STATIC
   uploads/sha256.cpp
   uploads/upload_files.cpp
   logging/log_context.cpp
+  logging/log_value.cpp
   jobs/ids.cpp
+  jobs/request_checks.cpp
   jobs/server_path.cpp
   jobs/job_events.cpp
   jobs/job_runner.cpp

@@ -219,8 +219,10 @@ add_executable(server_test
   server/uploads/sha256_test.cpp
   server/uploads/upload_files_test.cpp
   server/logging/log_context_test.cpp
+  server/logging/log_value_test.cpp
   server/jobs/ids_test.cpp
   server/jobs/server_path_test.cpp
+  server/jobs/request_checks_test.cpp
   server/jobs/job_runner_test.cpp
   server/jobs/job_events_test.cpp
   server/convert/status_test.cpp

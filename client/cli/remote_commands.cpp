@@ -132,10 +132,19 @@ int Submit(const SubmitCommand& a) {
   if (a.server_path) {
     req.set_server_path(*a.server_path);
   } else {
+    // With an idempotency key the upload id follows from the key and the file's content, so
+    // a retried submit finds the bytes already on the server and returns the first job.
+    std::string upload_id, sha256;
+    if (!a.idempotency_key.empty()) {
+      auto sha = client::FileSha256(*a.input);
+      if (!sha.ok()) return Fail(sha.status());
+      sha256 = *sha;
+      upload_id = client::IdempotentUploadId(a.idempotency_key, sha256);
+    }
     ProgressPrinter printer;
     auto up = c.Upload(*a.input, [&](std::uint64_t done, std::uint64_t total) {
       if (!a.conn.quiet) printer("upload", total == 0 ? 100 : static_cast<int>(done * 100 / total));
-    });
+    }, upload_id, sha256);
     printer.Finish();
     if (!up.ok()) return Fail(up.status());
     req.set_upload_id(up->upload_id());
@@ -180,6 +189,7 @@ int Results(const JobCommand& a, client::Client& c) {
   std::fprintf(stderr, "symscan: %d files (%llu bytes), %llu symmetries, %llu instances -> %s\n", m->files_size(),
                static_cast<unsigned long long>(bytes), static_cast<unsigned long long>(m->symmetries()),
                static_cast<unsigned long long>(m->instances()), a.out.c_str());
+  for (const std::string& w : m->warnings()) std::fprintf(stderr, "symscan: warning: %s\n", w.c_str());
   return kExitOk;
 }
 

@@ -50,6 +50,10 @@ std::string RandomUploadId() {
 
 }  // namespace
 
+std::string IdempotentUploadId(const std::string& key, const std::string& sha256) {
+  return "u-" + BytesSha256("symscan.upload/1\n" + key + "\n" + sha256).substr(0, 40);
+}
+
 absl::Status FromGrpc(const grpc::Status& s) {
   return absl::Status(static_cast<absl::StatusCode>(s.error_code()), s.error_message());
 }
@@ -159,13 +163,14 @@ absl::StatusOr<v1::UploadScanResponse> Client::UploadBytes(const std::string& up
 
 absl::StatusOr<v1::UploadScanResponse> Client::Upload(const std::string& path,
                                                       const std::function<void(std::uint64_t, std::uint64_t)>& on_progress,
-                                                      std::string upload_id) {
+                                                      std::string upload_id, std::string sha256) {
   std::error_code ec;
   const std::uint64_t size = fs::file_size(path, ec);
   if (ec) return absl::NotFoundError("cannot read " + path + ": " + ec.message());
-  auto sha = FileSha256(path);
+  absl::StatusOr<std::string> sha = sha256.empty() ? FileSha256(path) : absl::StatusOr<std::string>(sha256);
   if (!sha.ok()) return sha.status();
-  if (upload_id.empty()) upload_id = RandomUploadId();
+  const bool chosen_id = !upload_id.empty();
+  if (!chosen_id) upload_id = RandomUploadId();
   const std::string name = fs::path(path).filename().string();
   std::ifstream in(path, std::ios::binary);
   if (!in) return absl::NotFoundError("cannot read " + path);
@@ -173,10 +178,16 @@ absl::StatusOr<v1::UploadScanResponse> Client::Upload(const std::string& path,
   for (int attempt = 0; attempt <= options_.max_retries; ++attempt) {
     if (attempt > 0) Backoff(options_, attempt - 1);
     std::uint64_t committed = 0;
-    if (attempt > 0) {
+    if (attempt > 0 || chosen_id) {
       auto q = QueryUpload(upload_id);
       if (q.ok()) {
-        if (q->complete()) break;
+        if (q->complete() && q->sha256() != *sha)
+          return absl::FailedPreconditionError("upload " + upload_id + " already holds other content (sha256 " + q->sha256() +
+                                               ", this file's is " + *sha + ")");
+        if (q->complete()) {
+          if (on_progress) on_progress(size, size);
+          break;
+        }
         committed = q->committed_offset();
       } else if (q.status().code() != absl::StatusCode::kNotFound) {
         last = grpc::Status(static_cast<grpc::StatusCode>(q.status().code()), std::string(q.status().message()));

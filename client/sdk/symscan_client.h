@@ -43,10 +43,12 @@ class Client {
   static absl::StatusOr<std::unique_ptr<Client>> Connect(const ClientOptions& options);
 
   // Uploads a file with retry and resume; returns the completed upload. `on_progress`
-  // receives (committed bytes, total bytes). `upload_id` empty = a fresh random id.
+  // receives (committed bytes, total bytes). `upload_id` empty = a fresh random id; a given id
+  // that the server already holds complete with the same sha256 is returned without sending
+  // a byte (and one it holds in part is resumed). `sha256`: the file's, when the caller has it.
   absl::StatusOr<v1::UploadScanResponse> Upload(const std::string& path,
                                                 const std::function<void(std::uint64_t, std::uint64_t)>& on_progress = {},
-                                                std::string upload_id = "");
+                                                std::string upload_id = "", std::string sha256 = "");
   // One UploadScan stream over bytes in memory, sending at most `max_bytes` of them from
   // the committed offset (tests use this to break an upload part-way). No retries.
   absl::StatusOr<v1::UploadScanResponse> UploadBytes(const std::string& upload_id, const std::string& file_name,
@@ -93,6 +95,9 @@ class Client {
 
 // grpc::Status -> absl::Status (same code and message).
 absl::Status FromGrpc(const grpc::Status& status);
+// The upload id a submit with idempotency key `key` uses for content `sha256`: a retried
+// submit of the same file finds its bytes on the server under it and does not send them again.
+std::string IdempotentUploadId(const std::string& key, const std::string& sha256);
 // Lower-case hex sha256 of a file or of bytes.
 absl::StatusOr<std::string> FileSha256(const std::string& path);
 std::string BytesSha256(const std::string& data);

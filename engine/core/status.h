@@ -20,6 +20,7 @@ enum class StatusCode {
   kAborted = 10,  // a concurrency conflict; retrying may succeed
   kUnimplemented = 12,
   kInternal = 13,
+  kUnavailable = 14,  // the service is shutting down or unreachable; retry later or elsewhere
   kDataLoss = 15,
 };
 
@@ -52,6 +53,7 @@ inline Status InternalError(std::string m) { return {StatusCode::kInternal, std:
 inline Status NotFoundError(std::string m) { return {StatusCode::kNotFound, std::move(m)}; }
 inline Status UnimplementedError(std::string m) { return {StatusCode::kUnimplemented, std::move(m)}; }
 inline Status DataLossError(std::string m) { return {StatusCode::kDataLoss, std::move(m)}; }
+inline Status UnavailableError(std::string m) { return {StatusCode::kUnavailable, std::move(m)}; }
 
 // Either a value or a non-OK status.
 template <typename T>

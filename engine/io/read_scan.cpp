@@ -57,6 +57,20 @@ class MappedFile {
 
 }  // namespace
 
+bool IsScanFileName(std::string_view name) {
+  const std::size_t dot = name.rfind('.');
+  if (dot == std::string_view::npos || name.find('/', dot) != std::string_view::npos) return false;
+  const std::string ext = Lower(std::string(name.substr(dot)));
+  const std::string_view all = kScanExtensions;
+  std::size_t at = 0;
+  while (at < all.size()) {
+    const std::size_t end = std::min(all.find(' ', at), all.size());
+    if (all.substr(at, end - at) == ext) return true;
+    at = end + 1;
+  }
+  return false;
+}
+
 StatusOr<ScanData> ReadScanFromMemory(std::string_view data, const std::string& name, const ReadOptions& options) {
   if (data.empty()) return InvalidArgumentError("ReadScan: " + name + " is empty (0 bytes)");
   if (options.max_points == 0) return InvalidArgumentError("ReadScan: max_points must be >= 1");
@@ -76,8 +90,7 @@ StatusOr<ScanData> ReadScanFromMemory(std::string_view data, const std::string& 
   if (ext == ".stl") return ReadStl(data, name, options);
   if (ext == ".pts") return ReadXyz(data, name, true, options);
   if (ext == ".xyz" || ext == ".txt" || ext == ".asc" || ext == ".csv") return ReadXyz(data, name, false, options);
-  return InvalidArgumentError("ReadScan: cannot tell the format of " + name +
-                              " (supported: .ply .pcd .las .xyz .txt .asc .csv .pts .obj .off .stl)");
+  return InvalidArgumentError("ReadScan: cannot tell the format of " + name + " (supported: " + kScanExtensions + ")");
 }
 
 StatusOr<ScanData> ReadScan(const std::string& path, const ReadOptions& options) {

@@ -119,6 +119,7 @@ void ServerApp::Shutdown() {
   if (shut_down_) return;
   shut_down_ = true;
   spdlog::info("event=shutdown step=not_serving");
+  if (service_) service_->BeginDrain();
   if (server_) {
     auto* health = server_->GetHealthCheckService();
     health->SetServingStatus(false);
@@ -128,6 +129,10 @@ void ServerApp::Shutdown() {
     runner_->StopClaiming();
     spdlog::info("event=shutdown step=drain running={} grace_seconds={}", runner_->running(), config_.grace_seconds);
     runner_->Drain(static_cast<int>(config_.grace_seconds * 1000));
+  }
+  if (service_) {
+    spdlog::info("event=shutdown step=close_streams");
+    service_->CloseStreams();
   }
   if (server_) {
     spdlog::info("event=shutdown step=stop_server");

@@ -47,6 +47,7 @@ StatusOr<v1::StoredResult> BuildStoredResult(const JobOutcome& outcome, const v1
     m.set_relations(d.detection.relations.size());
     AddTimings(d.features.timings, m);
     AddTimings(d.timings, m);
+    for (const std::string& w : d.features.warnings) m.add_warnings(w);
     std::uint64_t instances = 0;
     for (std::size_t s = 0; s < d.detection.symmetries.size(); ++s) {
       const DetectedSymmetry& sym = d.detection.symmetries[s];
@@ -75,6 +76,7 @@ StatusOr<v1::StoredResult> BuildStoredResult(const JobOutcome& outcome, const v1
     cloud = &outcome.features->cloud;
     SYMSCAN_ASSIGN_OR_RETURN(*m.mutable_stats_json(), ReadText(out_dir + "/stats.json"));
     AddTimings(outcome.features->timings, m);
+    for (const std::string& w : outcome.features->warnings) m.add_warnings(w);
   } else {
     return InternalError("BuildStoredResult: the outcome has no result");
   }

@@ -17,6 +17,7 @@ grpc::Status ToGrpcStatus(const Status& status) {
     case StatusCode::kAborted: c = grpc::StatusCode::ABORTED; break;
     case StatusCode::kUnimplemented: c = grpc::StatusCode::UNIMPLEMENTED; break;
     case StatusCode::kInternal: c = grpc::StatusCode::INTERNAL; break;
+    case StatusCode::kUnavailable: c = grpc::StatusCode::UNAVAILABLE; break;
     case StatusCode::kDataLoss: c = grpc::StatusCode::DATA_LOSS; break;
   }
   return {c, status.message()};

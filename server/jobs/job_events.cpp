@@ -8,10 +8,10 @@ std::int64_t NowMs() {
   return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
-std::uint64_t JobEvents::Subscribe(const std::string& job_id, Listener listener) {
+std::uint64_t JobEvents::Subscribe(const std::string& job_id, Listener listener, Closer closer) {
   std::lock_guard lock(mu_);
   const std::uint64_t token = next_++;
-  listeners_[token] = Entry{job_id, std::move(listener)};
+  listeners_[token] = Entry{job_id, std::move(listener), std::move(closer)};
   by_job_.emplace(job_id, token);
   return token;
 }
@@ -33,6 +33,12 @@ void JobEvents::Publish(const std::string& job_id, const v1::JobEvent& event) {
   std::lock_guard lock(mu_);
   auto [b, e] = by_job_.equal_range(job_id);
   for (auto j = b; j != e; ++j) listeners_[j->second].listener(event);
+}
+
+void JobEvents::CloseAll() {
+  std::lock_guard lock(mu_);
+  for (auto& [token, entry] : listeners_)
+    if (entry.closer) entry.closer();
 }
 
 }  // namespace symscan::server

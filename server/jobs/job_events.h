@@ -19,15 +19,20 @@ namespace symscan::server {
 class JobEvents {
  public:
   using Listener = std::function<void(const v1::JobEvent&)>;
-  // Returns a token for Unsubscribe. After Unsubscribe returns, `listener` is never called again.
-  std::uint64_t Subscribe(const std::string& job_id, Listener listener);
+  using Closer = std::function<void()>;
+  // Returns a token for Unsubscribe. After Unsubscribe returns, `listener` and `closer` are
+  // never called again.
+  std::uint64_t Subscribe(const std::string& job_id, Listener listener, Closer closer = {});
   void Unsubscribe(std::uint64_t token);
   void Publish(const std::string& job_id, const v1::JobEvent& event);
+  // Calls every subscriber's closer (the server is shutting down: streams end with a hint).
+  void CloseAll();
 
  private:
   struct Entry {
     std::string job_id;
     Listener listener;
+    Closer closer;
   };
   std::mutex mu_;  // guards next_, listeners_; held while listeners run (they must not block)
   std::uint64_t next_ = 1;

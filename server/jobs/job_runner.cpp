@@ -78,6 +78,21 @@ void JobRunner::StopClaiming() {
   cv_.notify_all();
 }
 
+bool JobRunner::LiveProgress(const std::string& id, std::string& stage, int& percent) const {
+  std::shared_ptr<Live> live;
+  {
+    std::lock_guard lock(mu_);
+    const auto it = running_.find(id);
+    if (it == running_.end() || !it->second.live) return false;
+    live = it->second.live;
+  }
+  std::lock_guard lock(live->mu);
+  if (live->stage.empty()) return false;
+  stage = live->stage;
+  percent = live->percent;
+  return true;
+}
+
 int JobRunner::running() const {
   std::lock_guard lock(mu_);
   return static_cast<int>(running_.size());
@@ -132,15 +147,14 @@ void JobRunner::RunOne(v1::Job job) {
   const ScopedLogJob log_job(id);
   auto last_store = std::make_shared<std::chrono::steady_clock::time_point>();
   auto last_stage = std::make_shared<std::string>();
-  // The latest stage reported, stored or not: a finished job shows its last stage at 100 %.
-  struct Current {
-    std::mutex mu;
-    std::string stage;
-  };
-  auto current = std::make_shared<Current>();
+  // The latest stage reported, stored or not: GetJob shows it while the job runs, and a
+  // finished job shows its last stage at 100 %.
+  auto current = std::make_shared<Live>();
   auto progress = std::make_shared<Progress>([this, id, last_store, last_stage, current](const std::string& stage, int percent) {
     {
+      // Threads of one stage report concurrently; the shown percent of a stage never goes back.
       std::lock_guard lock(current->mu);
+      if (stage != current->stage || percent > current->percent) current->percent = percent;
       current->stage = stage;
     }
     v1::JobEvent e;
@@ -162,7 +176,7 @@ void JobRunner::RunOne(v1::Job job) {
   });
   {
     std::lock_guard lock(mu_);
-    running_[id] = Running{progress, false};
+    running_[id] = Running{progress, current, false};
   }
   spdlog::info("job={} event=started attempt={} kind={} input={}", id, job.attempts(), v1::JobKind_Name(job.kind()), job.input());
   {

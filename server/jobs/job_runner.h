@@ -52,14 +52,23 @@ class JobRunner {
   void Drain(int grace_ms);
   int running() const;
   int threads_per_job() const { return threads_per_job_; }
+  // The latest stage and percent of a job running in this process, as WatchJob sees them (the
+  // store's copy is written at most every progress_store_interval_ms). False if it is not.
+  bool LiveProgress(const std::string& id, std::string& stage, int& percent) const;
 
   std::string ResultDir(const std::string& id) const { return results_dir_ + "/" + id; }
   // Removes a job's stored result (DeleteJob, retention).
   void RemoveResult(const std::string& id);
 
  private:
+  struct Live {
+    std::mutex mu;  // guards stage, percent
+    std::string stage;
+    int percent = 0;
+  };
   struct Running {
     std::shared_ptr<Progress> progress;
+    std::shared_ptr<Live> live;
     bool shutting_down = false;  // stopped by Drain: requeue, do not fail
   };
   void WorkerLoop(int index);

@@ -9,13 +9,20 @@
 #include "server/convert/parameters.h"
 #include "server/convert/status.h"
 #include "server/jobs/ids.h"
+#include "server/jobs/request_checks.h"
 #include "server/jobs/server_path.h"
+#include "server/logging/log_value.h"
 #include "server/service/result_plan.h"
 
 namespace symscan::server {
 namespace {
 
 constexpr std::size_t kMaxChunkBytes = 1 << 20;
+
+Status DrainingError(const std::string& what) {
+  return UnavailableError("symscan-server is shutting down: " + what +
+                          " is not accepted; retry on another replica, or here once it has restarted");
+}
 
 // Runs `body`, turning escaping exceptions into INTERNAL (a handler never answers UNKNOWN).
 Status Guarded(const std::function<Status()>& body) {
@@ -87,7 +94,7 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadScanRequest
         const Status s = Guarded([this] { return Handle(); });
         if (!s.ok()) {
           if (session_) {
-            spdlog::warn("upload={} event=refused error=\"{}\"", session_->record().id, s.ToString());
+            spdlog::warn("upload={} event=refused error={}", session_->record().id, LogValue(s.ToString()));
             (void)session_->Sync();
             session_.reset();
           }
@@ -121,6 +128,10 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadScanRequest
       case v1::UploadScanRequest::kStart: {
         if (session_) return InvalidArgumentError("UploadScan: start sent twice");
         const v1::UploadStart& st = request_.start();
+        if (!st.upload_id().empty()) SYMSCAN_RETURN_IF_ERROR(CheckId("start.upload_id", st.upload_id()));
+        SYMSCAN_RETURN_IF_ERROR(CheckText("start.file_name", st.file_name()));
+        SYMSCAN_RETURN_IF_ERROR(CheckScanExtension("start.file_name", st.file_name()));
+        if (svc_.draining()) return DrainingError("a new upload stream");
         bool resumed = false;
         StatusOr<std::unique_ptr<UploadSession>> u = NotFoundError("");
         if (!st.upload_id().empty()) {
@@ -135,8 +146,11 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadScanRequest
         if (resumed && st.total_size() != r.total_size)
           return FailedPreconditionError("start.total_size " + std::to_string(st.total_size()) + " differs from upload " +
                                          r.id + "'s " + std::to_string(r.total_size) + " bytes");
-        spdlog::info("upload={} event={} file={} size={} committed={}", r.id, resumed ? "resume" : "start", r.file_name,
-                     r.total_size, r.committed);
+        if (resumed && st.file_name() != r.file_name)
+          return FailedPreconditionError("start.file_name " + LogValue(st.file_name()) + " differs from upload " + r.id +
+                                         "'s " + LogValue(r.file_name) + " (a resumed upload keeps its name)");
+        spdlog::info("upload={} event={} file={} size={} committed={}", r.id, resumed ? "resume" : "start",
+                     LogValue(r.file_name), r.total_size, r.committed);
         break;
       }
       case v1::UploadScanRequest::kChunk: {
@@ -176,7 +190,7 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
       return;
     }
     // Subscribe first, then read the store: an event between the two is seen twice, never lost.
-    token_ = svc_.events().Subscribe(id_, [this](const v1::JobEvent& e) { Enqueue(e); });
+    token_ = svc_.events().Subscribe(id_, [this](const v1::JobEvent& e) { Enqueue(e); }, [this] { Close(); });
     life_.AddTask();
     svc_.pool().Post([this] {
       Snapshot();
@@ -189,6 +203,7 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
     writing_ = false;
     if (!ok) return FinishLocked(grpc::Status(grpc::StatusCode::CANCELLED, "WatchJob: the client went away"));
     if (current_.has_finished()) return FinishLocked(grpc::Status::OK);
+    if (closing_ && queue_.empty()) return FinishLocked(ClosedStatus());
     MaybeWriteLocked();
   }
 
@@ -231,8 +246,8 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
       if (job->has_error()) *e->mutable_finished()->mutable_error() = job->error();
     }
     snapshot_done_ = true;
-    for (auto& e : snap) queue_.push_back(std::move(e));
-    for (auto& e : early_) queue_.push_back(std::move(e));
+    for (auto& e : snap) QueueLocked(std::move(e));
+    for (auto& e : early_) QueueLocked(std::move(e));
     early_.clear();
     MaybeWriteLocked();
   }
@@ -244,12 +259,48 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
       early_.push_back(e);
       return;
     }
-    // A slow client gets the latest percent of a stage, not a backlog of every percent.
-    if (e.has_stage() && !queue_.empty() && queue_.back().has_stage() && queue_.back().stage().stage() == e.stage().stage())
-      queue_.back() = e;
-    else
-      queue_.push_back(e);
+    QueueLocked(e);
     MaybeWriteLocked();
+  }
+
+  // Every event once: an event published between Subscribe and the store read appears in both
+  // (dropped here), a state is announced once, and a stage percent that is not new is not
+  // sent again. A slow client gets the latest percent of a stage, not a backlog of every percent.
+  void QueueLocked(v1::JobEvent e) {
+    if (e.has_queued()) {
+      if (announced_queued_ || announced_started_) return;
+      announced_queued_ = true;
+    } else if (e.has_started()) {
+      if (announced_started_) return;
+      announced_started_ = true;
+    } else if (e.has_stage()) {
+      if (e.stage().stage() == last_stage_ && e.stage().percent() <= last_percent_) return;
+      last_stage_ = e.stage().stage();
+      last_percent_ = e.stage().percent();
+      if (!queue_.empty() && queue_.back().has_stage() && queue_.back().stage().stage() == e.stage().stage()) {
+        queue_.back() = std::move(e);
+        return;
+      }
+    } else if (e.has_finished()) {
+      if (announced_finished_) return;
+      announced_finished_ = true;
+    }
+    queue_.push_back(std::move(e));
+  }
+
+  // The server is shutting down (SymscanService::CloseStreams): what is queued is sent, then
+  // the stream ends with UNAVAILABLE and how to go on.
+  void Close() {
+    std::lock_guard lock(mu_);
+    if (finish_called_) return;
+    closing_ = true;
+    if (!writing_ && queue_.empty()) FinishLocked(ClosedStatus());
+  }
+
+  grpc::Status ClosedStatus() const {
+    return {grpc::StatusCode::UNAVAILABLE, "symscan-server is shutting down; job " + id_ +
+                                               " is kept in the store (a running job was requeued): call WatchJob again, "
+                                               "on another replica or once this one has restarted"};
   }
 
   void MaybeWriteLocked() {
@@ -276,6 +327,10 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
   bool writing_ = false;
   bool snapshot_done_ = false;
   bool finish_called_ = false;
+  bool closing_ = false;
+  bool announced_queued_ = false, announced_started_ = false, announced_finished_ = false;
+  std::string last_stage_;
+  int last_percent_ = -1;
   Lifetime life_;
 };
 
@@ -292,7 +347,7 @@ class ResultsReactor final : public grpc::ServerWriteReactor<v1::ResultChunk> {
 
   void OnWriteDone(bool ok) override {
     if (!ok) {
-      spdlog::info("job={} event=results_interrupted next_index={}", request_.id(), index_);
+      spdlog::info("job={} event=results_interrupted next_index={}", LogValue(request_.id()), index_);
       Finish(grpc::Status(grpc::StatusCode::CANCELLED, "StreamResults: the client went away"));
       return;
     }
@@ -335,6 +390,10 @@ class ResultsReactor final : public grpc::ServerWriteReactor<v1::ResultChunk> {
   void Next() {
     if (cancelled_) return Finish(grpc::Status(grpc::StatusCode::CANCELLED, "StreamResults: cancelled by the client"));
     if (index_ >= plan_->size()) return Finish(grpc::Status::OK);
+    if (svc_.closing())
+      return Finish(grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                                 "symscan-server is shutting down: call StreamResults again with start_index " +
+                                     std::to_string(index_) + ", on another replica or once this one has restarted"));
     StatusOr<v1::ResultChunk> c = [&]() -> StatusOr<v1::ResultChunk> {
       try {
         return plan_->Chunk(index_);
@@ -362,9 +421,16 @@ grpc::Status SymscanService::Authorize(grpc::CallbackServerContext* ctx) const {
   if (options_.token.empty()) return grpc::Status::OK;
   const auto& md = ctx->client_metadata();
   const auto it = md.find("authorization");
-  const std::string expected = "Bearer " + options_.token;
   if (it == md.end()) return {grpc::StatusCode::UNAUTHENTICATED, "this server requires a bearer token (authorization metadata)"};
-  const std::string got(it->second.data(), it->second.size());
+  // "Bearer <token>"; the scheme is case-insensitive (RFC 7235), the token is not.
+  const std::string_view value(it->second.data(), it->second.size());
+  constexpr std::string_view kScheme = "bearer ";
+  if (value.size() < kScheme.size() ||
+      !std::equal(kScheme.begin(), kScheme.end(), value.begin(),
+                  [](char a, char b) { return a == std::tolower(static_cast<unsigned char>(b)); }))
+    return {grpc::StatusCode::UNAUTHENTICATED, "the authorization metadata must be 'Bearer <token>'"};
+  const std::string expected = options_.token;
+  const std::string got(value.substr(kScheme.size()));
   unsigned diff = got.size() != expected.size() ? 1u : 0u;
   for (std::size_t i = 0; i < std::min(got.size(), expected.size()); ++i) diff |= static_cast<unsigned>(got[i] ^ expected[i]);
   if (diff != 0) return {grpc::StatusCode::UNAUTHENTICATED, "the bearer token is not valid"};
@@ -389,66 +455,88 @@ grpc::ServerReadReactor<v1::UploadScanRequest>* SymscanService::UploadScan(grpc:
 grpc::ServerUnaryReactor* SymscanService::QueryUpload(grpc::CallbackServerContext* ctx, const v1::QueryUploadRequest* request,
                                                       v1::QueryUploadResponse* response) {
   return Unary(ctx, [this, request, response]() -> Status {
-    if (request->upload_id().empty()) return InvalidArgumentError("upload_id is empty");
+    SYMSCAN_RETURN_IF_ERROR(CheckId("upload_id", request->upload_id()));
     SYMSCAN_ASSIGN_OR_RETURN(UploadRecord u, store_.GetUpload(request->upload_id()));
     response->set_upload_id(u.id);
     response->set_committed_offset(u.committed);
     response->set_total_size(u.total_size);
     response->set_complete(u.complete);
+    if (u.complete) response->set_sha256(u.sha256);
+    response->set_file_name(u.file_name);
     return Status::Ok();
   });
 }
 
 Status SymscanService::DoSubmit(const v1::SubmitJobRequest& req, v1::Job& job) {
   if (req.idempotency_key().size() > 256) return InvalidArgumentError("idempotency_key is longer than 256 bytes");
+  SYMSCAN_RETURN_IF_ERROR(CheckText("idempotency_key", req.idempotency_key()));
+  if (req.kind() != v1::JOB_KIND_DETECT && req.kind() != v1::JOB_KIND_FEATURES)
+    return InvalidArgumentError("kind: set JOB_KIND_DETECT or JOB_KIND_FEATURES (got " + std::to_string(req.kind()) + ")");
+  if (draining_) return DrainingError("SubmitJob");
   v1::Job j;
+  std::string content;  // the input's identity for idempotency: the upload's sha256, or the path
   switch (req.input_case()) {
     case v1::SubmitJobRequest::kUploadId: {
+      SYMSCAN_RETURN_IF_ERROR(CheckId("upload_id", req.upload_id()));
       SYMSCAN_ASSIGN_OR_RETURN(UploadRecord u, store_.GetUpload(req.upload_id()));
       if (!u.complete)
         return FailedPreconditionError("upload " + u.id + " is incomplete (" + std::to_string(u.committed) + " of " +
                                        std::to_string(u.total_size) + " bytes, not finished)");
       j.set_upload_id(u.id);
       j.set_input(u.file_name);
+      content = "sha256:" + u.sha256;
       break;
     }
     case v1::SubmitJobRequest::kServerPath: {
+      SYMSCAN_RETURN_IF_ERROR(CheckText("server_path", req.server_path()));
+      SYMSCAN_RETURN_IF_ERROR(CheckScanExtension("server_path", req.server_path()));
       SYMSCAN_ASSIGN_OR_RETURN(std::string resolved, ResolveUnderRoot(options_.data_root, req.server_path()));
       (void)resolved;
       j.set_server_path(req.server_path());
       j.set_input(req.server_path());
+      content = "path:" + req.server_path();
       break;
     }
     default:
       return InvalidArgumentError("input: set upload_id or server_path");
   }
-  SYMSCAN_RETURN_IF_ERROR(ToJobSpec(req.kind(), req.parameters(), options_.per_job_threads, options_.max_points).status());
+  SYMSCAN_ASSIGN_OR_RETURN(const JobSpec spec,
+                           ToJobSpec(req.kind(), req.parameters(), options_.per_job_threads, options_.max_points));
+  // The job records the parameters as they will run: the thread count after the server's cap.
+  v1::Parameters effective = req.parameters();
+  effective.set_threads(spec.detect.features.threads);
   j.set_id(NewId("j-"));
-  j.set_kind(req.kind() == v1::JOB_KIND_UNSPECIFIED ? v1::JOB_KIND_DETECT : req.kind());
+  j.set_kind(req.kind());
   j.set_priority(req.priority());
-  *j.mutable_parameters() = req.parameters();
+  *j.mutable_parameters() = effective;
   j.set_create_time_ms(NowMs());
   j.set_idempotency_key(req.idempotency_key());
   SYMSCAN_ASSIGN_OR_RETURN(CreateJobResult created, store_.CreateJob(std::move(j), options_.max_queued));
   job = std::move(created.job);
   if (created.created) {
-    spdlog::info("job={} event=queued kind={} input={} priority={}", job.id(), v1::JobKind_Name(job.kind()), job.input(),
-                 job.priority());
+    spdlog::info("job={} event=queued kind={} input={} priority={}", job.id(), v1::JobKind_Name(job.kind()),
+                 LogValue(job.input()), job.priority());
     v1::JobEvent e;
     e.set_time_ms(NowMs());
     e.set_queued(v1::JOB_STATE_QUEUED);
     events_.Publish(job.id(), e);
     runner_.Notify();
   } else {
-    // The key names one request: reusing it for a different one is refused, not merged.
-    const bool same = job.upload_id() == req.upload_id() && job.server_path() == req.server_path() &&
-                      job.kind() == (req.kind() == v1::JOB_KIND_UNSPECIFIED ? v1::JOB_KIND_DETECT : req.kind()) &&
-                      job.priority() == req.priority() &&
-                      job.parameters().SerializeAsString() == req.parameters().SerializeAsString();
+    // The key names one request: its input's content (an upload's sha256, so a retry that
+    // uploaded the same bytes again under another id is the same request), kind, priority and
+    // effective parameters. Reusing it for a different one is refused, not merged.
+    std::string job_content = "path:" + job.server_path();
+    if (!job.upload_id().empty()) {
+      auto first = store_.GetUpload(job.upload_id());
+      if (first.ok()) job_content = "sha256:" + first->sha256;
+      else job_content = job.upload_id() == req.upload_id() ? content : "upload:" + job.upload_id();
+    }
+    const bool same = job_content == content && job.kind() == req.kind() && job.priority() == req.priority() &&
+                      job.parameters().SerializeAsString() == effective.SerializeAsString();
     if (!same)
-      return FailedPreconditionError("idempotency_key '" + req.idempotency_key() + "' was used for a different request (job " +
-                                     job.id() + ")");
-    spdlog::info("job={} event=resubmitted idempotency_key={}", job.id(), job.idempotency_key());
+      return FailedPreconditionError("idempotency_key " + LogValue(req.idempotency_key()) +
+                                     " was used for a different request (job " + job.id() + ")");
+    spdlog::info("job={} event=resubmitted idempotency_key={}", job.id(), LogValue(job.idempotency_key()));
   }
   return Status::Ok();
 }
@@ -461,8 +549,9 @@ grpc::ServerUnaryReactor* SymscanService::SubmitJob(grpc::CallbackServerContext*
 grpc::ServerUnaryReactor* SymscanService::GetJob(grpc::CallbackServerContext* ctx, const v1::GetJobRequest* request,
                                                  v1::Job* response) {
   return Unary(ctx, [this, request, response]() -> Status {
-    if (request->id().empty()) return InvalidArgumentError("id is empty");
+    SYMSCAN_RETURN_IF_ERROR(CheckId("id", request->id()));
     SYMSCAN_ASSIGN_OR_RETURN(*response, store_.GetJob(request->id()));
+    OverlayLiveProgress(*response);
     return Status::Ok();
   });
 }
@@ -473,7 +562,10 @@ grpc::ServerUnaryReactor* SymscanService::ListJobs(grpc::CallbackServerContext* 
     const int size = request->page_size() == 0 ? 50 : request->page_size();
     if (size < 0 || size > 1000) return InvalidArgumentError("page_size must be in [0, 1000] (0 = 50)");
     SYMSCAN_ASSIGN_OR_RETURN(JobPage page, store_.ListJobs(request->state(), size, request->page_token()));
-    for (auto& j : page.jobs) *response->add_jobs() = std::move(j);
+    for (auto& j : page.jobs) {
+      OverlayLiveProgress(j);
+      *response->add_jobs() = std::move(j);
+    }
     response->set_next_page_token(page.next_page_token);
     return Status::Ok();
   });
@@ -482,7 +574,7 @@ grpc::ServerUnaryReactor* SymscanService::ListJobs(grpc::CallbackServerContext* 
 grpc::ServerUnaryReactor* SymscanService::CancelJob(grpc::CallbackServerContext* ctx, const v1::CancelJobRequest* request,
                                                     v1::Job* response) {
   return Unary(ctx, [this, request, response]() -> Status {
-    if (request->id().empty()) return InvalidArgumentError("id is empty");
+    SYMSCAN_RETURN_IF_ERROR(CheckId("id", request->id()));
     SYMSCAN_ASSIGN_OR_RETURN(*response, store_.CancelJob(request->id(), NowMs()));
     spdlog::info("job={} event=cancel_requested state={}", response->id(), v1::JobState_Name(response->state()));
     if (response->state() == v1::JOB_STATE_CANCELLED) {
@@ -501,7 +593,7 @@ grpc::ServerUnaryReactor* SymscanService::CancelJob(grpc::CallbackServerContext*
 grpc::ServerUnaryReactor* SymscanService::DeleteJob(grpc::CallbackServerContext* ctx, const v1::DeleteJobRequest* request,
                                                     v1::DeleteJobResponse*) {
   return Unary(ctx, [this, request]() -> Status {
-    if (request->id().empty()) return InvalidArgumentError("id is empty");
+    SYMSCAN_RETURN_IF_ERROR(CheckId("id", request->id()));
     SYMSCAN_RETURN_IF_ERROR(store_.DeleteJob(request->id()));
     runner_.RemoveResult(request->id());
     spdlog::info("job={} event=deleted", request->id());
@@ -512,7 +604,7 @@ grpc::ServerUnaryReactor* SymscanService::DeleteJob(grpc::CallbackServerContext*
 grpc::ServerWriteReactor<v1::JobEvent>* SymscanService::WatchJob(grpc::CallbackServerContext* ctx,
                                                                  const v1::WatchJobRequest* request) {
   grpc::Status initial = Authorize(ctx);
-  if (initial.ok() && request->id().empty()) initial = {grpc::StatusCode::INVALID_ARGUMENT, "id is empty"};
+  if (initial.ok()) initial = ToGrpcStatus(CheckId("id", request->id()));
   return new WatchReactor(*this, request->id(), initial);
 }
 
@@ -527,8 +619,22 @@ grpc::ServerWriteReactor<v1::ResultChunk>* SymscanService::StreamResults(grpc::C
   if (normalized.id().empty()) normalized.set_id(request->job_id());
   normalized.clear_job_id();
 #pragma GCC diagnostic pop
-  if (initial.ok() && normalized.id().empty()) initial = {grpc::StatusCode::INVALID_ARGUMENT, "id is empty"};
+  if (initial.ok()) initial = ToGrpcStatus(CheckId("id", normalized.id()));
   return new ResultsReactor(*this, normalized, initial);
+}
+
+void SymscanService::CloseStreams() {
+  closing_ = true;
+  events_.CloseAll();
+}
+
+void SymscanService::OverlayLiveProgress(v1::Job& job) const {
+  if (job.state() != v1::JOB_STATE_RUNNING) return;
+  std::string stage;
+  int percent = 0;
+  if (!runner_.LiveProgress(job.id(), stage, percent)) return;
+  job.set_stage(stage);
+  job.set_percent(percent);
 }
 
 }  // namespace symscan::server

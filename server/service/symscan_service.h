@@ -4,6 +4,7 @@
 // and every handler runs inside a catch-all, so no failure reaches a client as UNKNOWN.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <string>
 
@@ -58,10 +59,21 @@ class SymscanService final : public v1::Symscan::CallbackService {
   JobRunner& runner() { return runner_; }
   ThreadPool& pool() { return pool_; }
 
+  // Shutdown, first step: SubmitJob and new uploads are refused with UNAVAILABLE and a hint
+  // to retry elsewhere or later; running work and open streams go on.
+  void BeginDrain() { draining_ = true; }
+  bool draining() const { return draining_; }
+  // Shutdown, after the jobs drained: every WatchJob and StreamResults stream ends with
+  // UNAVAILABLE and a message saying how to resume, instead of gRPC's own cancellation.
+  void CloseStreams();
+  bool closing() const { return closing_; }
+
  private:
   // Runs `body` on the pool and finishes the unary call with its status (exceptions -> INTERNAL).
   grpc::ServerUnaryReactor* Unary(grpc::CallbackServerContext* ctx, std::function<Status()> body);
   Status DoSubmit(const v1::SubmitJobRequest& request, v1::Job& job);
+  // A running job's stage and percent as this process last saw them (JobRunner::LiveProgress).
+  void OverlayLiveProgress(v1::Job& job) const;
 
   const ServiceOptions options_;
   JobStore& store_;
@@ -69,6 +81,8 @@ class SymscanService final : public v1::Symscan::CallbackService {
   UploadFiles& uploads_;
   JobRunner& runner_;
   ThreadPool& pool_;
+  std::atomic<bool> draining_{false};
+  std::atomic<bool> closing_{false};
 };
 
 }  // namespace symscan::server

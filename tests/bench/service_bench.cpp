@@ -225,6 +225,7 @@ int RunServiceBench(const std::vector<std::string>& args) {
   auto pu = cl.Upload(plate_path);
   v1::SubmitJobRequest req;
   req.set_upload_id(pu->upload_id());
+  req.set_kind(v1::JOB_KIND_DETECT);
   req.mutable_parameters()->set_seed(1);
   auto job = cl.Submit(req);
   auto done = cl.Watch(job->id());

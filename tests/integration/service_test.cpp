@@ -15,6 +15,7 @@
 #include <future>
 #include <limits>
 #include <mutex>
+#include <set>
 #include <sstream>
 #include <thread>
 #include <vector>
@@ -474,7 +475,8 @@ TEST_F(ServiceTest, SigtermLetsAShortJobFinishWithinTheGracePeriod) {
   ASSERT_EQ(job.state(), v1::JOB_STATE_RUNNING);
   const std::string id = job.upload_id();
   server_->Signal(SIGTERM);
-  // While it drains: health says NOT_SERVING, and a job submitted now is queued, not claimed.
+  // While it drains: health says NOT_SERVING, and a job submitted now is refused (UNAVAILABLE,
+  // with a hint to retry elsewhere or later), not queued behind the shutdown.
   std::string health;
   for (int i = 0; i < 500 && health != "NOT_SERVING"; ++i) {
     auto h = client_->Health();
@@ -483,7 +485,7 @@ TEST_F(ServiceTest, SigtermLetsAShortJobFinishWithinTheGracePeriod) {
   }
   EXPECT_EQ(health, "NOT_SERVING");
   auto late = SubmitUpload(id);
-  ASSERT_TRUE(late.ok()) << late.status();
+  EXPECT_EQ(late.status().code(), absl::StatusCode::kUnavailable) << late.status();
   EXPECT_EQ(server_->Wait(60000), 0);
   server_ = ServerProcess::Start(SYMSCAN_SERVER_PATH, dir_.path() + "/data", {"--workers", "0"});
   ASSERT_NE(server_, nullptr);
@@ -492,7 +494,7 @@ TEST_F(ServiceTest, SigtermLetsAShortJobFinishWithinTheGracePeriod) {
   ASSERT_TRUE(j.ok());
   EXPECT_EQ(j->state(), v1::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(j->attempts(), 1);
-  EXPECT_EQ(client_->GetJob(late->id())->state(), v1::JOB_STATE_QUEUED);
+  EXPECT_EQ(client_->ListJobs(v1::JOB_STATE_UNSPECIFIED, 10, "")->jobs_size(), 1);
 }
 
 TEST_F(ServiceTest, FinishedJobsExpireAfterTheRetentionPeriodAndDeleteRemovesResults) {
@@ -641,6 +643,7 @@ TEST_F(ServiceTest, ServerPathsOutsideTheDataRootAreRefused) {
   fs::create_symlink(dir_.path() + "/secret.ply", root + "/escape.ply");
   StartServer({"--data-root", root, "--workers", "0"});
   v1::SubmitJobRequest r;
+  r.set_kind(v1::JOB_KIND_DETECT);
   for (const std::string bad : {"../secret.ply", "/etc/passwd", "site/../../secret.ply", "escape.ply"}) {
     r.set_server_path(bad);
     auto j = client_->Submit(r);
@@ -659,12 +662,14 @@ TEST_F(ServiceTest, BadRequestsAreNamedNeverUnknown) {
   const std::string id = Upload(Small());
   v1::SubmitJobRequest r;
   r.set_upload_id(id);
+  r.set_kind(v1::JOB_KIND_DETECT);
   r.mutable_parameters()->set_epsilon_res(-1);
   auto bad = client_->Submit(r);
   EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_NE(bad.status().message().find("parameters.epsilon_res"), std::string::npos) << bad.status();
   EXPECT_EQ(client_->Submit(v1::SubmitJobRequest()).status().code(), absl::StatusCode::kInvalidArgument);
   r.Clear();
+  r.set_kind(v1::JOB_KIND_DETECT);
   r.set_upload_id("u-never");
   EXPECT_EQ(client_->Submit(r).status().code(), absl::StatusCode::kNotFound);
   EXPECT_EQ(client_->GetJob("j-nope").status().code(), absl::StatusCode::kNotFound);
@@ -744,6 +749,221 @@ TEST_F(ServiceTest, HealthAndReflectionAnswer) {
   EXPECT_GT(resp.file_descriptor_response().file_descriptor_proto_size(), 0);
   stream->WritesDone();
   EXPECT_TRUE(stream->Finish().ok());
+}
+
+}  // namespace
+}  // namespace symscan
+
+namespace symscan {
+namespace {
+
+// What a client written from the .proto alone may send: names and paths with control
+// characters (a NUL that would cut "scan.ply\0..." short, a newline that would forge a log
+// line), ids that are paths, extensions no reader knows. Each is refused, naming the field.
+TEST_F(ServiceTest, ControlCharactersMalformedIdsAndUnknownExtensionsAreRefused) {
+  TempDir root_dir("service_root");
+  const std::string root = root_dir.path();
+  fs::copy_file(Small(), root + "/scan.ply");
+  StartServer({"--data-root", root, "--workers", "0"});
+  {
+    RawUpload up(server_->address(), "", "a\nb.ply", 10);
+    up.writer->WritesDone();
+    const grpc::Status s = up.writer->Finish();
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << s.error_message();
+    EXPECT_NE(s.error_message().find("start.file_name contains a control character"), std::string::npos) << s.error_message();
+  }
+  {
+    RawUpload up(server_->address(), "", "scan.bin", 10);
+    up.writer->WritesDone();
+    const grpc::Status s = up.writer->Finish();
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << s.error_message();
+    EXPECT_NE(s.error_message().find(".ply .pcd .las"), std::string::npos) << s.error_message();
+  }
+  v1::SubmitJobRequest r;
+  r.set_kind(v1::JOB_KIND_DETECT);
+  r.set_server_path(std::string("scan.ply\0\njob=j-FORGED event=succeeded", 40));
+  auto forged = client_->Submit(r);
+  EXPECT_EQ(forged.status().code(), absl::StatusCode::kInvalidArgument) << forged.status();
+  EXPECT_NE(forged.status().message().find("server_path contains a control character (byte 0x00 at offset 8)"),
+            std::string::npos)
+      << forged.status();
+  r.set_server_path("scan.bin");
+  EXPECT_EQ(client_->Submit(r).status().code(), absl::StatusCode::kInvalidArgument);
+  r.set_server_path("scan.ply");
+  r.set_idempotency_key("k\r\nevent=x");
+  EXPECT_EQ(client_->Submit(r).status().code(), absl::StatusCode::kInvalidArgument);
+  r.clear_idempotency_key();
+  r.set_kind(v1::JOB_KIND_UNSPECIFIED);
+  auto unspecified = client_->Submit(r);
+  EXPECT_EQ(unspecified.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(unspecified.status().message().find("kind"), std::string::npos) << unspecified.status();
+  EXPECT_EQ(client_->QueryUpload("../x").status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(client_->GetJob("../x").status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(client_->Cancel("j-1\n").status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(client_->Watch("a/b").status().code(), absl::StatusCode::kInvalidArgument);
+  // Nothing of what was refused reached the log as a line of its own.
+  const std::string log = server_->Log();
+  EXPECT_EQ(log.find("job=j-FORGED"), std::string::npos) << log;
+  EXPECT_EQ(log.find("\nb.ply"), std::string::npos) << log;
+  // A valid one still goes through.
+  r.set_kind(v1::JOB_KIND_DETECT);
+  EXPECT_TRUE(client_->Submit(r).ok());
+}
+
+TEST_F(ServiceTest, AResumedUploadKeepsItsNameAndTheEffectiveThreadsAreReported) {
+  StartServer({"--workers", "0", "--threads-per-job", "1"});
+  const std::string data = ReadBytes(Small());
+  auto part = client_->UploadBytes("u-named", "first.ply", data, 1 << 20, client::BytesSha256(data));
+  ASSERT_TRUE(part.ok()) << part.status();
+  auto other = client_->UploadBytes("u-named", "second.ply", data, data.size(), client::BytesSha256(data));
+  EXPECT_EQ(other.status().code(), absl::StatusCode::kFailedPrecondition) << other.status();
+  EXPECT_NE(other.status().message().find("first.ply"), std::string::npos) << other.status();
+  auto rest = client_->UploadBytes("u-named", "first.ply", data, data.size(), client::BytesSha256(data));
+  ASSERT_TRUE(rest.ok()) << rest.status();
+  auto q = client_->QueryUpload("u-named");
+  ASSERT_TRUE(q.ok());
+  EXPECT_EQ(q->sha256(), client::BytesSha256(data));
+  EXPECT_EQ(q->file_name(), "first.ply");
+  v1::SubmitJobRequest r;
+  r.set_kind(v1::JOB_KIND_DETECT);
+  r.set_upload_id("u-named");
+  r.mutable_parameters()->set_threads(64);
+  auto job = client_->Submit(r);
+  ASSERT_TRUE(job.ok()) << job.status();
+  EXPECT_EQ(job->parameters().threads(), 1);
+  EXPECT_EQ(client_->GetJob(job->id())->parameters().threads(), 1);
+  // The same request again (threads 64 asked, 1 effective) is the same request.
+  r.set_idempotency_key("same");
+  auto a = client_->Submit(r);
+  auto b = client_->Submit(r);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(a->id(), b->id());
+}
+
+// A retry that uploads the same bytes again under a new id (as a pipeline's own retry does)
+// is the same request for its idempotency key: the content is what counts.
+TEST_F(ServiceTest, TheSameKeyWithTheSameContentUnderAnotherUploadIdIsTheSameRequest) {
+  StartServer({"--workers", "0"});
+  auto first = SubmitUpload(Upload(Small()), "retry-1");
+  auto again = SubmitUpload(Upload(Small()), "retry-1");
+  ASSERT_TRUE(first.ok() && again.ok()) << again.status();
+  EXPECT_EQ(first->id(), again->id());
+  auto other = SubmitUpload(Upload(Large()), "retry-1");
+  EXPECT_EQ(other.status().code(), absl::StatusCode::kFailedPrecondition);
+}
+
+TEST_F(ServiceTest, TheBearerSchemeIsCaseInsensitive) {
+  StartServer({"--token", "s3cret", "--workers", "0"});
+  auto stub = v1::Symscan::NewStub(grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials()));
+  const auto list = [&](const std::string& authorization) {
+    grpc::ClientContext ctx;
+    ctx.AddMetadata("authorization", authorization);
+    v1::ListJobsRequest req;
+    v1::ListJobsResponse resp;
+    return stub->ListJobs(&ctx, req, &resp).error_code();
+  };
+  EXPECT_EQ(list("Bearer s3cret"), grpc::StatusCode::OK);
+  EXPECT_EQ(list("bearer s3cret"), grpc::StatusCode::OK);
+  EXPECT_EQ(list("BEARER s3cret"), grpc::StatusCode::OK);
+  EXPECT_EQ(list("Bearer S3CRET"), grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_EQ(list("Basic s3cret"), grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_EQ(list("s3cret"), grpc::StatusCode::UNAUTHENTICATED);
+}
+
+// Every state once, no stage percent twice, the queued state of a queued job included; and
+// GetJob shows the stage WatchJob last sent, not an older stored one.
+TEST_F(ServiceTest, WatchSendsEveryEventOnceAndGetJobKeepsUpWithIt) {
+  StartServer({"--workers", "0"});
+  auto queued = SubmitUpload(Upload(Small()));
+  ASSERT_TRUE(queued.ok());
+  std::vector<v1::JobEvent> seen;
+  {
+    client::ClientOptions o;
+    o.server = server_->address();
+    auto c = Client::Connect(o);
+    ASSERT_TRUE(c.ok());
+    std::thread t([&] {
+      (void)(*c)->Watch(queued->id(), [&](const v1::JobEvent& e) { seen.push_back(e); });
+    });
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    ASSERT_TRUE(client_->Cancel(queued->id()).ok());
+    t.join();
+  }
+  ASSERT_GE(seen.size(), 2u);
+  EXPECT_TRUE(seen.front().has_queued());
+  EXPECT_EQ(std::count_if(seen.begin(), seen.end(), [](const v1::JobEvent& e) { return e.has_queued(); }), 1);
+
+  server_->Terminate(20000);
+  StartServer({"--workers", "1"});
+  auto job = SubmitUpload(Upload(Large()));
+  ASSERT_TRUE(job.ok());
+  std::vector<v1::JobEvent> events;
+  int same_stage = 0, behind = 0;
+  auto done = client_->Watch(job->id(), [&](const v1::JobEvent& e) {
+    events.push_back(e);
+    if (!e.has_stage()) return;
+    auto now = client_->GetJob(job->id());
+    if (!now.ok() || now->state() != v1::JOB_STATE_RUNNING || now->stage() != e.stage().stage()) return;
+    ++same_stage;
+    if (now->percent() < e.stage().percent()) ++behind;
+  });
+  ASSERT_TRUE(done.ok()) << done.status();
+  EXPECT_EQ(done->state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(std::count_if(events.begin(), events.end(), [](const v1::JobEvent& e) { return e.has_started(); }), 1);
+  EXPECT_EQ(std::count_if(events.begin(), events.end(), [](const v1::JobEvent& e) { return e.has_finished(); }), 1);
+  std::set<std::pair<std::string, int>> stages;
+  for (const v1::JobEvent& e : events)
+    if (e.has_stage()) EXPECT_TRUE(stages.insert({e.stage().stage(), e.stage().percent()}).second) << e.stage().stage() << " " << e.stage().percent() << "% twice";
+  EXPECT_GT(same_stage, 0);
+  EXPECT_EQ(behind, 0) << "GetJob showed an older percent of the stage WatchJob had sent, " << behind << " of " << same_stage << " times";
+}
+
+// SIGTERM: new work is refused with UNAVAILABLE and a hint while the running job drains, and
+// an open WatchJob stream ends with UNAVAILABLE saying how to go on, not gRPC's own cancel.
+TEST_F(ServiceTest, DrainingRefusesNewWorkAndEndsStreamsWithAHint) {
+  const v1::Job running = StartServerWithRunningJob({"--workers", "1", "--grace-seconds", "2"}, Large());
+  ASSERT_EQ(running.state(), v1::JOB_STATE_RUNNING);
+  const std::string upload = Upload(Small());
+  auto stub = v1::Symscan::NewStub(grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials()));
+  grpc::ClientContext ctx;
+  v1::WatchJobRequest wr;
+  wr.set_id(running.id());
+  auto reader = stub->WatchJob(&ctx, wr);
+  v1::JobEvent first;
+  ASSERT_TRUE(reader->Read(&first));
+  server_->Signal(SIGTERM);
+  absl::Status refused;
+  for (int i = 0; i < 200; ++i) {
+    refused = SubmitUpload(upload).status();
+    if (refused.code() == absl::StatusCode::kUnavailable) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_EQ(refused.code(), absl::StatusCode::kUnavailable) << refused;
+  EXPECT_NE(refused.message().find("shutting down"), std::string::npos) << refused;
+  v1::JobEvent e;
+  while (reader->Read(&e)) {
+  }
+  const grpc::Status end = reader->Finish();
+  EXPECT_EQ(end.error_code(), grpc::StatusCode::UNAVAILABLE) << end.error_message();
+  EXPECT_NE(end.error_message().find("call WatchJob again"), std::string::npos) << end.error_message();
+  EXPECT_EQ(server_->Wait(30000), 0);
+}
+
+// What detection warns about (too few bases on a plane) reaches the client in the manifest.
+TEST_F(ServiceTest, TheManifestCarriesTheWarnings) {
+  StartServer({"--workers", "1"});
+  PointCloud plane;
+  for (int i = 0; i < 120; ++i)
+    for (int j = 0; j < 120; ++j) plane.positions.emplace_back(i * 0.01f, j * 0.01f, 0.0f);
+  const std::string path = dir_.path() + "/plane.ply";
+  ASSERT_TRUE(WritePly(path, plane).ok());
+  auto job = SubmitUpload(Upload(path));
+  ASSERT_TRUE(job.ok());
+  ASSERT_EQ(WaitFor(job->id(), v1::JOB_STATE_SUCCEEDED).state(), v1::JOB_STATE_SUCCEEDED);
+  auto m = client_->FetchResults(job->id(), dir_.path() + "/plane_out");
+  ASSERT_TRUE(m.ok()) << m.status();
+  ASSERT_GE(m->warnings_size(), 1);
+  EXPECT_NE(m->warnings(0).find("bases"), std::string::npos) << m->warnings(0);
 }
 
 }  // namespace

@@ -108,5 +108,24 @@ TEST_F(RemoteCommandsTest, FailuresHaveStableExitCodes) {
   EXPECT_EQ(Cli("watch").code, 2);
 }
 
+// A pipeline that retries `submit` after its own crash gets the first job back, and the
+// bytes the server already has are not sent again.
+TEST_F(RemoteCommandsTest, ARetriedSubmitWithTheSameKeyReturnsTheFirstJobWithoutUploadingAgain) {
+  const CliRun first = Cli("submit " + scan_ + " --seed 2 --quiet --idempotency-key nightly-7" + Server());
+  ASSERT_EQ(first.code, 0) << first.err;
+  const CliRun again = Cli("submit " + scan_ + " --seed 2 --quiet --idempotency-key nightly-7" + Server());
+  ASSERT_EQ(again.code, 0) << again.err;
+  EXPECT_EQ(again.out, first.out);
+  const std::string log = server_->Log();
+  std::size_t starts = 0;
+  for (std::size_t at = log.find("event=start "); at != std::string::npos; at = log.find("event=start ", at + 1)) ++starts;
+  EXPECT_EQ(starts, 1u) << log;
+  EXPECT_EQ(log.find("event=resume"), std::string::npos) << log;
+  // Other parameters under the same key are another request: refused, naming the key.
+  const CliRun clash = Cli("submit " + scan_ + " --seed 3 --quiet --idempotency-key nightly-7" + Server());
+  EXPECT_NE(clash.code, 0);
+  EXPECT_NE(clash.err.find("nightly-7"), std::string::npos) << clash.err;
+}
+
 }  // namespace
 }  // namespace symscan

@@ -71,6 +71,20 @@ TEST(JobEventsTest, NoCallAfterUnsubscribeReturnsWhilePublishersRun) {
   EXPECT_EQ(calls.load(), at_unsubscribe);
 }
 
+TEST(JobEventsTest, CloseAllReachesEverySubscriberOnceAndNoneAfterUnsubscribe) {
+  JobEvents events;
+  int closed_a = 0, closed_b = 0, closed_c = 0;
+  events.Subscribe("a", [](const v1::JobEvent&) {}, [&] { ++closed_a; });
+  events.Subscribe("b", [](const v1::JobEvent&) {}, [&] { ++closed_b; });
+  const auto c = events.Subscribe("b", [](const v1::JobEvent&) {}, [&] { ++closed_c; });
+  events.Subscribe("d", [](const v1::JobEvent&) {});  // no closer: nothing to call
+  events.Unsubscribe(c);
+  events.CloseAll();
+  EXPECT_EQ(closed_a, 1);
+  EXPECT_EQ(closed_b, 1);
+  EXPECT_EQ(closed_c, 0);
+}
+
 TEST(JobEventsTest, NowIsUnixMilliseconds) {
   const std::int64_t now = NowMs();
   EXPECT_GT(now, 1'600'000'000'000);  // after September 2020

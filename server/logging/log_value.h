@@ -1,0 +1,14 @@
+// LogValue: a value from a request (a file name, a path, a key, an error message that quotes
+// one) made safe for the key=value log lines: control characters, quotes and backslashes are
+// escaped, and anything but a plain token is double-quoted, so no value can end its line or
+// start a field of its own ("a\njob=j-FORGED event=succeeded", "x event=succeeded").
+#pragma once
+
+#include <string>
+#include <string_view>
+
+namespace symscan::server {
+
+std::string LogValue(std::string_view value);
+
+}  // namespace symscan::server
