@@ -30,3 +30,12 @@ add_executable(fuzz_config fuzz_server_config.cpp ${CMAKE_SOURCE_DIR}/server/con
                ${CMAKE_SOURCE_DIR}/engine/core/status.cpp)
 target_compile_options(fuzz_config PRIVATE ${FUZZ_FLAGS})
 target_link_options(fuzz_config PRIVATE ${FUZZ_FLAGS})
+
+# What a request names: ids, names, paths under the data root, and their log escaping.
+add_executable(fuzz_request fuzz_request.cpp ${CMAKE_SOURCE_DIR}/server/jobs/request_checks.cpp
+               ${CMAKE_SOURCE_DIR}/server/logging/log_value.cpp ${CMAKE_SOURCE_DIR}/server/jobs/server_path.cpp
+               ${CMAKE_SOURCE_DIR}/engine/io/read_scan.cpp)
+target_include_directories(fuzz_request PRIVATE ${CMAKE_SOURCE_DIR})
+target_compile_options(fuzz_request PRIVATE ${FUZZ_FLAGS})
+target_link_options(fuzz_request PRIVATE ${FUZZ_FLAGS})
+target_link_libraries(fuzz_request PRIVATE symscan_io_fuzzlib)
