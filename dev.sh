@@ -91,7 +91,7 @@ fuzz() {
     -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
   cmake --build "$fb" -j "$JOBS"
   local failed=0
-  for r in ply pcd las xyz obj off stl config; do
+  for r in ply pcd las xyz obj off stl config request; do
     local work="$fb/corpus-$r"
     mkdir -p "$work" "$fb/crashes"
     cp -n "$ROOT/tests/fuzz/corpus/$r/"* "$work/" 2>/dev/null || true
@@ -144,6 +144,11 @@ serve() {
   exec "$BUILD/server/symscan-server" --listen "${SYMSCAN_LISTEN:-127.0.0.1:50051}" --data-dir "${SYMSCAN_DATA_DIR:-$ROOT/symscan-data}"
 }
 
+deploy_check() {
+  log "checking deploy/ (container, systemd, Helm chart, manifests)"
+  "$ROOT/deploy/check.sh"
+}
+
 run_tests() {
   deps
   build
@@ -151,6 +156,7 @@ run_tests() {
   export SYMSCAN_TEST_DATA
   log "running tests (real data: ${SYMSCAN_TEST_DATA:-none})"
   (cd "$BUILD" && ctest --output-on-failure -j "$JOBS" --timeout 900)
+  deploy_check
   fuzz "${SYMSCAN_FUZZ_SECONDS:-15}"
   log "all tests passed"
 }

@@ -1,0 +1,132 @@
+{{- include "symscan.validate" . }}
+apiVersion: apps/v1
+kind: Deployment
+metadata:
+  name: {{ include "symscan.fullname" . }}
+  labels:
+    {{- include "symscan.labels" . | nindent 4 }}
+spec:
+  # 0 or 1 (symscan.validate): one server per data directory with the sqlite store.
+  replicas: {{ .Values.replicaCount }}
+  # Recreate, never RollingUpdate: the old pod stops (and releases jobs.db) before the new one starts.
+  strategy:
+    type: Recreate
+  revisionHistoryLimit: 3
+  selector:
+    matchLabels:
+      {{- include "symscan.selectorLabels" . | nindent 6 }}
+  template:
+    metadata:
+      labels:
+        {{- include "symscan.labels" . | nindent 8 }}
+        {{- with .Values.podLabels }}
+        {{- toYaml . | nindent 8 }}
+        {{- end }}
+      annotations:
+        # Restarts the pod when server.conf changes.
+        checksum/config: {{ include (print $.Template.BasePath "/configmap.yaml") . | sha256sum }}
+        {{- with .Values.podAnnotations }}
+        {{- toYaml . | nindent 8 }}
+        {{- end }}
+    spec:
+      automountServiceAccountToken: false
+      enableServiceLinks: false
+      {{- with .Values.imagePullSecrets }}
+      imagePullSecrets:
+        {{- toYaml . | nindent 8 }}
+      {{- end }}
+      {{- with .Values.priorityClassName }}
+      priorityClassName: {{ . }}
+      {{- end }}
+      securityContext:
+        {{- toYaml .Values.podSecurityContext | nindent 8 }}
+      # SIGTERM: the server reports NOT_SERVING, gives running jobs server.graceSeconds, then
+      # stops; the extra 30 s cover the gRPC shutdown before the kubelet sends SIGKILL.
+      terminationGracePeriodSeconds: {{ add (ceil .Values.server.graceSeconds | int) 30 }}
+      containers:
+        - name: server
+          image: {{ include "symscan.image" . | quote }}
+          imagePullPolicy: {{ .Values.image.pullPolicy }}
+          args: ["--config", "/etc/symscan/server.conf"]
+          ports:
+            - name: grpc
+              containerPort: {{ .Values.server.port }}
+              protocol: TCP
+          env:
+            # The CLI in the image (symscan health) talks to this address.
+            - name: SYMSCAN_SERVER
+              value: "127.0.0.1:{{ .Values.server.port }}"
+            {{- if .Values.auth.enabled }}
+            - name: SYMSCAN_TOKEN
+              valueFrom:
+                secretKeyRef:
+                  name: {{ include "symscan.tokenSecretName" . }}
+                  key: {{ include "symscan.tokenSecretKey" . }}
+            {{- end }}
+            {{- with .Values.extraEnv }}
+            {{- toYaml . | nindent 12 }}
+            {{- end }}
+          startupProbe:
+            grpc:
+              port: {{ .Values.server.port }}
+            periodSeconds: {{ .Values.probes.startup.periodSeconds }}
+            timeoutSeconds: {{ .Values.probes.startup.timeoutSeconds }}
+            failureThreshold: {{ .Values.probes.startup.failureThreshold }}
+          readinessProbe:
+            grpc:
+              port: {{ .Values.server.port }}
+              service: symscan.v1.Symscan
+            periodSeconds: {{ .Values.probes.readiness.periodSeconds }}
+            timeoutSeconds: {{ .Values.probes.readiness.timeoutSeconds }}
+            failureThreshold: {{ .Values.probes.readiness.failureThreshold }}
+          livenessProbe:
+            grpc:
+              port: {{ .Values.server.port }}
+            periodSeconds: {{ .Values.probes.liveness.periodSeconds }}
+            timeoutSeconds: {{ .Values.probes.liveness.timeoutSeconds }}
+            failureThreshold: {{ .Values.probes.liveness.failureThreshold }}
+          resources:
+            {{- toYaml .Values.resources | nindent 12 }}
+          securityContext:
+            {{- toYaml .Values.securityContext | nindent 12 }}
+          volumeMounts:
+            - name: data
+              mountPath: /var/lib/symscan
+            - name: config
+              mountPath: /etc/symscan
+              readOnly: true
+            # SQLite's temporary files; the root file system is read-only.
+            - name: tmp
+              mountPath: /tmp
+            {{- with .Values.extraVolumeMounts }}
+            {{- toYaml . | nindent 12 }}
+            {{- end }}
+      volumes:
+        - name: data
+          {{- if .Values.persistence.enabled }}
+          persistentVolumeClaim:
+            claimName: {{ include "symscan.claimName" . }}
+          {{- else }}
+          # persistence.enabled=false: jobs and results are lost when the pod goes.
+          emptyDir: {}
+          {{- end }}
+        - name: config
+          configMap:
+            name: {{ include "symscan.fullname" . }}
+        - name: tmp
+          emptyDir: {}
+        {{- with .Values.extraVolumes }}
+        {{- toYaml . | nindent 8 }}
+        {{- end }}
+      {{- with .Values.nodeSelector }}
+      nodeSelector:
+        {{- toYaml . | nindent 8 }}
+      {{- end }}
+      {{- with .Values.affinity }}
+      affinity:
+        {{- toYaml . | nindent 8 }}
+      {{- end }}
+      {{- with .Values.tolerations }}
+      tolerations:
+        {{- toYaml . | nindent 8 }}
+      {{- end }}

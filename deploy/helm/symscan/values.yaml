@@ -1,0 +1,151 @@
+# Values of the symscan chart. values.schema.json validates them.
+
+image:
+  # The image built from deploy/container/Containerfile, pushed to a registry the cluster reads.
+  repository: symscan-server
+  # Defaults to the chart's appVersion.
+  tag: ""
+  pullPolicy: IfNotPresent
+imagePullSecrets: []
+
+nameOverride: ""
+fullnameOverride: ""
+
+# The job store. "sqlite" (jobs.db in the data directory, opened by one process) is the only
+# store symscan-server has, so replicaCount must be 0 or 1 and autoscaling stays off: the
+# templates fail otherwise. A shared store that would allow more replicas is not built.
+store:
+  type: sqlite
+
+# 0 stops the server (the PersistentVolumeClaim and its data stay); more than 1 fails.
+replicaCount: 1
+
+# symscan-server settings, written to the ConfigMap's server.conf ("name = value" lines,
+# mounted at /etc/symscan/server.conf). `symscan-server --help` explains each one.
+server:
+  # gRPC port: the container port, the probes' port and listen = 0.0.0.0:PORT.
+  port: 50051
+  # Jobs run at once.
+  workers: 1
+  # Engine threads per job; 0 = the node's cores / workers (a container sees every core of
+  # its node, so set this to the CPUs requested below on shared nodes).
+  threadsPerJob: 0
+  # Queued jobs before SubmitJob answers RESOURCE_EXHAUSTED.
+  queueBound: 1000
+  # Largest upload (bytes; 16 GiB) and most points a scan may declare.
+  maxUploadBytes: 17179869184
+  maxPoints: 2000000000
+  # Finished jobs, results and unused uploads are deleted after this long.
+  retentionHours: 168
+  # On SIGTERM running jobs get this long to finish, then are requeued. The pod's
+  # terminationGracePeriodSeconds is this plus 30.
+  graceSeconds: 30
+  # Threads doing the store and file work of RPCs.
+  handlerThreads: 4
+  # trace, debug, info, warn or error.
+  logLevel: info
+  # Directory (inside the container) that SubmitJob.server_path is resolved in; empty
+  # refuses server paths. Mount the scans there with extraVolumes / extraVolumeMounts.
+  dataRoot: ""
+
+# The bearer token clients must send (authorization: Bearer TOKEN), given to the server as
+# SYMSCAN_TOKEN from a Secret. There is no TLS: the token crosses the network in clear text
+# unless a TLS-terminating proxy or a private network carries it.
+auth:
+  enabled: true
+  # A Secret you create, e.g.
+  #   kubectl create secret generic symscan-token --from-literal=token="$(openssl rand -hex 32)"
+  # Used when auth.token is empty. The pod does not start until it exists.
+  existingSecret: symscan-token
+  existingSecretKey: token
+  # Alternatively the token itself: the chart then creates a Secret <fullname>-token with it
+  # (the token is then stored in the release too).
+  token: ""
+
+# The data directory (data-dir = /var/lib/symscan): jobs.db, uploads/, results/.
+persistence:
+  enabled: true
+  # Use this PersistentVolumeClaim instead of creating one.
+  existingClaim: ""
+  # ReadWriteOnce (or ReadWriteOncePod): one node, one server. ReadWriteMany only becomes
+  # useful with a shared job store, which symscan-server does not have.
+  accessMode: ReadWriteOnce
+  size: 50Gi
+  # Empty: the cluster's default StorageClass.
+  storageClassName: ""
+  annotations: {}
+  # Keep the claim (and the jobs) when the release is uninstalled.
+  keep: true
+
+service:
+  type: ClusterIP
+  port: 50051
+  annotations: {}
+
+# grpc.health.v1.Health probes on server.port. The startup and liveness probes ask for the
+# server as a whole (service ""), readiness for "symscan.v1.Symscan". The server answers
+# NOT_SERVING to all of them from the moment it receives SIGTERM.
+probes:
+  startup:
+    periodSeconds: 2
+    timeoutSeconds: 2
+    # 2 s x 60: two minutes for opening jobs.db and recovering interrupted jobs.
+    failureThreshold: 60
+  readiness:
+    periodSeconds: 5
+    timeoutSeconds: 2
+    failureThreshold: 2
+  liveness:
+    periodSeconds: 10
+    timeoutSeconds: 5
+    failureThreshold: 6
+
+resources:
+  requests:
+    cpu: "1"
+    memory: 2Gi
+  limits:
+    memory: 8Gi
+
+# Voluntary disruptions (node drains). With one replica, maxUnavailable: 1 lets drains evict
+# the pod (running jobs get server.graceSeconds, then are requeued and resume after the
+# restart); maxUnavailable: 0 blocks drains until the budget is changed.
+podDisruptionBudget:
+  enabled: true
+  maxUnavailable: 1
+  # Or minAvailable (then set maxUnavailable to null).
+  minAvailable: null
+
+# A HorizontalPodAutoscaler adds replicas, which the sqlite store cannot have: enabling it
+# fails while store.type is sqlite.
+autoscaling:
+  enabled: false
+  minReplicas: 1
+  maxReplicas: 1
+  targetCPUUtilizationPercentage: 80
+
+# The image's user symscan (uid/gid 10001).
+podSecurityContext:
+  runAsNonRoot: true
+  runAsUser: 10001
+  runAsGroup: 10001
+  fsGroup: 10001
+  fsGroupChangePolicy: OnRootMismatch
+  seccompProfile:
+    type: RuntimeDefault
+securityContext:
+  allowPrivilegeEscalation: false
+  readOnlyRootFilesystem: true
+  capabilities:
+    drop: ["ALL"]
+
+podAnnotations: {}
+podLabels: {}
+nodeSelector: {}
+tolerations: []
+affinity: {}
+priorityClassName: ""
+# Extra environment variables (SYMSCAN_<NAME> ones override server.conf).
+extraEnv: []
+extraVolumes: []
+extraVolumeMounts: []

@@ -1,0 +1,292 @@
+#!/usr/bin/python3
+"""Offline structural checks of rendered symscan Kubernetes manifests (deploy/check.sh).
+
+usage: validate_manifests.py --settings FILE [--node-dir DIR] RENDER.yaml...
+
+--settings FILE  the setting names symscan-server accepts, one per line (from `symscan-server
+                 --help`, or from server/config/server_config.cpp without a build).
+--node-dir DIR   a directory whose node_modules hold typescript and kubernetes-types: every
+                 document is then also type-checked against the Kubernetes API types
+                 (kubernetes-types, generated from the Kubernetes OpenAPI spec) with tsc, which
+                 reports unknown fields, missing required fields, wrong types and a kind that
+                 does not belong to its apiVersion.
+
+The checks of each RENDER (one `helm template` output) besides the types:
+  documents   apiVersion/kind in the set the chart uses; metadata.name a DNS-1123 label;
+              no namespace; no two documents with one kind and name
+  Deployment  exactly one; replicas 0 or 1 and no HorizontalPodAutoscaler (sqlite store);
+              strategy Recreate; selector labels on the pod template
+  security    pod runAsNonRoot, non-zero runAsUser, no service account token; each
+              container: allowPrivilegeEscalation false, readOnlyRootFilesystem true with a
+              writable /tmp, capabilities drop ALL; resource requests (cpu, memory) and a
+              memory limit
+  ports       a container port named grpc; startup, readiness and liveness probes are gRPC
+              probes on that port (readiness: service symscan.v1.Symscan); the Service's
+              targetPorts name or number a container port; Service and PodDisruptionBudget
+              selectors match the pod labels
+  config      --config points at server.conf of a mounted ConfigMap of this render; every
+              server.conf line is "name = value" with a known setting (never the token);
+              listen's port is the grpc port; data-dir is the data volume's mount path;
+              terminationGracePeriodSeconds exceeds grace-seconds + 5; every flag in args is
+              a known setting
+  env         SYMSCAN_* variables are known settings (or SYMSCAN_SERVER, the CLI's);
+              SYMSCAN_TOKEN only from a secretKeyRef, whose Secret, when the render holds
+              it, has that key
+  storage     the data volume is this render's PersistentVolumeClaim (ReadWriteOnce or
+              ReadWriteOncePod, with a storage request), an existing claim, or an emptyDir
+"""
+import argparse
+import base64
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+
+import yaml
+
+# (apiVersion, kind) -> kubernetes-types module and type name.
+TYPES = {
+    ("v1", "ConfigMap"): ("core/v1", "ConfigMap"),
+    ("v1", "Secret"): ("core/v1", "Secret"),
+    ("v1", "Service"): ("core/v1", "Service"),
+    ("v1", "PersistentVolumeClaim"): ("core/v1", "PersistentVolumeClaim"),
+    ("apps/v1", "Deployment"): ("apps/v1", "Deployment"),
+    ("policy/v1", "PodDisruptionBudget"): ("policy/v1", "PodDisruptionBudget"),
+    ("autoscaling/v2", "HorizontalPodAutoscaler"): ("autoscaling/v2", "HorizontalPodAutoscaler"),
+}
+DNS_LABEL = re.compile(r"^[a-z0-9]([-a-z0-9]{0,61}[a-z0-9])?$")
+CONFIG_PATH = "/etc/symscan/server.conf"
+
+
+class Checker:
+    def __init__(self, render, settings):
+        self.render = render
+        self.settings = settings
+        self.errors = []
+        self.checked = 0
+
+    def check(self, ok, what):
+        self.checked += 1
+        if not ok:
+            self.errors.append(f"{self.render}: {what}")
+        return ok
+
+    def run(self, docs):
+        c = self.check
+        by_kind = {}
+        seen = set()
+        for d in docs:
+            key = (d.get("apiVersion"), d.get("kind"))
+            name = (d.get("metadata") or {}).get("name", "")
+            c(key in TYPES, f"{key[1]}/{name}: apiVersion/kind {key} is not one the chart renders")
+            c(isinstance(name, str) and DNS_LABEL.match(name) is not None, f"{key[1]}: metadata.name {name!r} is not a DNS-1123 label")
+            c("namespace" not in (d.get("metadata") or {}), f"{key[1]}/{name}: metadata.namespace is set (helm/kubectl choose it)")
+            c((key[1], name) not in seen, f"{key[1]}/{name} appears twice")
+            seen.add((key[1], name))
+            by_kind.setdefault(key[1], []).append(d)
+
+        deps = by_kind.get("Deployment", [])
+        if not c(len(deps) == 1, f"{len(deps)} Deployments, expected 1"):
+            return
+        dep = deps[0]
+        spec = dep.get("spec") or {}
+        c(spec.get("replicas") in (0, 1), f"Deployment replicas={spec.get('replicas')}: the sqlite store allows 0 or 1")
+        c("HorizontalPodAutoscaler" not in by_kind, "a HorizontalPodAutoscaler is rendered: the sqlite store allows one replica")
+        c((spec.get("strategy") or {}).get("type") == "Recreate", "Deployment strategy is not Recreate (two pods would share jobs.db)")
+        tmpl = spec.get("template") or {}
+        pod_labels = (tmpl.get("metadata") or {}).get("labels") or {}
+        match = (spec.get("selector") or {}).get("matchLabels") or {}
+        c(match and all(pod_labels.get(k) == v for k, v in match.items()), "Deployment selector.matchLabels not on the pod template")
+
+        pod = tmpl.get("spec") or {}
+        psc = pod.get("securityContext") or {}
+        c(psc.get("runAsNonRoot") is True, "pod securityContext.runAsNonRoot is not true")
+        c(isinstance(psc.get("runAsUser"), int) and psc.get("runAsUser") > 0, "pod securityContext.runAsUser is not a non-zero uid")
+        c(pod.get("automountServiceAccountToken") is False, "pod mounts a service account token (automountServiceAccountToken not false)")
+        volumes = {v.get("name"): v for v in pod.get("volumes") or []}
+        containers = pod.get("containers") or []
+        if not c(len(containers) == 1, f"{len(containers)} containers, expected 1"):
+            return
+        ctr = containers[0]
+        csc = ctr.get("securityContext") or {}
+        c(csc.get("allowPrivilegeEscalation") is False, "container allowPrivilegeEscalation is not false")
+        c(csc.get("readOnlyRootFilesystem") is True, "container readOnlyRootFilesystem is not true")
+        c("ALL" in ((csc.get("capabilities") or {}).get("drop") or []), "container capabilities do not drop ALL")
+        res = ctr.get("resources") or {}
+        c(all(k in (res.get("requests") or {}) for k in ("cpu", "memory")), "container has no cpu and memory requests")
+        c("memory" in (res.get("limits") or {}), "container has no memory limit")
+        mounts = {m.get("mountPath"): m for m in ctr.get("volumeMounts") or []}
+        for m in mounts.values():
+            c(m.get("name") in volumes, f"volumeMount {m.get('mountPath')} names no volume ({m.get('name')})")
+        if csc.get("readOnlyRootFilesystem"):
+            tmp = mounts.get("/tmp")
+            c(tmp is not None and "emptyDir" in volumes.get(tmp.get("name"), {}), "read-only root file system without an emptyDir on /tmp")
+
+        grpc_ports = [p for p in ctr.get("ports") or [] if p.get("name") == "grpc"]
+        if not c(len(grpc_ports) == 1, "no container port named grpc"):
+            return
+        port = grpc_ports[0].get("containerPort")
+        for probe, service in (("startupProbe", ""), ("readinessProbe", "symscan.v1.Symscan"), ("livenessProbe", "")):
+            p = ctr.get(probe)
+            if c(isinstance(p, dict) and isinstance(p.get("grpc"), dict), f"{probe} is missing or not a gRPC probe"):
+                c(p["grpc"].get("port") == port, f"{probe} grpc.port {p['grpc'].get('port')} is not the container port {port}")
+                c(p["grpc"].get("service", "") == service, f"{probe} grpc.service {p['grpc'].get('service', '')!r}, expected {service!r}")
+        ports_by_name = {p.get("name"): p.get("containerPort") for p in ctr.get("ports") or []}
+        for svc in by_kind.get("Service", []):
+            sel = (svc.get("spec") or {}).get("selector") or {}
+            c(sel and all(pod_labels.get(k) == v for k, v in sel.items()), f"Service {svc['metadata']['name']} selector does not match the pod labels")
+            for sp in (svc.get("spec") or {}).get("ports") or []:
+                t = sp.get("targetPort", sp.get("port"))
+                c(t in ports_by_name or t in ports_by_name.values(), f"Service port {sp.get('name')} targetPort {t!r} is no container port")
+        for pdb in by_kind.get("PodDisruptionBudget", []):
+            ps = pdb.get("spec") or {}
+            sel = (ps.get("selector") or {}).get("matchLabels") or {}
+            c(sel and all(pod_labels.get(k) == v for k, v in sel.items()), "PodDisruptionBudget selector does not match the pod labels")
+            c(("minAvailable" in ps) != ("maxUnavailable" in ps), "PodDisruptionBudget needs exactly one of minAvailable, maxUnavailable")
+
+        # server.conf from the mounted ConfigMap, and the flags.
+        args = ctr.get("args") or []
+        for a in args:
+            if a.startswith("--"):
+                c(a[2:].split("=")[0] in self.settings, f"container arg {a} is not a symscan-server flag")
+        c(args[:2] == ["--config", CONFIG_PATH], f"container args {args} do not start with --config {CONFIG_PATH}")
+        conf_mount = mounts.get(os.path.dirname(CONFIG_PATH))
+        cm_name = ((volumes.get(conf_mount.get("name")) or {}).get("configMap") or {}).get("name") if conf_mount else None
+        cms = [d for d in by_kind.get("ConfigMap", []) if d["metadata"]["name"] == cm_name]
+        conf = {}
+        if c(len(cms) == 1 and "server.conf" in (cms[0].get("data") or {}),
+             f"no ConfigMap of this render with server.conf is mounted at {os.path.dirname(CONFIG_PATH)}"):
+            for n, line in enumerate(cms[0]["data"]["server.conf"].splitlines(), 1):
+                line = line.split("#", 1)[0].strip()
+                if not line:
+                    continue
+                if not c("=" in line, f"server.conf:{n}: not 'name = value': {line!r}"):
+                    continue
+                name, value = (s.strip() for s in line.split("=", 1))
+                name = name.replace("_", "-")
+                c(name in self.settings and name != "config", f"server.conf:{n}: unknown setting {name!r}")
+                c(name != "token", "server.conf holds the token (it belongs in a Secret)")
+                conf[name] = value
+        listen = conf.get("listen", "127.0.0.1:50051")
+        c(listen.rsplit(":", 1)[-1] == str(port), f"server.conf listen={listen} is not on the grpc port {port}")
+        c(not listen.startswith("127."), f"server.conf listen={listen} is loopback only: probes and the Service cannot reach it")
+        data_dir = conf.get("data-dir", "symscan-data")
+        dm = mounts.get(data_dir)
+        c(dm is not None and dm.get("name") == "data", f"data-dir {data_dir} is not the mount path of the data volume")
+        grace = float(conf.get("grace-seconds", "30"))
+        tgps = pod.get("terminationGracePeriodSeconds", 30)
+        c(tgps > grace + 5, f"terminationGracePeriodSeconds={tgps} does not exceed grace-seconds={grace} + 5")
+
+        secrets = {d["metadata"]["name"]: d for d in by_kind.get("Secret", [])}
+        for e in ctr.get("env") or []:
+            name = e.get("name", "")
+            if name.startswith("SYMSCAN_") and name != "SYMSCAN_SERVER":
+                c(name[8:].lower().replace("_", "-") in self.settings, f"env {name} is not a symscan-server setting")
+            if name == "SYMSCAN_TOKEN":
+                ref = (e.get("valueFrom") or {}).get("secretKeyRef")
+                if c("value" not in e and isinstance(ref, dict), "SYMSCAN_TOKEN is not taken from a secretKeyRef"):
+                    s = secrets.get(ref.get("name"))
+                    if s is not None:
+                        data = s.get("data") or {}
+                        c(ref.get("key") in data or ref.get("key") in (s.get("stringData") or {}),
+                          f"Secret {ref.get('name')} has no key {ref.get('key')}")
+                        for k, v in data.items():
+                            try:
+                                base64.b64decode(v, validate=True)
+                            except Exception:
+                                c(False, f"Secret {ref.get('name')} data.{k} is not base64")
+
+        data = volumes.get("data")
+        if c(data is not None, "no volume named data"):
+            claim = (data.get("persistentVolumeClaim") or {}).get("claimName")
+            pvcs = {d["metadata"]["name"]: d for d in by_kind.get("PersistentVolumeClaim", [])}
+            if claim in pvcs:
+                ps = pvcs[claim].get("spec") or {}
+                c(ps.get("accessModes") in (["ReadWriteOnce"], ["ReadWriteOncePod"]),
+                  f"PersistentVolumeClaim {claim} accessModes {ps.get('accessModes')}: one node, one server")
+                c("storage" in ((ps.get("resources") or {}).get("requests") or {}), f"PersistentVolumeClaim {claim} requests no storage")
+            else:
+                c(claim is not None or "emptyDir" in data, "the data volume is neither a PersistentVolumeClaim nor an emptyDir")
+            for d in pvcs:
+                c(d == claim, f"PersistentVolumeClaim {d} is not the data volume")
+
+
+def type_check(node_dir, docs_by_render):
+    """tsc against kubernetes-types; returns (errors, documents checked)."""
+    lines = []
+    spans = []
+    imports = {}
+    body = []
+    for render, docs in docs_by_render:
+        for d in docs:
+            key = (d.get("apiVersion"), d.get("kind"))
+            if key not in TYPES:
+                continue
+            mod, typ = TYPES[key]
+            alias = f"{typ}_{mod.replace('/', '_')}"
+            imports[alias] = (mod, typ)
+            text = json.dumps(d, indent=2).splitlines()
+            spans.append((len(body), len(body) + len(text) + 1, f"{render}: {d['kind']}/{d['metadata'].get('name')}"))
+            body.append(f"export const doc{len(spans)}: {alias} = {text[0]}")
+            body.extend(text[1:])
+            body[-1] += ";"
+    head = [f'import type {{ {typ} as {alias} }} from "kubernetes-types/{mod}";' for alias, (mod, typ) in sorted(imports.items())]
+    lines = head + body
+    offset = len(head)
+    with tempfile.TemporaryDirectory(dir=node_dir, prefix="tscheck.") as tmp:
+        src = os.path.join(tmp, "manifests.ts")
+        with open(src, "w") as f:
+            f.write("\n".join(lines) + "\n")
+        tsc = os.path.join(node_dir, "node_modules", "typescript", "bin", "tsc")
+        r = subprocess.run(["node", tsc, "--noEmit", "--strict", "--skipLibCheck", "--pretty", "false",
+                            "--moduleResolution", "node", "--target", "es2020", src],
+                           capture_output=True, text=True, cwd=tmp)
+    errors = []
+    for out in r.stdout.splitlines():
+        m = re.match(r".*manifests\.ts\((\d+),(\d+)\): (.*)", out)
+        if not m:
+            if out.strip():
+                errors.append(out)
+            continue
+        ln = int(m.group(1)) - 1 - offset
+        where = next((label for a, b, label in spans if a <= ln < b), "?")
+        errors.append(f"{where}: `{lines[int(m.group(1)) - 1].strip()}`: {m.group(3)}")
+    if r.returncode != 0 and not errors:
+        errors.append(f"tsc failed: {r.stderr.strip() or r.stdout.strip()}")
+    return errors, len(spans)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--settings", required=True)
+    ap.add_argument("--node-dir")
+    ap.add_argument("renders", nargs="+")
+    a = ap.parse_args()
+    with open(a.settings) as f:
+        settings = {l.strip() for l in f if l.strip()}
+    errors = []
+    docs_by_render = []
+    checked = 0
+    for path in a.renders:
+        with open(path) as f:
+            docs = [d for d in yaml.safe_load_all(f) if d]
+        ck = Checker(os.path.basename(path), settings)
+        ck.run(docs)
+        errors += ck.errors
+        checked += ck.checked
+        docs_by_render.append((os.path.basename(path), docs))
+        print(f"  {os.path.basename(path)}: {len(docs)} documents ({', '.join(sorted({d['kind'] for d in docs}))}), {ck.checked} checks")
+    if a.node_dir:
+        terrs, n = type_check(a.node_dir, docs_by_render)
+        errors += terrs
+        print(f"  tsc: {n} documents type-checked against kubernetes-types")
+    for e in errors:
+        print(f"FAIL {e}", file=sys.stderr)
+    print(f"  {checked} structural checks, {len(errors)} failures")
+    return 1 if errors else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
