@@ -21,7 +21,7 @@ PACKAGES=(cmake ninja-build g++ clang libclang-rt-14-dev pkg-config ccache git c
   libpcl-dev libopenvdb-dev libboost-iostreams-dev
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libgtest-dev libgmock-dev libbenchmark-dev libsqlite3-dev libssl-dev libabsl-dev liblzf-dev
-  python3 python3-grpcio python3-protobuf python3-jsonschema assimp-utils)
+  python3 python3-grpcio python3-protobuf python3-jsonschema assimp-utils openssl)
 
 log() { printf '\033[1m== %s\033[0m\n' "$*" >&2; }
 

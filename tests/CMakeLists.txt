@@ -234,7 +234,7 @@ add_executable(server_test
 target_link_libraries(server_test PRIVATE symscan_server_lib symscan_testing symscan_testing_schema GTest::gtest_main)
 gtest_discover_tests(server_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
-add_executable(service_test integration/service_test.cpp support/server_process.cpp)
+add_executable(service_test integration/service_test.cpp support/server_process.cpp support/test_certificates.cpp)
 target_link_libraries(service_test PRIVATE symscan_sdk symscan_engine symscan_testing symscan_testing_schema symscan_test_protos
                                            GTest::gtest_main)
 target_compile_definitions(service_test PRIVATE SYMSCAN_SERVER_PATH="$<TARGET_FILE:symscan-server>")

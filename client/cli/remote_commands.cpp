@@ -63,7 +63,7 @@ int ExitCodeForJob(const v1::Job& job) {
   return code == kExitOk ? kExitFailure : code;
 }
 
-// --server, --token (with their environment variables) and --quiet: every remote command.
+// --server, --token, --tls-* (with their environment variables) and --quiet: every remote command.
 struct Connection {
   client::ClientOptions options;
   bool quiet = false;
@@ -72,6 +72,10 @@ struct Connection {
 void AddConnectionOptions(CLI::App& c, Connection& conn) {
   c.add_option("--server", conn.options.server, "ADDR:PORT of symscan-server")->envname("SYMSCAN_SERVER")->capture_default_str();
   c.add_option("--token", conn.options.token, "bearer token; empty = none")->envname("SYMSCAN_TOKEN");
+  c.add_option("--tls-ca", conn.options.tls_ca, "PEM CA of the server's certificate: connect over TLS")->envname("SYMSCAN_TLS_CA");
+  c.add_option("--tls-cert", conn.options.tls_cert, "PEM client certificate, for servers that require one (mTLS)")
+      ->envname("SYMSCAN_TLS_CERT");
+  c.add_option("--tls-key", conn.options.tls_key, "PEM private key of --tls-cert")->envname("SYMSCAN_TLS_KEY");
   c.add_flag("--quiet", conn.quiet, "no progress output");
 }
 

@@ -30,13 +30,22 @@ def load_stubs(gen_dir):
 class Client:
     """Upload, submit, watch and fetch results, as the C++ SDK does."""
 
-    def __init__(self, server, gen_dir, token=None):
+    def __init__(self, server, gen_dir, token=None, tls_ca=None, tls_cert=None, tls_key=None):
+        """With tls_ca (and tls_cert, tls_key for mTLS; PEM file paths) the channel is TLS."""
         import grpc
         self.grpc = grpc
         self.pb, pb_grpc = load_stubs(gen_dir)
-        self.channel = grpc.insecure_channel(server, options=[
-            ("grpc.max_receive_message_length", 8 << 20),
-            ("grpc.keepalive_time_ms", 30000)])
+        options = [("grpc.max_receive_message_length", 8 << 20), ("grpc.keepalive_time_ms", 30000)]
+        if tls_ca or tls_cert or tls_key:
+            def read(path):
+                if not path:
+                    return None
+                with open(path, "rb") as f:
+                    return f.read()
+            credentials = grpc.ssl_channel_credentials(read(tls_ca), read(tls_key), read(tls_cert))
+            self.channel = grpc.secure_channel(server, credentials, options=options)
+        else:
+            self.channel = grpc.insecure_channel(server, options=options)
         self.stub = pb_grpc.SymscanStub(self.channel)
         self.metadata = [("authorization", "Bearer " + token)] if token else []
 
@@ -157,6 +166,9 @@ def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--server", default=os.environ.get("SYMSCAN_SERVER", "127.0.0.1:50051"))
     p.add_argument("--token", default=os.environ.get("SYMSCAN_TOKEN"))
+    p.add_argument("--tls-ca", default=os.environ.get("SYMSCAN_TLS_CA"))
+    p.add_argument("--tls-cert", default=os.environ.get("SYMSCAN_TLS_CERT"))
+    p.add_argument("--tls-key", default=os.environ.get("SYMSCAN_TLS_KEY"))
     p.add_argument("--gen", default=os.path.join(os.path.dirname(os.path.abspath(__file__)),
                                                  "../../build/client/python/gen"))
     p.add_argument("--seed", type=int)
@@ -165,7 +177,7 @@ def main():
     p.add_argument("command", choices=["health", "upload", "submit", "watch", "results", "run"])
     p.add_argument("arg", nargs="?")
     a = p.parse_args()
-    c = Client(a.server, a.gen, a.token)
+    c = Client(a.server, a.gen, a.token, a.tls_ca, a.tls_cert, a.tls_key)
     if a.command == "health":
         status = c.health()
         print(status)

@@ -12,6 +12,7 @@
 #include <thread>
 
 #include <grpcpp/create_channel.h>
+#include <grpcpp/security/credentials.h>
 
 #include "grpc/health/v1/health.grpc.pb.h"
 
@@ -100,7 +101,31 @@ absl::StatusOr<std::unique_ptr<Client>> Client::Connect(const ClientOptions& opt
   args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 2000);
   // Result chunks are up to 1 MiB: let a few be in flight per stream.
   args.SetInt(GRPC_ARG_HTTP2_STREAM_LOOKAHEAD_BYTES, 8 << 20);
-  auto channel = grpc::CreateCustomChannel(options.server, grpc::InsecureChannelCredentials(), args);
+  std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
+  if (!options.tls_ca.empty() || !options.tls_cert.empty() || !options.tls_key.empty()) {
+    if (options.tls_cert.empty() != options.tls_key.empty())
+      return absl::InvalidArgumentError("--tls-cert and --tls-key go together: give both, or neither");
+    const auto read = [](const std::string& flag, const std::string& path) -> absl::StatusOr<std::string> {
+      if (path.empty()) return std::string();
+      std::ifstream in(path, std::ios::binary);
+      if (!in) return absl::NotFoundError(flag + ": cannot read " + path);
+      std::ostringstream ss;
+      ss << in.rdbuf();
+      if (ss.str().find("-----BEGIN ") == std::string::npos) return absl::InvalidArgumentError(flag + ": " + path + " is not PEM");
+      return ss.str();
+    };
+    grpc::SslCredentialsOptions o;
+    auto ca = read("--tls-ca", options.tls_ca);
+    auto cert = read("--tls-cert", options.tls_cert);
+    auto key = read("--tls-key", options.tls_key);
+    for (const auto* s : {&ca, &cert, &key})
+      if (!s->ok()) return s->status();
+    o.pem_root_certs = *ca;  // empty = the system's roots
+    o.pem_cert_chain = *cert;
+    o.pem_private_key = *key;
+    credentials = grpc::SslCredentials(o);
+  }
+  auto channel = grpc::CreateCustomChannel(options.server, credentials, args);
   return std::unique_ptr<Client>(new Client(options, std::move(channel)));
 }
 

@@ -26,6 +26,12 @@ namespace symscan::client {
 struct ClientOptions {
   std::string server = "127.0.0.1:50051";  // ADDR:PORT (--server, SYMSCAN_SERVER)
   std::string token = "";                  // bearer token (--token, SYMSCAN_TOKEN); empty = none
+  // TLS: the CA that signed the server's certificate (--tls-ca, SYMSCAN_TLS_CA); empty with no
+  // client certificate = plaintext. A client certificate and key (--tls-cert, --tls-key,
+  // SYMSCAN_TLS_CERT, SYMSCAN_TLS_KEY) for servers that require one (mTLS). PEM file paths.
+  std::string tls_ca = "";
+  std::string tls_cert = "";
+  std::string tls_key = "";
   int rpc_timeout_ms = 30000;              // deadline of unary calls
   int max_retries = 8;                     // reconnects of uploads, watches and result streams
   int retry_backoff_ms = 200;              // first backoff, doubled per retry up to 5 s

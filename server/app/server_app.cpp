@@ -3,6 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <grpcpp/security/server_credentials.h>
 
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/health_check_service_interface.h>
@@ -14,6 +18,33 @@
 
 namespace symscan::server {
 namespace fs = std::filesystem;
+
+namespace {
+
+StatusOr<std::string> ReadPem(const std::string& setting, const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return FailedPreconditionError(setting + ": cannot read " + path);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (ss.str().find("-----BEGIN ") == std::string::npos) return InvalidArgumentError(setting + ": " + path + " is not PEM");
+  return ss.str();
+}
+
+// TLS (and mTLS with a client CA) from the config's PEM files, else plaintext.
+StatusOr<std::shared_ptr<grpc::ServerCredentials>> Credentials(const ServerConfig& config) {
+  if (config.tls_cert.empty()) return grpc::InsecureServerCredentials();
+  grpc::SslServerCredentialsOptions o;
+  SYMSCAN_ASSIGN_OR_RETURN(const std::string cert, ReadPem("tls-cert", config.tls_cert));
+  SYMSCAN_ASSIGN_OR_RETURN(const std::string key, ReadPem("tls-key", config.tls_key));
+  o.pem_key_cert_pairs.push_back({key, cert});
+  if (!config.tls_client_ca.empty()) {
+    SYMSCAN_ASSIGN_OR_RETURN(o.pem_root_certs, ReadPem("tls-client-ca", config.tls_client_ca));
+    o.client_certificate_request = GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY;
+  }
+  return grpc::SslServerCredentials(o);
+}
+
+}  // namespace
 
 StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(const ServerConfig& config) {
   SYMSCAN_RETURN_IF_ERROR(config.Validate());
@@ -49,8 +80,9 @@ StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(const ServerConfig& config
   // grpcurl then call it without a schema).
   (void)grpc::health::v1::HealthCheckRequest::descriptor();
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  SYMSCAN_ASSIGN_OR_RETURN(const std::shared_ptr<grpc::ServerCredentials> credentials, Credentials(config));
   grpc::ServerBuilder builder;
-  builder.AddListeningPort(config.listen, grpc::InsecureServerCredentials(), &app->port_);
+  builder.AddListeningPort(config.listen, credentials, &app->port_);
   builder.RegisterService(app->service_.get());
   builder.SetMaxReceiveMessageSize(8 << 20);
   builder.SetMaxSendMessageSize(8 << 20);
@@ -63,20 +95,39 @@ StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(const ServerConfig& config
   builder.AddChannelArgument(GRPC_ARG_HTTP2_STREAM_LOOKAHEAD_BYTES, 8 << 20);
   app->server_ = builder.BuildAndStart();
   if (!app->server_ || app->port_ == 0) return FailedPreconditionError("listen: cannot serve on " + config.listen);
-  auto* health = app->server_->GetHealthCheckService();
-  health->SetServingStatus(true);
-  health->SetServingStatus(v1::Symscan::service_full_name(), true);
+  if (!config.health_listen.empty()) {
+    // A second server with the default health service only: probes need no certificate or token.
+    grpc::ServerBuilder hb;
+    hb.AddListeningPort(config.health_listen, grpc::InsecureServerCredentials(), &app->health_port_);
+    app->health_server_ = hb.BuildAndStart();
+    if (!app->health_server_ || app->health_port_ == 0)
+      return FailedPreconditionError("health-listen: cannot serve on " + config.health_listen);
+  }
+  app->SetServing(true);
   app->runner_->Start();
   app->janitor_ = std::thread([a = app.get()] { a->JanitorLoop(); });
   const std::string host = config.listen.substr(0, config.listen.rfind(':'));
-  spdlog::info("event=serving listen={}:{} data_dir={} workers={} threads_per_job={} auth={}", host, app->port_,
-               config.data_dir, config.workers, app->runner_->threads_per_job(), config.token.empty() ? "none" : "bearer");
+  spdlog::info("event=serving listen={}:{} data_dir={} workers={} threads_per_job={} auth={} tls={} health_listen={}", host,
+               app->port_, config.data_dir, config.workers, app->runner_->threads_per_job(),
+               config.token.empty() ? "none" : "bearer",
+               config.tls_cert.empty() ? "off" : (config.tls_client_ca.empty() ? "on" : "mtls"),
+               app->health_server_ ? config.health_listen.substr(0, config.health_listen.rfind(':') + 1) + std::to_string(app->health_port_)
+                                   : "none");
   if (!config.port_file.empty())
     SYMSCAN_RETURN_IF_ERROR(WriteFileAtomically(config.port_file, std::to_string(app->port_) + "\n", "symscan-server"));
   return app;
 }
 
 ServerApp::~ServerApp() { Shutdown(); }
+
+void ServerApp::SetServing(bool serving) {
+  for (grpc::Server* s : {server_.get(), health_server_.get()}) {
+    if (!s) continue;
+    auto* health = s->GetHealthCheckService();
+    health->SetServingStatus(serving);
+    health->SetServingStatus(v1::Symscan::service_full_name(), serving);
+  }
+}
 
 void ServerApp::JanitorLoop() {
   std::unique_lock lock(mu_);
@@ -120,11 +171,7 @@ void ServerApp::Shutdown() {
   shut_down_ = true;
   spdlog::info("event=shutdown step=not_serving");
   if (service_) service_->BeginDrain();
-  if (server_) {
-    auto* health = server_->GetHealthCheckService();
-    health->SetServingStatus(false);
-    health->SetServingStatus(v1::Symscan::service_full_name(), false);
-  }
+  SetServing(false);
   if (runner_) {
     runner_->StopClaiming();
     spdlog::info("event=shutdown step=drain running={} grace_seconds={}", runner_->running(), config_.grace_seconds);
@@ -138,6 +185,10 @@ void ServerApp::Shutdown() {
     spdlog::info("event=shutdown step=stop_server");
     server_->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(5));
     server_->Wait();
+  }
+  if (health_server_) {
+    health_server_->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(1));
+    health_server_->Wait();
   }
   {
     std::lock_guard lock(mu_);

@@ -29,9 +29,12 @@ class ServerApp {
   static StatusOr<std::unique_ptr<ServerApp>> Start(const ServerConfig& config);
   ~ServerApp();
   int port() const { return port_; }
+  int health_port() const { return health_port_; }
   void Shutdown();
 
  private:
+  // Health status of both servers (overall and symscan.v1.Symscan).
+  void SetServing(bool serving);
   explicit ServerApp(ServerConfig config) : config_(std::move(config)) {}
   void JanitorLoop();
 
@@ -43,7 +46,9 @@ class ServerApp {
   std::unique_ptr<ThreadPool> pool_;
   std::unique_ptr<SymscanService> service_;
   std::unique_ptr<grpc::Server> server_;
+  std::unique_ptr<grpc::Server> health_server_;  // --health-listen: plaintext, health only
   int port_ = 0;
+  int health_port_ = 0;
   std::mutex mu_;  // guards stopping_
   std::condition_variable cv_;
   bool stopping_ = false;

@@ -13,7 +13,14 @@ struct Option {
   const char* name;  // flag / file spelling
   const char* help;
   std::function<Status(ServerConfig&, const std::string&)> set;
+  bool boolean = false;  // a flag that may stand alone (--insecure = --insecure true)
 };
+
+Status ParseBool(const std::string& name, const std::string& v, bool& out) {
+  if (v == "true" || v == "1" || v == "yes" || v == "on") return out = true, Status::Ok();
+  if (v == "false" || v == "0" || v == "no" || v == "off") return out = false, Status::Ok();
+  return InvalidArgumentError(name + ": '" + v + "' is not true or false");
+}
 
 template <typename T>
 Status ParseNumber(const std::string& name, const std::string& v, T& out) {
@@ -51,6 +58,16 @@ const std::vector<Option>& Options() {
        [](ServerConfig& c, const std::string& v) { return ParseDouble("retention-hours", v, c.retention_hours); }},
       {"token", "bearer token clients must send (authorization: Bearer TOKEN); empty = none (default empty)",
        [](ServerConfig& c, const std::string& v) { c.token = v; return Status::Ok(); }},
+      {"tls-cert", "PEM certificate chain to serve TLS with (with tls-key); empty = plaintext (default empty)",
+       [](ServerConfig& c, const std::string& v) { c.tls_cert = v; return Status::Ok(); }},
+      {"tls-key", "PEM private key of tls-cert (default empty)",
+       [](ServerConfig& c, const std::string& v) { c.tls_key = v; return Status::Ok(); }},
+      {"tls-client-ca", "PEM CA certificate(s): clients must present a certificate they signed (mTLS); needs tls-cert (default empty)",
+       [](ServerConfig& c, const std::string& v) { c.tls_client_ca = v; return Status::Ok(); }},
+      {"insecure", "accept a token over plaintext, where it travels in the clear (TLS terminated in front of the server); true|false (default false)",
+       [](ServerConfig& c, const std::string& v) { return ParseBool("insecure", v, c.insecure); }, true},
+      {"health-listen", "ADDR:PORT of a plaintext port serving grpc.health.v1 only, for probes; empty = none (default empty)",
+       [](ServerConfig& c, const std::string& v) { c.health_listen = v; return Status::Ok(); }},
       {"workers", "jobs run at once; 0 = accept and queue jobs but run none (default 1)",
        [](ServerConfig& c, const std::string& v) { return ParseNumber("workers", v, c.workers); }},
       {"threads-per-job", "engine threads per job; 0 = cores / workers (default 0)",
@@ -129,6 +146,14 @@ Status ServerConfig::Validate() const {
   if (threads_per_job < 0 || threads_per_job > 1024) return InvalidArgumentError("threads-per-job must be in [0, 1024]");
   if (!(grace_seconds >= 0)) return InvalidArgumentError("grace-seconds must be >= 0");
   if (handler_threads < 1 || handler_threads > 64) return InvalidArgumentError("handler-threads must be in [1, 64]");
+  if (tls_cert.empty() != tls_key.empty()) return InvalidArgumentError("tls-cert and tls-key go together: give both, or neither");
+  if (!tls_client_ca.empty() && tls_cert.empty())
+    return InvalidArgumentError("tls-client-ca (mTLS) needs tls-cert and tls-key: client certificates are checked over TLS only");
+  if (!token.empty() && tls_cert.empty() && !insecure)
+    return InvalidArgumentError("token: a bearer token over plaintext travels in the clear; give tls-cert and tls-key, or "
+                                "--insecure where TLS ends in front of the server");
+  if (!health_listen.empty() && health_listen.find(':') == std::string::npos)
+    return InvalidArgumentError("health-listen: '" + health_listen + "' is not ADDR:PORT");
   for (const char* l : {"trace", "debug", "info", "warn", "error"})
     if (log_level == l) return Status::Ok();
   return InvalidArgumentError("log-level must be trace, debug, info, warn or error");
@@ -145,12 +170,17 @@ StatusOr<ServerConfig> LoadServerConfig(const std::vector<std::string>& args, co
     if (eq != std::string::npos) {
       value = name.substr(eq + 1);
       name = name.substr(0, eq);
-    } else {
-      if (i + 1 >= args.size()) return InvalidArgumentError("--" + name + " needs a value");
-      value = args[++i];
     }
     const Option* o = Find(name);
     if (o == nullptr) return InvalidArgumentError("unknown flag --" + name + " (see --help)");
+    if (eq == std::string::npos) {
+      if (o->boolean && (i + 1 >= args.size() || args[i + 1].rfind("--", 0) == 0)) {
+        value = "true";
+      } else {
+        if (i + 1 >= args.size()) return InvalidArgumentError("--" + name + " needs a value");
+        value = args[++i];
+      }
+    }
     flags.emplace_back(o, value);
   }
   ServerConfig c;

@@ -24,6 +24,11 @@ struct ServerConfig {
   std::uint64_t max_points = 2'000'000'000;     // --max-points: per scan
   double retention_hours = 168;                 // --retention-hours: finished jobs, results, unused uploads kept (7 days); > 0
   std::string token = "";                       // --token: bearer token required from clients; empty = none
+  std::string tls_cert = "";                    // --tls-cert: PEM certificate chain; with tls-key, serve TLS
+  std::string tls_key = "";                     // --tls-key: PEM private key of tls-cert
+  std::string tls_client_ca = "";               // --tls-client-ca: PEM CA; clients must present a certificate it signed (mTLS)
+  bool insecure = false;                        // --insecure: accept a token over plaintext (it travels in the clear)
+  std::string health_listen = "";               // --health-listen ADDR:PORT: plaintext grpc.health.v1 only, for probes
   int workers = 1;                              // --workers: jobs run at once; [0, 256]; 0 = queue only (another replica runs them)
   int threads_per_job = 0;                      // --threads-per-job: engine threads per job; 0 = cores / workers
   double grace_seconds = 30;                    // --grace-seconds: SIGTERM waits this long for running jobs

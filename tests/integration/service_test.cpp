@@ -1,7 +1,12 @@
 // The symscan service end to end: a real symscan-server process on 127.0.0.1 port 0 with a
 // real SQLite store, and the real SDK over loopback. Scenes are generated glyph plates
 // (tests/support/glyph_plate.h); local runs use the engine's RunJob, as `symscan detect` does.
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 
@@ -30,6 +35,7 @@
 #include "tests/support/glyph_plate.h"
 #include "tests/support/json_schema.h"
 #include "tests/support/server_process.h"
+#include "tests/support/test_certificates.h"
 
 namespace symscan {
 namespace {
@@ -680,7 +686,7 @@ TEST_F(ServiceTest, BadRequestsAreNamedNeverUnknown) {
 }
 
 TEST_F(ServiceTest, TokenIsRequiredWhenConfigured) {
-  StartServer({"--token", "s3cret", "--workers", "0"});
+  StartServer({"--token", "s3cret", "--insecure", "--workers", "0"});
   EXPECT_EQ(client_->GetJob("j-x").status().code(), absl::StatusCode::kUnauthenticated);
   EXPECT_EQ(client_->Upload(Small()).status().code(), absl::StatusCode::kUnauthenticated);
   Connect("wrong");
@@ -853,7 +859,7 @@ TEST_F(ServiceTest, TheSameKeyWithTheSameContentUnderAnotherUploadIdIsTheSameReq
 }
 
 TEST_F(ServiceTest, TheBearerSchemeIsCaseInsensitive) {
-  StartServer({"--token", "s3cret", "--workers", "0"});
+  StartServer({"--token", "s3cret", "--insecure", "--workers", "0"});
   auto stub = v1::Symscan::NewStub(grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials()));
   const auto list = [&](const std::string& authorization) {
     grpc::ClientContext ctx;
@@ -964,6 +970,118 @@ TEST_F(ServiceTest, TheManifestCarriesTheWarnings) {
   ASSERT_TRUE(m.ok()) << m.status();
   ASSERT_GE(m->warnings_size(), 1);
   EXPECT_NE(m->warnings(0).find("bases"), std::string::npos) << m->warnings(0);
+}
+
+}  // namespace
+}  // namespace symscan
+
+namespace symscan {
+namespace {
+
+// A port nothing listens on now (bound to 0, read back, closed).
+int FreePort() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  a.sin_port = 0;
+  socklen_t len = sizeof a;
+  if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
+    if (fd >= 0) ::close(fd);
+    return 0;
+  }
+  const int port = ntohs(a.sin_port);
+  ::close(fd);
+  return port;
+}
+
+std::unique_ptr<Client> ConnectWith(client::ClientOptions o) {
+  o.max_retries = 0;
+  o.rpc_timeout_ms = 3000;
+  auto c = Client::Connect(o);
+  EXPECT_TRUE(c.ok()) << c.status();
+  return c.ok() ? std::move(c).value() : nullptr;
+}
+
+// A connection the server's TLS refuses: the handshake fails, and a call that waits for the
+// channel to be ready (as the SDK's do) ends UNAVAILABLE or at its deadline, never answered.
+bool Refused(const absl::Status& s) {
+  return s.code() == absl::StatusCode::kUnavailable || s.code() == absl::StatusCode::kDeadlineExceeded;
+}
+
+// TLS with a token: every RPC but health needs both; plaintext is not served on the port;
+// health is also on a plaintext --health-listen port for probes.
+TEST_F(ServiceTest, OverTlsTheTokenIsRequiredAndHealthStaysOpenOnItsOwnPort) {
+  testing::TestCertificates pki;
+  ASSERT_TRUE(testing::MakeTestCertificates(dir_.path(), pki));
+  const int health_port = FreePort();
+  ASSERT_NE(health_port, 0);
+  server_ = ServerProcess::Start(SYMSCAN_SERVER_PATH, dir_.path() + "/data",
+                                 {"--tls-cert", pki.server_cert, "--tls-key", pki.server_key, "--token", "s3cret",
+                                  "--workers", "0", "--health-listen", "127.0.0.1:" + std::to_string(health_port)});
+  ASSERT_NE(server_, nullptr);
+  client::ClientOptions o;
+  o.server = server_->address();
+  o.tls_ca = pki.ca;
+  o.token = "s3cret";
+  auto tls = ConnectWith(o);
+  ASSERT_NE(tls, nullptr);
+  EXPECT_TRUE(tls->ListJobs(v1::JOB_STATE_UNSPECIFIED, 10, "").ok());
+  EXPECT_TRUE(tls->Upload(Small()).ok());
+  o.token = "";
+  EXPECT_EQ(ConnectWith(o)->ListJobs(v1::JOB_STATE_UNSPECIFIED, 10, "").status().code(), absl::StatusCode::kUnauthenticated);
+  client::ClientOptions plain;
+  plain.server = server_->address();
+  plain.token = "s3cret";
+  EXPECT_TRUE(Refused(ConnectWith(plain)->ListJobs(v1::JOB_STATE_UNSPECIFIED, 10, "").status()));
+  client::ClientOptions probe;
+  probe.server = "127.0.0.1:" + std::to_string(health_port);
+  auto health = ConnectWith(probe);
+  EXPECT_EQ(*health->Health(), "SERVING");
+  EXPECT_EQ(*health->Health("symscan.v1.Symscan"), "SERVING");
+  // The health port serves health only.
+  EXPECT_EQ(health->ListJobs(v1::JOB_STATE_UNSPECIFIED, 10, "").status().code(), absl::StatusCode::kUnimplemented);
+  // A certificate from another CA is not trusted.
+  testing::TestCertificates other;
+  TempDir other_dir("other_pki");
+  ASSERT_TRUE(testing::MakeTestCertificates(other_dir.path(), other));
+  o.tls_ca = other.ca;
+  o.token = "s3cret";
+  EXPECT_TRUE(Refused(ConnectWith(o)->ListJobs(v1::JOB_STATE_UNSPECIFIED, 10, "").status()));
+  EXPECT_EQ(server_->Terminate(20000), 0);
+}
+
+TEST_F(ServiceTest, MutualTlsRefusesAClientWithoutACertificateFromItsCa) {
+  testing::TestCertificates pki;
+  ASSERT_TRUE(testing::MakeTestCertificates(dir_.path(), pki));
+  server_ = ServerProcess::Start(SYMSCAN_SERVER_PATH, dir_.path() + "/data",
+                                 {"--tls-cert", pki.server_cert, "--tls-key", pki.server_key, "--tls-client-ca", pki.ca,
+                                  "--workers", "0"});
+  ASSERT_NE(server_, nullptr);
+  client::ClientOptions o;
+  o.server = server_->address();
+  o.tls_ca = pki.ca;
+  EXPECT_TRUE(Refused(ConnectWith(o)->ListJobs(v1::JOB_STATE_UNSPECIFIED, 10, "").status()));
+  o.tls_cert = pki.client_cert;
+  o.tls_key = pki.client_key;
+  auto c = ConnectWith(o);
+  EXPECT_TRUE(c->ListJobs(v1::JOB_STATE_UNSPECIFIED, 10, "").ok());
+  EXPECT_EQ(*c->Health(), "SERVING");
+  o.tls_key = "";
+  EXPECT_EQ(Client::Connect(o).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+// A token over plaintext is refused at start unless --insecure says so.
+TEST_F(ServiceTest, ATokenOverPlaintextNeedsInsecure) {
+  const std::string log = dir_.path() + "/refused.log";
+  const std::string cmd = std::string(SYMSCAN_SERVER_PATH) + " --listen 127.0.0.1:0 --data-dir " + dir_.path() +
+                          "/data --token s3cret > " + log + " 2>&1";
+  const int rc = std::system(cmd.c_str());
+  EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) != 0) << rc;
+  EXPECT_NE(ReadBytes(log).find("--insecure"), std::string::npos) << ReadBytes(log);
+  StartServer({"--token", "s3cret", "--insecure", "--workers", "0"});
+  EXPECT_EQ(*client_->Health(), "SERVING");
 }
 
 }  // namespace

@@ -99,5 +99,58 @@ class PythonClientTest(unittest.TestCase):
         self.assertEqual(done.committed_size, len(data))
 
 
+class PythonClientTlsTest(unittest.TestCase):
+    """The same client over mutual TLS with a token, certificates made with openssl now."""
+
+    def test_mutual_tls_with_a_token(self):
+        tmp = tempfile.mkdtemp(prefix="symscan_py_tls_")
+        try:
+            key = ["-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1", "-nodes"]
+            with open(os.path.join(tmp, "server.ext"), "w") as f:
+                f.write("subjectAltName=IP:127.0.0.1,DNS:localhost\n")
+            for cmd in (["openssl", "req", "-x509", *key, "-keyout", "ca.key", "-out", "ca.pem", "-days", "1",
+                         "-subj", "/CN=py-test-ca"],
+                        ["openssl", "req", *key, "-keyout", "server.key", "-out", "server.csr", "-subj", "/CN=localhost"],
+                        ["openssl", "x509", "-req", "-in", "server.csr", "-CA", "ca.pem", "-CAkey", "ca.key",
+                         "-CAcreateserial", "-out", "server.pem", "-days", "1", "-extfile", "server.ext"],
+                        ["openssl", "req", *key, "-keyout", "client.key", "-out", "client.csr", "-subj", "/CN=py-client"],
+                        ["openssl", "x509", "-req", "-in", "client.csr", "-CA", "ca.pem", "-CAkey", "ca.key",
+                         "-CAcreateserial", "-out", "client.pem", "-days", "1"]):
+                subprocess.run(cmd, cwd=tmp, check=True, capture_output=True)
+            port_file = os.path.join(tmp, "port")
+            j = lambda name: os.path.join(tmp, name)  # noqa: E731
+            with open(j("server.log"), "w") as log:
+                proc = subprocess.Popen([SERVER, "--listen", "127.0.0.1:0", "--data-dir", j("data"), "--port-file", port_file,
+                                         "--workers", "0", "--token", "py-token", "--tls-cert", j("server.pem"),
+                                         "--tls-key", j("server.key"), "--tls-client-ca", j("ca.pem")],
+                                        stdout=log, stderr=log)
+                try:
+                    deadline = time.time() + 60
+                    while not (os.path.exists(port_file) and open(port_file).read().strip()):
+                        if time.time() > deadline or proc.poll() is not None:
+                            raise RuntimeError("symscan-server did not start: " + open(j("server.log")).read())
+                        time.sleep(0.05)
+                    address = "127.0.0.1:" + open(port_file).read().strip()
+                    c = symscan_client.Client(address, GEN, "py-token", j("ca.pem"), j("client.pem"), j("client.key"))
+                    self.assertEqual(c.health(), "SERVING")
+                    up = c.upload(SCAN)
+                    self.assertEqual(up.committed_size, os.path.getsize(SCAN))
+                    # No client certificate: the handshake fails.
+                    bare = symscan_client.Client(address, GEN, "py-token", j("ca.pem"))
+                    with self.assertRaises(bare.grpc.RpcError) as e:
+                        bare.stub.ListJobs(bare.pb.ListJobsRequest(), metadata=bare.metadata, timeout=5)
+                    self.assertIn(e.exception.code(), (bare.grpc.StatusCode.UNAVAILABLE, bare.grpc.StatusCode.DEADLINE_EXCEEDED))
+                    # The certificate without the token: UNAUTHENTICATED.
+                    anon = symscan_client.Client(address, GEN, None, j("ca.pem"), j("client.pem"), j("client.key"))
+                    with self.assertRaises(anon.grpc.RpcError) as e:
+                        anon.stub.ListJobs(anon.pb.ListJobsRequest(), timeout=5)
+                    self.assertEqual(e.exception.code(), anon.grpc.StatusCode.UNAUTHENTICATED)
+                finally:
+                    proc.send_signal(signal.SIGTERM)
+                    proc.wait(timeout=60)
+        finally:
+            shutil.rmtree(tmp)
+
+
 if __name__ == "__main__":
     unittest.main(argv=[sys.argv[0], "-v"])

@@ -48,10 +48,30 @@ TEST(ServerConfigTest, BadValuesAreNamed) {
   EXPECT_FALSE(LoadServerConfig({"--listen"}, {}).ok());
 }
 
+TEST(ServerConfigTest, ATokenNeedsTlsOrInsecureAndTlsSettingsGoTogether) {
+  auto plain = LoadServerConfig({"--token", "t"}, {});
+  ASSERT_FALSE(plain.ok());
+  EXPECT_NE(plain.status().message().find("--insecure"), std::string::npos) << plain.status().ToString();
+  // --insecure alone means true; so does a file's "insecure = true".
+  auto insecure = LoadServerConfig({"--token", "t", "--insecure", "--workers", "2"}, {});
+  ASSERT_TRUE(insecure.ok()) << insecure.status().ToString();
+  EXPECT_TRUE(insecure->insecure);
+  EXPECT_EQ(insecure->workers, 2);
+  EXPECT_TRUE(LoadServerConfig({"--token", "t", "--insecure=true"}, {}).ok());
+  EXPECT_TRUE(LoadServerConfig({"--token", "t"}, {{"SYMSCAN_INSECURE", "1"}}).ok());
+  EXPECT_FALSE(LoadServerConfig({"--token", "t", "--insecure", "maybe"}, {}).ok());
+  EXPECT_TRUE(LoadServerConfig({"--token", "t", "--tls-cert", "c.pem", "--tls-key", "k.pem"}, {}).ok());
+  EXPECT_FALSE(LoadServerConfig({"--tls-cert", "c.pem"}, {}).ok());
+  EXPECT_FALSE(LoadServerConfig({"--tls-client-ca", "ca.pem"}, {}).ok());
+  EXPECT_FALSE(LoadServerConfig({"--health-listen", "nope"}, {}).ok());
+  EXPECT_TRUE(LoadServerConfig({"--health-listen", "0.0.0.0:8081"}, {}).ok());
+}
+
 TEST(ServerConfigTest, HelpListsEveryOption) {
   const std::string h = ServerConfigHelp();
   for (const char* name : {"--listen", "--data-dir", "--data-root", "--queue-bound", "--max-upload-bytes", "--max-points",
-                           "--retention-hours", "--token", "--workers", "--threads-per-job", "--grace-seconds"})
+                           "--retention-hours", "--token", "--tls-cert", "--tls-key", "--tls-client-ca", "--insecure",
+                           "--health-listen", "--workers", "--threads-per-job", "--grace-seconds"})
     EXPECT_NE(h.find(name), std::string::npos) << name;
 }
 
