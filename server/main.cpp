@@ -10,6 +10,7 @@
 
 #include "server/app/server_app.h"
 #include "server/logging/log_context.h"
+#include "server/logging/log_value.h"
 
 extern char** environ;
 
@@ -40,7 +41,7 @@ int main(int argc, char** argv) {
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
   auto app = symscan::server::ServerApp::Start(*config);
   if (!app.ok()) {
-    spdlog::error("event=start_failed error=\"{}\"", app.status().ToString());
+    spdlog::error("event=start_failed error={}", symscan::server::LogValue(app.status().ToString()));
     return app.status().code() == symscan::StatusCode::kInvalidArgument ? 2 : 1;
   }
   int sig = 0;

@@ -211,6 +211,7 @@ absl::StatusOr<v1::UploadScanResponse> Client::Upload(const std::string& path,
                                                ", this file's is " + *sha + ")");
         if (q->complete()) {
           if (on_progress) on_progress(size, size);
+          last = grpc::Status::OK;  // an earlier attempt's error is moot: the upload is there
           break;
         }
         committed = q->committed_offset();

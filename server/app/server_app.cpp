@@ -13,6 +13,8 @@
 #include <grpcpp/server_builder.h>
 #include <spdlog/spdlog.h>
 
+#include "server/logging/log_value.h"
+
 #include "engine/io/atomic_file.h"
 #include "grpc/health/v1/health.pb.h"
 
@@ -143,7 +145,7 @@ void ServerApp::JanitorLoop() {
         }
       }
     } else {
-      spdlog::error("event=retention_failed error=\"{}\"", expired.status().ToString());
+      spdlog::error("event=retention_failed error={}", LogValue(expired.status().ToString()));
     }
     // Uploads expire too, unless a queued or running job still needs them.
     if (auto uploads = store_->ListUploadsBefore(cutoff); uploads.ok()) {

@@ -1,5 +1,6 @@
 #include "server/config/server_config.h"
 
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -16,10 +17,12 @@ struct Option {
   bool boolean = false;  // a flag that may stand alone (--insecure = --insecure true)
 };
 
-Status ParseBool(const std::string& name, const std::string& v, bool& out) {
+Status ParseBool(const std::string& name, const std::string& value, bool& out) {
+  std::string v = value;
+  for (char& c : v) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   if (v == "true" || v == "1" || v == "yes" || v == "on") return out = true, Status::Ok();
   if (v == "false" || v == "0" || v == "no" || v == "off") return out = false, Status::Ok();
-  return InvalidArgumentError(name + ": '" + v + "' is not true or false");
+  return InvalidArgumentError(name + ": '" + value + "' is not true or false");
 }
 
 template <typename T>

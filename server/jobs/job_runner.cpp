@@ -9,6 +9,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include "server/logging/log_value.h"
+
 #include "engine/core/threading.h"
 #include "engine/io/atomic_file.h"
 #include "engine/pipeline/run_job.h"
@@ -131,7 +133,7 @@ void JobRunner::WorkerLoop(int index) {
   while (claiming_) {
     auto claimed = store_.ClaimNextJob(NowMs());
     if (!claimed.ok()) {
-      spdlog::error("worker={} event=claim_failed error=\"{}\"", index, claimed.status().ToString());
+      spdlog::error("worker={} event=claim_failed error={}", index, LogValue(claimed.status().ToString()));
     } else if (claimed->has_value()) {
       RunOne(std::move(**claimed));
       continue;
@@ -171,14 +173,14 @@ void JobRunner::RunOne(v1::Job job) {
       *last_stage = stage;
       *last_store = now;
       if (Status s = store_.UpdateProgress(id, stage, percent); !s.ok())
-        spdlog::warn("job={} event=progress_store_failed error=\"{}\"", id, s.ToString());
+        spdlog::warn("job={} event=progress_store_failed error={}", id, LogValue(s.ToString()));
     }
   });
   {
     std::lock_guard lock(mu_);
     running_[id] = Running{progress, current, false};
   }
-  spdlog::info("job={} event=started attempt={} kind={} input={}", id, job.attempts(), v1::JobKind_Name(job.kind()), job.input());
+  spdlog::info("job={} event=started attempt={} kind={} input={}", id, job.attempts(), v1::JobKind_Name(job.kind()), LogValue(job.input()));
   {
     v1::JobEvent e;
     e.set_started(v1::JOB_STATE_RUNNING);
@@ -249,7 +251,7 @@ void JobRunner::RunOne(v1::Job job) {
   std::error_code ec;
   if (!status.ok()) fs::remove_all(tmp, ec);
   if (requeue) {
-    if (Status s = store_.RequeueJob(id); !s.ok()) spdlog::error("job={} event=requeue_failed error=\"{}\"", id, s.ToString());
+    if (Status s = store_.RequeueJob(id); !s.ok()) spdlog::error("job={} event=requeue_failed error={}", id, LogValue(s.ToString()));
     v1::JobEvent e;
     e.set_message("the server is shutting down; the job was requeued and runs again after restart");
     Publish(id, e);
@@ -268,16 +270,16 @@ void JobRunner::RunOne(v1::Job job) {
     }
     if (!stage.empty()) {
       if (Status s = store_.UpdateProgress(id, stage, 100); !s.ok())
-        spdlog::warn("job={} event=progress_store_failed error=\"{}\"", id, s.ToString());
+        spdlog::warn("job={} event=progress_store_failed error={}", id, LogValue(s.ToString()));
     }
   }
   auto finished = store_.FinishJob(id, state, ToJobError(status), NowMs());
   if (!finished.ok()) {
-    spdlog::error("job={} event=finish_failed error=\"{}\"", id, finished.status().ToString());
+    spdlog::error("job={} event=finish_failed error={}", id, LogValue(finished.status().ToString()));
     return;
   }
   if (status.ok()) spdlog::info("job={} event=succeeded seconds={:.2f}", id, secs);
-  else spdlog::warn("job={} event={} seconds={:.2f} error=\"{}\"", id, state == v1::JOB_STATE_CANCELLED ? "cancelled" : "failed", secs, status.ToString());
+  else spdlog::warn("job={} event={} seconds={:.2f} error={}", id, state == v1::JOB_STATE_CANCELLED ? "cancelled" : "failed", secs, LogValue(status.ToString()));
   v1::JobEvent e;
   e.mutable_finished()->set_state(state);
   if (!status.ok()) *e.mutable_finished()->mutable_error() = ToJobError(status);

@@ -30,7 +30,7 @@ std::string LogValue(std::string_view value) {
       case '\r': out += "\\r"; break;
       case '\t': out += "\\t"; break;
       default:
-        if (u < 0x20 || u == 0x7f) {
+        if (u < 0x20 || u >= 0x7f) {  // >= 0x80 too: NEL, U+2028/9 and bidi controls are UTF-8
           char buf[8];
           std::snprintf(buf, sizeof buf, "\\x%02x", u);
           out += buf;

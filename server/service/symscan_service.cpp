@@ -1,6 +1,8 @@
 #include "server/service/symscan_service.h"
 
+#include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <deque>
 #include <mutex>
 
@@ -18,6 +20,13 @@ namespace symscan::server {
 namespace {
 
 constexpr std::size_t kMaxChunkBytes = 1 << 20;
+
+// An upload's identity for idempotency: its content and the reader its extension selects.
+std::string UploadIdentity(const UploadRecord& u) {
+  std::string ext = u.file_name.substr(u.file_name.rfind('.') + 1);
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return "sha256:" + u.sha256 + "." + ext;
+}
 
 Status DrainingError(const std::string& what) {
   return UnavailableError("symscan-server is shutting down: " + what +
@@ -191,6 +200,8 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
     }
     // Subscribe first, then read the store: an event between the two is seen twice, never lost.
     token_ = svc_.events().Subscribe(id_, [this](const v1::JobEvent& e) { Enqueue(e); }, [this] { Close(); });
+    // Opened after CloseStreams ran: close it now (checked after Subscribe, so none slips by).
+    if (svc_.closing()) Close();
     life_.AddTask();
     svc_.pool().Post([this] {
       Snapshot();
@@ -484,17 +495,16 @@ Status SymscanService::DoSubmit(const v1::SubmitJobRequest& req, v1::Job& job) {
                                        std::to_string(u.total_size) + " bytes, not finished)");
       j.set_upload_id(u.id);
       j.set_input(u.file_name);
-      content = "sha256:" + u.sha256;
+      content = UploadIdentity(u);
       break;
     }
     case v1::SubmitJobRequest::kServerPath: {
       SYMSCAN_RETURN_IF_ERROR(CheckText("server_path", req.server_path()));
       SYMSCAN_RETURN_IF_ERROR(CheckScanExtension("server_path", req.server_path()));
       SYMSCAN_ASSIGN_OR_RETURN(std::string resolved, ResolveUnderRoot(options_.data_root, req.server_path()));
-      (void)resolved;
       j.set_server_path(req.server_path());
       j.set_input(req.server_path());
-      content = "path:" + req.server_path();
+      content = "path:" + resolved;
       break;
     }
     default:
@@ -525,14 +535,22 @@ Status SymscanService::DoSubmit(const v1::SubmitJobRequest& req, v1::Job& job) {
     // The key names one request: its input's content (an upload's sha256, so a retry that
     // uploaded the same bytes again under another id is the same request), kind, priority and
     // effective parameters. Reusing it for a different one is refused, not merged.
-    std::string job_content = "path:" + job.server_path();
+    std::string job_content;
     if (!job.upload_id().empty()) {
       auto first = store_.GetUpload(job.upload_id());
-      if (first.ok()) job_content = "sha256:" + first->sha256;
+      if (first.ok()) job_content = UploadIdentity(*first);
       else job_content = job.upload_id() == req.upload_id() ? content : "upload:" + job.upload_id();
+    } else {
+      auto first = ResolveUnderRoot(options_.data_root, job.server_path());
+      job_content = first.ok() ? "path:" + *first : "path?" + job.server_path();
     }
+    // The thread count is left out: it changes no result (same seed, same output for any
+    // thread count), and its cap differs from replica to replica.
+    v1::Parameters asked = req.parameters(), stored = job.parameters();
+    asked.clear_threads();
+    stored.clear_threads();
     const bool same = job_content == content && job.kind() == req.kind() && job.priority() == req.priority() &&
-                      job.parameters().SerializeAsString() == effective.SerializeAsString();
+                      stored.SerializeAsString() == asked.SerializeAsString();
     if (!same)
       return FailedPreconditionError("idempotency_key " + LogValue(req.idempotency_key()) +
                                      " was used for a different request (job " + job.id() + ")");

@@ -9,6 +9,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include "server/logging/log_value.h"
+
 #include "server/jobs/ids.h"
 
 namespace symscan::server {
@@ -89,7 +91,7 @@ StatusOr<std::unique_ptr<UploadSession>> UploadFiles::Resume(const std::string& 
 
 UploadSession::~UploadSession() {
   if (written_ > record_.committed && !record_.complete) {
-    if (Status s = Sync(); !s.ok()) spdlog::warn("upload={} event=sync_failed error=\"{}\"", record_.id, s.ToString());
+    if (Status s = Sync(); !s.ok()) spdlog::warn("upload={} event=sync_failed error={}", record_.id, LogValue(s.ToString()));
   }
   ::close(fd_);
   files_.Release(record_.id);

@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <condition_variable>
 #include <filesystem>
 #include <fstream>
@@ -125,6 +126,10 @@ class JobWatch {
   }
   // Waits up to `seconds` for the stream to end.
   bool WaitEnded(int seconds) { return ended_.wait_for(std::chrono::seconds(seconds)) == std::future_status::ready; }
+  std::vector<v1::JobEvent> Events() {
+    std::lock_guard lock(mu_);
+    return events_;
+  }
 
  private:
   std::unique_ptr<Client> client_;
@@ -816,6 +821,23 @@ TEST_F(ServiceTest, ControlCharactersMalformedIdsAndUnknownExtensionsAreRefused)
   EXPECT_TRUE(client_->Submit(r).ok());
 }
 
+// A name the checks accept (quotes, spaces, '=') is still logged as one quoted value.
+TEST_F(ServiceTest, AnAcceptedNameWithQuotesAndSpacesIsLoggedAsOneValue) {
+  StartServer({"--workers", "1"});
+  const std::string data = ReadBytes(Small());
+  const std::string name = "x\" job=j-1 event=succeeded \".ply";
+  auto up = client_->UploadBytes("u-quoted", name, data, data.size(), client::BytesSha256(data));
+  ASSERT_TRUE(up.ok()) << up.status();
+  auto job = SubmitUpload("u-quoted");
+  ASSERT_TRUE(job.ok()) << job.status();
+  EXPECT_EQ(WaitFor(job->id(), v1::JOB_STATE_SUCCEEDED).state(), v1::JOB_STATE_SUCCEEDED);
+  const std::string log = server_->Log();
+  std::size_t seen = 0;
+  for (std::size_t at = log.find("\" job=j-1"); at != std::string::npos; at = log.find("\" job=j-1", at + 1), ++seen)
+    EXPECT_EQ(log[at - 1], '\\') << "an unescaped quote ends a value at " << at << ":\n" << log;
+  EXPECT_GE(seen, 3u);  // upload start, queued, started: each with the name escaped
+}
+
 TEST_F(ServiceTest, AResumedUploadKeepsItsNameAndTheEffectiveThreadsAreReported) {
   StartServer({"--workers", "0", "--threads-per-job", "1"});
   const std::string data = ReadBytes(Small());
@@ -844,6 +866,11 @@ TEST_F(ServiceTest, AResumedUploadKeepsItsNameAndTheEffectiveThreadsAreReported)
   auto b = client_->Submit(r);
   ASSERT_TRUE(a.ok() && b.ok());
   EXPECT_EQ(a->id(), b->id());
+  // The thread count changes no result and its cap differs per replica: not part of the request.
+  r.mutable_parameters()->set_threads(2);
+  auto c = client_->Submit(r);
+  ASSERT_TRUE(c.ok()) << c.status();
+  EXPECT_EQ(c->id(), a->id());
 }
 
 // A retry that uploads the same bytes again under a new id (as a pipeline's own retry does)
@@ -856,6 +883,11 @@ TEST_F(ServiceTest, TheSameKeyWithTheSameContentUnderAnotherUploadIdIsTheSameReq
   EXPECT_EQ(first->id(), again->id());
   auto other = SubmitUpload(Upload(Large()), "retry-1");
   EXPECT_EQ(other.status().code(), absl::StatusCode::kFailedPrecondition);
+  // The same bytes under another extension are read by another reader: another request.
+  const std::string data = ReadBytes(Small());
+  auto as_xyz = client_->UploadBytes("u-as-xyz", "small.xyz", data, data.size(), client::BytesSha256(data));
+  ASSERT_TRUE(as_xyz.ok()) << as_xyz.status();
+  EXPECT_EQ(SubmitUpload("u-as-xyz", "retry-1").status().code(), absl::StatusCode::kFailedPrecondition);
 }
 
 TEST_F(ServiceTest, TheBearerSchemeIsCaseInsensitive) {
@@ -884,16 +916,11 @@ TEST_F(ServiceTest, WatchSendsEveryEventOnceAndGetJobKeepsUpWithIt) {
   ASSERT_TRUE(queued.ok());
   std::vector<v1::JobEvent> seen;
   {
-    client::ClientOptions o;
-    o.server = server_->address();
-    auto c = Client::Connect(o);
-    ASSERT_TRUE(c.ok());
-    std::thread t([&] {
-      (void)(*c)->Watch(queued->id(), [&](const v1::JobEvent& e) { seen.push_back(e); });
-    });
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    JobWatch watch(server_->address(), queued->id());
+    ASSERT_TRUE(watch.WaitFor([](const v1::JobEvent& e) { return e.has_queued(); }, 60));
     ASSERT_TRUE(client_->Cancel(queued->id()).ok());
-    t.join();
+    ASSERT_TRUE(watch.WaitEnded(60));
+    seen = watch.Events();
   }
   ASSERT_GE(seen.size(), 2u);
   EXPECT_TRUE(seen.front().has_queued());
@@ -927,7 +954,16 @@ TEST_F(ServiceTest, WatchSendsEveryEventOnceAndGetJobKeepsUpWithIt) {
 // SIGTERM: new work is refused with UNAVAILABLE and a hint while the running job drains, and
 // an open WatchJob stream ends with UNAVAILABLE saying how to go on, not gRPC's own cancel.
 TEST_F(ServiceTest, DrainingRefusesNewWorkAndEndsStreamsWithAHint) {
-  const v1::Job running = StartServerWithRunningJob({"--workers", "1", "--grace-seconds", "2"}, Large());
+  StartServer({"--workers", "1", "--grace-seconds", "3"});
+  // Far more RanSaC work than the grace period allows on any machine: the job is requeued.
+  v1::SubmitJobRequest long_job;
+  long_job.set_upload_id(Upload(Large()));
+  long_job.set_kind(v1::JOB_KIND_DETECT);
+  long_job.mutable_parameters()->set_inner_trials(100000);
+  long_job.mutable_parameters()->set_max_failed_rounds(1000);
+  auto submitted = client_->Submit(long_job);
+  ASSERT_TRUE(submitted.ok()) << submitted.status();
+  const v1::Job running = WaitFor(submitted->id(), v1::JOB_STATE_RUNNING);
   ASSERT_EQ(running.state(), v1::JOB_STATE_RUNNING);
   const std::string upload = Upload(Small());
   auto stub = v1::Symscan::NewStub(grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials()));
@@ -978,24 +1014,6 @@ TEST_F(ServiceTest, TheManifestCarriesTheWarnings) {
 namespace symscan {
 namespace {
 
-// A port nothing listens on now (bound to 0, read back, closed).
-int FreePort() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  a.sin_port = 0;
-  socklen_t len = sizeof a;
-  if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
-      ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
-    if (fd >= 0) ::close(fd);
-    return 0;
-  }
-  const int port = ntohs(a.sin_port);
-  ::close(fd);
-  return port;
-}
-
 std::unique_ptr<Client> ConnectWith(client::ClientOptions o) {
   o.max_retries = 0;
   o.rpc_timeout_ms = 3000;
@@ -1015,12 +1033,16 @@ bool Refused(const absl::Status& s) {
 TEST_F(ServiceTest, OverTlsTheTokenIsRequiredAndHealthStaysOpenOnItsOwnPort) {
   testing::TestCertificates pki;
   ASSERT_TRUE(testing::MakeTestCertificates(dir_.path(), pki));
-  const int health_port = FreePort();
-  ASSERT_NE(health_port, 0);
   server_ = ServerProcess::Start(SYMSCAN_SERVER_PATH, dir_.path() + "/data",
                                  {"--tls-cert", pki.server_cert, "--tls-key", pki.server_key, "--token", "s3cret",
-                                  "--workers", "0", "--health-listen", "127.0.0.1:" + std::to_string(health_port)});
+                                  "--workers", "0", "--health-listen", "127.0.0.1:0"});
   ASSERT_NE(server_, nullptr);
+  // The health port the server picked, from its "event=serving ... health_listen=ADDR:PORT" line.
+  const std::string log = server_->Log();
+  const std::size_t at = log.find("health_listen=127.0.0.1:");
+  ASSERT_NE(at, std::string::npos) << log;
+  const int health_port = std::atoi(log.c_str() + at + std::strlen("health_listen=127.0.0.1:"));
+  ASSERT_GT(health_port, 0) << log;
   client::ClientOptions o;
   o.server = server_->address();
   o.tls_ca = pki.ca;
@@ -1038,8 +1060,9 @@ TEST_F(ServiceTest, OverTlsTheTokenIsRequiredAndHealthStaysOpenOnItsOwnPort) {
   client::ClientOptions probe;
   probe.server = "127.0.0.1:" + std::to_string(health_port);
   auto health = ConnectWith(probe);
-  EXPECT_EQ(*health->Health(), "SERVING");
-  EXPECT_EQ(*health->Health("symscan.v1.Symscan"), "SERVING");
+  ASSERT_NE(health, nullptr);
+  EXPECT_EQ(health->Health().value_or("no answer"), "SERVING");
+  EXPECT_EQ(health->Health("symscan.v1.Symscan").value_or("no answer"), "SERVING");
   // The health port serves health only.
   EXPECT_EQ(health->ListJobs(v1::JOB_STATE_UNSPECIFIED, 10, "").status().code(), absl::StatusCode::kUnimplemented);
   // A certificate from another CA is not trusted.
@@ -1066,8 +1089,9 @@ TEST_F(ServiceTest, MutualTlsRefusesAClientWithoutACertificateFromItsCa) {
   o.tls_cert = pki.client_cert;
   o.tls_key = pki.client_key;
   auto c = ConnectWith(o);
+  ASSERT_NE(c, nullptr);
   EXPECT_TRUE(c->ListJobs(v1::JOB_STATE_UNSPECIFIED, 10, "").ok());
-  EXPECT_EQ(*c->Health(), "SERVING");
+  EXPECT_EQ(c->Health().value_or("no answer"), "SERVING");
   o.tls_key = "";
   EXPECT_EQ(Client::Connect(o).status().code(), absl::StatusCode::kInvalidArgument);
 }
@@ -1075,7 +1099,7 @@ TEST_F(ServiceTest, MutualTlsRefusesAClientWithoutACertificateFromItsCa) {
 // A token over plaintext is refused at start unless --insecure says so.
 TEST_F(ServiceTest, ATokenOverPlaintextNeedsInsecure) {
   const std::string log = dir_.path() + "/refused.log";
-  const std::string cmd = std::string(SYMSCAN_SERVER_PATH) + " --listen 127.0.0.1:0 --data-dir " + dir_.path() +
+  const std::string cmd = "timeout 60 " + std::string(SYMSCAN_SERVER_PATH) + " --listen 127.0.0.1:0 --data-dir " + dir_.path() +
                           "/data --token s3cret > " + log + " 2>&1";
   const int rc = std::system(cmd.c_str());
   EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) != 0) << rc;

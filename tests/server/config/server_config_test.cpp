@@ -60,6 +60,7 @@ TEST(ServerConfigTest, ATokenNeedsTlsOrInsecureAndTlsSettingsGoTogether) {
   EXPECT_TRUE(LoadServerConfig({"--token", "t", "--insecure=true"}, {}).ok());
   EXPECT_TRUE(LoadServerConfig({"--token", "t"}, {{"SYMSCAN_INSECURE", "1"}}).ok());
   EXPECT_FALSE(LoadServerConfig({"--token", "t", "--insecure", "maybe"}, {}).ok());
+  EXPECT_TRUE(LoadServerConfig({"--token", "t", "--insecure", "TRUE"}, {}).ok());
   EXPECT_TRUE(LoadServerConfig({"--token", "t", "--tls-cert", "c.pem", "--tls-key", "k.pem"}, {}).ok());
   EXPECT_FALSE(LoadServerConfig({"--tls-cert", "c.pem"}, {}).ok());
   EXPECT_FALSE(LoadServerConfig({"--tls-client-ca", "ca.pem"}, {}).ok());
