@@ -20,16 +20,25 @@ The checks of each RENDER (one `helm template` output) besides the types:
               container: allowPrivilegeEscalation false, readOnlyRootFilesystem true with a
               writable /tmp, capabilities drop ALL; resource requests (cpu, memory) and a
               memory limit
-  ports       a container port named grpc; startup, readiness and liveness probes are gRPC
-              probes on that port (readiness: service symscan.v1.Symscan); the Service's
-              targetPorts name or number a container port; Service and PodDisruptionBudget
-              selectors match the pod labels
+  ports       container ports named grpc and health, different; startup, readiness and
+              liveness probes are gRPC probes on the health port, never the grpc port (the
+              kubelet's gRPC probes speak no TLS; readiness: service symscan.v1.Symscan);
+              the Service's targetPorts name or number a container port and never the
+              health port; with TLS the Service port does not claim appProtocol h2c;
+              Service and PodDisruptionBudget selectors match the pod labels
   config      --config points at server.conf of a mounted ConfigMap of this render; every
               server.conf line is "name = value" with a known setting (never the token);
-              listen's port is the grpc port; data-dir is the data volume's mount path;
+              listen's port is the grpc port, health-listen's the health port, neither on
+              loopback; data-dir is the data volume's mount path;
               terminationGracePeriodSeconds exceeds grace-seconds + 5; every flag in args is
               a known setting
-  env         SYMSCAN_* variables are known settings (or SYMSCAN_SERVER, the CLI's);
+  tls         tls-cert and tls-key both or neither, tls-client-ca only with them; each is a
+              file that a secret volume projects (items) into a read-only mount whose mode
+              gives others nothing; every secret volume is mounted read-only; insecure is
+              true or false, and true only without TLS; with SYMSCAN_TOKEN set the config
+              has TLS or insecure = true (symscan-server refuses to start otherwise)
+  env         SYMSCAN_* variables are known settings (or SYMSCAN_SERVER, the CLI's, which
+              is 127.0.0.1:<health port> for `symscan health` in the pod);
               SYMSCAN_TOKEN only from a secretKeyRef, whose Secret, when the render holds
               it, has that key
   storage     the data volume is this render's PersistentVolumeClaim (ReadWriteOnce or
@@ -125,21 +134,30 @@ class Checker:
             c(tmp is not None and "emptyDir" in volumes.get(tmp.get("name"), {}), "read-only root file system without an emptyDir on /tmp")
 
         grpc_ports = [p for p in ctr.get("ports") or [] if p.get("name") == "grpc"]
+        health_ports = [p for p in ctr.get("ports") or [] if p.get("name") == "health"]
         if not c(len(grpc_ports) == 1, "no container port named grpc"):
             return
+        if not c(len(health_ports) == 1, "no container port named health (the plaintext health-listen port of the probes)"):
+            return
         port = grpc_ports[0].get("containerPort")
+        health_port = health_ports[0].get("containerPort")
+        c(health_port != port, f"the health and grpc container ports are both {port}")
         for probe, service in (("startupProbe", ""), ("readinessProbe", "symscan.v1.Symscan"), ("livenessProbe", "")):
             p = ctr.get(probe)
             if c(isinstance(p, dict) and isinstance(p.get("grpc"), dict), f"{probe} is missing or not a gRPC probe"):
-                c(p["grpc"].get("port") == port, f"{probe} grpc.port {p['grpc'].get('port')} is not the container port {port}")
+                c(p["grpc"].get("port") == health_port,
+                  f"{probe} grpc.port {p['grpc'].get('port')} is not the plaintext health port {health_port}")
                 c(p["grpc"].get("service", "") == service, f"{probe} grpc.service {p['grpc'].get('service', '')!r}, expected {service!r}")
         ports_by_name = {p.get("name"): p.get("containerPort") for p in ctr.get("ports") or []}
+        service_ports = []
         for svc in by_kind.get("Service", []):
             sel = (svc.get("spec") or {}).get("selector") or {}
             c(sel and all(pod_labels.get(k) == v for k, v in sel.items()), f"Service {svc['metadata']['name']} selector does not match the pod labels")
             for sp in (svc.get("spec") or {}).get("ports") or []:
                 t = sp.get("targetPort", sp.get("port"))
                 c(t in ports_by_name or t in ports_by_name.values(), f"Service port {sp.get('name')} targetPort {t!r} is no container port")
+                c(t not in ("health", health_port), f"Service port {sp.get('name')} exposes the plaintext health port")
+                service_ports.append(sp)
         for pdb in by_kind.get("PodDisruptionBudget", []):
             ps = pdb.get("spec") or {}
             sel = (ps.get("selector") or {}).get("matchLabels") or {}
@@ -172,6 +190,9 @@ class Checker:
         listen = conf.get("listen", "127.0.0.1:50051")
         c(listen.rsplit(":", 1)[-1] == str(port), f"server.conf listen={listen} is not on the grpc port {port}")
         c(not listen.startswith("127."), f"server.conf listen={listen} is loopback only: probes and the Service cannot reach it")
+        hl = conf.get("health-listen", "")
+        c(hl.rsplit(":", 1)[-1] == str(health_port), f"server.conf health-listen={hl!r} is not on the health port {health_port}")
+        c(not hl.startswith("127.") and not hl.startswith("localhost"), f"server.conf health-listen={hl} is loopback only: the kubelet's probes cannot reach it")
         data_dir = conf.get("data-dir", "symscan-data")
         dm = mounts.get(data_dir)
         c(dm is not None and dm.get("name") == "data", f"data-dir {data_dir} is not the mount path of the data volume")
@@ -179,11 +200,42 @@ class Checker:
         tgps = pod.get("terminationGracePeriodSeconds", 30)
         c(tgps > grace + 5, f"terminationGracePeriodSeconds={tgps} does not exceed grace-seconds={grace} + 5")
 
+        # TLS: PEM files from read-only secret mounts; the token needs TLS or insecure = true.
+        for m in mounts.values():
+            if "secret" in (volumes.get(m.get("name")) or {}):
+                c(m.get("readOnly") is True, f"secret volume {m.get('name')} is mounted at {m.get('mountPath')} without readOnly: true")
+        tls = {k: conf[k] for k in ("tls-cert", "tls-key", "tls-client-ca") if conf.get(k)}
+        c(("tls-cert" in tls) == ("tls-key" in tls), f"server.conf has {sorted(tls)}: tls-cert and tls-key go together")
+        c("tls-client-ca" not in tls or "tls-cert" in tls, "server.conf tls-client-ca (mTLS) without tls-cert")
+        for k, path in tls.items():
+            m = mounts.get(os.path.dirname(path))
+            vol = volumes.get(m.get("name")) if m else None
+            sec = (vol or {}).get("secret")
+            if not c(isinstance(sec, dict), f"server.conf {k}={path}: {os.path.dirname(path)} is not the mount of a secret volume"):
+                continue
+            items = {i.get("path"): i.get("key") for i in sec.get("items") or []}
+            c(os.path.basename(path) in items,
+              f"{k}={path}: the secret volume {m.get('name')} (Secret {sec.get('secretName')}) projects no item to {os.path.basename(path)}")
+            mode = sec.get("defaultMode", 0o644)
+            c(isinstance(mode, int) and mode & 0o007 == 0, f"{k}: secret volume {m.get('name')} defaultMode {oct(mode) if isinstance(mode, int) else mode!r} is readable by others")
+        insecure = conf.get("insecure", "false")
+        c(insecure in ("true", "false"), f"server.conf insecure={insecure!r} is not true or false")
+        c(not (insecure == "true" and tls), "server.conf sets insecure = true and TLS: insecure is for a port without TLS")
+        env_names = {e.get("name") for e in ctr.get("env") or []}
+        if "SYMSCAN_TOKEN" in env_names:
+            c("tls-cert" in tls or insecure == "true",
+              "SYMSCAN_TOKEN is set but server.conf has neither tls-cert nor insecure = true: symscan-server refuses to start")
+        for sp in service_ports:
+            if "tls-cert" in tls:
+                c(sp.get("appProtocol") != "kubernetes.io/h2c", f"Service port {sp.get('name')} says appProtocol kubernetes.io/h2c but serves TLS")
+
         secrets = {d["metadata"]["name"]: d for d in by_kind.get("Secret", [])}
         for e in ctr.get("env") or []:
             name = e.get("name", "")
             if name.startswith("SYMSCAN_") and name != "SYMSCAN_SERVER":
                 c(name[8:].lower().replace("_", "-") in self.settings, f"env {name} is not a symscan-server setting")
+            if name == "SYMSCAN_SERVER":
+                c(e.get("value") == f"127.0.0.1:{health_port}", f"env SYMSCAN_SERVER={e.get('value')!r}, expected 127.0.0.1:{health_port} (symscan health in the pod)")
             if name == "SYMSCAN_TOKEN":
                 ref = (e.get("valueFrom") or {}).get("secretKeyRef")
                 if c("value" not in e and isinstance(ref, dict), "SYMSCAN_TOKEN is not taken from a secretKeyRef"):

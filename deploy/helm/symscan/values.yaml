@@ -23,8 +23,12 @@ replicaCount: 1
 # symscan-server settings, written to the ConfigMap's server.conf ("name = value" lines,
 # mounted at /etc/symscan/server.conf). `symscan-server --help` explains each one.
 server:
-  # gRPC port: the container port, the probes' port and listen = 0.0.0.0:PORT.
+  # gRPC port (container port "grpc"): listen = 0.0.0.0:PORT, TLS when tls.existingSecret is set.
   port: 50051
+  # Plaintext port (container port "health") that serves only grpc.health.v1.Health, for the
+  # probes: health-listen = 0.0.0.0:PORT. Kubelet gRPC probes do not speak TLS and send no
+  # token; every other RPC is UNIMPLEMENTED there. Not part of the Service.
+  healthPort: 8081
   # Jobs run at once.
   workers: 1
   # Engine threads per job; 0 = the node's cores / workers (a container sees every core of
@@ -49,8 +53,9 @@ server:
   dataRoot: ""
 
 # The bearer token clients must send (authorization: Bearer TOKEN), given to the server as
-# SYMSCAN_TOKEN from a Secret. There is no TLS: the token crosses the network in clear text
-# unless a TLS-terminating proxy or a private network carries it.
+# SYMSCAN_TOKEN from a Secret. symscan-server refuses to start with a token and no TLS unless
+# insecure=true, so auth.enabled=true needs tls.existingSecret or insecure=true: the templates
+# fail otherwise.
 auth:
   enabled: true
   # A Secret you create, e.g.
@@ -61,6 +66,30 @@ auth:
   # Alternatively the token itself: the chart then creates a Secret <fullname>-token with it
   # (the token is then stored in the release too).
   token: ""
+
+# TLS on the gRPC port (server.port). The default expects a Secret symscan-tls; the pod does
+# not start until it exists.
+tls:
+  # A Secret of type kubernetes.io/tls (keys tls.crt: PEM certificate chain, tls.key: PEM
+  # key), mounted read-only at /etc/symscan-tls/server and given as tls-cert / tls-key, e.g.
+  #   kubectl create secret tls symscan-tls --cert=server.crt --key=server.key
+  # or a cert-manager Certificate with secretName symscan-tls. The certificate must name the
+  # address clients connect to (the Service's DNS name, the ingress host). The server reads
+  # it at start: restart the pod after renewal (kubectl rollout restart).
+  # Empty: plaintext gRPC (then auth.enabled=true needs insecure=true).
+  existingSecret: symscan-tls
+  # mTLS: a Secret whose key clientCaSecretKey holds the PEM CA(s) that sign client
+  # certificates, mounted read-only at /etc/symscan-tls/client-ca and given as tls-client-ca;
+  # clients without such a certificate are refused. Needs tls.existingSecret. Empty: none.
+  #   kubectl create secret generic symscan-client-ca --from-file=ca.crt=client-ca.crt
+  clientCaSecret: ""
+  clientCaSecretKey: ca.crt
+
+# true: plaintext gRPC with a bearer token (insecure = true in server.conf), for clusters
+# where TLS ends in front of the pod (an ingress, a service mesh sidecar). The token and all
+# data then cross the network between that proxy and the pod in clear text. Needs
+# tls.existingSecret empty; false (the default) with auth and no TLS fails to render.
+insecure: false
 
 # The data directory (data-dir = /var/lib/symscan): jobs.db, uploads/, results/.
 persistence:
@@ -82,9 +111,9 @@ service:
   port: 50051
   annotations: {}
 
-# grpc.health.v1.Health probes on server.port. The startup and liveness probes ask for the
-# server as a whole (service ""), readiness for "symscan.v1.Symscan". The server answers
-# NOT_SERVING to all of them from the moment it receives SIGTERM.
+# grpc.health.v1.Health probes on the plaintext server.healthPort. The startup and liveness
+# probes ask for the server as a whole (service ""), readiness for "symscan.v1.Symscan". The
+# server answers NOT_SERVING to all of them from the moment it receives SIGTERM.
 probes:
   startup:
     periodSeconds: 2

@@ -73,4 +73,17 @@ opens: two pods on one data directory would run each other's jobs and corrupt it
 {{- if and .Values.auth.enabled (not .Values.auth.token) (not .Values.auth.existingSecret) }}
 {{- fail "auth.enabled=true needs auth.existingSecret (a Secret with the token) or auth.token; set auth.enabled=false to serve without a token" }}
 {{- end }}
+{{- /* symscan-server refuses a token without TLS unless insecure = true. */}}
+{{- if and .Values.auth.enabled (not .Values.tls.existingSecret) (not .Values.insecure) }}
+{{- fail "auth.enabled=true without TLS: symscan-server does not start with a bearer token on a plaintext port. Set tls.existingSecret (a kubernetes.io/tls Secret with tls.crt and tls.key), or insecure=true where TLS ends in front of the pod (ingress, service mesh; the token then crosses the network to the pod in clear text), or auth.enabled=false" }}
+{{- end }}
+{{- if and .Values.insecure .Values.tls.existingSecret }}
+{{- fail (printf "insecure=true is for a pod without TLS, but tls.existingSecret=%q serves TLS: set tls.existingSecret=\"\" (TLS ends in front of the pod) or insecure=false" .Values.tls.existingSecret) }}
+{{- end }}
+{{- if and .Values.tls.clientCaSecret (not .Values.tls.existingSecret) }}
+{{- fail "tls.clientCaSecret (mTLS) needs tls.existingSecret: client certificates are checked over TLS only" }}
+{{- end }}
+{{- if eq (int .Values.server.healthPort) (int .Values.server.port) }}
+{{- fail (printf "server.healthPort=%d is server.port: the plaintext health port needs a port of its own" (int .Values.server.healthPort)) }}
+{{- end }}
 {{- end }}

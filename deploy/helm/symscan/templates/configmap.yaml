@@ -9,6 +9,21 @@ data:
   # symscan-server settings ("name = value"); SYMSCAN_<NAME> variables and flags win over them.
   server.conf: |
     listen = 0.0.0.0:{{ .Values.server.port }}
+    # Plaintext, grpc.health.v1.Health only: the kubelet's probes.
+    health-listen = 0.0.0.0:{{ .Values.server.healthPort }}
+    {{- if .Values.tls.existingSecret }}
+    # Secret {{ .Values.tls.existingSecret }} (kubernetes.io/tls).
+    tls-cert = /etc/symscan-tls/server/tls.crt
+    tls-key = /etc/symscan-tls/server/tls.key
+    {{- with .Values.tls.clientCaSecret }}
+    # mTLS: clients need a certificate signed by a CA of Secret {{ . }}.
+    tls-client-ca = /etc/symscan-tls/client-ca/ca.crt
+    {{- end }}
+    {{- end }}
+    {{- if .Values.insecure }}
+    # insecure=true: the bearer token is accepted over plaintext (TLS ends in front of the pod).
+    insecure = true
+    {{- end }}
     data-dir = /var/lib/symscan
     {{- with .Values.server.dataRoot }}
     data-root = {{ . }}

@@ -49,13 +49,18 @@ spec:
           imagePullPolicy: {{ .Values.image.pullPolicy }}
           args: ["--config", "/etc/symscan/server.conf"]
           ports:
+            # gRPC{{ if .Values.tls.existingSecret }} over TLS{{ else }}, plaintext{{ end }}.
             - name: grpc
               containerPort: {{ .Values.server.port }}
               protocol: TCP
+            # Plaintext grpc.health.v1.Health only, for the probes.
+            - name: health
+              containerPort: {{ .Values.server.healthPort }}
+              protocol: TCP
           env:
-            # The CLI in the image (symscan health) talks to this address.
+            # The CLI in the image: `kubectl exec ... -- symscan health` asks the health port.
             - name: SYMSCAN_SERVER
-              value: "127.0.0.1:{{ .Values.server.port }}"
+              value: "127.0.0.1:{{ .Values.server.healthPort }}"
             {{- if .Values.auth.enabled }}
             - name: SYMSCAN_TOKEN
               valueFrom:
@@ -66,22 +71,23 @@ spec:
             {{- with .Values.extraEnv }}
             {{- toYaml . | nindent 12 }}
             {{- end }}
+          # gRPC probes on the plaintext health port: the kubelet does not speak TLS to them.
           startupProbe:
             grpc:
-              port: {{ .Values.server.port }}
+              port: {{ .Values.server.healthPort }}
             periodSeconds: {{ .Values.probes.startup.periodSeconds }}
             timeoutSeconds: {{ .Values.probes.startup.timeoutSeconds }}
             failureThreshold: {{ .Values.probes.startup.failureThreshold }}
           readinessProbe:
             grpc:
-              port: {{ .Values.server.port }}
+              port: {{ .Values.server.healthPort }}
               service: symscan.v1.Symscan
             periodSeconds: {{ .Values.probes.readiness.periodSeconds }}
             timeoutSeconds: {{ .Values.probes.readiness.timeoutSeconds }}
             failureThreshold: {{ .Values.probes.readiness.failureThreshold }}
           livenessProbe:
             grpc:
-              port: {{ .Values.server.port }}
+              port: {{ .Values.server.healthPort }}
             periodSeconds: {{ .Values.probes.liveness.periodSeconds }}
             timeoutSeconds: {{ .Values.probes.liveness.timeoutSeconds }}
             failureThreshold: {{ .Values.probes.liveness.failureThreshold }}
@@ -98,6 +104,16 @@ spec:
             # SQLite's temporary files; the root file system is read-only.
             - name: tmp
               mountPath: /tmp
+            {{- if .Values.tls.existingSecret }}
+            - name: tls
+              mountPath: /etc/symscan-tls/server
+              readOnly: true
+            {{- end }}
+            {{- if .Values.tls.clientCaSecret }}
+            - name: tls-client-ca
+              mountPath: /etc/symscan-tls/client-ca
+              readOnly: true
+            {{- end }}
             {{- with .Values.extraVolumeMounts }}
             {{- toYaml . | nindent 12 }}
             {{- end }}
@@ -115,6 +131,28 @@ spec:
             name: {{ include "symscan.fullname" . }}
         - name: tmp
           emptyDir: {}
+        {{- if .Values.tls.existingSecret }}
+        # tls-cert and tls-key of server.conf; readable by the pod's group (fsGroup) only.
+        - name: tls
+          secret:
+            secretName: {{ .Values.tls.existingSecret }}
+            defaultMode: 0440
+            items:
+              - key: tls.crt
+                path: tls.crt
+              - key: tls.key
+                path: tls.key
+        {{- end }}
+        {{- if .Values.tls.clientCaSecret }}
+        # tls-client-ca of server.conf (mTLS).
+        - name: tls-client-ca
+          secret:
+            secretName: {{ .Values.tls.clientCaSecret }}
+            defaultMode: 0440
+            items:
+              - key: {{ .Values.tls.clientCaSecretKey }}
+                path: ca.crt
+        {{- end }}
         {{- with .Values.extraVolumes }}
         {{- toYaml . | nindent 8 }}
         {{- end }}

@@ -18,5 +18,7 @@ spec:
       port: {{ .Values.service.port }}
       targetPort: grpc
       protocol: TCP
+      {{- if not .Values.tls.existingSecret }}
       # gRPC without TLS: HTTP/2 over cleartext.
       appProtocol: kubernetes.io/h2c
+      {{- end }}
