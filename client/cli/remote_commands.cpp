@@ -79,6 +79,14 @@ void AddConnectionOptions(CLI::App& c, Connection& conn) {
   c.add_flag("--quiet", conn.quiet, "no progress output");
 }
 
+// Connects; a token about to travel without TLS is said so on stderr (unless --quiet).
+absl::StatusOr<std::unique_ptr<client::Client>> ConnectTo(const Connection& conn) {
+  const client::ClientOptions& o = conn.options;
+  if (!o.token.empty() && o.tls_ca.empty() && o.tls_cert.empty() && !conn.quiet)
+    std::fprintf(stderr, "symscan: warning: the token goes to %s without TLS (--tls-ca FILE encrypts it)\n", o.server.c_str());
+  return client::Client::Connect(o);
+}
+
 // The settings given on the command line as Parameters; the others stay unset, so the server
 // applies its own defaults and limits (threads, max_points).
 v1::Parameters ParametersFromSpec(const CLI::App& c, const JobSpec& spec) {
@@ -125,7 +133,7 @@ int Submit(const SubmitCommand& a) {
   }
   // The engine's own check, before anything is uploaded; the server runs the same one.
   if (Status s = a.spec.Validate(); !s.ok()) return FailLocal(s);
-  auto connected = client::Client::Connect(a.conn.options);
+  auto connected = ConnectTo(a.conn);
   if (!connected.ok()) return Fail(connected.status());
   client::Client& c = **connected;
   v1::SubmitJobRequest req;
@@ -267,7 +275,7 @@ int Health(const HealthCommand& a, client::Client& c) {
 // Connects, then runs `run`; the exit code of either.
 template <typename Command, typename Run>
 int Connected(const Command& a, Run run) {
-  auto c = client::Client::Connect(a.conn.options);
+  auto c = ConnectTo(a.conn);
   if (!c.ok()) return Fail(c.status());
   return run(a, **c);
 }

@@ -108,6 +108,17 @@ TEST_F(RemoteCommandsTest, FailuresHaveStableExitCodes) {
   EXPECT_EQ(Cli("watch").code, 2);
 }
 
+// A token sent without TLS is said so on stderr; --quiet silences it; stdout stays the result.
+TEST_F(RemoteCommandsTest, ATokenWithoutTlsIsWarnedAbout) {
+  const CliRun loud = Cli("list --token t" + Server());
+  EXPECT_EQ(loud.code, 0) << loud.err;
+  EXPECT_NE(loud.err.find("without TLS"), std::string::npos) << loud.err;
+  const CliRun quiet = Cli("list --token t --quiet" + Server());
+  EXPECT_EQ(quiet.code, 0) << quiet.err;
+  EXPECT_EQ(quiet.err.find("without TLS"), std::string::npos) << quiet.err;
+  EXPECT_EQ(quiet.out, loud.out);
+}
+
 // A pipeline that retries `submit` after its own crash gets the first job back, and the
 // bytes the server already has are not sent again.
 TEST_F(RemoteCommandsTest, ARetriedSubmitWithTheSameKeyReturnsTheFirstJobWithoutUploadingAgain) {
