@@ -2,13 +2,17 @@
 # lives in convert/ only.
 find_package(SQLite3 REQUIRED)
 find_package(OpenSSL REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
 
 add_library(symscan_server_lib STATIC
   config/server_config.cpp
   convert/status.cpp
   convert/parameters.cpp
   convert/job_result.cpp
+  store/job_transitions.cpp
   store/sqlite_job_store.cpp
+  store/postgres_job_store.cpp
   uploads/sha256.cpp
   uploads/upload_files.cpp
   logging/log_context.cpp
@@ -24,7 +28,7 @@ add_library(symscan_server_lib STATIC
   app/server_app.cpp
 )
 target_link_libraries(symscan_server_lib PUBLIC symscan_engine symscan_proto gRPC::grpc++ gRPC::grpc++_reflection
-                      SQLite::SQLite3 OpenSSL::Crypto)
+                      SQLite::SQLite3 PkgConfig::LIBPQ OpenSSL::Crypto)
 
 add_executable(symscan-server main.cpp)
 target_link_libraries(symscan-server PRIVATE symscan_server_lib)

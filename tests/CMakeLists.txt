@@ -213,7 +213,10 @@ gtest_discover_tests(proto_test DISCOVERY_TIMEOUT 60)
 add_subdirectory(proto)
 
 add_executable(server_test
+  server/store/job_store_test.cpp
   server/store/sqlite_job_store_test.cpp
+  server/store/postgres_job_store_test.cpp
+  support/test_postgres.cpp
   server/config/server_config_test.cpp
   server/convert/parameters_test.cpp
   server/uploads/sha256_test.cpp

@@ -6,6 +6,8 @@
 #include <fstream>
 #include <sstream>
 
+#include <unistd.h>
+
 #include <grpcpp/security/server_credentials.h>
 
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
@@ -16,6 +18,8 @@
 #include "server/logging/log_value.h"
 
 #include "engine/io/atomic_file.h"
+#include "server/store/postgres_job_store.h"
+#include "server/store/sqlite_job_store.h"
 #include "grpc/health/v1/health.pb.h"
 
 namespace symscan::server {
@@ -30,6 +34,25 @@ StatusOr<std::string> ReadPem(const std::string& setting, const std::string& pat
   ss << in.rdbuf();
   if (ss.str().find("-----BEGIN ") == std::string::npos) return InvalidArgumentError(setting + ": " + path + " is not PEM");
   return ss.str();
+}
+
+StatusOr<std::unique_ptr<JobStore>> OpenStore(const ServerConfig& config) {
+  const std::string url = config.StoreUrl();
+  if (url.rfind("sqlite:", 0) == 0) {
+    SYMSCAN_ASSIGN_OR_RETURN(auto s, SqliteJobStore::Open(url.substr(7)));
+    return std::unique_ptr<JobStore>(std::move(s));
+  }
+  PostgresStoreOptions o;
+  o.url = url;
+  o.pool_size = config.store_pool;
+  SYMSCAN_ASSIGN_OR_RETURN(auto s, PostgresJobStore::Open(o));
+  return std::unique_ptr<JobStore>(std::move(s));
+}
+
+std::string DefaultReplicaId(const ServerConfig& config) {
+  char host[256] = {};
+  if (::gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "localhost");
+  return std::string(host) + ":" + config.listen.substr(config.listen.rfind(':') + 1);
 }
 
 // TLS (and mTLS with a client CA) from the config's PEM files, else plaintext.
@@ -56,9 +79,13 @@ StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(const ServerConfig& config
     fs::create_directories(config.data_dir + sub, ec);
     if (ec) return FailedPreconditionError("data-dir: cannot create " + config.data_dir + sub + ": " + ec.message());
   }
-  SYMSCAN_ASSIGN_OR_RETURN(app->store_, SqliteJobStore::Open(config.data_dir + "/jobs.db"));
-  SYMSCAN_ASSIGN_OR_RETURN(std::vector<std::string> recovered, app->store_->RecoverInterruptedJobs(NowMs()));
-  for (const std::string& id : recovered) spdlog::warn("job={} event=recovered reason=\"was running when the server stopped\"", id);
+  SYMSCAN_ASSIGN_OR_RETURN(app->store_, OpenStore(config));
+  const std::string replica = config.replica_id.empty() ? DefaultReplicaId(config) : config.replica_id;
+  SYMSCAN_ASSIGN_OR_RETURN(RecoveredJobs recovered, app->store_->RecoverInterruptedJobs(replica, NowMs()));
+  for (const std::string& id : recovered.requeued)
+    spdlog::warn("job={} event=recovered reason=\"was running when its replica stopped\"", id);
+  for (const std::string& id : recovered.cancelled)
+    spdlog::warn("job={} event=cancelled reason=\"cancel requested, and its replica stopped\"", id);
   app->uploads_ = std::make_unique<UploadFiles>(config.data_dir + "/uploads", *app->store_, config.max_upload_bytes);
   JobRunnerOptions ro;
   ro.data_dir = config.data_dir;
@@ -66,6 +93,8 @@ StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(const ServerConfig& config
   ro.workers = config.workers;
   ro.threads_per_job = config.threads_per_job;
   ro.max_points = config.max_points;
+  ro.replica_id = replica;
+  ro.lease_ms = static_cast<int>(config.lease_seconds * 1000);
   app->runner_ = std::make_unique<JobRunner>(*app->store_, app->events_, *app->uploads_, ro);
   app->pool_ = std::make_unique<ThreadPool>(config.handler_threads);
   ServiceOptions so;
@@ -106,11 +135,14 @@ StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(const ServerConfig& config
       return FailedPreconditionError("health-listen: cannot serve on " + config.health_listen);
   }
   app->SetServing(true);
+  // Other replicas' submissions and cancels (PostgreSQL LISTEN/NOTIFY); polling otherwise.
+  app->store_->Subscribe(StoreNotifications{[r = app->runner_.get()] { r->Notify(); },
+                                            [r = app->runner_.get()](const std::string& id) { r->Cancel(id); }});
   app->runner_->Start();
   app->janitor_ = std::thread([a = app.get()] { a->JanitorLoop(); });
   const std::string host = config.listen.substr(0, config.listen.rfind(':'));
-  spdlog::info("event=serving listen={}:{} data_dir={} workers={} threads_per_job={} auth={} tls={} health_listen={}", host,
-               app->port_, config.data_dir, config.workers, app->runner_->threads_per_job(),
+  spdlog::info("event=serving listen={}:{} data_dir={} store={} replica={} workers={} threads_per_job={} auth={} tls={} health_listen={}", host,
+               app->port_, config.data_dir, LogValue(RedactStoreUrl(config.StoreUrl())), LogValue(replica), config.workers, app->runner_->threads_per_job(),
                config.token.empty() ? "none" : "bearer",
                config.tls_cert.empty() ? "off" : (config.tls_client_ca.empty() ? "on" : "mtls"),
                app->health_server_ ? config.health_listen.substr(0, config.health_listen.rfind(':') + 1) + std::to_string(app->health_port_)
@@ -174,6 +206,7 @@ void ServerApp::Shutdown() {
   spdlog::info("event=shutdown step=not_serving");
   if (service_) service_->BeginDrain();
   SetServing(false);
+  if (store_) store_->Subscribe({});  // the runner goes before the store
   if (runner_) {
     runner_->StopClaiming();
     spdlog::info("event=shutdown step=drain running={} grace_seconds={}", runner_->running(), config_.grace_seconds);

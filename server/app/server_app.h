@@ -1,4 +1,4 @@
-// ServerApp: symscan-server assembled: the SQLite job store, uploads, the worker pool, the
+// ServerApp: symscan-server assembled: the job store (SQLite or PostgreSQL), uploads, the worker pool, the
 // gRPC service with health checking and reflection, and the retention janitor.
 //
 // Start() recovers jobs that were running when the previous process died (they run again).
@@ -19,7 +19,7 @@
 #include "server/jobs/job_runner.h"
 #include "server/service/symscan_service.h"
 #include "server/service/thread_pool.h"
-#include "server/store/sqlite_job_store.h"
+#include "server/store/job_store.h"
 #include "server/uploads/upload_files.h"
 
 namespace symscan::server {
@@ -39,7 +39,7 @@ class ServerApp {
   void JanitorLoop();
 
   const ServerConfig config_;
-  std::unique_ptr<SqliteJobStore> store_;
+  std::unique_ptr<JobStore> store_;
   JobEvents events_;
   std::unique_ptr<UploadFiles> uploads_;
   std::unique_ptr<JobRunner> runner_;

@@ -49,6 +49,15 @@ const std::vector<Option>& Options() {
        [](ServerConfig& c, const std::string& v) { c.listen = v; return Status::Ok(); }},
       {"data-dir", "directory for jobs.db, uploads/ and results/ (default ./symscan-data)",
        [](ServerConfig& c, const std::string& v) { c.data_dir = v; return Status::Ok(); }},
+      {"store", "job store: sqlite:PATH (one replica) or postgresql://USER:PASSWORD@HOST:PORT/DB (any number of replicas sharing "
+                "one data-dir); default sqlite:DATA-DIR/jobs.db",
+       [](ServerConfig& c, const std::string& v) { c.store = v; return Status::Ok(); }},
+      {"store-pool", "PostgreSQL connections per replica (default 8)",
+       [](ServerConfig& c, const std::string& v) { return ParseNumber("store-pool", v, c.store_pool); }},
+      {"replica-id", "this replica's name in job leases; unique per replica; empty = HOSTNAME:PORT (default empty)",
+       [](ServerConfig& c, const std::string& v) { c.replica_id = v; return Status::Ok(); }},
+      {"lease-seconds", "a claimed job is requeued when its replica has not renewed the claim for this long (default 30)",
+       [](ServerConfig& c, const std::string& v) { return ParseDouble("lease-seconds", v, c.lease_seconds); }},
       {"data-root", "directory SubmitJob.server_path is relative to; empty refuses server paths (default empty)",
        [](ServerConfig& c, const std::string& v) { c.data_root = v; return Status::Ok(); }},
       {"queue-bound", "queued jobs before SubmitJob answers RESOURCE_EXHAUSTED (default 1000)",
@@ -143,6 +152,13 @@ Status ServerConfig::Validate() const {
   if (listen.find(':') == std::string::npos) return InvalidArgumentError("listen: '" + listen + "' is not ADDR:PORT");
   if (data_dir.empty()) return InvalidArgumentError("data-dir must not be empty");
   if (queue_bound < 1) return InvalidArgumentError("queue-bound must be >= 1");
+  if (!store.empty() && !(store.rfind("sqlite:", 0) == 0 && store.size() > 7) && store.rfind("postgresql://", 0) != 0 &&
+      store.rfind("postgres://", 0) != 0)
+    return InvalidArgumentError("store: expected sqlite:PATH or postgresql://USER:PASSWORD@HOST:PORT/DB (the value is not repeated: it may hold a password)");
+  if (store_pool < 1 || store_pool > 256) return InvalidArgumentError("store-pool must be in [1, 256]");
+  if (!(lease_seconds >= 0.1 && lease_seconds <= 3600)) return InvalidArgumentError("lease-seconds must be in [0.1, 3600]");
+  for (char ch : replica_id)
+    if (static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f) return InvalidArgumentError("replica-id contains a control character");
   if (max_points < 1) return InvalidArgumentError("max-points must be >= 1");
   if (!(retention_hours > 0)) return InvalidArgumentError("retention-hours must be > 0");
   if (workers < 0 || workers > 256) return InvalidArgumentError("workers must be in [0, 256] (0 = accept jobs, run none)");
@@ -161,6 +177,8 @@ Status ServerConfig::Validate() const {
     if (log_level == l) return Status::Ok();
   return InvalidArgumentError("log-level must be trace, debug, info, warn or error");
 }
+
+std::string ServerConfig::StoreUrl() const { return store.empty() ? "sqlite:" + data_dir + "/jobs.db" : store; }
 
 StatusOr<ServerConfig> LoadServerConfig(const std::vector<std::string>& args, const std::map<std::string, std::string>& env) {
   // Flags are parsed first (to find --config) and applied last (to win).

@@ -17,7 +17,11 @@ namespace symscan::server {
 
 struct ServerConfig {
   std::string listen = "127.0.0.1:50051";        // --listen ADDR:PORT; port 0 picks a free port
-  std::string data_dir = "symscan-data";        // --data-dir: jobs.db, uploads/, results/
+  std::string data_dir = "symscan-data";        // --data-dir: jobs.db, uploads/, results/ (shared by replicas)
+  std::string store = "";                       // --store: sqlite:PATH | postgresql://...; empty = sqlite:DATA/jobs.db
+  int store_pool = 8;                           // --store-pool: PostgreSQL connections; [1, 256]
+  std::string replica_id = "";                  // --replica-id: lease owner name; empty = HOSTNAME:PORT
+  double lease_seconds = 30;                    // --lease-seconds: a claimed job's lease without renewal; [0.1, 3600]
   std::string data_root = "";                   // --data-root: SubmitJob.server_path root; empty = refused
   std::size_t queue_bound = 1000;               // --queue-bound: queued jobs before RESOURCE_EXHAUSTED; >= 1
   std::uint64_t max_upload_bytes = 16ull << 30; // --max-upload-bytes (16 GiB)
@@ -38,6 +42,8 @@ struct ServerConfig {
   std::string config = "";                      // --config FILE
 
   Status Validate() const;
+  // The store URL in effect: `store`, or sqlite:DATA/jobs.db.
+  std::string StoreUrl() const;
 };
 
 // `args` are argv[1..]; `env` is the environment (name -> value).

@@ -48,6 +48,51 @@ JobRunner::JobRunner(JobStore& store, JobEvents& events, UploadFiles& uploads, J
                                                   : std::max(1, HardwareThreads() / std::max(1, options_.workers));
 }
 
+std::string JobRunner::ResultDir(const v1::Job& job) const {
+  const std::string dir = results_dir_ + "/" + job.id();
+  // Results published before per-attempt directories lie directly in DATA/results/<id>/.
+  std::error_code ec;
+  if (fs::exists(dir + "/stored_result.pb", ec)) return dir;
+  return dir + "/" + std::to_string(job.attempts());
+}
+
+namespace {
+// "<n>" or "<n>.tmp" -> n; -1 otherwise.
+int AttemptOf(const std::string& name, bool& tmp) {
+  tmp = name.size() > 4 && name.compare(name.size() - 4, 4, ".tmp") == 0;
+  const std::string digits = tmp ? name.substr(0, name.size() - 4) : name;
+  if (digits.empty() || digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos) return -1;
+  return std::stoi(digits);
+}
+}  // namespace
+
+void JobRunner::RemoveStaleAttempts() {
+  // With a shared DATA, another replica may be writing DATA/results/<id>/<n>.tmp right now:
+  // only directories of attempts that can never be published are removed.
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(results_dir_, ec)) {
+    const std::string name = e.path().filename().string();
+    if (e.path().extension() == ".tmp") {  // the single-directory layout's leftovers
+      fs::remove_all(e.path(), ec);
+      continue;
+    }
+    if (!e.is_directory(ec)) continue;
+    auto job = store_.GetJob(name);
+    if (!job.ok()) {
+      if (job.status().code() == StatusCode::kNotFound) fs::remove_all(e.path(), ec);
+      continue;
+    }
+    for (const auto& a : fs::directory_iterator(e.path(), ec)) {
+      bool tmp = false;
+      const int n = AttemptOf(a.path().filename().string(), tmp);
+      if (n < 0) continue;  // the legacy layout's files
+      const bool live = job->attempts() == n && (tmp ? job->state() == v1::JOB_STATE_RUNNING
+                                                     : job->state() == v1::JOB_STATE_SUCCEEDED || job->state() == v1::JOB_STATE_RUNNING);
+      if (!live) fs::remove_all(a.path(), ec);
+    }
+  }
+}
+
 JobRunner::~JobRunner() {
   StopClaiming();
   Drain(0);
@@ -56,10 +101,48 @@ JobRunner::~JobRunner() {
 void JobRunner::Start() {
   std::error_code ec;
   fs::create_directories(results_dir_, ec);
-  // Leftovers of jobs that died mid-write never become results.
-  for (const auto& e : fs::directory_iterator(results_dir_, ec))
-    if (e.path().extension() == ".tmp") fs::remove_all(e.path(), ec);
+  // Leftovers of attempts that died mid-write never become results.
+  RemoveStaleAttempts();
   for (int i = 0; i < options_.workers; ++i) threads_.emplace_back([this, i] { WorkerLoop(i); });
+  heartbeat_ = std::thread([this] { HeartbeatLoop(); });
+}
+
+void JobRunner::HeartbeatLoop() {
+  const int period = options_.heartbeat_ms > 0 ? options_.heartbeat_ms : std::max(50, options_.lease_ms / 3);
+  std::unique_lock lock(mu_);
+  while (!stop_heartbeat_) {
+    std::vector<std::pair<std::string, int>> held;
+    for (const auto& [id, r] : running_)
+      if (!r.lost) held.emplace_back(id, r.attempt);
+    lock.unlock();
+    for (const auto& [id, attempt] : held) {
+      auto renewed = store_.RenewLease(id, attempt, NowMs(), options_.lease_ms);
+      const StatusCode code = renewed.status().code();
+      if (renewed.ok()) {
+        if (renewed->cancel_requested) Cancel(id);
+      } else if (code == StatusCode::kAborted || code == StatusCode::kFailedPrecondition || code == StatusCode::kNotFound) {
+        spdlog::warn("job={} event=lease_lost attempt={} error={}", id, attempt, LogValue(renewed.status().ToString()));
+        std::lock_guard relock(mu_);
+        if (auto it = running_.find(id); it != running_.end() && it->second.attempt == attempt) {
+          it->second.lost = true;
+          it->second.progress->RequestStop();
+        }
+      } else {
+        // The store is unreachable: keep running; if the lease expires meanwhile, the publish is fenced.
+        spdlog::warn("job={} event=lease_renewal_failed attempt={} error={}", id, attempt, LogValue(renewed.status().ToString()));
+      }
+    }
+    // Any replica requeues the jobs of a replica that died or stalled.
+    if (auto expired = store_.RequeueExpiredLeases(NowMs()); !expired.ok()) {
+      spdlog::warn("event=lease_sweep_failed error={}", LogValue(expired.status().ToString()));
+    } else {
+      for (const std::string& id : expired->requeued) spdlog::warn("job={} event=requeued reason=lease_expired", id);
+      for (const std::string& id : expired->cancelled) spdlog::warn("job={} event=cancelled reason=lease_expired", id);
+      if (!expired->requeued.empty()) Notify();
+    }
+    lock.lock();
+    cv_.wait_for(lock, std::chrono::milliseconds(period), [this] { return stop_heartbeat_; });
+  }
 }
 
 void JobRunner::Notify() {
@@ -116,12 +199,18 @@ void JobRunner::Drain(int grace_ms) {
   for (auto& t : threads_)
     if (t.joinable()) t.join();
   threads_.clear();
+  {
+    std::lock_guard lock(mu_);
+    stop_heartbeat_ = true;
+  }
+  cv_.notify_all();
+  if (heartbeat_.joinable()) heartbeat_.join();
 }
 
 void JobRunner::RemoveResult(const std::string& id) {
   std::error_code ec;
-  fs::remove_all(ResultDir(id), ec);
-  fs::remove_all(ResultDir(id) + ".tmp", ec);
+  fs::remove_all(results_dir_ + "/" + id, ec);
+  fs::remove_all(results_dir_ + "/" + id + ".tmp", ec);
 }
 
 void JobRunner::Publish(const std::string& id, v1::JobEvent e) {
@@ -131,7 +220,7 @@ void JobRunner::Publish(const std::string& id, v1::JobEvent e) {
 
 void JobRunner::WorkerLoop(int index) {
   while (claiming_) {
-    auto claimed = store_.ClaimNextJob(NowMs());
+    auto claimed = store_.ClaimNextJob(NowMs(), LeaseOptions{options_.replica_id, options_.lease_ms});
     if (!claimed.ok()) {
       spdlog::error("worker={} event=claim_failed error={}", index, LogValue(claimed.status().ToString()));
     } else if (claimed->has_value()) {
@@ -146,13 +235,14 @@ void JobRunner::WorkerLoop(int index) {
 
 void JobRunner::RunOne(v1::Job job) {
   const std::string id = job.id();
+  const int attempt = job.attempts();
   const ScopedLogJob log_job(id);
   auto last_store = std::make_shared<std::chrono::steady_clock::time_point>();
   auto last_stage = std::make_shared<std::string>();
   // The latest stage reported, stored or not: GetJob shows it while the job runs, and a
   // finished job shows its last stage at 100 %.
   auto current = std::make_shared<Live>();
-  auto progress = std::make_shared<Progress>([this, id, last_store, last_stage, current](const std::string& stage, int percent) {
+  auto progress = std::make_shared<Progress>([this, id, attempt, last_store, last_stage, current](const std::string& stage, int percent) {
     {
       // Threads of one stage report concurrently; the shown percent of a stage never goes back.
       std::lock_guard lock(current->mu);
@@ -172,13 +262,13 @@ void JobRunner::RunOne(v1::Job job) {
         since > std::chrono::milliseconds(options_.progress_store_interval_ms)) {
       *last_stage = stage;
       *last_store = now;
-      if (Status s = store_.UpdateProgress(id, stage, percent); !s.ok())
+      if (Status s = store_.UpdateProgress(id, attempt, stage, percent); !s.ok())
         spdlog::warn("job={} event=progress_store_failed error={}", id, LogValue(s.ToString()));
     }
   });
   {
     std::lock_guard lock(mu_);
-    running_[id] = Running{progress, current, false};
+    running_[id] = Running{progress, current, false, attempt, false};
   }
   spdlog::info("job={} event=started attempt={} kind={} input={}", id, job.attempts(), v1::JobKind_Name(job.kind()), LogValue(job.input()));
   {
@@ -187,7 +277,9 @@ void JobRunner::RunOne(v1::Job job) {
     Publish(id, e);
   }
   const auto t0 = std::chrono::steady_clock::now();
-  const std::string tmp = ResultDir(id) + ".tmp";
+  const std::string job_dir = results_dir_ + "/" + id;
+  const std::string published = job_dir + "/" + std::to_string(attempt);
+  const std::string tmp = published + ".tmp";
   Status status;
   try {
     std::string input;
@@ -226,13 +318,14 @@ void JobRunner::RunOne(v1::Job job) {
       }
     }
     if (status.ok()) {
+      // The attempt's directory is complete on disk before FinishJob makes it the result.
       FsyncPath(tmp + "/out");
       FsyncPath(tmp);
       std::error_code ec;
-      fs::remove_all(ResultDir(id), ec);
-      fs::rename(tmp, ResultDir(id), ec);
+      fs::remove_all(published, ec);
+      fs::rename(tmp, published, ec);
       if (ec) status = InternalError("cannot publish the result of job " + id + ": " + ec.message());
-      FsyncPath(results_dir_);
+      FsyncPath(job_dir);
     }
   } catch (const std::bad_alloc&) {
     status = ResourceExhaustedError("job " + id + ": out of memory");
@@ -242,16 +335,25 @@ void JobRunner::RunOne(v1::Job job) {
     status = InternalError("job " + id + ": unknown exception");
   }
   bool requeue = false;
+  bool lost = false;
   {
     std::lock_guard lock(mu_);
     requeue = running_[id].shutting_down && status.code() == StatusCode::kCancelled;
+    lost = running_[id].lost;
     running_.erase(id);
   }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::error_code ec;
   if (!status.ok()) fs::remove_all(tmp, ec);
+  if (lost) {
+    // Another attempt holds the job now: publish nothing, leave the job to it.
+    fs::remove_all(tmp, ec);
+    fs::remove_all(published, ec);
+    spdlog::warn("job={} event=abandoned attempt={} reason=lease_lost seconds={:.2f}", id, attempt, secs);
+    return;
+  }
   if (requeue) {
-    if (Status s = store_.RequeueJob(id); !s.ok()) spdlog::error("job={} event=requeue_failed error={}", id, LogValue(s.ToString()));
+    if (Status s = store_.RequeueJob(id, attempt); !s.ok()) spdlog::error("job={} event=requeue_failed error={}", id, LogValue(s.ToString()));
     v1::JobEvent e;
     e.set_message("the server is shutting down; the job was requeued and runs again after restart");
     Publish(id, e);
@@ -269,13 +371,15 @@ void JobRunner::RunOne(v1::Job job) {
       stage = current->stage;
     }
     if (!stage.empty()) {
-      if (Status s = store_.UpdateProgress(id, stage, 100); !s.ok())
+      if (Status s = store_.UpdateProgress(id, attempt, stage, 100); !s.ok())
         spdlog::warn("job={} event=progress_store_failed error={}", id, LogValue(s.ToString()));
     }
   }
-  auto finished = store_.FinishJob(id, state, ToJobError(status), NowMs());
+  auto finished = store_.FinishJob(id, attempt, state, ToJobError(status), NowMs());
   if (!finished.ok()) {
-    spdlog::error("job={} event=finish_failed error={}", id, LogValue(finished.status().ToString()));
+    // Fenced: the lease expired (a stall longer than lease_ms) and another attempt holds the job.
+    fs::remove_all(published, ec);
+    spdlog::error("job={} event=finish_refused attempt={} error={}", id, attempt, LogValue(finished.status().ToString()));
     return;
   }
   if (status.ok()) spdlog::info("job={} event=succeeded seconds={:.2f}", id, secs);

@@ -3,12 +3,19 @@
 // publishes its progress to JobEvents (live) and the store (stage changes, and at most
 // every `progress_store_interval_ms` otherwise).
 //
-// Results are all-or-nothing: the engine writes DATA/results/<id>.tmp/, which is renamed to
-// DATA/results/<id>/ before the job is marked SUCCEEDED. A crash at any point leaves either
-// no result or a complete one; a job found RUNNING at startup runs again.
+// Claims are leases (JobStore): a heartbeat thread renews the lease of every running job every
+// `heartbeat_ms`, learns of cancels requested on other replicas, and requeues jobs whose
+// lease expired (any replica's). A job whose lease this replica lost is stopped and never
+// published: every store call names the claim's attempt (the fencing token).
+//
+// Results are all-or-nothing and per attempt: the engine writes
+// DATA/results/<id>/<attempt>.tmp/, which is renamed to DATA/results/<id>/<attempt>/ and only
+// then marked SUCCEEDED by FinishJob(attempt). If FinishJob is refused (another attempt holds
+// the job) the directory is removed. Readers use the directory of the job's recorded attempt,
+// so two replicas sharing DATA never read or overwrite each other's half-written results.
 //
 // Shutdown (SIGTERM): StopClaiming(), then Drain(grace) lets running jobs finish; jobs still
-// running at the deadline are stopped and go back to QUEUED for the next start.
+// running at the deadline are stopped and go back to QUEUED, for this or another replica.
 #pragma once
 
 #include <atomic>
@@ -35,6 +42,9 @@ struct JobRunnerOptions {
   int threads_per_job = 0;          // engine threads per job; 0 = hardware / workers
   std::uint64_t max_points = 1'000'000'000;  // per scan
   int progress_store_interval_ms = 2000;
+  std::string replica_id = "local";  // the lease owner recorded with each claim
+  int lease_ms = 30000;              // a claim expires this long after its last renewal; >= 100
+  int heartbeat_ms = 0;              // lease renewal and expiry sweep period; 0 = lease_ms / 3
 };
 
 class JobRunner {
@@ -56,7 +66,8 @@ class JobRunner {
   // store's copy is written at most every progress_store_interval_ms). False if it is not.
   bool LiveProgress(const std::string& id, std::string& stage, int& percent) const;
 
-  std::string ResultDir(const std::string& id) const { return results_dir_ + "/" + id; }
+  // The published result of `job` (its recorded attempt).
+  std::string ResultDir(const v1::Job& job) const;
   // Removes a job's stored result (DeleteJob, retention).
   void RemoveResult(const std::string& id);
 
@@ -70,8 +81,12 @@ class JobRunner {
     std::shared_ptr<Progress> progress;
     std::shared_ptr<Live> live;
     bool shutting_down = false;  // stopped by Drain: requeue, do not fail
+    int attempt = 0;             // the claim's fencing token
+    bool lost = false;           // the lease was lost: stop, publish nothing
   };
   void WorkerLoop(int index);
+  void HeartbeatLoop();
+  void RemoveStaleAttempts();
   void RunOne(v1::Job job);
   void Publish(const std::string& id, v1::JobEvent e);
 
@@ -88,6 +103,8 @@ class JobRunner {
   bool wake_ = false;
   std::map<std::string, Running> running_;
   std::vector<std::thread> threads_;
+  std::thread heartbeat_;
+  bool stop_heartbeat_ = false;  // guarded by mu_
 };
 
 }  // namespace symscan::server

@@ -1,8 +1,15 @@
 #include "server/store/sqlite_job_store.h"
 
+#include <fcntl.h>
 #include <sqlite3.h>
+#include <sys/file.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <charconv>
+#include <cstring>
+
+#include "server/store/job_transitions.h"
 
 namespace symscan::server {
 namespace {
@@ -16,7 +23,9 @@ CREATE TABLE IF NOT EXISTS jobs(
   idempotency_key TEXT UNIQUE,
   end_ms INTEGER NOT NULL DEFAULT 0,
   body BLOB NOT NULL,
-  upload_id TEXT);
+  upload_id TEXT,
+  owner TEXT NOT NULL DEFAULT '',
+  lease_until_ms INTEGER NOT NULL DEFAULT 0);
 CREATE INDEX IF NOT EXISTS jobs_by_state ON jobs(state, priority DESC, seq);
 CREATE TABLE IF NOT EXISTS uploads(
   id TEXT PRIMARY KEY,
@@ -28,8 +37,9 @@ CREATE TABLE IF NOT EXISTS uploads(
   create_ms INTEGER NOT NULL);
 )sql";
 
-// Schema versions: 1 = first release; 2 = jobs.upload_id (upload retention).
-constexpr int kSchemaVersion = 2;
+// Schema versions: 1 = first release; 2 = jobs.upload_id (upload retention); 3 = claim
+// leases (jobs.owner, jobs.lease_until_ms).
+constexpr int kSchemaVersion = 3;
 
 // A prepared statement; binds are 1-based as in SQLite.
 class Stmt {
@@ -69,10 +79,6 @@ Status SqlError(sqlite3* db, int rc, const std::string& what) {
   return InternalError(m);
 }
 
-bool IsFinished(v1::JobState s) {
-  return s == v1::JOB_STATE_SUCCEEDED || s == v1::JOB_STATE_FAILED || s == v1::JOB_STATE_CANCELLED;
-}
-
 }  // namespace
 
 // BEGIN IMMEDIATE ... COMMIT, rolled back unless Commit() succeeded.
@@ -97,14 +103,25 @@ class SqliteJobStore::Tx {
 };
 
 StatusOr<std::unique_ptr<SqliteJobStore>> SqliteJobStore::Open(const std::string& path) {
+  // One process per file: its RUNNING jobs are then known to be its own (recovery at start).
+  const std::string lock_path = path + ".lock";
+  const int lock_fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (lock_fd < 0) return InternalError("SqliteJobStore: cannot open " + lock_path + ": " + std::strerror(errno));
+  if (::flock(lock_fd, LOCK_EX | LOCK_NB) != 0) {
+    ::close(lock_fd);
+    return FailedPreconditionError("SqliteJobStore: " + path +
+                                   " is in use by another symscan-server process; an SQLite store serves one replica "
+                                   "(use --store postgresql://... for several)");
+  }
   sqlite3* db = nullptr;
   const int rc = sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX, nullptr);
   if (rc != SQLITE_OK) {
     const std::string m = "SqliteJobStore: cannot open " + path + ": " + (db ? sqlite3_errmsg(db) : sqlite3_errstr(rc));
     sqlite3_close(db);
+    ::close(lock_fd);
     return InternalError(m);
   }
-  std::unique_ptr<SqliteJobStore> store(new SqliteJobStore(db, path));
+  std::unique_ptr<SqliteJobStore> store(new SqliteJobStore(db, path, lock_fd));
   sqlite3_busy_timeout(db, 10000);
   for (const char* pragma : {"PRAGMA journal_mode=WAL", "PRAGMA synchronous=FULL", "PRAGMA foreign_keys=ON"})
     SYMSCAN_RETURN_IF_ERROR(store->Exec(pragma));
@@ -139,12 +156,20 @@ Status SqliteJobStore::Migrate() {
       if (u.Step() != SQLITE_DONE) return SqlError(db_, u.rc(), "migrate job " + id);
     }
   }
+  if (version == 1 || version == 2) {
+    // Before version 3 there were no leases; a RUNNING job of such a file has an expired one.
+    SYMSCAN_RETURN_IF_ERROR(Exec("ALTER TABLE jobs ADD COLUMN owner TEXT NOT NULL DEFAULT ''"));
+    SYMSCAN_RETURN_IF_ERROR(Exec("ALTER TABLE jobs ADD COLUMN lease_until_ms INTEGER NOT NULL DEFAULT 0"));
+  }
   SYMSCAN_RETURN_IF_ERROR(Exec("CREATE INDEX IF NOT EXISTS jobs_by_upload ON jobs(upload_id)"));
   SYMSCAN_RETURN_IF_ERROR(Exec(("PRAGMA user_version = " + std::to_string(kSchemaVersion)).c_str()));
   return tx.Commit();
 }
 
-SqliteJobStore::~SqliteJobStore() { sqlite3_close(db_); }
+SqliteJobStore::~SqliteJobStore() {
+  sqlite3_close(db_);
+  ::close(lock_fd_);  // releases the flock
+}
 
 Status SqliteJobStore::Exec(const char* sql) {
   char* err = nullptr;
@@ -248,7 +273,7 @@ StatusOr<JobPage> SqliteJobStore::ListJobs(v1::JobState state, int page_size, co
   return page;
 }
 
-StatusOr<std::optional<v1::Job>> SqliteJobStore::ClaimNextJob(std::int64_t now_ms) {
+StatusOr<std::optional<v1::Job>> SqliteJobStore::ClaimNextJob(std::int64_t now_ms, const LeaseOptions& lease) {
   std::lock_guard lock(mu_);
   Tx tx(db_);
   SYMSCAN_RETURN_IF_ERROR(tx.status());
@@ -259,45 +284,54 @@ StatusOr<std::optional<v1::Job>> SqliteJobStore::ClaimNextJob(std::int64_t now_m
   if (rc != SQLITE_ROW) return SqlError(db_, rc, "claim");
   v1::Job job;
   if (!job.ParseFromString(s.Blob(0))) return DataLossError("SqliteJobStore: corrupt job record");
-  job.set_state(v1::JOB_STATE_RUNNING);
-  job.set_start_time_ms(now_ms);
-  job.set_attempts(job.attempts() + 1);
-  job.set_stage("");
-  job.set_percent(0);
+  ApplyClaim(job, now_ms);
   SYMSCAN_RETURN_IF_ERROR(SaveJob(job));
+  SYMSCAN_RETURN_IF_ERROR(SetLease(job.id(), lease.owner, now_ms + lease.duration_ms));
   SYMSCAN_RETURN_IF_ERROR(tx.Commit());
   return std::optional<v1::Job>(std::move(job));
 }
 
-Status SqliteJobStore::UpdateProgress(const std::string& id, const std::string& stage, int percent) {
+Status SqliteJobStore::SetLease(const std::string& id, const std::string& owner, std::int64_t until_ms) {
+  Stmt s(db_, "UPDATE jobs SET owner = ?, lease_until_ms = ? WHERE id = ?");
+  s.Bind(1, owner).Bind(2, until_ms).Bind(3, id);
+  if (const int rc = s.Step(); rc != SQLITE_DONE) return SqlError(db_, rc, "lease job " + id);
+  return Status::Ok();
+}
+
+StatusOr<LeaseRenewal> SqliteJobStore::RenewLease(const std::string& id, int attempt, std::int64_t now_ms,
+                                                  std::int64_t duration_ms) {
   std::lock_guard lock(mu_);
   Tx tx(db_);
   SYMSCAN_RETURN_IF_ERROR(tx.status());
   SYMSCAN_ASSIGN_OR_RETURN(v1::Job job, LoadJob(id));
-  if (job.state() != v1::JOB_STATE_RUNNING) return Status::Ok();
+  SYMSCAN_RETURN_IF_ERROR(CheckAttempt(job, attempt));
+  Stmt s(db_, "UPDATE jobs SET lease_until_ms = ? WHERE id = ?");
+  s.Bind(1, now_ms + duration_ms).Bind(2, id);
+  if (const int rc = s.Step(); rc != SQLITE_DONE) return SqlError(db_, rc, "renew lease of job " + id);
+  SYMSCAN_RETURN_IF_ERROR(tx.Commit());
+  return LeaseRenewal{job.cancel_requested()};
+}
+
+Status SqliteJobStore::UpdateProgress(const std::string& id, int attempt, const std::string& stage, int percent) {
+  std::lock_guard lock(mu_);
+  Tx tx(db_);
+  SYMSCAN_RETURN_IF_ERROR(tx.status());
+  SYMSCAN_ASSIGN_OR_RETURN(v1::Job job, LoadJob(id));
+  SYMSCAN_RETURN_IF_ERROR(CheckAttempt(job, attempt));
   job.set_stage(stage);
   job.set_percent(percent);
   SYMSCAN_RETURN_IF_ERROR(SaveJob(job));
   return tx.Commit();
 }
 
-StatusOr<v1::Job> SqliteJobStore::FinishJob(const std::string& id, v1::JobState state, const v1::JobError& error,
-                                            std::int64_t now_ms) {
-  if (!IsFinished(state)) return InvalidArgumentError("FinishJob: state must be final");
+StatusOr<v1::Job> SqliteJobStore::FinishJob(const std::string& id, int attempt, v1::JobState state,
+                                            const v1::JobError& error, std::int64_t now_ms) {
   std::lock_guard lock(mu_);
   Tx tx(db_);
   SYMSCAN_RETURN_IF_ERROR(tx.status());
   SYMSCAN_ASSIGN_OR_RETURN(v1::Job job, LoadJob(id));
-  if (job.state() != v1::JOB_STATE_RUNNING)
-    return FailedPreconditionError("job " + id + " is " + v1::JobState_Name(job.state()) + ", not running");
-  job.set_state(state);
-  job.set_end_time_ms(now_ms);
-  if (state == v1::JOB_STATE_SUCCEEDED) {
-    job.clear_error();
-    job.set_percent(100);
-  } else {
-    *job.mutable_error() = error;
-  }
+  SYMSCAN_RETURN_IF_ERROR(CheckAttempt(job, attempt));
+  SYMSCAN_RETURN_IF_ERROR(ApplyFinish(job, state, error, now_ms));
   SYMSCAN_RETURN_IF_ERROR(SaveJob(job));
   SYMSCAN_RETURN_IF_ERROR(tx.Commit());
   return job;
@@ -308,64 +342,55 @@ StatusOr<v1::Job> SqliteJobStore::CancelJob(const std::string& id, std::int64_t 
   Tx tx(db_);
   SYMSCAN_RETURN_IF_ERROR(tx.status());
   SYMSCAN_ASSIGN_OR_RETURN(v1::Job job, LoadJob(id));
-  if (IsFinished(job.state()))
-    return FailedPreconditionError("job " + id + " already finished (" + v1::JobState_Name(job.state()) + ")");
-  if (job.state() == v1::JOB_STATE_QUEUED) {
-    job.set_state(v1::JOB_STATE_CANCELLED);
-    job.set_end_time_ms(now_ms);
-    job.mutable_error()->set_code(static_cast<int>(StatusCode::kCancelled));
-    job.mutable_error()->set_message("cancelled while queued");
-  } else {
-    job.set_cancel_requested(true);
-  }
+  SYMSCAN_RETURN_IF_ERROR(ApplyCancel(job, now_ms));
   SYMSCAN_RETURN_IF_ERROR(SaveJob(job));
   SYMSCAN_RETURN_IF_ERROR(tx.Commit());
   return job;
 }
 
-Status SqliteJobStore::RequeueJob(const std::string& id) {
+Status SqliteJobStore::RequeueJob(const std::string& id, int attempt) {
   std::lock_guard lock(mu_);
   Tx tx(db_);
   SYMSCAN_RETURN_IF_ERROR(tx.status());
   SYMSCAN_ASSIGN_OR_RETURN(v1::Job job, LoadJob(id));
-  if (job.state() != v1::JOB_STATE_RUNNING) return FailedPreconditionError("job " + id + " is not running");
-  job.set_state(v1::JOB_STATE_QUEUED);
-  job.set_stage("");
-  job.set_percent(0);
+  SYMSCAN_RETURN_IF_ERROR(CheckAttempt(job, attempt));
+  ApplyRequeue(job);
   SYMSCAN_RETURN_IF_ERROR(SaveJob(job));
   return tx.Commit();
 }
 
-StatusOr<std::vector<std::string>> SqliteJobStore::RecoverInterruptedJobs(std::int64_t now_ms) {
+StatusOr<RecoveredJobs> SqliteJobStore::Recover(const char* where, std::int64_t arg, std::int64_t now_ms,
+                                                const std::string& why) {
   std::lock_guard lock(mu_);
   Tx tx(db_);
   SYMSCAN_RETURN_IF_ERROR(tx.status());
   std::vector<v1::Job> running;
   {
-    Stmt s(db_, "SELECT body FROM jobs WHERE state = ? ORDER BY seq");
+    Stmt s(db_, (std::string("SELECT body FROM jobs WHERE state = ? ") + where + " ORDER BY seq").c_str());
     s.Bind(1, static_cast<std::int64_t>(v1::JOB_STATE_RUNNING));
+    if (*where) s.Bind(2, arg);
     int rc;
     while ((rc = s.Step()) == SQLITE_ROW)
       if (!running.emplace_back().ParseFromString(s.Blob(0))) return DataLossError("SqliteJobStore: corrupt job record");
     if (rc != SQLITE_DONE) return SqlError(db_, rc, "recover");
   }
-  std::vector<std::string> requeued;
+  RecoveredJobs out;
   for (v1::Job& job : running) {
-    if (job.cancel_requested()) {
-      job.set_state(v1::JOB_STATE_CANCELLED);
-      job.set_end_time_ms(now_ms);
-      job.mutable_error()->set_code(static_cast<int>(StatusCode::kCancelled));
-      job.mutable_error()->set_message("cancelled (the server stopped while it ran)");
-    } else {
-      job.set_state(v1::JOB_STATE_QUEUED);
-      job.set_stage("");
-      job.set_percent(0);
-      requeued.push_back(job.id());
-    }
+    (ApplyRecover(job, now_ms, why) ? out.requeued : out.cancelled).push_back(job.id());
     SYMSCAN_RETURN_IF_ERROR(SaveJob(job));
   }
   SYMSCAN_RETURN_IF_ERROR(tx.Commit());
-  return requeued;
+  return out;
+}
+
+StatusOr<RecoveredJobs> SqliteJobStore::RequeueExpiredLeases(std::int64_t now_ms) {
+  return Recover("AND lease_until_ms < ?", now_ms, now_ms, "its worker stopped renewing its lease");
+}
+
+StatusOr<RecoveredJobs> SqliteJobStore::RecoverInterruptedJobs(const std::string& owner, std::int64_t now_ms) {
+  // One process owns the file (Open holds a lock on it): whoever claimed a RUNNING job is gone.
+  (void)owner;
+  return Recover("", 0, now_ms, "the server stopped while it ran");
 }
 
 Status SqliteJobStore::DeleteJob(const std::string& id) {

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <functional>
 #include <mutex>
+#include <thread>
 #include <vector>
 
 #include "engine/io/ply_writer.h"
@@ -156,8 +157,8 @@ TEST_F(JobRunnerTest, AnUploadedScanRunsAndItsResultIsPublished) {
   EXPECT_EQ(job.percent(), 100);  // the last stage, finished
   EXPECT_FALSE(job.stage().empty());
   // All or nothing: the result directory and its stored result, no temporary left.
-  const std::string dir = runner_->ResultDir("j-ok");
-  EXPECT_EQ(dir, tmp_.File("data/results/j-ok"));
+  const std::string dir = runner_->ResultDir(job);
+  EXPECT_EQ(dir, tmp_.File("data/results/j-ok/1"));  // per attempt
   EXPECT_TRUE(fs::exists(dir + "/stored_result.pb"));
   EXPECT_TRUE(fs::exists(dir + "/out/result.json"));
   EXPECT_TRUE(testing::MatchesResultSchema(dir + "/out/result.json"));
@@ -171,6 +172,7 @@ TEST_F(JobRunnerTest, AnUploadedScanRunsAndItsResultIsPublished) {
 
   runner_->RemoveResult("j-ok");
   EXPECT_FALSE(fs::exists(dir));
+  EXPECT_FALSE(fs::exists(tmp_.File("data/results/j-ok")));
 }
 
 TEST_F(JobRunnerTest, AFailureIsStoredWithTheJobAndLeavesNoResult) {
@@ -193,8 +195,8 @@ TEST_F(JobRunnerTest, AFailureIsStoredWithTheJobAndLeavesNoResult) {
   EXPECT_EQ(g.state(), v1::JOB_STATE_FAILED);
   EXPECT_EQ(g.error().code(), ToRpcCode(StatusCode::kNotFound)) << g.error().message();
   for (const char* id : {"j-bad", "j-gone"}) {
-    EXPECT_FALSE(fs::exists(runner_->ResultDir(id))) << id;
-    EXPECT_FALSE(fs::exists(runner_->ResultDir(id) + ".tmp")) << id;
+    EXPECT_FALSE(fs::exists(runner_->ResultDir(Stored(id)))) << id;
+    EXPECT_FALSE(fs::exists(runner_->ResultDir(Stored(id)) + ".tmp")) << id;
   }
 }
 
@@ -205,7 +207,7 @@ TEST_F(JobRunnerTest, ServerPathsAreReadUnderTheDataRoot) {
   StartRunner();
   ASSERT_TRUE(log.WaitFinished());
   EXPECT_EQ(Stored("j-path").state(), v1::JOB_STATE_SUCCEEDED) << Stored("j-path").error().message();
-  EXPECT_TRUE(fs::exists(runner_->ResultDir("j-path") + "/out/stats.json"));
+  EXPECT_TRUE(fs::exists(runner_->ResultDir(Stored("j-path")) + "/out/stats.json"));
 }
 
 TEST_F(JobRunnerTest, CancelStopsARunningJob) {
@@ -223,7 +225,7 @@ TEST_F(JobRunnerTest, CancelStopsARunningJob) {
   const v1::Job job = Stored("j-cancel");
   EXPECT_EQ(job.state(), v1::JOB_STATE_CANCELLED);
   EXPECT_EQ(job.error().code(), ToRpcCode(StatusCode::kCancelled));
-  EXPECT_FALSE(fs::exists(runner_->ResultDir("j-cancel")));
+  EXPECT_FALSE(fs::exists(runner_->ResultDir(job)));
   EXPECT_EQ(runner_->running(), 0);
 }
 
@@ -239,7 +241,8 @@ TEST_F(JobRunnerTest, DrainRequeuesAJobStillRunningAtTheDeadline) {
   const v1::Job job = Stored("j-drain");
   EXPECT_EQ(job.state(), v1::JOB_STATE_QUEUED);
   EXPECT_EQ(job.attempts(), 1);
-  EXPECT_FALSE(fs::exists(runner_->ResultDir("j-drain")));
+  EXPECT_FALSE(fs::exists(runner_->ResultDir(job)));
+  EXPECT_FALSE(fs::exists(runner_->ResultDir(job) + ".tmp"));
   const std::vector<v1::JobEvent> seen = log.seen();
   ASSERT_FALSE(seen.empty());
   EXPECT_TRUE(seen.back().has_message());
@@ -247,12 +250,55 @@ TEST_F(JobRunnerTest, DrainRequeuesAJobStillRunningAtTheDeadline) {
   for (const auto& e : seen) EXPECT_FALSE(e.has_finished());
 }
 
-TEST_F(JobRunnerTest, StartRemovesHalfWrittenResults) {
-  fs::create_directories(tmp_.path() / "data/results/j-old.tmp/out");
-  fs::create_directories(tmp_.path() / "data/results/j-kept/out");
+TEST_F(JobRunnerTest, StartRemovesOnlyResultsThatCanNeverBePublished) {
+  const fs::path results = tmp_.path() / "data/results";
+  // j-live: attempt 1 runs on another replica sharing the data directory, writing 1.tmp.
+  Queue("j-live", "");
+  ASSERT_TRUE(store_->ClaimNextJob(NowMs(), LeaseOptions{"replica-b", 600000}).ok());
+  // j-done: attempt 1 succeeded; 0/ is a stale attempt's directory.
+  Queue("j-done", "");
+  auto done = store_->ClaimNextJob(NowMs(), LeaseOptions{"replica-b", 600000});
+  ASSERT_TRUE(done.ok() && done->has_value());
+  ASSERT_TRUE(store_->FinishJob("j-done", 1, v1::JOB_STATE_SUCCEEDED, v1::JobError(), NowMs()).ok());
+  for (const char* d : {"j-old.tmp/out", "j-live/1.tmp/out", "j-done/1/out", "j-done/0/out", "j-gone/1/out"})
+    fs::create_directories(results / d);
   StartRunner(/*workers=*/0);
-  EXPECT_FALSE(fs::exists(tmp_.path() / "data/results/j-old.tmp"));
-  EXPECT_TRUE(fs::exists(tmp_.path() / "data/results/j-kept"));
+  EXPECT_FALSE(fs::exists(results / "j-old.tmp"));   // the single-directory layout's leftover
+  EXPECT_TRUE(fs::exists(results / "j-live/1.tmp"));  // still being written elsewhere
+  EXPECT_TRUE(fs::exists(results / "j-done/1"));      // the published result
+  EXPECT_FALSE(fs::exists(results / "j-done/0"));     // an attempt that lost
+  EXPECT_FALSE(fs::exists(results / "j-gone"));       // its job was deleted
+  EXPECT_EQ(runner_->ResultDir(Stored("j-done")), (results / "j-done/1").string());
+}
+
+TEST_F(JobRunnerTest, AJobWhoseLeaseWasLostStopsAndPublishesNothing) {
+  const std::string upload = Upload(testing::ReadFile(scenes_->File("large.ply")), "plate.ply");
+  Queue("j-lost", upload);
+  EventLog log(events_, "j-lost");
+  runner_ = std::make_unique<JobRunner>(*store_, events_, *uploads_,
+                                        JobRunnerOptions{.data_dir = tmp_.File("data"), .workers = 1, .threads_per_job = 2,
+                                                         .replica_id = "replica-a", .lease_ms = 60000, .heartbeat_ms = 50});
+  runner_->Start();
+  ASSERT_TRUE(log.WaitFor([](const v1::JobEvent& e) { return e.has_stage(); }));
+  // As if this replica had stalled past its lease: another replica's sweep requeues the job
+  // and replica-b claims it (attempt 2).
+  auto expired = store_->RequeueExpiredLeases(NowMs() + 3'600'000);
+  ASSERT_TRUE(expired.ok());
+  ASSERT_EQ(expired->requeued, std::vector<std::string>{"j-lost"});
+  auto taken = store_->ClaimNextJob(NowMs(), LeaseOptions{"replica-b", 3'600'000});
+  ASSERT_TRUE(taken.ok() && taken->has_value());
+  ASSERT_EQ((*taken)->attempts(), 2);
+  // The heartbeat finds attempt 1 fenced: the engine stops, nothing is published or finished.
+  for (int i = 0; i < 3000 && runner_->running() > 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_EQ(runner_->running(), 0);
+  const v1::Job job = Stored("j-lost");
+  EXPECT_EQ(job.state(), v1::JOB_STATE_RUNNING);  // replica-b's attempt
+  EXPECT_EQ(job.attempts(), 2);
+  EXPECT_FALSE(fs::exists(tmp_.File("data/results/j-lost/1")));
+  EXPECT_FALSE(fs::exists(tmp_.File("data/results/j-lost/1.tmp")));
+  for (const auto& e : log.seen()) EXPECT_FALSE(e.has_finished());
+  // replica-b's attempt is the one that can finish.
+  EXPECT_TRUE(store_->FinishJob("j-lost", 2, v1::JOB_STATE_SUCCEEDED, v1::JobError(), NowMs()).ok());
 }
 
 TEST_F(JobRunnerTest, ThreadsPerJobDefaultsToTheHardwareSharedByTheWorkers) {
