@@ -20,14 +20,17 @@ PACKAGES=(cmake ninja-build g++ clang libclang-rt-14-dev pkg-config ccache git c
   libeigen3-dev libtbb-dev libspdlog-dev libnanoflann-dev libcli11-dev zlib1g-dev nlohmann-json3-dev
   libpcl-dev libopenvdb-dev libboost-iostreams-dev
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
-  libgtest-dev libgmock-dev libbenchmark-dev libsqlite3-dev libssl-dev libabsl-dev liblzf-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libsqlite3-dev libpq-dev libssl-dev libabsl-dev liblzf-dev
   python3 python3-grpcio python3-protobuf python3-jsonschema assimp-utils openssl)
+
+# Only for the tests: a real PostgreSQL server for the shared-store suite and the replica tests.
+TEST_PACKAGES=(postgresql-15)
 
 log() { printf '\033[1m== %s\033[0m\n' "$*" >&2; }
 
 deps() {
   local missing=()
-  for p in "${PACKAGES[@]}"; do
+  for p in "${PACKAGES[@]}" "$@"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
   done
   if [ ${#missing[@]} -eq 0 ]; then return; fi
@@ -150,11 +153,17 @@ deploy_check() {
 }
 
 run_tests() {
-  deps
+  deps "${TEST_PACKAGES[@]}"
   build
   SYMSCAN_TEST_DATA=$(data) || SYMSCAN_TEST_DATA=""
   export SYMSCAN_TEST_DATA
-  log "running tests (real data: ${SYMSCAN_TEST_DATA:-none})"
+  # A throwaway PostgreSQL cluster on loopback, stopped when the tests end.
+  local pg
+  pg=$(mktemp -d /tmp/symscan-test-postgres.XXXXXX)
+  SYMSCAN_TEST_POSTGRES=$("$ROOT/tests/support/postgres_cluster.sh" start "$pg")
+  export SYMSCAN_TEST_POSTGRES SYMSCAN_REQUIRE_POSTGRES=1
+  trap '"$ROOT/tests/support/postgres_cluster.sh" stop "'"$pg"'"' EXIT
+  log "running tests (real data: ${SYMSCAN_TEST_DATA:-none}; PostgreSQL: $SYMSCAN_TEST_POSTGRES)"
   (cd "$BUILD" && ctest --output-on-failure -j "$JOBS" --timeout 900)
   deploy_check
   fuzz "${SYMSCAN_FUZZ_SECONDS:-15}"

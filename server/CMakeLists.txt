@@ -3,7 +3,7 @@
 find_package(SQLite3 REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
+pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET GLOBAL libpq)
 
 add_library(symscan_server_lib STATIC
   config/server_config.cpp
@@ -22,6 +22,7 @@ add_library(symscan_server_lib STATIC
   jobs/server_path.cpp
   jobs/job_events.cpp
   jobs/job_runner.cpp
+  jobs/store_watcher.cpp
   service/thread_pool.cpp
   service/result_plan.cpp
   service/symscan_service.cpp

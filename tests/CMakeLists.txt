@@ -237,6 +237,13 @@ add_executable(server_test
 target_link_libraries(server_test PRIVATE symscan_server_lib symscan_testing symscan_testing_schema GTest::gtest_main)
 gtest_discover_tests(server_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
+# Replicas: several symscan-server processes on one PostgreSQL store and one data directory.
+add_executable(replicas_test integration/replicas_test.cpp support/server_process.cpp support/test_postgres.cpp)
+target_link_libraries(replicas_test PRIVATE symscan_sdk symscan_engine symscan_testing PkgConfig::LIBPQ GTest::gtest_main)
+target_compile_definitions(replicas_test PRIVATE SYMSCAN_SERVER_PATH="$<TARGET_FILE:symscan-server>")
+add_dependencies(replicas_test symscan-server)
+gtest_discover_tests(replicas_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
 add_executable(service_test integration/service_test.cpp support/server_process.cpp support/test_certificates.cpp)
 target_link_libraries(service_test PRIVATE symscan_sdk symscan_engine symscan_testing symscan_testing_schema symscan_test_protos
                                            GTest::gtest_main)

@@ -52,7 +52,10 @@ StatusOr<std::unique_ptr<JobStore>> OpenStore(const ServerConfig& config) {
 std::string DefaultReplicaId(const ServerConfig& config) {
   char host[256] = {};
   if (::gethostname(host, sizeof host - 1) != 0) std::snprintf(host, sizeof host, "localhost");
-  return std::string(host) + ":" + config.listen.substr(config.listen.rfind(':') + 1);
+  // HOSTNAME:PORT names the replica across restarts (it recovers its own jobs at once); with
+  // port 0 the port is not known yet, and the pid keeps replicas on one host apart.
+  const std::string port = config.listen.substr(config.listen.rfind(':') + 1);
+  return std::string(host) + ":" + (port == "0" ? "pid-" + std::to_string(::getpid()) : port);
 }
 
 // TLS (and mTLS with a client CA) from the config's PEM files, else plaintext.
@@ -139,6 +142,7 @@ StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(const ServerConfig& config
   app->store_->Subscribe(StoreNotifications{[r = app->runner_.get()] { r->Notify(); },
                                             [r = app->runner_.get()](const std::string& id) { r->Cancel(id); }});
   app->runner_->Start();
+  if (app->store_->shared()) app->watcher_ = std::make_unique<StoreWatcher>(*app->store_, app->events_, *app->runner_);
   app->janitor_ = std::thread([a = app.get()] { a->JanitorLoop(); });
   const std::string host = config.listen.substr(0, config.listen.rfind(':'));
   spdlog::info("event=serving listen={}:{} data_dir={} store={} replica={} workers={} threads_per_job={} auth={} tls={} health_listen={}", host,
@@ -207,6 +211,7 @@ void ServerApp::Shutdown() {
   if (service_) service_->BeginDrain();
   SetServing(false);
   if (store_) store_->Subscribe({});  // the runner goes before the store
+  watcher_.reset();
   if (runner_) {
     runner_->StopClaiming();
     spdlog::info("event=shutdown step=drain running={} grace_seconds={}", runner_->running(), config_.grace_seconds);

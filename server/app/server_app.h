@@ -17,6 +17,7 @@
 #include "server/config/server_config.h"
 #include "server/jobs/job_events.h"
 #include "server/jobs/job_runner.h"
+#include "server/jobs/store_watcher.h"
 #include "server/service/symscan_service.h"
 #include "server/service/thread_pool.h"
 #include "server/store/job_store.h"
@@ -43,6 +44,7 @@ class ServerApp {
   JobEvents events_;
   std::unique_ptr<UploadFiles> uploads_;
   std::unique_ptr<JobRunner> runner_;
+  std::unique_ptr<StoreWatcher> watcher_;  // shared store: WatchJob of jobs on other replicas
   std::unique_ptr<ThreadPool> pool_;
   std::unique_ptr<SymscanService> service_;
   std::unique_ptr<grpc::Server> server_;

@@ -54,7 +54,8 @@ const std::vector<Option>& Options() {
        [](ServerConfig& c, const std::string& v) { c.store = v; return Status::Ok(); }},
       {"store-pool", "PostgreSQL connections per replica (default 8)",
        [](ServerConfig& c, const std::string& v) { return ParseNumber("store-pool", v, c.store_pool); }},
-      {"replica-id", "this replica's name in job leases; unique per replica; empty = HOSTNAME:PORT (default empty)",
+      {"replica-id", "this replica's name in job leases, unique per replica; at start it requeues the jobs its previous run left; "
+                     "empty = HOSTNAME:PORT, or HOSTNAME:pid-PID with port 0 (default empty)",
        [](ServerConfig& c, const std::string& v) { c.replica_id = v; return Status::Ok(); }},
       {"lease-seconds", "a claimed job is requeued when its replica has not renewed the claim for this long (default 30)",
        [](ServerConfig& c, const std::string& v) { return ParseDouble("lease-seconds", v, c.lease_seconds); }},

@@ -42,3 +42,14 @@ void JobEvents::CloseAll() {
 }
 
 }  // namespace symscan::server
+
+namespace symscan::server {
+
+std::vector<std::string> JobEvents::WatchedJobs() {
+  std::lock_guard lock(mu_);
+  std::vector<std::string> ids;
+  for (auto it = by_job_.begin(); it != by_job_.end(); it = by_job_.upper_bound(it->first)) ids.push_back(it->first);
+  return ids;
+}
+
+}  // namespace symscan::server

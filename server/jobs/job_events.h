@@ -11,6 +11,7 @@
 #include <map>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "symscan/v1/symscan.pb.h"
 
@@ -27,6 +28,8 @@ class JobEvents {
   void Publish(const std::string& job_id, const v1::JobEvent& event);
   // Calls every subscriber's closer (the server is shutting down: streams end with a hint).
   void CloseAll();
+  // The jobs that have at least one subscriber (StoreWatcher follows those that run elsewhere).
+  std::vector<std::string> WatchedJobs();
 
  private:
   struct Entry {

@@ -344,11 +344,15 @@ void JobRunner::RunOne(v1::Job job) {
   }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::error_code ec;
-  if (!status.ok()) fs::remove_all(tmp, ec);
+  if (!status.ok()) {
+    fs::remove_all(tmp, ec);
+    fs::remove(job_dir, ec);  // only if no other attempt's directory is in it
+  }
   if (lost) {
     // Another attempt holds the job now: publish nothing, leave the job to it.
     fs::remove_all(tmp, ec);
     fs::remove_all(published, ec);
+    fs::remove(job_dir, ec);
     spdlog::warn("job={} event=abandoned attempt={} reason=lease_lost seconds={:.2f}", id, attempt, secs);
     return;
   }
@@ -379,6 +383,7 @@ void JobRunner::RunOne(v1::Job job) {
   if (!finished.ok()) {
     // Fenced: the lease expired (a stall longer than lease_ms) and another attempt holds the job.
     fs::remove_all(published, ec);
+    fs::remove(job_dir, ec);
     spdlog::error("job={} event=finish_refused attempt={} error={}", id, attempt, LogValue(finished.status().ToString()));
     return;
   }

@@ -28,9 +28,10 @@ TempDir::~TempDir() {
 }
 
 std::unique_ptr<ServerProcess> ServerProcess::Start(const std::string& binary, const std::string& data_dir,
-                                                    const std::vector<std::string>& args) {
+                                                    const std::vector<std::string>& args, const std::string& run_dir) {
   auto p = std::unique_ptr<ServerProcess>(new ServerProcess());
-  const std::string parent = fs::path(data_dir).parent_path().string();
+  const std::string parent = run_dir.empty() ? fs::path(data_dir).parent_path().string() : run_dir;
+  fs::create_directories(parent);
   const std::string port_file = parent + "/server.port";
   p->log_path_ = parent + "/server.log";
   fs::remove(port_file);

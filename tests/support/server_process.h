@@ -14,8 +14,10 @@ class ServerProcess {
  public:
   // Starts `binary` with --listen 127.0.0.1:0 --data-dir `data_dir` plus `args`, and waits
   // (up to 60 s) until it serves. Returns null (with the log on stderr) if it did not start.
+  // The port file and server.log go to `run_dir` (default: data_dir's parent), so replicas
+  // sharing one data directory each get their own.
   static std::unique_ptr<ServerProcess> Start(const std::string& binary, const std::string& data_dir,
-                                              const std::vector<std::string>& args = {});
+                                              const std::vector<std::string>& args = {}, const std::string& run_dir = "");
   ~ServerProcess();
 
   int port() const { return port_; }
