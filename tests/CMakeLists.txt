@@ -243,6 +243,11 @@ target_link_libraries(replicas_test PRIVATE symscan_sdk symscan_engine symscan_t
 target_compile_definitions(replicas_test PRIVATE SYMSCAN_SERVER_PATH="$<TARGET_FILE:symscan-server>")
 add_dependencies(replicas_test symscan-server)
 gtest_discover_tests(replicas_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+add_executable(replicas_fault_test integration/replicas_fault_test.cpp support/server_process.cpp support/test_postgres.cpp)
+target_link_libraries(replicas_fault_test PRIVATE symscan_sdk symscan_engine symscan_testing PkgConfig::LIBPQ GTest::gtest_main)
+target_compile_definitions(replicas_fault_test PRIVATE SYMSCAN_SERVER_PATH="$<TARGET_FILE:symscan-server>")
+add_dependencies(replicas_fault_test symscan-server)
+gtest_discover_tests(replicas_fault_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 
 add_executable(service_test integration/service_test.cpp support/server_process.cpp support/test_certificates.cpp)
 target_link_libraries(service_test PRIVATE symscan_sdk symscan_engine symscan_testing symscan_testing_schema symscan_test_protos

@@ -183,6 +183,8 @@ void ServerApp::JanitorLoop() {
     } else {
       spdlog::error("event=retention_failed error={}", LogValue(expired.status().ToString()));
     }
+    // Directories of attempts that lost their job or died mid-write (any replica's).
+    runner_->RemoveStaleAttempts();
     // Uploads expire too, unless a queued or running job still needs them.
     if (auto uploads = store_->ListUploadsBefore(cutoff); uploads.ok()) {
       for (const std::string& id : *uploads) {

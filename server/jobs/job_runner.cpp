@@ -66,7 +66,7 @@ int AttemptOf(const std::string& name, bool& tmp) {
 }
 }  // namespace
 
-void JobRunner::RemoveStaleAttempts() {
+void JobRunner::RemoveStaleAttempts(bool thorough) {
   // With a shared DATA, another replica may be writing DATA/results/<id>/<n>.tmp right now:
   // only directories of attempts that can never be published are removed.
   std::error_code ec;
@@ -77,19 +77,29 @@ void JobRunner::RemoveStaleAttempts() {
       continue;
     }
     if (!e.is_directory(ec)) continue;
+    // Only directories with a temporary or more than one attempt need the store's word.
+    std::vector<fs::path> entries;
+    bool has_tmp = false;
+    for (const auto& a : fs::directory_iterator(e.path(), ec)) {
+      entries.push_back(a.path());
+      has_tmp |= a.path().extension() == ".tmp";
+    }
+    if (!thorough && !has_tmp && entries.size() <= 1) continue;
     auto job = store_.GetJob(name);
     if (!job.ok()) {
       if (job.status().code() == StatusCode::kNotFound) fs::remove_all(e.path(), ec);
       continue;
     }
-    for (const auto& a : fs::directory_iterator(e.path(), ec)) {
+    bool removed = false;
+    for (const fs::path& a : entries) {
       bool tmp = false;
-      const int n = AttemptOf(a.path().filename().string(), tmp);
+      const int n = AttemptOf(a.filename().string(), tmp);
       if (n < 0) continue;  // the legacy layout's files
       const bool live = job->attempts() == n && (tmp ? job->state() == v1::JOB_STATE_RUNNING
                                                      : job->state() == v1::JOB_STATE_SUCCEEDED || job->state() == v1::JOB_STATE_RUNNING);
-      if (!live) fs::remove_all(a.path(), ec);
+      if (!live) removed |= fs::remove_all(a, ec) > 0;
     }
+    if (removed) fs::remove(e.path(), ec);  // if nothing is left
   }
 }
 
@@ -102,7 +112,7 @@ void JobRunner::Start() {
   std::error_code ec;
   fs::create_directories(results_dir_, ec);
   // Leftovers of attempts that died mid-write never become results.
-  RemoveStaleAttempts();
+  RemoveStaleAttempts(/*thorough=*/true);
   for (int i = 0; i < options_.workers; ++i) threads_.emplace_back([this, i] { WorkerLoop(i); });
   heartbeat_ = std::thread([this] { HeartbeatLoop(); });
 }
@@ -304,7 +314,8 @@ void JobRunner::RunOne(v1::Job job) {
     if (status.ok()) {
       std::error_code ec;
       fs::remove_all(tmp, ec);
-      fs::create_directories(tmp + "/out", ec);
+      // Twice: another replica's janitor may remove DATA/results/<id> as it empties it.
+      for (int i = 0; i < 2 && !fs::is_directory(tmp + "/out"); ++i) fs::create_directories(tmp + "/out", ec);
       if (ec) status = InternalError("cannot create " + tmp + ": " + ec.message());
     }
     if (status.ok()) {

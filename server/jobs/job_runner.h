@@ -70,6 +70,12 @@ class JobRunner {
   std::string ResultDir(const v1::Job& job) const;
   // Removes a job's stored result (DeleteJob, retention).
   void RemoveResult(const std::string& id);
+  // Removes result directories that can never be published: attempts that lost their job,
+  // half-written attempts of a replica that died, results of deleted jobs. Directories that
+  // another replica may still be writing are kept. Start runs it `thorough`ly (the store is
+  // asked about every directory); the janitor asks only about directories holding a
+  // temporary or several attempts.
+  void RemoveStaleAttempts(bool thorough = false);
 
  private:
   struct Live {
@@ -86,7 +92,6 @@ class JobRunner {
   };
   void WorkerLoop(int index);
   void HeartbeatLoop();
-  void RemoveStaleAttempts();
   void RunOne(v1::Job job);
   void Publish(const std::string& id, v1::JobEvent e);
 

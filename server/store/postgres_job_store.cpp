@@ -26,6 +26,8 @@ CREATE TABLE symscan_jobs(
   upload_id text NOT NULL DEFAULT '',
   owner text NOT NULL DEFAULT '',
   lease_until_ms bigint NOT NULL DEFAULT 0,
+  attempt integer NOT NULL DEFAULT 0,
+  cancel_requested boolean NOT NULL DEFAULT false,
   body bytea NOT NULL);
 CREATE INDEX symscan_jobs_queue ON symscan_jobs(priority DESC, seq) WHERE state = 1;
 CREATE INDEX symscan_jobs_leases ON symscan_jobs(lease_until_ms) WHERE state = 2;
@@ -155,9 +157,10 @@ class PostgresJobStore::Session {
     return job;
   }
   Status Save(const v1::Job& job) {
-    return Query("UPDATE symscan_jobs SET state = $1, priority = $2, end_ms = $3, body = $4 WHERE id = $5",
-                 {P(static_cast<std::int64_t>(job.state())), P(job.priority()), P(job.end_time_ms()),
-                  Bytes(job.SerializeAsString()), P(job.id())},
+    return Query("UPDATE symscan_jobs SET state = $1, priority = $2, end_ms = $3, attempt = $4, cancel_requested = $5, "
+                 "body = $6 WHERE id = $7",
+                 {P(static_cast<std::int64_t>(job.state())), P(job.priority()), P(job.end_time_ms()), P(job.attempts()),
+                  P(job.cancel_requested() ? "true" : "false"), Bytes(job.SerializeAsString()), P(job.id())},
                  "save job " + job.id())
         .status();
   }
@@ -213,8 +216,11 @@ PostgresJobStore::~PostgresJobStore() {
 StatusOr<PGconn*> PostgresJobStore::Connect() {
   const std::string timeout = std::to_string(options_.connect_timeout_s);
   // Earlier keywords are defaults: the URL (expanded from dbname) overrides them.
-  const char* keys[] = {"connect_timeout", "application_name", "dbname", nullptr};
-  const char* values[] = {timeout.c_str(), "symscan-server", options_.url.c_str(), nullptr};
+  // A replica stopped inside a transaction (SIGSTOP, a paused VM) must not hold its row locks
+  // past its lease: PostgreSQL ends such a session after idle_in_transaction_timeout_s.
+  const std::string session = "-c idle_in_transaction_session_timeout=" + std::to_string(options_.idle_in_transaction_timeout_s * 1000);
+  const char* keys[] = {"connect_timeout", "application_name", "options", "dbname", nullptr};
+  const char* values[] = {timeout.c_str(), "symscan-server", session.c_str(), options_.url.c_str(), nullptr};
   PGconn* c = PQconnectdbParams(keys, values, 1);
   if (!c) return ResourceExhaustedError("PostgresJobStore: out of memory connecting");
   if (PQstatus(c) != CONNECTION_OK) {
@@ -428,9 +434,10 @@ StatusOr<std::optional<v1::Job>> PostgresJobStore::ClaimNextJob(std::int64_t now
   v1::Job job;
   if (!job.ParseFromString(r.Bytea(0, 0))) return CorruptJob();
   ApplyClaim(job, now_ms);
-  SYMSCAN_RETURN_IF_ERROR(s.Query("UPDATE symscan_jobs SET state = $1, body = $2, owner = $3, lease_until_ms = $4 WHERE id = $5",
-                                  {P(static_cast<std::int64_t>(job.state())), Bytes(job.SerializeAsString()), P(lease.owner),
-                                   P(now_ms + lease.duration_ms), P(job.id())},
+  SYMSCAN_RETURN_IF_ERROR(s.Query("UPDATE symscan_jobs SET state = $1, attempt = $2, body = $3, owner = $4, lease_until_ms = $5 "
+                                  "WHERE id = $6",
+                                  {P(static_cast<std::int64_t>(job.state())), P(job.attempts()), Bytes(job.SerializeAsString()),
+                                   P(lease.owner), P(now_ms + lease.duration_ms), P(job.id())},
                                   "claim job " + job.id())
                               .status());
   SYMSCAN_RETURN_IF_ERROR(s.Commit());
@@ -439,16 +446,21 @@ StatusOr<std::optional<v1::Job>> PostgresJobStore::ClaimNextJob(std::int64_t now
 
 StatusOr<LeaseRenewal> PostgresJobStore::RenewLease(const std::string& id, int attempt, std::int64_t now_ms,
                                                     std::int64_t duration_ms) {
+  // One statement, no transaction: the most frequent call costs one round trip and holds the
+  // row lock only while PostgreSQL executes it.
   SYMSCAN_ASSIGN_OR_RETURN(PGconn* conn, Acquire());
   Session s(this, conn);
-  SYMSCAN_RETURN_IF_ERROR(s.Begin());
-  SYMSCAN_ASSIGN_OR_RETURN(v1::Job job, s.LoadForUpdate(id));
+  SYMSCAN_ASSIGN_OR_RETURN(Result r, s.Query("UPDATE symscan_jobs SET lease_until_ms = $1 WHERE id = $2 AND state = 2 AND attempt = $3 "
+                                             "RETURNING cancel_requested",
+                                             {P(now_ms + duration_ms), P(id), P(attempt)}, "renew lease of job " + id));
+  if (r.rows() == 1) return LeaseRenewal{r.Bool(0, 0)};
+  // Lost: say how (not found, not running, another attempt).
+  SYMSCAN_ASSIGN_OR_RETURN(Result j, s.Query("SELECT body FROM symscan_jobs WHERE id = $1", {P(id)}, "load job " + id));
+  if (j.rows() == 0) return NotFoundError("job " + id + " not found");
+  v1::Job job;
+  if (!job.ParseFromString(j.Bytea(0, 0))) return CorruptJob();
   SYMSCAN_RETURN_IF_ERROR(CheckAttempt(job, attempt));
-  SYMSCAN_RETURN_IF_ERROR(s.Query("UPDATE symscan_jobs SET lease_until_ms = $1 WHERE id = $2", {P(now_ms + duration_ms), P(id)},
-                                  "renew lease of job " + id)
-                              .status());
-  SYMSCAN_RETURN_IF_ERROR(s.Commit());
-  return LeaseRenewal{job.cancel_requested()};
+  return AbortedError("job " + id + ": the lease of attempt " + std::to_string(attempt) + " changed hands; retry");
 }
 
 Status PostgresJobStore::UpdateProgress(const std::string& id, int attempt, const std::string& stage, int percent) {

@@ -34,6 +34,9 @@ struct PostgresStoreOptions {
   std::string url;          // postgresql://user:password@host:port/dbname?sslmode=... (libpq syntax)
   int pool_size = 8;        // connections for store calls; [1, 256]
   int connect_timeout_s = 10;
+  // A session idle inside a transaction this long is ended by PostgreSQL, releasing its locks
+  // (a replica stopped mid-call must not keep others from taking over its jobs).
+  int idle_in_transaction_timeout_s = 5;
 };
 
 class PostgresJobStore final : public JobStore {

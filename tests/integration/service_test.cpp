@@ -526,7 +526,7 @@ TEST_F(ServiceTest, FinishedJobsExpireAfterTheRetentionPeriodAndDeleteRemovesRes
   EXPECT_NE(finished->stage(), "read");
   EXPECT_FALSE(finished->stage().empty());
   const std::string result_a = dir_.path() + "/data/results/" + a->id();
-  ASSERT_TRUE(fs::exists(result_a + "/out/lines.ply"));
+  ASSERT_TRUE(fs::exists(result_a + "/1/out/lines.ply"));  // DATA/results/<id>/<attempt>/
   ASSERT_TRUE(client_->Delete(a->id()).ok());
   EXPECT_FALSE(fs::exists(result_a));
   EXPECT_EQ(client_->GetJob(a->id()).status().code(), absl::StatusCode::kNotFound);
