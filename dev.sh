@@ -171,14 +171,20 @@ run_tests() {
 }
 
 bench() {
-  deps
+  deps "${TEST_PACKAGES[@]}"
   build
   local d
   d=$(data)
   "$BUILD/tests/bench/symscan-bench" features --points "${SYMSCAN_BENCH_POINTS:-1000000}" --repeat 3 --out "$ROOT/out/bench" \
     "$d/cgal/data/points_3/building.ply" "$d/pcl-examples/pcldata/tutorials/table_scene_lms400.pcd"
   "$BUILD/tests/bench/symscan-bench" detect
-  "$BUILD/tests/bench/symscan-bench" service --upload-mb 256 --clients 50 --fetch-repeat 10
+  # The service bench's store rows need a PostgreSQL server: a throwaway loopback cluster.
+  local pg
+  pg=$(mktemp -d /tmp/symscan-bench-postgres.XXXXXX)
+  local url
+  url=$("$ROOT/tests/support/postgres_cluster.sh" start "$pg")
+  trap '"$ROOT/tests/support/postgres_cluster.sh" stop "'"$pg"'"' EXIT
+  "$BUILD/tests/bench/symscan-bench" service --upload-mb 256 --clients 50 --fetch-repeat 10 --postgres "$url"
 }
 
 viewers() {

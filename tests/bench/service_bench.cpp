@@ -4,6 +4,8 @@
 //   2. Result-stream throughput (FetchResults, FILES view) vs a raw loopback copy of the same bytes.
 //   3. N concurrent clients each submitting and fetching a small job: every job must complete
 //      exactly once; p50/p99 latency of SubmitJob and GetJob vs a raw loopback TCP round trip.
+//   4. The job store's coordination cost, SQLite and PostgreSQL, 1/2/4 replicas
+//      (coordination_bench.cpp), against a raw SELECT 1 and a real 1M-point job.
 // Peak RSS of the server (VmHWM) and of this process are printed at the end.
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -14,6 +16,8 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -24,6 +28,7 @@
 #include <sstream>
 #include <thread>
 
+#include "tests/bench/coordination_bench.h"
 #include "tests/bench/flags.h"
 #include "client/sdk/symscan_client.h"
 #include "engine/io/ply_writer.h"
@@ -159,7 +164,8 @@ std::string Slurp(const std::string& path) {
 }  // namespace
 
 int RunServiceBench(const std::vector<std::string>& args) {
-  auto flags = Flags::Parse(args, {"upload-mb", "clients", "fetch-repeat", "server"}, {});
+  auto flags = Flags::Parse(args, {"upload-mb", "clients", "fetch-repeat", "server", "postgres", "coordination-points",
+                                   "coordination-jobs"}, {});
   if (!flags.ok()) {
     std::fprintf(stderr, "symscan-bench service: %s\n", flags.status().ToString().c_str());
     return 2;
@@ -175,6 +181,14 @@ int RunServiceBench(const std::vector<std::string>& args) {
   const int clients = static_cast<int>(clients_flag->value_or(50));
   const int fetch_repeat = static_cast<int>(repeat_flag->value_or(10));
   const std::string server_bin = flags->Get("server").value_or(SYMSCAN_SERVER_PATH);
+  const char* pg_env = std::getenv("SYMSCAN_TEST_POSTGRES");
+  const std::string postgres = flags->Get("postgres").value_or(pg_env ? pg_env : "");
+  const auto coord_points = flags->GetInt("coordination-points", 1000, 100'000'000);
+  const auto coord_jobs = flags->GetInt("coordination-jobs", 10, 100000);
+  if (!coord_points.ok() || !coord_jobs.ok()) {
+    std::fprintf(stderr, "symscan-bench service: bad numeric option\n");
+    return 2;
+  }
 
   testing::TempDir dir("service_bench");
   auto server = testing::ServerProcess::Start(server_bin, dir.path() + "/data", {"--workers", "2", "--threads-per-job", "1"});
@@ -193,7 +207,7 @@ int RunServiceBench(const std::vector<std::string>& args) {
     const std::uint64_t v = rng();
     std::memcpy(&blob[i], &v, 8);
   }
-  const std::string blob_path = dir.path() + "/blob.bin";
+  const std::string blob_path = dir.path() + "/blob.ply";  // random bytes: uploads are not parsed
   {
     std::ofstream(blob_path, std::ios::binary) << blob;
   }
@@ -246,7 +260,7 @@ int RunServiceBench(const std::vector<std::string>& args) {
     fs::remove_all(out, ec);
   }
   std::string result_blob;
-  for (const auto& e : fs::directory_iterator(dir.path() + "/data/results/" + job->id() + "/out")) result_blob += Slurp(e.path());
+  for (const auto& e : fs::directory_iterator(dir.path() + "/data/results/" + job->id() + "/" + std::to_string(done->attempts()) + "/out")) result_blob += Slurp(e.path());
   std::vector<double> raw_fetch;
   for (int r = 0; r < fetch_repeat; ++r) raw_fetch.push_back(RawCopy(result_blob, dir.path() + "/raw_fetch.bin", false));
   const double rmb = static_cast<double>(result_bytes) / (1 << 20);
@@ -328,9 +342,14 @@ int RunServiceBench(const std::vector<std::string>& args) {
   std::printf("  GetJob (%zu calls)             p50 %7.3f ms  p99 %7.3f ms  (p50 ratio %.0fx)\n", get_ms.size(),
               Percentile(get_ms, 0.5), Percentile(get_ms, 0.99), Percentile(get_ms, 0.5) / std::max(1e-9, Percentile(rtt, 0.5)));
   std::printf("  submit -> fetched, per client p50 %7.2f s   p99 %7.2f s\n", Percentile(total_s, 0.5), Percentile(total_s, 0.99));
-  std::printf("peak RSS: server %.0f MiB, bench process %.0f MiB\n", ServerPeakMb(server->pid()), PeakMemoryMb());
+  const double server_peak = ServerPeakMb(server->pid());
   const int rc = server->Terminate(60000);
-  return failures == 0 && rc == 0 ? 0 : 1;
+
+  // 4. Coordination cost of the job store.
+  const int coord_rc = RunCoordinationBench(postgres, dir.path(), static_cast<int>(coord_points->value_or(1'000'000)),
+                                            static_cast<int>(coord_jobs->value_or(200)));
+  std::printf("peak RSS: server %.0f MiB, bench process %.0f MiB\n", server_peak, PeakMemoryMb());
+  return failures == 0 && rc == 0 && coord_rc == 0 ? 0 : 1;
 }
 
 }  // namespace symscan::bench
