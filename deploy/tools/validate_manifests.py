@@ -14,8 +14,16 @@ usage: validate_manifests.py --settings FILE [--node-dir DIR] RENDER.yaml...
 The checks of each RENDER (one `helm template` output) besides the types:
   documents   apiVersion/kind in the set the chart uses; metadata.name a DNS-1123 label;
               no namespace; no two documents with one kind and name
-  Deployment  exactly one; replicas 0 or 1 and no HorizontalPodAutoscaler (sqlite store);
-              strategy Recreate; selector labels on the pod template
+  Deployment  exactly one; selector labels on the pod template
+  store       sqlite (no SYMSCAN_STORE): replicas 0 or 1, no HorizontalPodAutoscaler,
+              strategy Recreate. postgresql (SYMSCAN_STORE set): SYMSCAN_STORE only from a
+              secretKeyRef (never a value, never a store line in server.conf), whose Secret,
+              when the render holds it, has that key with a postgresql:// URL;
+              SYMSCAN_REPLICA_ID from the pod name (fieldRef metadata.name); with more than
+              one replica or an autoscaler, the data volume is shared (see storage);
+              RollingUpdate only on a shared data volume. A HorizontalPodAutoscaler targets
+              the Deployment, which then has no replicas field, and minReplicas <=
+              maxReplicas
   security    pod runAsNonRoot, non-zero runAsUser, no service account token; each
               container: allowPrivilegeEscalation false, readOnlyRootFilesystem true with a
               writable /tmp, capabilities drop ALL; resource requests (cpu, memory) and a
@@ -41,8 +49,10 @@ The checks of each RENDER (one `helm template` output) besides the types:
               is 127.0.0.1:<health port> for `symscan health` in the pod);
               SYMSCAN_TOKEN only from a secretKeyRef, whose Secret, when the render holds
               it, has that key
-  storage     the data volume is this render's PersistentVolumeClaim (ReadWriteOnce or
-              ReadWriteOncePod, with a storage request), an existing claim, or an emptyDir
+  storage     the data volume is this render's PersistentVolumeClaim (with a storage
+              request; sqlite: ReadWriteOnce or ReadWriteOncePod, never ReadWriteMany),
+              an existing claim, or an emptyDir; several postgresql replicas: a
+              ReadWriteMany claim of the render or an existing claim, never an emptyDir
 """
 import argparse
 import base64
@@ -101,9 +111,6 @@ class Checker:
             return
         dep = deps[0]
         spec = dep.get("spec") or {}
-        c(spec.get("replicas") in (0, 1), f"Deployment replicas={spec.get('replicas')}: the sqlite store allows 0 or 1")
-        c("HorizontalPodAutoscaler" not in by_kind, "a HorizontalPodAutoscaler is rendered: the sqlite store allows one replica")
-        c((spec.get("strategy") or {}).get("type") == "Recreate", "Deployment strategy is not Recreate (two pods would share jobs.db)")
         tmpl = spec.get("template") or {}
         pod_labels = (tmpl.get("metadata") or {}).get("labels") or {}
         match = (spec.get("selector") or {}).get("matchLabels") or {}
@@ -222,6 +229,7 @@ class Checker:
         c(insecure in ("true", "false"), f"server.conf insecure={insecure!r} is not true or false")
         c(not (insecure == "true" and tls), "server.conf sets insecure = true and TLS: insecure is for a port without TLS")
         env_names = {e.get("name") for e in ctr.get("env") or []}
+        env = {e.get("name"): e for e in ctr.get("env") or []}
         if "SYMSCAN_TOKEN" in env_names:
             c("tls-cert" in tls or insecure == "true",
               "SYMSCAN_TOKEN is set but server.conf has neither tls-cert nor insecure = true: symscan-server refuses to start")
@@ -250,20 +258,69 @@ class Checker:
                             except Exception:
                                 c(False, f"Secret {ref.get('name')} data.{k} is not base64")
 
+        # The job store, and the replicas it allows.
+        postgresql = "SYMSCAN_STORE" in env
+        store_line = conf.get("store", "")
+        c(not store_line or store_line.startswith("sqlite:"),
+          "server.conf has a store line other than sqlite:PATH (a PostgreSQL URL holds a password: it belongs in a Secret)")
+        hpas = by_kind.get("HorizontalPodAutoscaler", [])
+        strategy = (spec.get("strategy") or {}).get("type")
+        replicas = spec.get("replicas")
+        for hpa in hpas:
+            hs = hpa.get("spec") or {}
+            ref = hs.get("scaleTargetRef") or {}
+            c(ref.get("kind") == "Deployment" and ref.get("name") == dep["metadata"]["name"],
+              f"HorizontalPodAutoscaler {hpa['metadata']['name']} does not target Deployment {dep['metadata']['name']}")
+            c(isinstance(hs.get("maxReplicas"), int) and hs.get("minReplicas", 1) <= hs["maxReplicas"],
+              f"HorizontalPodAutoscaler minReplicas {hs.get('minReplicas')} > maxReplicas {hs.get('maxReplicas')}")
+            c("replicas" not in spec, "the Deployment sets replicas although a HorizontalPodAutoscaler scales it (each upgrade would reset them)")
+        multi = bool(hpas) or (isinstance(replicas, int) and replicas > 1)
+        if postgresql:
+            e = env["SYMSCAN_STORE"]
+            ref = (e.get("valueFrom") or {}).get("secretKeyRef")
+            if c("value" not in e and isinstance(ref, dict), "SYMSCAN_STORE (a URL with a password) is not taken from a secretKeyRef"):
+                s = secrets.get(ref.get("name"))
+                if s is not None and c(ref.get("key") in (s.get("data") or {}), f"Secret {ref.get('name')} has no key {ref.get('key')}"):
+                    try:
+                        url = base64.b64decode(s["data"][ref["key"]], validate=True).decode()
+                    except Exception:
+                        url = ""
+                    c(url.startswith(("postgresql://", "postgres://")), f"Secret {ref.get('name')} key {ref.get('key')} is not a postgresql:// URL")
+            rid = env.get("SYMSCAN_REPLICA_ID") or {}
+            c(((rid.get("valueFrom") or {}).get("fieldRef") or {}).get("fieldPath") == "metadata.name",
+              "SYMSCAN_REPLICA_ID is not the pod name (valueFrom.fieldRef.fieldPath metadata.name): replicas need unique lease owner names")
+            c(strategy in ("Recreate", "RollingUpdate"), f"Deployment strategy {strategy!r}")
+        else:
+            c(replicas in (0, 1), f"Deployment replicas={replicas}: the sqlite store allows 0 or 1")
+            c(not hpas, "a HorizontalPodAutoscaler is rendered: the sqlite store allows one replica")
+            c(strategy == "Recreate", "Deployment strategy is not Recreate (two pods would share jobs.db)")
+
         data = volumes.get("data")
         if c(data is not None, "no volume named data"):
             claim = (data.get("persistentVolumeClaim") or {}).get("claimName")
             pvcs = {d["metadata"]["name"]: d for d in by_kind.get("PersistentVolumeClaim", [])}
+            shared = False
             if claim in pvcs:
                 ps = pvcs[claim].get("spec") or {}
-                c(ps.get("accessModes") in (["ReadWriteOnce"], ["ReadWriteOncePod"]),
-                  f"PersistentVolumeClaim {claim} accessModes {ps.get('accessModes')}: one node, one server")
+                modes = ps.get("accessModes") or []
+                shared = "ReadWriteMany" in modes
+                if postgresql:
+                    c(modes and set(modes) <= {"ReadWriteOnce", "ReadWriteOncePod", "ReadWriteMany"},
+                      f"PersistentVolumeClaim {claim} accessModes {modes}")
+                else:
+                    c(modes in (["ReadWriteOnce"], ["ReadWriteOncePod"]),
+                      f"PersistentVolumeClaim {claim} accessModes {modes}: one node, one server (the sqlite store; no jobs.db on NFS)")
                 c("storage" in ((ps.get("resources") or {}).get("requests") or {}), f"PersistentVolumeClaim {claim} requests no storage")
+            elif claim is not None:
+                shared = multi  # an existing claim: the chart takes it to be ReadWriteMany when several pods mount it
             else:
-                c(claim is not None or "emptyDir" in data, "the data volume is neither a PersistentVolumeClaim nor an emptyDir")
+                c("emptyDir" in data, "the data volume is neither a PersistentVolumeClaim nor an emptyDir")
             for d in pvcs:
                 c(d == claim, f"PersistentVolumeClaim {d} is not the data volume")
-
+            if postgresql and multi:
+                c(shared, "several replicas (or an autoscaler) without a shared data volume: they need one ReadWriteMany claim (or an existing claim), never an emptyDir or a ReadWriteOnce claim")
+            if strategy == "RollingUpdate":
+                c(shared, "RollingUpdate on a data volume that one node mounts: the new pod would wait for the old pod's volume")
 
 def type_check(node_dir, docs_by_render):
     """tsc against kubernetes-types; returns (errors, documents checked)."""

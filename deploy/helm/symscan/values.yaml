@@ -11,13 +11,27 @@ imagePullSecrets: []
 nameOverride: ""
 fullnameOverride: ""
 
-# The job store. "sqlite" (jobs.db in the data directory, opened by one process) is the only
-# store symscan-server has, so replicaCount must be 0 or 1 and autoscaling stays off: the
-# templates fail otherwise. A shared store that would allow more replicas is not built.
+# The job store.
 store:
+  # sqlite: jobs.db in the data directory, opened by one process, so replicaCount must be 0
+  # or 1 and autoscaling stays off (the templates fail otherwise).
+  # postgresql: a PostgreSQL 15+ database shared by any number of replicas, which then all
+  # mount one data volume (persistence.accessModes ReadWriteMany, or persistence.existingClaim).
   type: sqlite
+  # postgresql: a Secret you create whose key secretKey holds the store URL
+  # postgresql://USER:PASSWORD@HOST:PORT/DB, given to the server as SYMSCAN_STORE, e.g.
+  #   kubectl create secret generic symscan-store --from-literal=url='postgresql://symscan:PASSWORD@db:5432/symscan'
+  # The pod does not start until it exists.
+  existingSecret: ""
+  secretKey: url
+  # For tests only: the URL itself, when existingSecret is empty. The chart then creates a
+  # Secret <fullname>-store with it, and the password is stored in the release as well
+  # (helm get values shows it).
+  url: ""
 
-# 0 stops the server (the PersistentVolumeClaim and its data stay); more than 1 fails.
+# 0 stops the server (the PersistentVolumeClaim and its data stay). More than 1 needs
+# store.type=postgresql and a shared data volume; it fails with sqlite. Ignored while
+# autoscaling.enabled (the HorizontalPodAutoscaler sets the replicas).
 replicaCount: 1
 
 # symscan-server settings, written to the ConfigMap's server.conf ("name = value" lines,
@@ -46,6 +60,11 @@ server:
   graceSeconds: 30
   # Threads doing the store and file work of RPCs.
   handlerThreads: 4
+  # A claimed job whose replica has not renewed its lease for this long is requeued (by any
+  # replica with store.type=postgresql).
+  leaseSeconds: 30
+  # store.type=postgresql: connections to PostgreSQL per replica.
+  storePool: 8
   # trace, debug, info, warn or error.
   logLevel: info
   # Directory (inside the container) that SubmitJob.server_path is resolved in; empty
@@ -91,14 +110,19 @@ tls:
 # tls.existingSecret empty; false (the default) with auth and no TLS fails to render.
 insecure: false
 
-# The data directory (data-dir = /var/lib/symscan): jobs.db, uploads/, results/.
+# The data directory (data-dir = /var/lib/symscan): jobs.db (store.type=sqlite), uploads/,
+# results/. With store.type=postgresql every replica mounts the same volume.
 persistence:
   enabled: true
-  # Use this PersistentVolumeClaim instead of creating one.
+  # Use this PersistentVolumeClaim instead of creating one. With store.type=postgresql and
+  # several replicas it must be ReadWriteMany; the chart cannot check an existing claim.
   existingClaim: ""
-  # ReadWriteOnce (or ReadWriteOncePod): one node, one server. ReadWriteMany only becomes
-  # useful with a shared job store, which symscan-server does not have.
-  accessMode: ReadWriteOnce
+  # The created claim's access modes. ReadWriteOnce (or ReadWriteOncePod): one node, for
+  # one replica. Several replicas (store.type=postgresql) need [ReadWriteMany] from a
+  # StorageClass that provides it (NFS, CephFS, ...). store.type=sqlite refuses
+  # ReadWriteMany: such volumes are typically NFS, where SQLite's locking is not reliable.
+  accessModes:
+    - ReadWriteOnce
   size: 50Gi
   # Empty: the cluster's default StorageClass.
   storageClassName: ""
@@ -118,7 +142,8 @@ probes:
   startup:
     periodSeconds: 2
     timeoutSeconds: 2
-    # 2 s x 60: two minutes for opening jobs.db and recovering interrupted jobs.
+    # 2 s x 60: two minutes for opening the store (jobs.db, or the PostgreSQL schema
+    # migration) and recovering interrupted jobs.
     failureThreshold: 60
   readiness:
     periodSeconds: 5
@@ -136,21 +161,22 @@ resources:
   limits:
     memory: 8Gi
 
-# Voluntary disruptions (node drains). With one replica, maxUnavailable: 1 lets drains evict
-# the pod (running jobs get server.graceSeconds, then are requeued and resume after the
-# restart); maxUnavailable: 0 blocks drains until the budget is changed.
+# Voluntary disruptions (node drains). maxUnavailable: 1 lets a drain evict one pod at a
+# time (its running jobs get server.graceSeconds, then are requeued: with one replica they
+# resume after the restart, with store.type=postgresql another replica takes them);
+# maxUnavailable: 0 blocks drains until the budget is changed.
 podDisruptionBudget:
   enabled: true
   maxUnavailable: 1
   # Or minAvailable (then set maxUnavailable to null).
   minAvailable: null
 
-# A HorizontalPodAutoscaler adds replicas, which the sqlite store cannot have: enabling it
-# fails while store.type is sqlite.
+# A HorizontalPodAutoscaler on CPU. It needs store.type=postgresql and a shared data volume
+# (as replicaCount > 1 does); enabling it fails with store.type=sqlite.
 autoscaling:
   enabled: false
   minReplicas: 1
-  maxReplicas: 1
+  maxReplicas: 4
   targetCPUUtilizationPercentage: 80
 
 # The image's user symscan (uid/gid 10001).

@@ -24,6 +24,11 @@ data:
     # insecure=true: the bearer token is accepted over plaintext (TLS ends in front of the pod).
     insecure = true
     {{- end }}
+    {{- if include "symscan.postgresql" . }}
+    # store: PostgreSQL, from env SYMSCAN_STORE (Secret {{ include "symscan.storeSecretName" . }}, key {{ .Values.store.secretKey }}).
+    # Every replica uses this data-dir on the same volume (claim {{ include "symscan.claimName" . }}).
+    store-pool = {{ .Values.server.storePool }}
+    {{- end }}
     data-dir = /var/lib/symscan
     {{- with .Values.server.dataRoot }}
     data-root = {{ . }}
@@ -36,4 +41,5 @@ data:
     retention-hours = {{ .Values.server.retentionHours }}
     grace-seconds = {{ .Values.server.graceSeconds }}
     handler-threads = {{ .Values.server.handlerThreads }}
+    lease-seconds = {{ .Values.server.leaseSeconds }}
     log-level = {{ .Values.server.logLevel }}

@@ -6,11 +6,31 @@ metadata:
   labels:
     {{- include "symscan.labels" . | nindent 4 }}
 spec:
+  {{- if not .Values.autoscaling.enabled }}
+  {{- if include "symscan.postgresql" . }}
+  # Replicas sharing the PostgreSQL store and the data volume.
+  {{- else }}
   # 0 or 1 (symscan.validate): one server per data directory with the sqlite store.
+  {{- end }}
   replicas: {{ .Values.replicaCount }}
-  # Recreate, never RollingUpdate: the old pod stops (and releases jobs.db) before the new one starts.
+  {{- else }}
+  # No replicas field: the HorizontalPodAutoscaler sets them.
+  {{- end }}
   strategy:
+    {{- if include "symscan.sharedData" . }}
+    # The data volume is shared: a new pod joins before an old one drains (its running jobs
+    # are requeued and another replica takes them).
+    type: RollingUpdate
+    rollingUpdate:
+      maxSurge: 1
+      maxUnavailable: 0
+    {{- else if include "symscan.postgresql" . }}
+    # Recreate: the data volume mounts on one node, so the old pod releases it first.
     type: Recreate
+    {{- else }}
+    # Recreate, never RollingUpdate: the old pod stops (and releases jobs.db) before the new one starts.
+    type: Recreate
+    {{- end }}
   revisionHistoryLimit: 3
   selector:
     matchLabels:
@@ -67,6 +87,20 @@ spec:
                 secretKeyRef:
                   name: {{ include "symscan.tokenSecretName" . }}
                   key: {{ include "symscan.tokenSecretKey" . }}
+            {{- end }}
+            {{- if include "symscan.postgresql" . }}
+            # store = postgresql://USER:PASSWORD@HOST:PORT/DB: it holds a password, so it comes
+            # from a Secret and never from server.conf.
+            - name: SYMSCAN_STORE
+              valueFrom:
+                secretKeyRef:
+                  name: {{ include "symscan.storeSecretName" . }}
+                  key: {{ .Values.store.secretKey }}
+            # The lease owner name of this replica: the pod name, unique among the replicas.
+            - name: SYMSCAN_REPLICA_ID
+              valueFrom:
+                fieldRef:
+                  fieldPath: metadata.name
             {{- end }}
             {{- with .Values.extraEnv }}
             {{- toYaml . | nindent 12 }}

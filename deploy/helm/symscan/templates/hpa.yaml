@@ -1,6 +1,6 @@
 {{- include "symscan.validate" . }}
-{{- /* symscan.validate fails when autoscaling.enabled is true while store.type is sqlite,
-       the only store symscan-server has: this template renders nothing. */}}
+{{- /* symscan.validate fails when autoscaling.enabled is true with store.type=sqlite, or
+       without a shared data volume. */}}
 {{- if .Values.autoscaling.enabled }}
 apiVersion: autoscaling/v2
 kind: HorizontalPodAutoscaler

@@ -16,9 +16,15 @@ metadata:
     {{- end }}
   {{- end }}
 spec:
+  {{- if has "ReadWriteMany" .Values.persistence.accessModes }}
+  # Every replica mounts it: uploads and results of any job, served by any replica.
+  {{- else if include "symscan.postgresql" . }}
+  # One node mounts it: one replica.
+  {{- else }}
   # One node mounts it: the embedded SQLite store belongs to one server.
+  {{- end }}
   accessModes:
-    - {{ .Values.persistence.accessMode }}
+    {{- toYaml .Values.persistence.accessModes | nindent 4 }}
   {{- with .Values.persistence.storageClassName }}
   storageClassName: {{ . | quote }}
   {{- end }}
