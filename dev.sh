@@ -20,7 +20,7 @@ PACKAGES=(cmake ninja-build g++ clang libclang-rt-14-dev pkg-config ccache git c
   libeigen3-dev libtbb-dev libspdlog-dev libnanoflann-dev libcli11-dev zlib1g-dev nlohmann-json3-dev
   libpcl-dev libopenvdb-dev libboost-iostreams-dev
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
-  libgtest-dev libgmock-dev libbenchmark-dev libsqlite3-dev libpq-dev libssl-dev libabsl-dev liblzf-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libsqlite3-dev libpq-dev libcurl4-openssl-dev libssl-dev libabsl-dev liblzf-dev
   python3 python3-grpcio python3-protobuf python3-jsonschema assimp-utils openssl)
 
 # Only for the tests: a real PostgreSQL server for the shared-store suite and the replica tests.
@@ -152,18 +152,37 @@ deploy_check() {
   "$ROOT/deploy/check.sh"
 }
 
+# node and npm (for s3rver in the tests), from Debian when missing; a node that is already
+# there (another distribution of it) is kept.
+node_tools() {
+  local SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  local missing=()
+  command -v node >/dev/null || missing+=(nodejs)
+  command -v npm >/dev/null || missing+=(npm)
+  [ ${#missing[@]} -eq 0 ] && return
+  log "installing ${missing[*]}"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+}
+
 run_tests() {
   deps "${TEST_PACKAGES[@]}"
   build
   SYMSCAN_TEST_DATA=$(data) || SYMSCAN_TEST_DATA=""
   export SYMSCAN_TEST_DATA
-  # A throwaway PostgreSQL cluster on loopback, stopped when the tests end.
-  local pg
+  # A throwaway PostgreSQL cluster and S3-compatible server (s3rver, from npm) on loopback,
+  # stopped when the tests end.
+  local pg s3
   pg=$(mktemp -d /tmp/symscan-test-postgres.XXXXXX)
+  s3=$(mktemp -d /tmp/symscan-test-s3.XXXXXX)
   SYMSCAN_TEST_POSTGRES=$("$ROOT/tests/support/postgres_cluster.sh" start "$pg")
-  export SYMSCAN_TEST_POSTGRES SYMSCAN_REQUIRE_POSTGRES=1
   trap '"$ROOT/tests/support/postgres_cluster.sh" stop "'"$pg"'"' EXIT
-  log "running tests (real data: ${SYMSCAN_TEST_DATA:-none}; PostgreSQL: $SYMSCAN_TEST_POSTGRES)"
+  node_tools
+  SYMSCAN_TEST_S3=$("$ROOT/tests/support/s3_server.sh" start "$s3")
+  trap '"$ROOT/tests/support/postgres_cluster.sh" stop "'"$pg"'"; "$ROOT/tests/support/s3_server.sh" stop "'"$s3"'"' EXIT
+  export SYMSCAN_TEST_POSTGRES SYMSCAN_REQUIRE_POSTGRES=1 SYMSCAN_TEST_S3 SYMSCAN_REQUIRE_S3=1
+  log "running tests (real data: ${SYMSCAN_TEST_DATA:-none}; PostgreSQL: $SYMSCAN_TEST_POSTGRES; S3: $SYMSCAN_TEST_S3)"
   (cd "$BUILD" && ctest --output-on-failure -j "$JOBS" --timeout 900)
   deploy_check
   fuzz "${SYMSCAN_FUZZ_SECONDS:-15}"

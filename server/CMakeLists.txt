@@ -2,6 +2,7 @@
 # lives in convert/ only.
 find_package(SQLite3 REQUIRED)
 find_package(OpenSSL REQUIRED)
+find_package(CURL REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET GLOBAL libpq)
 
@@ -13,6 +14,7 @@ add_library(symscan_server_lib STATIC
   store/job_transitions.cpp
   store/sqlite_job_store.cpp
   store/postgres_job_store.cpp
+  objects/s3_object_store.cpp
   uploads/sha256.cpp
   uploads/upload_files.cpp
   logging/log_context.cpp
@@ -29,7 +31,7 @@ add_library(symscan_server_lib STATIC
   app/server_app.cpp
 )
 target_link_libraries(symscan_server_lib PUBLIC symscan_engine symscan_proto gRPC::grpc++ gRPC::grpc++_reflection
-                      SQLite::SQLite3 PkgConfig::LIBPQ OpenSSL::Crypto)
+                      SQLite::SQLite3 PkgConfig::LIBPQ CURL::libcurl OpenSSL::Crypto)
 
 add_executable(symscan-server main.cpp)
 target_link_libraries(symscan-server PRIVATE symscan_server_lib)

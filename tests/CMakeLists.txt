@@ -216,6 +216,7 @@ add_executable(server_test
   server/store/job_store_test.cpp
   server/store/sqlite_job_store_test.cpp
   server/store/postgres_job_store_test.cpp
+  server/objects/s3_object_store_test.cpp
   support/test_postgres.cpp
   server/config/server_config_test.cpp
   server/convert/parameters_test.cpp
@@ -239,7 +240,7 @@ gtest_discover_tests(server_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 # Replicas: several symscan-server processes on one PostgreSQL store and one data directory.
 add_executable(replicas_test integration/replicas_test.cpp support/server_process.cpp support/test_postgres.cpp)
-target_link_libraries(replicas_test PRIVATE symscan_sdk symscan_engine symscan_testing PkgConfig::LIBPQ GTest::gtest_main)
+target_link_libraries(replicas_test PRIVATE symscan_sdk symscan_server_lib symscan_engine symscan_testing PkgConfig::LIBPQ GTest::gtest_main)
 target_compile_definitions(replicas_test PRIVATE SYMSCAN_SERVER_PATH="$<TARGET_FILE:symscan-server>")
 add_dependencies(replicas_test symscan-server)
 gtest_discover_tests(replicas_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -18,6 +20,7 @@
 #include "server/logging/log_value.h"
 
 #include "engine/io/atomic_file.h"
+#include "server/objects/s3_object_store.h"
 #include "server/store/postgres_job_store.h"
 #include "server/store/sqlite_job_store.h"
 #include "grpc/health/v1/health.pb.h"
@@ -47,6 +50,23 @@ StatusOr<std::unique_ptr<JobStore>> OpenStore(const ServerConfig& config) {
   o.pool_size = config.store_pool;
   SYMSCAN_ASSIGN_OR_RETURN(auto s, PostgresJobStore::Open(o));
   return std::unique_ptr<JobStore>(std::move(s));
+}
+
+StatusOr<std::unique_ptr<ObjectStore>> OpenObjects(const ServerConfig& config) {
+  if (config.object_store.empty()) return std::unique_ptr<ObjectStore>();
+  S3Options o;
+  SYMSCAN_RETURN_IF_ERROR(ParseS3Url(config.object_store, o));
+  o.endpoint = config.s3_endpoint;
+  o.region = config.s3_region;
+  const char* key = std::getenv("AWS_ACCESS_KEY_ID");
+  const char* secret = std::getenv("AWS_SECRET_ACCESS_KEY");
+  o.access_key_id = !config.s3_access_key_id.empty() ? config.s3_access_key_id : key ? key : "";
+  o.secret_access_key = !config.s3_secret_access_key.empty() ? config.s3_secret_access_key : secret ? secret : "";
+  o.part_bytes = static_cast<std::uint64_t>(config.s3_part_mib) << 20;
+  SYMSCAN_ASSIGN_OR_RETURN(auto s, S3ObjectStore::Open(o));
+  // Reachable and readable now, not at the first upload.
+  if (auto probe = s->List("uploads/"); !probe.ok()) return probe.status();
+  return std::unique_ptr<ObjectStore>(std::move(s));
 }
 
 std::string DefaultReplicaId(const ServerConfig& config) {
@@ -83,13 +103,25 @@ StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(const ServerConfig& config
     if (ec) return FailedPreconditionError("data-dir: cannot create " + config.data_dir + sub + ": " + ec.message());
   }
   SYMSCAN_ASSIGN_OR_RETURN(app->store_, OpenStore(config));
+  if (auto* pg = dynamic_cast<PostgresJobStore*>(app->store_.get())) {
+    // Leases compare wall clocks across replicas: refuse a clock far off the database's.
+    SYMSCAN_ASSIGN_OR_RETURN(const std::int64_t skew, pg->ClockSkewMs(0, NowMs));
+    const double lease_ms = config.lease_seconds * 1000;
+    if (std::abs(static_cast<double>(skew)) > lease_ms / 3)
+      return FailedPreconditionError("store: this host's clock is " + std::to_string(skew) +
+                                     " ms off PostgreSQL's; leases need the replicas' clocks within lease-seconds / 3 (" +
+                                     std::to_string(static_cast<std::int64_t>(lease_ms / 3)) + " ms): sync them with NTP");
+    if (std::abs(skew) > 1000) spdlog::warn("event=clock_skew milliseconds={} reason=\"keep the replicas' clocks in sync (NTP)\"", skew);
+  }
   const std::string replica = config.replica_id.empty() ? DefaultReplicaId(config) : config.replica_id;
   SYMSCAN_ASSIGN_OR_RETURN(RecoveredJobs recovered, app->store_->RecoverInterruptedJobs(replica, NowMs()));
   for (const std::string& id : recovered.requeued)
     spdlog::warn("job={} event=recovered reason=\"was running when its replica stopped\"", id);
   for (const std::string& id : recovered.cancelled)
     spdlog::warn("job={} event=cancelled reason=\"cancel requested, and its replica stopped\"", id);
-  app->uploads_ = std::make_unique<UploadFiles>(config.data_dir + "/uploads", *app->store_, config.max_upload_bytes);
+  SYMSCAN_ASSIGN_OR_RETURN(app->objects_, OpenObjects(config));
+  app->uploads_ = std::make_unique<UploadFiles>(config.data_dir + "/uploads", *app->store_, config.max_upload_bytes, 8 << 20,
+                                                app->objects_.get());
   JobRunnerOptions ro;
   ro.data_dir = config.data_dir;
   ro.data_root = config.data_root;
@@ -145,8 +177,9 @@ StatusOr<std::unique_ptr<ServerApp>> ServerApp::Start(const ServerConfig& config
   if (app->store_->shared()) app->watcher_ = std::make_unique<StoreWatcher>(*app->store_, app->events_, *app->runner_);
   app->janitor_ = std::thread([a = app.get()] { a->JanitorLoop(); });
   const std::string host = config.listen.substr(0, config.listen.rfind(':'));
-  spdlog::info("event=serving listen={}:{} data_dir={} store={} replica={} workers={} threads_per_job={} auth={} tls={} health_listen={}", host,
-               app->port_, config.data_dir, LogValue(RedactStoreUrl(config.StoreUrl())), LogValue(replica), config.workers, app->runner_->threads_per_job(),
+  spdlog::info("event=serving listen={}:{} data_dir={} store={} objects={} replica={} workers={} threads_per_job={} auth={} tls={} health_listen={}", host,
+               app->port_, config.data_dir, LogValue(RedactStoreUrl(config.StoreUrl())),
+               LogValue(app->objects_ ? app->objects_->Describe() : "none"), LogValue(replica), config.workers, app->runner_->threads_per_job(),
                config.token.empty() ? "none" : "bearer",
                config.tls_cert.empty() ? "off" : (config.tls_client_ca.empty() ? "on" : "mtls"),
                app->health_server_ ? config.health_listen.substr(0, config.health_listen.rfind(':') + 1) + std::to_string(app->health_port_)
@@ -194,6 +227,9 @@ void ServerApp::JanitorLoop() {
         if (deleted.ok() && *deleted) {
           std::error_code ec;
           std::filesystem::remove(uploads_->DataPath(*record), ec);
+          if (objects_)
+            if (Status s = objects_->DeletePrefix(UploadFiles::ObjectKey(*record)); !s.ok())
+              spdlog::warn("upload={} event=expire_failed error={}", id, LogValue(s.ToString()));
           spdlog::info("upload={} event=expired retention_hours={}", id, config_.retention_hours);
         }
       }
@@ -213,12 +249,12 @@ void ServerApp::Shutdown() {
   if (service_) service_->BeginDrain();
   SetServing(false);
   if (store_) store_->Subscribe({});  // the runner goes before the store
-  watcher_.reset();
   if (runner_) {
     runner_->StopClaiming();
     spdlog::info("event=shutdown step=drain running={} grace_seconds={}", runner_->running(), config_.grace_seconds);
     runner_->Drain(static_cast<int>(config_.grace_seconds * 1000));
   }
+  watcher_.reset();  // after the drain: watchers of other replicas' jobs follow them until now
   if (service_) {
     spdlog::info("event=shutdown step=close_streams");
     service_->CloseStreams();

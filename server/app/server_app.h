@@ -20,6 +20,7 @@
 #include "server/jobs/store_watcher.h"
 #include "server/service/symscan_service.h"
 #include "server/service/thread_pool.h"
+#include "server/objects/object_store.h"
 #include "server/store/job_store.h"
 #include "server/uploads/upload_files.h"
 
@@ -41,6 +42,7 @@ class ServerApp {
 
   const ServerConfig config_;
   std::unique_ptr<JobStore> store_;
+  std::unique_ptr<ObjectStore> objects_;  // --object-store, or null
   JobEvents events_;
   std::unique_ptr<UploadFiles> uploads_;
   std::unique_ptr<JobRunner> runner_;

@@ -59,6 +59,19 @@ const std::vector<Option>& Options() {
        [](ServerConfig& c, const std::string& v) { c.replica_id = v; return Status::Ok(); }},
       {"lease-seconds", "a claimed job is requeued when its replica has not renewed the claim for this long (default 30)",
        [](ServerConfig& c, const std::string& v) { return ParseDouble("lease-seconds", v, c.lease_seconds); }},
+      {"object-store", "s3://BUCKET[/PREFIX]: uploads and results live in S3-compatible object storage, so replicas on a PostgreSQL "
+                       "store need no shared data-dir (each keeps its own as a cache); empty = none (default empty)",
+       [](ServerConfig& c, const std::string& v) { c.object_store = v; return Status::Ok(); }},
+      {"s3-endpoint", "http(s)://HOST[:PORT] of the object storage (path-style requests); empty = https://s3.REGION.amazonaws.com (default empty)",
+       [](ServerConfig& c, const std::string& v) { c.s3_endpoint = v; return Status::Ok(); }},
+      {"s3-region", "region the requests are signed for (AWS Signature V4) (default us-east-1)",
+       [](ServerConfig& c, const std::string& v) { c.s3_region = v; return Status::Ok(); }},
+      {"s3-access-key-id", "object storage access key; empty = AWS_ACCESS_KEY_ID (default empty)",
+       [](ServerConfig& c, const std::string& v) { c.s3_access_key_id = v; return Status::Ok(); }},
+      {"s3-secret-access-key", "object storage secret key; empty = AWS_SECRET_ACCESS_KEY; give it in the environment or a config file (default empty)",
+       [](ServerConfig& c, const std::string& v) { c.s3_secret_access_key = v; return Status::Ok(); }},
+      {"s3-part-mib", "multipart upload part size in MiB (default 16)",
+       [](ServerConfig& c, const std::string& v) { return ParseNumber("s3-part-mib", v, c.s3_part_mib); }},
       {"data-root", "directory SubmitJob.server_path is relative to; empty refuses server paths (default empty)",
        [](ServerConfig& c, const std::string& v) { c.data_root = v; return Status::Ok(); }},
       {"queue-bound", "queued jobs before SubmitJob answers RESOURCE_EXHAUSTED (default 1000)",
@@ -158,6 +171,9 @@ Status ServerConfig::Validate() const {
     return InvalidArgumentError("store: expected sqlite:PATH or postgresql://USER:PASSWORD@HOST:PORT/DB (the value is not repeated: it may hold a password)");
   if (store_pool < 1 || store_pool > 256) return InvalidArgumentError("store-pool must be in [1, 256]");
   if (!(lease_seconds >= 0.1 && lease_seconds <= 3600)) return InvalidArgumentError("lease-seconds must be in [0.1, 3600]");
+  if (!object_store.empty() && object_store.rfind("s3://", 0) != 0)
+    return InvalidArgumentError("object-store: '" + object_store + "' is not s3://BUCKET[/PREFIX]");
+  if (s3_part_mib < 5 || s3_part_mib > 5120) return InvalidArgumentError("s3-part-mib must be in [5, 5120]");
   for (char ch : replica_id)
     if (static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f) return InvalidArgumentError("replica-id contains a control character");
   if (max_points < 1) return InvalidArgumentError("max-points must be >= 1");
@@ -186,7 +202,10 @@ StatusOr<ServerConfig> LoadServerConfig(const std::vector<std::string>& args, co
   std::vector<std::pair<const Option*, std::string>> flags;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
-    if (a.rfind("--", 0) != 0) return InvalidArgumentError("unexpected argument '" + a + "' (see --help)");
+    if (a.rfind("--", 0) != 0)
+      // A stray URL may hold a password (--store= postgresql://...): it is not repeated.
+      return InvalidArgumentError(a.find("://") != std::string::npos ? "unexpected argument (a URL, not repeated here; see --help)"
+                                                                       : "unexpected argument '" + a + "' (see --help)");
     std::string name = a.substr(2), value;
     const auto eq = name.find('=');
     if (eq != std::string::npos) {

@@ -22,6 +22,12 @@ struct ServerConfig {
   int store_pool = 8;                           // --store-pool: PostgreSQL connections; [1, 256]
   std::string replica_id = "";                  // --replica-id: lease owner name; empty = HOSTNAME:PORT
   double lease_seconds = 30;                    // --lease-seconds: a claimed job's lease without renewal; [0.1, 3600]
+  std::string object_store = "";                // --object-store: s3://BUCKET[/PREFIX]; empty = uploads and results in data-dir only
+  std::string s3_endpoint = "";                 // --s3-endpoint: http(s)://HOST[:PORT]; empty = https://s3.REGION.amazonaws.com
+  std::string s3_region = "us-east-1";          // --s3-region
+  std::string s3_access_key_id = "";            // --s3-access-key-id; empty = AWS_ACCESS_KEY_ID
+  std::string s3_secret_access_key = "";        // --s3-secret-access-key; empty = AWS_SECRET_ACCESS_KEY
+  int s3_part_mib = 16;                         // --s3-part-mib: multipart part size; [5, 5120]
   std::string data_root = "";                   // --data-root: SubmitJob.server_path root; empty = refused
   std::size_t queue_bound = 1000;               // --queue-bound: queued jobs before RESOURCE_EXHAUSTED; >= 1
   std::uint64_t max_upload_bytes = 16ull << 30; // --max-upload-bytes (16 GiB)

@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <mutex>
@@ -19,6 +20,7 @@
 #include "server/convert/status.h"
 #include "server/jobs/server_path.h"
 #include "server/logging/log_context.h"
+#include "server/uploads/sha256.h"
 
 namespace symscan::server {
 namespace fs = std::filesystem;
@@ -54,6 +56,51 @@ std::string JobRunner::ResultDir(const v1::Job& job) const {
   std::error_code ec;
   if (fs::exists(dir + "/stored_result.pb", ec)) return dir;
   return dir + "/" + std::to_string(job.attempts());
+}
+
+static std::string ResultPrefix(const std::string& id, int attempt) { return "results/" + id + "/" + std::to_string(attempt) + "/"; }
+
+StatusOr<std::string> JobRunner::LocalResultDir(const v1::Job& job) {
+  const std::string dir = ResultDir(job);
+  std::error_code ec;
+  ObjectStore* objects = uploads_.objects();
+  if (fs::exists(dir + "/stored_result.pb", ec) || !objects) return dir;
+  // Published by another replica: fetch it (into a temporary directory renamed at the end, so
+  // a concurrent fetch or a crash never leaves half a result here).
+  const std::string prefix = ResultPrefix(job.id(), job.attempts());
+  SYMSCAN_ASSIGN_OR_RETURN(std::vector<std::string> keys, objects->List(prefix));
+  if (keys.empty()) return NotFoundError("job " + job.id() + ": no result under " + prefix + " in " + objects->Describe());
+  const std::string tmp = dir + ".fetch-" + std::to_string(::getpid()) + "-" + std::to_string(NowMs());
+  for (const std::string& key : keys) {
+    const std::string path = tmp + "/" + key.substr(prefix.size());
+    fs::create_directories(fs::path(path).parent_path(), ec);
+    if (Status s = objects->GetFile(key, path); !s.ok()) {
+      fs::remove_all(tmp, ec);
+      return s;
+    }
+  }
+  fs::rename(tmp, dir, ec);
+  if (ec) {
+    fs::remove_all(tmp, ec);  // another fetch won the rename: use its copy
+    if (!fs::exists(dir + "/stored_result.pb")) return InternalError("job " + job.id() + ": cannot place its result in " + dir);
+  }
+  return dir;
+}
+
+Status JobRunner::PutResult(const std::string& dir, const std::string& prefix) {
+  ObjectStore* objects = uploads_.objects();
+  std::vector<std::string> files;
+  std::error_code ec;
+  for (const auto& e : fs::recursive_directory_iterator(dir, ec))
+    if (e.is_regular_file()) files.push_back(fs::relative(e.path(), dir).string());
+  std::sort(files.begin(), files.end(), [](const std::string& a, const std::string& b) {
+    return (a == "stored_result.pb") < (b == "stored_result.pb") || ((a == "stored_result.pb") == (b == "stored_result.pb") && a < b);
+  });
+  for (const std::string& f : files) {
+    SYMSCAN_ASSIGN_OR_RETURN(const std::string sha, Sha256File(dir + "/" + f));
+    SYMSCAN_RETURN_IF_ERROR(objects->PutFile(prefix + f, dir + "/" + f, sha));
+  }
+  return Status::Ok();
 }
 
 namespace {
@@ -122,9 +169,10 @@ void JobRunner::HeartbeatLoop() {
   std::unique_lock lock(mu_);
   while (!stop_heartbeat_) {
     std::vector<std::pair<std::string, int>> held;
-    for (const auto& [id, r] : running_)
-      if (!r.lost) held.emplace_back(id, r.attempt);
+    for (const auto& [key, r] : running_)
+      if (!r.lost) held.emplace_back(key.first, r.attempt);
     lock.unlock();
+    bool renewals_failed = false;
     for (const auto& [id, attempt] : held) {
       auto renewed = store_.RenewLease(id, attempt, NowMs(), options_.lease_ms);
       const StatusCode code = renewed.status().code();
@@ -133,17 +181,21 @@ void JobRunner::HeartbeatLoop() {
       } else if (code == StatusCode::kAborted || code == StatusCode::kFailedPrecondition || code == StatusCode::kNotFound) {
         spdlog::warn("job={} event=lease_lost attempt={} error={}", id, attempt, LogValue(renewed.status().ToString()));
         std::lock_guard relock(mu_);
-        if (auto it = running_.find(id); it != running_.end() && it->second.attempt == attempt) {
+        if (auto it = running_.find({id, attempt}); it != running_.end()) {
           it->second.lost = true;
           it->second.progress->RequestStop();
         }
       } else {
         // The store is unreachable: keep running; if the lease expires meanwhile, the publish is fenced.
         spdlog::warn("job={} event=lease_renewal_failed attempt={} error={}", id, attempt, LogValue(renewed.status().ToString()));
+        renewals_failed = true;
       }
     }
-    // Any replica requeues the jobs of a replica that died or stalled.
-    if (auto expired = store_.RequeueExpiredLeases(NowMs()); !expired.ok()) {
+    // Any replica requeues the jobs of a replica that died or stalled; not in a round whose
+    // own renewals failed (this replica may be the one cut off, its clock the one that jumped).
+    if (renewals_failed) {
+      spdlog::warn("event=lease_sweep_skipped reason=\"lease renewals failed this round\"");
+    } else if (auto expired = store_.RequeueExpiredLeases(NowMs()); !expired.ok()) {
       spdlog::warn("event=lease_sweep_failed error={}", LogValue(expired.status().ToString()));
     } else {
       for (const std::string& id : expired->requeued) spdlog::warn("job={} event=requeued reason=lease_expired", id);
@@ -165,7 +217,8 @@ void JobRunner::Notify() {
 
 void JobRunner::Cancel(const std::string& id) {
   std::lock_guard lock(mu_);
-  if (auto it = running_.find(id); it != running_.end()) it->second.progress->RequestStop();
+  for (auto it = running_.lower_bound({id, 0}); it != running_.end() && it->first.first == id; ++it)
+    it->second.progress->RequestStop();
 }
 
 void JobRunner::StopClaiming() {
@@ -177,9 +230,11 @@ bool JobRunner::LiveProgress(const std::string& id, std::string& stage, int& per
   std::shared_ptr<Live> live;
   {
     std::lock_guard lock(mu_);
-    const auto it = running_.find(id);
-    if (it == running_.end() || !it->second.live) return false;
-    live = it->second.live;
+    // The newest attempt running here.
+    std::shared_ptr<Live> found;
+    for (auto it = running_.lower_bound({id, 0}); it != running_.end() && it->first.first == id; ++it) found = it->second.live;
+    if (!found) return false;
+    live = found;
   }
   std::lock_guard lock(live->mu);
   if (live->stage.empty()) return false;
@@ -200,8 +255,8 @@ void JobRunner::Drain(int grace_ms) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   {
     std::lock_guard lock(mu_);
-    for (auto& [id, r] : running_) {
-      spdlog::warn("job={} event=requeue reason=shutdown grace={}ms", id, grace_ms);
+    for (auto& [key, r] : running_) {
+      spdlog::warn("job={} event=requeue reason=shutdown grace={}ms", key.first, grace_ms);
       r.shutting_down = true;
       r.progress->RequestStop();
     }
@@ -221,6 +276,9 @@ void JobRunner::RemoveResult(const std::string& id) {
   std::error_code ec;
   fs::remove_all(results_dir_ + "/" + id, ec);
   fs::remove_all(results_dir_ + "/" + id + ".tmp", ec);
+  if (ObjectStore* objects = uploads_.objects())
+    if (Status s = objects->DeletePrefix("results/" + id + "/"); !s.ok())
+      spdlog::warn("job={} event=remove_result_failed error={}", id, LogValue(s.ToString()));
 }
 
 void JobRunner::Publish(const std::string& id, v1::JobEvent e) {
@@ -234,6 +292,15 @@ void JobRunner::WorkerLoop(int index) {
     if (!claimed.ok()) {
       spdlog::error("worker={} event=claim_failed error={}", index, LogValue(claimed.status().ToString()));
     } else if (claimed->has_value()) {
+      if (!claiming_) {
+        // Claimed while the server began to drain: hand it back at once, not after the job.
+        const v1::Job& job = **claimed;
+        if (Status s = store_.RequeueJob(job.id(), job.attempts()); !s.ok())
+          spdlog::error("job={} event=requeue_failed error={}", job.id(), LogValue(s.ToString()));
+        else
+          spdlog::info("job={} event=requeued reason=shutdown attempt={}", job.id(), job.attempts());
+        break;
+      }
       RunOne(std::move(**claimed));
       continue;
     }
@@ -243,16 +310,10 @@ void JobRunner::WorkerLoop(int index) {
   }
 }
 
-void JobRunner::RunOne(v1::Job job) {
-  const std::string id = job.id();
-  const int attempt = job.attempts();
-  const ScopedLogJob log_job(id);
+std::shared_ptr<Progress> JobRunner::MakeProgress(const std::string& id, int attempt, std::shared_ptr<Live> current) {
   auto last_store = std::make_shared<std::chrono::steady_clock::time_point>();
   auto last_stage = std::make_shared<std::string>();
-  // The latest stage reported, stored or not: GetJob shows it while the job runs, and a
-  // finished job shows its last stage at 100 %.
-  auto current = std::make_shared<Live>();
-  auto progress = std::make_shared<Progress>([this, id, attempt, last_store, last_stage, current](const std::string& stage, int percent) {
+  return std::make_shared<Progress>([this, id, attempt, last_store, last_stage, current](const std::string& stage, int percent) {
     {
       // Threads of one stage report concurrently; the shown percent of a stage never goes back.
       std::lock_guard lock(current->mu);
@@ -276,11 +337,85 @@ void JobRunner::RunOne(v1::Job job) {
         spdlog::warn("job={} event=progress_store_failed error={}", id, LogValue(s.ToString()));
     }
   });
+}
+
+Status JobRunner::Execute(const v1::Job& job, const std::string& tmp, const std::string& published, Progress& progress) {
+  const std::string& id = job.id();
+  std::string input;
+  SYMSCAN_ASSIGN_OR_RETURN(JobSpec spec, ToJobSpec(job.kind(), job.parameters(), threads_per_job_, options_.max_points));
+  if (!job.upload_id().empty()) {
+    SYMSCAN_ASSIGN_OR_RETURN(UploadRecord up, store_.GetUpload(job.upload_id()));
+    SYMSCAN_ASSIGN_OR_RETURN(input, uploads_.EnsureLocal(up));
+    spec.input_name = up.file_name;
+  } else {
+    SYMSCAN_ASSIGN_OR_RETURN(input, ResolveUnderRoot(options_.data_root, job.server_path()));
+    spec.input_name = job.server_path();
+  }
+  std::error_code ec;
+  fs::remove_all(tmp, ec);
+  // Twice: another replica's janitor may remove DATA/results/<id> as it empties it.
+  for (int i = 0; i < 2 && !fs::is_directory(tmp + "/out"); ++i) fs::create_directories(tmp + "/out", ec);
+  if (ec) return InternalError("cannot create " + tmp + ": " + ec.message());
+  SYMSCAN_ASSIGN_OR_RETURN(JobOutcome outcome, RunJob(input, spec, tmp + "/out", progress));
+  SYMSCAN_ASSIGN_OR_RETURN(v1::StoredResult stored, BuildStoredResult(outcome, job, tmp + "/out"));
+  SYMSCAN_RETURN_IF_ERROR(WriteFileAtomically(tmp + "/stored_result.pb", stored.SerializeAsString(), "JobRunner"));
+  // The attempt's directory is complete on disk before FinishJob makes it the result.
+  FsyncPath(tmp + "/out");
+  FsyncPath(tmp);
+  fs::remove_all(published, ec);
+  fs::rename(tmp, published, ec);
+  if (ec) return InternalError("cannot publish the result of job " + id + ": " + ec.message());
+  FsyncPath(fs::path(published).parent_path().string());
+  if (!uploads_.objects()) return Status::Ok();
+  // Three tries a few seconds apart: a long job should not fail on one dropped request.
+  Status put;
+  for (int tries = 0; tries < 3; ++tries) {
+    if (tries > 0) std::this_thread::sleep_for(std::chrono::seconds(2 * tries));
+    put = PutResult(published, ResultPrefix(id, job.attempts()));
+    if (put.ok() || put.code() != StatusCode::kUnavailable) break;
+  }
+  if (!put.ok()) return UnavailableError("cannot store the result of job " + id + " in object storage: " + put.message());
+  return Status::Ok();
+}
+
+StatusOr<v1::Job> JobRunner::FinishFenced(const std::string& id, int attempt, v1::JobState state, const Status& status) {
+  // A lost reply is not a lost job: retry while the store is unreachable, then ask it.
+  StatusOr<v1::Job> finished = InternalError("not tried");
+  for (int tries = 0; tries < 5; ++tries) {
+    if (tries > 0) std::this_thread::sleep_for(std::chrono::milliseconds(500 * tries));
+    finished = store_.FinishJob(id, attempt, state, ToJobError(status), NowMs());
+    const StatusCode code = finished.status().code();
+    if (finished.ok() || code == StatusCode::kAborted || code == StatusCode::kFailedPrecondition || code == StatusCode::kNotFound)
+      break;
+  }
+  if (finished.ok()) return finished;
+  if (finished.status().code() == StatusCode::kFailedPrecondition) {
+    // Possibly our own commit whose reply was lost: the job then shows this attempt's end.
+    auto now = store_.GetJob(id);
+    if (now.ok() && now->attempts() == attempt && now->state() == state) return now;
+  }
+  return finished.status();
+}
+
+void JobRunner::RunOne(v1::Job job) {
+  const std::string id = job.id();
+  const int attempt = job.attempts();
+  const ScopedLogJob log_job(id);
+  // The latest stage reported, stored or not: GetJob shows it while the job runs, and a
+  // finished job shows its last stage at 100 %.
+  auto current = std::make_shared<Live>();
+  std::shared_ptr<Progress> progress = MakeProgress(id, attempt, current);
   {
     std::lock_guard lock(mu_);
-    running_[id] = Running{progress, current, false, attempt, false};
+    // This replica still running an older attempt of the job (its lease lapsed while the
+    // store was unreachable): that attempt has lost the job.
+    for (auto it = running_.lower_bound({id, 0}); it != running_.end() && it->first.first == id; ++it) {
+      it->second.lost = true;
+      it->second.progress->RequestStop();
+    }
+    running_[{id, attempt}] = Running{progress, current, false, attempt, false};
   }
-  spdlog::info("job={} event=started attempt={} kind={} input={}", id, job.attempts(), v1::JobKind_Name(job.kind()), LogValue(job.input()));
+  spdlog::info("job={} event=started attempt={} kind={} input={}", id, attempt, v1::JobKind_Name(job.kind()), LogValue(job.input()));
   {
     v1::JobEvent e;
     e.set_started(v1::JOB_STATE_RUNNING);
@@ -292,52 +427,7 @@ void JobRunner::RunOne(v1::Job job) {
   const std::string tmp = published + ".tmp";
   Status status;
   try {
-    std::string input;
-    StatusOr<JobSpec> spec = ToJobSpec(job.kind(), job.parameters(), threads_per_job_, options_.max_points);
-    if (!spec.ok()) {
-      status = spec.status();
-    } else if (!job.upload_id().empty()) {
-      auto up = store_.GetUpload(job.upload_id());
-      if (!up.ok()) status = up.status();
-      else {
-        input = uploads_.DataPath(*up);
-        spec->input_name = up->file_name;
-      }
-    } else {
-      auto resolved = ResolveUnderRoot(options_.data_root, job.server_path());
-      if (!resolved.ok()) status = resolved.status();
-      else {
-        input = *resolved;
-        spec->input_name = job.server_path();
-      }
-    }
-    if (status.ok()) {
-      std::error_code ec;
-      fs::remove_all(tmp, ec);
-      // Twice: another replica's janitor may remove DATA/results/<id> as it empties it.
-      for (int i = 0; i < 2 && !fs::is_directory(tmp + "/out"); ++i) fs::create_directories(tmp + "/out", ec);
-      if (ec) status = InternalError("cannot create " + tmp + ": " + ec.message());
-    }
-    if (status.ok()) {
-      StatusOr<JobOutcome> outcome = RunJob(input, *spec, tmp + "/out", *progress);
-      if (!outcome.ok()) {
-        status = outcome.status();
-      } else {
-        StatusOr<v1::StoredResult> stored = BuildStoredResult(*outcome, job, tmp + "/out");
-        if (!stored.ok()) status = stored.status();
-        else status = WriteFileAtomically(tmp + "/stored_result.pb", stored->SerializeAsString(), "JobRunner");
-      }
-    }
-    if (status.ok()) {
-      // The attempt's directory is complete on disk before FinishJob makes it the result.
-      FsyncPath(tmp + "/out");
-      FsyncPath(tmp);
-      std::error_code ec;
-      fs::remove_all(published, ec);
-      fs::rename(tmp, published, ec);
-      if (ec) status = InternalError("cannot publish the result of job " + id + ": " + ec.message());
-      FsyncPath(job_dir);
-    }
+    status = Execute(job, tmp, published, *progress);
   } catch (const std::bad_alloc&) {
     status = ResourceExhaustedError("job " + id + ": out of memory");
   } catch (const std::exception& e) {
@@ -349,21 +439,22 @@ void JobRunner::RunOne(v1::Job job) {
   bool lost = false;
   {
     std::lock_guard lock(mu_);
-    requeue = running_[id].shutting_down && status.code() == StatusCode::kCancelled;
-    lost = running_[id].lost;
-    running_.erase(id);
+    Running& r = running_[{id, attempt}];
+    requeue = r.shutting_down && status.code() == StatusCode::kCancelled;
+    lost = r.lost;
+    running_.erase({id, attempt});
   }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::error_code ec;
-  if (!status.ok()) {
+  auto discard = [&] {
     fs::remove_all(tmp, ec);
-    fs::remove(job_dir, ec);  // only if no other attempt's directory is in it
-  }
+    fs::remove_all(published, ec);  // this attempt's own directory, if it got that far
+    fs::remove(job_dir, ec);        // only if no other attempt's directory is in it
+    if (uploads_.objects()) (void)uploads_.objects()->DeletePrefix(ResultPrefix(id, attempt));
+  };
+  if (!status.ok() || lost) discard();
   if (lost) {
     // Another attempt holds the job now: publish nothing, leave the job to it.
-    fs::remove_all(tmp, ec);
-    fs::remove_all(published, ec);
-    fs::remove(job_dir, ec);
     spdlog::warn("job={} event=abandoned attempt={} reason=lease_lost seconds={:.2f}", id, attempt, secs);
     return;
   }
@@ -390,16 +481,17 @@ void JobRunner::RunOne(v1::Job job) {
         spdlog::warn("job={} event=progress_store_failed error={}", id, LogValue(s.ToString()));
     }
   }
-  auto finished = store_.FinishJob(id, attempt, state, ToJobError(status), NowMs());
+  auto finished = FinishFenced(id, attempt, state, status);
   if (!finished.ok()) {
-    // Fenced: the lease expired (a stall longer than lease_ms) and another attempt holds the job.
-    fs::remove_all(published, ec);
-    fs::remove(job_dir, ec);
+    const StatusCode code = finished.status().code();
+    // Fenced (another attempt holds the job): this attempt's result must go. Otherwise the
+    // store's answer is unknown; the directory stays for RemoveStaleAttempts to judge.
+    if (code == StatusCode::kAborted || code == StatusCode::kFailedPrecondition || code == StatusCode::kNotFound) discard();
     spdlog::error("job={} event=finish_refused attempt={} error={}", id, attempt, LogValue(finished.status().ToString()));
     return;
   }
-  if (status.ok()) spdlog::info("job={} event=succeeded seconds={:.2f}", id, secs);
-  else spdlog::warn("job={} event={} seconds={:.2f} error={}", id, state == v1::JOB_STATE_CANCELLED ? "cancelled" : "failed", secs, LogValue(status.ToString()));
+  if (status.ok()) spdlog::info("job={} event=succeeded attempt={} seconds={:.2f}", id, attempt, secs);
+  else spdlog::warn("job={} event={} attempt={} seconds={:.2f} error={}", id, state == v1::JOB_STATE_CANCELLED ? "cancelled" : "failed", attempt, secs, LogValue(status.ToString()));
   v1::JobEvent e;
   e.mutable_finished()->set_state(state);
   if (!status.ok()) *e.mutable_finished()->mutable_error() = ToJobError(status);

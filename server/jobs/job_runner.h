@@ -14,6 +14,10 @@
 // the job) the directory is removed. Readers use the directory of the job's recorded attempt,
 // so two replicas sharing DATA never read or overwrite each other's half-written results.
 //
+// With object storage (UploadFiles::objects()), the replicas share no directory: a worker
+// fetches its input from there, puts the attempt's files under results/<id>/<attempt>/ (the
+// stored result last) before FinishJob, and LocalResultDir fetches a result for streaming.
+//
 // Shutdown (SIGTERM): StopClaiming(), then Drain(grace) lets running jobs finish; jobs still
 // running at the deadline are stopped and go back to QUEUED, for this or another replica.
 #pragma once
@@ -66,8 +70,10 @@ class JobRunner {
   // store's copy is written at most every progress_store_interval_ms). False if it is not.
   bool LiveProgress(const std::string& id, std::string& stage, int& percent) const;
 
-  // The published result of `job` (its recorded attempt).
+  // The published result of `job` (its recorded attempt), in this replica's directory.
   std::string ResultDir(const v1::Job& job) const;
+  // ResultDir, fetched from object storage first when another replica published it there.
+  StatusOr<std::string> LocalResultDir(const v1::Job& job);
   // Removes a job's stored result (DeleteJob, retention).
   void RemoveResult(const std::string& id);
   // Removes result directories that can never be published: attempts that lost their job,
@@ -92,7 +98,16 @@ class JobRunner {
   };
   void WorkerLoop(int index);
   void HeartbeatLoop();
+  // Puts every file of `dir` under `prefix` in object storage, stored_result.pb last.
+  Status PutResult(const std::string& dir, const std::string& prefix);
   void RunOne(v1::Job job);
+  // The progress sink of one attempt: live events, the store copy at most every interval.
+  std::shared_ptr<Progress> MakeProgress(const std::string& id, int attempt, std::shared_ptr<Live> current);
+  // Input, engine, stored result, the attempt's directory published (and put in object storage).
+  Status Execute(const v1::Job& job, const std::string& tmp, const std::string& published, Progress& progress);
+  // FinishJob(attempt), retried while the store is unreachable; a lost reply of a commit that
+  // happened is recognised from the job's state.
+  StatusOr<v1::Job> FinishFenced(const std::string& id, int attempt, v1::JobState state, const Status& status);
   void Publish(const std::string& id, v1::JobEvent e);
 
   JobStore& store_;
@@ -106,7 +121,7 @@ class JobRunner {
   mutable std::mutex mu_;  // guards running_, wake_
   std::condition_variable cv_;
   bool wake_ = false;
-  std::map<std::string, Running> running_;
+  std::map<std::pair<std::string, int>, Running> running_;  // (job id, attempt)
   std::vector<std::thread> threads_;
   std::thread heartbeat_;
   bool stop_heartbeat_ = false;  // guarded by mu_

@@ -388,7 +388,8 @@ class ResultsReactor final : public grpc::ServerWriteReactor<v1::ResultChunk> {
     if (job.state() != v1::JOB_STATE_SUCCEEDED)
       return FailedPreconditionError("job " + job.id() + " is " + v1::JobState_Name(job.state()) +
                                      "; results exist once it has succeeded");
-    SYMSCAN_ASSIGN_OR_RETURN(ResultPlan plan, ResultPlan::Load(svc_.runner().ResultDir(job), request_.view()));
+    SYMSCAN_ASSIGN_OR_RETURN(const std::string dir, svc_.runner().LocalResultDir(job));
+    SYMSCAN_ASSIGN_OR_RETURN(ResultPlan plan, ResultPlan::Load(dir, request_.view()));
     if (request_.start_index() > plan.size())
       return InvalidArgumentError("start_index " + std::to_string(request_.start_index()) + " is past the last chunk (" +
                                   std::to_string(plan.size()) + " chunks)");

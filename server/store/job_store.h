@@ -98,7 +98,8 @@ class JobStore {
   // QUEUED -> CANCELLED at once; RUNNING -> cancel_requested (the worker finishes it).
   // FAILED_PRECONDITION for a finished job.
   virtual StatusOr<v1::Job> CancelJob(const std::string& id, std::int64_t now_ms) = 0;
-  // RUNNING -> QUEUED (shutdown before the job could finish). ABORTED if `attempt` lost it.
+  // RUNNING -> QUEUED (shutdown before the job could finish), or CANCELLED when a cancel was
+  // requested. ABORTED if `attempt` lost it.
   virtual Status RequeueJob(const std::string& id, int attempt) = 0;
   // Every RUNNING job whose lease ended before `now_ms` goes back to QUEUED, or to CANCELLED
   // if a cancel was requested.

@@ -1,5 +1,7 @@
 #include "server/store/job_transitions.h"
 
+#include <chrono>
+
 namespace symscan::server {
 
 bool IsFinishedState(v1::JobState s) {
@@ -67,6 +69,10 @@ bool ApplyRecover(v1::Job& job, std::int64_t now_ms, const std::string& why) {
   }
   ApplyRequeue(job);
   return true;
+}
+
+std::int64_t NowMsForRequeue() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
 }  // namespace symscan::server

@@ -33,4 +33,7 @@ Status ApplyCancel(v1::Job& job, std::int64_t now_ms);
 // else back to QUEUED (returns true). `why` ends the cancel message.
 bool ApplyRecover(v1::Job& job, std::int64_t now_ms, const std::string& why);
 
+// Wall-clock milliseconds, for the end time of a job a requeue turns into a cancel.
+std::int64_t NowMsForRequeue();
+
 }  // namespace symscan::server

@@ -3,9 +3,11 @@
 #include <libpq-fe.h>
 #include <poll.h>
 
+#include <algorithm>
 #include <charconv>
 #include <chrono>
 #include <cstdlib>
+#include <optional>
 
 #include "server/store/job_transitions.h"
 
@@ -73,13 +75,18 @@ class Result {
   std::int64_t Int(int row, int col) const { return std::strtoll(PQgetvalue(r_, row, col), nullptr, 10); }
   bool Bool(int row, int col) const { return PQgetvalue(r_, row, col)[0] == 't'; }
   // A bytea column in text format ("\x..." hex).
-  std::string Bytea(int row, int col) const {
+  std::optional<std::string> Bytea(int row, int col) const {
     std::size_t n = 0;
     unsigned char* p = PQunescapeBytea(reinterpret_cast<const unsigned char*>(PQgetvalue(r_, row, col)), &n);
-    if (!p) return {};
+    if (!p) return std::nullopt;
     std::string out(reinterpret_cast<const char*>(p), n);
     PQfreemem(p);
     return out;
+  }
+  // The job record in (row, col); false when it does not decode (a corrupt row).
+  bool Job(int row, int col, v1::Job& job) const {
+    const auto bytes = Bytea(row, col);
+    return bytes && job.ParseFromString(*bytes) && !job.id().empty();
   }
   std::int64_t affected() const { return std::strtoll(PQcmdTuples(r_), nullptr, 10); }
   const PGresult* raw() const { return r_; }
@@ -153,7 +160,7 @@ class PostgresJobStore::Session {
     SYMSCAN_ASSIGN_OR_RETURN(Result r, Query("SELECT body FROM symscan_jobs WHERE id = $1 FOR UPDATE", {P(id)}, "load job " + id));
     if (r.rows() == 0) return NotFoundError("job " + id + " not found");
     v1::Job job;
-    if (!job.ParseFromString(r.Bytea(0, 0))) return CorruptJob();
+    if (!r.Job(0, 0, job)) return CorruptJob();
     return job;
   }
   Status Save(const v1::Job& job) {
@@ -180,21 +187,41 @@ class PostgresJobStore::Session {
   bool in_tx_ = false;
 };
 
-std::string RedactStoreUrl(const std::string& url) {
-  // scheme://user:password@host... -> scheme://user:***@host...
+namespace {
+// The secrets of a libpq URL: the userinfo's password, password= and sslpassword= (the
+// client key's passphrase) query parameters.
+std::vector<std::string> Passwords(const std::string& url) {
+  std::vector<std::string> out;
   const auto scheme = url.find("://");
-  if (scheme == std::string::npos) return url;
-  const auto at = url.find('@', scheme + 3);
-  const auto colon = url.find(':', scheme + 3);
-  std::string out = url;
-  if (at != std::string::npos && colon != std::string::npos && colon < at) out = url.substr(0, colon + 1) + "***" + url.substr(at);
-  // password=... as a query parameter
-  const auto pw = out.find("password=");
-  if (pw != std::string::npos) {
-    const auto end = out.find('&', pw);
-    out = out.substr(0, pw + 9) + "***" + (end == std::string::npos ? "" : out.substr(end));
+  if (scheme != std::string::npos) {
+    const auto at = url.find('@', scheme + 3);
+    const auto colon = url.find(':', scheme + 3);
+    const auto slash = url.find('/', scheme + 3);
+    if (at != std::string::npos && colon != std::string::npos && colon < at && (slash == std::string::npos || at < slash))
+      out.push_back(url.substr(colon + 1, at - colon - 1));
   }
+  for (auto q = url.find_first_of("?&"); q != std::string::npos; q = url.find('&', q + 1)) {
+    for (const std::string key : {"password=", "sslpassword="}) {
+      if (url.compare(q + 1, key.size(), key) != 0) continue;
+      const auto from = q + 1 + key.size();
+      const auto end = url.find('&', from);
+      out.push_back(url.substr(from, end == std::string::npos ? std::string::npos : end - from));
+    }
+  }
+  out.erase(std::remove(out.begin(), out.end(), std::string()), out.end());
   return out;
+}
+}  // namespace
+
+std::string ScrubPassword(std::string text, const std::string& url) {
+  for (const std::string& pw : Passwords(url))
+    for (auto p = text.find(pw); p != std::string::npos; p = text.find(pw, p + 3)) text.replace(p, pw.size(), "***");
+  return text;
+}
+
+std::string RedactStoreUrl(const std::string& url) {
+  if (url.find("://") == std::string::npos) return url.rfind("sqlite:", 0) == 0 ? url : "(not a URL)";
+  return ScrubPassword(url, url);
 }
 
 StatusOr<std::unique_ptr<PostgresJobStore>> PostgresJobStore::Open(const PostgresStoreOptions& options) {
@@ -218,16 +245,22 @@ StatusOr<PGconn*> PostgresJobStore::Connect() {
   // Earlier keywords are defaults: the URL (expanded from dbname) overrides them.
   // A replica stopped inside a transaction (SIGSTOP, a paused VM) must not hold its row locks
   // past its lease: PostgreSQL ends such a session after idle_in_transaction_timeout_s.
-  const std::string session = "-c idle_in_transaction_session_timeout=" + std::to_string(options_.idle_in_transaction_timeout_s * 1000);
-  const char* keys[] = {"connect_timeout", "application_name", "options", "dbname", nullptr};
-  const char* values[] = {timeout.c_str(), "symscan-server", session.c_str(), options_.url.c_str(), nullptr};
+  const std::string session = "-c idle_in_transaction_session_timeout=" + std::to_string(options_.idle_in_transaction_timeout_s * 1000) +
+                              " -c statement_timeout=60000";
+  // A peer that vanishes (a partition, a dead host) is noticed within about 30 s instead of the
+  // kernel's minutes: TCP keepalives and a user timeout on unacknowledged data.
+  const char* keys[] = {"connect_timeout", "application_name", "keepalives", "keepalives_idle", "keepalives_interval",
+                        "keepalives_count", "tcp_user_timeout", "options", "dbname", nullptr};
+  const char* values[] = {timeout.c_str(), "symscan-server", "1", "10", "5", "3", "30000", session.c_str(), options_.url.c_str(),
+                          nullptr};
   PGconn* c = PQconnectdbParams(keys, values, 1);
   if (!c) return ResourceExhaustedError("PostgresJobStore: out of memory connecting");
   if (PQstatus(c) != CONNECTION_OK) {
     std::string m = PQerrorMessage(c);
     while (!m.empty() && (m.back() == '\n' || m.back() == ' ')) m.pop_back();
     PQfinish(c);
-    return UnavailableError("PostgresJobStore: cannot connect to " + RedactStoreUrl(options_.url) + ": " + m);
+    return UnavailableError("PostgresJobStore: cannot connect to " + RedactStoreUrl(options_.url) + ": " +
+                            ScrubPassword(m, options_.url));
   }
   // NOTICEs ("relation exists, skipping") are not ours to print.
   PQsetNoticeProcessor(c, [](void*, const char*) {}, nullptr);
@@ -235,26 +268,32 @@ StatusOr<PGconn*> PostgresJobStore::Connect() {
 }
 
 StatusOr<PGconn*> PostgresJobStore::Acquire() {
-  std::unique_lock lock(pool_mu_);
-  pool_cv_.wait(lock, [this] { return !idle_.empty() || open_ < options_.pool_size; });
-  if (!idle_.empty()) {
-    PGconn* c = idle_.back();
-    idle_.pop_back();
-    if (PQstatus(c) == CONNECTION_OK) return c;
-    PQreset(c);  // the server restarted or the network dropped: reconnect once
-    if (PQstatus(c) == CONNECTION_OK) return c;
-    PQfinish(c);
-    --open_;
+  PGconn* c = nullptr;
+  {
+    std::unique_lock lock(pool_mu_);
+    if (!pool_cv_.wait_for(lock, std::chrono::seconds(60), [this] { return !idle_.empty() || open_ < options_.pool_size; }))
+      return UnavailableError("PostgresJobStore: all " + std::to_string(options_.pool_size) +
+                              " connections stayed busy for 60 s (raise --store-pool, or check the server)");
+    if (!idle_.empty()) {
+      c = idle_.back();
+      idle_.pop_back();
+    } else {
+      ++open_;
+    }
   }
-  ++open_;
-  lock.unlock();
-  auto c = Connect();
-  if (!c.ok()) {
+  if (c) {
+    if (PQstatus(c) == CONNECTION_OK) return c;
+    PQreset(c);  // the server restarted or the network dropped: reconnect once, outside the lock
+    if (PQstatus(c) == CONNECTION_OK) return c;
+    PQfinish(c);  // its slot in open_ is reused by the new connection below
+  }
+  auto fresh = Connect();
+  if (!fresh.ok()) {
     std::lock_guard relock(pool_mu_);
     --open_;
     pool_cv_.notify_one();
   }
-  return c;
+  return fresh;
 }
 
 void PostgresJobStore::Release(PGconn* conn) {
@@ -288,6 +327,15 @@ Status PostgresJobStore::Migrate() {
     SYMSCAN_RETURN_IF_ERROR(s.Query("INSERT INTO symscan_schema_version(version) VALUES($1)", {P(kSchemaVersion)}).status());
   }
   return s.Commit();
+}
+
+StatusOr<std::int64_t> PostgresJobStore::ClockSkewMs(std::int64_t local_before_ms, const std::function<std::int64_t()>& now) {
+  SYMSCAN_ASSIGN_OR_RETURN(PGconn* conn, Acquire());
+  Session s(this, conn);
+  const std::int64_t before = local_before_ms ? local_before_ms : now();
+  SYMSCAN_ASSIGN_OR_RETURN(Result r, s.Query("SELECT (extract(epoch from clock_timestamp()) * 1000)::bigint", {}, "read the clock"));
+  const std::int64_t after = now();
+  return r.Int(0, 0) - (before + after) / 2;
 }
 
 void PostgresJobStore::Subscribe(StoreNotifications notifications) {
@@ -354,7 +402,7 @@ StatusOr<CreateJobResult> PostgresJobStore::CreateJob(v1::Job job, std::size_t m
                                                {P(job.idempotency_key())}, "look up idempotency key"));
     if (r.rows() == 0) return std::optional<CreateJobResult>();
     CreateJobResult out;
-    if (!out.job.ParseFromString(r.Bytea(0, 0))) return CorruptJob();
+    if (!r.Job(0, 0, out.job)) return CorruptJob();
     return std::optional<CreateJobResult>(std::move(out));
   };
   if (!job.idempotency_key().empty()) {
@@ -392,7 +440,7 @@ StatusOr<v1::Job> PostgresJobStore::GetJob(const std::string& id) {
   SYMSCAN_ASSIGN_OR_RETURN(Result r, s.Query("SELECT body FROM symscan_jobs WHERE id = $1", {P(id)}, "load job " + id));
   if (r.rows() == 0) return NotFoundError("job " + id + " not found");
   v1::Job job;
-  if (!job.ParseFromString(r.Bytea(0, 0))) return CorruptJob();
+  if (!r.Job(0, 0, job)) return CorruptJob();
   return job;
 }
 
@@ -418,7 +466,7 @@ StatusOr<JobPage> PostgresJobStore::ListJobs(v1::JobState state, int page_size, 
       page.next_page_token = std::to_string(r.Int(i - 1, 0));
       break;
     }
-    if (!page.jobs.emplace_back().ParseFromString(r.Bytea(i, 1))) return CorruptJob();
+    if (!r.Job(i, 1, page.jobs.emplace_back())) return CorruptJob();
   }
   return page;
 }
@@ -427,12 +475,18 @@ StatusOr<std::optional<v1::Job>> PostgresJobStore::ClaimNextJob(std::int64_t now
   SYMSCAN_ASSIGN_OR_RETURN(PGconn* conn, Acquire());
   Session s(this, conn);
   SYMSCAN_RETURN_IF_ERROR(s.Begin());
-  SYMSCAN_ASSIGN_OR_RETURN(Result r, s.Query("SELECT body FROM symscan_jobs WHERE state = 1 ORDER BY priority DESC, seq LIMIT 1 "
+  SYMSCAN_ASSIGN_OR_RETURN(Result r, s.Query("SELECT body, seq FROM symscan_jobs WHERE state = 1 ORDER BY priority DESC, seq LIMIT 1 "
                                              "FOR UPDATE SKIP LOCKED",
                                              {}, "claim"));
   if (r.rows() == 0) return std::optional<v1::Job>();
   v1::Job job;
-  if (!job.ParseFromString(r.Bytea(0, 0))) return CorruptJob();
+  if (!r.Job(0, 0, job)) {
+    // A row that does not decode would block the queue head for every replica: take it out.
+    SYMSCAN_RETURN_IF_ERROR(s.Query("UPDATE symscan_jobs SET state = 4, end_ms = $1 WHERE seq = $2", {P(now_ms), P(r.Text(0, 1))},
+                                    "set aside a corrupt job").status());
+    SYMSCAN_RETURN_IF_ERROR(s.Commit());
+    return DataLossError("PostgresJobStore: queued job row seq " + r.Text(0, 1) + " does not decode; it was marked FAILED");
+  }
   ApplyClaim(job, now_ms);
   SYMSCAN_RETURN_IF_ERROR(s.Query("UPDATE symscan_jobs SET state = $1, attempt = $2, body = $3, owner = $4, lease_until_ms = $5 "
                                   "WHERE id = $6",
@@ -458,7 +512,7 @@ StatusOr<LeaseRenewal> PostgresJobStore::RenewLease(const std::string& id, int a
   SYMSCAN_ASSIGN_OR_RETURN(Result j, s.Query("SELECT body FROM symscan_jobs WHERE id = $1", {P(id)}, "load job " + id));
   if (j.rows() == 0) return NotFoundError("job " + id + " not found");
   v1::Job job;
-  if (!job.ParseFromString(j.Bytea(0, 0))) return CorruptJob();
+  if (!j.Job(0, 0, job)) return CorruptJob();
   SYMSCAN_RETURN_IF_ERROR(CheckAttempt(job, attempt));
   return AbortedError("job " + id + ": the lease of attempt " + std::to_string(attempt) + " changed hands; retry");
 }
@@ -506,9 +560,9 @@ Status PostgresJobStore::RequeueJob(const std::string& id, int attempt) {
   SYMSCAN_RETURN_IF_ERROR(s.Begin());
   SYMSCAN_ASSIGN_OR_RETURN(v1::Job job, s.LoadForUpdate(id));
   SYMSCAN_RETURN_IF_ERROR(CheckAttempt(job, attempt));
-  ApplyRequeue(job);
+  // A requested cancel wins over the requeue.
+  if (ApplyRecover(job, NowMsForRequeue(), "the replica running it stopped")) SYMSCAN_RETURN_IF_ERROR(s.Notify(kJobsChannel));
   SYMSCAN_RETURN_IF_ERROR(s.Save(job));
-  SYMSCAN_RETURN_IF_ERROR(s.Notify(kJobsChannel));
   return s.Commit();
 }
 
@@ -525,7 +579,7 @@ StatusOr<RecoveredJobs> PostgresJobStore::Recover(const std::string& where, cons
   RecoveredJobs out;
   for (int i = 0; i < r.rows(); ++i) {
     v1::Job job;
-    if (!job.ParseFromString(r.Bytea(i, 0))) return CorruptJob();
+    if (!r.Job(i, 0, job)) continue;  // a corrupt row must not stop the recovery of the others
     (ApplyRecover(job, now_ms, why) ? out.requeued : out.cancelled).push_back(job.id());
     SYMSCAN_RETURN_IF_ERROR(s.Save(job));
   }

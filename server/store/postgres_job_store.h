@@ -18,6 +18,7 @@
 
 #include <atomic>
 #include <condition_variable>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -72,6 +73,10 @@ class PostgresJobStore final : public JobStore {
   StatusOr<bool> DeleteUploadIfUnused(const std::string& id, std::int64_t before_ms) override;
   StatusOr<std::vector<std::string>> ListUploadsBefore(std::int64_t before_ms) override;
 
+  // PostgreSQL's clock minus this host's (`now`: the host's wall clock in ms), in ms. Leases
+  // compare the replicas' clocks, so a replica refuses to start when it is far off.
+  StatusOr<std::int64_t> ClockSkewMs(std::int64_t local_before_ms, const std::function<std::int64_t()>& now);
+
   // Store round trips (statements sent) since Open: the coordination cost per job.
   std::uint64_t round_trips() const { return round_trips_.load(); }
 
@@ -99,7 +104,10 @@ class PostgresJobStore final : public JobStore {
   std::thread listener_;
 };
 
-// `url` with its password replaced by "***", for logs and errors.
+// `url` with its password replaced by "***", for logs and errors ("(not a URL)" for text that
+// is neither a URL nor sqlite:PATH).
 std::string RedactStoreUrl(const std::string& url);
+// `text` with every occurrence of `url`'s password replaced by "***".
+std::string ScrubPassword(std::string text, const std::string& url);
 
 }  // namespace symscan::server

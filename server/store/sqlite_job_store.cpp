@@ -354,7 +354,7 @@ Status SqliteJobStore::RequeueJob(const std::string& id, int attempt) {
   SYMSCAN_RETURN_IF_ERROR(tx.status());
   SYMSCAN_ASSIGN_OR_RETURN(v1::Job job, LoadJob(id));
   SYMSCAN_RETURN_IF_ERROR(CheckAttempt(job, attempt));
-  ApplyRequeue(job);
+  (void)ApplyRecover(job, NowMsForRequeue(), "the server stopped while it ran");  // a requested cancel wins
   SYMSCAN_RETURN_IF_ERROR(SaveJob(job));
   return tx.Commit();
 }

@@ -6,6 +6,7 @@
 #include <cctype>
 #include <cerrno>
 #include <cstring>
+#include <filesystem>
 
 #include <spdlog/spdlog.h>
 
@@ -14,6 +15,7 @@
 #include "server/jobs/ids.h"
 
 namespace symscan::server {
+namespace fs = std::filesystem;
 namespace {
 
 Status Errno(const std::string& what, const std::string& path) {
@@ -30,6 +32,28 @@ std::string UploadFiles::DataPath(const UploadRecord& u) const {
   std::string ext = u.file_name.substr(u.file_name.rfind('.') + 1);
   for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
   return dir_ + "/" + u.id + "." + ext;
+}
+
+std::string UploadFiles::ObjectKey(const UploadRecord& u) {
+  std::string ext = u.file_name.substr(u.file_name.rfind('.') + 1);
+  for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  return "uploads/" + u.id + "." + ext;
+}
+
+StatusOr<std::string> UploadFiles::EnsureLocal(const UploadRecord& u) {
+  const std::string path = DataPath(u);
+  std::error_code ec;
+  if (fs::exists(path, ec) && fs::file_size(path, ec) == u.total_size) return path;
+  if (!objects_) return NotFoundError("upload " + u.id + ": " + path + " is missing");
+  SYMSCAN_RETURN_IF_ERROR(objects_->GetFile(ObjectKey(u), path));
+  // End to end: what object storage gave back is what the client sent.
+  SYMSCAN_ASSIGN_OR_RETURN(const std::string actual, Sha256File(path));
+  if (actual != u.sha256) {
+    fs::remove(path, ec);
+    return DataLossError("upload " + u.id + ": the bytes fetched from " + objects_->Describe() + " have sha256 " + actual +
+                         ", the upload's is " + u.sha256);
+  }
+  return path;
 }
 
 bool UploadFiles::Acquire(const std::string& id) {
@@ -76,6 +100,21 @@ StatusOr<std::unique_ptr<UploadSession>> UploadFiles::Resume(const std::string& 
   if (u.complete) return FailedPreconditionError("upload " + id + " is already complete");
   if (!Acquire(id)) return AbortedError("upload " + id + " is being written by another stream; retry");
   const std::string path = DataPath(u);
+  std::error_code ec;
+  const auto held = fs::exists(path, ec) ? fs::file_size(path, ec) : 0;
+  if (held < u.committed || !fs::exists(path, ec)) {
+    // Another replica received the bytes so far and they are not here: start over.
+    const int fresh = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fresh >= 0) ::close(fresh);
+    const std::uint64_t had = u.committed;
+    Status reset = store_.SetUploadCommitted(id, 0);
+    Release(id);
+    SYMSCAN_RETURN_IF_ERROR(reset);
+    spdlog::warn("upload={} event=restart committed={} reason=\"its bytes so far are on another replica\"", id, had);
+    return AbortedError("upload " + id + ": its first " + std::to_string(had) +
+                        " bytes were received by another replica and are not on this one; it starts over here "
+                        "(QueryUpload now answers 0): resend from offset 0");
+  }
   const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC);
   if (fd < 0) {
     Release(id);
@@ -146,6 +185,12 @@ Status UploadSession::Finish(const std::string& sha256) {
     }
     return InvalidArgumentError("finish.sha256 " + sha256 + " does not match the uploaded bytes (sha256 " + actual +
                                 "); upload " + record_.id + " was reset to empty");
+  }
+  if (files_.objects_) {
+    // Shared object storage holds the upload before it counts as complete.
+    Status put = files_.objects_->PutFile(UploadFiles::ObjectKey(record_), files_.DataPath(record_), actual);
+    if (!put.ok()) return UnavailableError("upload " + record_.id + ": cannot store it in object storage (" + put.message() +
+                                           "); send finish again");
   }
   SYMSCAN_RETURN_IF_ERROR(files_.store_.CompleteUpload(record_.id, actual));
   record_.complete = true;

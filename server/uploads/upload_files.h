@@ -16,6 +16,7 @@
 #include <string>
 #include <string_view>
 
+#include "server/objects/object_store.h"
 #include "server/store/job_store.h"
 #include "server/uploads/sha256.h"
 
@@ -50,16 +51,29 @@ class UploadSession {
 
 class UploadFiles {
  public:
-  UploadFiles(std::string dir, JobStore& store, std::uint64_t max_size, std::uint64_t sync_bytes = 8 << 20)
-      : dir_(std::move(dir)), store_(store), max_size_(max_size), sync_bytes_(sync_bytes) {}
+  // With `objects` (object storage shared by the replicas), a finished upload is put there
+  // before it is marked complete, and EnsureLocal fetches it on other replicas.
+  UploadFiles(std::string dir, JobStore& store, std::uint64_t max_size, std::uint64_t sync_bytes = 8 << 20,
+              ObjectStore* objects = nullptr)
+      : dir_(std::move(dir)), store_(store), max_size_(max_size), sync_bytes_(sync_bytes), objects_(objects) {}
 
   // A new upload with the client's `id` (empty: one is generated). INVALID_ARGUMENT for a bad
   // id or a file name with a path or without an extension; RESOURCE_EXHAUSTED above the
   // size limit.
   StatusOr<std::unique_ptr<UploadSession>> Start(const std::string& id, const std::string& file_name,
                                                  std::uint64_t total_size, std::int64_t now_ms);
-  // Re-opens an incomplete upload at its committed offset (bytes past it are discarded).
+  // Re-opens an incomplete upload at its committed offset (bytes past it are discarded). When
+  // this replica does not hold the bytes below that offset (another replica received them and
+  // the replicas share object storage, not a directory), the upload starts over here: its
+  // committed offset goes back to 0 and the call is ABORTED, so the client asks QueryUpload
+  // again and resends from 0.
   StatusOr<std::unique_ptr<UploadSession>> Resume(const std::string& id);
+  // The complete upload's bytes in this replica's directory: DataPath, fetched from object
+  // storage (and checked against the upload's sha256) when another replica received them.
+  StatusOr<std::string> EnsureLocal(const UploadRecord& upload);
+  // The upload's key in object storage: uploads/<id>.<ext>.
+  static std::string ObjectKey(const UploadRecord& upload);
+  ObjectStore* objects() const { return objects_; }
 
   // DIR/<id>.<extension of the file name>: the extension selects the reader (.xyz and .csv
   // have no magic bytes).
@@ -75,6 +89,7 @@ class UploadFiles {
   JobStore& store_;
   const std::uint64_t max_size_;
   const std::uint64_t sync_bytes_;
+  ObjectStore* const objects_;
   std::mutex mu_;
   std::set<std::string> busy_;  // guarded by mu_: uploads with a session
 };

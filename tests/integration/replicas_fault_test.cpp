@@ -233,9 +233,13 @@ TEST(ReplicasFaultTest, TwoHundredJobsSurviveAHundredKillsOfRandomReplicas) {
   for (int i = 0; i < kReplicas; ++i) ASSERT_TRUE(farm.Start(i));
   for (const auto& [key, id] : job_of_key) {
     if (state[id] != v1::JOB_STATE_SUCCEEDED) ++lost;
-    if (Count(logs, "job=" + id + " event=succeeded") > 1) ++twice;
     auto j = check.Call([&](Client& cl) { return cl.GetJob(id); });
     ASSERT_TRUE(j.ok()) << j.status();
+    // Published once, by the attempt the store records (a stale attempt's publish would show
+    // up as a second line or another attempt number; a SIGKILL may also cut the line off).
+    const std::size_t lines = Count(logs, "job=" + id + " event=succeeded");
+    const std::size_t by_final = Count(logs, "job=" + id + " event=succeeded attempt=" + std::to_string(j->attempts()) + " ");
+    if (lines > 1 || lines != by_final) ++twice;
     attempts_total += j->attempts();
     max_attempts = std::max(max_attempts, j->attempts());
     std::vector<std::string> entries;
@@ -250,7 +254,7 @@ TEST(ReplicasFaultTest, TwoHundredJobsSurviveAHundredKillsOfRandomReplicas) {
   EXPECT_EQ(twice, 0);
   EXPECT_EQ(bad_dirs, 0);
   EXPECT_EQ(kills.load(), kKills);
-  std::printf("fault test: %d jobs by %d clients on %d replicas, %d SIGKILLs (%d while jobs ran); all jobs done in %.1f s; lost %d, finished twice %d, "
+  std::printf("fault test: %d jobs by %d clients on %d replicas, %d SIGKILLs (%d while jobs ran); all jobs done in %.1f s; lost %d, published by a wrong or second attempt %d, "
               "inconsistent result dirs %d; attempts %d (max %d per job); lease requeues %zu, recovered at restart %zu, "
               "fenced publishes %zu\n",
               kClients * kJobsPerClient, kClients, kReplicas, kills.load(), kills_while_jobs_ran, jobs_s, lost, twice, bad_dirs, attempts_total,

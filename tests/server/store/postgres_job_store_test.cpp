@@ -7,11 +7,13 @@
 #include <libpq-fe.h>
 
 #include <atomic>
+#include <cmath>
 #include <condition_variable>
 #include <map>
 #include <mutex>
 #include <thread>
 
+#include "server/jobs/job_events.h"
 #include "tests/support/test_postgres.h"
 
 namespace symscan::server {
@@ -142,6 +144,31 @@ TEST_F(PostgresJobStoreTest, NotificationsReachTheOtherReplicas) {
   b->Subscribe({});  // after this returns, no callback runs
 }
 
+TEST_F(PostgresJobStoreTest, AQueuedRowThatDoesNotDecodeIsSetAsideInsteadOfBlockingTheQueue) {
+  auto store = Open();
+  ASSERT_TRUE(store->CreateJob(NewJob("bad"), 10).ok());
+  ASSERT_TRUE(store->CreateJob(NewJob("good"), 10).ok());
+  PGconn* c = PQconnectdb(pg_->url().c_str());
+  ASSERT_EQ(PQstatus(c), CONNECTION_OK);
+  PQclear(PQexec(c, "UPDATE symscan_jobs SET body = '\\x0102ff'::bytea WHERE id = 'bad'"));
+  PQfinish(c);
+  auto first = store->ClaimNextJob(1, LeaseOptions{"a", 1000});
+  EXPECT_EQ(first.status().code(), StatusCode::kDataLoss) << first.status().ToString();
+  auto second = store->ClaimNextJob(1, LeaseOptions{"a", 1000});
+  ASSERT_TRUE(second.ok() && second->has_value()) << second.status().ToString();
+  EXPECT_EQ((*second)->id(), "good");
+}
+
+TEST_F(PostgresJobStoreTest, TheClockSkewAgainstTheServerIsMeasured) {
+  auto store = Open();
+  auto skew = store->ClockSkewMs(0, NowMs);
+  ASSERT_TRUE(skew.ok()) << skew.status().ToString();
+  EXPECT_LT(std::abs(*skew), 1000);  // one host
+  auto ahead = store->ClockSkewMs(0, [] { return NowMs() + 60000; });  // a clock a minute fast
+  ASSERT_TRUE(ahead.ok());
+  EXPECT_LT(*ahead, -59000);
+}
+
 TEST_F(PostgresJobStoreTest, ReplicasStartingTogetherMigrateOnceAndANewerSchemaIsRefused) {
   std::vector<std::thread> threads;
   std::atomic<int> ok{0};
@@ -188,6 +215,13 @@ TEST(RedactStoreUrlTest, PasswordsAreHidden) {
   EXPECT_EQ(RedactStoreUrl("postgresql://h/db?user=u&password=pw&sslmode=require"),
             "postgresql://h/db?user=u&password=***&sslmode=require");
   EXPECT_EQ(RedactStoreUrl("sqlite:/var/lib/symscan/jobs.db"), "sqlite:/var/lib/symscan/jobs.db");
+  // sslpassword= is not password=; both values are hidden.
+  const std::string two = RedactStoreUrl("postgresql://h/db?sslpassword=keypw&password=SECRET9");
+  EXPECT_EQ(two.find("SECRET9"), std::string::npos) << two;
+  EXPECT_EQ(two.find("keypw"), std::string::npos) << two;
+  EXPECT_EQ(RedactStoreUrl("u:pw@host"), "(not a URL)");
+  EXPECT_EQ(ScrubPassword("invalid percent-encoded token: \"50%off\"", "postgresql://u:50%off@h/db"),
+            "invalid percent-encoded token: \"***\"");
 }
 
 }  // namespace
