@@ -246,7 +246,8 @@ add_dependencies(replicas_test symscan-server)
 gtest_discover_tests(replicas_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 add_executable(replicas_fault_test integration/replicas_fault_test.cpp support/server_process.cpp support/test_postgres.cpp)
 target_link_libraries(replicas_fault_test PRIVATE symscan_sdk symscan_engine symscan_testing PkgConfig::LIBPQ GTest::gtest_main)
-target_compile_definitions(replicas_fault_test PRIVATE SYMSCAN_SERVER_PATH="$<TARGET_FILE:symscan-server>")
+target_compile_definitions(replicas_fault_test PRIVATE SYMSCAN_SERVER_PATH="$<TARGET_FILE:symscan-server>"
+                                                   SYMSCAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(replicas_fault_test symscan-server)
 gtest_discover_tests(replicas_fault_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 

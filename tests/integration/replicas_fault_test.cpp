@@ -15,6 +15,7 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <mutex>
@@ -260,6 +261,84 @@ TEST(ReplicasFaultTest, TwoHundredJobsSurviveAHundredKillsOfRandomReplicas) {
               kClients * kJobsPerClient, kClients, kReplicas, kills.load(), kills_while_jobs_ran, jobs_s, lost, twice, bad_dirs, attempts_total,
               max_attempts, Count(logs, "reason=lease_expired"), Count(logs, "event=recovered"),
               Count(logs, "event=finish_refused") + Count(logs, "event=abandoned"));
+}
+
+// Runs `command` with popen; its first output line, or empty on failure.
+std::string RunCommand(const std::string& command) {
+  std::FILE* f = ::popen(command.c_str(), "r");
+  if (!f) return "";
+  char line[512] = {};
+  const bool got = std::fgets(line, sizeof line, f) != nullptr;
+  const int rc = ::pclose(f);
+  if (!got || rc != 0) return "";
+  std::string s(line);
+  while (!s.empty() && (s.back() == '\n' || s.back() == '\r')) s.pop_back();
+  return s;
+}
+
+// The store itself goes away: PostgreSQL of its own (tests/support/postgres_cluster.sh) is
+// restarted twice, cutting every connection, while 40 jobs run on the three replicas.
+TEST(ReplicasFaultTest, JobsSurviveRestartsOfPostgres) {
+  std::string why;
+  if (!std::getenv("SYMSCAN_TEST_POSTGRES") && !testing::PostgresRequired())
+    GTEST_SKIP() << "SYMSCAN_TEST_POSTGRES is not set (./dev.sh test runs this with a cluster of its own)";
+  TempDir dir("pg_restart");
+  const std::string script = std::string(SYMSCAN_SOURCE_DIR) + "/tests/support/postgres_cluster.sh";
+  const std::string cluster = dir.path() + "/pg";
+  const std::string url = RunCommand(script + " start " + cluster);
+  ASSERT_FALSE(url.empty()) << "could not start a PostgreSQL cluster with " << script;
+  const std::string scene = dir.path() + "/tiny.ply";
+  ASSERT_TRUE(WritePly(scene, testing::GenerateGlyphPlate({.copies_per_type = 2, .spacing = 0.02, .seed = 4}).cloud).ok());
+  Farm farm(url, dir.path());
+  for (int i = 0; i < kReplicas; ++i) ASSERT_TRUE(farm.Start(i));
+  FarmClient c(farm, 3);
+  auto up = c.Call([&](Client& cl) { return cl.Upload(scene); });
+  ASSERT_TRUE(up.ok()) << up.status();
+  std::vector<std::string> ids;
+  for (int k = 0; k < 40; ++k) {
+    v1::SubmitJobRequest r;
+    r.set_upload_id(up->upload_id());
+    r.set_kind(v1::JOB_KIND_FEATURES);
+    r.set_idempotency_key("restart-" + std::to_string(k));
+    auto job = c.Call([&](Client& cl) { return cl.Submit(r); });
+    ASSERT_TRUE(job.ok()) << job.status();
+    ids.push_back(job->id());
+  }
+  for (int restart = 0; restart < 2; ++restart) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    ASSERT_FALSE(RunCommand(script + " restart " + cluster + " && echo restarted").empty()) << "restart failed";
+  }
+  int succeeded = 0, wrong_publish = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(5);
+  for (const std::string& id : ids) {
+    for (;;) {
+      auto j = c.Call([&](Client& cl) { return cl.GetJob(id); });
+      ASSERT_TRUE(j.ok()) << j.status();
+      if (j->state() == v1::JOB_STATE_SUCCEEDED) {
+        ++succeeded;
+        break;
+      }
+      ASSERT_TRUE(j->state() == v1::JOB_STATE_QUEUED || j->state() == v1::JOB_STATE_RUNNING)
+          << id << " ended " << v1::JobState_Name(j->state()) << ": " << j->error().message();
+      ASSERT_LT(std::chrono::steady_clock::now(), deadline) << id << " did not finish";
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  }
+  const std::string logs = farm.Logs();
+  for (const std::string& id : ids) {
+    auto j = c.Call([&](Client& cl) { return cl.GetJob(id); });
+    ASSERT_TRUE(j.ok());
+    const std::size_t lines = Count(logs, "job=" + id + " event=succeeded");
+    if (lines != 1 || Count(logs, "job=" + id + " event=succeeded attempt=" + std::to_string(j->attempts()) + " ") != 1) ++wrong_publish;
+    EXPECT_TRUE(fs::exists(dir.path() + "/shared/results/" + id + "/" + std::to_string(j->attempts()) + "/stored_result.pb")) << id;
+  }
+  farm.StopAll();
+  RunCommand(script + " stop " + cluster);
+  EXPECT_EQ(succeeded, 40);
+  EXPECT_EQ(wrong_publish, 0);
+  std::printf("PostgreSQL restarted twice under 40 jobs on %d replicas: %d succeeded, %d published by a wrong or second attempt; "
+              "store errors logged %zu\n",
+              kReplicas, succeeded, wrong_publish, Count(logs, "PostgresJobStore"));
 }
 
 }  // namespace

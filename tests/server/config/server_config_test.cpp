@@ -68,6 +68,29 @@ TEST(ServerConfigTest, ATokenNeedsTlsOrInsecureAndTlsSettingsGoTogether) {
   EXPECT_TRUE(LoadServerConfig({"--health-listen", "0.0.0.0:8081"}, {}).ok());
 }
 
+TEST(ServerConfigTest, StoreAndObjectStorageSettingsAreCheckedAndSecretsNotRepeated) {
+  auto def = LoadServerConfig({"--data-dir", "/d"}, {});
+  ASSERT_TRUE(def.ok());
+  EXPECT_EQ(def->StoreUrl(), "sqlite:/d/jobs.db");
+  auto pg = LoadServerConfig({}, {{"SYMSCAN_STORE", "postgresql://u:pw@db:5432/symscan"}, {"SYMSCAN_LEASE_SECONDS", "12"}});
+  ASSERT_TRUE(pg.ok()) << pg.status().ToString();
+  EXPECT_EQ(pg->StoreUrl(), "postgresql://u:pw@db:5432/symscan");
+  EXPECT_EQ(pg->lease_seconds, 12);
+  auto bad_store = LoadServerConfig({"--store", "mysql://u:hunter2@db/x"}, {});
+  ASSERT_FALSE(bad_store.ok());
+  EXPECT_NE(bad_store.status().message().find("store"), std::string::npos);
+  EXPECT_EQ(bad_store.status().message().find("hunter2"), std::string::npos) << bad_store.status().message();
+  // `--store= URL` leaves the URL as a stray argument: refused without repeating it.
+  auto stray = LoadServerConfig({"--store=", "postgresql://u:hunter2@db/x"}, {});
+  ASSERT_FALSE(stray.ok());
+  EXPECT_EQ(stray.status().message().find("hunter2"), std::string::npos) << stray.status().message();
+  EXPECT_EQ(LoadServerConfig({"--lease-seconds", "0"}, {}).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(LoadServerConfig({"--store-pool", "0"}, {}).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(LoadServerConfig({"--object-store", "gs://bucket"}, {}).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(LoadServerConfig({"--s3-part-mib", "4"}, {}).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_TRUE(LoadServerConfig({"--object-store", "s3://scans/farm", "--s3-part-mib", "64"}, {}).ok());
+}
+
 TEST(ServerConfigTest, HelpListsEveryOption) {
   const std::string h = ServerConfigHelp();
   for (const char* name : {"--listen", "--data-dir", "--data-root", "--queue-bound", "--max-upload-bytes", "--max-points",
