@@ -45,6 +45,7 @@ add_library(symscan_engine STATIC
   preprocess/mean_curvature.cpp
   preprocess/smooth_normals.cpp
   analysis/slippage.cpp
+  keypoints/slippage_keypoints.cpp
   analysis/border_line_features.cpp
   analysis/mls_line_features.cpp
   analysis/mesh_feature_lines.cpp

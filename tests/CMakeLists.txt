@@ -98,6 +98,9 @@ symscan_test(analysis_test
   engine/analysis/border_line_features_test.cpp
   engine/analysis/mesh_feature_lines_test.cpp
 )
+symscan_test(keypoints_test
+  engine/keypoints/slippage_keypoints_test.cpp
+)
 symscan_test(matching_test
   engine/matching/feature_graph_test.cpp
   engine/matching/bases_test.cpp

@@ -41,6 +41,8 @@
 #include "engine/pipeline/grammar_pipeline.h"
 #include "engine/pipeline/nothing_found.h"
 #include "engine/pipeline/run_job.h"
+#include "engine/keypoints/slippage_keypoints.h"
+#include "engine/preprocess/sample_mesh.h"
 
 namespace symscan::cli {
 
@@ -208,6 +210,91 @@ int RunGrammarCommand(GrammarCommand& a) {
                g.rules.size(), g.grids.size(), a.out.c_str());
   if (!g.empty_reason.empty()) std::fprintf(stderr, "symscan: empty grammar: %s\n", g.empty_reason.c_str());
   return kExitOk;
+}
+
+// `symscan keypoints INPUT --out DIR`: multi-scale slippage keypoints (thesis 3.1).
+struct KeypointsCommand {
+  std::string input, out;
+  SlippageKeypointOptions options;
+  ReadOptions read;
+  int threads = 0;
+  bool quiet = false;
+};
+
+int RunKeypointsCommand(const KeypointsCommand& a) {
+  if (Status s = a.options.Validate(); !s.ok()) return Fail(s, false);
+  std::error_code ec;
+  std::filesystem::create_directories(a.out, ec);
+  if (ec) return Fail(InvalidArgumentError("cannot create the output directory " + a.out + ": " + ec.message()), false);
+  CommandProgress cp(a.quiet);
+  auto scan = ReadScan(a.input, a.read);
+  if (!scan.ok()) return Fail(scan.status(), true);
+  PointCloud cloud = std::move(scan->cloud);
+  if (scan->mesh && !scan->mesh->faces.empty()) {
+    // A mesh: its Poisson-disc samples with the triangles' normals (thesis 3.1).
+    MeshSamplingOptions mo;
+    mo.seed = a.options.seed;
+    auto sampled = SampleMesh(*scan->mesh, mo, cp.progress);
+    if (!sampled.ok()) return Fail(sampled.status(), true);
+    cloud = std::move(sampled->cloud);
+  }
+  StatusOr<KeypointResult> r = InternalError("not run");
+  ThreadLimit(a.threads).Run([&] { r = DetectSlippageKeypoints(cloud, a.options, cp.progress); });
+  cp.printer.Finish();
+  if (!r.ok()) return Fail(r.status(), r.status().code() == StatusCode::kInvalidArgument);
+  PointCloud points;
+  points.origin = cloud.origin;
+  std::vector<float> scale, response;
+  for (const Keypoint& k : r->keypoints) {
+    points.positions.push_back(k.position);
+    points.normals.push_back(k.normal);
+    scale.push_back(k.scale);
+    response.push_back(k.response);
+  }
+  const std::string ply = a.out + "/keypoints.ply";
+  if (Status s = WritePly(ply, points, {{"scale", scale}, {"response", response}}); !s.ok()) return Fail(s, false);
+  nlohmann::ordered_json j;
+  j["format"] = "symscan.keypoints/1";
+  j["input"] = a.input;
+  j["points"] = cloud.size();
+  j["origin"] = {cloud.origin.x(), cloud.origin.y(), cloud.origin.z()};
+  j["spacing"] = r->spacing;
+  j["sigmas"] = r->sigmas;
+  j["level_points"] = r->level_points;
+  j["keypoints"] = r->keypoints.size();
+  j["candidates"] = r->candidates;
+  j["dropped"] = {{"diverging", r->dropped_diverging}, {"doublets", r->dropped_doublets}, {"flat", r->dropped_flat}};
+  j["max_response"] = r->max_response;
+  j["why_none"] = r->why_none;
+  j["options"] = {{"sigma0_spacings", a.options.sigma0_spacings}, {"scale_factor", a.options.scale_factor},
+                  {"scales", a.options.scales}, {"normal_smoothing", a.options.normal_smoothing},
+                  {"smoothing_max_angle_deg", a.options.smoothing_max_angle_deg}, {"min_response", a.options.min_response},
+                  {"h_min", a.options.h_min}, {"seed", a.options.seed}};
+  if (Status s = WriteFileAtomically(a.out + "/keypoints.json", j.dump(2) + "\n", "symscan keypoints"); !s.ok()) return Fail(s, false);
+  std::fprintf(stderr, "symscan: %zu keypoints (spacing %.6g, sigma %.6g..%.6g) -> %s\n", r->keypoints.size(), r->spacing,
+               r->sigmas.front(), r->sigmas.back(), ply.c_str());
+  if (r->keypoints.empty()) std::fprintf(stderr, "symscan: no keypoints: %s\n", r->why_none.c_str());
+  return kExitOk;
+}
+
+void AddKeypointsCommand(CLI::App& app, int& exit_code) {
+  CLI::App* c = app.add_subcommand("keypoints", "multi-scale slippage keypoints (keypoints.ply: x y z scale response nx ny nz)");
+  auto a = std::make_shared<KeypointsCommand>();
+  c->add_option("input", a->input, "the scan or mesh")->required();
+  c->add_option("--out", a->out, "the output directory")->required();
+  c->add_option("--sigma0", a->options.sigma0_spacings, "the finest scale in sample spacings")->capture_default_str();
+  c->add_option("--scale-factor", a->options.scale_factor, "F: each scale is F times the last")->capture_default_str();
+  c->add_option("--scales", a->options.scales, "number of scales")->capture_default_str();
+  c->add_option("--normal-smoothing", a->options.normal_smoothing, "normal smoothing sigma / scale sigma")->capture_default_str();
+  c->add_option("--smoothing-max-angle", a->options.smoothing_max_angle_deg,
+                "neighbours' normals further off (degrees) are not averaged; 90 = plain Gaussian")
+      ->capture_default_str();
+  c->add_option("--min-response", a->options.min_response, "lambda_min / lambda_max a keypoint needs")->capture_default_str();
+  c->add_option("--h-min", a->options.h_min, "curvature of the response a keypoint needs (H_min)")->capture_default_str();
+  c->add_option("--seed", a->options.seed, "subsampling seed")->capture_default_str();
+  c->add_option("--threads", a->threads, "threads; 0 = all")->capture_default_str();
+  c->add_flag("--quiet", a->quiet, "no progress output");
+  c->callback([a, &exit_code] { exit_code = RunKeypointsCommand(*a); });
 }
 
 // `symscan check-similar EXEMPLAR SHAPE`: the r-similarity checker (thesis 5.1.1).
@@ -665,6 +752,7 @@ int RunRenderCommand(const RenderCommand& a) {
 }  // namespace
 
 void AddLocalCommands(CLI::App& app, int& exit_code) {
+  AddKeypointsCommand(app, exit_code);
   {
     CLI::App* c = app.add_subcommand("features", "extract MLS feature lines, the feature graph and bases");
     auto a = std::make_shared<JobCommand>();

@@ -59,6 +59,38 @@ TEST_F(FeaturesCliTest, WritesLinesBasesAndStats) {
   EXPECT_NE(testing::ReadFile(dir_.File("stdout")).find("points:          14800"), std::string::npos);
 }
 
+TEST_F(FeaturesCliTest, KeypointsOfABoxAreItsCornersAndAPlaneSaysWhyItHasNone) {
+  PointCloud box = testing::SampleBox({0.6, 0.5, 0.4}, {.spacing = 0.01});
+  box.normals.clear();
+  box.origin = Eigen::Vector3d(412345.0, 5678901.0, 250.0);
+  ASSERT_TRUE(WritePly(dir_.File("box.ply"), box).ok());
+  ASSERT_EQ(Run("keypoints " + dir_.File("box.ply") + " --out " + dir_.File("kp") + " --threads 2 --quiet"), 0)
+      << testing::ReadFile(dir_.File("stderr"));
+  auto kp = ReadScan(dir_.File("kp/keypoints.ply"));
+  ASSERT_TRUE(kp.ok()) << kp.status().ToString();
+  EXPECT_EQ(kp->cloud.origin, box.origin);
+  ASSERT_FALSE(kp->cloud.empty());
+  EXPECT_TRUE(kp->cloud.has_normals());
+  for (const auto& p : kp->cloud.positions) {
+    // Near a corner of [0, 0.6] x [0, 0.5] x [0, 0.4].
+    const Eigen::Vector3f c(p.x() < 0.3f ? 0.f : 0.6f, p.y() < 0.25f ? 0.f : 0.5f, p.z() < 0.2f ? 0.f : 0.4f);
+    EXPECT_LT((p - c).norm(), 0.2f) << p.transpose();
+  }
+  const std::string header = testing::ReadFile(dir_.File("kp/keypoints.ply")).substr(0, 400);
+  for (const char* prop : {"property float scale", "property float response", "property float nx"})
+    EXPECT_NE(header.find(prop), std::string::npos) << prop;
+  const auto j = nlohmann::json::parse(testing::ReadFile(dir_.File("kp/keypoints.json")));
+  EXPECT_EQ(j.at("format"), "symscan.keypoints/1");
+  EXPECT_EQ(j.at("keypoints").get<std::size_t>(), kp->cloud.size());
+  EXPECT_EQ(j.at("why_none"), "");
+  ASSERT_TRUE(WritePly(dir_.File("plane.ply"), testing::SamplePlane(1, 1, {.spacing = 0.01})).ok());
+  ASSERT_EQ(Run("keypoints " + dir_.File("plane.ply") + " --out " + dir_.File("kp-plane") + " --quiet"), 0);
+  EXPECT_NE(testing::ReadFile(dir_.File("stderr")).find("no keypoints: the surface is slippable everywhere"), std::string::npos)
+      << testing::ReadFile(dir_.File("stderr"));
+  EXPECT_EQ(Run("keypoints " + dir_.File("missing.ply") + " --out " + dir_.File("kp2")), 3);
+  EXPECT_EQ(Run("keypoints " + dir_.File("box.ply") + " --out " + dir_.File("kp3") + " --scales 0"), 2);
+}
+
 TEST_F(FeaturesCliTest, ExitCodesForBadParametersAndBadFiles) {
   EXPECT_EQ(Run("features"), 2);
   EXPECT_EQ(Run("features x.ply --out " + dir_.File("o") + " --epsilon-res -1"), 2);
