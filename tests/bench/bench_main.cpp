@@ -12,6 +12,7 @@ int RunServiceBench(const std::vector<std::string>& args);
 int RunPoissonBench(const std::vector<std::string>& args);
 int RunMirrorBench(const std::vector<std::string>& args);
 int RunLzfBench(const std::vector<std::string>& args);
+int RunKeypointsBench(const std::vector<std::string>& args);
 }
 
 int main(int argc, char** argv) {
@@ -23,6 +24,7 @@ int main(int argc, char** argv) {
   if (cmd == "poisson") return symscan::bench::RunPoissonBench(std::vector<std::string>(argv + 2, argv + argc));
   if (cmd == "mirror") return symscan::bench::RunMirrorBench(std::vector<std::string>(argv + 2, argv + argc));
   if (cmd == "lzf") return symscan::bench::RunLzfBench(std::vector<std::string>(argv + 2, argv + argc));
+  if (cmd == "keypoints") return symscan::bench::RunKeypointsBench(std::vector<std::string>(argv + 2, argv + argc));
   if (cmd == "features") return symscan::bench::RunFeaturesBench(std::vector<std::string>(argv + 2, argv + argc));
   std::fprintf(stderr,
                "usage: symscan-bench generate facade|street|glyphs --out FILE.ply [--points N] [--noise M] [--seed S] [--stations K] [--floors F] [--bays B] [--buildings N]\n"
@@ -40,12 +42,15 @@ int main(int argc, char** argv) {
                "       symscan-bench mirror [--set all|tuning|heldout] [--poses P,...] [--conditions clean|noisy] [--threads N] [FILE...]\n"
                "       symscan-bench service [--upload-mb N] [--clients N] [--fetch-repeat R] [--postgres URL]\n"
                "                             [--coordination-points N] [--coordination-jobs N]\n"
+               "       symscan-bench keypoints SCAN... [--max-points N] [--threads T] [--seed S]\n"
                "       symscan-bench poisson [--points N] [--repeat R]\n"
                "       symscan-bench lzf [--points N] [--repeat R] [FILE.pcd...]\n"
                "  eval: detection with defaults on independently built scenes (tests/eval), strict recall and\n"
                "  geometric precision per run, per family and for the tuning and held-out sets side by side.\n"
                "  mirror: global mirror planes of single objects with known planes (tuning and held-out sets),\n"
                "  clean and noisy: per true plane the angle and offset error, false planes, seconds; then each FILE.\n"
+               "  keypoints: repeatability under noise (thesis 3.4.1) of our slippage keypoints vs PCL's\n"
+               "  HarrisKeypoint3D (cut to our count) and ISSKeypoint3D, per scan, with the ratio to the best.\n"
                "  poisson: the Poisson-disc subsample vs the plain 27-cell greedy on an N-point city block\n"
                "  (default 8000000), at the validation and line-seed radii: medians, ratio, same-subset check.\n"
                "  lzf: PCD binary_compressed payloads (a generated N-point facade, default 4000000, and each\n"

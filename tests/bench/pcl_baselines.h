@@ -11,4 +11,19 @@ namespace symscan::bench {
 // Returns the normals (tree build included in the call, as for ours).
 std::vector<Eigen::Vector3f> PclNormals(const std::vector<Eigen::Vector3f>& points, int k, int threads);
 
+// One keypoint of a PCL detector: position and its strength (0 when the detector has none).
+struct PclKeypoint {
+  Eigen::Vector3f position;
+  float response = 0;
+};
+
+// pcl::HarrisKeypoint3D (HARRIS response on the normals, radius `radius`, non-maximum
+// suppression), strongest first.
+std::vector<PclKeypoint> PclHarris3D(const std::vector<Eigen::Vector3f>& points, const std::vector<Eigen::Vector3f>& normals,
+                                     double radius, int threads);
+// pcl::ISSKeypoint3D (salient radius `radius`, non-maximum radius radius / 2, PCL's default
+// eigenvalue ratio thresholds 0.975), in PCL's order; ISS reports no strength.
+std::vector<PclKeypoint> PclIss3D(const std::vector<Eigen::Vector3f>& points, const std::vector<Eigen::Vector3f>& normals,
+                                  double radius, int threads);
+
 }  // namespace symscan::bench
