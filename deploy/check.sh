@@ -584,7 +584,7 @@ pg_database() {
 # serving_on_store LABEL DATABASE REPLICA: the serving log line of $SDIR names the PostgreSQL
 # store with that database and the replica, and the log holds no password of the URL.
 serving_on_store() {
-  local line pw re=" store=postgres(ql)?://[^ ]*/$2(\\?[^ ]*)? replica=$3 "
+  local line pw re=" store=postgres(ql)?://[^ ]*/$2(\\?[^ ]*)? (.* )?replica=$3 "
   line=$(grep -m1 'event=serving' "$SDIR/log")
   pw=$("$PY" -c 'import sys, urllib.parse as u; print(u.urlsplit(sys.argv[1]).password or "")' "$SYMSCAN_TEST_POSTGRES")
   if [[ $line =~ $re ]] && { [ -z "$pw" ] || ! grep -qF -- "$pw" "$SDIR/log"; }; then
