@@ -53,94 +53,58 @@ double FieldAt(const std::vector<Level>& levels, const Eigen::Vector3f& x, doubl
   return w > 0 ? f / w : 0;
 }
 
-}  // namespace
+struct Candidate {
+  Eigen::Vector3f x;
+  double s;
+};
 
-Status SlippageKeypointOptions::Validate() const {
-  if (!(sigma0_spacings >= 1)) return InvalidArgumentError("keypoints: sigma0 must be >= 1 spacing");
-  if (!(scale_factor > 1 && scale_factor <= 4)) return InvalidArgumentError("keypoints: scale factor F must be in (1, 4]");
-  if (scales < 1 || scales > 16) return InvalidArgumentError("keypoints: scales must be in [1, 16]");
-  if (!(normal_smoothing >= 0 && normal_smoothing <= 4)) return InvalidArgumentError("keypoints: normal smoothing must be in [0, 4]");
-  if (!(smoothing_max_angle_deg > 0 && smoothing_max_angle_deg <= 90))
-    return InvalidArgumentError("keypoints: the smoothing's maximum angle must be in (0, 90] degrees");
-  if (!(subsample_sigmas > 0 && subsample_sigmas <= 2)) return InvalidArgumentError("keypoints: subsample radius must be in (0, 2] sigma");
-  if (!(scale_window > 0 && scale_window <= 2)) return InvalidArgumentError("keypoints: scale window must be in (0, 2] levels");
-  if (!(min_response >= 0 && min_response < 1)) return InvalidArgumentError("keypoints: min response must be in [0, 1)");
-  if (!(h_min >= 0 && h_min < 1)) return InvalidArgumentError("keypoints: H_min must be in [0, 1)");
-  if (max_iterations < 1) return InvalidArgumentError("keypoints: max iterations must be >= 1");
+struct Found {
+  Eigen::Vector3f x;
+  double s = 0;
+  double f = 0;
+  bool keep = false;
+};
+
+// Level i: Poisson-disc subsample, normals smoothed at the level's scale, the response. Built in
+// place: its tree refers to its points.
+Status BuildLevel(const PointCloud& base, double spacing, int i, const SlippageKeypointOptions& o, Level& l) {
+  l.sigma = o.sigma0_spacings * spacing * std::pow(o.scale_factor, i);
+  l.spacing = std::max(spacing, o.subsample_sigmas * l.sigma);
+  PoissonDiscOptions po;
+  po.radius = l.spacing;
+  po.seed = o.seed + 977 * static_cast<std::uint64_t>(i);
+  SYMSCAN_ASSIGN_OR_RETURN(std::vector<std::uint32_t> keep, PoissonDiscSubsample(base.positions, po));
+  for (std::uint32_t k : keep) {
+    l.points.positions.push_back(base.positions[k]);
+    l.points.normals.push_back(base.normals[k]);
+  }
+  if (o.normal_smoothing > 0) {
+    NormalSmoothingOptions so;
+    so.sigma = o.normal_smoothing * l.sigma;
+    so.max_neighbors = 256;
+    so.max_angle_deg = o.smoothing_max_angle_deg;
+    l.tree = std::make_unique<KdTree>(l.points.positions);
+    SYMSCAN_ASSIGN_OR_RETURN(l.points.normals, SmoothNormals(l.points, *l.tree, so));
+  } else {
+    l.tree = std::make_unique<KdTree>(l.points.positions);
+  }
+  l.response.assign(l.points.size(), 0.f);
+  const std::size_t n = l.points.size();
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const tbb::blocked_range<std::size_t>& r) {
+    std::vector<Neighbor> nb;
+    for (std::size_t p = r.begin(); p != r.end(); ++p) {
+      const Eigen::Vector3d c = l.points.positions[p].cast<double>();
+      l.tree->Radius(l.points.positions[p], static_cast<float>(2 * l.sigma), nb);
+      if (nb.size() < 6) continue;
+      const SlippageAnalysis a = AnalyzeSlippageNeighbors(l.points.positions, l.points.normals, nb, c, l.sigma);
+      l.response[p] = a.eigenvalues(5) > 0 ? static_cast<float>(a.eigenvalues(0) / a.eigenvalues(5)) : 0.f;
+    }
+  });
   return Status::Ok();
 }
 
-StatusOr<KeypointResult> DetectSlippageKeypoints(const PointCloud& cloud, const SlippageKeypointOptions& o,
-                                                 Progress& progress) {
-  SYMSCAN_RETURN_IF_ERROR(o.Validate());
-  if (cloud.size() < 50)
-    return InvalidArgumentError("keypoints: " + std::to_string(cloud.size()) + " points; at least 50 are needed");
-  KeypointResult out;
-  progress.start("keypoint_scales");
-  const KdTree tree(cloud.positions);
-  SYMSCAN_ASSIGN_OR_RETURN(const SamplingEstimate sampling, EstimateSampling(cloud, tree));
-  out.spacing = sampling.spacing;
-  if (!(out.spacing > 0)) return InvalidArgumentError("keypoints: the sample spacing is 0 (every point at one place?)");
-  PointCloud base;
-  base.positions = cloud.positions;
-  if (cloud.has_normals()) {
-    base.normals = cloud.normals;
-  } else {
-    NormalEstimationOptions no;
-    no.sigma = 1.5 * out.spacing;
-    SYMSCAN_ASSIGN_OR_RETURN(std::vector<Eigen::Vector3f> n, EstimateNormals(cloud, tree, no));
-    SYMSCAN_ASSIGN_OR_RETURN(base.normals, OrientNormals(cloud, tree, std::move(n), NormalOrientationOptions{}));
-  }
-
-  // The levels: subsample, smooth the normals at the level's scale, respond.
-  std::vector<Level> levels(o.scales);
-  for (int i = 0; i < o.scales; ++i) {
-    Level& l = levels[i];
-    l.sigma = o.sigma0_spacings * out.spacing * std::pow(o.scale_factor, i);
-    l.spacing = std::max(out.spacing, o.subsample_sigmas * l.sigma);
-    PoissonDiscOptions po;
-    po.radius = l.spacing;
-    po.seed = o.seed + 977 * static_cast<std::uint64_t>(i);
-    SYMSCAN_ASSIGN_OR_RETURN(std::vector<std::uint32_t> keep, PoissonDiscSubsample(base.positions, po));
-    for (std::uint32_t k : keep) {
-      l.points.positions.push_back(base.positions[k]);
-      l.points.normals.push_back(base.normals[k]);
-    }
-    if (o.normal_smoothing > 0) {
-      NormalSmoothingOptions so;
-      so.sigma = o.normal_smoothing * l.sigma;
-      so.max_neighbors = 256;
-      so.max_angle_deg = o.smoothing_max_angle_deg;
-      l.tree = std::make_unique<KdTree>(l.points.positions);
-      SYMSCAN_ASSIGN_OR_RETURN(l.points.normals, SmoothNormals(l.points, *l.tree, so));
-    } else {
-      l.tree = std::make_unique<KdTree>(l.points.positions);
-    }
-    l.response.assign(l.points.size(), 0.f);
-    const std::size_t n = l.points.size();
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 256), [&](const tbb::blocked_range<std::size_t>& r) {
-      std::vector<Neighbor> nb;
-      for (std::size_t p = r.begin(); p != r.end(); ++p) {
-        const Eigen::Vector3d c = l.points.positions[p].cast<double>();
-        l.tree->Radius(l.points.positions[p], static_cast<float>(2 * l.sigma), nb);
-        if (nb.size() < 6) continue;
-        const SlippageAnalysis a = AnalyzeSlippageNeighbors(l.points.positions, l.points.normals, nb, c, l.sigma);
-        l.response[p] = a.eigenvalues(5) > 0 ? static_cast<float>(a.eigenvalues(0) / a.eigenvalues(5)) : 0.f;
-      }
-    });
-    out.sigmas.push_back(l.sigma);
-    out.level_points.push_back(n);
-    for (float v : l.response) out.max_response = std::max(out.max_response, static_cast<double>(v));
-    if (progress.was_interrupted(100 * (i + 1) / o.scales)) return CancelledError("keypoints: stopped");
-  }
-  progress.end();
-
-  // Candidates: per level, maxima of the spatially filtered response.
-  progress.start("keypoint_maxima");
-  struct Candidate {
-    Eigen::Vector3f x;
-    double s;
-  };
+// Per level, the maxima of the spatially filtered response that reach min_response.
+std::vector<Candidate> LevelMaxima(const std::vector<Level>& levels, const SlippageKeypointOptions& o) {
   std::vector<Candidate> candidates;
   for (int i = 0; i < o.scales; ++i) {
     const Level& l = levels[i];
@@ -159,15 +123,13 @@ StatusOr<KeypointResult> DetectSlippageKeypoints(const PointCloud& cloud, const 
       if (top) candidates.push_back({l.points.positions[p], static_cast<double>(i)});
     }
   }
-  out.candidates = candidates.size();
+  return candidates;
+}
 
-  // Mean shift in scale space from each candidate to its maximum.
-  struct Found {
-    Eigen::Vector3f x;
-    double s = 0;
-    double f = 0;
-    bool keep = false;
-  };
+// From each candidate, the mean shift in scale space to its maximum; `keep` is false for those
+// that diverged.
+std::vector<Found> ShiftToMaxima(const std::vector<Candidate>& candidates, const std::vector<Level>& levels,
+                                 const SlippageKeypointOptions& o) {
   std::vector<Found> found(candidates.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, candidates.size(), 8), [&](const tbb::blocked_range<std::size_t>& r) {
     std::vector<Neighbor> nb;
@@ -213,8 +175,12 @@ StatusOr<KeypointResult> DetectSlippageKeypoints(const PointCloud& cloud, const 
       }
     }
   });
-  for (const Found& f : found) out.dropped_diverging += !f.keep;
-  // Doublets: maxima reached from several candidates; the strongest stays.
+  return found;
+}
+
+// Maxima reached from several candidates: the strongest stays. Returns the kept indices.
+std::vector<std::size_t> DropDoublets(const std::vector<Found>& found, const std::vector<Level>& levels, int scales,
+                                      std::size_t& doublets) {
   std::vector<std::size_t> order;
   for (std::size_t i = 0; i < found.size(); ++i)
     if (found[i].keep) order.push_back(i);
@@ -223,13 +189,72 @@ StatusOr<KeypointResult> DetectSlippageKeypoints(const PointCloud& cloud, const 
   });
   std::vector<std::size_t> kept;
   for (std::size_t i : order) {
-    const double h = levels[std::clamp(static_cast<int>(std::lround(found[i].s)), 0, o.scales - 1)].spacing;
+    const double h = levels[std::clamp(static_cast<int>(std::lround(found[i].s)), 0, scales - 1)].spacing;
     bool doublet = false;
     for (std::size_t k : kept)
       if ((found[k].x - found[i].x).norm() < 2 * h && std::abs(found[k].s - found[i].s) < 1.0) doublet = true;
-    if (doublet) ++out.dropped_doublets;
+    if (doublet) ++doublets;
     else kept.push_back(i);
   }
+  return kept;
+}
+}  // namespace
+
+Status SlippageKeypointOptions::Validate() const {
+  if (!(sigma0_spacings >= 1)) return InvalidArgumentError("keypoints: sigma0 must be >= 1 spacing");
+  if (!(scale_factor > 1 && scale_factor <= 4)) return InvalidArgumentError("keypoints: scale factor F must be in (1, 4]");
+  if (scales < 1 || scales > 16) return InvalidArgumentError("keypoints: scales must be in [1, 16]");
+  if (!(normal_smoothing >= 0 && normal_smoothing <= 4)) return InvalidArgumentError("keypoints: normal smoothing must be in [0, 4]");
+  if (!(smoothing_max_angle_deg > 0 && smoothing_max_angle_deg <= 90))
+    return InvalidArgumentError("keypoints: the smoothing's maximum angle must be in (0, 90] degrees");
+  if (!(subsample_sigmas > 0 && subsample_sigmas <= 2)) return InvalidArgumentError("keypoints: subsample radius must be in (0, 2] sigma");
+  if (!(scale_window > 0 && scale_window <= 2)) return InvalidArgumentError("keypoints: scale window must be in (0, 2] levels");
+  if (!(min_response >= 0 && min_response < 1)) return InvalidArgumentError("keypoints: min response must be in [0, 1)");
+  if (!(h_min >= 0 && h_min < 1)) return InvalidArgumentError("keypoints: H_min must be in [0, 1)");
+  if (max_iterations < 1) return InvalidArgumentError("keypoints: max iterations must be >= 1");
+  return Status::Ok();
+}
+
+StatusOr<KeypointResult> DetectSlippageKeypoints(const PointCloud& cloud, const SlippageKeypointOptions& o,
+                                                 Progress& progress) {
+  SYMSCAN_RETURN_IF_ERROR(o.Validate());
+  if (cloud.size() < 50)
+    return InvalidArgumentError("keypoints: " + std::to_string(cloud.size()) + " points; at least 50 are needed");
+  KeypointResult out;
+  progress.start("keypoint_scales");
+  const KdTree tree(cloud.positions);
+  SYMSCAN_ASSIGN_OR_RETURN(const SamplingEstimate sampling, EstimateSampling(cloud, tree));
+  out.spacing = sampling.spacing;
+  if (!(out.spacing > 0)) return InvalidArgumentError("keypoints: the sample spacing is 0 (every point at one place?)");
+  PointCloud base;
+  base.positions = cloud.positions;
+  if (cloud.has_normals()) {
+    base.normals = cloud.normals;
+  } else {
+    NormalEstimationOptions no;
+    no.sigma = 1.5 * out.spacing;
+    SYMSCAN_ASSIGN_OR_RETURN(std::vector<Eigen::Vector3f> n, EstimateNormals(cloud, tree, no));
+    SYMSCAN_ASSIGN_OR_RETURN(base.normals, OrientNormals(cloud, tree, std::move(n), NormalOrientationOptions{}));
+  }
+
+  // The levels: subsample, smooth the normals at the level's scale, respond.
+  std::vector<Level> levels(o.scales);  // never resized: each tree refers to its level's points
+  for (int i = 0; i < o.scales; ++i) {
+    Level& l = levels[i];
+    SYMSCAN_RETURN_IF_ERROR(BuildLevel(base, out.spacing, i, o, l));
+    out.sigmas.push_back(l.sigma);
+    out.level_points.push_back(l.points.size());
+    for (float v : l.response) out.max_response = std::max(out.max_response, static_cast<double>(v));
+    if (progress.was_interrupted(100 * (i + 1) / o.scales)) return CancelledError("keypoints: stopped");
+  }
+  progress.end();
+
+  progress.start("keypoint_maxima");
+  const std::vector<Candidate> candidates = LevelMaxima(levels, o);
+  out.candidates = candidates.size();
+  const std::vector<Found> found = ShiftToMaxima(candidates, levels, o);
+  for (const Found& f : found) out.dropped_diverging += !f.keep;
+  const std::vector<std::size_t> kept = DropDoublets(found, levels, o.scales, out.dropped_doublets);
 
   // H_min: the curvature of the field across the surface at the maximum.
   std::vector<Neighbor> nb;

@@ -435,6 +435,17 @@ void JobRunner::RunOne(v1::Job job) {
   } catch (...) {
     status = InternalError("job " + id + ": unknown exception");
   }
+  // The attempt counts as running until its result is settled (published, discarded, or
+  // handed back): Drain and running() wait for that, not only for the engine.
+  struct Leave {
+    JobRunner* runner;
+    std::pair<std::string, int> key;
+    void Now() {
+      std::lock_guard lock(runner->mu_);
+      runner->running_.erase(key);
+    }
+    ~Leave() { Now(); }
+  } leave{this, {id, attempt}};
   bool requeue = false;
   bool lost = false;
   {
@@ -442,7 +453,6 @@ void JobRunner::RunOne(v1::Job job) {
     Running& r = running_[{id, attempt}];
     requeue = r.shutting_down && status.code() == StatusCode::kCancelled;
     lost = r.lost;
-    running_.erase({id, attempt});
   }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::error_code ec;
@@ -460,6 +470,7 @@ void JobRunner::RunOne(v1::Job job) {
   }
   if (requeue) {
     if (Status s = store_.RequeueJob(id, attempt); !s.ok()) spdlog::error("job={} event=requeue_failed error={}", id, LogValue(s.ToString()));
+    leave.Now();
     v1::JobEvent e;
     e.set_message("the server is shutting down; the job was requeued and runs again after restart");
     Publish(id, e);
@@ -492,6 +503,7 @@ void JobRunner::RunOne(v1::Job job) {
   }
   if (status.ok()) spdlog::info("job={} event=succeeded attempt={} seconds={:.2f}", id, attempt, secs);
   else spdlog::warn("job={} event={} attempt={} seconds={:.2f} error={}", id, state == v1::JOB_STATE_CANCELLED ? "cancelled" : "failed", attempt, secs, LogValue(status.ToString()));
+  leave.Now();  // settled: a watcher told of the end finds the runner done with it
   v1::JobEvent e;
   e.mutable_finished()->set_state(state);
   if (!status.ok()) *e.mutable_finished()->mutable_error() = ToJobError(status);

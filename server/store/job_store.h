@@ -77,7 +77,8 @@ class JobStore {
 
   // Inserts `job` (id, input, parameters, priority, create time already set) as QUEUED,
   // unless a job with the same non-empty idempotency key exists (returned instead).
-  // RESOURCE_EXHAUSTED when `max_queued` jobs are already queued.
+  // RESOURCE_EXHAUSTED when `max_queued` jobs are already queued (across every replica of a
+  // shared store); FAILED_PRECONDITION when the job's upload no longer exists.
   virtual StatusOr<CreateJobResult> CreateJob(v1::Job job, std::size_t max_queued) = 0;
   virtual StatusOr<v1::Job> GetJob(const std::string& id) = 0;
   // In submission order; `state` UNSPECIFIED = all. page_size in [1, 1000].

@@ -342,6 +342,7 @@ void PostgresJobStore::Subscribe(StoreNotifications notifications) {
   {
     std::lock_guard lock(listen_mu_);
     notifications_ = std::move(notifications);
+    if (!notifications_.job_queued && !notifications_.cancel_requested) return;  // nothing to deliver: no listener
   }
   if (!listener_.joinable()) listener_ = std::thread([this] { ListenLoop(); });
 }
@@ -408,6 +409,14 @@ StatusOr<CreateJobResult> PostgresJobStore::CreateJob(v1::Job job, std::size_t m
   if (!job.idempotency_key().empty()) {
     SYMSCAN_ASSIGN_OR_RETURN(auto found, existing());
     if (found) return std::move(*found);
+  }
+  // The queue bound holds across replicas: submissions take turns for the count and insert.
+  SYMSCAN_RETURN_IF_ERROR(s.Query("SELECT pg_advisory_xact_lock(7394125002)", {}, "lock the queue bound").status());
+  if (!job.upload_id().empty()) {
+    // The upload row stays until commit: another replica's retention cannot delete it under us.
+    SYMSCAN_ASSIGN_OR_RETURN(Result u, s.Query("SELECT 1 FROM symscan_uploads WHERE id = $1 FOR SHARE", {P(job.upload_id())},
+                                               "lock upload " + job.upload_id()));
+    if (u.rows() == 0) return FailedPreconditionError("upload " + job.upload_id() + " no longer exists (it expired); upload it again");
   }
   {
     SYMSCAN_ASSIGN_OR_RETURN(Result c, s.Query("SELECT count(*) FROM symscan_jobs WHERE state = 1", {}, "count queued"));

@@ -219,6 +219,13 @@ StatusOr<CreateJobResult> SqliteJobStore::CreateJob(v1::Job job, std::size_t max
     }
     if (rc != SQLITE_DONE) return SqlError(db_, rc, "look up idempotency key");
   }
+  if (!job.upload_id().empty()) {
+    Stmt u(db_, "SELECT 1 FROM uploads WHERE id = ?");
+    u.Bind(1, job.upload_id());
+    const int rc = u.Step();
+    if (rc == SQLITE_DONE) return FailedPreconditionError("upload " + job.upload_id() + " no longer exists (it expired); upload it again");
+    if (rc != SQLITE_ROW) return SqlError(db_, rc, "look up upload " + job.upload_id());
+  }
   {
     Stmt c(db_, "SELECT COUNT(*) FROM jobs WHERE state = ?");
     c.Bind(1, static_cast<std::int64_t>(v1::JOB_STATE_QUEUED));

@@ -125,6 +125,12 @@ Row Measure(const std::string& name, int replicas, int jobs, double job_seconds,
   // The submitter is a replica of its own (a front end with no workers).
   std::unique_ptr<JobStore> front_owned = shared ? open() : nullptr;
   JobStore& front = shared ? *front_owned : *single;
+  {
+    server::UploadRecord u;  // the upload the jobs name
+    u.id = "u";
+    u.file_name = "scan.ply";
+    (void)front.CreateUpload(u);
+  }
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // listeners connected
 
   const int heartbeats = static_cast<int>(std::ceil(job_seconds / 10.0));          // lease 30 s, renewed every 10 s

@@ -35,6 +35,10 @@ class JobStoreTest : public ::testing::TestWithParam<std::string> {
       std::filesystem::create_directories(dir_);
     }
     Reopen();
+    UploadRecord u;  // the upload NewJob's jobs read
+    u.id = "u-1";
+    u.file_name = "scan.ply";
+    ASSERT_TRUE(store_->CreateUpload(u).ok());
   }
   void TearDown() override {
     store_.reset();
@@ -107,6 +111,15 @@ TEST_P(JobStoreTest, IdempotencyKeyReturnsTheSameJob) {
   // Jobs without a key never collide.
   EXPECT_TRUE(store_->CreateJob(NewJob("c"), 10)->created);
   EXPECT_TRUE(store_->CreateJob(NewJob("d"), 10)->created);
+}
+
+TEST_P(JobStoreTest, AJobWhoseUploadIsGoneIsRefused) {
+  v1::Job j = NewJob("a");
+  j.set_upload_id("u-expired");
+  EXPECT_EQ(store_->CreateJob(j, 10).status().code(), StatusCode::kFailedPrecondition);
+  j.set_upload_id("");
+  j.set_server_path("scans/a.ply");
+  EXPECT_TRUE(store_->CreateJob(j, 10).ok());
 }
 
 TEST_P(JobStoreTest, FullQueueIsResourceExhausted) {
@@ -297,7 +310,7 @@ TEST_P(JobStoreTest, UploadsInUseByAQueuedOrRunningJobAreNotExpired) {
   v1::Job j = NewJob("a");
   j.set_upload_id("u-used");
   ASSERT_TRUE(store_->CreateJob(j, 10).ok());
-  EXPECT_EQ(store_->ListUploadsBefore(1000)->size(), 2u);
+  EXPECT_EQ(store_->ListUploadsBefore(1000)->size(), 3u);  // with SetUp's u-1
   EXPECT_FALSE(*store_->DeleteUploadIfUnused("u-used", 1000));
   EXPECT_TRUE(*store_->DeleteUploadIfUnused("u-free", 1000));
   EXPECT_FALSE(*store_->DeleteUploadIfUnused("u-young", 1000));

@@ -35,7 +35,12 @@ class PostgresJobStoreTest : public ::testing::Test {
     o.pool_size = pool;
     auto s = PostgresJobStore::Open(o);
     EXPECT_TRUE(s.ok()) << s.status().ToString();
-    return s.ok() ? std::move(s).value() : nullptr;
+    if (!s.ok()) return nullptr;
+    UploadRecord u;  // the upload NewJob's jobs read (once per database)
+    u.id = "u";
+    u.file_name = "scan.ply";
+    (void)(*s)->CreateUpload(u);
+    return std::move(s).value();
   }
   static v1::Job NewJob(const std::string& id) {
     v1::Job j;
