@@ -197,6 +197,9 @@ bench() {
   "$BUILD/tests/bench/symscan-bench" features --points "${SYMSCAN_BENCH_POINTS:-1000000}" --repeat 3 --out "$ROOT/out/bench" \
     "$d/cgal/data/points_3/building.ply" "$d/pcl-examples/pcldata/tutorials/table_scene_lms400.pcd"
   "$BUILD/tests/bench/symscan-bench" detect
+  "$BUILD/tests/bench/symscan-bench" keypoints --max-points 150000 "$d/cgal/data/points_3/kitten.xyz" \
+    "$d/cgal/data/points_3/hippo1.ply" "$d/cgal/data/points_3/oni.ply" "$d/cgal/data/points_3/building.ply" \
+    "$d/pcl-examples/pcldata/tutorials/table_scene_lms400.pcd"
   # The service bench's store rows need a PostgreSQL server: a throwaway loopback cluster.
   local pg
   pg=$(mktemp -d /tmp/symscan-bench-postgres.XXXXXX)

@@ -2,7 +2,7 @@
 # package drags in ~35 VTK targets and Qt include paths that symscan does not use.
 find_path(PCL_INCLUDE_DIR pcl/point_types.h PATH_SUFFIXES pcl-1.13 REQUIRED)
 set(SYMSCAN_PCL_LIBS)
-foreach(comp common kdtree search features keypoints)
+foreach(comp common kdtree search features keypoints filters)
   find_library(PCL_${comp}_LIB pcl_${comp} REQUIRED)
   list(APPEND SYMSCAN_PCL_LIBS ${PCL_${comp}_LIB})
 endforeach()

@@ -1,12 +1,12 @@
 // symscan-bench keypoints: keypoint repeatability under noise (thesis 3.4.1), ours against PCL's
-// HarrisKeypoint3D and ISSKeypoint3D on the same clouds, in one run.
+// HarrisKeypoint3D, ISSKeypoint3D and SIFTKeypoint (on curvature) on the same clouds, in one run.
 //
 // Per scan: copy B is copy A with uniform noise of +-0.5 % of the longest bounding-box side
 // along the normal and the normals perturbed by +-0.05 per component. A keypoint of A is
 // repeated when B has one within sigma / 2 whose scale differs by less than one octave (for the
 // single-scale PCL detectors: within sigma_mid / 2, sigma_mid = our middle scale, which is also
-// their radius). Harris is cut to our count on A (it ranks by response); ISS has no response and
-// keeps its own count, printed beside it. Prints medians of wall time and the peak memory.
+// their radius; SIFT has scales of its own, checked as ours). Harris is cut to our count on A (it
+// ranks by response); ISS and SIFT have no response and keep their own counts, printed beside. Prints medians of wall time and the peak memory.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -102,8 +102,8 @@ int RunKeypointsBench(const std::vector<std::string>& args) {
   const int threads = static_cast<int>(threads_flag->value_or(2));
   const std::uint64_t seed = static_cast<std::uint64_t>(seed_flag->value_or(1));
   std::printf("== symscan-bench keypoints: repeatability under noise (thesis 3.4.1), %d threads\n", threads);
-  std::printf("  %-28s %8s | %6s %6s %6s | %6s %6s | %6s %6s | %8s\n", "scan", "points", "ours", "rep", "s", "harris", "rep", "iss",
-              "rep", "ours/best");
+  std::printf("  %-28s %8s | %6s %6s %6s | %6s %6s | %6s %6s | %6s %6s | %8s\n", "scan", "points", "ours", "rep", "s", "harris",
+              "rep", "iss", "rep", "sift", "rep", "ours/best");
   std::vector<double> ratios;
   for (const std::string& path : flags->positional()) {
     auto a = LoadCloud(path, static_cast<std::size_t>(max_points->value_or(300000)));
@@ -142,7 +142,15 @@ int RunKeypointsBench(const std::vector<std::string>& args) {
       sigma_mid = r->sigmas[r->sigmas.size() / 2];
     }
     const std::size_t count = ours_a.at.size();
-    Detected harris_a, harris_b, iss_a, iss_b;
+    Detected harris_a, harris_b, iss_a, iss_b, sift_a, sift_b;
+    for (auto [cloud, out] : {std::pair{&*a, &sift_a}, std::pair{&b, &sift_b}}) {
+      const auto t0 = Clock::now();
+      for (const auto& k : PclSiftCurvature(cloud->positions, ours_a.scale.empty() ? sigma_mid : *std::min_element(ours_a.scale.begin(), ours_a.scale.end()), threads)) {
+        out->at.push_back(k.position);
+        out->scale.push_back(k.scale);
+      }
+      out->seconds = Since(t0);
+    }
     for (auto [cloud, h, i] : {std::tuple{&*a, &harris_a, &iss_a}, std::tuple{&b, &harris_b, &iss_b}}) {
       auto t0 = Clock::now();
       auto hk = PclHarris3D(cloud->positions, cloud->normals, sigma_mid, threads);
@@ -156,12 +164,13 @@ int RunKeypointsBench(const std::vector<std::string>& args) {
     const double r_ours = Repeatability(ours_a, ours_b, sigma_mid);
     const double r_harris = Repeatability(harris_a, harris_b, sigma_mid);
     const double r_iss = Repeatability(iss_a, iss_b, sigma_mid);
-    const double best = std::max(r_harris, r_iss);
+    const double r_sift = Repeatability(sift_a, sift_b, sigma_mid);
+    const double best = std::max({r_harris, r_iss, r_sift});
     const double ratio = best > 0 ? r_ours / best : 0;
     ratios.push_back(ratio);
     std::string name = path.substr(path.find_last_of('/') + 1);
-    std::printf("  %-28s %8zu | %6zu %6.2f %6.1f | %6zu %6.2f | %6zu %6.2f | %8.2f\n", name.c_str(), a->size(), count, r_ours,
-                ours_a.seconds, harris_a.at.size(), r_harris, iss_a.at.size(), r_iss, ratio);
+    std::printf("  %-28s %8zu | %6zu %6.2f %6.1f | %6zu %6.2f | %6zu %6.2f | %6zu %6.2f | %8.2f\n", name.c_str(), a->size(), count,
+                r_ours, ours_a.seconds, harris_a.at.size(), r_harris, iss_a.at.size(), r_iss, sift_a.at.size(), r_sift, ratio);
     std::fflush(stdout);
   }
   std::sort(ratios.begin(), ratios.end());

@@ -5,6 +5,8 @@
 #include <pcl/features/normal_3d_omp.h>
 #include <pcl/keypoints/harris_3d.h>
 #include <pcl/keypoints/iss_3d.h>
+#include <pcl/keypoints/sift_keypoint.h>
+#include <pcl/keypoints/impl/sift_keypoint.hpp>  // not instantiated in libpcl_keypoints for PointNormal
 #include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_types.h>
 #include <pcl/search/kdtree.h>
@@ -76,6 +78,29 @@ std::vector<PclKeypoint> PclIss3D(const std::vector<Eigen::Vector3f>& points, co
   iss.compute(out);
   std::vector<PclKeypoint> k;
   for (const auto& p : out) k.push_back({p.getVector3fMap(), 0.f});
+  return k;
+}
+
+std::vector<PclScaledKeypoint> PclSiftCurvature(const std::vector<Eigen::Vector3f>& points, double min_scale, int threads) {
+  pcl::PointCloud<pcl::PointXYZ>::Ptr xyz = ToPcl(points);
+  pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::PointNormal> ne(static_cast<unsigned>(threads));
+  pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
+  ne.setInputCloud(xyz);
+  ne.setSearchMethod(tree);
+  ne.setKSearch(16);
+  pcl::PointCloud<pcl::PointNormal>::Ptr with_normals(new pcl::PointCloud<pcl::PointNormal>);
+  ne.compute(*with_normals);
+  for (std::size_t i = 0; i < points.size(); ++i) (*with_normals)[i].getVector3fMap() = points[i];
+  pcl::SIFTKeypoint<pcl::PointNormal, pcl::PointWithScale> sift;
+  pcl::search::KdTree<pcl::PointNormal>::Ptr tree_n(new pcl::search::KdTree<pcl::PointNormal>);
+  sift.setSearchMethod(tree_n);
+  sift.setScales(static_cast<float>(min_scale), 6, 4);
+  sift.setMinimumContrast(0.0001f);
+  sift.setInputCloud(with_normals);
+  pcl::PointCloud<pcl::PointWithScale> out;
+  sift.compute(out);
+  std::vector<PclScaledKeypoint> k;
+  for (const auto& p : out) k.push_back({p.getVector3fMap(), p.scale});
   return k;
 }
 

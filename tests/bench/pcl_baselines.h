@@ -26,4 +26,13 @@ std::vector<PclKeypoint> PclHarris3D(const std::vector<Eigen::Vector3f>& points,
 std::vector<PclKeypoint> PclIss3D(const std::vector<Eigen::Vector3f>& points, const std::vector<Eigen::Vector3f>& normals,
                                   double radius, int threads);
 
+// pcl::SIFTKeypoint on the curvature of pcl::NormalEstimation (k = 16), as PCL's examples run it
+// on point clouds without intensity: minimum scale `min_scale`, 6 octaves of 4 scales, contrast
+// 0.0001. Each keypoint's scale is PCL's.
+struct PclScaledKeypoint {
+  Eigen::Vector3f position;
+  float scale = 0;
+};
+std::vector<PclScaledKeypoint> PclSiftCurvature(const std::vector<Eigen::Vector3f>& points, double min_scale, int threads);
+
 }  // namespace symscan::bench
