@@ -255,6 +255,7 @@ void JobRunner::Drain(int grace_ms) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   {
     std::lock_guard lock(mu_);
+    grace_over_ = true;
     for (auto& [key, r] : running_) {
       spdlog::warn("job={} event=requeue reason=shutdown grace={}ms", key.first, grace_ms);
       r.shutting_down = true;
@@ -292,15 +293,6 @@ void JobRunner::WorkerLoop(int index) {
     if (!claimed.ok()) {
       spdlog::error("worker={} event=claim_failed error={}", index, LogValue(claimed.status().ToString()));
     } else if (claimed->has_value()) {
-      if (!claiming_) {
-        // Claimed while the server began to drain: hand it back at once, not after the job.
-        const v1::Job& job = **claimed;
-        if (Status s = store_.RequeueJob(job.id(), job.attempts()); !s.ok())
-          spdlog::error("job={} event=requeue_failed error={}", job.id(), LogValue(s.ToString()));
-        else
-          spdlog::info("job={} event=requeued reason=shutdown attempt={}", job.id(), job.attempts());
-        break;
-      }
       RunOne(std::move(**claimed));
       continue;
     }
@@ -413,7 +405,10 @@ void JobRunner::RunOne(v1::Job job) {
       it->second.lost = true;
       it->second.progress->RequestStop();
     }
-    running_[{id, attempt}] = Running{progress, current, false, attempt, false};
+    // Claimed after Drain's grace ran out (the claim was in flight): stop it at once, so the
+    // shutdown does not wait for the whole job; it goes back to the queue.
+    running_[{id, attempt}] = Running{progress, current, grace_over_, attempt, false};
+    if (grace_over_) progress->RequestStop();
   }
   spdlog::info("job={} event=started attempt={} kind={} input={}", id, attempt, v1::JobKind_Name(job.kind()), LogValue(job.input()));
   {

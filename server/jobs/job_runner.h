@@ -125,6 +125,7 @@ class JobRunner {
   std::vector<std::thread> threads_;
   std::thread heartbeat_;
   bool stop_heartbeat_ = false;  // guarded by mu_
+  bool grace_over_ = false;      // guarded by mu_: Drain stopped the running jobs
 };
 
 }  // namespace symscan::server

@@ -494,10 +494,10 @@ TEST_F(ServiceTest, SigtermLetsAShortJobFinishWithinTheGracePeriod) {
     health = h.ok() ? *h : "error";
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
-  EXPECT_EQ(health, "NOT_SERVING");
+  EXPECT_EQ(health, "NOT_SERVING") << server_->Log();
   auto late = SubmitUpload(id);
-  EXPECT_EQ(late.status().code(), absl::StatusCode::kUnavailable) << late.status();
-  EXPECT_EQ(server_->Wait(60000), 0);
+  EXPECT_EQ(late.status().code(), absl::StatusCode::kUnavailable) << late.status() << "\n" << server_->Log();
+  EXPECT_EQ(server_->Wait(60000), 0) << server_->Log();
   server_ = ServerProcess::Start(SYMSCAN_SERVER_PATH, dir_.path() + "/data", {"--workers", "0"});
   ASSERT_NE(server_, nullptr);
   Connect();
