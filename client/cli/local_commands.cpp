@@ -230,16 +230,23 @@ int RunKeypointsCommand(const KeypointsCommand& a) {
   auto scan = ReadScan(a.input, a.read);
   if (!scan.ok()) return Fail(scan.status(), true);
   PointCloud cloud = std::move(scan->cloud);
-  if (scan->mesh && !scan->mesh->faces.empty()) {
-    // A mesh: its Poisson-disc samples with the triangles' normals (thesis 3.1).
-    MeshSamplingOptions mo;
-    mo.seed = a.options.seed;
-    auto sampled = SampleMesh(*scan->mesh, mo, cp.progress);
-    if (!sampled.ok()) return Fail(sampled.status(), true);
-    cloud = std::move(sampled->cloud);
-  }
   StatusOr<KeypointResult> r = InternalError("not run");
-  ThreadLimit(a.threads).Run([&] { r = DetectSlippageKeypoints(cloud, a.options, cp.progress); });
+  Status sampled = Status::Ok();
+  ThreadLimit(a.threads).Run([&] {
+    if (scan->mesh && !scan->mesh->faces.empty()) {
+      // A mesh: its Poisson-disc samples with the triangles' normals (thesis 3.1).
+      MeshSamplingOptions mo;
+      mo.seed = a.options.seed;
+      auto s = SampleMesh(*scan->mesh, mo, cp.progress);
+      if (!s.ok()) {
+        sampled = s.status();
+        return;
+      }
+      cloud = std::move(s->cloud);
+    }
+    r = DetectSlippageKeypoints(cloud, a.options, cp.progress);
+  });
+  if (!sampled.ok()) return Fail(sampled, true);
   cp.printer.Finish();
   if (!r.ok()) return Fail(r.status(), r.status().code() == StatusCode::kInvalidArgument);
   PointCloud points;
@@ -263,7 +270,8 @@ int RunKeypointsCommand(const KeypointsCommand& a) {
   j["level_points"] = r->level_points;
   j["keypoints"] = r->keypoints.size();
   j["candidates"] = r->candidates;
-  j["dropped"] = {{"diverging", r->dropped_diverging}, {"doublets", r->dropped_doublets}, {"flat", r->dropped_flat}};
+  j["dropped"] = {{"diverging", r->dropped_diverging}, {"weak", r->dropped_weak}, {"flat", r->dropped_flat},
+                  {"doublets", r->dropped_doublets}};
   j["max_response"] = r->max_response;
   j["why_none"] = r->why_none;
   j["options"] = {{"sigma0_spacings", a.options.sigma0_spacings}, {"scale_factor", a.options.scale_factor},

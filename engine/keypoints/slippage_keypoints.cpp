@@ -62,7 +62,9 @@ struct Found {
   Eigen::Vector3f x;
   double s = 0;
   double f = 0;
+  bool diverged = false;
   bool keep = false;
+  Eigen::Vector3f normal = Eigen::Vector3f::UnitZ();
 };
 
 // Level i: Poisson-disc subsample, normals smoothed at the level's scale, the response. Built in
@@ -168,10 +170,11 @@ std::vector<Found> ShiftToMaxima(const std::vector<Candidate>& candidates, const
       f.x = x.cast<float>();
       f.s = s;
       // Diverging: wandered off the candidate's neighbourhood, or did not settle.
-      const bool diverged = !converged || (x - candidates[c].x.cast<double>()).norm() > 4 * h0 || s < -0.5 || s > o.scales - 0.5;
+      const bool diverged = !converged || (x - candidates[c].x.cast<double>()).norm() > 4 * h0;
+      f.diverged = diverged;
       if (!diverged) {
         f.f = FieldAt(levels, f.x, s, o.scale_window, nb);
-        f.keep = f.f >= o.min_response;
+        f.keep = f.f >= o.min_response && f.f > 0;
       }
     }
   });
@@ -228,9 +231,15 @@ StatusOr<KeypointResult> DetectSlippageKeypoints(const PointCloud& cloud, const 
   if (!(out.spacing > 0)) return InvalidArgumentError("keypoints: the sample spacing is 0 (every point at one place?)");
   PointCloud base;
   base.positions = cloud.positions;
-  if (cloud.has_normals()) {
+  bool usable = cloud.has_normals();
+  for (std::size_t i = 0; usable && i < cloud.size(); ++i) {
+    const float n = cloud.normals[i].norm();
+    usable = std::isfinite(n) && n > 0.5f;
+  }
+  if (usable) {
     base.normals = cloud.normals;
-  } else {
+    for (auto& n : base.normals) n.normalize();
+  } else {  // none, or zero / NaN ones in the file: estimate them
     NormalEstimationOptions no;
     no.sigma = 1.5 * out.spacing;
     SYMSCAN_ASSIGN_OR_RETURN(std::vector<Eigen::Vector3f> n, EstimateNormals(cloud, tree, no));
@@ -252,35 +261,38 @@ StatusOr<KeypointResult> DetectSlippageKeypoints(const PointCloud& cloud, const 
   progress.start("keypoint_maxima");
   const std::vector<Candidate> candidates = LevelMaxima(levels, o);
   out.candidates = candidates.size();
-  const std::vector<Found> found = ShiftToMaxima(candidates, levels, o);
-  for (const Found& f : found) out.dropped_diverging += !f.keep;
-  const std::vector<std::size_t> kept = DropDoublets(found, levels, o.scales, out.dropped_doublets);
-
-  // H_min: the curvature of the field across the surface at the maximum.
+  std::vector<Found> found = ShiftToMaxima(candidates, levels, o);
+  for (const Found& f : found) {
+    out.dropped_diverging += f.diverged;
+    out.dropped_weak += !f.diverged && !f.keep;
+  }
+  // H_min before the doublets: a flat maximum must not suppress a sharp one next to it.
   std::vector<Neighbor> nb;
-  for (std::size_t i : kept) {
-    const Found& f = found[i];
-    const int level = std::clamp(static_cast<int>(std::lround(f.s)), 0, o.scales - 1);
-    const Level& lv = levels[level];
+  for (Found& f : found) {
+    if (!f.keep) continue;
+    const Level& lv = levels[std::clamp(static_cast<int>(std::lround(f.s)), 0, o.scales - 1)];
     lv.tree->Knn(f.x, 1, nb);
-    const Eigen::Vector3f normal = nb.empty() ? Eigen::Vector3f::UnitZ() : lv.points.normals[nb[0].first];
-    Eigen::Vector3f t1 = normal.unitOrthogonal(), t2 = normal.cross(t1);
+    if (!nb.empty()) f.normal = lv.points.normals[nb[0].first].normalized();
+    if (!f.normal.allFinite() || f.normal.norm() < 0.5f) f.normal = Eigen::Vector3f::UnitZ();
+    const Eigen::Vector3f t1 = f.normal.unitOrthogonal(), t2 = f.normal.cross(t1).normalized();
+    const float h = static_cast<float>(lv.spacing);
     double drop = 0;
-    for (const Eigen::Vector3f& t : {t1, t2}) {
-      const float h = static_cast<float>(lv.spacing);
+    for (const Eigen::Vector3f& t : {t1, t2})
       drop += 2 * f.f - FieldAt(levels, f.x + h * t, f.s, o.scale_window, nb) - FieldAt(levels, f.x - h * t, f.s, o.scale_window, nb);
-    }
-    drop /= 2 * (2 * f.f);
-    if (drop < o.h_min) {
+    drop /= 2 * (2 * f.f);  // f.f > 0 for a kept maximum
+    if (!(drop >= o.h_min)) {
+      f.keep = false;
       ++out.dropped_flat;
-      continue;
     }
+  }
+  for (std::size_t i : DropDoublets(found, levels, o.scales, out.dropped_doublets)) {
+    const Found& f = found[i];
     Keypoint k;
     k.position = f.x;
     k.level = static_cast<float>(f.s);
     k.scale = static_cast<float>(o.sigma0_spacings * out.spacing * std::pow(o.scale_factor, f.s));
     k.response = static_cast<float>(f.f);
-    k.normal = normal.normalized();
+    k.normal = f.normal;
     out.keypoints.push_back(k);
   }
   progress.end();
@@ -290,9 +302,10 @@ StatusOr<KeypointResult> DetectSlippageKeypoints(const PointCloud& cloud, const 
                      " is below the minimum " + std::to_string(o.min_response) +
                      "): planes, spheres, cylinders and straight extrusions have no keypoints";
     else
-      out.why_none = std::to_string(out.candidates) + " candidate maxima, " + std::to_string(out.dropped_diverging) +
-                     " diverged, " + std::to_string(out.dropped_doublets) + " doublets, " + std::to_string(out.dropped_flat) +
-                     " too flat (H_min " + std::to_string(o.h_min) + ")";
+      out.why_none = std::to_string(out.candidates) + " candidate maxima: " + std::to_string(out.dropped_diverging) +
+                     " diverged, " + std::to_string(out.dropped_weak) + " below the minimum response after the shift, " +
+                     std::to_string(out.dropped_flat) + " too flat (H_min " + std::to_string(o.h_min) + "), " +
+                     std::to_string(out.dropped_doublets) + " doublets";
   }
   return out;
 }

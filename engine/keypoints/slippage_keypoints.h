@@ -9,8 +9,8 @@
 // truncated at 2 sigma_i. Candidates are the local maxima of each scale's spatially filtered
 // response; a mean shift in scale space (Gaussian spatial kernel of the level's spacing,
 // Gaussian of 0.5 levels in scale) moves each to its maximum at a continuous position and
-// scale; doublets and diverging candidates are dropped, and so are maxima whose curvature of
-// the response (finite differences) is below H_min: they would not be found again under noise.
+// scale; diverging candidates are dropped, then maxima whose curvature of the response (finite
+// differences) is below H_min (they would not be found again under noise), then doublets.
 #pragma once
 
 #include <cstdint>
@@ -62,7 +62,10 @@ struct KeypointResult {
   std::vector<double> sigmas;       // per level
   std::vector<std::size_t> level_points;
   std::size_t candidates = 0;       // per-level maxima before the mean shift
-  std::size_t dropped_diverging = 0, dropped_doublets = 0, dropped_flat = 0;
+  std::size_t dropped_diverging = 0;  // did not settle, or left four spacings around its start
+  std::size_t dropped_weak = 0;       // settled below min_response
+  std::size_t dropped_flat = 0;       // below H_min
+  std::size_t dropped_doublets = 0;   // next to a stronger maximum
   double max_response = 0;          // highest response seen at any level point
   std::string why_none;             // set when there are no keypoints: the reason
 };

@@ -216,8 +216,10 @@ void ServerApp::JanitorLoop() {
     } else {
       spdlog::error("event=retention_failed error={}", LogValue(expired.status().ToString()));
     }
-    // Directories of attempts that lost their job or died mid-write (any replica's).
-    runner_->RemoveStaleAttempts();
+    // Directories of attempts that lost their job or died mid-write (any replica's); every
+    // tenth pass also this replica's copies of results whose job is gone.
+    runner_->RemoveStaleAttempts(/*thorough=*/++janitor_passes_ % 10 == 0);
+    RemoveOrphanUploadFiles();
     // Uploads expire too, unless a queued or running job still needs them.
     if (auto uploads = store_->ListUploadsBefore(cutoff); uploads.ok()) {
       for (const std::string& id : *uploads) {
@@ -227,6 +229,7 @@ void ServerApp::JanitorLoop() {
         if (deleted.ok() && *deleted) {
           std::error_code ec;
           std::filesystem::remove(uploads_->DataPath(*record), ec);
+          std::filesystem::remove(uploads_->DataPath(*record) + ".sha256", ec);
           if (objects_)
             if (Status s = objects_->DeletePrefix(UploadFiles::ObjectKey(*record)); !s.ok())
               spdlog::warn("upload={} event=expire_failed error={}", id, LogValue(s.ToString()));
@@ -239,6 +242,23 @@ void ServerApp::JanitorLoop() {
     const auto period = std::chrono::milliseconds(
         std::clamp(static_cast<std::int64_t>(config_.retention_hours * 3600e3 / 4), std::int64_t{1000}, std::int64_t{60000}));
     cv_.wait_for(lock, period, [this] { return stopping_; });
+  }
+}
+
+void ServerApp::RemoveOrphanUploadFiles() {
+  // Another replica deleted the upload (retention) or this one fetched it from object storage:
+  // its local files stay unless swept. Only files an hour old, so an upload being started (its
+  // file exists before its record) is never taken.
+  std::error_code ec;
+  const auto cutoff = std::filesystem::file_time_type::clock::now() - std::chrono::hours(1);
+  for (const auto& e : std::filesystem::directory_iterator(config_.data_dir + "/uploads", ec)) {
+    if (!e.is_regular_file(ec) || e.last_write_time(ec) > cutoff) continue;
+    const std::string name = e.path().filename().string();
+    const std::string id = name.substr(0, name.find('.'));
+    if (store_->GetUpload(id).status().code() == StatusCode::kNotFound) {
+      std::filesystem::remove(e.path(), ec);
+      spdlog::info("upload={} event=local_copy_removed file={}", LogValue(id), LogValue(name));
+    }
   }
 }
 

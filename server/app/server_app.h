@@ -8,6 +8,7 @@
 #pragma once
 
 #include <condition_variable>
+#include <cstdint>
 #include <memory>
 #include <mutex>
 #include <thread>
@@ -39,6 +40,8 @@ class ServerApp {
   void SetServing(bool serving);
   explicit ServerApp(ServerConfig config) : config_(std::move(config)) {}
   void JanitorLoop();
+  // Local upload files whose upload the store no longer knows (janitor).
+  void RemoveOrphanUploadFiles();
 
   const ServerConfig config_;
   std::unique_ptr<JobStore> store_;
@@ -57,6 +60,7 @@ class ServerApp {
   std::condition_variable cv_;
   bool stopping_ = false;
   bool shut_down_ = false;
+  std::uint64_t janitor_passes_ = 0;  // janitor thread only
   std::thread janitor_;
 };
 

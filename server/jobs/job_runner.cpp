@@ -70,7 +70,8 @@ StatusOr<std::string> JobRunner::LocalResultDir(const v1::Job& job) {
   const std::string prefix = ResultPrefix(job.id(), job.attempts());
   SYMSCAN_ASSIGN_OR_RETURN(std::vector<std::string> keys, objects->List(prefix));
   if (keys.empty()) return NotFoundError("job " + job.id() + ": no result under " + prefix + " in " + objects->Describe());
-  const std::string tmp = dir + ".fetch-" + std::to_string(::getpid()) + "-" + std::to_string(NowMs());
+  static std::atomic<std::uint64_t> fetches{0};
+  const std::string tmp = dir + ".fetch-" + std::to_string(::getpid()) + "-" + std::to_string(fetches++);
   for (const std::string& key : keys) {
     const std::string path = tmp + "/" + key.substr(prefix.size());
     fs::create_directories(fs::path(path).parent_path(), ec);
@@ -91,8 +92,10 @@ Status JobRunner::PutResult(const std::string& dir, const std::string& prefix) {
   ObjectStore* objects = uploads_.objects();
   std::vector<std::string> files;
   std::error_code ec;
-  for (const auto& e : fs::recursive_directory_iterator(dir, ec))
-    if (e.is_regular_file()) files.push_back(fs::relative(e.path(), dir).string());
+  for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::recursive_directory_iterator(); it.increment(ec))
+    if (it->is_regular_file()) files.push_back(fs::relative(it->path(), dir).string());
+  if (ec) return InternalError("cannot list the result " + dir + ": " + ec.message());
+  if (files.empty()) return InternalError("the result " + dir + " holds no files");
   std::sort(files.begin(), files.end(), [](const std::string& a, const std::string& b) {
     return (a == "stored_result.pb") < (b == "stored_result.pb") || ((a == "stored_result.pb") == (b == "stored_result.pb") && a < b);
   });

@@ -9,6 +9,8 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <atomic>
+#include <unistd.h>
 
 #include "server/uploads/sha256.h"
 
@@ -133,7 +135,10 @@ StatusOr<S3ObjectStore::Response> S3ObjectStore::Send(const Request& rq) const {
   curl_easy_setopt(c, CURLOPT_URL, url.c_str());
   curl_easy_setopt(c, CURLOPT_NOSIGNAL, 1L);
   curl_easy_setopt(c, CURLOPT_CONNECTTIMEOUT, static_cast<long>(o_.connect_timeout_s));
-  curl_easy_setopt(c, CURLOPT_TIMEOUT, static_cast<long>(o_.timeout_s));
+  // No cap on a whole transfer (a 16 GiB scan takes minutes); a stalled one is ended instead:
+  // below 1 KB/s for `timeout_s` seconds.
+  curl_easy_setopt(c, CURLOPT_LOW_SPEED_LIMIT, 1024L);
+  curl_easy_setopt(c, CURLOPT_LOW_SPEED_TIME, static_cast<long>(o_.timeout_s));
   const std::string sigv4 = "aws:amz:" + o_.region + ":s3";
   curl_easy_setopt(c, CURLOPT_AWS_SIGV4, sigv4.c_str());
   curl_easy_setopt(c, CURLOPT_USERNAME, o_.access_key_id.c_str());
@@ -189,6 +194,14 @@ StatusOr<S3ObjectStore::Response> S3ObjectStore::Send(const Request& rq) const {
     return UnavailableError("S3 " + rq.what + " at " + o_.endpoint + ": " + (error[0] ? error : curl_easy_strerror(cc)));
   curl_easy_getinfo(c, CURLINFO_RESPONSE_CODE, &rs.http);
   if (rs.http >= 200 && rs.http < 300) return rs;
+  if (rq.sink) {
+    // An error's XML went to the sink: read it back (it is short) for the message.
+    std::fflush(rq.sink);
+    std::rewind(rq.sink);
+    char buf[4096];
+    const std::size_t n = std::fread(buf, 1, sizeof buf, rq.sink);
+    rs.body.assign(buf, n);
+  }
   const std::string code = XmlValue(rs.body, "Code"), message = XmlValue(rs.body, "Message");
   const std::string m = "S3 " + rq.what + " (" + Describe() + "): HTTP " + std::to_string(rs.http) +
                         (code.empty() ? "" : " " + code) + (message.empty() ? "" : ": " + message);
@@ -299,8 +312,10 @@ Status S3ObjectStore::PutFile(const std::string& key, const std::string& path, c
 }
 
 Status S3ObjectStore::GetFile(const std::string& key, const std::string& path) {
-  const std::string part = path + ".part";
-  std::FILE* f = std::fopen(part.c_str(), "wb");
+  // A name of its own per call: two fetches of one key never write one file.
+  static std::atomic<std::uint64_t> counter{0};
+  const std::string part = path + ".part-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
+  std::FILE* f = std::fopen(part.c_str(), "w+b");
   if (!f) return InternalError("S3 get " + key + ": cannot write " + part);
   Request rq;
   rq.path = ObjectPath(key);
@@ -315,14 +330,18 @@ Status S3ObjectStore::GetFile(const std::string& key, const std::string& path) {
   }
   const std::string expected = r->headers["x-amz-meta-sha256"];
   if (!expected.empty()) {
-    SYMSCAN_ASSIGN_OR_RETURN(const std::string actual, Sha256File(part));
-    if (actual != expected) {
+    auto actual = Sha256File(part);
+    if (!actual.ok() || *actual != expected) {
       fs::remove(part, ec);
-      return DataLossError("S3 get " + key + ": the bytes received have sha256 " + actual + ", the object records " + expected);
+      if (!actual.ok()) return actual.status();
+      return DataLossError("S3 get " + key + ": the bytes received have sha256 " + *actual + ", the object records " + expected);
     }
   }
   fs::rename(part, path, ec);
-  if (ec) return InternalError("S3 get " + key + ": cannot rename " + part + ": " + ec.message());
+  if (ec) {
+    fs::remove(part, ec);
+    return InternalError("S3 get " + key + ": cannot rename " + part + " to " + path);
+  }
   return Status::Ok();
 }
 

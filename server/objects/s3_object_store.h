@@ -27,7 +27,7 @@ struct S3Options {
   std::string secret_access_key;
   std::uint64_t part_bytes = 16ull << 20;  // multipart part size; [5 MiB, 5 GiB]
   int connect_timeout_s = 10;
-  int timeout_s = 600;            // per request
+  int timeout_s = 120;            // a transfer slower than 1 KB/s for this long is ended; no cap on a whole one
   Status Validate() const;
 };
 

@@ -5,6 +5,7 @@
 
 #include <cctype>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 
@@ -40,11 +41,45 @@ std::string UploadFiles::ObjectKey(const UploadRecord& u) {
   return "uploads/" + u.id + "." + ext;
 }
 
+namespace {
+std::string ReadMarker(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) return "";
+  char buf[80] = {};
+  const std::size_t n = std::fread(buf, 1, sizeof buf - 1, f);
+  std::fclose(f);
+  return std::string(buf, n);
+}
+Status WriteMarker(const std::string& path, const std::string& sha256) {
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f) return InternalError("cannot write " + path);
+  const bool ok = std::fwrite(sha256.data(), 1, sha256.size(), f) == sha256.size();
+  return std::fclose(f) == 0 && ok ? Status::Ok() : InternalError("cannot write " + path);
+}
+}  // namespace
+
 StatusOr<std::string> UploadFiles::EnsureLocal(const UploadRecord& u) {
   const std::string path = DataPath(u);
+  const std::string marker = path + ".sha256";
+  std::shared_ptr<std::mutex> one;
+  {
+    std::lock_guard lock(fetch_mu_);
+    auto& m = fetching_[u.id];
+    if (!m) m = std::make_shared<std::mutex>();
+    one = m;
+  }
+  std::lock_guard fetch_lock(*one);
   std::error_code ec;
-  if (fs::exists(path, ec) && fs::file_size(path, ec) == u.total_size) return path;
-  if (!objects_) return NotFoundError("upload " + u.id + ": " + path + " is missing");
+  if (ReadMarker(marker) == u.sha256 && fs::file_size(path, ec) == u.total_size) return path;
+  if (fs::exists(path, ec) && fs::file_size(path, ec) == u.total_size) {
+    // A full-size copy without a marker (received before markers existed): check it once.
+    SYMSCAN_ASSIGN_OR_RETURN(const std::string actual, Sha256File(path));
+    if (actual == u.sha256) {
+      SYMSCAN_RETURN_IF_ERROR(WriteMarker(marker, u.sha256));
+      return path;
+    }
+  }
+  if (!objects_) return NotFoundError("upload " + u.id + ": " + path + " is missing or holds other bytes");
   SYMSCAN_RETURN_IF_ERROR(objects_->GetFile(ObjectKey(u), path));
   // End to end: what object storage gave back is what the client sent.
   SYMSCAN_ASSIGN_OR_RETURN(const std::string actual, Sha256File(path));
@@ -53,6 +88,7 @@ StatusOr<std::string> UploadFiles::EnsureLocal(const UploadRecord& u) {
     return DataLossError("upload " + u.id + ": the bytes fetched from " + objects_->Describe() + " have sha256 " + actual +
                          ", the upload's is " + u.sha256);
   }
+  SYMSCAN_RETURN_IF_ERROR(WriteMarker(marker, u.sha256));
   return path;
 }
 
@@ -85,6 +121,8 @@ StatusOr<std::unique_ptr<UploadSession>> UploadFiles::Start(const std::string& i
   u.create_time_ms = now_ms;
   if (!Acquire(u.id)) return AbortedError("upload " + u.id + " is being written by another stream; retry");
   const std::string path = DataPath(u);
+  std::error_code ec;
+  fs::remove(path + ".sha256", ec);
   const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) {
     Release(u.id);
@@ -104,6 +142,7 @@ StatusOr<std::unique_ptr<UploadSession>> UploadFiles::Resume(const std::string& 
   const auto held = fs::exists(path, ec) ? fs::file_size(path, ec) : 0;
   if (held < u.committed || !fs::exists(path, ec)) {
     // Another replica received the bytes so far and they are not here: start over.
+    fs::remove(path + ".sha256", ec);
     const int fresh = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
     if (fresh >= 0) ::close(fresh);
     const std::uint64_t had = u.committed;
@@ -192,6 +231,7 @@ Status UploadSession::Finish(const std::string& sha256) {
     if (!put.ok()) return UnavailableError("upload " + record_.id + ": cannot store it in object storage (" + put.message() +
                                            "); send finish again");
   }
+  SYMSCAN_RETURN_IF_ERROR(WriteMarker(files_.DataPath(record_) + ".sha256", actual));
   SYMSCAN_RETURN_IF_ERROR(files_.store_.CompleteUpload(record_.id, actual));
   record_.complete = true;
   record_.sha256 = actual;

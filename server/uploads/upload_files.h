@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <map>
 #include <set>
 #include <string>
 #include <string_view>
@@ -69,7 +70,9 @@ class UploadFiles {
   // again and resends from 0.
   StatusOr<std::unique_ptr<UploadSession>> Resume(const std::string& id);
   // The complete upload's bytes in this replica's directory: DataPath, fetched from object
-  // storage (and checked against the upload's sha256) when another replica received them.
+  // storage (and checked against the upload's sha256) when another replica received them. A
+  // local copy is trusted only with its DataPath.sha256 marker (written once its bytes were
+  // checked) naming the upload's sha256; concurrent calls for one upload fetch it once.
   StatusOr<std::string> EnsureLocal(const UploadRecord& upload);
   // The upload's key in object storage: uploads/<id>.<ext>.
   static std::string ObjectKey(const UploadRecord& upload);
@@ -90,6 +93,8 @@ class UploadFiles {
   const std::uint64_t max_size_;
   const std::uint64_t sync_bytes_;
   ObjectStore* const objects_;
+  std::mutex fetch_mu_;  // guards fetching_
+  std::map<std::string, std::shared_ptr<std::mutex>> fetching_;  // one fetch per upload at a time
   std::mutex mu_;
   std::set<std::string> busy_;  // guarded by mu_: uploads with a session
 };

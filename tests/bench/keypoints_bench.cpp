@@ -125,7 +125,7 @@ int RunKeypointsBench(const std::vector<std::string>& args) {
     SlippageKeypointOptions o;
     o.seed = seed;
     Detected ours_a, ours_b;
-    double sigma_mid = 0;
+    double sigma_mid = 0, sigma_min = 0;
     for (auto [cloud, out] : {std::pair{&*a, &ours_a}, std::pair{&b, &ours_b}}) {
       const auto t0 = Clock::now();
       StatusOr<KeypointResult> r = InternalError("not run");
@@ -139,13 +139,16 @@ int RunKeypointsBench(const std::vector<std::string>& args) {
         out->at.push_back(k.position);
         out->scale.push_back(k.scale);
       }
-      sigma_mid = r->sigmas[r->sigmas.size() / 2];
+      if (cloud == &*a) {  // the scales of the clean copy
+        sigma_mid = r->sigmas[r->sigmas.size() / 2];
+        sigma_min = r->sigmas.front();
+      }
     }
     const std::size_t count = ours_a.at.size();
     Detected harris_a, harris_b, iss_a, iss_b, sift_a, sift_b;
     for (auto [cloud, out] : {std::pair{&*a, &sift_a}, std::pair{&b, &sift_b}}) {
       const auto t0 = Clock::now();
-      for (const auto& k : PclSiftCurvature(cloud->positions, ours_a.scale.empty() ? sigma_mid : *std::min_element(ours_a.scale.begin(), ours_a.scale.end()), threads)) {
+      for (const auto& k : PclSiftCurvature(cloud->positions, sigma_min, threads)) {
         out->at.push_back(k.position);
         out->scale.push_back(k.scale);
       }
@@ -167,15 +170,15 @@ int RunKeypointsBench(const std::vector<std::string>& args) {
     const double r_sift = Repeatability(sift_a, sift_b, sigma_mid);
     const double best = std::max({r_harris, r_iss, r_sift});
     const double ratio = best > 0 ? r_ours / best : 0;
-    ratios.push_back(ratio);
+    if (best > 0) ratios.push_back(ratio);  // no PCL detector repeated anything: no ratio
     std::string name = path.substr(path.find_last_of('/') + 1);
     std::printf("  %-28s %8zu | %6zu %6.2f %6.1f | %6zu %6.2f | %6zu %6.2f | %6zu %6.2f | %8.2f\n", name.c_str(), a->size(), count,
                 r_ours, ours_a.seconds, harris_a.at.size(), r_harris, iss_a.at.size(), r_iss, sift_a.at.size(), r_sift, ratio);
     std::fflush(stdout);
   }
   std::sort(ratios.begin(), ratios.end());
-  std::printf("  median ours / best PCL repeatability: %.2f (target >= 1.2); peak memory %.0f MiB\n", ratios[ratios.size() / 2],
-              PeakMemoryMb());
+  std::printf("  median ours / best PCL repeatability: %.2f over %zu scans (target >= 1.2); peak memory %.0f MiB\n",
+              ratios.empty() ? 0.0 : ratios[ratios.size() / 2], ratios.size(), PeakMemoryMb());
   std::printf("  rep = share of A's keypoints repeated in noisy B; s = our detection time on A (seconds)\n");
   return 0;
 }

@@ -8,6 +8,7 @@
 
 #include <Eigen/Geometry>
 
+#include "engine/core/threading.h"
 #include "tests/support/synthetic_shapes.h"
 
 namespace symscan {
@@ -83,25 +84,48 @@ TEST(SlippageKeypointsTest, KeypointsFollowARigidMotionUnderNoise) {
   EXPECT_GE(repeated, static_cast<int>(0.75 * ka->keypoints.size())) << repeated << " of " << ka->keypoints.size();
 }
 
-TEST(SlippageKeypointsTest, TheSameSeedGivesTheSameKeypoints) {
+TEST(SlippageKeypointsTest, TheSameSeedGivesTheSameKeypointsAtAnyThreadCount) {
   const PointCloud box = testing::SampleBox({1.0, 0.8, 0.6}, {.spacing = 0.012});
-  auto a = DetectSlippageKeypoints(box, {.seed = 3});
-  auto b = DetectSlippageKeypoints(box, {.seed = 3});
-  ASSERT_TRUE(a.ok() && b.ok());
-  ASSERT_EQ(a->keypoints.size(), b->keypoints.size());
-  for (std::size_t i = 0; i < a->keypoints.size(); ++i) {
-    EXPECT_EQ(a->keypoints[i].position, b->keypoints[i].position);
-    EXPECT_EQ(a->keypoints[i].scale, b->keypoints[i].scale);
+  StatusOr<KeypointResult> one = InternalError(""), many = InternalError("");
+  ThreadLimit(1).Run([&] { one = DetectSlippageKeypoints(box, {.seed = 3}); });
+  ThreadLimit(8).Run([&] { many = DetectSlippageKeypoints(box, {.seed = 3}); });
+  ASSERT_TRUE(one.ok() && many.ok());
+  ASSERT_FALSE(one->keypoints.empty());
+  ASSERT_EQ(one->keypoints.size(), many->keypoints.size());
+  for (std::size_t i = 0; i < one->keypoints.size(); ++i) {
+    EXPECT_EQ(one->keypoints[i].position, many->keypoints[i].position);
+    EXPECT_EQ(one->keypoints[i].scale, many->keypoints[i].scale);
+  }
+  auto other = DetectSlippageKeypoints(box, {.seed = 4});  // another subsampling, the same corners
+  ASSERT_TRUE(other.ok());
+  EXPECT_FALSE(other->keypoints.empty());
+}
+
+TEST(SlippageKeypointsTest, ZeroNormalsInTheFileAreReplaced) {
+  PointCloud box = testing::SampleBox({1.0, 0.8, 0.6}, {.spacing = 0.012});
+  for (std::size_t i = 0; i < box.size(); i += 7) box.normals[i] = Eigen::Vector3f::Zero();
+  auto r = DetectSlippageKeypoints(box, {});
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  ASSERT_FALSE(r->keypoints.empty());
+  for (const Keypoint& k : r->keypoints) {
+    EXPECT_TRUE(k.position.allFinite());
+    EXPECT_NEAR(k.normal.norm(), 1.0f, 1e-3f);
   }
 }
 
 TEST(SlippageKeypointsTest, BadInputIsNamed) {
   PointCloud few;
   for (int i = 0; i < 10; ++i) few.positions.emplace_back(i, 0, 0);
-  EXPECT_EQ(DetectSlippageKeypoints(few, {}).status().code(), StatusCode::kInvalidArgument);
+  auto too_few = DetectSlippageKeypoints(few, {});
+  EXPECT_EQ(too_few.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(too_few.status().message().find("at least 50"), std::string::npos) << too_few.status().message();
   const PointCloud box = testing::SampleBox({1, 1, 1}, {.spacing = 0.05});
-  EXPECT_EQ(DetectSlippageKeypoints(box, {.scales = 0}).status().code(), StatusCode::kInvalidArgument);
-  EXPECT_EQ(DetectSlippageKeypoints(box, {.scale_factor = 1.0}).status().code(), StatusCode::kInvalidArgument);
+  auto scales = DetectSlippageKeypoints(box, {.scales = 0});
+  EXPECT_EQ(scales.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(scales.status().message().find("scales"), std::string::npos) << scales.status().message();
+  auto factor = DetectSlippageKeypoints(box, {.scale_factor = 1.0});
+  EXPECT_EQ(factor.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(factor.status().message().find("scale factor"), std::string::npos) << factor.status().message();
 }
 
 }  // namespace
