@@ -1,5 +1,6 @@
 #include "server/store/job_transitions.h"
 
+#include <charconv>
 #include <chrono>
 
 namespace symscan::server {
@@ -69,6 +70,17 @@ bool ApplyRecover(v1::Job& job, std::int64_t now_ms, const std::string& why) {
   }
   ApplyRequeue(job);
   return true;
+}
+
+StatusOr<std::int64_t> PageStart(int page_size, const std::string& page_token) {
+  if (page_size < 1 || page_size > 1000) return InvalidArgumentError("page_size must be in [1, 1000]");
+  std::int64_t after = 0;
+  if (!page_token.empty()) {
+    const auto* end = page_token.data() + page_token.size();
+    auto [p, ec] = std::from_chars(page_token.data(), end, after);
+    if (ec != std::errc() || p != end || after < 0) return InvalidArgumentError("page_token '" + page_token + "' is not one of ours");
+  }
+  return after;
 }
 
 std::int64_t NowMsForRequeue() {

@@ -33,6 +33,10 @@ Status ApplyCancel(v1::Job& job, std::int64_t now_ms);
 // else back to QUEUED (returns true). `why` ends the cancel message.
 bool ApplyRecover(v1::Job& job, std::int64_t now_ms, const std::string& why);
 
+// ListJobs' arguments checked: page_size in [1, 1000], and the sequence number a page token
+// (the last sequence number of the previous page, or empty) continues after.
+StatusOr<std::int64_t> PageStart(int page_size, const std::string& page_token);
+
 // Wall-clock milliseconds, for the end time of a job a requeue turns into a cancel.
 std::int64_t NowMsForRequeue();
 

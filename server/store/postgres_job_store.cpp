@@ -454,13 +454,7 @@ StatusOr<v1::Job> PostgresJobStore::GetJob(const std::string& id) {
 }
 
 StatusOr<JobPage> PostgresJobStore::ListJobs(v1::JobState state, int page_size, const std::string& page_token) {
-  if (page_size < 1 || page_size > 1000) return InvalidArgumentError("page_size must be in [1, 1000]");
-  std::int64_t after = 0;
-  if (!page_token.empty()) {
-    const auto* end = page_token.data() + page_token.size();
-    auto [p, ec] = std::from_chars(page_token.data(), end, after);
-    if (ec != std::errc() || p != end || after < 0) return InvalidArgumentError("page_token '" + page_token + "' is not one of ours");
-  }
+  SYMSCAN_ASSIGN_OR_RETURN(const std::int64_t after, PageStart(page_size, page_token));
   SYMSCAN_ASSIGN_OR_RETURN(PGconn* conn, Acquire());
   Session s(this, conn);
   const bool all = state == v1::JOB_STATE_UNSPECIFIED;

@@ -251,13 +251,7 @@ StatusOr<v1::Job> SqliteJobStore::GetJob(const std::string& id) {
 }
 
 StatusOr<JobPage> SqliteJobStore::ListJobs(v1::JobState state, int page_size, const std::string& page_token) {
-  if (page_size < 1 || page_size > 1000) return InvalidArgumentError("page_size must be in [1, 1000]");
-  std::int64_t after = 0;
-  if (!page_token.empty()) {
-    const auto* end = page_token.data() + page_token.size();
-    auto [p, ec] = std::from_chars(page_token.data(), end, after);
-    if (ec != std::errc() || p != end || after < 0) return InvalidArgumentError("page_token '" + page_token + "' is not one of ours");
-  }
+  SYMSCAN_ASSIGN_OR_RETURN(const std::int64_t after, PageStart(page_size, page_token));
   std::lock_guard lock(mu_);
   const bool all = state == v1::JOB_STATE_UNSPECIFIED;
   Stmt s(db_, all ? "SELECT seq, body FROM jobs WHERE seq > ? ORDER BY seq LIMIT ?"
