@@ -254,8 +254,11 @@ int JobRunner::running() const {
 void JobRunner::Drain(int grace_ms) {
   StopClaiming();
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(grace_ms);
-  while (running() > 0 && std::chrono::steady_clock::now() < deadline)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  auto busy = [this] {
+    std::lock_guard lock(mu_);
+    return !running_.empty() || claims_in_flight_ > 0;
+  };
+  while (busy() && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   {
     std::lock_guard lock(mu_);
     grace_over_ = true;
@@ -292,13 +295,22 @@ void JobRunner::Publish(const std::string& id, v1::JobEvent e) {
 
 void JobRunner::WorkerLoop(int index) {
   while (claiming_) {
+    {
+      // A claim in flight counts for Drain: the job it may return was claimed before the
+      // shutdown began and gets the grace period (RunOne ends the count once it holds the job).
+      std::lock_guard lock(mu_);
+      ++claims_in_flight_;
+    }
     auto claimed = store_.ClaimNextJob(NowMs(), LeaseOptions{options_.replica_id, options_.lease_ms});
-    if (!claimed.ok()) {
-      spdlog::error("worker={} event=claim_failed error={}", index, LogValue(claimed.status().ToString()));
-    } else if (claimed->has_value()) {
+    if (claimed.ok() && claimed->has_value()) {
       RunOne(std::move(**claimed));
       continue;
     }
+    {
+      std::lock_guard lock(mu_);
+      --claims_in_flight_;
+    }
+    if (!claimed.ok()) spdlog::error("worker={} event=claim_failed error={}", index, LogValue(claimed.status().ToString()));
     std::unique_lock lock(mu_);
     cv_.wait_for(lock, std::chrono::milliseconds(500), [this] { return wake_ || !claiming_; });
     wake_ = false;
@@ -411,6 +423,7 @@ void JobRunner::RunOne(v1::Job job) {
     // Claimed after Drain's grace ran out (the claim was in flight): stop it at once, so the
     // shutdown does not wait for the whole job; it goes back to the queue.
     running_[{id, attempt}] = Running{progress, current, grace_over_, attempt, false};
+    --claims_in_flight_;  // the claim that returned this job
     if (grace_over_) progress->RequestStop();
   }
   spdlog::info("job={} event=started attempt={} kind={} input={}", id, attempt, v1::JobKind_Name(job.kind()), LogValue(job.input()));

@@ -126,6 +126,7 @@ class JobRunner {
   std::thread heartbeat_;
   bool stop_heartbeat_ = false;  // guarded by mu_
   bool grace_over_ = false;      // guarded by mu_: Drain stopped the running jobs
+  int claims_in_flight_ = 0;     // guarded by mu_: ClaimNextJob calls not yet returned or not yet in running_
 };
 
 }  // namespace symscan::server
