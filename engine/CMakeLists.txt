@@ -97,6 +97,10 @@ add_library(symscan_engine STATIC
   pipeline/features_output.cpp
   pipeline/peak_memory.cpp
   pipeline/run_job.cpp
+  pipeline/plan_tiles.cpp
+  pipeline/merge_tile_detections.cpp
+  pipeline/read_tile_detection.cpp
+  pipeline/run_tiled_job.cpp
   pipeline/grammar_pipeline.cpp
   pipeline/grammar_output.cpp
   visualize/render_points.cpp

@@ -24,6 +24,7 @@ add_library(symscan_server_lib STATIC
   jobs/server_path.cpp
   jobs/job_events.cpp
   jobs/job_runner.cpp
+  jobs/tiled_job.cpp
   jobs/store_watcher.cpp
   service/thread_pool.cpp
   service/result_plan.cpp

@@ -91,6 +91,12 @@ void AddDetectOptions(CLI::App& command, JobSpec& spec) {
   command.add_option("--lattice-rounds", s.lattice.rounds, "symmetries sought under the found grid steps after the outer loop; 0 = off")
       ->capture_default_str();
   command.add_flag("--reconstruct", spec.detect.reconstruct, "also write reconstructed.ply (symmetry-enhanced)");
+  NonNegative(command.add_option("--tile-size", spec.tiling.size,
+                                 "split the scan into tiles of this edge length (input units), detect each, merge; 0 = one run"))
+      ->capture_default_str();
+  command.add_option("--tile-overlap", spec.tiling.overlap,
+                     "padding per tile side in input units; at least the largest repeated element")
+      ->default_str("max(12 eps_feat, 0.05 tile size)");
 }
 
 }  // namespace symscan::cli

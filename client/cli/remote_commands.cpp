@@ -113,6 +113,8 @@ v1::Parameters ParametersFromSpec(const CLI::App& c, const JobSpec& spec) {
   p.set_mls_projection(f.mls_projection);
   p.set_border_lines(f.border_lines);
   p.set_reconstruct(spec.detect.reconstruct);
+  if (given("--tile-size")) p.set_tile_size(spec.tiling.size);
+  if (spec.tiling.overlap) p.set_tile_overlap(*spec.tiling.overlap);
   return p;
 }
 

@@ -319,6 +319,8 @@ Json DetectResultJson(const DetectResult& r, const DetectOptions& o, const Featu
   j["funnel"] = FunnelJson(r.detection.funnel);
   const std::string why = NothingFoundReason(r, o);
   j["nothing_found"] = why.empty() ? Json() : Json(why);
+  if (info.tile) j["tile"] = *info.tile;
+  if (info.tiles) j["tiles"] = *info.tiles;
   return j;
 }
 

@@ -7,6 +7,7 @@
 // The directory is created if missing; every file is written atomically.
 #pragma once
 
+#include <memory>
 #include <string>
 
 #include "engine/core/status.h"
@@ -27,6 +28,10 @@ struct FeaturesOutputInfo {
   std::size_t dropped_non_finite = 0;
   double read_seconds = 0;
   OutputFrame frame = OutputFrame::kInput;
+  // Tiled detection (run_tiled_job.h): a tile job's "tile" object, or a merged job's "tiles"
+  // object, written into result.json as given.
+  std::shared_ptr<const Json> tile;
+  std::shared_ptr<const Json> tiles;
 };
 
 // stats.json as a Json value (also sent over the service).

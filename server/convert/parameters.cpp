@@ -1,6 +1,7 @@
 #include "server/convert/parameters.h"
 
 #include <algorithm>
+#include <cmath>
 #include <string>
 
 #include "engine/pipeline/features_option_names.h"
@@ -65,11 +66,58 @@ StatusOr<JobSpec> ToJobSpec(v1::JobKind kind, const v1::Parameters& p, int max_t
     if (!mode.ok()) return Field("mesh_lines", mode.status().message());
     fo.mesh_lines = *mode;
   }
+  if (p.has_tile_size()) spec.tiling.size = p.tile_size();
+  if (p.has_tile_overlap()) spec.tiling.overlap = p.tile_overlap();
+  if (p.has_tile()) {
+    auto tile = FromProtoTile(p.tile());
+    if (!tile.ok()) return Field("tile", tile.status().message());
+    spec.tile = *tile;
+  }
   fo.mls_projection = p.mls_projection();
   fo.border_lines = p.border_lines();
   // The engine's message starts with the setting's name, which is the field's.
   if (Status s = spec.Validate(); !s.ok()) return InvalidArgumentError("parameters." + s.message());
   return spec;
+}
+
+v1::Tile ToProtoTile(const Tile& t) {
+  v1::Tile out;
+  out.set_index(t.index);
+  for (int a = 0; a < 3; ++a) {
+    out.add_cell(t.cell[a]);
+    out.add_core_min(t.core_min[a]);
+    out.add_core_max(t.core_max[a]);
+    out.add_min(t.min[a]);
+    out.add_max(t.max[a]);
+  }
+  out.add_last(t.last_x);
+  out.add_last(t.last_y);
+  out.add_last(t.last_z);
+  return out;
+}
+
+StatusOr<Tile> FromProtoTile(const v1::Tile& p) {
+  if (p.cell_size() != 3 || p.core_min_size() != 3 || p.core_max_size() != 3 || p.min_size() != 3 || p.max_size() != 3 ||
+      p.last_size() != 3)
+    return InvalidArgumentError("must have 3 values in each of cell, core_min, core_max, min, max and last");
+  if (p.index() < 0) return InvalidArgumentError("index must be >= 0");
+  Tile t;
+  t.index = p.index();
+  for (int a = 0; a < 3; ++a) {
+    t.cell[a] = p.cell(a);
+    t.core_min[a] = p.core_min(a);
+    t.core_max[a] = p.core_max(a);
+    t.min[a] = p.min(a);
+    t.max[a] = p.max(a);
+    for (double v : {t.core_min[a], t.core_max[a], t.min[a], t.max[a]})
+      if (!std::isfinite(v)) return InvalidArgumentError("bounds must be finite");
+    if (t.core_min[a] > t.core_max[a] || t.min[a] > t.core_min[a] || t.core_max[a] > t.max[a])
+      return InvalidArgumentError("bounds must nest: min <= core_min <= core_max <= max");
+  }
+  t.last_x = p.last(0);
+  t.last_y = p.last(1);
+  t.last_z = p.last(2);
+  return t;
 }
 
 }  // namespace symscan::server

@@ -14,4 +14,9 @@ namespace symscan::server {
 StatusOr<JobSpec> ToJobSpec(v1::JobKind kind, const v1::Parameters& parameters, int max_threads,
                             std::uint64_t max_points);
 
+// A tile (plan_tiles.h) as its child job's parameters.tile, and back (INVALID_ARGUMENT for a
+// malformed one: wrong vector lengths, non-finite bounds, min > max).
+v1::Tile ToProtoTile(const Tile& tile);
+StatusOr<Tile> FromProtoTile(const v1::Tile& tile);
+
 }  // namespace symscan::server

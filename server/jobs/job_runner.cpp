@@ -363,7 +363,9 @@ Status JobRunner::Execute(const v1::Job& job, const std::string& tmp, const std:
   // Twice: another replica's janitor may remove DATA/results/<id> as it empties it.
   for (int i = 0; i < 2 && !fs::is_directory(tmp + "/out"); ++i) fs::create_directories(tmp + "/out", ec);
   if (ec) return InternalError("cannot create " + tmp + ": " + ec.message());
-  SYMSCAN_ASSIGN_OR_RETURN(JobOutcome outcome, RunJob(input, spec, tmp + "/out", progress));
+  SYMSCAN_RETURN_IF_ERROR(spec.Validate());
+  SYMSCAN_ASSIGN_OR_RETURN(JobOutcome outcome, spec.tiling.size > 0 ? RunTiled(job, spec, input, tmp + "/out", progress)
+                                                                    : RunJob(input, spec, tmp + "/out", progress));
   SYMSCAN_ASSIGN_OR_RETURN(v1::StoredResult stored, BuildStoredResult(outcome, job, tmp + "/out"));
   SYMSCAN_RETURN_IF_ERROR(WriteFileAtomically(tmp + "/stored_result.pb", stored.SerializeAsString(), "JobRunner"));
   // The attempt's directory is complete on disk before FinishJob makes it the result.

@@ -33,6 +33,7 @@
 #include <vector>
 
 #include "engine/core/progress.h"
+#include "engine/pipeline/run_tiled_job.h"
 #include "server/jobs/job_events.h"
 #include "server/store/job_store.h"
 #include "server/uploads/upload_files.h"
@@ -109,6 +110,13 @@ class JobRunner {
   // happened is recognised from the job's state.
   StatusOr<v1::Job> FinishFenced(const std::string& id, int attempt, v1::JobState state, const Status& status);
   void Publish(const std::string& id, v1::JobEvent e);
+  // Tiled jobs (tiled_job.cpp): plan, submit the tiles as child jobs, run queued ones here
+  // while waiting, merge their results into `out_dir`.
+  StatusOr<JobOutcome> RunTiled(const v1::Job& job, const JobSpec& spec, const std::string& input, const std::string& out_dir,
+                                Progress& progress);
+  StatusOr<std::vector<std::string>> SubmitTiles(const v1::Job& parent, const TiledJobPlan& plan);
+  Status AwaitTiles(const v1::Job& parent, const std::vector<std::string>& ids, Progress& progress);
+  void CancelTiles(const std::vector<std::string>& ids);
 
   JobStore& store_;
   JobEvents& events_;

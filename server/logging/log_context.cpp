@@ -27,6 +27,7 @@ class JobFlag final : public spdlog::custom_flag_formatter {
 }  // namespace
 
 void SetLogJob(const std::string& job_id) { g_job = job_id; }
+const std::string& LogJob() { return g_job; }
 
 void InstallLogPattern() {
   auto formatter = std::make_unique<spdlog::pattern_formatter>();

@@ -8,6 +8,8 @@ namespace symscan::server {
 
 // Sets (or, with "", clears) the job of the calling thread's log lines.
 void SetLogJob(const std::string& job_id);
+// The calling thread's job ("" = none).
+const std::string& LogJob();
 
 // Installs the log pattern "<time> <level> [job=<id> ]<message>" on spdlog's default logger.
 void InstallLogPattern();
@@ -15,10 +17,14 @@ void InstallLogPattern();
 // RAII: the calling thread logs as `job_id` until the scope ends.
 class ScopedLogJob {
  public:
-  explicit ScopedLogJob(const std::string& job_id) { SetLogJob(job_id); }
-  ~ScopedLogJob() { SetLogJob(""); }
+  // Nests: a tiled job running one of its tiles logs as the tile, then as itself again.
+  explicit ScopedLogJob(const std::string& job_id) : previous_(LogJob()) { SetLogJob(job_id); }
+  ~ScopedLogJob() { SetLogJob(previous_); }
   ScopedLogJob(const ScopedLogJob&) = delete;
   ScopedLogJob& operator=(const ScopedLogJob&) = delete;
+
+ private:
+  std::string previous_;
 };
 
 }  // namespace symscan::server

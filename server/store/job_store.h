@@ -87,6 +87,9 @@ class JobStore {
   // to `lease.owner`; the returned job's attempts() is the claim's fencing token. Concurrent
   // claims from several replicas never return the same job.
   virtual StatusOr<std::optional<v1::Job>> ClaimNextJob(std::int64_t now_ms, const LeaseOptions& lease) = 0;
+  // Claims job `id` as ClaimNextJob would, if it is QUEUED (a tiled job running one of its own
+  // tiles); nothing when it is not queued (another replica claimed it, or it ended).
+  virtual StatusOr<std::optional<v1::Job>> ClaimJob(const std::string& id, std::int64_t now_ms, const LeaseOptions& lease) = 0;
   // Extends the lease of `attempt` to now + duration. ABORTED when the attempt lost the job.
   virtual StatusOr<LeaseRenewal> RenewLease(const std::string& id, int attempt, std::int64_t now_ms,
                                             std::int64_t duration_ms) = 0;

@@ -52,6 +52,7 @@ class PostgresJobStore final : public JobStore {
   StatusOr<v1::Job> GetJob(const std::string& id) override;
   StatusOr<JobPage> ListJobs(v1::JobState state, int page_size, const std::string& page_token) override;
   StatusOr<std::optional<v1::Job>> ClaimNextJob(std::int64_t now_ms, const LeaseOptions& lease) override;
+  StatusOr<std::optional<v1::Job>> ClaimJob(const std::string& id, std::int64_t now_ms, const LeaseOptions& lease) override;
   StatusOr<LeaseRenewal> RenewLease(const std::string& id, int attempt, std::int64_t now_ms,
                                     std::int64_t duration_ms) override;
   Status UpdateProgress(const std::string& id, int attempt, const std::string& stage, int percent) override;

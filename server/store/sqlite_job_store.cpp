@@ -292,6 +292,24 @@ StatusOr<std::optional<v1::Job>> SqliteJobStore::ClaimNextJob(std::int64_t now_m
   return std::optional<v1::Job>(std::move(job));
 }
 
+StatusOr<std::optional<v1::Job>> SqliteJobStore::ClaimJob(const std::string& id, std::int64_t now_ms, const LeaseOptions& lease) {
+  std::lock_guard lock(mu_);
+  Tx tx(db_);
+  SYMSCAN_RETURN_IF_ERROR(tx.status());
+  Stmt s(db_, "SELECT body FROM jobs WHERE id = ? AND state = ?");
+  s.Bind(1, id).Bind(2, static_cast<std::int64_t>(v1::JOB_STATE_QUEUED));
+  const int rc = s.Step();
+  if (rc == SQLITE_DONE) return std::optional<v1::Job>();
+  if (rc != SQLITE_ROW) return SqlError(db_, rc, "claim job " + id);
+  v1::Job job;
+  if (!job.ParseFromString(s.Blob(0))) return DataLossError("SqliteJobStore: corrupt job record");
+  ApplyClaim(job, now_ms);
+  SYMSCAN_RETURN_IF_ERROR(SaveJob(job));
+  SYMSCAN_RETURN_IF_ERROR(SetLease(job.id(), lease.owner, now_ms + lease.duration_ms));
+  SYMSCAN_RETURN_IF_ERROR(tx.Commit());
+  return std::optional<v1::Job>(std::move(job));
+}
+
 Status SqliteJobStore::SetLease(const std::string& id, const std::string& owner, std::int64_t until_ms) {
   Stmt s(db_, "UPDATE jobs SET owner = ?, lease_until_ms = ? WHERE id = ?");
   s.Bind(1, owner).Bind(2, until_ms).Bind(3, id);

@@ -13,6 +13,7 @@ int RunPoissonBench(const std::vector<std::string>& args);
 int RunMirrorBench(const std::vector<std::string>& args);
 int RunLzfBench(const std::vector<std::string>& args);
 int RunKeypointsBench(const std::vector<std::string>& args);
+int RunTilesBench(const std::vector<std::string>& args);
 }
 
 int main(int argc, char** argv) {
@@ -25,6 +26,7 @@ int main(int argc, char** argv) {
   if (cmd == "mirror") return symscan::bench::RunMirrorBench(std::vector<std::string>(argv + 2, argv + argc));
   if (cmd == "lzf") return symscan::bench::RunLzfBench(std::vector<std::string>(argv + 2, argv + argc));
   if (cmd == "keypoints") return symscan::bench::RunKeypointsBench(std::vector<std::string>(argv + 2, argv + argc));
+  if (cmd == "tiles") return symscan::bench::RunTilesBench(std::vector<std::string>(argv + 2, argv + argc));
   if (cmd == "features") return symscan::bench::RunFeaturesBench(std::vector<std::string>(argv + 2, argv + argc));
   std::fprintf(stderr,
                "usage: symscan-bench generate facade|street|glyphs --out FILE.ply [--points N] [--noise M] [--seed S] [--stations K] [--floors F] [--bays B] [--buildings N]\n"
