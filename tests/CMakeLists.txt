@@ -161,6 +161,9 @@ symscan_test(pipeline_test
   engine/pipeline/run_job_test.cpp
   engine/pipeline/detect_pipeline_test.cpp
   engine/pipeline/features_output_test.cpp
+  engine/pipeline/plan_tiles_test.cpp
+  engine/pipeline/merge_tile_detections_test.cpp
+  engine/pipeline/run_tiled_job_test.cpp
 )
 target_link_libraries(pipeline_test PRIVATE symscan_testing_schema symscan_eval)
 target_compile_definitions(io_test PRIVATE SYMSCAN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
@@ -247,6 +250,11 @@ target_link_libraries(replicas_test PRIVATE symscan_sdk symscan_server_lib symsc
 target_compile_definitions(replicas_test PRIVATE SYMSCAN_SERVER_PATH="$<TARGET_FILE:symscan-server>")
 add_dependencies(replicas_test symscan-server)
 gtest_discover_tests(replicas_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+add_executable(tiled_jobs_test integration/tiled_jobs_test.cpp support/server_process.cpp support/test_postgres.cpp)
+target_link_libraries(tiled_jobs_test PRIVATE symscan_sdk symscan_engine symscan_testing PkgConfig::LIBPQ GTest::gtest_main)
+target_compile_definitions(tiled_jobs_test PRIVATE SYMSCAN_SERVER_PATH="$<TARGET_FILE:symscan-server>")
+add_dependencies(tiled_jobs_test symscan-server)
+gtest_discover_tests(tiled_jobs_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 add_executable(replicas_fault_test integration/replicas_fault_test.cpp support/server_process.cpp support/test_postgres.cpp)
 target_link_libraries(replicas_fault_test PRIVATE symscan_sdk symscan_engine symscan_testing PkgConfig::LIBPQ GTest::gtest_main)
 target_compile_definitions(replicas_fault_test PRIVATE SYMSCAN_SERVER_PATH="$<TARGET_FILE:symscan-server>"

@@ -1,6 +1,7 @@
 #include "engine/pipeline/merge_tile_detections.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -8,6 +9,7 @@
 #include <string>
 
 #include <Eigen/Geometry>
+#include <spdlog/spdlog.h>
 
 #include "engine/core/union_find.h"
 #include "engine/spatial/kd_tree.h"
@@ -21,7 +23,10 @@ Status TileMergeOptions::Validate() const {
   if (join_samples < 10) return InvalidArgumentError("tile_join_samples must be >= 10");
   if (turns < 1 || turns > 4) return InvalidArgumentError("tile_turns must be in [1, 4]");
   if (icp_iterations < 0) return InvalidArgumentError("tile_icp_iterations must be >= 0");
+  if (join_instances < 1) return InvalidArgumentError("tile_join_instances must be >= 1");
   if (!(max_size_ratio >= 1)) return InvalidArgumentError("tile_max_size_ratio must be >= 1");
+  if (!(label_tolerance_feat >= 0) || !std::isfinite(label_tolerance_feat))
+    return InvalidArgumentError("tile_label_tolerance_feat must be finite and >= 0");
   return Status::Ok();
 }
 
@@ -34,7 +39,7 @@ struct Node {
   int instances = 0;
   std::vector<Eigen::Vector3d> samples;  // urshape points (urshape frame), at most join_samples
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  Eigen::Vector3d extent = Eigen::Vector3d::Zero();  // sorted, largest first
+  Eigen::Vector3d extent = Eigen::Vector3d::Zero();  // of the urshape's bounding box (x, y, z)
   std::size_t points = 0;                            // urshape points
   std::vector<Eigen::Vector3f> positions;            // urshape points, for the ICP tree
   std::unique_ptr<KdTree> tree;
@@ -58,13 +63,26 @@ class Merger {
       : whole_(whole), tiles_(tiles), eps_feat_(eps_feat), tol_(o.join_tolerance_res * eps_res), o_(o) {}
 
   StatusOr<TileMergeResult> Run() {
+    auto t = std::chrono::steady_clock::now();
+    const auto lap = [&t](const char* what) {
+      const auto now = std::chrono::steady_clock::now();
+      spdlog::debug("merge_tiles: {} {:.3f} s", what, std::chrono::duration<double>(now - t).count());
+      t = now;
+    };
     SYMSCAN_RETURN_IF_ERROR(Collect());
+    lap("collect");
     tree_ = std::make_unique<KdTree>(whole_.positions);
+    lap("kd_tree");
     FindDuplicates();
+    lap("duplicates");
     JoinByDuplicates();
+    lap("join_by_duplicates");
     JoinByShape();
+    lap("join_by_shape");
+    SettleDuplicates();
     BuildGroups();
     AssignLabels();
+    lap("labels");
     return std::move(out_);
   }
 
@@ -125,13 +143,15 @@ class Merger {
     }
     n.centroid /= static_cast<double>(u.size());
     n.extent = hi - lo;
-    std::sort(n.extent.data(), n.extent.data() + 3, std::greater<>());
   }
 
-  // Pairs of instances (of different tiles) sharing points; duplicates_ unites those sharing
-  // enough of them.
+  // Pairs of instances (of different tiles) sharing enough points: candidate maps for joins,
+  // and duplicates once their symmetries joined.
   void FindDuplicates() {
-    std::vector<std::int32_t> first(whole_.size(), -1), second(whole_.size(), -1);
+    std::vector<std::int32_t>& first = first_;
+    std::vector<std::int32_t>& second = second_;
+    first.assign(whole_.size(), -1);
+    second.assign(whole_.size(), -1);
     std::map<std::pair<int, int>, std::size_t> shared;
     for (std::size_t g = 0; g < instances_.size(); ++g)
       for (auto p : instances_[g].points) {
@@ -144,15 +164,21 @@ class Merger {
         if (second[p] < 0) second[p] = gi;
         else ++shared[std::minmax(second[p], gi)];
       }
-    duplicates_ = UnionFind(instances_.size());
     for (const auto& [pair, count] : shared) {
       const std::size_t smaller = std::min(instances_[pair.first].points.size(), instances_[pair.second].points.size());
       if (instances_[pair.first].tile == instances_[pair.second].tile) continue;
       if (static_cast<double>(count) < o_.duplicate_overlap * static_cast<double>(smaller)) continue;
-      duplicates_.Join(pair.first, pair.second);
       duplicate_pairs_.push_back(pair);
     }
-    // The kept instance of each duplicate set: in its own tile's core first, then the larger.
+  }
+
+  // Shared-point pairs of one symmetry (after the joins) are one placement; the kept one is
+  // in its own tile's core first, then the larger. Pairs of symmetries that did not join stay
+  // two instances of two symmetries (an element can be part of two different repetitions).
+  void SettleDuplicates() {
+    duplicates_ = UnionFind(instances_.size());
+    for (const auto& [a, b] : duplicate_pairs_)
+      if (joined_.Find(instances_[a].node) == joined_.Find(instances_[b].node)) duplicates_.Join(a, b);
     kept_.assign(instances_.size(), -1);
     for (std::size_t g = 0; g < instances_.size(); ++g) {
       const int root = static_cast<int>(duplicates_.Find(g));
@@ -177,14 +203,18 @@ class Merger {
     return tiles_[n.tile].symmetries[n.symmetry].instances[in.index];
   }
 
-  // Mean fraction of `src`'s samples that land on the scan when carried by map and then by
-  // each of `dst`'s instances.
+  // Mean fraction of `src`'s samples that land on the scan when carried by `map` and then by
+  // each of `dst`'s instances (at most join_instances of them, spread over the list: the mean
+  // is an estimate, and a symmetry of hundreds of windows should not cost hundreds of checks
+  // per candidate).
   double Coverage(const Node& src, const RigidTransform& map, int dst) const {
     const Node& d = nodes_[dst];
     if (src.samples.empty() || d.instances == 0) return 0;
     std::vector<Neighbor> nb;
     double sum = 0;
-    for (int i = 0; i < d.instances; ++i) {
+    const int used = std::min(d.instances, o_.join_instances);
+    for (int k = 0; k < used; ++k) {
+      const int i = static_cast<int>(static_cast<long long>(k) * d.instances / used);
       const RigidTransform t = Transform(d.first_instance + i) * map;
       std::size_t hit = 0;
       for (const auto& p : src.samples) {
@@ -193,7 +223,7 @@ class Merger {
       }
       sum += static_cast<double>(hit) / static_cast<double>(src.samples.size());
     }
-    return sum / d.instances;
+    return sum / used;
   }
 
   // Accepts the join a -> b with `map` (a's urshape frame -> b's) when both directions validate.
@@ -211,18 +241,23 @@ class Merger {
   void JoinByDuplicates() {
     joined_ = UnionFind(nodes_.size());
     edges_.assign(nodes_.size(), {});
+    // Two candidate maps per pair of symmetries at most: their duplicates usually agree.
+    std::map<std::pair<int, int>, int> tried;
     for (const auto& [ga, gb] : duplicate_pairs_) {
       const int a = instances_[ga].node, b = instances_[gb].node;
-      if (joined_.Find(a) == joined_.Find(b)) continue;
+      if (joined_.Find(a) == joined_.Find(b) || ++tried[std::minmax(a, b)] > 2) continue;
       TryJoin(a, b, Transform(gb).Inverse() * Transform(ga));
     }
   }
 
-  bool SimilarSize(const Node& a, const Node& b) const {
+  // Whether b's urshape may be a's turned by `turn` quarter turns about z: similar point
+  // counts and bounding boxes (x and y swap under an odd turn).
+  bool SimilarSize(const Node& a, const Node& b, int turn) const {
     if (a.points == 0 || b.points == 0 || !a.tree || !b.tree) return false;
     const double r = static_cast<double>(std::max(a.points, b.points)) / static_cast<double>(std::min(a.points, b.points));
     if (r > o_.max_size_ratio) return false;
-    return ((a.extent - b.extent).cwiseAbs().array() <= 0.25 * a.extent.cwiseMax(b.extent).array() + 2 * eps_feat_).all();
+    const Eigen::Vector3d ea = turn % 2 == 0 ? a.extent : Eigen::Vector3d(a.extent.y(), a.extent.x(), a.extent.z());
+    return ((ea - b.extent).cwiseAbs().array() <= 0.2 * ea.cwiseMax(b.extent).array() + eps_feat_).all();
   }
 
   // ICP of a's samples onto b's urshape from `map`; the fraction within tolerance at the end.
@@ -240,7 +275,8 @@ class Merger {
         dst.col(m) = b.positions[nb[0].first].cast<double>();
         ++m;
       }
-      if (it == o_.icp_iterations || m < 6) break;
+      // Far from aligned after the first step: not the same shape (most pairs end here).
+      if (it == o_.icp_iterations || m < 6 || (it == 0 && m < o_.min_join_coverage * 0.5 * static_cast<double>(a.samples.size()))) break;
       const Eigen::Matrix4d u = Eigen::umeyama(src.leftCols(m), dst.leftCols(m), false);
       map = RigidTransform::Orthonormalized(u.topLeftCorner<3, 3>(), u.topRightCorner<3, 1>());
     }
@@ -259,8 +295,8 @@ class Merger {
     for (std::size_t a = 0; a < nodes_.size(); ++a)
       for (std::size_t b = a + 1; b < nodes_.size(); ++b) {
         if (nodes_[a].tile == nodes_[b].tile || joined_.Find(a) == joined_.Find(b)) continue;
-        if (!SimilarSize(nodes_[a], nodes_[b])) continue;
         for (int turn = 0; turn < o_.turns; ++turn) {
+          if (!SimilarSize(nodes_[a], nodes_[b], turn)) continue;
           const double angle = turn * M_PI / 2;
           const Eigen::Matrix3d r = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix();
           RigidTransform map = RigidTransform::Orthonormalized(r, nodes_[b].centroid - r * nodes_[a].centroid);
@@ -363,8 +399,9 @@ class Merger {
           // placement carries the urshape (every member's view) onto it.
           const Group& gr = groups_[g];
           const KdTree* urshape = gr.shape_tree.get();
-          if (urshape) urshape->Knn(gr.inverse[i].Apply(whole_.positions[p].cast<double>()).cast<float>(), 1, nb, static_cast<float>(tol_));
-          if (!urshape || nb.empty()) {
+          const float reach = static_cast<float>(o_.label_tolerance_feat * eps_feat_);
+          if (urshape && reach > 0) urshape->Knn(gr.inverse[i].Apply(whole_.positions[p].cast<double>()).cast<float>(), 1, nb, reach);
+          if (reach > 0 && (!urshape || nb.empty())) {
             ++out_.stats.unsupported_labels;
             continue;
           }
@@ -434,6 +471,7 @@ class Merger {
   mutable UnionFind duplicates_{0};
   UnionFind joined_{0};
   std::vector<std::pair<int, int>> duplicate_pairs_;
+  std::vector<std::int32_t> first_, second_;  // per scan point: the first two tile instances claiming it
   std::vector<int> kept_;
   std::vector<std::vector<Edge>> edges_;
   std::vector<Group> groups_;

@@ -18,7 +18,8 @@
 //  3. Labels. Every scan point takes the label its owning tile (whose core holds it) gave,
 //     else a label another tile gave it in its overlap; labels of merged duplicates are
 //     carried over to the kept instance. A label is kept only where the instance's transform
-//     carries the symmetry's urshape onto the point (within join_tolerance_res x eps_res).
+//     carries the symmetry's urshape onto the point (within label_tolerance_feat x eps_feat:
+//     urshape points are sparser where its first placement was scanned from afar).
 //     The urshape is the union of the members' urshapes in the frame of the root member (the
 //     fullest view among members whose tile core holds it).
 // Frames: every position and transform in the scan's local frame (the whole scan's origin,
@@ -56,9 +57,13 @@ struct TileMergeOptions {
   double join_tolerance_res = 3.0;  // landing distance for a join, x eps_res; > 0
   double min_join_coverage = 0.7;   // mean fraction of urshape points that must land; (0, 1]
   int join_samples = 400;           // urshape points tested per direction; >= 10
+  int join_instances = 8;           // instances a join is validated on (spread over the list); >= 1
   int turns = 4;                    // quarter turns about z tried for unrelated symmetries; 1 = translation only; [1, 4]
   int icp_iterations = 8;           // refinement of a centroid-aligned candidate; >= 0
   double max_size_ratio = 2.0;      // urshapes whose point counts differ more are never joined; >= 1
+  // A merged label is kept where its placement carries the urshape within this x eps_feat of
+  // the point; 0 = every tile label is kept. >= 0
+  double label_tolerance_feat = 2.0;
   Status Validate() const;
 };
 

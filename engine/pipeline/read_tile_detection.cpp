@@ -40,7 +40,11 @@ StatusOr<TileDetectionFile> Read(const std::string& dir, const Tile& tile, std::
   const Eigen::Vector3d tile_origin(o.at(0).get<double>(), o.at(1).get<double>(), o.at(2).get<double>());
   if ((tile_origin - origin).norm() > 1e-9 * (1 + origin.norm()))
     return DataLossError(dir + "/result.json: the tile's origin differs from the scan's");
-  if (j.contains("timings_s") && j["timings_s"].contains("total")) out.total_seconds = j["timings_s"]["total"].get<double>();
+  for (const auto& [stage, seconds] : j.at("timings_s").items()) {
+    if (!seconds.is_number()) continue;
+    if (stage == "total") out.total_seconds = seconds.get<double>();
+    else if (stage != "read") out.timings.push_back({stage, seconds.get<double>()});
+  }
   for (const auto& w : j.at("warnings")) out.warnings.push_back(w.get<std::string>());
   ReadOptions ro;
   ro.origin = origin;

@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 
 #include "engine/core/status.h"
+#include "engine/pipeline/features_pipeline.h"
 #include "engine/pipeline/merge_tile_detections.h"
 
 namespace symscan {
@@ -20,6 +21,7 @@ struct TileDetectionFile {
   TileDetection detection;
   std::vector<Eigen::Vector3f> normals;  // per tile point (the tile's estimated normals)
   double total_seconds = 0;              // the tile job's timings_s.total
+  std::vector<StageTiming> timings;      // its stages (timings_s without read and total)
   std::vector<std::string> warnings;
 };
 

@@ -1,5 +1,6 @@
 #include "engine/pipeline/run_tiled_job.h"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 
@@ -97,7 +98,6 @@ StatusOr<JobOutcome> MergeTiledJob(ScanData whole, const JobSpec& spec, const Ti
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<TileDetectionFile> files;
   std::vector<TileDetection> tiles;
-  double tile_seconds = 0;
   DetectResult r;
   FeaturesResult& f = r.features;
   f.cloud = std::move(whole.cloud);
@@ -108,7 +108,6 @@ StatusOr<JobOutcome> MergeTiledJob(ScanData whole, const JobSpec& spec, const Ti
     const Tile& tile = plan.plan.tiles[k];
     SYMSCAN_ASSIGN_OR_RETURN(TileDetectionFile file,
                              ReadTileDetection(tile_dirs[k], tile, TilePoints(f.cloud, tile), f.cloud.origin));
-    tile_seconds += file.total_seconds;
     // Normals of the owning tile; a neighbour's where the owner had none.
     const auto& pts = file.detection.points;
     if (file.normals.size() == pts.size())
@@ -136,9 +135,32 @@ StatusOr<JobOutcome> MergeTiledJob(ScanData whole, const JobSpec& spec, const Ti
   f.sampling = plan.sampling;
   f.epsilon_res = plan.epsilon_res;
   f.epsilon_feat = plan.epsilon_feat;
-  f.timings.push_back({"tiles", tile_seconds});
+  // Each stage summed over the tiles (CPU-independent work, wherever the tiles ran), then the merge.
+  std::vector<StageTiming> parts;
+  for (const TileDetectionFile& file : files)
+    for (const StageTiming& st : file.timings) {
+      auto it = std::find_if(parts.begin(), parts.end(), [&](const StageTiming& x) { return x.stage == st.stage; });
+      if (it == parts.end()) parts.push_back(st);
+      else it->seconds += st.seconds;
+    }
+  for (const StageTiming& st : parts) {
+    if (st.stage == "symmetry_detection.inner_loop") r.detection.inner_loop_s = st.seconds;
+    else if (st.stage == "symmetry_detection.validation") r.detection.validation_s = st.seconds;
+    else if (st.stage == "symmetry_detection.refinement") r.detection.refinement_s = st.seconds;
+    else if (st.stage == "symmetry_detection.completion") r.detection.completion_s = st.seconds;
+    else if (st.stage == "symmetry_detection.gap_closing") r.detection.gap_closing_s = st.seconds;
+    else f.timings.push_back(st);
+  }
   f.timings.push_back({"merge_tiles", merge_s});
-  r.detection = std::move(merged.detection);
+  {
+    const SymmetryDetection parts_of = r.detection;
+    r.detection = std::move(merged.detection);
+    r.detection.inner_loop_s = parts_of.inner_loop_s;
+    r.detection.validation_s = parts_of.validation_s;
+    r.detection.refinement_s = parts_of.refinement_s;
+    r.detection.completion_s = parts_of.completion_s;
+    r.detection.gap_closing_s = parts_of.gap_closing_s;
+  }
   r.peak_memory_mb = PeakMemoryMb();
   spdlog::info("tiling: merged {} tile symmetries ({} instances, {} duplicates, {} joins) into {} symmetries in {:.2f} s",
                merged.stats.tile_symmetries, merged.stats.tile_instances, merged.stats.duplicates, merged.stats.joins,

@@ -220,8 +220,8 @@ void JobRunner::Notify() {
 
 void JobRunner::Cancel(const std::string& id) {
   std::lock_guard lock(mu_);
-  for (auto it = running_.lower_bound({id, 0}); it != running_.end() && it->first.first == id; ++it)
-    it->second.progress->RequestStop();
+  for (auto& [key, r] : running_)
+    if (key.first == id || r.parent == id) r.progress->RequestStop();
 }
 
 void JobRunner::StopClaiming() {
@@ -424,7 +424,7 @@ void JobRunner::RunOne(v1::Job job) {
     }
     // Claimed after Drain's grace ran out (the claim was in flight): stop it at once, so the
     // shutdown does not wait for the whole job; it goes back to the queue.
-    running_[{id, attempt}] = Running{progress, current, grace_over_, attempt, false};
+    running_[{id, attempt}] = Running{progress, current, grace_over_, attempt, false, job.parent_id()};
     --claims_in_flight_;  // the claim that returned this job
     if (grace_over_) progress->RequestStop();
   }

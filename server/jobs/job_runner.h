@@ -60,7 +60,8 @@ class JobRunner {
   void Start();
   // Wakes an idle worker (a job was queued).
   void Notify();
-  // Stops the job if it runs in this process (CancelJob already recorded the request).
+  // Stops the job if it runs in this process (CancelJob already recorded the request), and
+  // the tiles of it that run here.
   void Cancel(const std::string& id);
   void StopClaiming();
   // Waits up to `grace_ms` for running jobs, then stops and requeues the rest; joins workers.
@@ -96,6 +97,7 @@ class JobRunner {
     bool shutting_down = false;  // stopped by Drain: requeue, do not fail
     int attempt = 0;             // the claim's fencing token
     bool lost = false;           // the lease was lost: stop, publish nothing
+    std::string parent;          // a tile's tiled job: cancelling that stops this too
   };
   void WorkerLoop(int index);
   void HeartbeatLoop();

@@ -77,7 +77,16 @@ Status JobRunner::AwaitTiles(const v1::Job& parent, const std::vector<std::strin
   progress.start("tiles");
   const std::size_t n = ids.size();
   std::vector<v1::Job> jobs(n);
+  int shown = 0;
   for (;;) {
+    // First: a tile stopped because this job was cancelled is not a failed tile.
+    if (progress.was_interrupted(shown)) {
+      // Cancelled by a client: the tiles go too. Stopped for shutdown or a lost lease: they
+      // stay, for the next attempt.
+      auto now = store_.GetJob(parent.id());
+      if (now.ok() && now->cancel_requested()) CancelTiles(ids);
+      return CancelledError("tiled job stopped");
+    }
     std::size_t done = 0;
     double partial = 0;
     for (std::size_t k = 0; k < n; ++k) {
@@ -101,13 +110,8 @@ Status JobRunner::AwaitTiles(const v1::Job& parent, const std::vector<std::strin
         if (LiveProgress(c.id(), stage, percent) || (percent = c.percent(), true)) partial += percent / 100.0 * 0.9;
       }
     }
-    if (progress.was_interrupted(static_cast<int>(100.0 * (static_cast<double>(done) + partial) / static_cast<double>(n)))) {
-      // Cancelled by a client: the tiles go too. Stopped for shutdown or a lost lease: they
-      // stay, for the next attempt.
-      auto now = store_.GetJob(parent.id());
-      if (now.ok() && now->cancel_requested()) CancelTiles(ids);
-      return CancelledError("tiled job stopped");
-    }
+    shown = static_cast<int>(100.0 * (static_cast<double>(done) + partial) / static_cast<double>(n));
+    (void)progress.was_interrupted(shown);
     if (done == n) break;
     // Help: run a queued tile here.
     bool helped = false;

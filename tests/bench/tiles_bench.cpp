@@ -144,7 +144,8 @@ double Since(std::chrono::steady_clock::time_point t0) {
 }  // namespace
 
 int RunTilesBench(const std::vector<std::string>& args) {
-  auto flags = Flags::Parse(args, {"points", "buildings", "tile-size", "seed", "threads", "server-replicas", "store", "workdir"}, {"keep"});
+  auto flags = Flags::Parse(args, {"points", "buildings", "tile-size", "tile-overlap", "label-tolerance-feat", "seed", "threads", "server-replicas", "store",
+                             "workdir"}, {"keep"});
   if (!flags.ok()) {
     std::fprintf(stderr, "symscan-bench tiles: %s\n", flags.status().ToString().c_str());
     return 2;
@@ -155,7 +156,10 @@ int RunTilesBench(const std::vector<std::string>& args) {
   auto seed = flags->GetInt("seed", 0, 1'000'000);
   auto threads = flags->GetInt("threads", 0, 1024);
   auto replicas = flags->GetInt("server-replicas", 0, 16);
-  if (!points.ok() || !buildings.ok() || !tile.ok() || !seed.ok() || !threads.ok() || !replicas.ok()) {
+  auto overlap = flags->GetDouble("tile-overlap");
+  auto label_tol = flags->GetDouble("label-tolerance-feat");
+  if (!points.ok() || !buildings.ok() || !tile.ok() || !seed.ok() || !threads.ok() || !replicas.ok() || !overlap.ok() ||
+      !label_tol.ok()) {
     std::fprintf(stderr, "symscan-bench tiles: bad flag value\n");
     return 2;
   }
@@ -189,6 +193,12 @@ int RunTilesBench(const std::vector<std::string>& args) {
   const double untiled_s = Since(t0);
   const double untiled_mb = PeakMemoryMb();
   spec.tiling.size = size;
+  if (*overlap) spec.tiling.overlap = **overlap;
+  if (*label_tol) spec.merge.label_tolerance_feat = **label_tol;
+  if ((*overlap || *label_tol) && replicas->value_or(0) > 0) {
+    std::fprintf(stderr, "symscan-bench tiles: --tile-overlap and --label-tolerance-feat are in-process settings\n");
+    return 2;
+  }
   std::string tiled_dir = work + "/tiled";
   double tiled_s = 0;
   std::string mode = "tiled, in-process";
@@ -223,7 +233,8 @@ int RunTilesBench(const std::vector<std::string>& args) {
   std::printf("  tiles: %zu (grid %d x %d x %d), tile size %.3g, overlap %.3g; tiles' detection %.1f s summed, merge %.2f s "
               "(%zu tile symmetries, %zu tile instances, %zu duplicates, %zu joins)\n",
               tiles["count"].get<std::size_t>(), tiles["grid"][0].get<int>(), tiles["grid"][1].get<int>(),
-              tiles["grid"][2].get<int>(), size, tiles["overlap"].get<double>(), (*tj)["timings_s"]["tiles"].get<double>(),
+              tiles["grid"][2].get<int>(), size, tiles["overlap"].get<double>(), (*tj)["timings_s"]["total"].get<double>() - (*tj)["timings_s"]["merge_tiles"].get<double>() -
+                  (*tj)["timings_s"]["read"].get<double>(),
               tiles["merge"]["seconds"].get<double>(), tiles["merge"]["tile_symmetries"].get<std::size_t>(),
               tiles["merge"]["tile_instances"].get<std::size_t>(), tiles["merge"]["duplicates"].get<std::size_t>(),
               tiles["merge"]["joins"].get<std::size_t>());

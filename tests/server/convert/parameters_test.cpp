@@ -72,5 +72,52 @@ TEST(ParametersTest, BadFieldsAreRefusedByName) {
   EXPECT_FALSE(ToJobSpec(static_cast<v1::JobKind>(77), v1::Parameters(), 2, 1000).ok());
 }
 
+TEST(ParametersTest, TilingFieldsReachTheSpecAndATileRoundTrips) {
+  v1::Parameters p;
+  p.set_tile_size(25);
+  p.set_tile_overlap(2);
+  auto spec = ToJobSpec(v1::JOB_KIND_DETECT, p, 2, 1000);
+  ASSERT_TRUE(spec.ok()) << spec.status().ToString();
+  EXPECT_EQ(spec->tiling.size, 25);
+  EXPECT_EQ(spec->tiling.overlap, 2.0);
+  EXPECT_FALSE(spec->tile.has_value());
+  // A features job cannot be tiled; a negative size is refused by name.
+  EXPECT_EQ(ToJobSpec(v1::JOB_KIND_FEATURES, p, 2, 1000).status().code(), StatusCode::kInvalidArgument);
+  p.set_tile_size(-1);
+  auto bad = ToJobSpec(v1::JOB_KIND_DETECT, p, 2, 1000);
+  EXPECT_EQ(bad.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(bad.status().message().find("tile_size"), std::string::npos) << bad.status().message();
+
+  Tile t;
+  t.index = 4;
+  t.cell = {1, 2, 0};
+  t.core_min = {0, 10, -1};
+  t.core_max = {10, 20, 5};
+  t.min = {-1, 9, -1};
+  t.max = {11, 21, 5};
+  t.last_z = true;
+  auto back = FromProtoTile(ToProtoTile(t));
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->index, 4);
+  EXPECT_EQ(back->cell, t.cell);
+  EXPECT_EQ(back->min, t.min);
+  EXPECT_EQ(back->core_max, t.core_max);
+  EXPECT_TRUE(back->last_z);
+  EXPECT_FALSE(back->last_x);
+  v1::Tile broken = ToProtoTile(t);
+  broken.clear_min();
+  EXPECT_EQ(FromProtoTile(broken).status().code(), StatusCode::kInvalidArgument);
+  broken = ToProtoTile(t);
+  broken.set_max(0, -5);  // max below the core
+  EXPECT_EQ(FromProtoTile(broken).status().code(), StatusCode::kInvalidArgument);
+  broken = ToProtoTile(t);
+  broken.set_core_min(1, std::nan(""));
+  EXPECT_EQ(FromProtoTile(broken).status().code(), StatusCode::kInvalidArgument);
+  v1::Parameters with_tile;
+  *with_tile.mutable_tile() = broken;
+  auto refused = ToJobSpec(v1::JOB_KIND_DETECT, with_tile, 2, 1000);
+  EXPECT_NE(refused.status().message().find("parameters.tile"), std::string::npos) << refused.status().message();
+}
+
 }  // namespace
 }  // namespace symscan::server

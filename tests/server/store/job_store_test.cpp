@@ -100,6 +100,29 @@ TEST_P(JobStoreTest, ClaimsHighestPriorityThenOldest) {
   EXPECT_EQ(order, (std::vector<std::string>{"b", "c", "a"}));
 }
 
+TEST_P(JobStoreTest, ClaimJobClaimsThatJobOnlyWhileItIsQueued) {
+  ASSERT_TRUE(store_->CreateJob(NewJob("a", 5), 10).ok());
+  ASSERT_TRUE(store_->CreateJob(NewJob("tile", 0), 10).ok());
+  // The named job, not the queue's head.
+  auto j = store_->ClaimJob("tile", 2000, kLease);
+  ASSERT_TRUE(j.ok()) << j.status().ToString();
+  ASSERT_TRUE(j->has_value());
+  EXPECT_EQ((*j)->id(), "tile");
+  EXPECT_EQ((*j)->state(), v1::JOB_STATE_RUNNING);
+  EXPECT_EQ((*j)->attempts(), 1);
+  // Running (or gone): nothing to claim.
+  auto again = store_->ClaimJob("tile", 2001, kLease);
+  ASSERT_TRUE(again.ok());
+  EXPECT_FALSE(again->has_value());
+  auto missing = store_->ClaimJob("nope", 2001, kLease);
+  ASSERT_TRUE(missing.ok());
+  EXPECT_FALSE(missing->has_value());
+  // The lease is the one ClaimNextJob gives: renewable by its attempt only.
+  EXPECT_TRUE(store_->RenewLease("tile", 1, 2002, 1000).ok());
+  EXPECT_EQ(store_->RenewLease("tile", 2, 2002, 1000).status().code(), StatusCode::kAborted);
+  EXPECT_EQ(Claim(2003).id(), "a");
+}
+
 TEST_P(JobStoreTest, IdempotencyKeyReturnsTheSameJob) {
   auto first = store_->CreateJob(NewJob("a", 0, "key-1"), 10);
   ASSERT_TRUE(first.ok()) << first.status().ToString();
