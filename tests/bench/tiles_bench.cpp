@@ -8,7 +8,8 @@
 //  - elements counted twice: elements that two instances both claim as their majority;
 //  - split types: element types (design, type) whose instances fall into more than one
 //    symmetry (each window type should be one symmetry across the tiles).
-// Also prints the wall time of each run, the tiles' and the merge's share, and peak memory.
+// Given a scan file instead (a real scan, no ground truth), geometric precision and the labelled
+// share only. Also prints the wall time of each run, the tiles' and the merge's share, and peak memory.
 // With --server-replicas K and --store postgresql://..., the tiled run is a job on K
 // symscan-server replicas sharing the store and a data directory, submitted over loopback.
 #include <algorithm>
@@ -39,7 +40,7 @@ namespace symscan::bench {
 namespace {
 
 struct Score {
-  double recall = 0, precision = 0, geometric = 0;
+  double recall = -1, precision = -1, geometric = 0, labelled = 0;
   std::size_t symmetries = 0, instances = 0, wrong = 0, twice = 0, split_types = 0, types = 0;
 };
 
@@ -53,8 +54,11 @@ StatusOr<Json> ReadJson(const std::string& path) {
   return j;
 }
 
-// Scores the output in `dir` against the scene's ground truth.
-StatusOr<Score> ScoreOutput(const std::string& dir, const testing::FacadeScene& scene) {
+// Scores the output in `dir`; against the scene's ground truth when there is one (a real scan
+// has none: geometric precision and the labelled share only).
+StatusOr<Score> ScoreOutput(const std::string& dir, const testing::FacadeScene* truth) {
+  static const testing::FacadeScene kNone;
+  const testing::FacadeScene& scene = truth ? *truth : kNone;
   SYMSCAN_ASSIGN_OR_RETURN(Json j, ReadJson(dir + "/result.json"));
   ReadOptions ro;
   ro.keep_extra_properties = true;
@@ -67,7 +71,8 @@ StatusOr<Score> ScoreOutput(const std::string& dir, const testing::FacadeScene& 
     if (n == "scalar_symmetry") sym = &v;
     if (n == "scalar_instance") inst = &v;
   }
-  if (!sym || !inst || labels.cloud.size() != scene.label.size()) return DataLossError(dir + "/labels.ply does not match the scene");
+  if (!sym || !inst || (truth && labels.cloud.size() != scene.label.size()))
+    return DataLossError(dir + "/labels.ply does not match the scene");
   const std::size_t n = labels.cloud.size();
   const double tol = 3 * j["parameters"]["epsilon_res"].get<double>();
   // Per instance: its points.
@@ -77,7 +82,8 @@ StatusOr<Score> ScoreOutput(const std::string& dir, const testing::FacadeScene& 
   Score sc;
   sc.symmetries = j["symmetries"].size();
   std::size_t relevant = 0, labelled = 0, pure = 0;
-  for (std::size_t p = 0; p < n; ++p) relevant += scene.label[p] >= 0 ? 1 : 0;
+  if (truth)
+    for (std::size_t p = 0; p < n; ++p) relevant += scene.label[p] >= 0 ? 1 : 0;
   std::map<int, int> element_claims;                 // element -> instances with it as majority
   std::map<std::pair<int, int>, std::set<int>> type_symmetries;  // (design, type) -> symmetries
   std::size_t correct = 0;
@@ -92,7 +98,7 @@ StatusOr<Score> ScoreOutput(const std::string& dir, const testing::FacadeScene& 
       std::map<int, std::size_t> hist;
       for (auto p : it->second) {
         ++labelled;
-        if (scene.label[p] >= 0) ++hist[scene.label[p]];
+        if (truth && scene.label[p] >= 0) ++hist[scene.label[p]];
       }
       int best = -1;
       std::size_t best_n = 0;
@@ -119,8 +125,11 @@ StatusOr<Score> ScoreOutput(const std::string& dir, const testing::FacadeScene& 
       if (static_cast<double>(hit) >= 0.8 * static_cast<double>(it->second.size())) ++correct;
     }
   }
-  sc.recall = relevant ? static_cast<double>(pure) / static_cast<double>(relevant) : 0.0;
-  sc.precision = labelled ? static_cast<double>(pure) / static_cast<double>(labelled) : 0.0;
+  if (truth) {
+    sc.recall = relevant ? static_cast<double>(pure) / static_cast<double>(relevant) : 0.0;
+    sc.precision = labelled ? static_cast<double>(pure) / static_cast<double>(labelled) : 0.0;
+  }
+  sc.labelled = n ? static_cast<double>(labelled) / static_cast<double>(n) : 0.0;
   const std::size_t claimed = members.size();
   sc.geometric = claimed ? static_cast<double>(correct) / static_cast<double>(claimed) : 0.0;
   sc.wrong = claimed - correct;
@@ -131,10 +140,15 @@ StatusOr<Score> ScoreOutput(const std::string& dir, const testing::FacadeScene& 
 }
 
 void Print(const char* name, const Score& s, double wall_s) {
-  std::printf("  %-34s recall %.4f  precision %.4f  geometric precision %.4f (%zu wrong)  %3zu symmetries %5zu instances  "
-              "elements counted twice %zu  split types %zu of %zu  wall %.1f s\n",
-              name, s.recall, s.precision, s.geometric, s.wrong, s.symmetries, s.instances, s.twice, s.split_types, s.types,
-              wall_s);
+  if (s.recall < 0) {
+    std::printf("  %-34s geometric precision %.4f (%zu wrong)  labelled %.4f  %3zu symmetries %5zu instances  wall %.1f s\n", name,
+                s.geometric, s.wrong, s.labelled, s.symmetries, s.instances, wall_s);
+    return;
+  }
+  std::printf("  %-34s recall %.4f  precision %.4f  geometric precision %.4f (%zu wrong)  labelled %.4f  %3zu symmetries %5zu "
+              "instances  elements counted twice %zu  split types %zu of %zu  wall %.1f s\n",
+              name, s.recall, s.precision, s.geometric, s.wrong, s.labelled, s.symmetries, s.instances, s.twice, s.split_types,
+              s.types, wall_s);
 }
 
 double Since(std::chrono::steady_clock::time_point t0) {
@@ -172,17 +186,33 @@ int RunTilesBench(const std::vector<std::string>& args) {
   const std::string work = flags->Get("workdir").value_or(
       (std::filesystem::temp_directory_path() / ("symscan-bench-tiles-" + std::to_string(::getpid()))).string());
   std::filesystem::create_directories(work);
-  std::printf("== tiles: city block, %zu points, %d buildings (seed %llu)\n", so.points, so.buildings,
-              static_cast<unsigned long long>(so.seed));
-  const testing::FacadeScene scene = testing::GenerateStreetScene(so);
-  const std::string input = work + "/street.ply";
-  if (Status st = WritePly(input, scene.cloud); !st.ok()) {
-    std::fprintf(stderr, "symscan-bench tiles: %s\n", st.ToString().c_str());
-    return 1;
+  // A real scan given as a file (no ground truth), or the generated city block.
+  testing::FacadeScene scene;
+  std::string input;
+  Bounds b;
+  if (!flags->positional().empty()) {
+    input = flags->positional()[0];
+    auto scan = ReadScan(input);
+    if (!scan.ok()) {
+      std::fprintf(stderr, "symscan-bench tiles: %s\n", scan.status().ToString().c_str());
+      return 1;
+    }
+    b = ComputeBounds(scan->cloud.positions);
+    std::printf("== tiles: %s, %zu points (no ground truth)\n", input.c_str(), scan->cloud.size());
+  } else {
+    std::printf("== tiles: city block, %zu points, %d buildings (seed %llu)\n", so.points, so.buildings,
+                static_cast<unsigned long long>(so.seed));
+    scene = testing::GenerateStreetScene(so);
+    input = work + "/street.ply";
+    if (Status st = WritePly(input, scene.cloud); !st.ok()) {
+      std::fprintf(stderr, "symscan-bench tiles: %s\n", st.ToString().c_str());
+      return 1;
+    }
+    b = ComputeBounds(scene.cloud.positions);
   }
-  const Bounds b = ComputeBounds(scene.cloud.positions);
-  // Default: about 8 tiles along the street.
-  const double size = tile_size > 0 ? tile_size : std::max<double>(b.extent().x() / 8.0, 1.0);
+  const testing::FacadeScene* truth = flags->positional().empty() ? &scene : nullptr;
+  // Default: about 8 tiles along the longest horizontal axis.
+  const double size = tile_size > 0 ? tile_size : std::max<double>(std::max(b.extent().x(), b.extent().y()) / 8.0, 1e-6);
   JobSpec spec;
   spec.detect.features.threads = static_cast<int>(threads->value_or(0));
   const auto t0 = std::chrono::steady_clock::now();
@@ -221,8 +251,8 @@ int RunTilesBench(const std::vector<std::string>& args) {
     }
     tiled_s = Since(t1);
   }
-  auto us = ScoreOutput(work + "/untiled", scene);
-  auto ts = ScoreOutput(tiled_dir, scene);
+  auto us = ScoreOutput(work + "/untiled", truth);
+  auto ts = ScoreOutput(tiled_dir, truth);
   if (!us.ok() || !ts.ok()) {
     std::fprintf(stderr, "scoring: %s %s\n", us.status().ToString().c_str(), ts.status().ToString().c_str());
     return 1;
@@ -240,8 +270,9 @@ int RunTilesBench(const std::vector<std::string>& args) {
               tiles["merge"]["joins"].get<std::size_t>());
   Print("untiled", *us, untiled_s);
   Print(mode.c_str(), *ts, tiled_s);
-  std::printf("  recall tiled - untiled %+.4f; geometric precision tiled - untiled %+.4f; peak RSS %.0f MiB (untiled run %.0f)\n",
-              ts->recall - us->recall, ts->geometric - us->geometric, PeakMemoryMb(), untiled_mb);
+  if (truth) std::printf("  recall tiled - untiled %+.4f; ", ts->recall - us->recall);
+  std::printf("  geometric precision tiled - untiled %+.4f; labelled tiled - untiled %+.4f; peak RSS %.0f MiB (untiled run %.0f)\n",
+              ts->geometric - us->geometric, ts->labelled - us->labelled, PeakMemoryMb(), untiled_mb);
   if (!flags->Has("keep")) std::filesystem::remove_all(work);
   return 0;
 }
