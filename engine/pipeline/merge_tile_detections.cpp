@@ -13,6 +13,7 @@
 
 #include "engine/core/union_find.h"
 #include "engine/spatial/kd_tree.h"
+#include "engine/symmetry/align_on_scan.h"
 
 namespace symscan {
 
@@ -24,6 +25,8 @@ Status TileMergeOptions::Validate() const {
   if (turns < 1 || turns > 4) return InvalidArgumentError("tile_turns must be in [1, 4]");
   if (icp_iterations < 0) return InvalidArgumentError("tile_icp_iterations must be >= 0");
   if (join_instances < 1) return InvalidArgumentError("tile_join_instances must be >= 1");
+  if (align_iterations < 0 || align_iterations > 50) return InvalidArgumentError("tile_align_iterations must be in [0, 50]");
+  if (align_samples < 12) return InvalidArgumentError("tile_align_samples must be >= 12");
   if (!(max_size_ratio >= 1)) return InvalidArgumentError("tile_max_size_ratio must be >= 1");
   if (!(label_tolerance_feat >= 0) || !std::isfinite(label_tolerance_feat))
     return InvalidArgumentError("tile_label_tolerance_feat must be finite and >= 0");
@@ -308,6 +311,40 @@ class Merger {
       }
   }
 
+  // Alignment samples of `root`'s urshape (its frame is the scan's at its first placement, the
+  // identity), from the scan's points and normals; none when the scan has no normals.
+  std::vector<ScanSample> RootSamples(int root) const {
+    const Node& n = nodes_[root];
+    if (!whole_.has_normals() || n.positions.empty() || n.instances == 0) return {};
+    const RigidTransform& t0 = Transform(n.first_instance);
+    if (t0.RotationAngleTo(RigidTransform()) > 1e-6 || t0.translation().norm() > 1e-9) return {};
+    std::vector<std::uint32_t> idx;
+    std::vector<Neighbor> nb;
+    for (const auto& p : n.positions) {
+      tree_->Knn(p, 1, nb, static_cast<float>(tol_));
+      if (!nb.empty()) idx.push_back(nb[0].first);
+    }
+    std::sort(idx.begin(), idx.end());
+    idx.erase(std::unique(idx.begin(), idx.end()), idx.end());
+    return AlignmentSamples(whole_, idx, eps_feat_, static_cast<std::size_t>(o_.align_samples));
+  }
+
+  // `placement` (root urshape -> scan) aligned on the scan, when the alignment converges near it.
+  RigidTransform Refine(const std::vector<ScanSample>& samples, const RigidTransform& placement) const {
+    if (samples.empty() || o_.align_iterations == 0) return placement;
+    ScanAlignmentOptions ao;
+    ao.iterations = o_.align_iterations;
+    ao.reach = eps_feat_;
+    auto aligned = AlignOnScan(whole_, *tree_, samples, placement, ao);
+    if (!aligned.ok() || !aligned->has_value()) return placement;
+    // A placement that slid far was not the element's: keep the joined one.
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (const auto& s : samples) c += s.position;
+    c /= static_cast<double>(samples.size());
+    if (((*aligned)->Apply(c) - placement.Apply(c)).norm() > eps_feat_) return placement;
+    return **aligned;
+  }
+
   struct Group {
     int root = 0;
     std::vector<RigidTransform> instances;     // root urshape frame -> scan
@@ -343,6 +380,12 @@ class Merger {
             to_root[e.to] = to_root[queue[q]] * e.map.Inverse();
             queue.push_back(e.to);
           }
+      const std::vector<ScanSample> samples = RootSamples(root);
+      // Joins chain maps tile to tile, and their errors add up along the chain: each member's
+      // map is set again by aligning the root's urshape on the scan at the member's first
+      // placement, and every placement is aligned on the scan the same way.
+      for (int m : queue)
+        if (m != root) to_root[m] = Refine(samples, to_root[m].Inverse()).Inverse();
       Group g;
       g.root = root;
       for (int m : queue)
@@ -354,7 +397,7 @@ class Merger {
         for (int i = 0; i < nodes_[m].instances; ++i) {
           const int inst = nodes_[m].first_instance + i;
           if (Kept(inst) != inst) continue;
-          const RigidTransform t = Transform(inst) * to_root[m].Inverse();
+          const RigidTransform t = Refine(samples, Transform(inst) * to_root[m].Inverse());
           int same = -1;
           for (std::size_t k = 0; k < g.instances.size() && same < 0; ++k)
             if (g.instances[k].RotationAngleTo(t) < 2.0 * M_PI / 180 &&
@@ -435,7 +478,7 @@ class Merger {
       const TileSymmetry& ts = tiles_[root.tile].symmetries[root.symmetry];
       DetectedSymmetry d;
       d.found_by = ts.found_by;
-      d.reference = root.centroid;
+      d.reference = gr.instances[0].Apply(root.centroid);  // the urshape frame becomes the first placement's
       d.instances = gr.instances;
       d.instance_points = counts[g];
       d.urshape_voxels = ts.urshape_voxels;

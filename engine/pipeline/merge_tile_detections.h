@@ -11,10 +11,10 @@
 //     urshape frames come from duplicate instances (T_b^-1 T_a) and, for symmetries that
 //     share none (the same window type in tiles far apart), from aligning the urshapes'
 //     centroids under each of the `turns` quarter turns about the up axis, refined by ICP.
-//     Joined symmetries form one symmetry (union-find), in the frame of the member with the
-//     most instances, with every member's instances re-expressed in that frame; instances
-//     that coincide (same rotation within 2 degrees, urshape centroids within eps_feat) are
-//     kept once.
+//     Joined symmetries form one symmetry (union-find), in the frame of the root member, with
+//     every member's instances re-expressed in that frame and aligned on the scan (maps chained
+//     over several joins drift; align_on_scan.h, needs normals); instances that coincide (same
+//     rotation within 2 degrees, urshape centroids within eps_feat) are kept once.
 //  3. Labels. Every scan point takes the label its owning tile (whose core holds it) gave,
 //     else a label another tile gave it in its overlap; labels of merged duplicates are
 //     carried over to the kept instance. A label is kept only where the instance's transform
@@ -61,6 +61,10 @@ struct TileMergeOptions {
   int turns = 4;                    // quarter turns about z tried for unrelated symmetries; 1 = translation only; [1, 4]
   int icp_iterations = 8;           // refinement of a centroid-aligned candidate; >= 0
   double max_size_ratio = 2.0;      // urshapes whose point counts differ more are never joined; >= 1
+  // Every merged placement (and each member's map to the root) is aligned on the scan
+  // (align_on_scan.h) with this many iterations and root urshape samples; 0 = off. Needs normals.
+  int align_iterations = 4;         // [0, 50]
+  int align_samples = 200;          // >= 12
   // A merged label is kept where its placement carries the urshape within this x eps_feat of
   // the point; 0 = every tile label is kept. >= 0
   double label_tolerance_feat = 2.0;

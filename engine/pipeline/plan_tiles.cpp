@@ -44,15 +44,17 @@ StatusOr<TilePlan> PlanTiles(const Bounds& bounds, double epsilon_feat, const Ti
       std::max(options.overlap_feat * epsilon_feat, options.min_overlap_fraction * options.size));
   const Eigen::Vector3d lo = bounds.min.cast<double>(), hi = bounds.max.cast<double>();
   const Eigen::Vector3d extent = hi - lo;
-  double tiles = 1;
+  // Counted in doubles first: a tiny tile size must not overflow the grid's ints.
+  double per_axis[3], tiles = 1;
   for (int a = 0; a < 3; ++a) {
-    plan.grid[a] = extent[a] <= options.size ? 1 : static_cast<int>(std::ceil(extent[a] / options.size));
-    tiles *= plan.grid[a];
+    per_axis[a] = extent[a] <= options.size ? 1.0 : std::ceil(extent[a] / options.size);
+    tiles *= per_axis[a];
   }
-  if (tiles > options.max_tiles)
+  if (!(tiles <= options.max_tiles))
     return ResourceExhaustedError("PlanTiles: tile_size " + std::to_string(options.size) + " gives " +
-                                  std::to_string(static_cast<long long>(tiles)) + " tiles, more than max_tiles " +
+                                  (tiles < 1e18 ? std::to_string(static_cast<long long>(tiles)) : std::string("more than 1e18")) + " tiles, more than max_tiles " +
                                   std::to_string(options.max_tiles) + "; choose a larger tile size");
+  for (int a = 0; a < 3; ++a) plan.grid[a] = static_cast<int>(per_axis[a]);
   // Cells of equal size spanning the bounds exactly (no sliver tile at the far end).
   const Eigen::Vector3d step = extent.cwiseQuotient(plan.grid.cast<double>());
   for (int z = 0; z < plan.grid.z(); ++z)

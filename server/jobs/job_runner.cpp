@@ -350,6 +350,14 @@ Status JobRunner::Execute(const v1::Job& job, const std::string& tmp, const std:
   const std::string& id = job.id();
   std::string input;
   SYMSCAN_ASSIGN_OR_RETURN(JobSpec spec, ToJobSpec(job.kind(), job.parameters(), threads_per_job_, options_.max_points));
+  if (!job.parent_id().empty()) {
+    // A tile whose tiled job ended (cancelled while queued, failed, deleted) is not needed.
+    auto parent = store_.GetJob(job.parent_id());
+    const bool gone = parent.ok() ? parent->state() == v1::JOB_STATE_SUCCEEDED || parent->state() == v1::JOB_STATE_FAILED ||
+                                        parent->state() == v1::JOB_STATE_CANCELLED
+                                  : parent.status().code() == StatusCode::kNotFound;
+    if (gone) return CancelledError("its tiled job " + job.parent_id() + " has ended; the tile is not needed");
+  }
   if (!job.upload_id().empty()) {
     SYMSCAN_ASSIGN_OR_RETURN(UploadRecord up, store_.GetUpload(job.upload_id()));
     SYMSCAN_ASSIGN_OR_RETURN(input, uploads_.EnsureLocal(up));
@@ -493,7 +501,7 @@ void JobRunner::RunOne(v1::Job job) {
   v1::JobState state = status.ok() ? v1::JOB_STATE_SUCCEEDED
                        : status.code() == StatusCode::kCancelled ? v1::JOB_STATE_CANCELLED
                                                                  : v1::JOB_STATE_FAILED;
-  if (state == v1::JOB_STATE_CANCELLED) status = CancelledError("cancelled by CancelJob while running");
+  if (state == v1::JOB_STATE_CANCELLED && progress->stop_requested()) status = CancelledError("cancelled by CancelJob while running");
   if (state == v1::JOB_STATE_SUCCEEDED) {
     std::string stage;
     {

@@ -10,6 +10,7 @@
 // the running tiles' own percents. A failed child fails the parent (naming the tile); a
 // cancelled parent cancels its children. A parent that is stopped for shutdown or that lost its
 // lease leaves its children alone: they finish and the next attempt merges them.
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <limits>
@@ -67,6 +68,14 @@ StatusOr<std::vector<std::string>> JobRunner::SubmitTiles(const v1::Job& parent,
     c.set_create_time_ms(Now());
     // The queue bound is for clients; a planned tile is part of a job already accepted.
     SYMSCAN_ASSIGN_OR_RETURN(CreateJobResult created, store_.CreateJob(std::move(c), std::numeric_limits<std::size_t>::max()));
+    if (!created.created) {
+      // Submitted by an earlier attempt of this job: it must be this plan's tile.
+      auto had = FromProtoTile(created.job.parameters().tile());
+      if (!had.ok() || had->min != tile.min || had->max != tile.max || had->core_min != tile.core_min ||
+          had->core_max != tile.core_max || created.job.parameters().epsilon_res() != plan.epsilon_res.value)
+        return FailedPreconditionError("tile " + std::to_string(tile.index) + " (job " + created.job.id() +
+                                       ") was planned differently by an earlier attempt of this job; submit the tiled job again");
+    }
     ids.push_back(created.job.id());
   }
   Notify();
@@ -94,11 +103,33 @@ Status JobRunner::AwaitTiles(const v1::Job& parent, const std::vector<std::strin
         ++done;
         continue;
       }
-      SYMSCAN_ASSIGN_OR_RETURN(jobs[k], store_.GetJob(ids[k]));
+      auto got = store_.GetJob(ids[k]);
+      if (!got.ok() && got.status().code() == StatusCode::kUnavailable) {
+        // The store is briefly unreachable: the tiles go on; ask again (the lease fences this
+        // attempt if it lasts).
+        spdlog::warn("event=tile_poll_failed tile_job={} error={}", ids[k], LogValue(got.status().ToString()));
+        break;
+      }
+      if (!got.ok() && got.status().code() == StatusCode::kNotFound) {
+        CancelTiles(ids);
+        return FailedPreconditionError("tile " + std::to_string(k) + " (job " + ids[k] +
+                                       ") no longer exists (deleted, or expired by retention); submit the tiled job again");
+      }
+      if (!got.ok()) {
+        CancelTiles(ids);
+        return got.status();
+      }
+      jobs[k] = std::move(got).value();
       const v1::Job& c = jobs[k];
       if (c.state() == v1::JOB_STATE_SUCCEEDED) {
         ++done;
       } else if (c.state() == v1::JOB_STATE_FAILED || c.state() == v1::JOB_STATE_CANCELLED) {
+        // A tile cancelled because this job was (on another replica, before this one heard of
+        // it) ends this job as cancelled, not failed.
+        if (auto now = store_.GetJob(parent.id()); now.ok() && now->cancel_requested() && c.state() == v1::JOB_STATE_CANCELLED) {
+          CancelTiles(ids);
+          return CancelledError("tiled job cancelled");
+        }
         CancelTiles(ids);
         const StatusCode code = FromRpcCode(c.error().code());
         return Status(code == StatusCode::kCancelled ? StatusCode::kAborted : code,
@@ -131,7 +162,8 @@ Status JobRunner::AwaitTiles(const v1::Job& parent, const std::vector<std::strin
         --claims_in_flight_;
       }
     }
-    if (!helped) std::this_thread::sleep_for(std::chrono::milliseconds(250));
+    // One poll of every unfinished tile per round: rounds slow down for jobs of many tiles.
+    if (!helped) std::this_thread::sleep_for(std::chrono::milliseconds(std::clamp<std::size_t>(5 * (n - done), 250, 5000)));
   }
   progress.end();
   return Status::Ok();

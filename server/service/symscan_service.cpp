@@ -485,6 +485,10 @@ Status SymscanService::DoSubmit(const v1::SubmitJobRequest& req, v1::Job& job) {
   if (req.kind() != v1::JOB_KIND_DETECT && req.kind() != v1::JOB_KIND_FEATURES)
     return InvalidArgumentError("kind: set JOB_KIND_DETECT or JOB_KIND_FEATURES (got " + std::to_string(req.kind()) + ")");
   if (draining_) return DrainingError("SubmitJob");
+  if (req.parameters().has_tile())
+    return InvalidArgumentError("parameters.tile is set by a tiled job on its tiles; set parameters.tile_size instead");
+  if (req.parameters().has_tile_overlap() && req.parameters().tile_size() <= 0)
+    return InvalidArgumentError("parameters.tile_overlap needs parameters.tile_size > 0");
   v1::Job j;
   std::string content;  // the input's identity for idempotency: the upload's sha256, or the path
   switch (req.input_case()) {

@@ -118,6 +118,17 @@ TEST_F(TiledJobsTest, OneWorkerRunsTheTilesOfItsTiledJobItself) {
     indices.insert(t.parameters().tile().index());
   }
   EXPECT_EQ(indices, (std::set<int>{0, 1, 2}));
+  // A tile is the server's to set; an overlap needs a tile size.
+  v1::SubmitJobRequest bad;
+  bad.set_upload_id(job.upload_id());
+  bad.set_kind(v1::JOB_KIND_DETECT);
+  *bad.mutable_parameters()->mutable_tile() = tiles[0].parameters().tile();
+  auto refused = c->Submit(bad);
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(refused.status().message().find("parameters.tile"), std::string::npos) << refused.status();
+  bad.mutable_parameters()->clear_tile();
+  bad.mutable_parameters()->set_tile_overlap(2);
+  EXPECT_EQ(c->Submit(bad).status().code(), absl::StatusCode::kInvalidArgument);
   // With one worker, the waiting parent ran every tile.
   EXPECT_EQ(Count(server->Log(), "event=tile_run_here"), 3u) << server->Log();
   ExpectWholeResult(*c, job.id(), 3);
@@ -190,9 +201,11 @@ TEST_F(TiledJobsTest, TilesSpreadOverReplicasAndSurviveAReplicaKilledMidTile) {
     // Published exactly once, the killed replica's attempt never.
     EXPECT_EQ(Count(logs, "job=" + t.id() + " event=succeeded"), 1u) << t.id();
   }
+  // Requeued when r2's lease expired, unless r2 finished it just before the kill.
+  const bool finished_before_kill = Count(replicas[2]->Log(), "job=" + victim_tile + " event=succeeded") > 0;
   for (const auto& v : tiles) {
-    if (v.id() == victim_tile) {
-      EXPECT_GE(v.attempts(), 2);  // requeued when r2's lease expired
+    if (v.id() == victim_tile && !finished_before_kill) {
+      EXPECT_GE(v.attempts(), 2);
     }
   }
   ExpectWholeResult(*c, job.id(), 3);

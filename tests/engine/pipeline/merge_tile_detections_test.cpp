@@ -37,11 +37,14 @@ struct Scene {
   std::vector<double> element_x;
 };
 
-void Add(Scene& s, const std::vector<Eigen::Vector3f>& shape, double x) {
+// The shape at x, turned by `turn` quarter turns about z (about its footprint's centre).
+void Add(Scene& s, const std::vector<Eigen::Vector3f>& shape, double x, int turn = 0) {
   const int e = static_cast<int>(s.element_x.size());
   s.element_x.push_back(x);
+  const Eigen::Matrix3f r = Eigen::AngleAxisf(static_cast<float>(turn * M_PI / 2), Eigen::Vector3f::UnitZ()).toRotationMatrix();
+  const Eigen::Vector3f pivot(0.5f, 0.5f, 0.f);
   for (const auto& p : shape) {
-    s.whole.positions.push_back(p + Eigen::Vector3f(static_cast<float>(x), 0, 0));
+    s.whole.positions.push_back(r * (p - pivot) + pivot + Eigen::Vector3f(static_cast<float>(x), 0, 0));
     s.element.push_back(e);
   }
 }
@@ -86,14 +89,16 @@ TileDetection Detect(const Scene& s, const Tile& t, const std::vector<std::vecto
   return d;
 }
 
-// Brackets at x = 0, 3, 6, 9 and 20, 23; domes at 14 and 17. Tile cores [0, 6), [6, 12),
-// [12, 24], padded by 1.5: the bracket at 6 lies in the overlap of tiles 0 and 1; tile 2's
-// brackets share no instance with the others.
+// Brackets at x = 0, 3, 6, 9 and, turned a quarter about z, at 20, 23; domes at 14 and 17.
+// Tile cores [0, 6), [6, 12), [12, 24], padded by 1.5: the bracket at 6 lies in the overlap of
+// tiles 0 and 1; tile 2's brackets share no instance with the others (joined by shape, a
+// rotation: a wrong order of composing the maps moves them).
 struct Fixture {
   Scene scene;
   std::vector<TileDetection> tiles;
   Fixture() {
-    for (double x : {0.0, 3.0, 6.0, 9.0, 20.0, 23.0}) Add(scene, Bracket(), x);
+    for (double x : {0.0, 3.0, 6.0, 9.0}) Add(scene, Bracket(), x);
+    for (double x : {20.0, 23.0}) Add(scene, Bracket(), x, 1);
     Add(scene, Dome(), 14);
     Add(scene, Dome(), 17);
     tiles.push_back(Detect(scene, MakeTile(0, 0, 6, 1.5, false), {{0, 1, 2}}));
@@ -113,16 +118,29 @@ TEST(MergeTileDetectionsTest, OneSymmetryPerElementTypeWithEveryPlacementOnce) {
   EXPECT_EQ(r->stats.duplicates, 1u);  // the bracket at x = 6, found by tiles 0 and 1
   const DetectedSymmetry& brackets = d.symmetries[0];
   ASSERT_EQ(brackets.instances.size(), 6u);
-  // Instance 0 is the identity; the others translate by the brackets' offsets.
-  std::set<long> offsets;
-  for (const auto& t : brackets.instances) {
-    EXPECT_LT(t.RotationAngleTo(RigidTransform()), 1e-3);
-    EXPECT_LT(std::abs(t.translation().y()) + std::abs(t.translation().z()), 0.05);
-    offsets.insert(std::lround(t.translation().x()));
-  }
+  // Instance 0 is the identity; each placement carries the urshape's centre onto one
+  // bracket's centre, each bracket once; two of them turn a quarter about z.
   EXPECT_EQ(brackets.instances[0].translation().norm(), 0.0);
-  // Each offset once: no placement counted twice.
-  EXPECT_EQ(offsets.size(), 6u);
+  std::vector<Eigen::Vector3d> centres(6, Eigen::Vector3d::Zero());
+  std::vector<int> counts(6, 0);
+  for (std::size_t i = 0; i < f.scene.whole.size(); ++i)
+    if (f.scene.element[i] < 6) centres[f.scene.element[i]] += f.scene.whole.positions[i].cast<double>(), ++counts[f.scene.element[i]];
+  for (int e = 0; e < 6; ++e) centres[e] /= counts[e];
+  std::set<int> hit;
+  int turned = 0;
+  for (const auto& t : brackets.instances) {
+    const Eigen::Vector3d c = t.Apply(brackets.reference);
+    int nearest = 0;
+    for (int e = 1; e < 6; ++e)
+      if ((centres[e] - c).norm() < (centres[nearest] - c).norm()) nearest = e;
+    EXPECT_LT((centres[nearest] - c).norm(), 0.05) << "a placement lands between brackets";
+    hit.insert(nearest);
+    const double angle = t.RotationAngleTo(RigidTransform());
+    EXPECT_TRUE(angle < 0.02 || std::abs(angle - M_PI / 2) < 0.02) << angle;
+    turned += angle > 0.5 ? 1 : 0;
+  }
+  EXPECT_EQ(hit.size(), 6u);  // no placement counted twice
+  EXPECT_TRUE(turned == 2 || turned == 4) << turned;
   EXPECT_EQ(d.symmetries[1].instances.size(), 2u);
   // Every element point is labelled, each element with one instance of its type.
   std::map<int, std::set<std::pair<int, int>>> labels_of;

@@ -55,6 +55,10 @@ TEST(PlanTilesTest, AGivenOverlapIsUsedAndAbsurdPlansAreRefused) {
   EXPECT_EQ(plan->overlap, 2.5);
   EXPECT_EQ(plan->grid, Eigen::Vector3i(4, 4, 1));
   EXPECT_EQ(PlanTiles(b, 0.1, {.size = 0.01}).status().code(), StatusCode::kResourceExhausted);
+  // A tile size so small the tile count overflows any integer is refused, not wrapped.
+  EXPECT_EQ(PlanTiles(b, 0.1, {.size = 1e-9}).status().code(), StatusCode::kResourceExhausted);
+  const Bounds cube = ComputeBounds(RandomCloud({1000, 1000, 1000}, 10).positions);
+  EXPECT_EQ(PlanTiles(cube, 0.1, {.size = 1e-7, .max_tiles = 1'000'000}).status().code(), StatusCode::kResourceExhausted);
   EXPECT_EQ(PlanTiles(b, 0.1, {.size = -1}).status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(PlanTiles(b, 0.1, {.size = 0}).status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(PlanTiles(b, 0.1, {.size = 10, .overlap = 100}).status().code(), StatusCode::kInvalidArgument);
