@@ -475,12 +475,25 @@ StatusOr<JobPage> PostgresJobStore::ListJobs(v1::JobState state, int page_size, 
 }
 
 StatusOr<std::optional<v1::Job>> PostgresJobStore::ClaimNextJob(std::int64_t now_ms, const LeaseOptions& lease) {
+  return Claim("", now_ms, lease);
+}
+
+StatusOr<std::optional<v1::Job>> PostgresJobStore::ClaimJob(const std::string& id, std::int64_t now_ms,
+                                                           const LeaseOptions& lease) {
+  return Claim(id, now_ms, lease);
+}
+
+StatusOr<std::optional<v1::Job>> PostgresJobStore::Claim(const std::string& id, std::int64_t now_ms, const LeaseOptions& lease) {
   SYMSCAN_ASSIGN_OR_RETURN(PGconn* conn, Acquire());
   Session s(this, conn);
   SYMSCAN_RETURN_IF_ERROR(s.Begin());
-  SYMSCAN_ASSIGN_OR_RETURN(Result r, s.Query("SELECT body, seq FROM symscan_jobs WHERE state = 1 ORDER BY priority DESC, seq LIMIT 1 "
-                                             "FOR UPDATE SKIP LOCKED",
-                                             {}, "claim"));
+  // SKIP LOCKED: a row another replica is claiming right now is its; this one does not wait.
+  SYMSCAN_ASSIGN_OR_RETURN(
+      Result r, id.empty() ? s.Query("SELECT body, seq FROM symscan_jobs WHERE state = 1 ORDER BY priority DESC, seq LIMIT 1 "
+                                     "FOR UPDATE SKIP LOCKED",
+                                     {}, "claim")
+                           : s.Query("SELECT body, seq FROM symscan_jobs WHERE id = $1 AND state = 1 FOR UPDATE SKIP LOCKED",
+                                     {P(id)}, "claim job " + id));
   if (r.rows() == 0) return std::optional<v1::Job>();
   v1::Job job;
   if (!r.Job(0, 0, job)) {
@@ -490,28 +503,6 @@ StatusOr<std::optional<v1::Job>> PostgresJobStore::ClaimNextJob(std::int64_t now
     SYMSCAN_RETURN_IF_ERROR(s.Commit());
     return DataLossError("PostgresJobStore: queued job row seq " + r.Text(0, 1) + " does not decode; it was marked FAILED");
   }
-  ApplyClaim(job, now_ms);
-  SYMSCAN_RETURN_IF_ERROR(s.Query("UPDATE symscan_jobs SET state = $1, attempt = $2, body = $3, owner = $4, lease_until_ms = $5 "
-                                  "WHERE id = $6",
-                                  {P(static_cast<std::int64_t>(job.state())), P(job.attempts()), Bytes(job.SerializeAsString()),
-                                   P(lease.owner), P(now_ms + lease.duration_ms), P(job.id())},
-                                  "claim job " + job.id())
-                              .status());
-  SYMSCAN_RETURN_IF_ERROR(s.Commit());
-  return std::optional<v1::Job>(std::move(job));
-}
-
-StatusOr<std::optional<v1::Job>> PostgresJobStore::ClaimJob(const std::string& id, std::int64_t now_ms,
-                                                           const LeaseOptions& lease) {
-  SYMSCAN_ASSIGN_OR_RETURN(PGconn* conn, Acquire());
-  Session s(this, conn);
-  SYMSCAN_RETURN_IF_ERROR(s.Begin());
-  // SKIP LOCKED: a replica claiming it right now has it; this one does not wait for that.
-  SYMSCAN_ASSIGN_OR_RETURN(Result r, s.Query("SELECT body FROM symscan_jobs WHERE id = $1 AND state = 1 FOR UPDATE SKIP LOCKED",
-                                             {P(id)}, "claim job " + id));
-  if (r.rows() == 0) return std::optional<v1::Job>();
-  v1::Job job;
-  if (!r.Job(0, 0, job)) return CorruptJob();
   ApplyClaim(job, now_ms);
   SYMSCAN_RETURN_IF_ERROR(s.Query("UPDATE symscan_jobs SET state = $1, attempt = $2, body = $3, owner = $4, lease_until_ms = $5 "
                                   "WHERE id = $6",

@@ -82,6 +82,8 @@ class PostgresJobStore final : public JobStore {
   std::uint64_t round_trips() const { return round_trips_.load(); }
 
  private:
+  // ClaimNextJob (`id` empty: the queue's best) and ClaimJob (that job, if queued).
+  StatusOr<std::optional<v1::Job>> Claim(const std::string& id, std::int64_t now_ms, const LeaseOptions& lease);
   class Session;  // a pooled connection checked out for one call
   explicit PostgresJobStore(PostgresStoreOptions options) : options_(std::move(options)) {}
   StatusOr<PGconn*> Connect();

@@ -275,32 +275,24 @@ StatusOr<JobPage> SqliteJobStore::ListJobs(v1::JobState state, int page_size, co
 }
 
 StatusOr<std::optional<v1::Job>> SqliteJobStore::ClaimNextJob(std::int64_t now_ms, const LeaseOptions& lease) {
-  std::lock_guard lock(mu_);
-  Tx tx(db_);
-  SYMSCAN_RETURN_IF_ERROR(tx.status());
-  Stmt s(db_, "SELECT body FROM jobs WHERE state = ? ORDER BY priority DESC, seq LIMIT 1");
-  s.Bind(1, static_cast<std::int64_t>(v1::JOB_STATE_QUEUED));
-  const int rc = s.Step();
-  if (rc == SQLITE_DONE) return std::optional<v1::Job>();
-  if (rc != SQLITE_ROW) return SqlError(db_, rc, "claim");
-  v1::Job job;
-  if (!job.ParseFromString(s.Blob(0))) return DataLossError("SqliteJobStore: corrupt job record");
-  ApplyClaim(job, now_ms);
-  SYMSCAN_RETURN_IF_ERROR(SaveJob(job));
-  SYMSCAN_RETURN_IF_ERROR(SetLease(job.id(), lease.owner, now_ms + lease.duration_ms));
-  SYMSCAN_RETURN_IF_ERROR(tx.Commit());
-  return std::optional<v1::Job>(std::move(job));
+  return Claim("", now_ms, lease);
 }
 
 StatusOr<std::optional<v1::Job>> SqliteJobStore::ClaimJob(const std::string& id, std::int64_t now_ms, const LeaseOptions& lease) {
+  return Claim(id, now_ms, lease);
+}
+
+StatusOr<std::optional<v1::Job>> SqliteJobStore::Claim(const std::string& id, std::int64_t now_ms, const LeaseOptions& lease) {
   std::lock_guard lock(mu_);
   Tx tx(db_);
   SYMSCAN_RETURN_IF_ERROR(tx.status());
-  Stmt s(db_, "SELECT body FROM jobs WHERE id = ? AND state = ?");
-  s.Bind(1, id).Bind(2, static_cast<std::int64_t>(v1::JOB_STATE_QUEUED));
+  Stmt s(db_, id.empty() ? "SELECT body FROM jobs WHERE state = ? ORDER BY priority DESC, seq LIMIT 1"
+                         : "SELECT body FROM jobs WHERE state = ? AND id = ?");
+  s.Bind(1, static_cast<std::int64_t>(v1::JOB_STATE_QUEUED));
+  if (!id.empty()) s.Bind(2, id);
   const int rc = s.Step();
   if (rc == SQLITE_DONE) return std::optional<v1::Job>();
-  if (rc != SQLITE_ROW) return SqlError(db_, rc, "claim job " + id);
+  if (rc != SQLITE_ROW) return SqlError(db_, rc, id.empty() ? std::string("claim") : "claim job " + id);
   v1::Job job;
   if (!job.ParseFromString(s.Blob(0))) return DataLossError("SqliteJobStore: corrupt job record");
   ApplyClaim(job, now_ms);

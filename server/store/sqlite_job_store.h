@@ -55,6 +55,8 @@ class SqliteJobStore final : public JobStore {
   Status Exec(const char* sql);                        // requires mu_
   Status Migrate();                                    // requires mu_ (called by Open)
   Status SetLease(const std::string& id, const std::string& owner, std::int64_t until_ms);  // requires mu_
+  // ClaimNextJob (`id` empty: the queue's best) and ClaimJob (that job, if queued).
+  StatusOr<std::optional<v1::Job>> Claim(const std::string& id, std::int64_t now_ms, const LeaseOptions& lease);
   // RUNNING jobs matching `where` (bound to `arg`) recovered as ApplyRecover does.
   StatusOr<RecoveredJobs> Recover(const char* where, std::int64_t arg, std::int64_t now_ms, const std::string& why);
 
