@@ -69,6 +69,9 @@ add_library(symscan_engine STATIC
   symmetry/lattice_search.cpp
   symmetry/mirror_search.cpp
   symmetry/global_reflections.cpp
+  symmetry/support_planes.cpp
+  symmetry/segment_copies.cpp
+  symmetry/segment_stage.cpp
   symmetry/detection_state.cpp
   symmetry/outer_loop_stage.cpp
   symmetry/lattice_stage.cpp

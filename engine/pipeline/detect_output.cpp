@@ -168,6 +168,25 @@ Json SymmetryParametersJson(const FeaturesResult& f, const DetectOptions& o) {
   return p;
 }
 
+Json SegmentParametersJson(const SegmentCopiesOptions& g) {
+  Json p = Json::object();
+  p["enabled"] = g.enabled;
+  p["cell_res"] = g.support.cell_res;
+  p["support_max_angle_deg"] = g.support.max_angle_deg;
+  p["support_max_offset_res"] = g.support.max_offset_res;
+  p["support_min_area_fraction"] = g.support.min_area_fraction;
+  p["link_cells"] = g.link_cells;
+  p["min_segment_points"] = g.min_segment_points;
+  p["max_segments"] = g.max_segments;
+  p["max_size_ratio"] = g.max_size_ratio;
+  p["spin_steps"] = g.spin_steps;
+  p["refine_candidates"] = g.refine_candidates;
+  p["tolerance_res"] = g.tolerance_res;
+  p["min_cover"] = g.min_cover;
+  p["min_best_cover"] = g.min_best_cover;
+  return p;
+}
+
 Json GlobalReflectionParametersJson(const GlobalReflectionOptions& g) {
   Json p = Json::object();
   p["enabled"] = g.enabled;
@@ -195,6 +214,7 @@ Json ParametersJson(const FeaturesResult& f, const DetectOptions& o) {
   p["noise"] = f.sampling.noise;
   p["base_pair_distance"] = f.bases_used.max_pair_distance.value_or(0.0);
   p["base_far_partners"] = f.bases_used.far_partners;
+  p["segment_copies"] = SegmentParametersJson(o.symmetry.segments);
   p["global_reflections"] = GlobalReflectionParametersJson(o.global_reflections);
   p["reconstruct"] = o.reconstruct;
   return p;
@@ -262,6 +282,7 @@ Json TimingsJson(const DetectResult& r, const FeaturesOutputInfo& info) {
   t["symmetry_detection.refinement"] = r.detection.refinement_s;
   t["symmetry_detection.completion"] = r.detection.completion_s;
   t["symmetry_detection.gap_closing"] = r.detection.gap_closing_s;
+  t["symmetry_detection.segment_copies"] = r.detection.segments_s;
   return t;
 }
 
@@ -297,6 +318,9 @@ Json FunnelJson(const DetectionFunnel& u) {
   fu["below_min_points"] = u.below_min_points;
   fu["largest_cover"] = u.largest_cover;
   fu["deferred_global"] = u.deferred_global;
+  fu["segments"] = u.segments;
+  fu["segment_comparisons"] = u.segment_comparisons;
+  fu["segment_groups"] = u.segment_groups;
   return fu;
 }
 

@@ -5,6 +5,7 @@
 namespace symscan {
 
 Status SymmetryDetectionOptions::Validate() const {
+  SYMSCAN_RETURN_IF_ERROR(segments.Validate());
   SYMSCAN_RETURN_IF_ERROR(inner.Validate());
   SYMSCAN_RETURN_IF_ERROR(validation.Validate());
   SYMSCAN_RETURN_IF_ERROR(candidates.Validate());
@@ -27,6 +28,7 @@ Status SymmetryDetectionOptions::Validate() const {
 
 const char* SymmetrySourceName(SymmetrySource s) {
   switch (s) {
+    case SymmetrySource::kSegmentCopies: return "segment_copies";
     case SymmetrySource::kOuterLoop: return "outer_loop";
     case SymmetrySource::kOuterRunnerUp: return "outer_runner_up";
     case SymmetrySource::kLattice: return "lattice";
@@ -42,6 +44,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   SYMSCAN_RETURN_IF_ERROR(options.Validate());
   SYMSCAN_ASSIGN_OR_RETURN(auto state, DetectionState::Create(cloud, tree, features, options, progress));
   DetectionState& s = *state;
+  SYMSCAN_RETURN_IF_ERROR(RunSegmentStage(s));
   SYMSCAN_RETURN_IF_ERROR(RunOuterLoop(s));
   SYMSCAN_RETURN_IF_ERROR(RunLatticeStage(s));
   SYMSCAN_RETURN_IF_ERROR(RunMirrorStage(s));

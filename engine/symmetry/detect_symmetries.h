@@ -17,10 +17,15 @@
 #include "engine/symmetry/mirror_search.h"
 #include "engine/symmetry/complete_instances.h"
 #include "engine/symmetry/refine_symmetry.h"
+#include "engine/symmetry/segment_copies.h"
 
 namespace symscan {
 
 struct SymmetryDetectionOptions {
+  // First, beyond the thesis: whole elements that recur as separate segments once the support
+  // planes are taken out (engine/symmetry/segment_copies.h); the outer loop then works on the
+  // rest.
+  SegmentCopiesOptions segments = {};
   InnerLoopOptions inner = {};
   ValidationOptions validation = {};
   CandidateLoopOptions candidates = {};
@@ -75,6 +80,7 @@ struct SymmetryDetectionOptions {
 
 // The stage that found a symmetry (result.json "found_by").
 enum class SymmetrySource {
+  kSegmentCopies,     // segment stage: a group of matching segments (engine/symmetry/segment_copies.h)
   kOuterLoop,         // won an outer-loop round (thesis 4.5)
   kOuterRunnerUp,     // a round's candidate disjoint from the winner (CandidateLoopOptions::keep_disjoint)
   kLattice,           // lattice search, best of its round
@@ -117,6 +123,9 @@ struct DetectionFunnel {
   std::size_t below_min_points = 0;   // rounds whose best symmetry covered fewer than min_points
   std::size_t largest_cover = 0;      // most points a round's best symmetry covered
   std::size_t deferred_global = 0;    // 2-instance symmetries over max_global_fraction (relations only)
+  std::size_t segments = 0;           // segment stage: segments compared (SegmentCopiesStats)
+  std::size_t segment_comparisons = 0;
+  std::size_t segment_groups = 0;     // groups of copies kept as symmetries
 };
 
 struct SymmetryDetection {
@@ -128,6 +137,7 @@ struct SymmetryDetection {
   // Wall-clock seconds over all rounds: inner loops, candidate validation (with pruning),
   // refinement (with its validation).
   double inner_loop_s = 0, validation_s = 0, refinement_s = 0;
+  double segments_s = 0;    // the segment stage
   double completion_s = 0;  // CompleteInstances over all symmetries
   double gap_closing_s = 0;  // CloseInstanceGaps
   GapClosingStats gap_closing;

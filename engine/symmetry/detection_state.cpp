@@ -187,6 +187,15 @@ Status DetectionState::Record(const SymmetryCandidate& c, const RefinementStats&
   return Complete(static_cast<std::size_t>(id), CompletionMapsNow());
 }
 
+void DetectionState::VisitClaimedBases() {
+  std::vector<Neighbor> nb;
+  for (std::size_t i = 0; i < features.bases.size(); ++i) {
+    if (!usable[i]) continue;
+    tree.Knn(features.bases[i].corner, 1, nb);
+    if (!nb.empty() && out.point_symmetry[nb[0].first] >= 0) usable[i] = 0;
+  }
+}
+
 std::vector<RigidTransform> DetectionState::TopSteps() const {
   auto sorted = lattice;
   std::stable_sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.second > b.second; });

@@ -71,6 +71,8 @@ struct DetectionState {
   std::vector<RigidTransform> TopSteps() const;
   // The maps completion tries now (CompletionMaps over the instance relations, most seen first).
   std::vector<RigidTransform> CompletionMapsNow();
+  // Bases whose corner lies on claimed geometry are visited (usable 0).
+  void VisitClaimedBases();
   // Completes symmetry `id` under `maps` (CompleteInstances).
   Status Complete(std::size_t id, const std::vector<RigidTransform>& maps);
 
@@ -81,6 +83,7 @@ struct DetectionState {
 
 // The stages, in the order DetectSymmetries runs them. Each returns Cancelled when `progress`
 // was interrupted and otherwise only the errors of the calls it makes.
+Status RunSegmentStage(DetectionState& s);       // whole elements as segment copies (segment_stage.cpp)
 Status RunOuterLoop(DetectionState& s);          // thesis 4.5 (outer_loop_stage.cpp)
 Status RunLatticeStage(DetectionState& s);       // elements without bases (lattice_stage.cpp)
 Status RunMirrorStage(DetectionState& s);        // unique self-symmetric elements (mirror_stage.cpp)

@@ -59,16 +59,6 @@ Status KeepDisjointRunnersUp(DetectionState& s, const CandidateLoopResult& loop,
   return Status::Ok();
 }
 
-// Bases on claimed geometry are visited.
-void VisitClaimedBases(DetectionState& s) {
-  std::vector<Neighbor> nb;
-  for (std::size_t i = 0; i < s.features.bases.size(); ++i) {
-    if (!s.usable[i]) continue;
-    s.tree.Knn(s.features.bases[i].corner, 1, nb);
-    if (!nb.empty() && s.out.point_symmetry[nb[0].first] >= 0) s.usable[i] = 0;
-  }
-}
-
 enum class RoundOutcome { kKept, kFailed };
 
 // One outer round: the candidate loop, refinement of its winner, and keeping it (with the
@@ -127,7 +117,7 @@ StatusOr<RoundOutcome> RunOuterRound(DetectionState& s, int round) {
   }
   SYMSCAN_RETURN_IF_ERROR(s.Record(best, stats, id, SymmetrySource::kOuterLoop));
   SYMSCAN_RETURN_IF_ERROR(KeepDisjointRunnersUp(s, loop, best, seed, round));
-  VisitClaimedBases(s);
+  s.VisitClaimedBases();
   s.usable[best.lines.base0] = 0;
   return RoundOutcome::kKept;
 }

@@ -1,0 +1,278 @@
+#include "engine/symmetry/segment_copies.h"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <numeric>
+
+#include <Eigen/Eigenvalues>
+#include <tbb/parallel_for.h>
+
+#include "engine/core/union_find.h"
+#include "engine/spatial/kd_tree.h"
+#include "engine/symmetry/align_on_scan.h"
+
+namespace symscan {
+
+namespace {
+
+constexpr std::size_t kSamples = 400;       // alignment and cover samples per segment
+constexpr std::size_t kRankSamples = 48;    // samples ranking the initial rotations
+constexpr int kCoarseIterations = 10, kFineIterations = 6;
+
+struct Segment {
+  std::vector<std::uint32_t> points;  // ascending
+  std::size_t cells = 0;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d frame = Eigen::Matrix3d::Identity();  // principal axes (columns), largest first, right-handed
+  Eigen::Vector3d spread = Eigen::Vector3d::Zero();     // sqrt of the variances along them
+  PointCloud sub;                                       // its points and normals
+  std::unique_ptr<KdTree> tree;                         // over sub.positions
+  std::vector<ScanSample> samples;                      // AlignmentSamples, scan frame
+};
+
+struct Match {
+  bool found = false;
+  RigidTransform transform;
+  double forward = 0, backward = 0;
+  double Worse() const { return std::min(forward, backward); }
+};
+
+void Describe(const PointCloud& cloud, double cell, Segment& s) {
+  const double n = static_cast<double>(s.points.size());
+  for (std::uint32_t p : s.points) s.centroid += cloud.positions[p].cast<double>();
+  s.centroid /= n;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (std::uint32_t p : s.points) {
+    const Eigen::Vector3d d = cloud.positions[p].cast<double>() - s.centroid;
+    cov += d * d.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov / n);
+  for (int k = 0; k < 3; ++k) {
+    s.frame.col(k) = eig.eigenvectors().col(2 - k);
+    s.spread[k] = std::sqrt(std::max(0.0, eig.eigenvalues()[2 - k]));
+  }
+  if (s.frame.determinant() < 0) s.frame.col(2) = -s.frame.col(2);
+  s.sub.positions.reserve(s.points.size());
+  s.sub.normals.reserve(s.points.size());
+  for (std::uint32_t p : s.points) {
+    s.sub.positions.push_back(cloud.positions[p]);
+    s.sub.normals.push_back(cloud.normals[p]);
+  }
+  s.tree = std::make_unique<KdTree>(s.sub.positions);
+  s.samples = AlignmentSamples(cloud, s.points, cell, kSamples);
+}
+
+// Segments of the free, non-support points: their cells, linked within `link` cell steps.
+std::vector<std::vector<std::uint32_t>> SplitSegments(const PointCells& cells, const std::vector<char>& keep, int link) {
+  const std::size_t nc = cells.cells();
+  std::vector<char> used(nc, 0);
+  for (std::size_t c = 0; c < nc; ++c)
+    for (std::uint32_t k = cells.start[c]; k < cells.start[c + 1] && !used[c]; ++k) used[c] = keep[cells.order[k]];
+  UnionFind uf(nc);
+  for (std::size_t c = 0; c < nc; ++c) {
+    if (!used[c]) continue;
+    const Eigen::Vector3i at = cells.index[c];
+    for (int dx = -link; dx <= link; ++dx)
+      for (int dy = -link; dy <= link; ++dy)
+        for (int dz = -link; dz <= link; ++dz) {
+          const std::int32_t q = cells.grid.Get(at + Eigen::Vector3i(dx, dy, dz));
+          if (q > static_cast<std::int32_t>(c) && used[q]) uf.Join(static_cast<std::uint32_t>(c), static_cast<std::uint32_t>(q));
+        }
+  }
+  std::vector<std::int32_t> slot(nc, -1);
+  std::vector<std::vector<std::uint32_t>> out;
+  for (std::size_t c = 0; c < nc; ++c) {
+    if (!used[c]) continue;
+    const std::uint32_t root = uf.Find(static_cast<std::uint32_t>(c));
+    if (slot[root] < 0) {
+      slot[root] = static_cast<std::int32_t>(out.size());
+      out.emplace_back();
+    }
+    auto& seg = out[static_cast<std::size_t>(slot[root])];
+    for (std::uint32_t k = cells.start[c]; k < cells.start[c + 1]; ++k)
+      if (keep[cells.order[k]]) seg.push_back(cells.order[k]);
+  }
+  for (auto& seg : out) std::sort(seg.begin(), seg.end());
+  return out;
+}
+
+// Rotations carrying a's principal frame onto b's: each spun about each axis, plain and mirrored.
+std::vector<Eigen::Matrix3d> InitialRotations(const Segment& a, const Segment& b, int spin_steps) {
+  std::vector<Eigen::Matrix3d> out;
+  const Eigen::Matrix3d mirror = Eigen::Vector3d(-1, 1, 1).asDiagonal();
+  for (int reflect = 0; reflect < 2; ++reflect)
+    for (int axis = 0; axis < 3; ++axis)
+      for (int k = 0; k < spin_steps; ++k) {
+        if (axis > 0 && k == 0) continue;  // the unspun frame once
+        const Eigen::Matrix3d spin =
+            Eigen::AngleAxisd(2 * M_PI * k / spin_steps, Eigen::Vector3d::Unit(axis)).toRotationMatrix();
+        const Eigen::Matrix3d q = reflect ? Eigen::Matrix3d(spin * mirror) : spin;
+        out.push_back(b.frame * q * a.frame.transpose());
+      }
+  return out;
+}
+
+double Cover(const std::vector<ScanSample>& samples, const RigidTransform& t, const KdTree& tree, double tol) {
+  if (samples.empty()) return 0;
+  std::vector<Neighbor> nb;
+  std::size_t hit = 0;
+  for (const ScanSample& s : samples) {
+    tree.Knn(t.Apply(s.position).cast<float>(), 1, nb, static_cast<float>(tol));
+    hit += !nb.empty();
+  }
+  return static_cast<double>(hit) / static_cast<double>(samples.size());
+}
+
+double RankDistance(const Segment& a, const Segment& b, const RigidTransform& t, double cap) {
+  const std::size_t n = a.samples.size(), step = std::max<std::size_t>(1, n / kRankSamples);
+  std::vector<Neighbor> nb;
+  double sum = 0;
+  std::size_t used = 0;
+  for (std::size_t i = 0; i < n; i += step, ++used) {
+    b.tree->Knn(t.Apply(a.samples[i].position).cast<float>(), 1, nb, static_cast<float>(cap));
+    sum += nb.empty() ? cap : std::sqrt(static_cast<double>(nb[0].second));
+  }
+  return used > 0 ? sum / static_cast<double>(used) : cap;
+}
+
+bool Comparable(const Segment& a, const Segment& b, double ratio, double tol) {
+  auto within = [&](double x, double y) { return std::max(x, y) <= ratio * std::min(x, y); };
+  return within(static_cast<double>(a.cells), static_cast<double>(b.cells)) && within(a.spread[0] + tol, b.spread[0] + tol) &&
+         within(a.spread[1] + tol, b.spread[1] + tol);
+}
+
+// a (the representative) aligned onto b.
+StatusOr<Match> MatchSegments(const Segment& a, const Segment& b, double tol, const SegmentCopiesOptions& o) {
+  Match best;
+  if (a.samples.size() < 12 || b.samples.size() < 12) return best;
+  const double cap = std::max(0.5 * a.spread.norm(), 4 * tol);
+  const std::vector<Eigen::Matrix3d> rotations = InitialRotations(a, b, o.spin_steps);
+  std::vector<double> rank(rotations.size());
+  tbb::parallel_for(std::size_t{0}, rotations.size(), [&](std::size_t k) {
+    const RigidTransform t = RigidTransform::Orthonormalized(rotations[k], b.centroid - rotations[k] * a.centroid);
+    rank[k] = RankDistance(a, b, t, cap);
+  });
+  std::vector<std::size_t> order(rotations.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return rank[x] < rank[y]; });
+  order.resize(std::min<std::size_t>(order.size(), static_cast<std::size_t>(o.refine_candidates)));
+  std::vector<Match> tried(order.size());
+  std::vector<Status> errors(order.size(), Status::Ok());
+  tbb::parallel_for(std::size_t{0}, order.size(), [&](std::size_t k) {
+    const Eigen::Matrix3d& r = rotations[order[k]];
+    RigidTransform t = RigidTransform::Orthonormalized(r, b.centroid - r * a.centroid);
+    auto coarse = AlignOnScan(b.sub, *b.tree, a.samples, t,
+                              {.iterations = kCoarseIterations, .reach = cap, .max_normal_angle_deg = 60, .min_pairs = 12});
+    if (!coarse.ok()) return void(errors[k] = coarse.status());
+    if (!coarse->has_value()) return;
+    t = **coarse;
+    auto fine = AlignOnScan(b.sub, *b.tree, a.samples, t,
+                            {.iterations = kFineIterations, .reach = 3 * tol, .max_normal_angle_deg = 30, .min_pairs = 12});
+    if (!fine.ok()) return void(errors[k] = fine.status());
+    if (fine->has_value()) t = **fine;
+    tried[k] = {true, t, Cover(a.samples, t, *b.tree, tol), Cover(b.samples, t.Inverse(), *a.tree, tol)};
+  });
+  for (const Status& e : errors) SYMSCAN_RETURN_IF_ERROR(e);
+  for (const Match& m : tried)
+    if (m.found && (!best.found || m.Worse() > best.Worse())) best = m;
+  return best;
+}
+
+bool Accepted(const Match& m, const SegmentCopiesOptions& o) {
+  return m.found && m.Worse() >= o.min_cover && std::max(m.forward, m.backward) >= o.min_best_cover;
+}
+
+}  // namespace
+
+Status SegmentCopiesOptions::Validate() const {
+  SYMSCAN_RETURN_IF_ERROR(support.Validate());
+  SYMSCAN_RETURN_IF_ERROR(CheckRange("SegmentCopiesOptions.link_cells", link_cells, 1, 4));
+  if (min_segment_points < 10) return InvalidArgumentError("SegmentCopiesOptions.min_segment_points must be >= 10");
+  if (max_segments < 2) return InvalidArgumentError("SegmentCopiesOptions.max_segments must be >= 2");
+  if (!(max_size_ratio > 1) || !std::isfinite(max_size_ratio))
+    return InvalidArgumentError("SegmentCopiesOptions.max_size_ratio must be > 1");
+  SYMSCAN_RETURN_IF_ERROR(CheckRange("SegmentCopiesOptions.spin_steps", spin_steps, 1, 72));
+  SYMSCAN_RETURN_IF_ERROR(CheckRange("SegmentCopiesOptions.refine_candidates", refine_candidates, 1, 16));
+  if (!(tolerance_res > 0) || !std::isfinite(tolerance_res))
+    return InvalidArgumentError("SegmentCopiesOptions.tolerance_res must be > 0");
+  if (!(min_cover > 0 && min_cover <= 1)) return InvalidArgumentError("SegmentCopiesOptions.min_cover must be in (0, 1]");
+  if (!(min_best_cover > 0 && min_best_cover <= 1))
+    return InvalidArgumentError("SegmentCopiesOptions.min_best_cover must be in (0, 1]");
+  return Status::Ok();
+}
+
+StatusOr<SegmentCopies> FindSegmentCopies(const PointCloud& cloud, const std::vector<std::int32_t>& claimed,
+                                          double epsilon_res, double noise, const SegmentCopiesOptions& options,
+                                          Progress& progress) {
+  SYMSCAN_RETURN_IF_ERROR(options.Validate());
+  if (!(epsilon_res > 0) || !std::isfinite(epsilon_res)) return InvalidArgumentError("FindSegmentCopies: epsilon_res must be > 0");
+  if (!claimed.empty() && claimed.size() != cloud.size())
+    return InvalidArgumentError("FindSegmentCopies: claimed must have one entry per scan point");
+  if (!cloud.has_normals()) return FailedPreconditionError("FindSegmentCopies: the scan has no normals");
+  SegmentCopies out;
+  if (cloud.empty()) return out;
+  const double cell = options.support.cell_res * epsilon_res;
+  const PointCells cells = BuildPointCells(cloud.positions, cell);
+  SYMSCAN_ASSIGN_OR_RETURN(const SupportPlanes support,
+                           FindSupportPlanes(cloud, cells, epsilon_res, noise, options.support, progress));
+  out.stats.support_planes = support.planes.size();
+  out.stats.support_points = support.support_points;
+  out.stats.planar_regions = support.regions;
+  std::vector<char> keep(cloud.size());
+  for (std::size_t p = 0; p < cloud.size(); ++p) keep[p] = !support.on_support[p] && (claimed.empty() || claimed[p] < 0);
+  std::vector<std::vector<std::uint32_t>> split = SplitSegments(cells, keep, options.link_cells);
+  std::erase_if(split, [&](const auto& s) { return s.size() < options.min_segment_points; });
+  std::stable_sort(split.begin(), split.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
+  if (split.size() > options.max_segments) split.resize(options.max_segments);
+  std::vector<std::unique_ptr<Segment>> segments(split.size());
+  tbb::parallel_for(std::size_t{0}, split.size(), [&](std::size_t k) {
+    segments[k] = std::make_unique<Segment>();
+    segments[k]->points = std::move(split[k]);
+    std::vector<std::int32_t> seen;
+    for (std::uint32_t p : segments[k]->points) seen.push_back(cells.cell_of[p]);
+    std::sort(seen.begin(), seen.end());
+    segments[k]->cells = static_cast<std::size_t>(std::unique(seen.begin(), seen.end()) - seen.begin());
+    Describe(cloud, cell, *segments[k]);
+  });
+  // Largest area first: a representative is the best-seen copy more often than not.
+  std::vector<std::size_t> order(segments.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return segments[a]->cells > segments[b]->cells; });
+  out.stats.segments = segments.size();
+  const double tol = options.tolerance_res * epsilon_res + 2.0 * std::max(0.0, noise);
+  std::vector<std::size_t> reps;                 // segment indices
+  std::vector<std::vector<std::pair<std::size_t, Match>>> members;  // per representative
+  for (std::size_t done = 0; done < order.size(); ++done) {
+    if (progress.was_interrupted(static_cast<int>(100 * done / std::max<std::size_t>(1, order.size()))))
+      return CancelledError("FindSegmentCopies: cancelled");
+    const Segment& s = *segments[order[done]];
+    int best_rep = -1;
+    Match best;
+    for (std::size_t r = 0; r < reps.size(); ++r) {
+      const Segment& rep = *segments[reps[r]];
+      if (!Comparable(rep, s, options.max_size_ratio, tol)) continue;
+      SYMSCAN_ASSIGN_OR_RETURN(const Match m, MatchSegments(rep, s, tol, options));
+      ++out.stats.comparisons;
+      if (Accepted(m, options) && (best_rep < 0 || m.Worse() > best.Worse())) best_rep = static_cast<int>(r), best = m;
+    }
+    if (best_rep < 0) {
+      reps.push_back(order[done]);
+      members.emplace_back();
+      continue;
+    }
+    members[static_cast<std::size_t>(best_rep)].emplace_back(order[done], best);
+    ++out.stats.matched;
+  }
+  for (std::size_t r = 0; r < reps.size(); ++r) {
+    if (members[r].empty()) continue;
+    SegmentCopyGroup g;
+    g.urshape_points = segments[reps[r]]->points;
+    for (const auto& [k, m] : members[r])
+      g.copies.push_back({segments[k]->points, m.transform, m.forward, m.backward});
+    out.groups.push_back(std::move(g));
+  }
+  return out;
+}
+
+}  // namespace symscan

@@ -1,0 +1,85 @@
+// Segment copies (beyond the thesis): whole elements that recur as separate pieces of
+// geometry, found by matching the scan's segments directly instead of growing from line bases.
+//
+// With the support planes taken out (engine/symmetry/support_planes.h), the free points of the
+// scan fall apart into segments: cells (PointCells, cell_res x eps_res) that hold such points
+// are linked to every such cell within `link_cells` steps, and each connected set is a
+// segment. Every segment of at least `min_segment_points` points (at most max_segments,
+// largest first) is compared with the representatives of the groups found so far, largest
+// first, and joins the group it matches best; one that matches none starts a group.
+//
+// A comparison aligns the representative R onto the segment S (reflections included): the
+// rotations that carry R's principal axes onto S's, each also spun in `spin_steps` steps about
+// each axis (a letter turned in the plate's plane, a chair turned on the floor), with the
+// centroids on each other, are ranked by the mean distance of a few R samples to S (capped);
+// the best `refine_candidates` are refined by point-to-plane alignment on S (AlignOnScan:
+// coarse, then within 3 x tolerance). S matches R when, under the refined map, at least
+// `min_cover` of R's samples land within the tolerance (tolerance_res x eps_res + 2 x noise)
+// of S's points and of S's samples on R's (both ways: one of two letters that share strokes
+// covers the other only in part), and the better of the two is at least `min_best_cover`
+// (occlusion differs between copies, so one way may see less).
+//
+// The result is what DetectSymmetries' segment stage keeps: a group of two or more segments is
+// a symmetry whose urshape is its representative and whose instances are the other segments
+// under their maps.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "engine/core/point_cloud.h"
+#include "engine/core/progress.h"
+#include "engine/core/rigid_transform.h"
+#include "engine/core/status.h"
+#include "engine/symmetry/support_planes.h"
+
+namespace symscan {
+
+struct SegmentCopiesOptions {
+  bool enabled = true;
+  SupportPlaneOptions support = {};
+  int link_cells = 2;                     // [1, 4]
+  std::size_t min_segment_points = 100;   // >= 10
+  std::size_t max_segments = 2000;        // >= 2
+  double max_size_ratio = 2.0;            // segments compared only when cells and extents differ less; > 1
+  int spin_steps = 12;                    // [1, 72]
+  int refine_candidates = 3;              // [1, 16]
+  double tolerance_res = 2.0;             // > 0
+  double min_cover = 0.6;                 // (0, 1]
+  double min_best_cover = 0.8;            // (0, 1]
+  Status Validate() const;
+};
+
+struct SegmentCopy {
+  std::vector<std::uint32_t> points;      // the segment's scan points, ascending
+  RigidTransform transform;               // representative -> this segment
+  double cover_forward = 0;               // share of the representative's samples landing on it
+  double cover_backward = 0;              // share of its samples landing on the representative
+};
+
+struct SegmentCopyGroup {
+  std::vector<std::uint32_t> urshape_points;  // the representative's scan points, ascending
+  std::vector<SegmentCopy> copies;            // the other segments (at least one)
+};
+
+struct SegmentCopiesStats {
+  std::size_t support_planes = 0, support_points = 0, planar_regions = 0;
+  std::size_t segments = 0;       // of at least min_segment_points
+  std::size_t comparisons = 0;    // representative-segment pairs aligned
+  std::size_t matched = 0;        // segments that joined a group
+};
+
+struct SegmentCopies {
+  std::vector<SegmentCopyGroup> groups;  // largest representative first
+  SegmentCopiesStats stats;
+};
+
+// Segments of the points free in `claimed` (per scan point; -1 = free; may be empty) and their
+// groups of copies. `cloud` needs normals. INVALID_ARGUMENT for bad options, epsilon_res <= 0
+// or a `claimed` of the wrong size, FAILED_PRECONDITION without normals, CANCELLED when
+// `progress` is stopped. Parallel inside; the result does not depend on the thread count.
+StatusOr<SegmentCopies> FindSegmentCopies(const PointCloud& cloud, const std::vector<std::int32_t>& claimed,
+                                          double epsilon_res, double noise, const SegmentCopiesOptions& options,
+                                          Progress& progress = NullProgress());
+
+}  // namespace symscan
