@@ -72,6 +72,7 @@ add_library(symscan_engine STATIC
   symmetry/support_planes.cpp
   symmetry/segment_copies.cpp
   symmetry/segment_stage.cpp
+  symmetry/verify_instances.cpp
   symmetry/detection_state.cpp
   symmetry/outer_loop_stage.cpp
   symmetry/lattice_stage.cpp

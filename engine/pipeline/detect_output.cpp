@@ -184,6 +184,7 @@ Json SegmentParametersJson(const SegmentCopiesOptions& g) {
   p["tolerance_res"] = g.tolerance_res;
   p["min_cover"] = g.min_cover;
   p["min_best_cover"] = g.min_best_cover;
+  p["complete"] = g.complete;
   return p;
 }
 
@@ -215,6 +216,10 @@ Json ParametersJson(const FeaturesResult& f, const DetectOptions& o) {
   p["base_pair_distance"] = f.bases_used.max_pair_distance.value_or(0.0);
   p["base_far_partners"] = f.bases_used.far_partners;
   p["segment_copies"] = SegmentParametersJson(o.symmetry.segments);
+  p["instance_verification"] = Json::object({{"enabled", o.symmetry.verification.enabled},
+                                             {"tolerance_res", o.symmetry.verification.tolerance_res},
+                                             {"min_landing", o.symmetry.verification.min_landing},
+                                             {"samples", o.symmetry.verification.samples}});
   p["global_reflections"] = GlobalReflectionParametersJson(o.global_reflections);
   p["reconstruct"] = o.reconstruct;
   return p;
@@ -321,6 +326,8 @@ Json FunnelJson(const DetectionFunnel& u) {
   fu["segments"] = u.segments;
   fu["segment_comparisons"] = u.segment_comparisons;
   fu["segment_groups"] = u.segment_groups;
+  fu["unverified_instances"] = u.unverified_instances;
+  fu["unverified_symmetries"] = u.unverified_symmetries;
   return fu;
 }
 

@@ -18,6 +18,7 @@ Status SymmetryDetectionOptions::Validate() const {
   SYMSCAN_RETURN_IF_ERROR(mirror.Validate());
   SYMSCAN_RETURN_IF_ERROR(completion.Validate());
   SYMSCAN_RETURN_IF_ERROR(gap_closing.Validate());
+  SYMSCAN_RETURN_IF_ERROR(verification.Validate());
   SYMSCAN_RETURN_IF_ERROR(CheckRange("max_outer", max_outer, 1, 100000));
   if (min_points < 1) return InvalidArgumentError("min_points must be >= 1, got 0");
   SYMSCAN_RETURN_IF_ERROR(CheckRange("max_failed_rounds", max_failed_rounds, 1, 1000));
@@ -50,6 +51,7 @@ StatusOr<SymmetryDetection> DetectSymmetries(const PointCloud& cloud, const KdTr
   SYMSCAN_RETURN_IF_ERROR(RunMirrorStage(s));
   SYMSCAN_RETURN_IF_ERROR(KeepDeferredGlobals(s));
   SYMSCAN_RETURN_IF_ERROR(CompleteAllSymmetries(s));
+  SYMSCAN_RETURN_IF_ERROR(VerifyAllInstances(s));
   SYMSCAN_RETURN_IF_ERROR(CloseAllInstanceGaps(s));
   OrderByImportance(s.out);
   return std::move(s.out);

@@ -18,6 +18,7 @@
 #include "engine/symmetry/complete_instances.h"
 #include "engine/symmetry/refine_symmetry.h"
 #include "engine/symmetry/segment_copies.h"
+#include "engine/symmetry/verify_instances.h"
 
 namespace symscan {
 
@@ -33,6 +34,7 @@ struct SymmetryDetectionOptions {
   LatticeSearchOptions lattice = {};  // after the outer loop (engine/symmetry/lattice_search.h)
   MirrorSearchOptions mirror = {};    // after the lattice search (engine/symmetry/mirror_search.h)
   CompletionOptions completion = {};  // after the searches (engine/symmetry/complete_instances.h)
+  InstanceVerificationOptions verification = {};  // after completion (engine/symmetry/verify_instances.h)
   GapClosingOptions gap_closing = {};  // last (engine/symmetry/close_instance_gaps.h)
   // Outer rounds; >= 1. A safety cap that keeps a city-scale scan's loop bounded: the loop
   // ends on its own after max_failed_rounds rounds in a row find nothing covering min_points,
@@ -126,6 +128,8 @@ struct DetectionFunnel {
   std::size_t segments = 0;           // segment stage: segments compared (SegmentCopiesStats)
   std::size_t segment_comparisons = 0;
   std::size_t segment_groups = 0;     // groups of copies kept as symmetries
+  std::size_t unverified_instances = 0;   // dropped by instance verification (InstanceVerificationOptions)
+  std::size_t unverified_symmetries = 0;  // of which the symmetries left with one instance
 };
 
 struct SymmetryDetection {

@@ -213,6 +213,8 @@ std::vector<RigidTransform> DetectionState::CompletionMapsNow() {
 Status DetectionState::Complete(std::size_t id, const std::vector<RigidTransform>& maps) {
   const auto t0 = std::chrono::steady_clock::now();
   DetectedSymmetry& d = out.symmetries[id];
+  // Every segment was compared with the group's representative already.
+  if (d.found_by == SymmetrySource::kSegmentCopies && !options.segments.complete) return Status::Ok();
   SYMSCAN_ASSIGN_OR_RETURN(const CompletionResult result,
                            CompleteInstances(cloud, tree, matcher, maps, voxel, options.validation.max_normal_angle_deg, same_map,
                                              options.completion,

@@ -89,6 +89,7 @@ Status RunLatticeStage(DetectionState& s);       // elements without bases (latt
 Status RunMirrorStage(DetectionState& s);        // unique self-symmetric elements (mirror_stage.cpp)
 Status KeepDeferredGlobals(DetectionState& s);   // deferred globals on what is left (finish_detection.cpp)
 Status CompleteAllSymmetries(DetectionState& s); // every urshape under the instance maps (finish_detection.cpp)
+Status VerifyAllInstances(DetectionState& s);    // instances whose points land off the scan (finish_detection.cpp)
 Status CloseAllInstanceGaps(DetectionState& s);  // the bands a voxel wide (finish_detection.cpp)
 void OrderByImportance(SymmetryDetection& out);  // most important first (finish_detection.cpp)
 

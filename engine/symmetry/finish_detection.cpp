@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include <spdlog/spdlog.h>
+#include <tbb/parallel_for.h>
 
 #include "engine/symmetry/detection_state.h"
 
@@ -26,6 +27,91 @@ Status KeepDeferredGlobals(DetectionState& s) {
 Status CompleteAllSymmetries(DetectionState& s) {
   const std::vector<RigidTransform> maps = s.CompletionMapsNow();
   for (std::size_t id = 0; id < s.out.symmetries.size(); ++id) SYMSCAN_RETURN_IF_ERROR(s.Complete(id, maps));
+  return Status::Ok();
+}
+
+namespace {
+
+// Drops symmetry `id`'s instances whose `keep` is false (instance 0 always stays), renumbering
+// the rest in order.
+void DropInstances(DetectionState& s, std::size_t id, const std::vector<char>& keep,
+                   const std::vector<std::vector<std::uint32_t>>& points) {
+  DetectedSymmetry& d = s.out.symmetries[id];
+  const std::size_t n = d.instances.size();
+  const std::size_t first_completed = n - std::min(n, d.added_by_completion);
+  std::vector<RigidTransform> instances;
+  std::vector<std::size_t> counts;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!keep[i]) {
+      for (std::uint32_t p : points[i]) s.out.point_symmetry[p] = -1, s.out.point_instance[p] = -1;
+      if (i >= first_completed) --d.added_by_completion;
+      continue;
+    }
+    const std::int32_t to = static_cast<std::int32_t>(instances.size());
+    for (std::uint32_t p : points[i]) s.out.point_instance[p] = to;
+    instances.push_back(d.instances[i]);
+    counts.push_back(d.instance_points[i]);
+  }
+  d.instances = std::move(instances);
+  d.instance_points = std::move(counts);
+  d.score = SymmetryScore(d.urshape_voxels, d.instances.size(), s.options.validation);
+}
+
+// Removes the symmetries left with fewer than two instances (their points become free).
+void RemoveLoneSymmetries(DetectionState& s) {
+  SymmetryDetection& out = s.out;
+  if (std::all_of(out.symmetries.begin(), out.symmetries.end(), [](const DetectedSymmetry& d) { return d.instances.size() >= 2; }))
+    return;
+  std::vector<int> new_id(out.symmetries.size(), -1);
+  std::vector<DetectedSymmetry> kept;
+  for (std::size_t id = 0; id < out.symmetries.size(); ++id) {
+    if (out.symmetries[id].instances.size() < 2) continue;
+    new_id[id] = static_cast<int>(kept.size());
+    kept.push_back(std::move(out.symmetries[id]));
+  }
+  out.symmetries = std::move(kept);
+  for (std::size_t p = 0; p < out.point_symmetry.size(); ++p) {
+    std::int32_t& id = out.point_symmetry[p];
+    if (id < 0) continue;
+    id = new_id[static_cast<std::size_t>(id)];
+    if (id < 0) out.point_instance[p] = -1;
+  }
+  for (auto& r : out.relations)
+    if (r.symmetry >= 0) r.symmetry = new_id[static_cast<std::size_t>(r.symmetry)];
+}
+
+}  // namespace
+
+Status VerifyAllInstances(DetectionState& s) {
+  const InstanceVerificationOptions& o = s.options.verification;
+  if (!o.enabled || s.out.symmetries.empty()) return Status::Ok();
+  SymmetryDetection& out = s.out;
+  // Each symmetry's points, per instance.
+  std::vector<std::vector<std::vector<std::uint32_t>>> points(out.symmetries.size());
+  for (std::size_t id = 0; id < out.symmetries.size(); ++id) points[id].resize(out.symmetries[id].instances.size());
+  for (std::size_t p = 0; p < out.point_symmetry.size(); ++p) {
+    const std::int32_t id = out.point_symmetry[p], i = out.point_instance[p];
+    if (id >= 0 && i >= 0) points[static_cast<std::size_t>(id)][static_cast<std::size_t>(i)].push_back(static_cast<std::uint32_t>(p));
+  }
+  const double tol = o.tolerance_res * s.features.epsilon_res + 3.0 * std::max(0.0, s.options.validation.noise);
+  std::vector<std::vector<char>> keep(out.symmetries.size());
+  tbb::parallel_for(std::size_t{0}, out.symmetries.size(), [&](std::size_t id) {
+    const DetectedSymmetry& d = out.symmetries[id];
+    keep[id].assign(d.instances.size(), 1);
+    for (std::size_t i = 1; i < d.instances.size(); ++i)
+      keep[id][i] = LandingShare(s.cloud, s.tree, points[id][i], d.instances[0] * d.instances[i].Inverse(), tol, o.samples) >=
+                    o.min_landing;
+  });
+  for (std::size_t id = 0; id < out.symmetries.size(); ++id) {
+    const std::size_t dropped = static_cast<std::size_t>(std::count(keep[id].begin(), keep[id].end(), 0));
+    if (dropped == 0) continue;
+    out.funnel.unverified_instances += dropped;
+    spdlog::debug("detect: verification drops {} of symmetry {}'s {} instances ({})", dropped, id,
+                  out.symmetries[id].instances.size(), SymmetrySourceName(out.symmetries[id].found_by));
+    DropInstances(s, id, keep[id], points[id]);
+    if (out.symmetries[id].instances.size() < 2) ++out.funnel.unverified_symmetries;
+  }
+  RemoveLoneSymmetries(s);
   return Status::Ok();
 }
 

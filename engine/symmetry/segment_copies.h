@@ -47,6 +47,11 @@ struct SegmentCopiesOptions {
   double tolerance_res = 2.0;             // > 0
   double min_cover = 0.6;                 // (0, 1]
   double min_best_cover = 0.8;            // (0, 1]
+  // Whether completion (CompletionOptions) also places these symmetries' urshapes under the
+  // instance maps. Every segment was compared already, so completion can only add a copy that
+  // the segmentation merged with its neighbour, or a place where the urshape's map lands on
+  // geometry that differs from it.
+  bool complete = false;
   Status Validate() const;
 };
 
