@@ -219,7 +219,8 @@ Json ParametersJson(const FeaturesResult& f, const DetectOptions& o) {
   p["instance_verification"] = Json::object({{"enabled", o.symmetry.verification.enabled},
                                              {"tolerance_res", o.symmetry.verification.tolerance_res},
                                              {"min_landing", o.symmetry.verification.min_landing},
-                                             {"samples", o.symmetry.verification.samples}});
+                                             {"samples", o.symmetry.verification.samples},
+                                             {"max_support_share", o.symmetry.verification.max_support_share}});
   p["global_reflections"] = GlobalReflectionParametersJson(o.global_reflections);
   p["reconstruct"] = o.reconstruct;
   return p;

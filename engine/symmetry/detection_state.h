@@ -55,6 +55,7 @@ struct DetectionState {
   std::vector<SymmetryCandidate> deferred;               // global symmetries, revisited at the end
   std::vector<std::pair<RigidTransform, int>> lattice;   // steps between kept instances, counted
   std::vector<std::pair<RigidTransform, int>> instance_relations;  // maps for completion, counted
+  std::vector<char> on_support;  // per scan point, from the segment stage (empty when it did not run)
 
   // The relations of candidate `c` (its verified instance transforms) join `out.relations`,
   // merged with a known one within same_map / same_angle. `raise_support`: whether a known

@@ -98,6 +98,13 @@ Status VerifyAllInstances(DetectionState& s) {
   tbb::parallel_for(std::size_t{0}, out.symmetries.size(), [&](std::size_t id) {
     const DetectedSymmetry& d = out.symmetries[id];
     keep[id].assign(d.instances.size(), 1);
+    if (!s.on_support.empty() && o.max_support_share < 1 && !d.urshape_points.empty()) {
+      const auto on = std::count_if(d.urshape_points.begin(), d.urshape_points.end(), [&](std::uint32_t p) { return s.on_support[p] != 0; });
+      if (static_cast<double>(on) > o.max_support_share * static_cast<double>(d.urshape_points.size())) {
+        std::fill(keep[id].begin() + 1, keep[id].end(), 0);
+        return;
+      }
+    }
     for (std::size_t i = 1; i < d.instances.size(); ++i)
       keep[id][i] = LandingShare(s.cloud, s.tree, points[id][i], d.instances[0] * d.instances[i].Inverse(), tol, o.samples) >=
                     o.min_landing;

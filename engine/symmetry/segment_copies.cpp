@@ -214,7 +214,7 @@ StatusOr<SegmentCopies> FindSegmentCopies(const PointCloud& cloud, const std::ve
   if (cloud.empty()) return out;
   const double cell = options.support.cell_res * epsilon_res;
   const PointCells cells = BuildPointCells(cloud.positions, cell);
-  SYMSCAN_ASSIGN_OR_RETURN(const SupportPlanes support,
+  SYMSCAN_ASSIGN_OR_RETURN(SupportPlanes support,
                            FindSupportPlanes(cloud, cells, epsilon_res, noise, options.support, progress));
   out.stats.support_planes = support.planes.size();
   out.stats.support_points = support.support_points;
@@ -272,6 +272,7 @@ StatusOr<SegmentCopies> FindSegmentCopies(const PointCloud& cloud, const std::ve
       g.copies.push_back({segments[k]->points, m.transform, m.forward, m.backward});
     out.groups.push_back(std::move(g));
   }
+  out.on_support = std::move(support.on_support);
   return out;
 }
 

@@ -76,6 +76,7 @@ struct SegmentCopiesStats {
 
 struct SegmentCopies {
   std::vector<SegmentCopyGroup> groups;  // largest representative first
+  std::vector<char> on_support;          // per scan point: 1 = on a support plane (SupportPlanes)
   SegmentCopiesStats stats;
 };
 

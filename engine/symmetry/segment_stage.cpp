@@ -74,6 +74,7 @@ Status RunSegmentStage(DetectionState& s) {
     spdlog::debug("detect: segment stage skipped: {}", found.status().message());
     return Status::Ok();
   }
+  s.on_support = std::move(found->on_support);
   const SegmentCopiesStats& st = found->stats;
   s.out.funnel.segments += st.segments;
   s.out.funnel.segment_comparisons += st.comparisons;

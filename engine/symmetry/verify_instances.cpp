@@ -11,6 +11,8 @@ Status InstanceVerificationOptions::Validate() const {
   if (!(min_landing >= 0 && min_landing <= 1))
     return InvalidArgumentError("InstanceVerificationOptions.min_landing must be in [0, 1]");
   if (samples < 8) return InvalidArgumentError("InstanceVerificationOptions.samples must be >= 8");
+  if (!(max_support_share > 0 && max_support_share <= 1))
+    return InvalidArgumentError("InstanceVerificationOptions.max_support_share must be in (0, 1]");
   return Status::Ok();
 }
 

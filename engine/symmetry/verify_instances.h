@@ -7,6 +7,10 @@
 // points to within tolerance_res x eps_res + 3 x noise of a scan point (instance 0, the
 // urshape, is the scan frame). The test uses the instance's own points, which the scanner saw,
 // mapped onto the urshape's place: a copy the scanner saw only in part still passes.
+//
+// A symmetry whose urshape lies on the support planes (SupportPlanes, from the segment stage)
+// with more than `max_support_share` of its points is dropped: it is a patch of wall or plate
+// that matches other patches because a plane matches a plane under any motion in it.
 #pragma once
 
 #include <cstdint>
@@ -24,6 +28,7 @@ struct InstanceVerificationOptions {
   double tolerance_res = 2.5;      // > 0
   double min_landing = 0.6;        // [0, 1]
   std::size_t samples = 64;        // points tested per instance; >= 8
+  double max_support_share = 0.8;  // (0, 1]; 1 = off
   Status Validate() const;
 };
 
