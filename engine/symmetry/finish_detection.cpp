@@ -98,16 +98,22 @@ Status VerifyAllInstances(DetectionState& s) {
   tbb::parallel_for(std::size_t{0}, out.symmetries.size(), [&](std::size_t id) {
     const DetectedSymmetry& d = out.symmetries[id];
     keep[id].assign(d.instances.size(), 1);
-    if (!s.on_support.empty() && o.max_support_share < 1 && !d.urshape_points.empty()) {
-      const auto on = std::count_if(d.urshape_points.begin(), d.urshape_points.end(), [&](std::uint32_t p) { return s.on_support[p] != 0; });
-      if (static_cast<double>(on) > o.max_support_share * static_cast<double>(d.urshape_points.size())) {
-        std::fill(keep[id].begin() + 1, keep[id].end(), 0);
-        return;
-      }
+    // Patches of wall or plate: the urshape, or an instance where the urshape is not one.
+    const bool by_support = !s.on_support.empty() && o.max_support_share < 1;
+    auto mostly_support = [&](const std::vector<std::uint32_t>& pts) {
+      const auto on = std::count_if(pts.begin(), pts.end(), [&](std::uint32_t p) { return s.on_support[p] != 0; });
+      return static_cast<double>(on) > o.max_support_share * static_cast<double>(pts.size());
+    };
+    if (by_support && !d.urshape_points.empty() && mostly_support(d.urshape_points)) {
+      std::fill(keep[id].begin() + 1, keep[id].end(), 0);
+      return;
     }
+    for (std::size_t i = 1; i < d.instances.size() && by_support; ++i)
+      if (!points[id][i].empty() && mostly_support(points[id][i])) keep[id][i] = 0;
     for (std::size_t i = 1; i < d.instances.size(); ++i)
-      keep[id][i] = LandingShare(s.cloud, s.tree, points[id][i], d.instances[0] * d.instances[i].Inverse(), tol, o.samples) >=
-                    o.min_landing;
+      if (keep[id][i])
+        keep[id][i] = LandingShare(s.cloud, s.tree, points[id][i], d.instances[0] * d.instances[i].Inverse(), tol, o.samples) >=
+                      o.min_landing;
   });
   for (std::size_t id = 0; id < out.symmetries.size(); ++id) {
     const std::size_t dropped = static_cast<std::size_t>(std::count(keep[id].begin(), keep[id].end(), 0));

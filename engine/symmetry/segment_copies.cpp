@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include <Eigen/Eigenvalues>
+#include <spdlog/spdlog.h>
 #include <tbb/parallel_for.h>
 
 #include "engine/core/union_find.h"
@@ -254,6 +255,8 @@ StatusOr<SegmentCopies> FindSegmentCopies(const PointCloud& cloud, const std::ve
       if (!Comparable(rep, s, options.max_size_ratio, tol)) continue;
       SYMSCAN_ASSIGN_OR_RETURN(const Match m, MatchSegments(rep, s, tol, options));
       ++out.stats.comparisons;
+      spdlog::trace("segments: {} ({} points) onto {} ({} points): cover {:.2f} / {:.2f}{}", reps[r], rep.points.size(), order[done],
+                    s.points.size(), m.forward, m.backward, Accepted(m, options) ? " (match)" : "");
       if (Accepted(m, options) && (best_rep < 0 || m.Worse() > best.Worse())) best_rep = static_cast<int>(r), best = m;
     }
     if (best_rep < 0) {

@@ -10,7 +10,9 @@
 //
 // A symmetry whose urshape lies on the support planes (SupportPlanes, from the segment stage)
 // with more than `max_support_share` of its points is dropped: it is a patch of wall or plate
-// that matches other patches because a plane matches a plane under any motion in it.
+// that matches other patches because a plane matches a plane under any motion in it. So is an
+// instance whose own points lie on the support planes that much, where the urshape does not
+// (completion placing a chair's foot all over the floor).
 #pragma once
 
 #include <cstdint>
