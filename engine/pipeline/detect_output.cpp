@@ -182,6 +182,7 @@ Json SegmentParametersJson(const SegmentCopiesOptions& g) {
   p["spin_steps"] = g.spin_steps;
   p["refine_candidates"] = g.refine_candidates;
   p["tolerance_res"] = g.tolerance_res;
+  p["tolerance_noise"] = g.tolerance_noise;
   p["min_cover"] = g.min_cover;
   p["min_best_cover"] = g.min_best_cover;
   p["complete"] = g.complete;

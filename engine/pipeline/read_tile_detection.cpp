@@ -13,7 +13,7 @@ namespace symscan {
 namespace {
 
 StatusOr<SymmetrySource> SourceFromName(const std::string& name) {
-  for (SymmetrySource s : {SymmetrySource::kOuterLoop, SymmetrySource::kOuterRunnerUp, SymmetrySource::kLattice,
+  for (SymmetrySource s : {SymmetrySource::kSegmentCopies, SymmetrySource::kOuterLoop, SymmetrySource::kOuterRunnerUp, SymmetrySource::kLattice,
                            SymmetrySource::kLatticeRunnerUp, SymmetrySource::kMirror, SymmetrySource::kDeferredGlobal})
     if (name == SymmetrySourceName(s)) return s;
   return DataLossError("unknown found_by '" + name + "'");

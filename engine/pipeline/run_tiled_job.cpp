@@ -149,6 +149,7 @@ StatusOr<JobOutcome> MergeTiledJob(ScanData whole, const JobSpec& spec, const Ti
     else if (st.stage == "symmetry_detection.refinement") r.detection.refinement_s = st.seconds;
     else if (st.stage == "symmetry_detection.completion") r.detection.completion_s = st.seconds;
     else if (st.stage == "symmetry_detection.gap_closing") r.detection.gap_closing_s = st.seconds;
+    else if (st.stage == "symmetry_detection.segment_copies") r.detection.segments_s = st.seconds;
     else f.timings.push_back(st);
   }
   f.timings.push_back({"merge_tiles", merge_s});
@@ -158,6 +159,7 @@ StatusOr<JobOutcome> MergeTiledJob(ScanData whole, const JobSpec& spec, const Ti
     r.detection.inner_loop_s = parts_of.inner_loop_s;
     r.detection.validation_s = parts_of.validation_s;
     r.detection.refinement_s = parts_of.refinement_s;
+    r.detection.segments_s = parts_of.segments_s;
     r.detection.completion_s = parts_of.completion_s;
     r.detection.gap_closing_s = parts_of.gap_closing_s;
   }

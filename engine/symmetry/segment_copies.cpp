@@ -197,6 +197,8 @@ Status SegmentCopiesOptions::Validate() const {
   SYMSCAN_RETURN_IF_ERROR(CheckRange("SegmentCopiesOptions.refine_candidates", refine_candidates, 1, 16));
   if (!(tolerance_res > 0) || !std::isfinite(tolerance_res))
     return InvalidArgumentError("SegmentCopiesOptions.tolerance_res must be > 0");
+  if (!(tolerance_noise >= 0) || !std::isfinite(tolerance_noise))
+    return InvalidArgumentError("SegmentCopiesOptions.tolerance_noise must be >= 0");
   if (!(min_cover > 0 && min_cover <= 1)) return InvalidArgumentError("SegmentCopiesOptions.min_cover must be in (0, 1]");
   if (!(min_best_cover > 0 && min_best_cover <= 1))
     return InvalidArgumentError("SegmentCopiesOptions.min_best_cover must be in (0, 1]");
@@ -241,7 +243,7 @@ StatusOr<SegmentCopies> FindSegmentCopies(const PointCloud& cloud, const std::ve
   std::iota(order.begin(), order.end(), std::size_t{0});
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return segments[a]->cells > segments[b]->cells; });
   out.stats.segments = segments.size();
-  const double tol = options.tolerance_res * epsilon_res + 2.0 * std::max(0.0, noise);
+  const double tol = options.tolerance_res * epsilon_res + options.tolerance_noise * std::max(0.0, noise);
   std::vector<std::size_t> reps;                 // segment indices
   std::vector<std::vector<std::pair<std::size_t, Match>>> members;  // per representative
   for (std::size_t done = 0; done < order.size(); ++done) {

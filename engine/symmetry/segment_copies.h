@@ -14,7 +14,8 @@
 // centroids on each other, are ranked by the mean distance of a few R samples to S (capped);
 // the best `refine_candidates` are refined by point-to-plane alignment on S (AlignOnScan:
 // coarse, then within 3 x tolerance). S matches R when, under the refined map, at least
-// `min_cover` of R's samples land within the tolerance (tolerance_res x eps_res + 2 x noise)
+// `min_cover` of R's samples land within the tolerance (tolerance_res x eps_res + tolerance_noise
+// x noise)
 // of S's points and of S's samples on R's (both ways: one of two letters that share strokes
 // covers the other only in part), and the better of the two is at least `min_best_cover`
 // (occlusion differs between copies, so one way may see less).
@@ -45,6 +46,7 @@ struct SegmentCopiesOptions {
   int spin_steps = 12;                    // [1, 72]
   int refine_candidates = 3;              // [1, 16]
   double tolerance_res = 2.0;             // > 0
+  double tolerance_noise = 1.0;           // times the noise estimate, added to the tolerance; >= 0
   double min_cover = 0.6;                 // (0, 1]
   double min_best_cover = 0.8;            // (0, 1]
   // Whether completion (CompletionOptions) also places these symmetries' urshapes under the

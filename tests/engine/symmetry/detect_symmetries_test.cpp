@@ -250,7 +250,9 @@ TEST(DetectSymmetriesFacadeTest, WindowsAreFoundAsTranslatedInstances) {
 // pieces of the windows they would reach.
 TEST(DetectSymmetriesFacadeTest, EarlyCompletionOfLatticeSymmetriesFindsMoreOfTheElements) {
   const testing::FacadeScene scene = TestFacade();
-  DetectOptions late;
+  // The outer loop's windows: with the segment stage, the windows are found as segments first.
+  DetectOptions late, early;
+  late.symmetry.segments.enabled = early.symmetry.segments.enabled = false;
   late.symmetry.early_completion = false;
   ScanData in;
   in.cloud = scene.cloud;
@@ -259,7 +261,7 @@ TEST(DetectSymmetriesFacadeTest, EarlyCompletionOfLatticeSymmetriesFindsMoreOfTh
   std::printf("completion at the end only: ");
   const FacadeEvaluation without = EvaluateFacade(scene, *r);
   in.cloud = scene.cloud;
-  r = RunDetect(std::move(in), {});
+  r = RunDetect(std::move(in), early);
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   std::printf("early completion: ");
   const FacadeEvaluation with = EvaluateFacade(scene, *r);

@@ -1,9 +1,11 @@
 // The detection's last stages (finish_detection.cpp): deferred global symmetries validated
 // again on what is left, completion and gap closing over the kept symmetries, and the final
-// order with its renumbered labels.
+// order with its renumbered labels, and instance verification (verify_instances.h).
 #include "engine/symmetry/detection_state.h"
 
 #include <gtest/gtest.h>
+
+#include <algorithm>
 
 #include "tests/support/detection_state_scene.h"
 
@@ -125,6 +127,58 @@ TEST_F(FinishDetectionTest, CompletionAndGapClosingKeepLabelsAndCountsConsistent
   const auto& u = s.out.symmetries[0].urshape_points;
   EXPECT_TRUE(std::is_sorted(u.begin(), u.end()));
   EXPECT_EQ(u.size(), s.out.symmetries[0].instance_points[0]);
+}
+
+// Instance verification: the deferred box symmetry's instance passes; with its transform lifted
+// 0.3 m off the boxes it no longer carries its own points onto the scan, so it is dropped and the
+// symmetry, left with one instance, goes with it (labels freed, relations unpointed).
+TEST_F(FinishDetectionTest, VerificationKeepsTrueInstancesAndDropsOnesThatLandOffTheScan) {
+  DetectionState& s = scene_->state();
+  Defer();
+  ASSERT_TRUE(KeepDeferredGlobals(s).ok());
+  ASSERT_EQ(s.out.symmetries.size(), 1u);
+  ASSERT_TRUE(VerifyAllInstances(s).ok());
+  ASSERT_EQ(s.out.symmetries.size(), 1u);
+  EXPECT_EQ(s.out.symmetries[0].instances.size(), 2u);
+  EXPECT_EQ(s.out.funnel.unverified_instances, 0u);
+  s.out.symmetries[0].instances[1] = RigidTransform::Translation({0.6, 0, 0.3});
+  ASSERT_TRUE(VerifyAllInstances(s).ok());
+  EXPECT_TRUE(s.out.symmetries.empty());
+  EXPECT_EQ(s.out.funnel.unverified_instances, 1u);
+  EXPECT_EQ(s.out.funnel.unverified_symmetries, 1u);
+  EXPECT_TRUE(std::all_of(s.out.point_symmetry.begin(), s.out.point_symmetry.end(), [](std::int32_t id) { return id < 0; }));
+  EXPECT_TRUE(std::all_of(s.out.point_instance.begin(), s.out.point_instance.end(), [](std::int32_t i) { return i < 0; }));
+  for (const auto& r : s.out.relations) EXPECT_EQ(r.symmetry, -1);
+}
+
+// An urshape lying on the support planes (as the segment stage marks them) is a patch of plane.
+TEST_F(FinishDetectionTest, VerificationDropsASymmetryOnTheSupportPlanes) {
+  DetectionState& s = scene_->state();
+  Defer();
+  ASSERT_TRUE(KeepDeferredGlobals(s).ok());
+  ASSERT_EQ(s.out.symmetries.size(), 1u);
+  s.on_support.assign(s.cloud.size(), 1);
+  ASSERT_TRUE(VerifyAllInstances(s).ok());
+  EXPECT_TRUE(s.out.symmetries.empty());
+}
+
+TEST(LandingShareTest, CountsTheSampledPointsThatLandOnTheScan) {
+  PointCloud cloud;
+  for (int i = 0; i < 100; ++i) cloud.positions.emplace_back(0.01f * static_cast<float>(i), 0.f, 0.f);
+  const KdTree tree(cloud.positions);
+  std::vector<std::uint32_t> all(100);
+  for (std::uint32_t i = 0; i < 100; ++i) all[i] = i;
+  EXPECT_DOUBLE_EQ(LandingShare(cloud, tree, all, RigidTransform(), 0.001, 64), 1.0);
+  EXPECT_DOUBLE_EQ(LandingShare(cloud, tree, all, RigidTransform::Translation({0, 0.1, 0}), 0.01, 64), 0.0);
+  // Half the row lands beyond its end.
+  EXPECT_NEAR(LandingShare(cloud, tree, all, RigidTransform::Translation({0.5, 0, 0}), 0.001, 100), 0.5, 0.02);
+  EXPECT_EQ(LandingShare(cloud, tree, {}, RigidTransform(), 0.01, 64), 0.0);
+  InstanceVerificationOptions bad;
+  bad.min_landing = 2;
+  EXPECT_NE(bad.Validate().message().find("min_landing"), std::string::npos);
+  bad = {};
+  bad.max_support_share = 0;
+  EXPECT_NE(bad.Validate().message().find("max_support_share"), std::string::npos);
 }
 
 }  // namespace
