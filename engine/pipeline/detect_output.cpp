@@ -175,6 +175,7 @@ Json SegmentParametersJson(const SegmentCopiesOptions& g) {
   p["support_max_angle_deg"] = g.support.max_angle_deg;
   p["support_max_offset_res"] = g.support.max_offset_res;
   p["support_min_area_fraction"] = g.support.min_area_fraction;
+  p["support_reach_cells"] = g.support.reach_cells;
   p["link_cells"] = g.link_cells;
   p["min_segment_points"] = g.min_segment_points;
   p["max_segments"] = g.max_segments;

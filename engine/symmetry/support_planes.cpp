@@ -145,6 +145,7 @@ Status SupportPlaneOptions::Validate() const {
     return InvalidArgumentError("SupportPlaneOptions.max_angle_deg must be in (0, 45]");
   if (!(max_offset_res > 0) || !std::isfinite(max_offset_res))
     return InvalidArgumentError("SupportPlaneOptions.max_offset_res must be > 0");
+  SYMSCAN_RETURN_IF_ERROR(CheckRange("SupportPlaneOptions.reach_cells", reach_cells, 1, 3));
   if (!(min_area_fraction > 0 && min_area_fraction <= 1))
     return InvalidArgumentError("SupportPlaneOptions.min_area_fraction must be in (0, 1]");
   return Status::Ok();
@@ -208,13 +209,14 @@ StatusOr<SupportPlanes> FindSupportPlanes(const PointCloud& cloud, const PointCe
   for (std::size_t c = 0; c < nc; ++c) {
     if ((c & 4095) == 0 && progress.was_interrupted(50 + static_cast<int>(50 * c / nc)))
       return CancelledError("FindSupportPlanes: cancelled");
-    // The support planes this cell or a neighbour belongs to.
-    std::int32_t near[27];
+    // The support planes of the cells within reach_cells steps (the cell's own first).
+    std::int32_t near[8];
     int count = 0;
     const Eigen::Vector3i at = cells.index[c];
-    for (int dx = -1; dx <= 1; ++dx)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz) {
+    const int reach = options.reach_cells;
+    for (int dx = -reach; dx <= reach && count < 8; ++dx)
+      for (int dy = -reach; dy <= reach && count < 8; ++dy)
+        for (int dz = -reach; dz <= reach && count < 8; ++dz) {
           const std::int32_t q = cells.grid.Get(at + Eigen::Vector3i(dx, dy, dz));
           if (q < 0 || region[q] < 0 || support_id[region[q]] < 0) continue;
           const std::int32_t s = support_id[region[q]];

@@ -9,9 +9,10 @@
 // within `max_angle_deg` of the region's mean normal and its centroid within `max_offset_res`
 // x eps_res + 3 x noise of the region's plane. A region is support when it holds at least
 // `min_area_fraction` of the scan's occupied cells (cells count area independently of how
-// densely the scanner sampled it). A point is on a support plane when its cell or a
-// neighbouring cell belongs to one and the point itself lies on that plane, within the same
-// tolerances: the band of mixed cells along an element's foot keeps only the element's points.
+// densely the scanner sampled it). A point is on a support plane when a cell within
+// `reach_cells` steps of its own belongs to one and the point itself lies on that plane, within
+// the offset tolerance: the band of mixed cells along an element's foot keeps only the
+// element's points.
 #pragma once
 
 #include <cstdint>
@@ -46,6 +47,9 @@ struct SupportPlaneOptions {
   double max_angle_deg = 10;        // (0, 45]
   double max_offset_res = 1.5;      // plus 3 x noise; > 0
   double min_area_fraction = 0.05;  // of the scan's occupied cells; (0, 1]
+  // Points in cells within this many steps of a support region's cells are tested against its
+  // plane (the mixed cells along an element's foot are not flat, so they join no region). [1, 3]
+  int reach_cells = 2;
   Status Validate() const;
 };
 
