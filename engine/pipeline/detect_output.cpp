@@ -185,6 +185,7 @@ Json SegmentParametersJson(const SegmentCopiesOptions& g) {
   p["tolerance_res"] = g.tolerance_res;
   p["tolerance_noise"] = g.tolerance_noise;
   p["min_cover"] = g.min_cover;
+  p["strict_cover"] = g.strict_cover;
   p["min_best_cover"] = g.min_best_cover;
   p["complete"] = g.complete;
   return p;

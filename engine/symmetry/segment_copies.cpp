@@ -180,8 +180,8 @@ StatusOr<Match> MatchSegments(const Segment& a, const Segment& b, double tol, co
   return best;
 }
 
-bool Accepted(const Match& m, const SegmentCopiesOptions& o) {
-  return m.found && m.Worse() >= o.min_cover && std::max(m.forward, m.backward) >= o.min_best_cover;
+bool Accepted(const Match& m, double min_cover, const SegmentCopiesOptions& o) {
+  return m.found && m.Worse() >= min_cover && std::max(m.forward, m.backward) >= o.min_best_cover;
 }
 
 }  // namespace
@@ -200,6 +200,8 @@ Status SegmentCopiesOptions::Validate() const {
   if (!(tolerance_noise >= 0) || !std::isfinite(tolerance_noise))
     return InvalidArgumentError("SegmentCopiesOptions.tolerance_noise must be >= 0");
   if (!(min_cover > 0 && min_cover <= 1)) return InvalidArgumentError("SegmentCopiesOptions.min_cover must be in (0, 1]");
+  if (!(strict_cover > 0 && strict_cover <= 1))
+    return InvalidArgumentError("SegmentCopiesOptions.strict_cover must be in (0, 1]");
   if (!(min_best_cover > 0 && min_best_cover <= 1))
     return InvalidArgumentError("SegmentCopiesOptions.min_best_cover must be in (0, 1]");
   return Status::Ok();
@@ -246,27 +248,50 @@ StatusOr<SegmentCopies> FindSegmentCopies(const PointCloud& cloud, const std::ve
   const double tol = options.tolerance_res * epsilon_res + options.tolerance_noise * std::max(0.0, noise);
   std::vector<std::size_t> reps;                 // segment indices
   std::vector<std::vector<std::pair<std::size_t, Match>>> members;  // per representative
-  for (std::size_t done = 0; done < order.size(); ++done) {
-    if (progress.was_interrupted(static_cast<int>(100 * done / std::max<std::size_t>(1, order.size()))))
-      return CancelledError("FindSegmentCopies: cancelled");
-    const Segment& s = *segments[order[done]];
+  // The representative `s` matches best among `candidates` (indices into reps), or -1.
+  auto best_of = [&](const Segment& s, std::size_t si, const std::vector<std::size_t>& candidates, double min_cover,
+                     Match& best) -> StatusOr<int> {
     int best_rep = -1;
-    Match best;
-    for (std::size_t r = 0; r < reps.size(); ++r) {
+    for (std::size_t r : candidates) {
       const Segment& rep = *segments[reps[r]];
       if (!Comparable(rep, s, options.max_size_ratio, tol)) continue;
       SYMSCAN_ASSIGN_OR_RETURN(const Match m, MatchSegments(rep, s, tol, options));
       ++out.stats.comparisons;
-      spdlog::trace("segments: {} ({} points) onto {} ({} points): cover {:.2f} / {:.2f}{}", reps[r], rep.points.size(), order[done],
-                    s.points.size(), m.forward, m.backward, Accepted(m, options) ? " (match)" : "");
-      if (Accepted(m, options) && (best_rep < 0 || m.Worse() > best.Worse())) best_rep = static_cast<int>(r), best = m;
+      const bool ok = Accepted(m, min_cover, options);
+      spdlog::trace("segments: {} ({} points) onto {} ({} points): cover {:.2f} / {:.2f}{}", reps[r], rep.points.size(), si,
+                    s.points.size(), m.forward, m.backward, ok ? " (match)" : "");
+      if (ok && (best_rep < 0 || m.Worse() > best.Worse())) best_rep = static_cast<int>(r), best = m;
     }
-    if (best_rep < 0) {
+    return best_rep;
+  };
+  // First pass: copies that cover each other to strict_cover both ways, so that two element
+  // types sharing most of their shape (glyphs that differ by a notch) start groups of their own.
+  for (std::size_t done = 0; done < order.size(); ++done) {
+    if (progress.was_interrupted()) return CancelledError("FindSegmentCopies: cancelled");
+    std::vector<std::size_t> all(reps.size());
+    std::iota(all.begin(), all.end(), std::size_t{0});
+    Match best;
+    SYMSCAN_ASSIGN_OR_RETURN(const int r, best_of(*segments[order[done]], order[done], all, options.strict_cover, best));
+    if (r < 0) {
       reps.push_back(order[done]);
       members.emplace_back();
       continue;
     }
-    members[static_cast<std::size_t>(best_rep)].emplace_back(order[done], best);
+    members[static_cast<std::size_t>(r)].emplace_back(order[done], best);
+    ++out.stats.matched;
+  }
+  // Second pass: a segment left alone joins the group it matches at min_cover (a copy the
+  // scanner saw from another side shares less with the representative).
+  std::vector<std::size_t> groups;
+  for (std::size_t r = 0; r < reps.size(); ++r)
+    if (!members[r].empty()) groups.push_back(r);
+  for (std::size_t r = 0; r < reps.size() && !groups.empty(); ++r) {
+    if (!members[r].empty() || options.strict_cover <= options.min_cover) continue;
+    if (progress.was_interrupted()) return CancelledError("FindSegmentCopies: cancelled");
+    Match best;
+    SYMSCAN_ASSIGN_OR_RETURN(const int g, best_of(*segments[reps[r]], reps[r], groups, options.min_cover, best));
+    if (g < 0) continue;
+    members[static_cast<std::size_t>(g)].emplace_back(reps[r], best);
     ++out.stats.matched;
   }
   for (std::size_t r = 0; r < reps.size(); ++r) {

@@ -20,6 +20,12 @@
 // covers the other only in part), and the better of the two is at least `min_best_cover`
 // (occlusion differs between copies, so one way may see less).
 //
+// Grouping takes two passes. In the first, a segment joins a group only when both covers reach
+// `strict_cover`: two element types that share most of their shape (glyphs that differ by a
+// notch cover each other 0.7-0.8 both ways) then start groups of their own. In the second,
+// each segment still alone joins the group it matches best at `min_cover` (a copy the scanner
+// saw from another side).
+//
 // The result is what DetectSymmetries' segment stage keeps: a group of two or more segments is
 // a symmetry whose urshape is its representative and whose instances are the other segments
 // under their maps.
@@ -48,6 +54,7 @@ struct SegmentCopiesOptions {
   double tolerance_res = 2.0;             // > 0
   double tolerance_noise = 1.0;           // times the noise estimate, added to the tolerance; >= 0
   double min_cover = 0.6;                 // (0, 1]
+  double strict_cover = 0.85;             // the first pass's min_cover; (0, 1]
   double min_best_cover = 0.8;            // (0, 1]
   // Whether completion (CompletionOptions) also places these symmetries' urshapes under the
   // instance maps. Every segment was compared already, so completion can only add a copy that

@@ -500,7 +500,7 @@ void PrintHeader(const char* title) {
 int RunEvalBench(const std::vector<std::string>& args) {
   auto flags = Flags::Parse(args, {"set", "families", "seeds", "scene-seeds", "conditions", "threads", "write", "data", "models", "time-limit",
                                                   "corner-window-scale", "smoothing-max-angle", "min-feature-voxels",
-                                                  "min-feature-support", "score-exponent", "trace-rounds", "max-flat-steps", "oriented-planes", "voxel-size-res", "comparison-radius-cells", "epsilon-feat-factor", "mesh-lines", "border-lines", "border-gap", "border-beyond", "segments", "segment-complete", "verify", "max-support-share", "support-area", "size-ratio", "min-cover", "min-best-cover", "segment-tolerance", "segment-tolerance-noise", "support-reach"}, {"verbose"});
+                                                  "min-feature-support", "score-exponent", "trace-rounds", "max-flat-steps", "oriented-planes", "voxel-size-res", "comparison-radius-cells", "epsilon-feat-factor", "mesh-lines", "border-lines", "border-gap", "border-beyond", "segments", "segment-complete", "verify", "max-support-share", "support-area", "size-ratio", "min-cover", "min-best-cover", "segment-tolerance", "segment-tolerance-noise", "support-reach", "strict-cover"}, {"verbose"});
   if (!flags.ok()) {
     std::fprintf(stderr, "symscan-bench eval: %s\n", flags.status().ToString().c_str());
     return 2;
@@ -574,6 +574,7 @@ int RunEvalBench(const std::vector<std::string>& args) {
   if (auto v = flags->GetInt("support-reach", 1, 3); v.ok() && *v) base.symmetry.segments.support.reach_cells = static_cast<int>(**v);
   if (auto v = flags->GetDouble("size-ratio"); v.ok() && *v) base.symmetry.segments.max_size_ratio = **v;
   if (auto v = flags->GetDouble("min-cover"); v.ok() && *v) base.symmetry.segments.min_cover = **v;
+  if (auto v = flags->GetDouble("strict-cover"); v.ok() && *v) base.symmetry.segments.strict_cover = **v;
   if (auto v = flags->GetDouble("segment-tolerance"); v.ok() && *v) base.symmetry.segments.tolerance_res = **v;
   if (auto v = flags->GetDouble("segment-tolerance-noise"); v.ok() && *v) base.symmetry.segments.tolerance_noise = **v;
   if (auto v = flags->GetDouble("min-best-cover"); v.ok() && *v) base.symmetry.segments.min_best_cover = **v;
