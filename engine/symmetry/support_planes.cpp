@@ -166,7 +166,7 @@ StatusOr<SupportPlanes> FindSupportPlanes(const PointCloud& cloud, const PointCe
   std::vector<std::uint32_t> queue;
   for (std::size_t seed = 0; seed < nc; ++seed) {
     if (!summary[seed].flat || region[seed] >= 0) continue;
-    if ((seed & 1023) == 0 && progress.was_interrupted(static_cast<int>(50 * seed / nc)))
+    if ((seed & 1023) == 0 && progress.was_interrupted())
       return CancelledError("FindSupportPlanes: cancelled");
     const std::int32_t id = static_cast<std::int32_t>(planes.size());
     planes.emplace_back();
@@ -207,7 +207,7 @@ StatusOr<SupportPlanes> FindSupportPlanes(const PointCloud& cloud, const PointCe
     return std::abs(s.normal.dot(x - s.point)) <= tol;
   };
   for (std::size_t c = 0; c < nc; ++c) {
-    if ((c & 4095) == 0 && progress.was_interrupted(50 + static_cast<int>(50 * c / nc)))
+    if ((c & 4095) == 0 && progress.was_interrupted())
       return CancelledError("FindSupportPlanes: cancelled");
     // The support planes of the cells within reach_cells steps (the cell's own first).
     std::int32_t near[8];
