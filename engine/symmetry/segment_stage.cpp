@@ -9,6 +9,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "engine/spatial/sparse_voxel_grid.h"
 #include "engine/symmetry/detection_state.h"
 
 namespace symscan {
@@ -16,13 +17,9 @@ namespace symscan {
 namespace {
 
 std::size_t VoxelCount(const PointCloud& cloud, const std::vector<std::uint32_t>& points, double voxel) {
-  std::vector<Eigen::Vector3i> keys;
-  keys.reserve(points.size());
-  for (std::uint32_t p : points) keys.push_back((cloud.positions[p].cast<double>() / voxel).array().floor().cast<int>());
-  std::sort(keys.begin(), keys.end(), [](const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
-    return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
-  });
-  return static_cast<std::size_t>(std::unique(keys.begin(), keys.end()) - keys.begin());
+  SparseVoxelGrid grid(voxel, 0);
+  for (std::uint32_t p : points) grid.Set(grid.IndexOf(cloud.positions[p].cast<double>()), 1);
+  return grid.ActiveCount();
 }
 
 // The urshape point nearest the urshape's centroid: the symmetry's reference.
