@@ -38,6 +38,7 @@ add_library(symscan_engine STATIC
   preprocess/estimate_sampling.cpp
   preprocess/poisson_disc_subsample.cpp
   preprocess/sample_mesh.cpp
+  preprocess/mesh_parts.cpp
   preprocess/estimate_normals.cpp
   preprocess/orient_normals.cpp
   preprocess/local_quadric.cpp

@@ -88,6 +88,7 @@ symscan_test(preprocess_test
   engine/preprocess/orient_normals_test.cpp
   engine/preprocess/mean_curvature_test.cpp
   engine/preprocess/sample_mesh_test.cpp
+  engine/preprocess/mesh_parts_test.cpp
   engine/preprocess/smooth_normals_test.cpp
   engine/preprocess/local_quadric_test.cpp
   engine/preprocess/mls_projection_test.cpp

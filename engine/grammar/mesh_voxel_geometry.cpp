@@ -8,6 +8,7 @@
 #include <unordered_map>
 #include <utility>
 
+#include "engine/preprocess/mesh_parts.h"
 #include "engine/spatial/closest_point.h"
 #include "engine/spatial/sparse_voxel_grid.h"
 
@@ -119,24 +120,6 @@ Status CheckMesh(const TriangleMesh& mesh) {
     if (!mesh.vertices[v].allFinite())
       return InvalidArgumentError("MeshVoxelGeometry: vertex " + std::to_string(v) + " is not finite");
   return Status::Ok();
-}
-
-// Vertices welded by exact position, so that split vertices (seams of normals or texture
-// coordinates) do not turn smooth edges into borders.
-std::vector<std::uint32_t> WeldVertices(const TriangleMesh& mesh) {
-  std::vector<std::uint32_t> weld(mesh.vertices.size());
-  std::unordered_map<Eigen::Vector3i, std::uint32_t, VoxelKeyHash> at;  // bit patterns as keys
-  at.reserve(mesh.vertices.size());
-  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
-    Eigen::Vector3i key;
-    for (int d = 0; d < 3; ++d) {
-      float x = mesh.vertices[v][d];
-      if (x == 0) x = 0;  // -0 and +0
-      std::memcpy(&key[d], &x, sizeof(float));
-    }
-    weld[v] = at.emplace(key, static_cast<std::uint32_t>(v)).first->second;
-  }
-  return weld;
 }
 
 struct KeptTriangles {

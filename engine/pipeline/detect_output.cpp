@@ -178,6 +178,7 @@ Json SegmentParametersJson(const SegmentCopiesOptions& g) {
   p["support_reach_cells"] = g.support.reach_cells;
   p["link_cells"] = g.link_cells;
   p["min_segment_points"] = g.min_segment_points;
+  p["min_group_points"] = g.min_group_points;
   p["max_segments"] = g.max_segments;
   p["max_size_ratio"] = g.max_size_ratio;
   p["spin_steps"] = g.spin_steps;
@@ -188,6 +189,7 @@ Json SegmentParametersJson(const SegmentCopiesOptions& g) {
   p["strict_cover"] = g.strict_cover;
   p["min_best_cover"] = g.min_best_cover;
   p["complete"] = g.complete;
+  p["split_mesh_parts"] = g.split_mesh_parts;
   return p;
 }
 

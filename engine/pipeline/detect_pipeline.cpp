@@ -24,7 +24,7 @@ StatusOr<DetectResult> RunDetectCapped(ScanData input, const DetectOptions& opti
     const Bounds b = ComputeBounds(r.features.cloud.positions);
     const LineFeatures view{r.features.lines, r.features.graph, r.features.bases, r.features.epsilon_res.value,
                             r.features.epsilon_feat, b.diagonal(),
-                            r.features.exact_lines};
+                            r.features.exact_lines, r.features.point_part};
     SymmetryDetectionOptions so = options.symmetry;
     so.seed = options.features.seed;
     so.validation.noise = r.features.sampling.noise;

@@ -14,6 +14,7 @@
 #include "engine/pipeline/peak_memory.h"
 #include "engine/preprocess/estimate_normals.h"
 #include "engine/preprocess/mean_curvature.h"
+#include "engine/preprocess/mesh_parts.h"
 #include "engine/preprocess/mls_projection.h"
 #include "engine/preprocess/orient_normals.h"
 #include "engine/preprocess/smooth_normals.h"
@@ -189,6 +190,9 @@ class FeaturesRun {
       SYMSCAN_ASSIGN_OR_RETURN(auto ms, SampleMesh(*input.mesh, mo, progress_));
       r_.cloud = std::move(ms.cloud);
       r_.from_mesh = true;
+      const MeshParts parts = FindMeshParts(*input.mesh);
+      r_.point_part.reserve(ms.faces.size());
+      for (std::uint32_t f : ms.faces) r_.point_part.push_back(parts.face_part[f]);
       clock_.End();
     } else {
       r_.cloud = std::move(input.cloud);
@@ -219,6 +223,7 @@ class FeaturesRun {
     permute(r_.cloud.normals);
     permute(r_.cloud.intensity);
     permute(r_.cloud.colors);
+    permute(r_.point_part);
     clock_.End();
   }
 

@@ -143,6 +143,9 @@ struct FeaturesResult {
   std::vector<std::uint8_t> classification;
   std::vector<float> mean_curvature;  // per point of `cloud`
   bool from_mesh = false;
+  // Meshes: per point of `cloud`, the connected piece of the mesh its sample lies on (MeshParts);
+  // empty for scans. The segment stage splits segments where pieces meet.
+  std::vector<std::int32_t> point_part;
   bool exact_lines = false;           // `lines` are the mesh's exact lines (MeshLinesMode::kExact)
   SamplingEstimate sampling;
   EpsilonResChoice epsilon_res;

@@ -39,21 +39,25 @@ StatusOr<MeshSampling> SampleMesh(const TriangleMesh& mesh, const MeshSamplingOp
   std::mt19937_64 rng(options.seed);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   std::vector<Eigen::Vector3f> pts(dense), nrm(dense);
+  std::vector<std::uint32_t> face(dense);
   for (std::size_t s = 0; s < dense; ++s) {
     const double r = u01(rng) * area;
     const std::size_t f = static_cast<std::size_t>(std::lower_bound(cdf.begin(), cdf.end(), r) - cdf.begin());
-    const auto& t = mesh.faces[std::min(f, mesh.faces.size() - 1)];
+    face[s] = static_cast<std::uint32_t>(std::min(f, mesh.faces.size() - 1));
+    const auto& t = mesh.faces[face[s]];
     double a = u01(rng), b = u01(rng);
     if (a + b > 1.0) a = 1.0 - a, b = 1.0 - b;
     const Eigen::Vector3f& v0 = mesh.vertices[t[0]];
     pts[s] = v0 + static_cast<float>(a) * (mesh.vertices[t[1]] - v0) + static_cast<float>(b) * (mesh.vertices[t[2]] - v0);
-    nrm[s] = mesh.FaceNormalScaled(std::min(f, mesh.faces.size() - 1)).normalized();
+    nrm[s] = mesh.FaceNormalScaled(face[s]).normalized();
   }
   SYMSCAN_ASSIGN_OR_RETURN(auto keep, PoissonDiscSubsample(pts, {.radius = out.spacing, .seed = options.seed + 1}, progress));
   out.cloud.origin = mesh.origin;
   out.cloud.positions.reserve(keep.size());
   out.cloud.normals.reserve(keep.size());
+  out.faces.reserve(keep.size());
   for (auto i : keep) {
+    out.faces.push_back(face[i]);
     out.cloud.positions.push_back(pts[i]);
     out.cloud.normals.push_back(nrm[i]);
   }

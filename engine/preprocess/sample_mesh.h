@@ -27,6 +27,7 @@ struct MeshSampling {
   PointCloud cloud;        // with normals; origin = mesh origin
   double spacing = 0;      // the Poisson-disc radius used
   double surface_area = 0;
+  std::vector<std::uint32_t> faces;  // per sample, the face it lies on
 };
 
 StatusOr<MeshSampling> SampleMesh(const TriangleMesh& mesh, const MeshSamplingOptions& options = {},

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "engine/analysis/line_sample.h"
@@ -23,6 +24,8 @@ struct LineFeatures {
   // correspond is already the transformation and the inner loop refines only what matched
   // (RanSaC inner loop, exact path).
   bool exact = false;
+  // Meshes: per scan point, the mesh piece it lies on (MeshParts); empty for scans.
+  std::span<const std::int32_t> parts = {};
 };
 
 // Adjacency lists of the feature graph (symmetric).

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <memory>
 #include <numeric>
+#include <unordered_map>
 
 #include <Eigen/Eigenvalues>
 #include <spdlog/spdlog.h>
@@ -98,6 +99,45 @@ std::vector<std::vector<std::uint32_t>> SplitSegments(const PointCells& cells, c
   return out;
 }
 
+// The same within each mesh piece: a segment never spans two pieces (parts per point, -1 =
+// none). Cost: the cells each piece touches, times the link neighbourhood.
+std::vector<std::vector<std::uint32_t>> SplitSegmentsByPart(const PointCells& cells, const std::vector<char>& keep,
+                                                            std::span<const std::int32_t> parts, int link) {
+  std::vector<std::vector<std::uint32_t>> by_part;
+  for (std::size_t p = 0; p < keep.size(); ++p) {
+    if (!keep[p] || parts[p] < 0) continue;
+    const auto k = static_cast<std::size_t>(parts[p]);
+    if (k >= by_part.size()) by_part.resize(k + 1);
+    by_part[k].push_back(static_cast<std::uint32_t>(p));
+  }
+  std::vector<std::vector<std::uint32_t>> out;
+  std::unordered_map<std::int32_t, std::uint32_t> local;  // cell -> index within the piece
+  for (const std::vector<std::uint32_t>& pts : by_part) {
+    if (pts.empty()) continue;
+    local.clear();
+    std::vector<std::int32_t> cell_ids;
+    for (std::uint32_t p : pts)
+      if (local.emplace(cells.cell_of[p], static_cast<std::uint32_t>(cell_ids.size())).second) cell_ids.push_back(cells.cell_of[p]);
+    UnionFind uf(cell_ids.size());
+    for (std::size_t i = 0; i < cell_ids.size(); ++i) {
+      const Eigen::Vector3i at = cells.index[static_cast<std::size_t>(cell_ids[i])];
+      for (int dx = -link; dx <= link; ++dx)
+        for (int dy = -link; dy <= link; ++dy)
+          for (int dz = -link; dz <= link; ++dz) {
+            const auto it = local.find(cells.grid.Get(at + Eigen::Vector3i(dx, dy, dz)));
+            if (it != local.end() && it->second > i) uf.Join(static_cast<std::uint32_t>(i), it->second);
+          }
+    }
+    std::vector<std::int32_t> slot(cell_ids.size(), -1);
+    for (std::uint32_t p : pts) {
+      const std::uint32_t root = uf.Find(local.at(cells.cell_of[p]));
+      if (slot[root] < 0) slot[root] = static_cast<std::int32_t>(out.size()), out.emplace_back();
+      out[static_cast<std::size_t>(slot[root])].push_back(p);
+    }
+  }
+  return out;  // each ascending, as the pieces' points are
+}
+
 // Rotations carrying a's principal frame onto b's: each spun about each axis, plain and mirrored.
 std::vector<Eigen::Matrix3d> InitialRotations(const Segment& a, const Segment& b, int spin_steps) {
   std::vector<Eigen::Matrix3d> out;
@@ -180,6 +220,29 @@ StatusOr<Match> MatchSegments(const Segment& a, const Segment& b, double tol, co
   return best;
 }
 
+// Mesh segments: each piece whole, except a piece that is an assembly on a support plane (a
+// plate with its glyphs in one piece): when the piece's points off the support planes fall
+// apart into two or more segments of min_segment_points, those are its segments.
+std::vector<std::vector<std::uint32_t>> PieceSegments(const PointCells& cells, const std::vector<char>& free,
+                                                      const std::vector<char>& on_support,
+                                                      std::span<const std::int32_t> parts,
+                                                      const SegmentCopiesOptions& o) {
+  std::vector<char> off(free.size());
+  for (std::size_t p = 0; p < free.size(); ++p) off[p] = free[p] && !on_support[p];
+  std::vector<std::vector<std::uint32_t>> apart = SplitSegmentsByPart(cells, off, parts, o.link_cells);
+  std::unordered_map<std::int32_t, int> pieces;  // piece -> its segments of min_segment_points off support
+  for (const auto& seg : apart)
+    if (seg.size() >= o.min_segment_points) ++pieces[parts[seg.front()]];
+  auto assembly = [&](std::int32_t k) { const auto it = pieces.find(k); return it != pieces.end() && it->second >= 2; };
+  std::vector<std::vector<std::uint32_t>> out;
+  for (auto& seg : apart)
+    if (assembly(parts[seg.front()])) out.push_back(std::move(seg));
+  std::vector<char> whole(free.size());
+  for (std::size_t p = 0; p < free.size(); ++p) whole[p] = free[p] && parts[p] >= 0 && !assembly(parts[p]);
+  for (auto& seg : SplitSegmentsByPart(cells, whole, parts, o.link_cells)) out.push_back(std::move(seg));
+  return out;
+}
+
 bool Accepted(const Match& m, double min_cover, const SegmentCopiesOptions& o) {
   return m.found && m.Worse() >= min_cover && std::max(m.forward, m.backward) >= o.min_best_cover;
 }
@@ -190,6 +253,7 @@ Status SegmentCopiesOptions::Validate() const {
   SYMSCAN_RETURN_IF_ERROR(support.Validate());
   SYMSCAN_RETURN_IF_ERROR(CheckRange("SegmentCopiesOptions.link_cells", link_cells, 1, 4));
   if (min_segment_points < 10) return InvalidArgumentError("SegmentCopiesOptions.min_segment_points must be >= 10");
+  if (min_group_points < 1) return InvalidArgumentError("SegmentCopiesOptions.min_group_points must be >= 1");
   if (max_segments < 2) return InvalidArgumentError("SegmentCopiesOptions.max_segments must be >= 2");
   if (!(max_size_ratio > 1) || !std::isfinite(max_size_ratio))
     return InvalidArgumentError("SegmentCopiesOptions.max_size_ratio must be > 1");
@@ -208,12 +272,14 @@ Status SegmentCopiesOptions::Validate() const {
 }
 
 StatusOr<SegmentCopies> FindSegmentCopies(const PointCloud& cloud, const std::vector<std::int32_t>& claimed,
-                                          double epsilon_res, double noise, const SegmentCopiesOptions& options,
+                                          std::span<const std::int32_t> parts, double epsilon_res, double noise, const SegmentCopiesOptions& options,
                                           Progress& progress) {
   SYMSCAN_RETURN_IF_ERROR(options.Validate());
   if (!(epsilon_res > 0) || !std::isfinite(epsilon_res)) return InvalidArgumentError("FindSegmentCopies: epsilon_res must be > 0");
   if (!claimed.empty() && claimed.size() != cloud.size())
     return InvalidArgumentError("FindSegmentCopies: claimed must have one entry per scan point");
+  if (!parts.empty() && parts.size() != cloud.size())
+    return InvalidArgumentError("FindSegmentCopies: parts must have one entry per scan point");
   if (!cloud.has_normals()) return FailedPreconditionError("FindSegmentCopies: the scan has no normals");
   SegmentCopies out;
   if (cloud.empty()) return out;
@@ -224,9 +290,15 @@ StatusOr<SegmentCopies> FindSegmentCopies(const PointCloud& cloud, const std::ve
   out.stats.support_planes = support.planes.size();
   out.stats.support_points = support.support_points;
   out.stats.planar_regions = support.regions;
-  std::vector<char> keep(cloud.size());
-  for (std::size_t p = 0; p < cloud.size(); ++p) keep[p] = !support.on_support[p] && (claimed.empty() || claimed[p] < 0);
-  std::vector<std::vector<std::uint32_t>> split = SplitSegments(cells, keep, options.link_cells);
+  std::vector<char> free(cloud.size());
+  for (std::size_t p = 0; p < cloud.size(); ++p) free[p] = claimed.empty() || claimed[p] < 0;
+  std::vector<std::vector<std::uint32_t>> split;
+  if (options.split_mesh_parts && !parts.empty()) {
+    split = PieceSegments(cells, free, support.on_support, parts, options);
+  } else {
+    for (std::size_t p = 0; p < cloud.size(); ++p) free[p] = free[p] && !support.on_support[p];
+    split = SplitSegments(cells, free, options.link_cells);
+  }
   std::erase_if(split, [&](const auto& s) { return s.size() < options.min_segment_points; });
   std::stable_sort(split.begin(), split.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
   if (split.size() > options.max_segments) split.resize(options.max_segments);
@@ -300,6 +372,10 @@ StatusOr<SegmentCopies> FindSegmentCopies(const PointCloud& cloud, const std::ve
     g.urshape_points = segments[reps[r]]->points;
     for (const auto& [k, m] : members[r])
       g.copies.push_back({segments[k]->points, m.transform, m.forward, m.backward});
+    // A planar mesh piece that recurs is an element, not a support (two panels of a roof).
+    for (std::uint32_t p : g.urshape_points) support.on_support[p] = 0;
+    for (const SegmentCopy& c : g.copies)
+      for (std::uint32_t p : c.points) support.on_support[p] = 0;
     out.groups.push_back(std::move(g));
   }
   out.on_support = std::move(support.on_support);

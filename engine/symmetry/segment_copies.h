@@ -32,6 +32,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "engine/core/point_cloud.h"
@@ -47,6 +48,9 @@ struct SegmentCopiesOptions {
   SupportPlaneOptions support = {};
   int link_cells = 2;                     // [1, 4]
   std::size_t min_segment_points = 100;   // >= 10
+  // A group is kept as a symmetry when its segments hold this many points together (every
+  // segment was matched whole, both ways, so the detection's min_points is not needed here).
+  std::size_t min_group_points = 1000;    // >= 2 x min_segment_points is implied; >= 1
   std::size_t max_segments = 2000;        // >= 2
   double max_size_ratio = 2.0;            // segments compared only when cells and extents differ less; > 1
   int spin_steps = 12;                    // [1, 72]
@@ -61,6 +65,13 @@ struct SegmentCopiesOptions {
   // the segmentation merged with its neighbour, or a place where the urshape's map lands on
   // geometry that differs from it.
   bool complete = false;
+  // Meshes (a `parts` label per point): every connected piece of the mesh is a segment of its
+  // own, so parts that only touch (a wheel on its axle, a window in its wall) are compared on
+  // their own, and a planar piece is not taken out as support (a roof panel). A piece whose
+  // points off the support planes fall apart into two or more segments of min_segment_points
+  // is an assembly (a plate with its glyphs, modelled as one piece) and gives those instead.
+  // Matched pieces are never support.
+  bool split_mesh_parts = true;
   Status Validate() const;
 };
 
@@ -90,11 +101,12 @@ struct SegmentCopies {
 };
 
 // Segments of the points free in `claimed` (per scan point; -1 = free; may be empty) and their
-// groups of copies. `cloud` needs normals. INVALID_ARGUMENT for bad options, epsilon_res <= 0
-// or a `claimed` of the wrong size, FAILED_PRECONDITION without normals, CANCELLED when
+// groups of copies. `parts` (per scan point, the mesh piece it lies on, -1 = none; empty for
+// scans) splits segments where pieces meet. `cloud` needs normals. INVALID_ARGUMENT for bad
+// options, epsilon_res <= 0 or a `claimed` or `parts` of the wrong size, FAILED_PRECONDITION without normals, CANCELLED when
 // `progress` is stopped. Parallel inside; the result does not depend on the thread count.
 StatusOr<SegmentCopies> FindSegmentCopies(const PointCloud& cloud, const std::vector<std::int32_t>& claimed,
-                                          double epsilon_res, double noise, const SegmentCopiesOptions& options,
+                                          std::span<const std::int32_t> parts, double epsilon_res, double noise, const SegmentCopiesOptions& options,
                                           Progress& progress = NullProgress());
 
 }  // namespace symscan

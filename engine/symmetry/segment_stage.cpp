@@ -64,7 +64,7 @@ Status RunSegmentStage(DetectionState& s) {
   const SegmentCopiesOptions& o = s.options.segments;
   if (!o.enabled) return Status::Ok();
   const auto t0 = std::chrono::steady_clock::now();
-  auto found = FindSegmentCopies(s.cloud, s.out.point_symmetry, s.features.epsilon_res, s.options.validation.noise, o,
+  auto found = FindSegmentCopies(s.cloud, s.out.point_symmetry, s.features.parts, s.features.epsilon_res, s.options.validation.noise, o,
                                  s.progress);
   if (!found.ok()) {
     if (found.status().code() != StatusCode::kFailedPrecondition) return found.status();
@@ -78,7 +78,7 @@ Status RunSegmentStage(DetectionState& s) {
   std::size_t kept = 0;
   for (const SegmentCopyGroup& g : found->groups) {
     SymmetryCandidate c = GroupCandidate(s, g);
-    if (CoveredPoints(c.validated) < s.options.min_points) continue;
+    if (CoveredPoints(c.validated) < o.min_group_points) continue;
     const int id = static_cast<int>(s.out.symmetries.size());
     s.AddRelations(c, id);
     SYMSCAN_RETURN_IF_ERROR(s.Record(c, RefinementStats{}, id, SymmetrySource::kSegmentCopies));

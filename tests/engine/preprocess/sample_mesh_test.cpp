@@ -27,6 +27,12 @@ TEST(SampleMeshTest, UniformSamplesOnTheSurfaceWithFaceNormals) {
     }
     EXPECT_EQ(on, 1) << p.transpose() << " n " << n.transpose();
   }
+  // Each sample names the face it lies on: the face's normal is the sample's.
+  ASSERT_EQ(s->faces.size(), s->cloud.size());
+  for (std::size_t i = 0; i < s->cloud.size(); ++i) {
+    ASSERT_LT(s->faces[i], box.faces.size());
+    EXPECT_GT(box.FaceNormalScaled(s->faces[i]).normalized().dot(s->cloud.normals[i]), 0.999f) << i;
+  }
   KdTree tree(s->cloud.positions);
   std::vector<Neighbor> nb;
   for (std::size_t i = 0; i < s->cloud.size(); i += 11) {

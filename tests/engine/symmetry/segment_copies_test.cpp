@@ -90,7 +90,7 @@ TEST_F(SegmentCopiesTest, ThePlateIsTheSupportPlane) {
 }
 
 TEST_F(SegmentCopiesTest, TheBlocksAndTheCylindersAreTwoGroupsWithTheirMaps) {
-  auto found = FindSegmentCopies(cloud_, {}, kSpacing, 0, {});
+  auto found = FindSegmentCopies(cloud_, {}, {}, kSpacing, 0, {});
   ASSERT_TRUE(found.ok()) << found.status().ToString();
   EXPECT_EQ(found->stats.support_planes, 1u);
   EXPECT_EQ(found->stats.segments, 6u);
@@ -128,32 +128,90 @@ TEST_F(SegmentCopiesTest, ClaimedPointsAreLeftOut) {
   std::vector<std::int32_t> claimed(cloud_.size(), -1);
   for (std::size_t p = 0; p < cloud_.size(); ++p)
     if (copy_[p] >= 10) claimed[p] = 0;
-  auto found = FindSegmentCopies(cloud_, claimed, kSpacing, 0, {});
+  auto found = FindSegmentCopies(cloud_, claimed, {}, kSpacing, 0, {});
   ASSERT_TRUE(found.ok()) << found.status().ToString();
   ASSERT_EQ(found->groups.size(), 1u);
   EXPECT_EQ(found->groups[0].copies.size(), 3u);
 }
 
+TEST_F(SegmentCopiesTest, AMeshPieceHoldingPlateAndBlocksIsAnAssembly) {
+  // The plate and the blocks as one mesh piece, each cylinder a piece of its own: the blocks
+  // still come apart from the plate, and the groups are the same.
+  std::vector<std::int32_t> parts(cloud_.size());
+  for (std::size_t p = 0; p < cloud_.size(); ++p) parts[p] = copy_[p] >= 10 ? copy_[p] - 9 : 0;
+  auto found = FindSegmentCopies(cloud_, {}, parts, kSpacing, 0, {});
+  ASSERT_TRUE(found.ok()) << found.status().ToString();
+  ASSERT_EQ(found->groups.size(), 2u);
+  EXPECT_EQ(found->groups[0].copies.size(), 3u);
+  EXPECT_EQ(found->groups[1].copies.size(), 1u);
+  EXPECT_EQ(FindSegmentCopies(cloud_, {}, std::vector<std::int32_t>(3, 0), kSpacing, 0, {}).status().code(),
+            StatusCode::kInvalidArgument);
+}
+
+// Four wheels (capped cylinders on their side) touching a long body, as a mesh of five pieces
+// samples: the scan segments join everything into one, the pieces keep the wheels apart.
+TEST(SegmentCopiesMeshTest, PiecesThatTouchAreComparedOnTheirOwn) {
+  const testing::SampleOptions o{.spacing = kSpacing};
+  PointCloud cloud;
+  std::vector<std::int32_t> parts;
+  const PointCloud body = testing::SampleBox({1.0, 0.2, 0.2}, o);
+  for (std::size_t i = 0; i < body.size(); ++i) {
+    cloud.positions.push_back(body.positions[i] + Eigen::Vector3f(0, 0, 0.12f));
+    cloud.normals.push_back(body.normals[i]);
+    parts.push_back(0);
+  }
+  const PointCloud wheel = testing::SampleCylinder(0.12, 0.06, true, o);
+  const Eigen::Matrix3f side = Eigen::AngleAxisf(static_cast<float>(M_PI / 2), Eigen::Vector3f::UnitX()).toRotationMatrix();
+  const float xs[] = {0.15f, 0.85f};
+  for (int k = 0; k < 4; ++k) {
+    // Axis along y, the inner cap on the body's side face.
+    const Eigen::Vector3f at(xs[k % 2], k < 2 ? 0.0f : 0.26f, 0.22f);
+    for (std::size_t i = 0; i < wheel.size(); ++i) {
+      cloud.positions.push_back(side * wheel.positions[i] + at);
+      cloud.normals.push_back(side * wheel.normals[i]);
+      parts.push_back(1 + k);
+    }
+  }
+  auto merged = FindSegmentCopies(cloud, {}, {}, kSpacing, 0, {});
+  ASSERT_TRUE(merged.ok()) << merged.status().ToString();
+  EXPECT_TRUE(merged->groups.empty());
+  auto found = FindSegmentCopies(cloud, {}, parts, kSpacing, 0, {});
+  ASSERT_TRUE(found.ok()) << found.status().ToString();
+  EXPECT_EQ(found->stats.segments, 5u);
+  ASSERT_EQ(found->groups.size(), 1u);
+  ASSERT_EQ(found->groups[0].copies.size(), 3u);
+  auto piece = [&](const std::vector<std::uint32_t>& points) {
+    for (std::uint32_t p : points)
+      if (parts[p] != parts[points.front()]) return -1;
+    return parts[points.front()];
+  };
+  EXPECT_GE(piece(found->groups[0].urshape_points), 1);
+  for (const SegmentCopy& c : found->groups[0].copies) {
+    EXPECT_GE(piece(c.points), 1);
+    EXPECT_GT(std::min(c.cover_forward, c.cover_backward), 0.9);
+  }
+}
+
 TEST_F(SegmentCopiesTest, BadInputsAreRefusedByName) {
   SegmentCopiesOptions bad;
   bad.min_cover = 0;
-  auto r = FindSegmentCopies(cloud_, {}, kSpacing, 0, bad);
+  auto r = FindSegmentCopies(cloud_, {}, {}, kSpacing, 0, bad);
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.status().message().find("min_cover"), std::string::npos);
   bad = {};
   bad.support.min_area_fraction = 2;
-  r = FindSegmentCopies(cloud_, {}, kSpacing, 0, bad);
+  r = FindSegmentCopies(cloud_, {}, {}, kSpacing, 0, bad);
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.status().message().find("min_area_fraction"), std::string::npos);
-  EXPECT_EQ(FindSegmentCopies(cloud_, {}, 0, 0, {}).status().code(), StatusCode::kInvalidArgument);
-  EXPECT_EQ(FindSegmentCopies(cloud_, std::vector<std::int32_t>(3, -1), kSpacing, 0, {}).status().code(),
+  EXPECT_EQ(FindSegmentCopies(cloud_, {}, {}, 0, 0, {}).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(FindSegmentCopies(cloud_, std::vector<std::int32_t>(3, -1), {}, kSpacing, 0, {}).status().code(),
             StatusCode::kInvalidArgument);
   PointCloud bare;
   bare.positions = cloud_.positions;
-  EXPECT_EQ(FindSegmentCopies(bare, {}, kSpacing, 0, {}).status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_EQ(FindSegmentCopies(bare, {}, {}, kSpacing, 0, {}).status().code(), StatusCode::kFailedPrecondition);
   PointCloud empty;
   empty.normals.clear();
-  auto none = FindSegmentCopies(empty, {}, kSpacing, 0, {});
+  auto none = FindSegmentCopies(empty, {}, {}, kSpacing, 0, {});
   // An empty cloud has no normals either: refused the same way, not a crash.
   EXPECT_FALSE(none.ok());
 }
