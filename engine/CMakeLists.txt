@@ -74,6 +74,7 @@ add_library(symscan_engine STATIC
   symmetry/segment_copies.cpp
   symmetry/segment_stage.cpp
   symmetry/verify_instances.cpp
+  symmetry/snap_reflections.cpp
   symmetry/detection_state.cpp
   symmetry/outer_loop_stage.cpp
   symmetry/lattice_stage.cpp

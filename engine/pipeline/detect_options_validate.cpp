@@ -10,7 +10,8 @@ namespace symscan {
 Status DetectOptions::Validate() const {
   SYMSCAN_RETURN_IF_ERROR(symmetry.Validate());
   SYMSCAN_RETURN_IF_ERROR(features.Validate());
-  return global_reflections.Validate();
+  SYMSCAN_RETURN_IF_ERROR(global_reflections.Validate());
+  return reflection_snap.Validate();
 }
 
 }  // namespace symscan

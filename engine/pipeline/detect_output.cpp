@@ -227,6 +227,12 @@ Json ParametersJson(const FeaturesResult& f, const DetectOptions& o) {
                                              {"samples", o.symmetry.verification.samples},
                                              {"max_support_share", o.symmetry.verification.max_support_share}});
   p["global_reflections"] = GlobalReflectionParametersJson(o.global_reflections);
+  p["reflection_snap"] = Json::object({{"enabled", o.reflection_snap.enabled},
+                                       {"max_angle_deg", o.reflection_snap.max_angle_deg},
+                                       {"max_offset_res", o.reflection_snap.max_offset_res},
+                                       {"tolerance_res", o.reflection_snap.tolerance_res},
+                                       {"min_relative_landing", o.reflection_snap.min_relative_landing},
+                                       {"samples", o.reflection_snap.samples}});
   p["reconstruct"] = o.reconstruct;
   return p;
 }
@@ -334,6 +340,7 @@ Json FunnelJson(const DetectionFunnel& u) {
   fu["segment_groups"] = u.segment_groups;
   fu["unverified_instances"] = u.unverified_instances;
   fu["unverified_symmetries"] = u.unverified_symmetries;
+  fu["snapped_reflections"] = u.snapped_reflections;
   return fu;
 }
 

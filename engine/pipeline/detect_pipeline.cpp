@@ -39,9 +39,14 @@ StatusOr<DetectResult> RunDetectCapped(ScanData input, const DetectOptions& opti
       go.seed = options.features.seed;
       SYMSCAN_ASSIGN_OR_RETURN(r.global_reflections, FindGlobalReflections(r.features.cloud, tree, r.features.epsilon_res.value,
                                                                            r.features.sampling.noise, go, progress));
+      SYMSCAN_ASSIGN_OR_RETURN(r.detection.funnel.snapped_reflections,
+                               SnapToGlobalReflections(r.features.cloud, tree, r.features.epsilon_res.value,
+                                                       r.features.sampling.noise, r.global_reflections,
+                                                       options.reflection_snap, r.detection));
       progress.end();
       r.timings.push_back({"global_reflections", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()});
-      spdlog::info("detect: {} global mirror planes", r.global_reflections.planes.size());
+      spdlog::info("detect: {} global mirror planes, {} mirrored instances snapped onto them",
+                   r.global_reflections.planes.size(), r.detection.funnel.snapped_reflections);
     }
     if (options.reconstruct) {
       t0 = std::chrono::steady_clock::now();

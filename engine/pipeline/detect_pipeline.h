@@ -7,6 +7,7 @@
 #include "engine/pipeline/features_pipeline.h"
 #include "engine/symmetry/detect_symmetries.h"
 #include "engine/symmetry/global_reflections.h"
+#include "engine/symmetry/snap_reflections.h"
 
 namespace symscan {
 
@@ -14,6 +15,7 @@ struct DetectOptions {
   FeaturesOptions features = {};
   SymmetryDetectionOptions symmetry = {};
   GlobalReflectionOptions global_reflections = {};  // mirror planes of the whole scan
+  ReflectionSnapOptions reflection_snap = {};       // mirrored instances onto those planes
   bool reconstruct = false;  // --reconstruct
   // INVALID_ARGUMENT naming the setting as users write it (engine/pipeline/detect_options_validate.cpp):
   // max_outer [1, 100000], min_points >= 1, max_failed_rounds [1, 1000], inner_trials

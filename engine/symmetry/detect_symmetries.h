@@ -130,6 +130,7 @@ struct DetectionFunnel {
   std::size_t segment_groups = 0;     // groups of copies kept as symmetries
   std::size_t unverified_instances = 0;   // dropped by instance verification (InstanceVerificationOptions)
   std::size_t unverified_symmetries = 0;  // of which the symmetries left with one instance
+  std::size_t snapped_reflections = 0;    // instances given a global mirror plane's map (ReflectionSnapOptions)
 };
 
 struct SymmetryDetection {
