@@ -778,6 +778,9 @@ void AddLocalCommands(CLI::App& app, int& exit_code) {
     c->add_flag_function(
         "--no-global-reflections", [a](std::int64_t) { a->spec.detect.global_reflections.enabled = false; },
         "skip the mirror planes of the whole scan (result.json global_reflections)");
+    c->add_flag_function(
+        "--no-reflection-snap", [a](std::int64_t) { a->spec.detect.reflection_snap.enabled = false; },
+        "keep mirrored instances' own maps instead of snapping them onto the global mirror planes");
     c->callback([a, &exit_code] { exit_code = RunDetectCommand(*a); });
   }
   {

@@ -40,7 +40,7 @@ StatusOr<DetectResult> RunDetectCapped(ScanData input, const DetectOptions& opti
       SYMSCAN_ASSIGN_OR_RETURN(r.global_reflections, FindGlobalReflections(r.features.cloud, tree, r.features.epsilon_res.value,
                                                                            r.features.sampling.noise, go, progress));
       SYMSCAN_ASSIGN_OR_RETURN(r.detection.funnel.snapped_reflections,
-                               SnapToGlobalReflections(r.features.cloud, tree, r.features.epsilon_res.value,
+                               SnapToGlobalReflections(r.features.cloud, r.features.epsilon_res.value,
                                                        r.features.sampling.noise, r.global_reflections,
                                                        options.reflection_snap, r.detection));
       progress.end();

@@ -85,6 +85,8 @@ JobSpec TileJobSpec(const JobSpec& parent, const Tile& tile, double epsilon_res)
   s.tiling.size = 0;
   s.tile = tile;
   s.detect.features.epsilon_res = epsilon_res;
+  // A tile's mirror planes are its crop's, not the scan's: its instances keep their own maps.
+  s.detect.reflection_snap.enabled = false;
   return s;
 }
 

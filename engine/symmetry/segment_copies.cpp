@@ -111,29 +111,33 @@ std::vector<std::vector<std::uint32_t>> SplitSegmentsByPart(const PointCells& ce
     by_part[k].push_back(static_cast<std::uint32_t>(p));
   }
   std::vector<std::vector<std::uint32_t>> out;
-  std::unordered_map<std::int32_t, std::uint32_t> local;  // cell -> index within the piece
+  std::vector<std::int32_t> local(cells.cells(), -1);  // cell -> index within the piece; reset per piece
   for (const std::vector<std::uint32_t>& pts : by_part) {
     if (pts.empty()) continue;
-    local.clear();
     std::vector<std::int32_t> cell_ids;
-    for (std::uint32_t p : pts)
-      if (local.emplace(cells.cell_of[p], static_cast<std::uint32_t>(cell_ids.size())).second) cell_ids.push_back(cells.cell_of[p]);
+    for (std::uint32_t p : pts) {
+      std::int32_t& l = local[static_cast<std::size_t>(cells.cell_of[p])];
+      if (l < 0) l = static_cast<std::int32_t>(cell_ids.size()), cell_ids.push_back(cells.cell_of[p]);
+    }
     UnionFind uf(cell_ids.size());
     for (std::size_t i = 0; i < cell_ids.size(); ++i) {
       const Eigen::Vector3i at = cells.index[static_cast<std::size_t>(cell_ids[i])];
       for (int dx = -link; dx <= link; ++dx)
         for (int dy = -link; dy <= link; ++dy)
           for (int dz = -link; dz <= link; ++dz) {
-            const auto it = local.find(cells.grid.Get(at + Eigen::Vector3i(dx, dy, dz)));
-            if (it != local.end() && it->second > i) uf.Join(static_cast<std::uint32_t>(i), it->second);
+            const std::int32_t q = cells.grid.Get(at + Eigen::Vector3i(dx, dy, dz));
+            if (q < 0) continue;
+            const std::int32_t l = local[static_cast<std::size_t>(q)];
+            if (l > static_cast<std::int32_t>(i)) uf.Join(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(l));
           }
     }
     std::vector<std::int32_t> slot(cell_ids.size(), -1);
     for (std::uint32_t p : pts) {
-      const std::uint32_t root = uf.Find(local.at(cells.cell_of[p]));
+      const std::uint32_t root = uf.Find(static_cast<std::uint32_t>(local[static_cast<std::size_t>(cells.cell_of[p])]));
       if (slot[root] < 0) slot[root] = static_cast<std::int32_t>(out.size()), out.emplace_back();
       out[static_cast<std::size_t>(slot[root])].push_back(p);
     }
+    for (std::int32_t c : cell_ids) local[static_cast<std::size_t>(c)] = -1;
   }
   return out;  // each ascending, as the pieces' points are
 }
@@ -237,9 +241,22 @@ std::vector<std::vector<std::uint32_t>> PieceSegments(const PointCells& cells, c
   std::vector<std::vector<std::uint32_t>> out;
   for (auto& seg : apart)
     if (assembly(parts[seg.front()])) out.push_back(std::move(seg));
-  std::vector<char> whole(free.size());
-  for (std::size_t p = 0; p < free.size(); ++p) whole[p] = free[p] && parts[p] >= 0 && !assembly(parts[p]);
+  // Pieces too small to be compared on their own (small parts, or a triangle soup whose
+  // vertices do not weld) are segmented as a scan is.
+  std::vector<std::size_t> size;
+  for (std::int32_t k : parts)
+    if (k >= 0) {
+      if (static_cast<std::size_t>(k) >= size.size()) size.resize(static_cast<std::size_t>(k) + 1, 0);
+      ++size[static_cast<std::size_t>(k)];
+    }
+  auto small = [&](std::int32_t k) { return k < 0 || size[static_cast<std::size_t>(k)] < o.min_segment_points; };
+  std::vector<char> whole(free.size()), rest(free.size());
+  for (std::size_t p = 0; p < free.size(); ++p) {
+    whole[p] = free[p] && !small(parts[p]) && !assembly(parts[p]);
+    rest[p] = off[p] && small(parts[p]);
+  }
   for (auto& seg : SplitSegmentsByPart(cells, whole, parts, o.link_cells)) out.push_back(std::move(seg));
+  for (auto& seg : SplitSegments(cells, rest, o.link_cells)) out.push_back(std::move(seg));
   return out;
 }
 
@@ -372,10 +389,6 @@ StatusOr<SegmentCopies> FindSegmentCopies(const PointCloud& cloud, const std::ve
     g.urshape_points = segments[reps[r]]->points;
     for (const auto& [k, m] : members[r])
       g.copies.push_back({segments[k]->points, m.transform, m.forward, m.backward});
-    // A planar mesh piece that recurs is an element, not a support (two panels of a roof).
-    for (std::uint32_t p : g.urshape_points) support.on_support[p] = 0;
-    for (const SegmentCopy& c : g.copies)
-      for (std::uint32_t p : c.points) support.on_support[p] = 0;
     out.groups.push_back(std::move(g));
   }
   out.on_support = std::move(support.on_support);

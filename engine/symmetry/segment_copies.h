@@ -50,7 +50,7 @@ struct SegmentCopiesOptions {
   std::size_t min_segment_points = 100;   // >= 10
   // A group is kept as a symmetry when its segments hold this many points together (every
   // segment was matched whole, both ways, so the detection's min_points is not needed here).
-  std::size_t min_group_points = 1000;    // >= 2 x min_segment_points is implied; >= 1
+  std::size_t min_group_points = 1000;    // >= 1
   std::size_t max_segments = 2000;        // >= 2
   double max_size_ratio = 2.0;            // segments compared only when cells and extents differ less; > 1
   int spin_steps = 12;                    // [1, 72]
@@ -70,7 +70,8 @@ struct SegmentCopiesOptions {
   // their own, and a planar piece is not taken out as support (a roof panel). A piece whose
   // points off the support planes fall apart into two or more segments of min_segment_points
   // is an assembly (a plate with its glyphs, modelled as one piece) and gives those instead.
-  // Matched pieces are never support.
+  // Pieces below min_segment_points (small parts, a triangle soup) are segmented as a scan is.
+  // The pieces of kept groups are never support.
   bool split_mesh_parts = true;
   Status Validate() const;
 };

@@ -79,6 +79,10 @@ Status RunSegmentStage(DetectionState& s) {
   for (const SegmentCopyGroup& g : found->groups) {
     SymmetryCandidate c = GroupCandidate(s, g);
     if (CoveredPoints(c.validated) < o.min_group_points) continue;
+    // A planar mesh piece that recurs is an element, not a support (two panels of a roof).
+    for (std::uint32_t p : g.urshape_points) s.on_support[p] = 0;
+    for (const SegmentCopy& copy : g.copies)
+      for (std::uint32_t p : copy.points) s.on_support[p] = 0;
     const int id = static_cast<int>(s.out.symmetries.size());
     s.AddRelations(c, id);
     SYMSCAN_RETURN_IF_ERROR(s.Record(c, RefinementStats{}, id, SymmetrySource::kSegmentCopies));

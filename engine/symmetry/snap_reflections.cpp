@@ -40,7 +40,7 @@ Status ReflectionSnapOptions::Validate() const {
   return Status::Ok();
 }
 
-StatusOr<std::size_t> SnapToGlobalReflections(const PointCloud& cloud, const KdTree& tree, double epsilon_res,
+StatusOr<std::size_t> SnapToGlobalReflections(const PointCloud& cloud, double epsilon_res,
                                               double noise, const GlobalReflectionResult& planes,
                                               const ReflectionSnapOptions& options, SymmetryDetection& detection) {
   SYMSCAN_RETURN_IF_ERROR(options.Validate());
@@ -79,20 +79,28 @@ StatusOr<std::size_t> SnapToGlobalReflections(const PointCloud& cloud, const KdT
     if (static_cast<std::size_t>(i) < target[s].size() && target[s][i] >= 0) points[s][i].push_back(static_cast<std::uint32_t>(p));
   }
   std::size_t snapped = 0;
-  for (std::size_t s = 0; s < target.size(); ++s)
+  for (std::size_t s = 0; s < target.size(); ++s) {
+    if (std::none_of(target[s].begin(), target[s].end(), [](int k) { return k >= 0; })) continue;
+    // Landing is measured on the urshape: a map that carries a window onto its neighbour's
+    // place still lands on the scan.
+    std::vector<Eigen::Vector3f> urshape;
+    for (std::uint32_t p : detection.symmetries[s].urshape_points) urshape.push_back(cloud.positions[p]);
+    if (urshape.empty()) continue;
+    const KdTree on_urshape(urshape);
     for (std::size_t i = 1; i < target[s].size(); ++i) {
       if (target[s][i] < 0 || points[s][i].empty()) continue;
       const GlobalReflection& g = planes.planes[static_cast<std::size_t>(target[s][i])];
       const RigidTransform mirror = RigidTransform::PlaneReflection(g.normal, g.offset);
       RigidTransform& t = detection.symmetries[s].instances[i];
-      const double now = LandingShare(cloud, tree, points[s][i], t.Inverse(), tol, options.samples);
-      const double then = LandingShare(cloud, tree, points[s][i], mirror, tol, options.samples);
+      const double now = LandingShare(cloud, on_urshape, points[s][i], t.Inverse(), tol, options.samples);
+      const double then = LandingShare(cloud, on_urshape, points[s][i], mirror, tol, options.samples);
       spdlog::debug("detect: symmetry {} instance {}: global plane {} lands {:.3f} of its points, its own map {:.3f}{}", s, i,
-                    target[s][i], then, now, then >= options.min_relative_landing * now ? " (snapped)" : "");
-      if (then < options.min_relative_landing * now) continue;
+                    target[s][i], then, now, then > 0 && then >= options.min_relative_landing * now ? " (snapped)" : "");
+      if (then <= 0 || then < options.min_relative_landing * now) continue;
       t = mirror;
       ++snapped;
     }
+  }
   return snapped;
 }
 

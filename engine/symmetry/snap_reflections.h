@@ -11,8 +11,9 @@
 // eigenvalue, the offset n . t / 2. When a global plane (not an axial family) lies within
 // `max_angle_deg` of that normal and `max_offset_res` x eps_res of that offset, its reflection
 // G replaces T_i if G^-1 carries at least `min_relative_landing` x as many of the instance's own
-// points (a sample of `samples`) to within tolerance_res x eps_res + 2 x noise of the scan as
-// T_i^-1 does. Tight, so that the more accurate map wins.
+// points (a sample of `samples`) to within tolerance_res x eps_res + 2 x noise of the urshape's
+// points as T_i^-1 does. Tight, so that the more accurate map wins; on the urshape, since a map
+// that carries a window onto its neighbour's place still lands on the scan.
 #pragma once
 
 #include <cstddef>
@@ -35,10 +36,9 @@ struct ReflectionSnapOptions {
   Status Validate() const;
 };
 
-// Snaps the instances of `detection` (per point of `cloud`, `tree` over its positions) and
-// returns how many were snapped. INVALID_ARGUMENT for bad options or eps_res <= 0, or a
+// Snaps the instances of `detection` (per point of `cloud`) and returns how many were snapped. INVALID_ARGUMENT for bad options or eps_res <= 0, or a
 // detection whose labels do not match the cloud.
-StatusOr<std::size_t> SnapToGlobalReflections(const PointCloud& cloud, const KdTree& tree, double epsilon_res,
+StatusOr<std::size_t> SnapToGlobalReflections(const PointCloud& cloud, double epsilon_res,
                                               double noise, const GlobalReflectionResult& planes,
                                               const ReflectionSnapOptions& options, SymmetryDetection& detection);
 

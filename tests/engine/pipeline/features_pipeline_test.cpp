@@ -209,6 +209,28 @@ TEST(FeaturesPipelineTest, MeshInputUsesExactLines) {
   EXPECT_GT(r->bases.size(), 0u);
 }
 
+TEST(FeaturesPipelineTest, EveryMeshSampleCarriesItsPieceThroughTheSpatialSort) {
+  // Two boxes apart, the second 3 units along x: each sample's piece is its box.
+  ScanData in;
+  in.mesh = testing::BoxMesh({1, 1, 1});
+  const TriangleMesh second = testing::BoxMesh({1, 1, 1});
+  const auto base = static_cast<std::uint32_t>(in.mesh->vertices.size());
+  for (const auto& v : second.vertices) in.mesh->vertices.push_back(v + Eigen::Vector3f(3, 0, 0));
+  for (const auto& f : second.faces) in.mesh->faces.push_back({base + f[0], base + f[1], base + f[2]});
+  auto r = RunFeatures(std::move(in), {});
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  ASSERT_EQ(r->point_part.size(), r->cloud.size());
+  std::size_t first = 0;
+  for (std::size_t i = 0; i < r->cloud.size(); ++i) {
+    const double x = r->cloud.positions[i].x() + r->cloud.origin.x();
+    EXPECT_EQ(r->point_part[i], x < 2 ? 0 : 1) << i;
+    first += x < 2;
+  }
+  EXPECT_GT(first, r->cloud.size() / 3);
+  EXPECT_LT(first, 2 * r->cloud.size() / 3);
+  EXPECT_TRUE(RunFeatures(BoxScan(0), {})->point_part.empty());  // scans have no pieces
+}
+
 TEST(FeaturesPipelineTest, BadParametersAndTinyInputsAreRefused) {
   FeaturesOptions bad;
   bad.epsilon_res = -1.0;
