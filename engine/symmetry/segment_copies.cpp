@@ -241,22 +241,12 @@ std::vector<std::vector<std::uint32_t>> PieceSegments(const PointCells& cells, c
   std::vector<std::vector<std::uint32_t>> out;
   for (auto& seg : apart)
     if (assembly(parts[seg.front()])) out.push_back(std::move(seg));
-  // Pieces too small to be compared on their own (small parts, or a triangle soup whose
-  // vertices do not weld) are segmented as a scan is.
-  std::vector<std::size_t> size;
-  for (std::int32_t k : parts)
-    if (k >= 0) {
-      if (static_cast<std::size_t>(k) >= size.size()) size.resize(static_cast<std::size_t>(k) + 1, 0);
-      ++size[static_cast<std::size_t>(k)];
-    }
-  auto small = [&](std::int32_t k) { return k < 0 || size[static_cast<std::size_t>(k)] < o.min_segment_points; };
-  std::vector<char> whole(free.size()), rest(free.size());
-  for (std::size_t p = 0; p < free.size(); ++p) {
-    whole[p] = free[p] && !small(parts[p]) && !assembly(parts[p]);
-    rest[p] = off[p] && small(parts[p]);
-  }
+  // Pieces below min_segment_points are left to the outer loop: segmented as a scan is, a
+  // house's small fittings join into blobs that pair with each other and take the points the
+  // outer loop pairs as elements (docs/stages/segment-copies.md).
+  std::vector<char> whole(free.size());
+  for (std::size_t p = 0; p < free.size(); ++p) whole[p] = free[p] && parts[p] >= 0 && !assembly(parts[p]);
   for (auto& seg : SplitSegmentsByPart(cells, whole, parts, o.link_cells)) out.push_back(std::move(seg));
-  for (auto& seg : SplitSegments(cells, rest, o.link_cells)) out.push_back(std::move(seg));
   return out;
 }
 

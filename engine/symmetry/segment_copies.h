@@ -70,7 +70,7 @@ struct SegmentCopiesOptions {
   // their own, and a planar piece is not taken out as support (a roof panel). A piece whose
   // points off the support planes fall apart into two or more segments of min_segment_points
   // is an assembly (a plate with its glyphs, modelled as one piece) and gives those instead.
-  // Pieces below min_segment_points (small parts, a triangle soup) are segmented as a scan is.
+  // Pieces below min_segment_points are left to the outer loop.
   // The pieces of kept groups are never support.
   bool split_mesh_parts = true;
   Status Validate() const;
