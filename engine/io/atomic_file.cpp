@@ -14,13 +14,19 @@ AtomicFile::AtomicFile(std::string path, std::string writer)
 AtomicFile::~AtomicFile() {
   if (file_ != nullptr) {
     std::fclose(file_);
-    std::remove(tmp_.c_str());
+    if (!direct_) std::remove(tmp_.c_str());
   }
 }
 
 Status AtomicFile::Open() {
-  file_ = std::fopen(tmp_.c_str(), "wb");
-  if (file_ == nullptr) return InternalError(writer_ + ": cannot create " + tmp_ + ": " + std::strerror(errno));
+  // A path that is a device or a pipe (/dev/null, /dev/stdout, a FIFO) is written in place: a
+  // rename would replace the node with a regular file.
+  std::error_code ec;
+  const std::filesystem::file_status st = std::filesystem::status(path_, ec);
+  direct_ = !ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st) && !std::filesystem::is_directory(st);
+  const std::string& target = direct_ ? path_ : tmp_;
+  file_ = std::fopen(target.c_str(), "wb");
+  if (file_ == nullptr) return InternalError(writer_ + ": cannot create " + target + ": " + std::strerror(errno));
   return Status::Ok();
 }
 
@@ -34,6 +40,14 @@ Status AtomicFile::Write(std::string_view bytes) {
 
 Status AtomicFile::Commit() {
   if (file_ == nullptr) return FailedPreconditionError(writer_ + ": " + tmp_ + " is not open");
+  if (direct_) {
+    const bool ok = std::fflush(file_) == 0;
+    const int err = errno;
+    std::fclose(file_);
+    file_ = nullptr;
+    if (!ok) return InternalError(writer_ + ": cannot write " + path_ + ": " + std::strerror(err));
+    return Status::Ok();
+  }
   const bool ok = std::fflush(file_) == 0 && fsync(fileno(file_)) == 0;
   const int err = errno;
   std::fclose(file_);

@@ -1,6 +1,8 @@
 // AtomicFile: writes a file so readers see either the old content or the complete new one:
 // data goes to "<path>.tmp", is flushed and fsynced, then renamed over `path`. A file that is
-// never committed is removed. Used by every writer (results are never half-written).
+// never committed is removed. Used by every writer (results are never half-written). A path
+// that exists and is neither a regular file nor a directory (/dev/null, a FIFO) is written in
+// place, since renaming over it would replace the device or pipe with a regular file.
 #pragma once
 
 #include <cstdio>
@@ -27,6 +29,7 @@ class AtomicFile {
  private:
   std::string path_, tmp_, writer_;
   std::FILE* file_ = nullptr;
+  bool direct_ = false;  // writing `path_` itself (a device or a pipe)
 };
 
 // One-shot helper: the whole content at once.

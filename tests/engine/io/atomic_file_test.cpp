@@ -2,7 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <thread>
 
 #include "tests/support/test_files.h"
 
@@ -80,6 +85,24 @@ TEST(AtomicFileTest, AFailedRenameRemovesTheTemporaryFile) {
   EXPECT_TRUE(Contains(s, "TestWriter: cannot rename " + path + ".tmp to " + path)) << s.message();
   EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
   EXPECT_TRUE(std::filesystem::is_directory(path + "/inside"));
+}
+
+TEST(AtomicFileTest, APipeIsWrittenInPlaceAndStaysAPipe) {
+  // As /dev/null or /dev/stdout given as --out: a rename would replace the node with a file.
+  testing::TempDir dir;
+  const std::string path = dir.File("pipe");
+  ASSERT_EQ(mkfifo(path.c_str(), 0600), 0);
+  std::string got;
+  std::thread reader([&] {
+    std::ifstream in(path, std::ios::binary);
+    got.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  });
+  const Status st = WriteFileAtomically(path, "through the pipe", "TestWriter");
+  reader.join();
+  ASSERT_TRUE(st.ok()) << st.ToString();
+  EXPECT_EQ(got, "through the pipe");
+  EXPECT_TRUE(std::filesystem::is_fifo(path));
+  EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
 }
 
 TEST(AtomicFileTest, OneShotHelpersWriteTheWholeContent) {
