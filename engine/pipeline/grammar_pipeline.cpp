@@ -66,7 +66,13 @@ StatusOr<GrammarRunResult> RunGrammarCapped(ScanData input, const GrammarJobOpti
 
   auto t = std::chrono::steady_clock::now();
   progress.start("grammar_detection");
-  SYMSCAN_ASSIGN_OR_RETURN(DetectResult detected, RunDetect(std::move(input), options.detect, progress));
+  // The rules apply the candidate maps to the mesh and must stay r-similar: a mesh piece's map
+  // comes from aligning its samples (accurate to a fraction of eps_res, not to the mesh), and one
+  // replacement with such a map left a box wall's variant r-similar on 998 of 999 samples. The
+  // grammar's detection runs the segment stage without the mesh's pieces.
+  DetectOptions detect = options.detect;
+  detect.symmetry.segments.split_mesh_parts = false;
+  SYMSCAN_ASSIGN_OR_RETURN(DetectResult detected, RunDetect(std::move(input), detect, progress));
   out.timings.push_back({"detection", SecondsSince(t)});
   out.detected_symmetries = detected.detection.symmetries.size();
   const std::vector<RigidTransform> candidates = CandidateTransformations(detected.detection, options.max_candidates);
