@@ -72,6 +72,7 @@ add_library(symscan_engine STATIC
   symmetry/global_reflections.cpp
   symmetry/support_planes.cpp
   symmetry/segment_copies.cpp
+  symmetry/concave_split.cpp
   symmetry/segment_stage.cpp
   symmetry/verify_instances.cpp
   symmetry/snap_reflections.cpp

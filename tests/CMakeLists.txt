@@ -112,6 +112,7 @@ symscan_test(symmetry_test
   engine/symmetry/ransac_inner_loop_test.cpp
   engine/symmetry/point_labels_test.cpp
   engine/symmetry/segment_copies_test.cpp
+  engine/symmetry/concave_split_test.cpp
   engine/symmetry/snap_reflections_test.cpp
   engine/symmetry/geometric_validation_test.cpp
   engine/symmetry/transform_constraint_test.cpp

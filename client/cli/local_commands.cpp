@@ -781,6 +781,9 @@ void AddLocalCommands(CLI::App& app, int& exit_code) {
     c->add_flag_function(
         "--no-reflection-snap", [a](std::int64_t) { a->spec.detect.reflection_snap.enabled = false; },
         "keep mirrored instances' own maps instead of snapping them onto the global mirror planes");
+    c->add_flag_function(
+        "--no-concave-split", [a](std::int64_t) { a->spec.detect.symmetry.segments.split_concave = false; },
+        "compare segments that match nothing only whole, not also cut at their concave creases");
     c->callback([a, &exit_code] { exit_code = RunDetectCommand(*a); });
   }
   {

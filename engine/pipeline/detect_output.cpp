@@ -190,6 +190,10 @@ Json SegmentParametersJson(const SegmentCopiesOptions& g) {
   p["min_best_cover"] = g.min_best_cover;
   p["complete"] = g.complete;
   p["split_mesh_parts"] = g.split_mesh_parts;
+  p["split_concave"] = g.split_concave;
+  p["concave_min_bend_deg"] = g.concave.min_bend_deg;
+  p["concave_neighbours"] = g.concave.neighbours;
+  p["concave_crease_curvature_res"] = g.concave.crease_curvature_res;
   return p;
 }
 
@@ -337,6 +341,8 @@ Json FunnelJson(const DetectionFunnel& u) {
   fu["deferred_global"] = u.deferred_global;
   fu["segments"] = u.segments;
   fu["segment_comparisons"] = u.segment_comparisons;
+  fu["segments_cut"] = u.segments_cut;
+  fu["concave_parts"] = u.concave_parts;
   fu["segment_groups"] = u.segment_groups;
   fu["unverified_instances"] = u.unverified_instances;
   fu["unverified_symmetries"] = u.unverified_symmetries;

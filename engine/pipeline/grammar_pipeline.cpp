@@ -69,9 +69,11 @@ StatusOr<GrammarRunResult> RunGrammarCapped(ScanData input, const GrammarJobOpti
   // The rules apply the candidate maps to the mesh and must stay r-similar: a mesh piece's map
   // comes from aligning its samples (accurate to a fraction of eps_res, not to the mesh), and one
   // replacement with such a map left a box wall's variant r-similar on 998 of 999 samples. The
-  // grammar's detection runs the segment stage without the mesh's pieces.
+  // grammar's detection runs the segment stage without the mesh's pieces, and without cutting
+  // segments at concave creases (the parts' maps are aligned on samples the same way).
   DetectOptions detect = options.detect;
   detect.symmetry.segments.split_mesh_parts = false;
+  detect.symmetry.segments.split_concave = false;
   SYMSCAN_ASSIGN_OR_RETURN(DetectResult detected, RunDetect(std::move(input), detect, progress));
   out.timings.push_back({"detection", SecondsSince(t)});
   out.detected_symmetries = detected.detection.symmetries.size();

@@ -87,6 +87,10 @@ JobSpec TileJobSpec(const JobSpec& parent, const Tile& tile, double epsilon_res)
   s.detect.features.epsilon_res = epsilon_res;
   // A tile's mirror planes are its crop's, not the scan's: its instances keep their own maps.
   s.detect.reflection_snap.enabled = false;
+  // A tile cuts the elements on its border, and a cut element matches no copy whole: cut at its
+  // concave creases, its parts would pair with parts of whole copies and take points that the
+  // tile holding the element whole labels as that element.
+  s.detect.symmetry.segments.split_concave = false;
   return s;
 }
 

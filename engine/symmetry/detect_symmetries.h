@@ -127,6 +127,8 @@ struct DetectionFunnel {
   std::size_t deferred_global = 0;    // 2-instance symmetries over max_global_fraction (relations only)
   std::size_t segments = 0;           // segment stage: segments compared (SegmentCopiesStats)
   std::size_t segment_comparisons = 0;
+  std::size_t segments_cut = 0;       // segments matching nothing whole, cut at concave creases
+  std::size_t concave_parts = 0;      // the parts they gave
   std::size_t segment_groups = 0;     // groups of copies kept as symmetries
   std::size_t unverified_instances = 0;   // dropped by instance verification (InstanceVerificationOptions)
   std::size_t unverified_symmetries = 0;  // of which the symmetries left with one instance

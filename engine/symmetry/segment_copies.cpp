@@ -13,6 +13,7 @@
 #include "engine/core/union_find.h"
 #include "engine/spatial/kd_tree.h"
 #include "engine/symmetry/align_on_scan.h"
+#include "engine/symmetry/concave_split.h"
 
 namespace symscan {
 
@@ -254,10 +255,106 @@ bool Accepted(const Match& m, double min_cover, const SegmentCopiesOptions& o) {
   return m.found && m.Worse() >= min_cover && std::max(m.forward, m.backward) >= o.min_best_cover;
 }
 
+std::vector<std::unique_ptr<Segment>> BuildSegments(const PointCloud& cloud, const PointCells& cells,
+                                                    std::vector<std::vector<std::uint32_t>> split) {
+  std::vector<std::unique_ptr<Segment>> segments(split.size());
+  tbb::parallel_for(std::size_t{0}, split.size(), [&](std::size_t k) {
+    segments[k] = std::make_unique<Segment>();
+    segments[k]->points = std::move(split[k]);
+    std::vector<std::int32_t> seen;
+    for (std::uint32_t p : segments[k]->points) seen.push_back(cells.cell_of[p]);
+    std::sort(seen.begin(), seen.end());
+    segments[k]->cells = static_cast<std::size_t>(std::unique(seen.begin(), seen.end()) - seen.begin());
+    Describe(cloud, cells.size, *segments[k]);
+  });
+  return segments;
+}
+
+// Representatives (segment indices) and, per representative, the segments that joined it.
+struct Grouping {
+  std::vector<std::size_t> reps;
+  std::vector<std::vector<std::pair<std::size_t, Match>>> members;
+  std::vector<char> joined;  // per representative: it joined another group in the second pass
+  bool Alone(std::size_t r) const { return members[r].empty() && !joined[r]; }
+};
+
+// The two grouping passes over `segments`, largest area first (a representative is the
+// best-seen copy more often than not).
+StatusOr<Grouping> GroupSegments(const std::vector<std::unique_ptr<Segment>>& segments, double tol,
+                                 const SegmentCopiesOptions& options, SegmentCopiesStats& stats, Progress& progress) {
+  std::vector<std::size_t> order(segments.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return segments[a]->cells > segments[b]->cells; });
+  Grouping g;
+  std::vector<std::size_t>& reps = g.reps;
+  auto& members = g.members;
+  // The representative `s` matches best among `candidates` (indices into reps), or -1.
+  auto best_of = [&](const Segment& s, std::size_t si, const std::vector<std::size_t>& candidates, double min_cover,
+                     Match& best) -> StatusOr<int> {
+    int best_rep = -1;
+    for (std::size_t r : candidates) {
+      const Segment& rep = *segments[reps[r]];
+      if (!Comparable(rep, s, options.max_size_ratio, tol)) continue;
+      SYMSCAN_ASSIGN_OR_RETURN(const Match m, MatchSegments(rep, s, tol, options));
+      ++stats.comparisons;
+      const bool ok = Accepted(m, min_cover, options);
+      spdlog::trace("segments: {} ({} points) onto {} ({} points): cover {:.2f} / {:.2f}{}", reps[r], rep.points.size(), si,
+                    s.points.size(), m.forward, m.backward, ok ? " (match)" : "");
+      if (ok && (best_rep < 0 || m.Worse() > best.Worse())) best_rep = static_cast<int>(r), best = m;
+    }
+    return best_rep;
+  };
+  // First pass: copies that cover each other to strict_cover both ways, so that two element
+  // types sharing most of their shape (glyphs that differ by a notch) start groups of their own.
+  for (std::size_t done = 0; done < order.size(); ++done) {
+    if (progress.was_interrupted()) return CancelledError("FindSegmentCopies: cancelled");
+    std::vector<std::size_t> all(reps.size());
+    std::iota(all.begin(), all.end(), std::size_t{0});
+    Match best;
+    SYMSCAN_ASSIGN_OR_RETURN(const int r, best_of(*segments[order[done]], order[done], all, options.strict_cover, best));
+    if (r < 0) {
+      reps.push_back(order[done]);
+      members.emplace_back();
+      g.joined.push_back(0);
+      continue;
+    }
+    members[static_cast<std::size_t>(r)].emplace_back(order[done], best);
+    ++stats.matched;
+  }
+  // Second pass: a segment left alone joins the group it matches at min_cover (a copy the
+  // scanner saw from another side shares less with the representative).
+  std::vector<std::size_t> groups;
+  for (std::size_t r = 0; r < reps.size(); ++r)
+    if (!members[r].empty()) groups.push_back(r);
+  for (std::size_t r = 0; r < reps.size() && !groups.empty(); ++r) {
+    if (!members[r].empty() || options.strict_cover <= options.min_cover) continue;
+    if (progress.was_interrupted()) return CancelledError("FindSegmentCopies: cancelled");
+    Match best;
+    SYMSCAN_ASSIGN_OR_RETURN(const int gi, best_of(*segments[reps[r]], reps[r], groups, options.min_cover, best));
+    if (gi < 0) continue;
+    members[static_cast<std::size_t>(gi)].emplace_back(reps[r], best);
+    g.joined[r] = 1;
+    ++stats.matched;
+  }
+  return g;
+}
+
+void AppendGroups(const std::vector<std::unique_ptr<Segment>>& segments, const Grouping& g, std::vector<SegmentCopyGroup>& out) {
+  for (std::size_t r = 0; r < g.reps.size(); ++r) {
+    if (g.members[r].empty()) continue;
+    SegmentCopyGroup group;
+    group.urshape_points = segments[g.reps[r]]->points;
+    for (const auto& [k, m] : g.members[r])
+      group.copies.push_back({segments[k]->points, m.transform, m.forward, m.backward});
+    out.push_back(std::move(group));
+  }
+}
+
 }  // namespace
 
 Status SegmentCopiesOptions::Validate() const {
   SYMSCAN_RETURN_IF_ERROR(support.Validate());
+  SYMSCAN_RETURN_IF_ERROR(concave.Validate());
   SYMSCAN_RETURN_IF_ERROR(CheckRange("SegmentCopiesOptions.link_cells", link_cells, 1, 4));
   if (min_segment_points < 10) return InvalidArgumentError("SegmentCopiesOptions.min_segment_points must be >= 10");
   if (min_group_points < 1) return InvalidArgumentError("SegmentCopiesOptions.min_group_points must be >= 1");
@@ -309,77 +406,33 @@ StatusOr<SegmentCopies> FindSegmentCopies(const PointCloud& cloud, const std::ve
   std::erase_if(split, [&](const auto& s) { return s.size() < options.min_segment_points; });
   std::stable_sort(split.begin(), split.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
   if (split.size() > options.max_segments) split.resize(options.max_segments);
-  std::vector<std::unique_ptr<Segment>> segments(split.size());
-  tbb::parallel_for(std::size_t{0}, split.size(), [&](std::size_t k) {
-    segments[k] = std::make_unique<Segment>();
-    segments[k]->points = std::move(split[k]);
-    std::vector<std::int32_t> seen;
-    for (std::uint32_t p : segments[k]->points) seen.push_back(cells.cell_of[p]);
-    std::sort(seen.begin(), seen.end());
-    segments[k]->cells = static_cast<std::size_t>(std::unique(seen.begin(), seen.end()) - seen.begin());
-    Describe(cloud, cell, *segments[k]);
-  });
-  // Largest area first: a representative is the best-seen copy more often than not.
-  std::vector<std::size_t> order(segments.size());
-  std::iota(order.begin(), order.end(), std::size_t{0});
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return segments[a]->cells > segments[b]->cells; });
-  out.stats.segments = segments.size();
   const double tol = options.tolerance_res * epsilon_res + options.tolerance_noise * std::max(0.0, noise);
-  std::vector<std::size_t> reps;                 // segment indices
-  std::vector<std::vector<std::pair<std::size_t, Match>>> members;  // per representative
-  // The representative `s` matches best among `candidates` (indices into reps), or -1.
-  auto best_of = [&](const Segment& s, std::size_t si, const std::vector<std::size_t>& candidates, double min_cover,
-                     Match& best) -> StatusOr<int> {
-    int best_rep = -1;
-    for (std::size_t r : candidates) {
-      const Segment& rep = *segments[reps[r]];
-      if (!Comparable(rep, s, options.max_size_ratio, tol)) continue;
-      SYMSCAN_ASSIGN_OR_RETURN(const Match m, MatchSegments(rep, s, tol, options));
-      ++out.stats.comparisons;
-      const bool ok = Accepted(m, min_cover, options);
-      spdlog::trace("segments: {} ({} points) onto {} ({} points): cover {:.2f} / {:.2f}{}", reps[r], rep.points.size(), si,
-                    s.points.size(), m.forward, m.backward, ok ? " (match)" : "");
-      if (ok && (best_rep < 0 || m.Worse() > best.Worse())) best_rep = static_cast<int>(r), best = m;
-    }
-    return best_rep;
-  };
-  // First pass: copies that cover each other to strict_cover both ways, so that two element
-  // types sharing most of their shape (glyphs that differ by a notch) start groups of their own.
-  for (std::size_t done = 0; done < order.size(); ++done) {
-    if (progress.was_interrupted()) return CancelledError("FindSegmentCopies: cancelled");
-    std::vector<std::size_t> all(reps.size());
-    std::iota(all.begin(), all.end(), std::size_t{0});
-    Match best;
-    SYMSCAN_ASSIGN_OR_RETURN(const int r, best_of(*segments[order[done]], order[done], all, options.strict_cover, best));
-    if (r < 0) {
-      reps.push_back(order[done]);
-      members.emplace_back();
-      continue;
-    }
-    members[static_cast<std::size_t>(r)].emplace_back(order[done], best);
-    ++out.stats.matched;
+  std::vector<std::unique_ptr<Segment>> segments = BuildSegments(cloud, cells, std::move(split));
+  out.stats.segments = segments.size();
+  SYMSCAN_ASSIGN_OR_RETURN(const Grouping whole, GroupSegments(segments, tol, options, out.stats, progress));
+  AppendGroups(segments, whole, out.groups);
+  if (!options.split_concave) {
+    out.on_support = std::move(support.on_support);
+    return out;
   }
-  // Second pass: a segment left alone joins the group it matches at min_cover (a copy the
-  // scanner saw from another side shares less with the representative).
-  std::vector<std::size_t> groups;
-  for (std::size_t r = 0; r < reps.size(); ++r)
-    if (!members[r].empty()) groups.push_back(r);
-  for (std::size_t r = 0; r < reps.size() && !groups.empty(); ++r) {
-    if (!members[r].empty() || options.strict_cover <= options.min_cover) continue;
-    if (progress.was_interrupted()) return CancelledError("FindSegmentCopies: cancelled");
-    Match best;
-    SYMSCAN_ASSIGN_OR_RETURN(const int g, best_of(*segments[reps[r]], reps[r], groups, options.min_cover, best));
-    if (g < 0) continue;
-    members[static_cast<std::size_t>(g)].emplace_back(reps[r], best);
-    ++out.stats.matched;
+  // Segments that matched nothing whole, cut at their concave creases: copies that touch each
+  // other or their body are compared part by part.
+  std::vector<std::vector<std::uint32_t>> parts_of_lone;
+  for (std::size_t r = 0; r < whole.reps.size(); ++r) {
+    if (!whole.Alone(r)) continue;
+    auto cut = SplitAtConcaveCreases(cloud, segments[whole.reps[r]]->points, options.link_cells * cells.size, epsilon_res, options.concave);
+    std::erase_if(cut, [&](const auto& s) { return s.size() < options.min_segment_points; });
+    if (cut.size() < 2) continue;
+    ++out.stats.split_segments;
+    for (auto& c : cut) parts_of_lone.push_back(std::move(c));
   }
-  for (std::size_t r = 0; r < reps.size(); ++r) {
-    if (members[r].empty()) continue;
-    SegmentCopyGroup g;
-    g.urshape_points = segments[reps[r]]->points;
-    for (const auto& [k, m] : members[r])
-      g.copies.push_back({segments[k]->points, m.transform, m.forward, m.backward});
-    out.groups.push_back(std::move(g));
+  std::stable_sort(parts_of_lone.begin(), parts_of_lone.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
+  if (parts_of_lone.size() > options.max_segments) parts_of_lone.resize(options.max_segments);
+  out.stats.concave_parts = parts_of_lone.size();
+  if (parts_of_lone.size() >= 2) {
+    std::vector<std::unique_ptr<Segment>> parts = BuildSegments(cloud, cells, std::move(parts_of_lone));
+    SYMSCAN_ASSIGN_OR_RETURN(const Grouping by_part, GroupSegments(parts, tol, options, out.stats, progress));
+    AppendGroups(parts, by_part, out.groups);
   }
   out.on_support = std::move(support.on_support);
   return out;

@@ -39,6 +39,7 @@
 #include "engine/core/progress.h"
 #include "engine/core/rigid_transform.h"
 #include "engine/core/status.h"
+#include "engine/symmetry/concave_split.h"
 #include "engine/symmetry/support_planes.h"
 
 namespace symscan {
@@ -73,6 +74,13 @@ struct SegmentCopiesOptions {
   // Pieces below min_segment_points are left to the outer loop.
   // The pieces of kept groups are never support.
   bool split_mesh_parts = true;
+  // A segment that matched no other whole is cut at its concave creases
+  // (SplitAtConcaveCreases, concave_split.h), and the parts of all such segments (at least
+  // min_segment_points each; a segment that leaves fewer than two stays whole) are grouped
+  // again the same way: copies that touch each other or their body (touching teapots, a
+  // truck's wheels, a molecule's atoms) pair part by part.
+  bool split_concave = true;
+  ConcaveSplitOptions concave = {};
   Status Validate() const;
 };
 
@@ -83,6 +91,7 @@ struct SegmentCopy {
   double cover_backward = 0;              // share of its samples landing on the representative
 };
 
+// Groups of whole segments come first, then groups of concave parts.
 struct SegmentCopyGroup {
   std::vector<std::uint32_t> urshape_points;  // the representative's scan points, ascending
   std::vector<SegmentCopy> copies;            // the other segments (at least one)
@@ -93,6 +102,8 @@ struct SegmentCopiesStats {
   std::size_t segments = 0;       // of at least min_segment_points
   std::size_t comparisons = 0;    // representative-segment pairs aligned
   std::size_t matched = 0;        // segments that joined a group
+  std::size_t split_segments = 0; // segments that matched nothing whole and were cut at concave creases
+  std::size_t concave_parts = 0;  // the parts they gave (of at least min_segment_points)
 };
 
 struct SegmentCopies {

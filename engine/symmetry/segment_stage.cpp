@@ -75,6 +75,8 @@ Status RunSegmentStage(DetectionState& s) {
   const SegmentCopiesStats& st = found->stats;
   s.out.funnel.segments += st.segments;
   s.out.funnel.segment_comparisons += st.comparisons;
+  s.out.funnel.segments_cut += st.split_segments;
+  s.out.funnel.concave_parts += st.concave_parts;
   std::size_t kept = 0;
   for (const SegmentCopyGroup& g : found->groups) {
     SymmetryCandidate c = GroupCandidate(s, g);
@@ -91,9 +93,10 @@ Status RunSegmentStage(DetectionState& s) {
   s.out.funnel.segment_groups += kept;
   s.VisitClaimedBases();
   s.out.segments_s += SecondsSince(t0);
-  spdlog::debug("detect: segment stage: {} support planes ({} points), {} segments, {} comparisons, {} matched, {} groups "
-                "kept of {} in {:.2f} s", st.support_planes, st.support_points, st.segments, st.comparisons, st.matched, kept,
-                found->groups.size(), s.out.segments_s);
+  spdlog::debug("detect: segment stage: {} support planes ({} points), {} segments ({} cut at concave creases into {} "
+                "parts), {} comparisons, {} matched, {} groups kept of {} in {:.2f} s", st.support_planes, st.support_points,
+                st.segments, st.split_segments, st.concave_parts, st.comparisons, st.matched, kept, found->groups.size(),
+                s.out.segments_s);
   return Status::Ok();
 }
 

@@ -500,7 +500,7 @@ void PrintHeader(const char* title) {
 int RunEvalBench(const std::vector<std::string>& args) {
   auto flags = Flags::Parse(args, {"set", "families", "seeds", "scene-seeds", "conditions", "threads", "write", "data", "models", "time-limit",
                                                   "corner-window-scale", "smoothing-max-angle", "min-feature-voxels",
-                                                  "min-feature-support", "score-exponent", "trace-rounds", "max-flat-steps", "oriented-planes", "voxel-size-res", "comparison-radius-cells", "epsilon-feat-factor", "mesh-lines", "border-lines", "border-gap", "border-beyond", "segments", "segment-complete", "verify", "max-support-share", "support-area", "size-ratio", "min-cover", "min-best-cover", "segment-tolerance", "segment-tolerance-noise", "support-reach", "strict-cover", "mesh-parts", "min-group-points", "min-segment-points", "snap"}, {"verbose"});
+                                                  "min-feature-support", "score-exponent", "trace-rounds", "max-flat-steps", "oriented-planes", "voxel-size-res", "comparison-radius-cells", "epsilon-feat-factor", "mesh-lines", "border-lines", "border-gap", "border-beyond", "segments", "segment-complete", "verify", "max-support-share", "support-area", "size-ratio", "min-cover", "min-best-cover", "segment-tolerance", "segment-tolerance-noise", "support-reach", "strict-cover", "mesh-parts", "split-concave", "concave-bend", "min-group-points", "min-segment-points", "snap"}, {"verbose"});
   if (!flags.ok()) {
     std::fprintf(stderr, "symscan-bench eval: %s\n", flags.status().ToString().c_str());
     return 2;
@@ -571,6 +571,8 @@ int RunEvalBench(const std::vector<std::string>& args) {
   if (auto v = flags->GetInt("min-group-points", 1, 100000000); v.ok() && *v) base.symmetry.segments.min_group_points = static_cast<std::size_t>(**v);
   if (auto v = flags->GetInt("min-segment-points", 10, 100000000); v.ok() && *v) base.symmetry.segments.min_segment_points = static_cast<std::size_t>(**v);
   if (auto v = flags->GetInt("mesh-parts", 0, 1); v.ok() && *v) base.symmetry.segments.split_mesh_parts = **v != 0;
+  if (auto v = flags->GetInt("split-concave", 0, 1); v.ok() && *v) base.symmetry.segments.split_concave = **v != 0;
+  if (auto v = flags->GetDouble("concave-bend"); v.ok() && *v) base.symmetry.segments.concave.min_bend_deg = **v;
   if (auto v = flags->GetInt("snap", 0, 1); v.ok() && *v) base.reflection_snap.enabled = **v != 0;
   if (auto v = flags->GetInt("verify", 0, 1); v.ok() && *v) base.symmetry.verification.enabled = **v != 0;
   if (auto v = flags->GetDouble("max-support-share"); v.ok() && *v) base.symmetry.verification.max_support_share = **v;

@@ -115,7 +115,7 @@ TEST_F(EngineOptionsTest, HelpListsEveryOptionWithItsDefault) {
                            "--lattice-rounds INT=24", "--mls-projection,--mls", "--spacing-statistic,--spacing TEXT=auto",
                            "--normals TEXT=auto", "--mesh-lines TEXT=exact", "--threads INT=0", "--seed UINT:NONNEGATIVE=1",
                            "--non-finite drop|reject=drop", "--max-points UINT:NONNEGATIVE=1000000000",
-                           "--output-frame input|local=input", "--reconstruct", "--no-global-reflections", "--no-reflection-snap", "--labels-las"})
+                           "--output-frame input|local=input", "--reconstruct", "--no-global-reflections", "--no-reflection-snap", "--no-concave-split", "--labels-las"})
     EXPECT_NE(help.out.find(line), std::string::npos) << line << "\n" << help.out;
   const CliRun submit = Cli("submit --help");
   ASSERT_EQ(submit.code, 0);

@@ -149,7 +149,9 @@ TEST_F(SegmentCopiesTest, AMeshPieceHoldingPlateAndBlocksIsAnAssembly) {
 }
 
 // Four wheels (capped cylinders on their side) touching a long body, as a mesh of five pieces
-// samples: the scan segments join everything into one, the pieces keep the wheels apart.
+// samples: the scan segments join everything into one, the pieces keep the wheels apart. As a
+// scan (no pieces) the one segment is cut where the wheels meet the body, and the wheels pair
+// as parts; compared only whole, nothing pairs.
 TEST(SegmentCopiesMeshTest, PiecesThatTouchAreComparedOnTheirOwn) {
   const testing::SampleOptions o{.spacing = kSpacing};
   PointCloud cloud;
@@ -172,9 +174,35 @@ TEST(SegmentCopiesMeshTest, PiecesThatTouchAreComparedOnTheirOwn) {
       parts.push_back(1 + k);
     }
   }
-  auto merged = FindSegmentCopies(cloud, {}, {}, kSpacing, 0, {});
+  SegmentCopiesOptions whole_only;
+  whole_only.split_concave = false;
+  auto merged = FindSegmentCopies(cloud, {}, {}, kSpacing, 0, whole_only);
   ASSERT_TRUE(merged.ok()) << merged.status().ToString();
+  EXPECT_EQ(merged->stats.segments, 1u);
   EXPECT_TRUE(merged->groups.empty());
+  auto cut = FindSegmentCopies(cloud, {}, {}, kSpacing, 0, {});
+  ASSERT_TRUE(cut.ok()) << cut.status().ToString();
+  EXPECT_EQ(cut->stats.split_segments, 1u);
+  auto wheel_share = [&](const std::vector<std::uint32_t>& points) {
+    std::size_t on_wheel = 0;
+    for (std::uint32_t p : points) on_wheel += parts[p] >= 1;
+    return static_cast<double>(on_wheel) / static_cast<double>(points.size());
+  };
+  // The wheels' group: each part a wheel with some of the body side it stands on (its inner
+  // cap lies on the side face, a sheet seen from both sides, which is never cut).
+  const SegmentCopyGroup* wheels = nullptr;
+  for (const auto& g : cut->groups)
+    if (wheel_share(g.urshape_points) > 0.5) wheels = &g;
+  ASSERT_NE(wheels, nullptr);
+  ASSERT_EQ(wheels->copies.size(), 3u);
+  std::size_t wheel_points = 0, grouped = 0;
+  for (std::int32_t k : parts) wheel_points += k >= 1;
+  for (std::uint32_t p : wheels->urshape_points) grouped += parts[p] >= 1;
+  for (const SegmentCopy& c : wheels->copies) {
+    EXPECT_GT(wheel_share(c.points), 0.6);
+    for (std::uint32_t p : c.points) grouped += parts[p] >= 1;
+  }
+  EXPECT_GT(static_cast<double>(grouped), 0.9 * static_cast<double>(wheel_points));
   auto found = FindSegmentCopies(cloud, {}, parts, kSpacing, 0, {});
   ASSERT_TRUE(found.ok()) << found.status().ToString();
   EXPECT_EQ(found->stats.segments, 5u);
@@ -189,6 +217,50 @@ TEST(SegmentCopiesMeshTest, PiecesThatTouchAreComparedOnTheirOwn) {
   for (const SegmentCopy& c : found->groups[0].copies) {
     EXPECT_GE(piece(c.points), 1);
     EXPECT_GT(std::min(c.cover_forward, c.cover_backward), 0.9);
+  }
+}
+
+// Two overlapping spheres (a ball model's atoms) are one segment that matches nothing whole;
+// cut at the circle where they meet, the two parts pair, and the map carries one sphere's points
+// onto the other sphere. Without the cut nothing pairs.
+TEST(SegmentCopiesConcaveTest, TouchingCopiesPairAsParts) {
+  const double spacing = 0.02, radius = 0.5;
+  const PointCloud sphere = testing::SampleSphere(radius, {.spacing = spacing});
+  const Eigen::Vector3f centre[2] = {{0, 0, 0}, {0.75f, 0.1f, 0}};
+  PointCloud cloud;
+  std::vector<int> on;
+  for (int k = 0; k < 2; ++k)
+    for (std::size_t i = 0; i < sphere.size(); ++i) {
+      const Eigen::Vector3f p = sphere.positions[i] + centre[k];
+      if ((p - centre[1 - k]).norm() <= radius) continue;
+      cloud.positions.push_back(p);
+      cloud.normals.push_back(sphere.normals[i]);
+      on.push_back(k);
+    }
+  SegmentCopiesOptions whole_only;
+  whole_only.split_concave = false;
+  auto none = FindSegmentCopies(cloud, {}, {}, spacing, 0, whole_only);
+  ASSERT_TRUE(none.ok()) << none.status().ToString();
+  EXPECT_EQ(none->stats.segments, 1u);
+  EXPECT_TRUE(none->groups.empty());
+  auto found = FindSegmentCopies(cloud, {}, {}, spacing, 0, {});
+  ASSERT_TRUE(found.ok()) << found.status().ToString();
+  EXPECT_EQ(found->stats.split_segments, 1u);
+  EXPECT_EQ(found->stats.concave_parts, 2u);
+  ASSERT_EQ(found->groups.size(), 1u);
+  const SegmentCopyGroup& g = found->groups[0];
+  ASSERT_EQ(g.copies.size(), 1u);
+  auto sphere_of = [&](const std::vector<std::uint32_t>& pts) {
+    std::size_t first = 0;
+    for (std::uint32_t p : pts) first += on[p] == 0;
+    EXPECT_TRUE(first == 0 || first == pts.size()) << first << " of " << pts.size();
+    return first > 0 ? 0 : 1;
+  };
+  const int rep = sphere_of(g.urshape_points), copy = sphere_of(g.copies[0].points);
+  EXPECT_NE(rep, copy);
+  for (std::size_t i = 0; i < g.urshape_points.size(); i += 7) {
+    const Eigen::Vector3d mapped = g.copies[0].transform.Apply(cloud.positions[g.urshape_points[i]].cast<double>());
+    EXPECT_NEAR((mapped - centre[copy].cast<double>()).norm(), radius, 2 * spacing);
   }
 }
 
