@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include "engine/core/union_find.h"
 #include "engine/spatial/kd_tree.h"
 
@@ -27,33 +30,50 @@ std::vector<std::vector<std::uint32_t>> SplitAtConcaveCreases(const PointCloud& 
   for (std::size_t i = 0; i < n; ++i) positions[i] = cloud.positions[sorted[i]];
   const KdTree tree(positions);
   const double max_bend = 2 * std::sin(0.5 * options.min_bend_deg * M_PI / 180.0);
-  // Links and the mean inward bend per unit length over them (a signed curvature).
-  std::vector<std::vector<std::uint32_t>> links(n);
-  std::vector<char> crease(n, 0);
-  std::vector<Neighbor> nb;
-  for (std::size_t i = 0; i < n; ++i) {
-    tree.Knn(positions[i], static_cast<std::size_t>(options.neighbours) + 1, nb, static_cast<float>(radius));
+  const std::size_t k = static_cast<std::size_t>(options.neighbours) + 1;
+  // A point's links: its neighbours within `radius`, with the inward bend toward each.
+  auto links = [&](std::size_t i, std::vector<Neighbor>& nb, auto&& visit) {
+    tree.Knn(positions[i], k, nb, static_cast<float>(radius));
     const Eigen::Vector3d np = cloud.normals[sorted[i]].cast<double>();
-    double kappa = 0;
-    int used = 0;
     for (const Neighbor& q : nb) {
-      const std::size_t j = q.first;
-      if (j == i) continue;
-      const Eigen::Vector3d d = (positions[j] - positions[i]).cast<double>();
+      if (q.first == i) continue;
+      const Eigen::Vector3d d = (positions[q.first] - positions[i]).cast<double>();
       const double dist = d.norm();
-      if (!(dist > 0)) continue;
-      const double bend = (np - cloud.normals[sorted[j]].cast<double>()).dot(d) / dist;
-      kappa += bend / dist;
-      ++used;
-      if (bend <= max_bend) links[i].push_back(static_cast<std::uint32_t>(j));
+      if (dist > 0) visit(q.first, (np - cloud.normals[sorted[q.first]].cast<double>()).dot(d) / dist, dist);
     }
-    crease[i] = used > 0 && kappa / used * epsilon_res > options.crease_curvature_res;
-  }
+  };
+  // Crease points: the mean inward bend per unit length over the links (a signed curvature).
+  std::vector<char> crease(n, 0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const tbb::blocked_range<std::size_t>& range) {
+    std::vector<Neighbor> nb;
+    for (std::size_t i = range.begin(); i < range.end(); ++i) {
+      double kappa = 0;
+      int used = 0;
+      links(i, nb, [&](std::uint32_t, double bend, double dist) { kappa += bend / dist, ++used; });
+      crease[i] = used > 0 && kappa / used * epsilon_res > options.crease_curvature_res;
+    }
+  });
+  // Joins over the links that do not bend inward, between points off the creases; the links of
+  // a block of points are found in parallel, then joined (memory bounded by the block).
   UnionFind uf(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (crease[i]) continue;
-    for (std::uint32_t j : links[i])
-      if (!crease[j]) uf.Join(static_cast<std::uint32_t>(i), j);
+  constexpr std::size_t kBlock = 1 << 16;
+  std::vector<std::uint32_t> kept(kBlock * (k - 1));
+  std::vector<std::uint8_t> count(kBlock);
+  for (std::size_t first = 0; first < n; first += kBlock) {
+    const std::size_t last = std::min(n, first + kBlock);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(first, last, 1024), [&](const tbb::blocked_range<std::size_t>& range) {
+      std::vector<Neighbor> nb;
+      for (std::size_t i = range.begin(); i < range.end(); ++i) {
+        std::uint8_t c = 0;
+        if (!crease[i])
+          links(i, nb, [&](std::uint32_t j, double bend, double) {
+            if (bend <= max_bend && !crease[j] && c < k - 1) kept[(i - first) * (k - 1) + c++] = j;
+          });
+        count[i - first] = c;
+      }
+    });
+    for (std::size_t i = first; i < last; ++i)
+      for (std::uint8_t c = 0; c < count[i - first]; ++c) uf.Join(static_cast<std::uint32_t>(i), kept[(i - first) * (k - 1) + c]);
   }
   std::vector<std::int32_t> slot(n, -1);
   std::vector<std::vector<std::uint32_t>> out;

@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
   std::fprintf(stderr,
                "usage: symscan-bench generate facade|street|glyphs --out FILE.ply [--points N] [--noise M] [--seed S] [--stations K] [--floors F] [--bays B] [--buildings N]\n"
                "       symscan-bench detect [--sizes 1000000,8000000] [--threads N] [--min-match-score S] [--seed S]\n"
-               "                            [--spacing median|area-weighted|density] [--epsilon-res E] [--stations K] [--scenes facade,street] [--no-glyphs] [--no-noisy-facade] [--no-baseline] [FILE...]\n"
+               "                            [--spacing median|area-weighted|density] [--epsilon-res E] [--stations K] [--scenes facade,street] [--split-concave 0|1] [--no-glyphs] [--no-noisy-facade] [--no-baseline] [FILE...]\n"
                "       symscan-bench features [--points N] [--threads N] [--k K] [--repeat R] [--out DIR] [FILE...]\n"
                "       symscan-bench eval [--set all|tuning|heldout|real] [--families letters,facade,mechanical,furniture,thin]\n"
                "                          [--seeds 1,2,3] [--scene-seeds S,...] [--conditions clean,noisy] [--threads N] [--write DIR] [--verbose]\n"

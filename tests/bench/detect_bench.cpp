@@ -144,7 +144,7 @@ bool RunBaseline(const std::string& name, const PointCloud& cloud, const std::ve
 }  // namespace
 
 int RunDetectBench(const std::vector<std::string>& args) {
-  auto flags = Flags::Parse(args, {"sizes", "threads", "min-match-score", "spacing", "epsilon-res", "seed", "stations", "scenes"},
+  auto flags = Flags::Parse(args, {"sizes", "threads", "min-match-score", "spacing", "epsilon-res", "seed", "stations", "scenes", "split-concave"},
                                  {"no-glyphs", "no-noisy-facade", "no-baseline"});
   if (!flags.ok()) {
     std::fprintf(stderr, "symscan-bench: %s\n", flags.status().ToString().c_str());
@@ -165,6 +165,7 @@ int RunDetectBench(const std::vector<std::string>& args) {
   if (auto t = flags->GetInt("threads", 0, 1024); t.ok() && *t) o.features.threads = static_cast<int>(**t);
   if (auto m = flags->GetDouble("min-match-score"); m.ok() && *m) o.symmetry.inner.min_match_score = **m;
   if (auto e = flags->GetDouble("epsilon-res"); e.ok() && *e) o.features.epsilon_res = **e;
+  if (auto sc = flags->GetInt("split-concave", 0, 1); sc.ok() && *sc) o.symmetry.segments.split_concave = **sc != 0;
   int stations = 3;
   if (auto st = flags->GetInt("stations", 1, 64); st.ok() && *st) stations = static_cast<int>(**st);
   if (auto sd = flags->GetInt("seed", 0, 1ll << 62); sd.ok() && *sd) o.features.seed = o.symmetry.seed = static_cast<std::uint64_t>(**sd);
