@@ -194,6 +194,7 @@ Json SegmentParametersJson(const SegmentCopiesOptions& g) {
   p["concave_min_bend_deg"] = g.concave.min_bend_deg;
   p["concave_neighbours"] = g.concave.neighbours;
   p["concave_crease_curvature_res"] = g.concave.crease_curvature_res;
+  p["concave_weak_crease_fraction"] = g.concave.weak_crease_fraction;
   return p;
 }
 

@@ -16,6 +16,8 @@ Status ConcaveSplitOptions::Validate() const {
   SYMSCAN_RETURN_IF_ERROR(CheckRange("ConcaveSplitOptions.neighbours", neighbours, 2, 64));
   if (!(crease_curvature_res > 0) || !std::isfinite(crease_curvature_res))
     return InvalidArgumentError("ConcaveSplitOptions.crease_curvature_res must be > 0");
+  if (!(weak_crease_fraction > 0 && weak_crease_fraction <= 1))
+    return InvalidArgumentError("ConcaveSplitOptions.weak_crease_fraction must be in (0, 1]");
   return Status::Ok();
 }
 
@@ -42,17 +44,33 @@ std::vector<std::vector<std::uint32_t>> SplitAtConcaveCreases(const PointCloud& 
       if (dist > 0) visit(q.first, (np - cloud.normals[sorted[q.first]].cast<double>()).dot(d) / dist, dist);
     }
   };
-  // Crease points: the mean inward bend per unit length over the links (a signed curvature).
-  std::vector<char> crease(n, 0);
+  // Crease points: the mean inward bend per unit length over the links (a signed curvature),
+  // with hysteresis: above crease_curvature_res a point is a crease point, and so is one above
+  // half of it that links to a crease point (followed along the crease, which closes it where
+  // the scan saw it at a grazing angle and the bend is weaker).
+  std::vector<float> kappa(n, 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const tbb::blocked_range<std::size_t>& range) {
     std::vector<Neighbor> nb;
     for (std::size_t i = range.begin(); i < range.end(); ++i) {
-      double kappa = 0;
+      double sum = 0;
       int used = 0;
-      links(i, nb, [&](std::uint32_t, double bend, double dist) { kappa += bend / dist, ++used; });
-      crease[i] = used > 0 && kappa / used * epsilon_res > options.crease_curvature_res;
+      links(i, nb, [&](std::uint32_t, double bend, double dist) { sum += bend / dist, ++used; });
+      kappa[i] = used > 0 ? static_cast<float>(sum / used * epsilon_res) : 0.0f;
     }
   });
+  std::vector<char> crease(n, 0);
+  std::vector<std::uint32_t> front;
+  for (std::size_t i = 0; i < n; ++i)
+    if (kappa[i] > options.crease_curvature_res) crease[i] = 1, front.push_back(static_cast<std::uint32_t>(i));
+  const float weak = static_cast<float>(options.weak_crease_fraction * options.crease_curvature_res);
+  std::vector<Neighbor> nb;
+  while (!front.empty()) {
+    const std::uint32_t i = front.back();
+    front.pop_back();
+    links(i, nb, [&](std::uint32_t j, double, double) {
+      if (!crease[j] && kappa[j] > weak) crease[j] = 1, front.push_back(j);
+    });
+  }
   // Joins over the links that do not bend inward, between points off the creases; the links of
   // a block of points are found in parallel, then joined (memory bounded by the block).
   UnionFind uf(n);

@@ -9,8 +9,12 @@
 // linked to its `neighbours` nearest within `radius`, and two linked points p, q with positions
 // x and unit normals n (oriented outward) bend inward when
 //   (n_p - n_q) . (x_q - x_p) / |x_q - x_p|  >  2 sin(min_bend_deg / 2),
-// the chord between the two normals for a crease seen across it. Such links are cut; what stays
-// connected is a part. Between neighbours a smooth surface bends by its spacing over its radius
+// the chord between the two normals for a crease seen across it. Such links are cut. Normal
+// estimation blurs a crease over a few spacings, so a point whose links bend inward on average
+// by more than crease_curvature_res per eps_res is a crease point and links nowhere; with
+// hysteresis, a point above weak_crease_fraction of that which links to a crease point is one
+// too (followed along the crease, which closes it where the scan saw it at a grazing angle).
+// What stays connected is a part. Between neighbours a smooth surface bends by its spacing over its radius
 // of curvature, far less than a crease, and a closed concave crease is needed to separate two
 // parts, so a noisy normal here and there only removes a link among many. Both sides of a thin
 // sheet face away from each other: convex, never cut.
@@ -28,6 +32,7 @@ struct ConcaveSplitOptions {
   double min_bend_deg = 20;  // (0, 180)
   int neighbours = 12;       // [2, 64]
   double crease_curvature_res = 0.05;  // > 0
+  double weak_crease_fraction = 0.5;   // hysteresis: (0, 1]; 1 = none
   Status Validate() const;
 };
 

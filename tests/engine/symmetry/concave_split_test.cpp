@@ -111,6 +111,8 @@ TEST(ConcaveSplitTest, OptionsAreChecked) {
   EXPECT_FALSE(ConcaveSplitOptions{.min_bend_deg = 180}.Validate().ok());
   EXPECT_FALSE(ConcaveSplitOptions{.neighbours = 1}.Validate().ok());
   EXPECT_FALSE(ConcaveSplitOptions{.crease_curvature_res = 0}.Validate().ok());
+  EXPECT_FALSE(ConcaveSplitOptions{.weak_crease_fraction = 0}.Validate().ok());
+  EXPECT_FALSE(ConcaveSplitOptions{.weak_crease_fraction = 1.5}.Validate().ok());
 }
 
 TEST(ConcaveSplitTest, EmptyAndRepeatedInput) {
