@@ -11,9 +11,10 @@
 //   (n_p - n_q) . (x_q - x_p) / |x_q - x_p|  >  2 sin(min_bend_deg / 2),
 // the chord between the two normals for a crease seen across it. Such links are cut. Normal
 // estimation blurs a crease over a few spacings, so a point whose links bend inward on average
-// by more than crease_curvature_res per eps_res is a crease point and links nowhere; with
-// hysteresis, a point above weak_crease_fraction of that which links to a crease point is one
-// too (followed along the crease, which closes it where the scan saw it at a grazing angle).
+// by more than crease_curvature_res per eps_res is a crease point and links nowhere. With
+// hysteresis (weak_crease_fraction < 1, off by default), a point above weak_crease_fraction of
+// that which links to a crease point is one too (followed along the crease, which closes it
+// where the scan saw it at a grazing angle).
 // What stays connected is a part. Between neighbours a smooth surface bends by its spacing over its radius
 // of curvature, far less than a crease, and a closed concave crease is needed to separate two
 // parts, so a noisy normal here and there only removes a link among many. Both sides of a thin
@@ -32,7 +33,10 @@ struct ConcaveSplitOptions {
   double min_bend_deg = 20;  // (0, 180)
   int neighbours = 12;       // [2, 64]
   double crease_curvature_res = 0.05;  // > 0
-  double weak_crease_fraction = 0.5;   // hysteresis: (0, 1]; 1 = none
+  // Hysteresis: (0, 1]; 1 = none. At 0.5 the real-model scans gained (strict recall 0.443
+  // against 0.410, precision 0.870 against 0.773), but building.ply's one mirror came out as two
+  // symmetries (docs/stages/segment-copies.md).
+  double weak_crease_fraction = 1.0;
   Status Validate() const;
 };
 

@@ -420,6 +420,7 @@ StatusOr<SegmentCopies> FindSegmentCopies(const PointCloud& cloud, const std::ve
   std::vector<std::vector<std::uint32_t>> parts_of_lone;
   for (std::size_t r = 0; r < whole.reps.size(); ++r) {
     if (!whole.Alone(r)) continue;
+    if (progress.was_interrupted()) return CancelledError("FindSegmentCopies: cancelled");
     auto cut = SplitAtConcaveCreases(cloud, segments[whole.reps[r]]->points, options.link_cells * cells.size, epsilon_res, options.concave);
     std::erase_if(cut, [&](const auto& s) { return s.size() < options.min_segment_points; });
     if (cut.size() < 2) continue;
