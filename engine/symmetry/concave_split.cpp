@@ -44,10 +44,9 @@ std::vector<std::vector<std::uint32_t>> SplitAtConcaveCreases(const PointCloud& 
       if (dist > 0) visit(q.first, (np - cloud.normals[sorted[q.first]].cast<double>()).dot(d) / dist, dist);
     }
   };
-  // Crease points: the mean inward bend per unit length over the links (a signed curvature),
-  // with hysteresis: above crease_curvature_res a point is a crease point, and so is one above
-  // half of it that links to a crease point (followed along the crease, which closes it where
-  // the scan saw it at a grazing angle and the bend is weaker).
+  // Crease points: the mean inward bend per unit length over the links (a signed curvature)
+  // above crease_curvature_res; with hysteresis (weak_crease_fraction < 1) also a point above
+  // that share of it which links to a crease point, followed along the crease.
   std::vector<float> kappa(n, 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const tbb::blocked_range<std::size_t>& range) {
     std::vector<Neighbor> nb;
@@ -64,6 +63,7 @@ std::vector<std::vector<std::uint32_t>> SplitAtConcaveCreases(const PointCloud& 
     if (kappa[i] > options.crease_curvature_res) crease[i] = 1, front.push_back(static_cast<std::uint32_t>(i));
   const float weak = static_cast<float>(options.weak_crease_fraction * options.crease_curvature_res);
   std::vector<Neighbor> nb;
+  if (options.weak_crease_fraction >= 1) front.clear();  // no hysteresis: nothing to follow
   while (!front.empty()) {
     const std::uint32_t i = front.back();
     front.pop_back();
